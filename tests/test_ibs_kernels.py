@@ -21,6 +21,7 @@ from proxops.ibs.kernels import (
     accurate_integrate,
     force_torque_accurate,
     force_torque_exact,
+    force_torque_exact_hull,
     force_torque_raymarch,
     force_torque_raymarch_scene,
     hit_flags_exact,
@@ -120,6 +121,28 @@ def test_exact_and_raymarch_agree_on_partial_impacts():
         assert np.allclose(fe, fr, rtol=0, atol=1e-14)
         # raymarch evaluates eqs. (27)-(28) literally; exact uses (d_V - r) x F
         assert np.allclose(me, mr, rtol=0, atol=1e-12 * lever * F_FULL)
+
+
+@pytest.mark.parametrize("grid", [GRID, PAPER, BeamGrid.paper(7, 3), BeamGrid.accurate(5, 2)],
+                         ids=["accurate", "paper", "paper-7x3", "accurate-5x2"])
+def test_hull_shortcut_equals_the_full_ray_loop(grid):
+    """The outer ring decides full impact exactly: random attitudes and offsets, from deep
+    inside the full-impact region to partial and near-miss cases, give the loop's result."""
+    rng = np.random.default_rng(11)
+    hull = grid.hull
+    f_full = grid.full_impact()
+    n_full = 0
+    for _ in range(400):
+        R = np.ascontiguousarray(Rotation.random(random_state=rng).as_matrix())
+        r = np.array([rng.uniform(-3, 3), -12.0 + rng.uniform(-4, 4), rng.uniform(-3, 3)])
+        fe, me = force_torque_exact(r, R, DV, RC, HC, grid.dirs, grid.weights)
+        fh, mh = force_torque_exact_hull(r, R, DV, RC, HC, grid.dirs, grid.weights, hull,
+                                         f_full)
+        # same rays, summed in another order: rounding only
+        assert np.allclose(fh, fe, rtol=0, atol=1e-14)
+        assert np.allclose(mh, me, rtol=0, atol=1e-12)
+        n_full += bool(hit_flags_exact(r, R, DV, RC, HC, grid.dirs).all())
+    assert 40 < n_full < 360  # both branches are exercised
 
 
 def test_numpy_baseline_agrees_with_raymarch_kernel():

@@ -46,7 +46,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     elif args.target == "mission":
         from proxops.bench.mission import run
 
-        result = run(days=args.days)
+        result = run(days=args.days, target_rate_deg_s=args.target_rate)
     elif args.target == "hovering":
         from proxops.bench.hovering import run
 
@@ -221,6 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n-states", type=int, default=10000, help="qp: states sampled")
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--days", type=float, default=2.0, help="mission: simulated days timed")
+    p.add_argument("--target-rate", type=float, default=None, metavar="DEG_S",
+                   help="mission: initial target tumbling rate [deg/s] (default: the paper's)")
     p.add_argument("--output", default=None, help="also write the JSON to this file")
     p.set_defaults(func=_cmd_bench)
 

@@ -30,6 +30,9 @@ __all__ = [
     "dcm_from_euler",
     "dcm_from_quat",
     "euler_from_dcm",
+    "mat3_mat3t",
+    "mat3_vec",
+    "mat3t_vec",
     "quat_conj",
     "quat_from_dcm",
     "quat_mul",
@@ -65,6 +68,34 @@ def quat_normalize(q: np.ndarray) -> np.ndarray:
     n = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     s = 1.0 / n if q[0] >= 0.0 else -1.0 / n
     return q * s
+
+
+@nb.njit(cache=True, inline="always")
+def mat3_vec(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R @ v`` for a 3x3 matrix, unrolled (no BLAS call inside right-hand sides)."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = R[i, 0] * v[0] + R[i, 1] * v[1] + R[i, 2] * v[2]
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def mat3t_vec(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R.T @ v`` for a 3x3 matrix, unrolled."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = R[0, i] * v[0] + R[1, i] * v[1] + R[2, i] * v[2]
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def mat3_mat3t(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A @ B.T`` for 3x3 matrices, unrolled."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
+    return out
 
 
 @nb.njit(cache=True)

@@ -1,7 +1,8 @@
 """Benchmark of the ion-beam force/torque kernels (IBS paper Sec. 3.5, Tables 2-4).
 
 :func:`run` times one force+torque evaluation at ``(N_alpha, N_beta) = (100, 20)`` for each
-compiled method (``exact``, ``raymarch``, ``accurate``) and, in the same run, the plain-numpy
+compiled method (``exact``, ``exact_hull`` (the truth's full-impact shortcut), ``raymarch``,
+``accurate``) and, in the same run, the plain-numpy
 ray-marching baseline (:mod:`proxops.ibs.baseline`), and reports each method's relative force and
 torque errors against a high-resolution reference.
 
@@ -36,6 +37,7 @@ from proxops.ibs.kernels import (
     RAYMARCH_TOL,
     force_torque_accurate,
     force_torque_exact,
+    force_torque_exact_hull,
     force_torque_raymarch,
 )
 from proxops.ibs.plume import BeamParameters, full_impact_force
@@ -76,6 +78,7 @@ def run(repeats: int = 300) -> dict:
     paper = BeamGrid.paper(N_ALPHA, N_BETA, beam)
     hires = BeamGrid.accurate(2000, 2000, beam)
     R = np.ascontiguousarray(R_TABLE)
+    hull, f_grid = grid.hull, grid.full_impact()
     base_repeats = max(3, repeats // 30)
     out: dict[str, Any] = {
         "n_alpha": N_ALPHA,
@@ -91,6 +94,9 @@ def run(repeats: int = 300) -> dict:
         methods: dict[str, Callable[[], tuple[np.ndarray, np.ndarray]]] = {
             "exact": lambda r=r: force_torque_exact(r, R, D_V, RADIUS, HEIGHT, grid.dirs,
                                                     grid.weights),
+            "exact_hull": lambda r=r: force_torque_exact_hull(r, R, D_V, RADIUS, HEIGHT,
+                                                              grid.dirs, grid.weights, hull,
+                                                              f_grid),
             "exact_paper_grid": lambda r=r: force_torque_exact(r, R, D_V, RADIUS, HEIGHT,
                                                                paper.dirs, paper.weights),
             "raymarch": lambda r=r: force_torque_raymarch(r, R, D_V, RADIUS, HEIGHT, grid.dirs,

@@ -7,6 +7,11 @@ same compiled right-hand side (what a user would write first), over ``baseline_d
 
 The beam kernel runs inside the compiled right-hand side, so its share is estimated as
 (number of right-hand-side evaluations) x (median time of one kernel call, measured here).
+
+``target_rate_deg_s`` starts the target tumbling at that rate (about its transverse body
+axis x) instead of the paper's initial rate: the cost of the truth grows with the rate (the
+integrator resolves the rotation), which is what the 165-day run meets once the beam torque
+has spun the target up.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from proxops.astro.constants import DAY
-from proxops.ibs import force_torque_exact
+from proxops.ibs import force_torque_exact_hull
 from proxops.scenarios.ibs_deorbit.config import load_scenario
 from proxops.scenarios.ibs_deorbit.mission import IbsMission
 from proxops.sim.ibs_truth import ibs_rhs
@@ -29,24 +34,25 @@ __all__ = ["run"]
 
 
 @nb.njit(cache=True)
-def _kernel_loop(r, R, d_v, radius, height, dirs, weights, n):
+def _kernel_loop(r, R, d_v, radius, height, dirs, weights, hull, f_full, n):
     acc = 0.0
     for k in range(n):
         r[0] = 0.05 + 1e-9 * k  # defeat hoisting
-        f, _m = force_torque_exact(r, R, d_v, radius, height, dirs, weights)
+        f, _m = force_torque_exact_hull(r, R, d_v, radius, height, dirs, weights, hull, f_full)
         acc += f[1]
     return acc
 
 
 def _kernel_call_s(mission: IbsMission, repeats: int = 20000) -> float:
-    """Time of one kernel call from compiled code (no Python call overhead)."""
+    """Time of one call of the truth's kernel (full impact) from compiled code."""
     p = mission.params
     g = mission.grid
     r = np.array([0.05, -12.02, 0.03])
     R = np.eye(3)
-    _kernel_loop(r, R, p.d_v, p.r_c, p.h_c, g.dirs, g.weights, 10)
+    hull, f_full = g.hull, g.full_impact()
+    _kernel_loop(r, R, p.d_v, p.r_c, p.h_c, g.dirs, g.weights, hull, f_full, 10)
     t0 = time.perf_counter()
-    _kernel_loop(r, R, p.d_v, p.r_c, p.h_c, g.dirs, g.weights, repeats)
+    _kernel_loop(r, R, p.d_v, p.r_c, p.h_c, g.dirs, g.weights, hull, f_full, repeats)
     return (time.perf_counter() - t0) / repeats
 
 
@@ -56,9 +62,12 @@ class _ScipyTruth:
     def __init__(self, truth: Any) -> None:
         self.truth = truth
 
+    def __getattr__(self, name: str) -> Any:  # grid, hull, counters: those of the truth
+        return getattr(self.truth, name)
+
     def propagate_vector(self, t0, y0, t1, inputs, max_step=np.inf):
         tr = self.truth
-        args = (tr._phys, inputs, tr.grid.dirs, tr.grid.weights, tr._h_nodes, tr._log_rho)
+        args = tr._args(inputs)
         sol = solve_ivp(lambda t, y: ibs_rhs(t, y, args), (t0, t1), y0, method="DOP853",
                         rtol=tr.rtol, atol=tr.atol)
         tr.n_rhs += sol.nfev
@@ -67,9 +76,13 @@ class _ScipyTruth:
         return y
 
 
-def run(days: float = 2.0, baseline_days: float = 0.05) -> dict[str, Any]:
+def run(days: float = 2.0, baseline_days: float = 0.05,
+        target_rate_deg_s: float | None = None) -> dict[str, Any]:
     """Time the closed loop; returns the JSON-ready result."""
-    scenario = load_scenario(preset="zenit2")
+    overrides = None
+    if target_rate_deg_s is not None:
+        overrides = {"parameters": {"omega_t0_deg": [float(target_rate_deg_s), 0.0, 0.0]}}
+    scenario = load_scenario(preset="zenit2", overrides=overrides)
     t0 = time.perf_counter()
     mission = IbsMission(scenario)
     synthesis_s = time.perf_counter() - t0
@@ -103,6 +116,7 @@ def run(days: float = 2.0, baseline_days: float = 0.05) -> dict[str, Any]:
     mission_days = 165.6
     return {
         "scenario": "zenit2",
+        "target_rate_deg_s": float(np.linalg.norm(scenario.parameters.omega_t0_deg)),
         "simulated_days": days,
         "control_steps": steps,
         "wall_s": wall,

@@ -13,6 +13,7 @@ from proxops.ibs.grid import ALPHA_RULES, GRID_RULES, BeamGrid, make_grid
 from proxops.ibs.kernels import (
     force_torque_accurate,
     force_torque_exact,
+    force_torque_exact_hull,
     force_torque_raymarch,
     force_torque_raymarch_scene,
 )
@@ -42,6 +43,7 @@ __all__ = [
     "force_density",
     "force_torque_accurate",
     "force_torque_exact",
+    "force_torque_exact_hull",
     "force_torque_raymarch",
     "force_torque_raymarch_scene",
     "full_impact_force",

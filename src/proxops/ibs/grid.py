@@ -85,6 +85,20 @@ class BeamGrid:
         """Force [N, CLVLH] if every ray hits: ``sum_k w_k d_k``."""
         return self.weights @ self.dirs
 
+    @property
+    def hull(self) -> np.ndarray:
+        """Indices of rays whose convex cone contains every ray of the grid (int64).
+
+        Every ring shares the same ``beta`` values, so ray ``(alpha_i, beta_j)`` lies on the
+        arc from the beam axis to the outer-ring ray ``(alpha_max, beta_j)``, and for
+        ``n_beta >= 3`` uniformly spaced ``beta`` the axis lies in the cone of the outer ring:
+        the outer ring is a hull. With ``n_beta < 3`` every ray is returned. Used by
+        :func:`proxops.ibs.kernels.force_torque_exact_hull`.
+        """
+        if self.n_beta < 3:
+            return np.arange(self.size, dtype=np.int64)
+        return np.arange(self.size - self.n_beta, self.size, dtype=np.int64)
+
     @classmethod
     def paper(cls, n_alpha: int = 100, n_beta: int = 20, beam: BeamParameters | None = None,
               alpha_rule: str = "right") -> BeamGrid:

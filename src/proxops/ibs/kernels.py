@@ -31,6 +31,13 @@ ray-marching kernel evaluates eqs. (27)-(28) as written, which cross-checks it.
 ``force_torque_exact``
     Analytic ray/finite-cylinder intersection (lateral surface as a quadratic, both caps as a
     slab): the fast default.
+``force_torque_exact_hull``
+    The exact kernel with a full-impact shortcut: the rays that meet a convex target from the
+    vertex form a convex cone, so if the grid's hull rays (the outer ring, see
+    :attr:`proxops.ibs.grid.BeamGrid.hull`) all hit, every ray inside their cone hits too and
+    the force is the grid's full-impact force. Only a partial impact runs the full ray loop.
+    Same result as ``force_torque_exact`` (tested), ~100x faster at (100, 20) in the nominal
+    (full-impact) case: the truth's right-hand side uses it.
 ``force_torque_accurate``
     Semi-analytic integral of the plume force over the hit set. For a half-plane of constant
     ``beta`` the rays that hit form ``alpha`` intervals whose ends are roots of three quadratics
@@ -63,6 +70,7 @@ __all__ = [
     "accurate_integrate",
     "force_torque_accurate",
     "force_torque_exact",
+    "force_torque_exact_hull",
     "force_torque_raymarch",
     "force_torque_raymarch_scene",
     "hit_flags_exact",
@@ -140,19 +148,35 @@ def ray_hits_cylinder(qx, qy, qz, dx, dy, dz, radius, half_h):
                            qx * qx + qy * qy - radius * radius, qz, dz, half_h)
 
 
-@nb.njit(cache=True, fastmath=False)
-def force_torque_exact(r_ocyl_c, R_c2b, d_v, radius, height, dirs, weights):
-    """Force (CLVLH) and torque (body, about the centre) by exact ray/cylinder intersection."""
-    # vertex relative to the cylinder centre, CLVLH: d_V - r_OCyl (eq. 23 before rotation)
+@nb.njit(cache=True, fastmath=False, inline="always")
+def _vertex_in_cylinder_frame(r_ocyl_c, R_c2b, d_v, radius):
+    """``(rx, ry, rz, ax, ay, az, qz, cq)``: the vertex relative to the cylinder centre in
+    CLVLH (``d_V - r_OCyl``, eq. 23 before rotation), the cylinder axis (body z, the third row
+    of R_C^B) in CLVLH, the vertex's axial coordinate and ``|Q_perp|^2 - R^2``."""
     rx = -r_ocyl_c[0]
     ry = -d_v - r_ocyl_c[1]
     rz = -r_ocyl_c[2]
-    # cylinder axis (body z) in CLVLH is the third row of R_C^B
     ax = R_c2b[2, 0]
     ay = R_c2b[2, 1]
     az = R_c2b[2, 2]
-    qz = ax * rx + ay * ry + az * rz  # axial coordinate of the vertex
-    cq = rx * rx + ry * ry + rz * rz - qz * qz - radius * radius  # |Q_perp|^2 - R^2
+    qz = ax * rx + ay * ry + az * rz
+    cq = rx * rx + ry * ry + rz * rz - qz * qz - radius * radius
+    return rx, ry, rz, ax, ay, az, qz, cq
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
+def _ray_meets(dx, dy, dz_c, rx, ry, rz, ax, ay, az, qz, cq, half_h):
+    """Whether the CLVLH ray direction ``(dx, dy, dz_c)`` from the vertex meets the cylinder."""
+    dz = ax * dx + ay * dy + az * dz_c  # axial component of the ray
+    qd = rx * dx + ry * dy + rz * dz_c
+    a = dx * dx + dy * dy + dz_c * dz_c - dz * dz  # |D_perp|^2
+    return _meets_cylinder(a, qd - qz * dz, cq, qz, dz, half_h)  # b = Q_perp . D_perp
+
+
+@nb.njit(cache=True, fastmath=False)
+def force_torque_exact(r_ocyl_c, R_c2b, d_v, radius, height, dirs, weights):
+    """Force (CLVLH) and torque (body, about the centre) by exact ray/cylinder intersection."""
+    rx, ry, rz, ax, ay, az, qz, cq = _vertex_in_cylinder_frame(r_ocyl_c, R_c2b, d_v, radius)
     half_h = 0.5 * height
     fx = 0.0
     fy = 0.0
@@ -161,16 +185,28 @@ def force_torque_exact(r_ocyl_c, R_c2b, d_v, radius, height, dirs, weights):
         dx = dirs[k, 0]
         dy = dirs[k, 1]
         dz_c = dirs[k, 2]
-        dz = ax * dx + ay * dy + az * dz_c  # axial component of the ray
-        qd = rx * dx + ry * dy + rz * dz_c
-        a = dx * dx + dy * dy + dz_c * dz_c - dz * dz  # |D_perp|^2
-        b = qd - qz * dz  # Q_perp . D_perp
-        if _meets_cylinder(a, b, cq, qz, dz, half_h):
+        if _ray_meets(dx, dy, dz_c, rx, ry, rz, ax, ay, az, qz, cq, half_h):
             w = weights[k]
             fx += w * dx
             fy += w * dy
             fz += w * dz_c
     return _vertex_force_torque(r_ocyl_c, R_c2b, d_v, fx, fy, fz)
+
+
+@nb.njit(cache=True, fastmath=False)
+def force_torque_exact_hull(r_ocyl_c, R_c2b, d_v, radius, height, dirs, weights, hull,
+                            f_full):
+    """:func:`force_torque_exact` that tests the ``hull`` rays first and returns the
+    full-impact force ``f_full`` when they all hit (rays in their convex cone hit a convex
+    target whenever they do)."""
+    rx, ry, rz, ax, ay, az, qz, cq = _vertex_in_cylinder_frame(r_ocyl_c, R_c2b, d_v, radius)
+    half_h = 0.5 * height
+    for j in range(hull.shape[0]):
+        k = hull[j]
+        if not _ray_meets(dirs[k, 0], dirs[k, 1], dirs[k, 2], rx, ry, rz, ax, ay, az, qz, cq,
+                          half_h):
+            return force_torque_exact(r_ocyl_c, R_c2b, d_v, radius, height, dirs, weights)
+    return _vertex_force_torque(r_ocyl_c, R_c2b, d_v, f_full[0], f_full[1], f_full[2])
 
 
 @nb.njit(cache=True, fastmath=False)

@@ -16,7 +16,8 @@ State ``y`` (20 entries, SI units, ECI unless named):
 Forces: two-body gravity, J2 (eq. 8), drag with a co-rotating atmosphere (eqs. 5-7, the
 target's frontal area following its attitude), the ion-beam force and torque on the target
 (eqs. 3, 26-27, evaluated by the exact ray/cylinder kernel at every right-hand-side call, the
-beam pointing along -y of CLVLH from the vertex at [0, -d_V, 0]), and the chaser's thrust.
+beam pointing along -y of CLVLH from the vertex at [0, -d_V, 0]; the kernel tests the outer ring
+of rays first and skips the ray loop when the impact is full), and the chaser's thrust.
 
 Inputs held constant over one call of :meth:`IbsTruth.propagate` (a control interval or a
 piece of it between on-off switching instants):
@@ -31,6 +32,7 @@ piece of it between on-off switching instants):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numba as nb
@@ -42,8 +44,8 @@ from proxops.astro.constants import J2_EARTH, MU_EARTH, OMEGA_EARTH, R_EARTH
 from proxops.astro.drag import accel_drag, air_relative_velocity, cylinder_frontal_area
 from proxops.astro.frames import lvlh_dcm_nb
 from proxops.astro.gravity import accel_j2
-from proxops.astro.rotations import dcm_from_quat
-from proxops.ibs.kernels import force_torque_exact
+from proxops.astro.rotations import dcm_from_quat, mat3_mat3t, mat3_vec, mat3t_vec
+from proxops.ibs.kernels import force_torque_exact_hull
 from proxops.sim.integrators import TABLEAU, specialize
 from proxops.validation import InputError, require_choice, require_positive, require_shape
 
@@ -73,10 +75,9 @@ _BEAM_MODES = {"off": 0.0, "kernel": 1.0, "given": 2.0}
 def beam_geometry(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(R_eci_to_clvlh, r_ocyl_clvlh, R_clvlh_to_body)`` from the truth state (paper eq. 23)."""
     R_ic = lvlh_dcm_nb(y[0:3], y[3:6])
-    d = y[6:9] - y[0:3]
-    r_ocyl = R_ic @ d
-    R_bi = dcm_from_quat(y[12:16])  # body -> ECI
-    R_cb = R_bi.T @ R_ic.T  # CLVLH -> ECI -> body
+    r_ocyl = mat3_vec(R_ic, y[6:9] - y[0:3])
+    R_ib = dcm_from_quat(y[12:16])  # body -> ECI
+    R_cb = mat3_mat3t(R_ib.T, R_ic)  # CLVLH -> ECI -> body: R_ib^T R_ic^T
     return R_ic, r_ocyl, R_cb
 
 
@@ -105,7 +106,7 @@ def relative_state_clvlh(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @nb.njit(cache=True)
 def ibs_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
     """Right-hand side of the IBS truth model (paper eqs. 1-3, 5-10, 15)."""
-    phys, inp, dirs, weights, h_nodes, log_rho = args
+    phys, inp, dirs, weights, hull, f_full, h_nodes, log_rho = args
     mu = phys[_MU]
     dy = np.empty(20)
     r_c = y[0:3]
@@ -126,32 +127,32 @@ def ibs_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
         a_t += accel_j2(r_t, mu, phys[_J2], phys[_RE])
 
     R_ic, r_ocyl, R_cb = beam_geometry(y)
-    R_bi = R_cb @ R_ic  # ECI -> body
+    R_ib = dcm_from_quat(q)  # body -> ECI (its third column: the cylinder axis in ECI)
     if phys[_DRAGON] != 0.0:
         vr_c = air_relative_velocity(r_c, v_c, phys[_WE])
         rho_c = density_table(rc_n - phys[_RE], h_nodes, log_rho)
         a_c += accel_drag(rho_c, vr_c, phys[_AC], m_c, phys[_CDC])
         vr_t = air_relative_velocity(r_t, v_t, phys[_WE])
         rho_t = density_table(rt_n - phys[_RE], h_nodes, log_rho)
-        area_t = cylinder_frontal_area(R_bi @ vr_t, phys[_RC], phys[_HC])
+        area_t = cylinder_frontal_area(mat3t_vec(R_ib, vr_t), phys[_RC], phys[_HC])
         a_t += accel_drag(rho_t, vr_t, area_t, m_t, phys[_CDT])
 
     # chaser thrust, given in CLVLH, over the current mass
     f_c = np.empty(3)
     f_c[0], f_c[1], f_c[2] = inp[_FX], inp[_FY], inp[_FZ]
-    a_c += (R_ic.T @ f_c) / m_c
+    a_c += mat3t_vec(R_ic, f_c) / m_c
 
     torque = np.zeros(3)
     mode = inp[_BMODE]
     if mode != 0.0:
         if mode == 1.0:
-            f_b, m_b = force_torque_exact(r_ocyl, R_cb, phys[_DV], phys[_RC], phys[_HC],
-                                          dirs, weights)
+            f_b, m_b = force_torque_exact_hull(r_ocyl, R_cb, phys[_DV], phys[_RC],
+                                               phys[_HC], dirs, weights, hull, f_full)
         else:
             f_b = inp[_FB:_FB + 3].copy()
             m_b = inp[_MB:_MB + 3].copy()
         s = inp[_BSCALE]
-        a_t += (R_ic.T @ (s * f_b)) / m_t  # paper eq. (3)
+        a_t += mat3t_vec(R_ic, f_b) * (s / m_t)  # paper eq. (3)
         torque = s * m_b
 
     dy[0:3] = v_c
@@ -299,12 +300,25 @@ class IbsTruth:
         self.rtol = np.array([rtol] * 12 + [max(rtol, att)] * 7 + [rtol])
         self.atol = np.array([1e-6] * 3 + [1e-9] * 3 + [1e-6] * 3 + [1e-9] * 3 + [att] * 4
                              + [1e-2 * att] * 3 + [1e-9])
+        self._hull = np.ascontiguousarray(grid.hull)
+        self._f_full = np.ascontiguousarray(grid.full_impact())
         self.h_next = 0.0
         self.n_rhs = 0
 
     def args(self, inputs: TruthInputs):
-        return (self._phys, inputs.vector(), self.grid.dirs, self.grid.weights, self._h_nodes,
-                self._log_rho)
+        return self._args(inputs.vector())
+
+    def _args(self, inputs: np.ndarray):
+        return (self._phys, inputs, self.grid.dirs, self.grid.weights, self._hull, self._f_full,
+                self._h_nodes, self._log_rho)
+
+    def beam_force_torque(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Nominal beam force on the target (CLVLH) [N] and torque (body) [N m] at state ``y``,
+        as the right-hand side computes them (before the beam-noise scale)."""
+        _, r_ocyl, R_cb = beam_geometry(y)
+        p = self._phys
+        return force_torque_exact_hull(r_ocyl, R_cb, p[_DV], p[_RC], p[_HC], self.grid.dirs,
+                                       self.grid.weights, self._hull, self._f_full)
 
     def rhs(self, t: float, y: np.ndarray, inputs: TruthInputs) -> np.ndarray:
         """Evaluate the right-hand side (for cross-checks with other integrators)."""
@@ -318,8 +332,7 @@ class IbsTruth:
     def propagate_vector(self, t0: float, y0: np.ndarray, t1: float, inputs: np.ndarray,
                          max_step: float = np.inf) -> np.ndarray:
         """:meth:`propagate` with an input vector from :func:`input_vector`."""
-        args = (self._phys, inputs, self.grid.dirs, self.grid.weights, self._h_nodes,
-                self._log_rho)
+        args = self._args(inputs)
         y, h, nfev, status = propagate_ibs(float(t0), np.asarray(y0, float), float(t1), args,
                                            self.rtol, self.atol, self.h_next, float(max_step),
                                            TABLEAU)
@@ -329,5 +342,6 @@ class IbsTruth:
             raise RuntimeError(f"truth propagation failed in t = [{t0}, {t1}] s: {why}")
         self.h_next = h
         # renormalise the quaternion (the integrator preserves the norm to ~rtol only)
-        y[12:16] /= np.linalg.norm(y[12:16])
+        q = y[12:16]
+        q /= math.sqrt(float(q @ q))
         return y

@@ -26,6 +26,7 @@ averaged over the last orbital period (a moving mean over the control instants).
 from __future__ import annotations
 
 import itertools
+import math
 import pickle
 import time
 from collections import deque
@@ -37,7 +38,7 @@ import numpy as np
 
 from proxops.astro.constants import DAY, G0, MU_EARTH, R_EARTH
 from proxops.astro.frames import lvlh_to_eci
-from proxops.ibs import BeamGrid, force_torque_exact
+from proxops.ibs import BeamGrid
 from proxops.scenarios.ibs_deorbit.config import IbsScenario
 from proxops.scenarios.ibs_deorbit.controller import Tuning, tune
 from proxops.sim.ibs_truth import (
@@ -124,14 +125,15 @@ class IbsMission:
 
     def _update_mean_altitude(self) -> float:
         r, v = self.y[6:9], self.y[9:12]
-        energy = 0.5 * float(v @ v) - MU_EARTH / float(np.linalg.norm(r))
+        energy = 0.5 * float(v @ v) - MU_EARTH / math.sqrt(float(r @ r))
         a = -MU_EARTH / (2.0 * energy)
-        period = 2.0 * np.pi * np.sqrt(a**3 / MU_EARTH)
+        period = 2.0 * math.pi * math.sqrt(a**3 / MU_EARTH)
         self._orbit_samples = max(1, round(period / self.params.t_c))
         self._sma.append(a)
         while len(self._sma) > self._orbit_samples:
             self._sma.popleft()
-        return (float(np.mean(self._sma)) - R_EARTH) / 1e3
+        # fsum: correctly rounded, so a resumed run (which rebuilds the window) agrees exactly
+        return (math.fsum(self._sma) / len(self._sma) - R_EARTH) / 1e3
 
     def _tune(self, altitude_km: float) -> None:
         index = 0 if self.tuning is None else self.tuning.index + 1
@@ -244,12 +246,11 @@ class IbsMission:
         c.wall_propagation_s += time.perf_counter() - w0
 
         # bookkeeping at the sampling instant that started this interval
-        rate = float(np.degrees(np.linalg.norm(self.y[16:19])))
+        w = self.y[16:19]
+        rate = math.degrees(math.sqrt(float(w @ w)))
         c.max_rate_deg_s = max(c.max_rate_deg_s, rate)
         if c.steps % self.scenario.simulation.record_every == 0:
-            _, r_ocyl, R_cb = beam_geometry(self.y)
-            f_b, _ = force_torque_exact(r_ocyl, R_cb, p.d_v, p.r_c, p.h_c, self.grid.dirs,
-                                        self.grid.weights)
+            f_b, _ = self.truth.beam_force_torque(self.y)
             self.recorder.append(
                 t_days=self.t / DAY, mean_altitude_km=self.mean_altitude_km,
                 altitude_km=(float(np.linalg.norm(self.y[6:9])) - R_EARTH) / 1e3,

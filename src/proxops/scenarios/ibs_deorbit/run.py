@@ -9,6 +9,7 @@ gives the same numbers as an uninterrupted run.
 
 from __future__ import annotations
 
+import resource
 import time
 import traceback
 from pathlib import Path
@@ -67,6 +68,8 @@ def _loop(mission: IbsMission, folder: RunFolder, *, quiet: bool, wall_start: fl
         mission.status = "time-limit"
     summary = mission.summary(wall_before + time.perf_counter() - wall_start)
     summary["error"] = error
+    # peak resident memory of this process (Linux reports ru_maxrss in KiB)
+    summary["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return summary
 
 
