@@ -145,6 +145,18 @@ def test_global_sdp_lands_in_admissible_set(e):
         solve_global_sdp(d, 0.0, o, BOX, n_impulses=2)
 
 
+def test_global_sdp_does_not_depend_on_earlier_solves():
+    """Same data, same plan to the last bit, whatever was solved before in the process (the
+    cached cvxpy problem must not warm-start Clarabel from the previous solve)."""
+    o = LeaderOrbit(7011e3 / (1 - 0.3), 0.3)
+    d1 = np.array([0.0, 20.0, -15.0, 180.0, 10.0, -30.0])
+    d2 = np.array([0.0, -40.0, 35.0, 320.0, -50.0, 25.0])
+    first = solve_global_sdp(d1, 0.7, o, BOX)
+    solve_global_sdp(d2, 2.1, o, BOX)
+    again = solve_global_sdp(d1, 0.7, o, BOX)
+    assert np.array_equal(first.impulses, again.impulses)
+
+
 def test_global_controller_acquires_the_box_from_the_thesis_initial_state():
     """Algorithm 7 from rho0 = [400, 300, -40] m, rho_dot0 = 0 (thesis Sec. 5.6.1)."""
     ctrl = GlobalStableController(ORBIT, BOX, LIM, GlobalStableConfig())
@@ -250,3 +262,22 @@ def test_periodic_global_controller_computes_but_nullifies_inside_the_set():
     assert ctrl.n_computed == 3 * ctrl.n_sdp and run.n_impulses == 0
     assert run.fraction_in_box == 1.0
     assert len(ctrl.timings["sdp"]) == ctrl.n_sdp and max(ctrl.timings["sdp"]) < 5.0
+
+
+def test_residual_d0_below_the_bit_drives_the_periodic_global_controller():
+    """Why the periodic printed Algorithm 7 (tau_I = 5 deg) executes many impulses on the truth
+    (see GlobalStableController): a residual d0 whose nulling impulse is below the minimum bit
+    is never removed (the d0 step is skipped) and the SDP impulses keep it, so the along-track
+    drift is fought every cycle in a 10 deg window; nulling d0 inside the plan removes it."""
+    d = np.array([-0.4, 10.0, 10.0, 80.0, 10.0, 5.0])
+    assert np.linalg.norm(GlobalStableController._d0_impulse(d, 0.0, ORBIT)) < LIM.dv_min
+    out = {}
+    for null_d0 in (False, True):
+        ctrl = GlobalStableController(ORBIT, BOX, LIM, GlobalStableConfig(
+            always_run=True, tau_i=np.radians(5.0), null_d0_in_plan=null_d0))
+        run = simulate_linear(ctrl, ORBIT, d_to_state(d, 0.0, ORBIT), 0.0, 2.0, BOX)
+        assert "periodicity" not in run.modes
+        out[null_d0] = (run.n_impulses, run.fuel_l1)
+    # measured: printed 25 impulses / 13.4 cm/s, d0 in the plan 1 impulse / 1.5 mm/s
+    assert out[False][0] >= 10 and out[False][1] > 0.05
+    assert out[True][0] <= 3 and out[True][1] < 0.005

@@ -16,6 +16,12 @@
 The SDP is written once with cvxpy parameters (DPP), so every call only refreshes numbers; the
 default solver is Clarabel (SCS also works). The SDP uses the linear Keplerian model with the
 leader orbit passed at the call.
+
+Thruster-aware plans (``GlobalStableConfig.plan_limits``, ``null_d0_in_plan``; off by default =
+the printed algorithm): the SDP itself respects the saturation and the minimum impulse bit and
+the first impulse also nulls the residual d0. The printed algorithm does not acquire S_D on
+the J2 + drag truth from the thesis initial state; :class:`GlobalStableController` gives the
+measured reasons.
 """
 
 from __future__ import annotations
@@ -84,45 +90,106 @@ class SdpSolution:
     d_final: np.ndarray
     status: str
     solve_time: float
+    slack: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
 
 class _SdpProblem:
-    """The DPP-parametrized SDP (D.5) for a fixed number of impulses."""
+    """The DPP-parametrized SDP (D.5) for a fixed number of impulses.
 
-    def __init__(self, n_impulses: int) -> None:
+    ``saturate``: every impulse satisfies ``||dV_j||_2 <= dv_max`` (second-order cones) and the
+    terminal constraint is soft: face ``i`` of the box may be pushed out by ``s_i >= 0`` at the
+    price ``slack_weight * s_i`` (exact penalty: ``s = 0`` whenever the hard problem is feasible
+    with saturated impulses, otherwise the plan lands as close to S_D as the thrusters allow).
+    The first impulse carries the fixed d0-nulling part ``dv0`` (the ``Delta V^0`` of eq. D.2;
+    zero in the thesis's SDP, where d0 is nulled beforehand by steps 2-10).
+    """
+
+    def __init__(self, n_impulses: int, saturate: bool = False) -> None:
         N = n_impulses
         self.N = N
+        self.saturate = saturate
         self.u = cp.Variable(2 * N)  # [lambda_1, dVy_1, ..., lambda_N, dVy_N]
         self.P = [cp.Parameter((3, 2)) for _ in range(N)]
+        self.dv0 = cp.Parameter(3)
         self.c = [cp.Parameter(5) for _ in range(6)]
         self.K = [cp.Parameter((5, 2 * N)) for _ in range(6)]
         self.Y = [cp.Variable((3, 3), PSD=True) for _ in range(6)]
+        self.t = cp.Parameter(5)
+        self.dv_max = cp.Parameter(nonneg=True)
+        self.slack_weight = cp.Parameter(nonneg=True)
+        self.s = cp.Variable(6, nonneg=True) if saturate else None
+        # dead-zone restriction (saturate only): impulse j is forced to zero (zero[j] = 1) or
+        # kept above the minimum bit along a fixed direction (g[j] @ u_j >= lb[j])
+        n_dz = N if saturate else 0
+        self.zero = [cp.Parameter(nonneg=True) for _ in range(n_dz)]
+        self.g = [cp.Parameter(2) for _ in range(n_dz)]
+        self.lb = [cp.Parameter() for _ in range(n_dz)]
+        dvs = [self.P[j] @ self.u[2 * j:2 * j + 2] + (self.dv0 if j == 0 else 0)
+               for j in range(N)]
         cons = []
         for i in range(6):
             Y = self.Y[i]
             gamma = cp.hstack([Y[0, 0], 2 * Y[0, 1], 2 * Y[0, 2] + Y[1, 1], 2 * Y[1, 2],
                                Y[2, 2]])
-            cons.append(gamma == self.c[i] - self.K[i] @ self.u)
-        cost = sum(cp.norm1(self.P[j] @ self.u[2 * j:2 * j + 2]) for j in range(N))
+            rhs = self.c[i] - self.K[i] @ self.u
+            if saturate:
+                rhs = rhs + self.s[i] * self.t
+            cons.append(gamma == rhs)
+        cost = sum(cp.norm1(v) for v in dvs)
+        if saturate:
+            cons += [cp.norm(v, 2) <= self.dv_max for v in dvs]
+            for j in range(N):
+                uj = self.u[2 * j:2 * j + 2]
+                cons += [self.zero[j] * uj == 0, self.g[j] @ uj >= self.lb[j]]
+            cost = cost + self.slack_weight * cp.sum(self.s)
         self.problem = cp.Problem(cp.Minimize(cost), cons)
 
     def solve(self, solver: str) -> str:
-        kwargs: dict[str, Any] = {}
-        self.problem.solve(solver=solver, **kwargs)
+        # warm_start=False: cvxpy's default reuses the previous Clarabel solver through
+        # update(), whose result then depends on the earlier solves in the process (measured:
+        # one case of the eccentricity sweep gave 72, 94 or 109 executed impulses depending on
+        # the cases run before it in the same worker). A fresh solver makes every case
+        # reproducible on its own.
+        self.problem.solve(solver=solver, warm_start=False)
         return str(self.problem.status)
 
 
-_PROBLEMS: dict[int, _SdpProblem] = {}
+_PROBLEMS: dict[tuple[int, bool], _SdpProblem] = {}
 
 
 def solve_global_sdp(d: ArrayLike, nu: float, orbit: LeaderOrbit, box: HoverBox,
                      n_impulses: int = 3, tau_i: float = np.radians(30.0),
-                     solver: str = "CLARABEL", printed_cy: bool = False) -> SdpSolution:
+                     solver: str = "CLARABEL", printed_cy: bool = False,
+                     dv_max: float | None = None, dv_min: float | None = None,
+                     null_d0: bool = False, slack_weight: float = 10.0) -> SdpSolution:
     """Solve the SDP (D.5): ``N`` impulses at ``nu + (j - 1) tau_i`` landing in S_D at ``nu_N``.
 
     ``d`` is the parameter vector at ``nu``; the impulses keep d0, whose drift is propagated with
     ``Phi_D``. ``tau_i`` must not be a multiple of pi (the thesis's condition).
     ``printed_cy=True`` uses the misprinted ``C_y`` of the thesis (demonstration only).
+
+    Extensions (all off by default = the thesis's program; :class:`GlobalStableController`
+    explains why the approach on the J2 + drag truth needs them):
+
+    * ``dv_max`` [m/s]: thruster-aware plan. The impulses are constrained to
+      ``||dV_j||_2 <= dv_max`` and the landing in S_D becomes a soft constraint (each face may
+      be pushed out by a slack ``s_i >= 0`` [m] costing ``slack_weight`` [m/s per m], an exact
+      penalty: ``s = 0`` whenever S_D is reachable with admissible impulses). Far from the box
+      this is the plan that gets closest to S_D with impulses that are executed as planned.
+    * ``dv_min`` [m/s] (needs ``dv_max``): minimum-impulse-bit-aware plan. The executable set
+      ``{0} U {dv_min <= ||dV|| <= dv_max}`` is not convex; after the minimum-fuel solve, every
+      impulse below the bit is forced to zero and the program is solved again (so the remaining
+      impulses make up for it instead of the plan landing off by the nullified ones). If no
+      impulse is left above the bit (``d`` is closer to S_D than one bit can move it), the
+      largest one is kept along its direction with a component ``>= dv_min`` (a convex
+      restriction), i.e. the plan moves deeper into S_D instead of doing nothing. At most
+      ``N + 1`` solves; impulses below ``1e-3 dv_min`` count as zero.
+    * ``null_d0``: the first impulse also carries ``dV0 = -d0 B_d0^T / (B_d0 B_d0^T)`` (the
+      ``Delta V^0`` term of eq. D.2), so the plan lands with ``d0 = 0`` even when ``d0`` is too
+      small for a separate d0 step above the minimum impulse bit.
+
+    :attr:`SdpSolution.slack` holds the face expansions [m] (zeros without ``dv_max``) and
+    ``solve_time`` the total over the solves.
     """
     dd = require_shape("d", d, (6,))
     nu = float(require_finite("nu", nu))
@@ -132,36 +199,79 @@ def solve_global_sdp(d: ArrayLike, nu: float, orbit: LeaderOrbit, box: HoverBox,
     if tau <= 0.0 or abs(np.sin(tau)) < 1e-6:
         raise InputError("tau_i", tau, "must be > 0 and not a multiple of pi")
     solver = require_choice("solver", solver, ("CLARABEL", "SCS"))
+    saturate = dv_max is not None
+    if saturate and not float(require_finite("dv_max", dv_max)) > 0.0:
+        raise InputError("dv_max", dv_max, "must be > 0")
+    if dv_min is not None:
+        if not saturate:
+            raise InputError("dv_min", dv_min, "needs dv_max (the soft-landing program)")
+        if not 0.0 <= float(require_finite("dv_min", dv_min)) <= float(dv_max):
+            raise InputError("dv_min", dv_min, f"must lie in [0, dv_max = {dv_max}]")
     N = int(n_impulses)
-    prob = _PROBLEMS.get(N)
+    prob = _PROBLEMS.get((N, saturate))
     if prob is None:
-        prob = _PROBLEMS[N] = _SdpProblem(N)
+        prob = _PROBLEMS[(N, saturate)] = _SdpProblem(N, saturate)
     e = orbit.e
     nus = nu + tau * np.arange(N)
     t, Cx, Cy, Cz = poly_matrices(e, printed_cy)
     C = np.stack([Cx, Cy, Cz])  # (3, 5, 6)
+    HC = [np.tensordot(_H_SEL[i], C, axes=1) for i in range(6)]  # (5, 6) each
     M = np.zeros((6, 2 * N))
+    Ps = []
     for j, nj in enumerate(nus):
         Pj = np.zeros((3, 2))
         Pj[:, 0] = _unit_bperp3(nj, e)
         Pj[1, 1] = 1.0
+        Ps.append(Pj)
         prob.P[j].value = Pj
         # Phi_D(nu_N, nu_j) B_D P_j = B_D P_j: the impulse keeps d0 (b_perp spans ker B_d0)
         M[:, 2 * j:2 * j + 2] = b_d_matrix(nj, orbit) @ Pj
-    d_prop = phi_d(nus[-1], nu, orbit) @ dd
-    v = box.v
     for i in range(6):
-        HC = np.tensordot(_H_SEL[i], C, axes=1)  # (5, 6)
-        prob.c[i].value = v[i] * t - HC @ d_prop
-        prob.K[i].value = HC @ M
-    t0 = time.perf_counter()
-    status = prob.solve(solver)
-    dt = time.perf_counter() - t0
-    if prob.u.value is None:
-        return SdpSolution(nus, np.zeros((N, 3)), d_prop, status, dt)
-    u = np.asarray(prob.u.value, float)
-    imp = np.stack([prob.P[j].value @ u[2 * j:2 * j + 2] for j in range(N)])
-    return SdpSolution(nus, imp, d_prop + M @ u, status, dt)
+        prob.K[i].value = HC[i] @ M
+    prob.t.value = t
+    prob.dv_max.value = float(dv_max) if saturate else 1.0
+    prob.slack_weight.value = float(slack_weight)
+    dv0_full = GlobalStableController._d0_impulse(dd, nu, orbit) if null_d0 else np.zeros(3)
+    zero = np.zeros(N, bool)
+    keep: dict[int, np.ndarray] = {}  # impulse -> unit direction kept above the bit
+    total = 0.0
+    for _ in range(N + 1):
+        dv0 = np.zeros(3) if zero[0] else dv0_full
+        prob.dv0.value = dv0
+        if saturate:
+            for j in range(N):
+                prob.zero[j].value = 1.0 if zero[j] else 0.0
+                gj = keep.get(j)
+                prob.g[j].value = np.zeros(2) if gj is None else Ps[j].T @ gj
+                off = float(gj @ dv0) if (gj is not None and j == 0) else 0.0
+                # (1 + 1e-6): the solver's tolerance must not put the impulse below the bit
+                prob.lb[j].value = 0.0 if gj is None else float(dv_min) * (1 + 1e-6) - off
+        d_prop = phi_d(nus[-1], nu, orbit) @ (dd + b_d_matrix(nu, orbit) @ dv0)
+        for i in range(6):
+            prob.c[i].value = box.v[i] * t - HC[i] @ d_prop
+        t0 = time.perf_counter()
+        status = prob.solve(solver)
+        total += time.perf_counter() - t0
+        if prob.u.value is None:
+            return SdpSolution(nus, np.zeros((N, 3)), d_prop, status, total, np.zeros(6))
+        u = np.asarray(prob.u.value, float)
+        imp = np.stack([Ps[j] @ u[2 * j:2 * j + 2] for j in range(N)])
+        imp[0] += dv0
+        slack = (np.maximum(np.asarray(prob.s.value, float), 0.0) if saturate
+                 else np.zeros(6))
+        if dv_min is None or dv_min <= 0.0:
+            break
+        norms = np.linalg.norm(imp, axis=1)
+        free = ~zero & np.array([j not in keep for j in range(N)])
+        small = free & (norms < dv_min) & (norms > 1e-3 * dv_min)
+        if not small.any():
+            break
+        if not (free & (norms >= dv_min)).any() and not keep:
+            js = int(np.argmax(np.where(small, norms, -1.0)))
+            keep[js] = imp[js] / norms[js]
+            small[js] = False
+        zero |= small
+    return SdpSolution(nus, imp, d_prop + M @ u, status, total, slack)
 
 
 @dataclass
@@ -175,6 +285,12 @@ class GlobalStableConfig:
     (d0 check, SDP sequence) even when ``d`` is admissible - the periodic implementation the
     thesis compares against, which computes impulses all along the hovering phase (most of
     them below the minimum impulse bit and nullified).
+
+    ``plan_limits``: the SDP plans with the thruster limits (``dv_max`` and ``dv_min`` of
+    :func:`solve_global_sdp`: impulses ``<= dv_max``, soft landing, impulses below the bit
+    re-planned away or raised to the bit); ``null_d0_in_plan``: the first impulse of every
+    plan also nulls d0 (the ``Delta V^0`` of eq. D.2). Both off = the printed Algorithm 7; see
+    :class:`GlobalStableController` for why an approach on the J2 + drag truth needs them.
     """
 
     n_impulses: int = 3
@@ -185,6 +301,8 @@ class GlobalStableConfig:
     tol: float = 1e-6
     solver: str = "CLARABEL"
     always_run: bool = False
+    plan_limits: bool = False
+    null_d0_in_plan: bool = False
 
 
 @dataclass
@@ -200,6 +318,68 @@ class GlobalStableController:
     ``nu`` is the leader's true anomaly (unwrapped internally); ``state`` the follower's
     thesis-LVLH relative state. Impulses scheduled by the SDP are applied at the first call with
     ``nu >= nu_j``. :attr:`busy` is True while a sequence or a ``tau_P`` wait is in progress.
+
+    Why the printed algorithm does not acquire S_D on the J2 + drag truth (measured on the
+    approach of thesis Sec. 5.6.1, rho0 = [400, 300, -40] m, dV in [1 mm/s, 10 cm/s], 50 e0 in
+    [0, 0.6]: 10 of 50 acquired within 4 orbits), and the remedies (50 of 50 with both):
+
+    1. Clipping breaks the plan. From 400 m the minimum-fuel SDP asks for impulses of 12-75
+       cm/s (e0 = 0.0857, first plan: 46 / 75 / 58 cm/s); clipping each one to 10 cm/s (steps
+       14-15) leaves impulses that were sized to cancel each other uncancelled, so the
+       sequence lands far from its target (there: predicted d3 = 287 m instead of 109 m,
+       same numbers on the linear model). Whether the next plans recover is then a matter of
+       luck: on the linear model they do, on the truth metre-level model errors send the same
+       sequence elsewhere and at e0 = 0.0857 it diverges (1.1 km along-track after 4 orbits).
+       Remedy (``plan_limits``): ``||dV_j||_2 <= dv_max`` inside the SDP, with the landing
+       constraint made soft (exact penalty on face expansions) so that the program stays
+       feasible far from the box: every sequence is then executed as planned and gets as
+       close to S_D as the thrusters allow (the thesis keeps the limits out of the SDP "for
+       feasibility"; the slack gives feasibility back).
+    2. The minimum impulse bit leaves a residual d0. The d0 step (steps 2-10) is skipped when
+       its impulse is below the bit (guard, notes 7.3), i.e. for ``|d0|`` up to about
+       ``dv_min |B_d0|`` ~ 1-2 m, and the truth's errors on the saturated impulses leave
+       ``d0 ~ 0.3-0.5 m``. With the impulses of (D.5) keeping d0, that residual is a secular
+       along-track drift (``d3' = 3 d0 / rho^2``: ~1 m per 30 deg at e0 = 0.2), so a plan
+       landing on the boundary of S_D (minimum fuel) is out again at the membership test
+       ``tau_I`` later. For comparison, the truth's own drift of a ``d0 = 0`` orbit is
+       0.3-2.4 m per orbit in d3 (e0 = 0.004-0.6) plus osculating fluctuations of ~0.2 m in d0,
+       so the J2 short-period terms are not what keeps the target orbit from being periodic.
+       Remedy (``null_d0_in_plan``): the first impulse carries ``Delta V^0`` (eq. D.2), so
+       the residual d0 is nulled inside an impulse that is above the bit.
+    3. Corrections below the bit are nullified. Near S_D the plan asks for corrections below
+       1 mm/s; nullifying them either leaves the state just outside S_D indefinitely
+       (e0 = 0.0245: 0.1-1 m outside for 3 orbits, no impulse executed) or, when only some
+       impulses are nullified, lands off by the missing ones (~1 m each). Remedy
+       (``plan_limits``): impulses below the bit are forced to zero and the program is solved
+       again, and when nothing is left above the bit the largest impulse is kept at least at
+       the bit along its direction (see :func:`solve_global_sdp`).
+
+    Measured on the 50 e0 (approach phase only, ``approach_max_orbits = 4``): printed 10/50;
+    saturation + soft landing alone 13/50; + d0 in the plan 32/50; saturation + bit (no d0)
+    44/50; all three 50/50, in 0.85-2.56 orbits, 8-23 impulses, 0.91-1.44 m/s (L1).
+    Near the box the plans are unsaturated and the landing set is the thesis's S_D (shrunk by
+    ``target_margin``), so the acquired states are of the same kind as the printed
+    algorithm's when it succeeds.
+
+    Why the periodic printed algorithm (hovering ``kind="global"``, ``always_run``, tau_I = 5
+    deg) executes tens of impulses where the thesis reports 3-21 (measured, 10 orbits after the
+    approach, e0 = 0 / 0.0857 / 0.478: 121 / 110 / 72 executed, 55 / 26 / 42 cm/s). This comes
+    from the printed algorithm itself, not from a bug. The residual ``|d0|`` left by the approach
+    (median 0.40 / 0.17 / 0.16 m) needs ``dV0`` = 0.4 / 0.16 / 0.08 mm/s, below the 1 mm/s bit.
+    So the d0 step never fires (0 executed) and the SDP impulses keep d0 by construction:
+    d3 drifts by ~5 m per orbit (e0 = 0). Every cycle then re-lands on the boundary of S_D
+    (minimum fuel). The in-plane ellipse grows to the largest one in the box (sqrt(d1^2 +
+    d2^2) 21.4 -> 25 m, all four in-plane faces within 0.5 m). There, fixing a 0.1 m
+    violation inside a 2 tau_I = 10 deg window, with nearly parallel b_perp impulses, costs
+    50-58 mm/s (1.4 mm/s from the same state with tau_I = 30 deg). The 10 plans above 1 cm/s
+    make 35 of the 55 cm/s at e0 = 0. Ruled out: partial nullification (14 sequences, 5.7
+    cm/s), clipping (no impulse above 10 cm/s), ``always_run`` (plans started inside S_D: 2
+    with any impulse, 3.4 mm/s; printed stop-in-S_D variant: 96 / 93 / 34 executed),
+    ``target_margin = 0`` (123 executed), and J2 / drag (Keplerian truth from the same state:
+    95 / 64 / 76 executed). Counter-checks: ``null_d0_in_plan`` gives 16 / 7 / 18 executed and
+    2.5 / 1.3 / 3.8 cm/s; no minimum bit gives 639 / 659 / 655 executed and 2.3 / 1.3 / 0.7
+    cm/s. The linear model shows the same; see the test
+    ``test_residual_d0_below_the_bit_drives_the_periodic_global_controller``.
     """
 
     def __init__(self, orbit: LeaderOrbit, box: HoverBox, limits: ImpulseLimits,
@@ -287,7 +467,10 @@ class GlobalStableController:
                 info["mode"] = "in_set"
             else:
                 sol = solve_global_sdp(d, nu, orb, self.box_target, cfg.n_impulses, cfg.tau_i,
-                                       cfg.solver)
+                                       cfg.solver,
+                                       dv_max=lim.dv_max if cfg.plan_limits else None,
+                                       dv_min=lim.dv_min if cfg.plan_limits else None,
+                                       null_d0=cfg.null_d0_in_plan)
                 self.last_solution = sol
                 self.n_sdp += 1
                 self.n_computed += cfg.n_impulses

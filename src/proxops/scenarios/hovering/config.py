@@ -47,6 +47,7 @@ CONTROLLERS = ("event", "event-reactive", "global", "global-30")
 periodic global stable controller with ``tau_I`` = ``controller.tau_i_deg`` (5 deg) or 30 deg."""
 ATMOSPHERES = ("us76", "exponential", "nrlmsis")
 ANOMALIES = ("auto", "osculating", "latitude")
+APPROACH_PLANS = ("limits", "thesis")
 
 
 def _num(field: str, v: Any) -> float:
@@ -150,7 +151,12 @@ class ControllerSettings:
     ``tau_I`` of ``kind = "global"`` (5 deg; ``global-30`` always uses 30 deg); tau_p_deg,
     n_impulses: Algorithm 7 (5 deg, N = 3); approach_tau_i_deg: ``tau_I`` of the approach and
     of the event-based fallback (30 deg, the nominal Algorithm 7); delta_xz, delta_y: event-based
-    thresholds [m^2] overriding the kind's (0 = keep; see ``EventBasedConfig``).
+    thresholds [m^2] overriding the kind's (0 = keep; see ``EventBasedConfig``);
+    approach_plan: SDP of the approach and of the event-based fallback, ``"limits"`` (default:
+    the plan respects the saturation and the minimum impulse bit and nulls the residual d0,
+    needed to acquire S_D on the J2 + drag truth, see ``GlobalStableController``) or
+    ``"thesis"`` (the printed Algorithm 7: unconstrained SDP, impulses clipped afterwards). The
+    periodic global controllers of the hovering phase always use the printed algorithm.
     """
 
     kind: str = "event"
@@ -162,8 +168,12 @@ class ControllerSettings:
     approach_tau_i_deg: float = 30.0
     delta_xz: float = 0.0
     delta_y: float = 0.0
+    approach_plan: str = "limits"
 
     def __post_init__(self) -> None:
+        if self.approach_plan not in APPROACH_PLANS:
+            raise InputError("approach_plan", self.approach_plan,
+                             f"must be one of {', '.join(APPROACH_PLANS)}")
         if self.kind not in CONTROLLERS:
             raise InputError("kind", self.kind, f"must be one of {', '.join(CONTROLLERS)}")
         d = _pos("dnu_deg", self.dnu_deg)

@@ -64,6 +64,15 @@ def box_and_limits(scenario: HoverScenario) -> tuple[HoverBox, ImpulseLimits]:
     return HoverBox(*p.box_m), ImpulseLimits(p.dv_min_m_s, p.dv_max_m_s)
 
 
+def _plan_options(scenario: HoverScenario) -> dict[str, bool]:
+    """Algorithm 7 options of the approach and of the event-based fallback
+    (``controller.approach_plan``): ``"limits"`` plans with the thruster limits and nulls the
+    residual d0 in the plan (see :class:`GlobalStableController`), ``"thesis"`` is the printed
+    algorithm (unconstrained SDP, every impulse clipped afterwards)."""
+    on = scenario.controller.approach_plan == "limits"
+    return {"plan_limits": on, "null_d0_in_plan": on}
+
+
 def make_controller(scenario: HoverScenario, orbit: LeaderOrbit, kind: str | None = None
                     ) -> EventBasedController | GlobalStableController:
     """The hovering controller ``kind`` (default: the scenario's) for the leader ``orbit``."""
@@ -77,7 +86,7 @@ def make_controller(scenario: HoverScenario, orbit: LeaderOrbit, kind: str | Non
             cfg = EventBasedConfig(**{**cfg.__dict__, **over})
         fallback = GlobalStableController(orbit, box, lim, GlobalStableConfig(
             n_impulses=c.n_impulses, tau_i=np.radians(c.approach_tau_i_deg),
-            tau_p=np.radians(c.tau_p_deg)))
+            tau_p=np.radians(c.tau_p_deg), **_plan_options(scenario)))
         return EventBasedController(orbit, box, lim, cfg, global_controller=fallback)
     return GlobalStableController(orbit, box, lim, GlobalStableConfig(
         n_impulses=c.n_impulses, tau_i=np.radians(c.global_tau_i_deg),
@@ -157,7 +166,7 @@ def approach(scenario: HoverScenario, truth: HoverTruth | None = None) -> Approa
     c = scenario.controller
     g = GlobalStableController(orbit, box, lim, GlobalStableConfig(
         n_impulses=c.n_impulses, tau_i=np.radians(c.approach_tau_i_deg),
-        tau_p=np.radians(c.tau_p_deg)))
+        tau_p=np.radians(c.tau_p_deg), **_plan_options(scenario)))
     rec = _Recording(g, stop_in_set=True, box=box)
     sim = scenario.simulation
     run = simulate_truth(rec, truth, y0, sim.approach_max_orbits, box,
