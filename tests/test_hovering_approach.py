@@ -94,3 +94,16 @@ def test_approach_acquires_admissible_set_on_the_truth(e0):
     for _, _, dv, _ in ap.run.impulses:
         assert lim.dv_min <= np.linalg.norm(dv) <= lim.dv_max + 1e-12
     assert ap.run.fuel_l1 < 1.5
+
+
+def test_global_d0_in_plan_setting_reaches_the_periodic_controller():
+    from proxops.scenarios.hovering.mission import make_controller
+
+    sc = load_scenario(controller="global")
+    orbit = build_truth(sc)[1]
+    assert make_controller(sc, orbit).config.null_d0_in_plan is False
+    sc2 = sc.with_changes(controller={"global_d0_in_plan": True})
+    ctrl = make_controller(sc2, orbit)
+    assert ctrl.config.null_d0_in_plan is True and ctrl.config.always_run is True
+    with pytest.raises(InputError, match="global_d0_in_plan"):
+        sc.with_changes(controller={"global_d0_in_plan": "yes"})

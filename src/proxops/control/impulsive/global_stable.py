@@ -363,22 +363,22 @@ class GlobalStableController:
 
     Why the periodic printed algorithm (hovering ``kind="global"``, ``always_run``, tau_I = 5
     deg) executes tens of impulses where the thesis reports 3-21 (measured, 10 orbits after the
-    approach, e0 = 0 / 0.0857 / 0.478: 121 / 110 / 72 executed, 55 / 26 / 42 cm/s). This comes
-    from the printed algorithm itself, not from a bug. The residual ``|d0|`` left by the approach
-    (median 0.40 / 0.17 / 0.16 m) needs ``dV0`` = 0.4 / 0.16 / 0.08 mm/s, below the 1 mm/s bit.
-    So the d0 step never fires (0 executed) and the SDP impulses keep d0 by construction:
-    d3 drifts by ~5 m per orbit (e0 = 0). Every cycle then re-lands on the boundary of S_D
-    (minimum fuel). The in-plane ellipse grows to the largest one in the box (sqrt(d1^2 +
-    d2^2) 21.4 -> 25 m, all four in-plane faces within 0.5 m). There, fixing a 0.1 m
-    violation inside a 2 tau_I = 10 deg window, with nearly parallel b_perp impulses, costs
-    50-58 mm/s (1.4 mm/s from the same state with tau_I = 30 deg). The 10 plans above 1 cm/s
-    make 35 of the 55 cm/s at e0 = 0. Ruled out: partial nullification (14 sequences, 5.7
-    cm/s), clipping (no impulse above 10 cm/s), ``always_run`` (plans started inside S_D: 2
-    with any impulse, 3.4 mm/s; printed stop-in-S_D variant: 96 / 93 / 34 executed),
-    ``target_margin = 0`` (123 executed), and J2 / drag (Keplerian truth from the same state:
-    95 / 64 / 76 executed). Counter-checks: ``null_d0_in_plan`` gives 16 / 7 / 18 executed and
-    2.5 / 1.3 / 3.8 cm/s; no minimum bit gives 639 / 659 / 655 executed and 2.3 / 1.3 / 0.7
-    cm/s. The linear model shows the same; see the test
+    approach, e0 = 0 / 0.0857 / 0.478: 121 / 110 / 70 executed, 55 / 25 / 41 cm/s in the
+    eccentricity sweep). This comes from the printed algorithm itself, not from a bug. The
+    residual ``|d0|`` left by the approach (median 0.40 / 0.17 / 0.16 m) needs ``dV0`` = 0.4 /
+    0.16 / 0.08 mm/s, below the 1 mm/s bit. So the d0 step never fires (0 executed) and the SDP
+    impulses keep d0 by construction: d3 drifts by ~5 m per orbit (e0 = 0). Every cycle then
+    re-lands on the boundary of S_D (minimum fuel). The in-plane ellipse grows to the largest
+    one in the box (sqrt(d1^2 + d2^2) 21.4 -> 25 m, all four in-plane faces within 0.5 m).
+    There, fixing a 0.1 m violation inside a 2 tau_I = 10 deg window, with nearly parallel
+    b_perp impulses, costs 50-58 mm/s (1.4 mm/s from the same state with tau_I = 30 deg). The 10
+    plans above 1 cm/s make 35 of the 55 cm/s at e0 = 0. Ruled out: partial nullification (14
+    sequences, 5.7 cm/s), clipping (no impulse above 10 cm/s), ``always_run`` (plans started
+    inside S_D: 2 with any impulse, 3.4 mm/s; printed stop-in-S_D variant: 96 / 93 / 34
+    executed), ``target_margin = 0`` (123 executed), and J2 / drag (Keplerian truth from the
+    same state: 95 / 64 / 76 executed). Counter-checks: ``null_d0_in_plan`` gives 16 / 7 / 18
+    executed and 2.5 / 1.3 / 3.8 cm/s; no minimum bit gives 639 / 659 / 655 executed and 2.3 /
+    1.3 / 0.7 cm/s. The linear model shows the same; see the test
     ``test_residual_d0_below_the_bit_drives_the_periodic_global_controller``.
     """
 

@@ -156,7 +156,10 @@ class ControllerSettings:
     the plan respects the saturation and the minimum impulse bit and nulls the residual d0,
     needed to acquire S_D on the J2 + drag truth, see ``GlobalStableController``) or
     ``"thesis"`` (the printed Algorithm 7: unconstrained SDP, impulses clipped afterwards). The
-    periodic global controllers of the hovering phase always use the printed algorithm.
+    periodic global controllers of the hovering phase use the printed algorithm unless
+    global_d0_in_plan: their first planned impulse also nulls the residual d0 (the Delta V^0 of
+    eq. D.2; not in the thesis: without it a d0 below the minimum bit is never removed, see
+    ``GlobalStableController``).
     """
 
     kind: str = "event"
@@ -169,8 +172,11 @@ class ControllerSettings:
     delta_xz: float = 0.0
     delta_y: float = 0.0
     approach_plan: str = "limits"
+    global_d0_in_plan: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.global_d0_in_plan, bool):
+            raise InputError("global_d0_in_plan", self.global_d0_in_plan, "must be true or false")
         if self.approach_plan not in APPROACH_PLANS:
             raise InputError("approach_plan", self.approach_plan,
                              f"must be one of {', '.join(APPROACH_PLANS)}")

@@ -90,7 +90,7 @@ def make_controller(scenario: HoverScenario, orbit: LeaderOrbit, kind: str | Non
         return EventBasedController(orbit, box, lim, cfg, global_controller=fallback)
     return GlobalStableController(orbit, box, lim, GlobalStableConfig(
         n_impulses=c.n_impulses, tau_i=np.radians(c.global_tau_i_deg),
-        tau_p=np.radians(c.tau_p_deg), always_run=True))
+        tau_p=np.radians(c.tau_p_deg), always_run=True, null_d0_in_plan=c.global_d0_in_plan))
 
 
 class _Recording:
