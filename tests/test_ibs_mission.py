@@ -85,6 +85,32 @@ def test_checkpoint_and_resume_identical(quick, tmp_path):
         IbsMission.load(path, other)
 
 
+def test_resume_across_a_retune_is_identical(quick, tmp_path):
+    """A re-tune (a new synthesis) after a resume gives the uninterrupted run's results."""
+    ref = IbsMission(quick)
+    for _ in range(500):
+        ref.step()
+    alt = np.asarray(ref.recorder["mean_altitude_km"])
+    threshold = float(alt[450])
+    assert alt[:300].min() > threshold  # the re-tune comes after the checkpoint at step 300
+    sc = load_scenario(preset="quick",
+                       overrides={"parameters": {"retune_altitudes_km": [threshold]}})
+    a = IbsMission(sc)
+    for _ in range(300):
+        a.step()
+    path = a.save(tmp_path / "m.ckpt")
+    for _ in range(200):
+        a.step()
+    b = IbsMission.load(path, sc)
+    for _ in range(200):
+        b.step()
+    assert len(a.counters.retunes) == len(b.counters.retunes) == 2
+    assert a.tuning.index == b.tuning.index == 1
+    assert np.array_equal(a.y, b.y)
+    for key in ("x", "u", "on_time_x", "on_time_z", "f_ict"):
+        assert np.array_equal(a.recorder[key], b.recorder[key]), key
+
+
 def test_run_folder_and_resume(quick, tmp_path):
     sc = quick.replace_simulation(max_days=0.04, checkpoint_days=0.02)
     folder, summary = run_mission(sc, tmp_path / "run", quiet=True)
