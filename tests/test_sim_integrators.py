@@ -45,3 +45,19 @@ def test_lands_exactly_on_the_end_time_and_splits_consistently():
     for a, b in ((0.0, 37.5), (37.5, 37.5), (37.5, 420.25), (420.25, 600.0)):
         y, *_ = _propagate(a, y, b, args, 1e-11, atol)
     assert np.allclose(y[:3], whole[:3], rtol=0, atol=1e-4)
+
+
+@nb.njit(cache=True)
+def _kepler_scaled(t, y, args):
+    out = _kepler(t, y, args)
+    out[3:] *= 2.0
+    return out
+
+
+def test_copy_cache_name_follows_the_right_hand_side_source():
+    """The cached copy is named after its right-hand side's source, so an edited right-hand
+    side cannot reuse a stale cache entry compiled from the old one."""
+    name = _dop853_kepler.py_func.__name__
+    assert name.startswith("dop853_test_kepler_") and len(name) > len("dop853_test_kepler_")
+    other = specialize(_kepler_scaled, "dop853_test_kepler")
+    assert other.py_func.__name__ != name

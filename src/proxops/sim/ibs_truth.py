@@ -72,12 +72,19 @@ _BEAM_MODES = {"off": 0.0, "kernel": 1.0, "given": 2.0}
 
 
 @nb.njit(cache=True)
-def beam_geometry(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(R_eci_to_clvlh, r_ocyl_clvlh, R_clvlh_to_body)`` from the truth state (paper eq. 23)."""
+def _frames(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(R_eci_to_clvlh, r_ocyl_clvlh, R_body_to_eci, R_clvlh_to_body)`` (paper eq. 23)."""
     R_ic = lvlh_dcm_nb(y[0:3], y[3:6])
     r_ocyl = mat3_vec(R_ic, y[6:9] - y[0:3])
     R_ib = dcm_from_quat(y[12:16])  # body -> ECI
     R_cb = mat3_mat3t(R_ib.T, R_ic)  # CLVLH -> ECI -> body: R_ib^T R_ic^T
+    return R_ic, r_ocyl, R_ib, R_cb
+
+
+@nb.njit(cache=True)
+def beam_geometry(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(R_eci_to_clvlh, r_ocyl_clvlh, R_clvlh_to_body)`` from the truth state (paper eq. 23)."""
+    R_ic, r_ocyl, _, R_cb = _frames(y)
     return R_ic, r_ocyl, R_cb
 
 
@@ -126,8 +133,7 @@ def ibs_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
         a_c += accel_j2(r_c, mu, phys[_J2], phys[_RE])
         a_t += accel_j2(r_t, mu, phys[_J2], phys[_RE])
 
-    R_ic, r_ocyl, R_cb = beam_geometry(y)
-    R_ib = dcm_from_quat(q)  # body -> ECI (its third column: the cylinder axis in ECI)
+    R_ic, r_ocyl, R_ib, R_cb = _frames(y)
     if phys[_DRAGON] != 0.0:
         vr_c = air_relative_velocity(r_c, v_c, phys[_WE])
         rho_c = density_table(rc_n - phys[_RE], h_nodes, log_rho)

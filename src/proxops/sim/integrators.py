@@ -15,12 +15,17 @@ and never hits the on-disk cache)::
     y1, h_next, n_rhs, status = propagate(t0, y0, t1, args, rtol, atol, h, hmax, TABLEAU)
 
 The Butcher tableau is an argument rather than a global array, which
-keeps every copy cacheable. As with any numba cache, a change to a right-hand side defined in
-another file is not seen by an existing cache entry: clear ``__pycache__`` after editing one.
+keeps every copy cacheable. The copy's cache name carries a hash of the right-hand side's
+source, so editing the right-hand side compiles a new copy (numba keys a cache entry on the
+copy's own file, ``integrators.py``, which does not change). As with any numba cache, an edit
+to a function the right-hand side calls from another file is not seen: clear ``__pycache__``
+after editing one.
 """
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import types
 
 import numba as nb
@@ -188,13 +193,24 @@ def _copy(fn, name: str, namespace: dict):
     return py
 
 
+def _source_tag(rhs) -> str:
+    """Short hash of the right-hand side's source (its bytecode if the source is missing)."""
+    fn = getattr(rhs, "py_func", rhs)
+    try:
+        text = inspect.getsource(fn).encode()
+    except (OSError, TypeError):
+        text = fn.__code__.co_code
+    return hashlib.sha1(text).hexdigest()[:12]
+
+
 def specialize(rhs, name: str):
     """A cached DOP853 for one right-hand side ``rhs(t, y, args)`` (a numba function).
 
     Returns ``propagate(t0, y0, t1, args, rtol, atol, h_init, max_step, tableau)`` with the
     results of :func:`dop853`. ``name`` must be unique per right-hand side: it names the
-    copy's cache files.
+    copy's cache files, together with a hash of ``rhs``'s source (see the module docstring).
     """
+    name = f"{name}_{_source_tag(rhs)}"
     namespace = dict(globals())
     namespace["RHS"] = rhs
     namespace["_initial_step_bound"] = nb.njit(cache=True)(
