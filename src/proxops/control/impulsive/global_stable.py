@@ -232,6 +232,8 @@ def solve_global_sdp(d: ArrayLike, nu: float, orbit: LeaderOrbit, box: HoverBox,
     prob.dv_max.value = float(dv_max) if saturate else 1.0
     prob.slack_weight.value = float(slack_weight)
     dv0_full = GlobalStableController._d0_impulse(dd, nu, orbit) if null_d0 else np.zeros(3)
+    phi_end = phi_d(nus[-1], nu, orbit)
+    b_now = b_d_matrix(nu, orbit)
     zero = np.zeros(N, bool)
     keep: dict[int, np.ndarray] = {}  # impulse -> unit direction kept above the bit
     total = 0.0
@@ -246,7 +248,7 @@ def solve_global_sdp(d: ArrayLike, nu: float, orbit: LeaderOrbit, box: HoverBox,
                 off = float(gj @ dv0) if (gj is not None and j == 0) else 0.0
                 # (1 + 1e-6): the solver's tolerance must not put the impulse below the bit
                 prob.lb[j].value = 0.0 if gj is None else float(dv_min) * (1 + 1e-6) - off
-        d_prop = phi_d(nus[-1], nu, orbit) @ (dd + b_d_matrix(nu, orbit) @ dv0)
+        d_prop = phi_end @ (dd + b_now @ dv0)
         for i in range(6):
             prob.c[i].value = box.v[i] * t - HC[i] @ d_prop
         t0 = time.perf_counter()
