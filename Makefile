@@ -19,11 +19,11 @@ demo: $(STAMP)
 	$(BIN)/proxops run ibs-deorbit --preset quick --out results/demo --quiet
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests examples
 	$(BIN)/python -m pytest -n 2 -q tests
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests examples
 
 bench: $(STAMP)
 	$(BIN)/proxops bench beam --json

@@ -3,7 +3,7 @@
 import numpy as np
 
 from proxops.astro.elements import Elements
-from proxops.astro.relative import HoverTruth, LeaderOrbit
+from proxops.astro.relative import LeaderOrbit
 from proxops.control.impulsive import (
     EventBasedConfig,
     EventBasedController,
@@ -11,6 +11,7 @@ from proxops.control.impulsive import (
     ImpulseLimits,
     simulate_truth,
 )
+from proxops.sim.truth import HoverTruth
 
 
 def test_event_based_hovering_on_nonlinear_truth():

@@ -9,8 +9,6 @@ from proxops import InputError
 from proxops.astro.elements import Elements
 from proxops.astro.frames import R_LVLH_TO_THESIS
 from proxops.astro.relative import (
-    HoverTruth,
-    HoverTruthParameters,
     LeaderOrbit,
     a_d_matrix,
     apply_impulse_d,
@@ -32,6 +30,7 @@ from proxops.astro.relative import (
     ya_stm,
 )
 from proxops.control.hcw import hcw_matrices
+from proxops.sim.truth import HoverTruth, HoverTruthParameters
 
 ECCS = [0.0, 0.004, 0.3, 0.7]
 

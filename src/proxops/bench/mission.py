@@ -28,7 +28,7 @@ from proxops.astro.constants import DAY
 from proxops.ibs import force_torque_exact_hull
 from proxops.scenarios.ibs_deorbit.config import load_scenario
 from proxops.scenarios.ibs_deorbit.mission import IbsMission
-from proxops.sim.ibs_truth import ibs_rhs
+from proxops.sim.truth.ibs import ibs_rhs
 
 __all__ = ["run"]
 
@@ -67,7 +67,7 @@ class _ScipyTruth:
 
     def propagate_vector(self, t0, y0, t1, inputs, max_step=np.inf):
         tr = self.truth
-        args = tr._args(inputs)
+        args = tr.args(inputs)
         sol = solve_ivp(lambda t, y: ibs_rhs(t, y, args), (t0, t1), y0, method="DOP853",
                         rtol=tr.rtol, atol=tr.atol)
         tr.n_rhs += sol.nfev

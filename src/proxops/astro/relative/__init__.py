@@ -1,25 +1,24 @@
-"""Keplerian linear relative motion in true anomaly (thesis Ch. 2.5-2.7) and the nonlinear
-hovering truth (thesis Sec. 5.6.1), in the THESIS LVLH frame (x along-track, y opposite the
-orbit normal, z radial towards the Earth).
+"""Keplerian linear relative motion in true anomaly (thesis Ch. 2.5-2.7), in the THESIS LVLH
+frame (x along-track, y opposite the orbit normal, z radial towards the Earth).
 
 * :mod:`~proxops.astro.relative.orbit`: :class:`LeaderOrbit` (``k^2``, anomalies, drift integral);
 * :mod:`~proxops.astro.relative.yamanaka`: Tschauner-Hempel scaling, Yamanaka-Ankersen STM, the
   relative-parameter vector ``d`` with ``W``, ``W^-1``, ``A_D``, ``Phi_D`` and ``B_D``;
-* :mod:`~proxops.astro.relative.truth`: leader and follower in ECI with J2 and drag, compiled
-  DOP853, impulses as velocity jumps in the leader's LVLH.
+* :mod:`~proxops.astro.relative.inertial`: inertial states of a follower given in the
+  leader's thesis LVLH frame, and the Earth constants of thesis Sec. 5.6.1.
+
+The hovering truth plant (both spacecraft in ECI with J2 and drag) is
+:class:`proxops.sim.truth.HoverTruth`.
 """
 
-from proxops.astro.relative.orbit import LeaderOrbit, mean_from_true, true_from_mean
-from proxops.astro.relative.truth import (
+from proxops.astro.relative.inertial import (
     THESIS_J2,
     THESIS_MU,
     THESIS_R_EARTH,
-    HoverTruth,
-    HoverTruthParameters,
-    hover_rhs,
     relative_state_thesis,
     thesis_state_to_eci,
 )
+from proxops.astro.relative.orbit import LeaderOrbit, mean_from_true, true_from_mean
 from proxops.astro.relative.yamanaka import (
     a_d_matrix,
     apply_impulse_d,
@@ -46,8 +45,6 @@ __all__ = [
     "THESIS_J2",
     "THESIS_MU",
     "THESIS_R_EARTH",
-    "HoverTruth",
-    "HoverTruthParameters",
     "LeaderOrbit",
     "a_d_matrix",
     "apply_impulse_d",
@@ -56,7 +53,6 @@ __all__ = [
     "d_to_state",
     "drift_integral",
     "from_scaled",
-    "hover_rhs",
     "mean_from_true",
     "phi_d",
     "positions_from_d",

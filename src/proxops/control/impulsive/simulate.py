@@ -6,8 +6,9 @@ Two plants:
   propagation, optionally with a disturbance acceleration (then the Tschauner-Hempel equations
   are integrated in true anomaly);
 * :func:`simulate_truth`: the nonlinear J2 + drag truth of
-  :class:`proxops.astro.relative.HoverTruth`; the controller sees the follower's thesis-LVLH
-  state and the leader's osculating orbit and anomaly.
+  :class:`proxops.sim.truth.HoverTruth` (passed in: control does not import sim); the
+  controller sees the follower's thesis-LVLH state and the leader's osculating orbit and
+  anomaly.
 
 The controller is sampled every ``dnu`` of leader true anomaly (thesis: 1 deg); the box is
 checked on ``n_sub`` sub-samples per step and the time in the box is accumulated in time.
@@ -26,7 +27,6 @@ from scipy.integrate import solve_ivp
 
 from proxops.astro.elements import coe_from_rv
 from proxops.astro.relative.orbit import LeaderOrbit
-from proxops.astro.relative.truth import HoverTruth
 from proxops.astro.relative.yamanaka import ya_propagate
 from proxops.control.impulsive.box import HoverBox
 from proxops.validation import InputError, require_choice, require_positive, require_shape
@@ -174,13 +174,13 @@ def simulate_linear(controller: Any, orbit: LeaderOrbit, state0: ArrayLike, nu0:
     return run
 
 
-def _leader_anomaly(truth: HoverTruth, y: np.ndarray) -> tuple[LeaderOrbit, float, float]:
+def _leader_anomaly(truth: Any, y: np.ndarray) -> tuple[LeaderOrbit, float, float]:
     """Osculating orbit, osculating true anomaly and argument of latitude of the leader."""
     el = coe_from_rv(y[0:3], y[3:6], truth.params.mu)
     return LeaderOrbit(el.a, el.e, truth.params.mu), el.nu, el.argp + el.nu
 
 
-def simulate_truth(controller: Any, truth: HoverTruth, y0: ArrayLike, n_orbits: float,
+def simulate_truth(controller: Any, truth: Any, y0: ArrayLike, n_orbits: float,
                    box: HoverBox, dnu: float = np.radians(1.0), n_sub: int = 2,
                    anomaly: str = "auto", stop: Callable[[float], bool] | None = None
                    ) -> HoverRun:

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from proxops.astro.elements import Elements
-from proxops.astro.relative import HoverTruth, HoverTruthParameters, LeaderOrbit, state_to_d
+from proxops.astro.relative import LeaderOrbit, state_to_d
 from proxops.control.impulsive import (
     EventBasedConfig,
     EventBasedController,
@@ -38,6 +38,7 @@ from proxops.control.impulsive import (
     simulate_truth,
 )
 from proxops.scenarios.hovering.config import HoverScenario
+from proxops.sim.truth import HoverTruth, HoverTruthParameters
 
 __all__ = ["Approach", "Hovering", "approach", "build_truth", "hover", "hover_metrics",
            "make_controller"]

@@ -10,7 +10,7 @@ Every control instant (T_c = 120 s):
 3. the ICT thrust follows eq. (14) with the mass at the sampling instant, clipped to
    [0, F_ICT,max]; the radial and out-of-plane cold-gas thrusters fire the centred equal-area
    pulse of eq. (29), skipped below the no-fire threshold (Sec. 4.4.1);
-4. the truth plant (:class:`proxops.sim.ibs_truth.IbsTruth`: J2, drag, beam force and torque
+4. the truth plant (:class:`proxops.sim.truth.IbsTruth`: J2, drag, beam force and torque
    from the exact kernel, chaser mass) is integrated piece by piece between the thrusters'
    switching instants, so that the on-off instants are integrated exactly; the beam force on
    the target carries a uniform +-5 % noise held over the interval (Sec. 2.4);
@@ -41,7 +41,8 @@ from proxops.astro.frames import lvlh_to_eci
 from proxops.ibs import BeamGrid
 from proxops.scenarios.ibs_deorbit.config import IbsScenario
 from proxops.scenarios.ibs_deorbit.controller import Tuning, tune
-from proxops.sim.ibs_truth import (
+from proxops.sim.recorder import Recorder
+from proxops.sim.truth.ibs import (
     IbsTruth,
     IbsTruthParameters,
     beam_geometry,
@@ -49,7 +50,6 @@ from proxops.sim.ibs_truth import (
     pack_state,
     relative_state_clvlh,
 )
-from proxops.sim.recorder import Recorder
 
 __all__ = ["CHECKPOINT_VERSION", "IbsMission", "MissionCounters"]
 

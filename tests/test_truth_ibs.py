@@ -10,7 +10,7 @@ from proxops.astro.elements import coe_from_rv
 from proxops.astro.frames import eci_to_lvlh, lvlh_to_eci
 from proxops.astro.gravity import j2_nodal_rate, j2_potential
 from proxops.ibs import BeamGrid
-from proxops.sim.ibs_truth import IbsTruth, IbsTruthParameters, TruthInputs, pack_state
+from proxops.sim.truth.ibs import IbsTruth, IbsTruthParameters, TruthInputs, pack_state
 
 R_T0 = np.array([7217.14e3, 0.0, 0.0])  # paper Table 7
 V_T0 = np.array([0.0, 2.420e3, 7.029e3])
@@ -35,7 +35,7 @@ def test_against_scipy_dop853_one_day(grid):
     y0 = _initial_state()
     y1 = truth.propagate(0.0, y0, 86400.0, inputs)
     args = truth.args(inputs)
-    from proxops.sim.ibs_truth import ibs_rhs
+    from proxops.sim.truth.ibs import ibs_rhs
 
     ref = solve_ivp(lambda t, y: ibs_rhs(t, y, args), (0.0, 86400.0), y0, method="DOP853",
                     rtol=1e-12, atol=1e-12 * np.maximum(1.0, np.abs(y0)))

@@ -8,7 +8,7 @@ here, is the same model without the frame terms (and without the two typos the n
 
 The state ``y`` (12) stacks ``[r_leader, v_leader, r_follower, v_follower]`` (ECI, SI). Both
 spacecraft are integrated together by the compiled DOP853 of
-:mod:`proxops.sim.integrators`, so they share the step sequence and the truncation errors
+:mod:`proxops.numerics.integrators`, so they share the step sequence and the truncation errors
 largely cancel in the relative state. Impulses are velocity jumps of the follower given in the
 thesis LVLH frame of the leader (a jump of the relative velocity equals a jump of the inertial
 velocity because the position does not change).
@@ -22,6 +22,7 @@ default to ``B_t = 139.80 kg/m^2`` for the leader and ``B = 175.90 kg/m^2`` for 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numba as nb
 import numpy as np
@@ -31,32 +32,25 @@ from proxops.astro.atmosphere import AtmosphereModel, density_table, get_atmosph
 from proxops.astro.constants import OMEGA_EARTH
 from proxops.astro.drag import accel_drag, air_relative_velocity
 from proxops.astro.elements import Elements, rv_from_coe
-from proxops.astro.frames import R_LVLH_TO_THESIS, eci_to_lvlh, lvlh_dcm, lvlh_to_eci
+from proxops.astro.frames import R_LVLH_TO_THESIS, lvlh_dcm
 from proxops.astro.gravity import accel_j2
+from proxops.astro.relative.inertial import (
+    THESIS_J2,
+    THESIS_MU,
+    THESIS_R_EARTH,
+    relative_state_thesis,
+    thesis_state_to_eci,
+)
 from proxops.astro.relative.orbit import LeaderOrbit
-from proxops.sim.integrators import TABLEAU, specialize
+from proxops.numerics.integrators import specialize
+from proxops.sim.truth.base import TruthPlant
 from proxops.validation import InputError, require_positive, require_shape
 
 __all__ = [
-    "THESIS_J2",
-    "THESIS_MU",
-    "THESIS_R_EARTH",
     "HoverTruth",
     "HoverTruthParameters",
     "hover_rhs",
-    "relative_state_thesis",
-    "thesis_state_to_eci",
 ]
-
-THESIS_MU = 398600.4e9
-"""Gravitational parameter of thesis Sec. 5.6.1 [m^3/s^2]."""
-THESIS_J2 = 1.08264e-3
-"""J2 of thesis Sec. 5.6.1."""
-THESIS_R_EARTH = 6378.14e3
-"""Normalization (equatorial) radius of thesis Sec. 5.6.1 [m]."""
-
-
-
 
 # parameter vector indices
 _MU, _J2, _RE, _WE, _BL, _BF, _J2ON, _DRAGON = range(8)
@@ -85,35 +79,9 @@ def hover_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
     return dy
 
 
-# own cached DOP853 copy with the right-hand side bound statically (proxops.sim.integrators);
+# own cached DOP853 copy with the right-hand side bound statically (proxops.numerics.integrators);
 # after editing hover_rhs, clear the integrators' __pycache__ entries named dop853_hover_truth*
 _propagate = specialize(hover_rhs, "dop853_hover_truth")
-
-
-def relative_state_thesis(
-    r_leader: ArrayLike, v_leader: ArrayLike, r_follower: ArrayLike, v_follower: ArrayLike,
-    a_leader: ArrayLike | None = None,
-) -> np.ndarray:
-    """Follower state relative to the leader in the thesis LVLH frame, ``[x, y, z, vx, vy, vz]``.
-
-    The velocity is the derivative of the LVLH coordinates; pass the leader's acceleration
-    ``a_leader`` to include the frame's roll rate due to out-of-plane perturbations.
-    """
-    rho, rho_dot = eci_to_lvlh(np.asarray(r_follower, float), np.asarray(v_follower, float),
-                               np.asarray(r_leader, float), np.asarray(v_leader, float),
-                               None if a_leader is None else np.asarray(a_leader, float))
-    return np.concatenate([R_LVLH_TO_THESIS @ rho, R_LVLH_TO_THESIS @ rho_dot])
-
-
-def thesis_state_to_eci(
-    state_thesis: ArrayLike, r_leader: ArrayLike, v_leader: ArrayLike,
-    a_leader: ArrayLike | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """ECI position and velocity of a follower given relative to the leader in thesis LVLH."""
-    x = require_shape("state_thesis", state_thesis, (6,))
-    return lvlh_to_eci(R_LVLH_TO_THESIS.T @ x[0:3], R_LVLH_TO_THESIS.T @ x[3:6],
-                       np.asarray(r_leader, float), np.asarray(v_leader, float),
-                       None if a_leader is None else np.asarray(a_leader, float))
 
 
 @dataclass(frozen=True)
@@ -145,11 +113,17 @@ class HoverTruthParameters:
         return p
 
 
-class HoverTruth:
+class HoverTruth(TruthPlant):
     """Compiled two-spacecraft propagator with impulsive follower control.
 
     ``rtol`` is the DOP853 relative tolerance; absolute tolerances are 1e-6 m and 1e-9 m/s.
+    The right-hand side has no inputs (impulses are state jumps, :meth:`apply_impulse`).
     """
+
+    name = "hovering truth"
+    state_layout = MappingProxyType({"r_leader": slice(0, 3), "v_leader": slice(3, 6),
+                    "r_follower": slice(6, 9), "v_follower": slice(9, 12)})
+    _propagator = staticmethod(_propagate)
 
     def __init__(self, params: HoverTruthParameters | None = None,
                  atmosphere: AtmosphereModel | str | None = None, rtol: float = 1e-12) -> None:
@@ -161,10 +135,12 @@ class HoverTruth:
         h_nodes, log_rho = self.atmosphere.table()
         self._args = (self.params.vector(), np.ascontiguousarray(h_nodes, dtype=np.float64),
                       np.ascontiguousarray(log_rho, dtype=np.float64))
-        self.rtol = require_positive("rtol", rtol)
-        self.atol = np.array([1e-6] * 3 + [1e-9] * 3 + [1e-6] * 3 + [1e-9] * 3)
-        self.h_next = 0.0
-        self.n_rhs = 0
+        super().__init__(rtol=require_positive("rtol", rtol),
+                         atol=np.array([1e-6] * 3 + [1e-9] * 3 + [1e-6] * 3 + [1e-9] * 3))
+
+    def args(self, inputs: None = None) -> tuple:
+        """Argument tuple of the right-hand side (parameters and atmosphere table)."""
+        return self._args
 
     # --- state construction ------------------------------------------------------------------
     def initial_state(self, leader: Elements, state_thesis: ArrayLike) -> np.ndarray:
@@ -187,15 +163,7 @@ class HoverTruth:
         y0 = require_shape("y", y0, (12,))
         if not t1 >= t0:
             raise InputError("t1", t1, f"must be >= t0 = {t0}")
-        rtol = np.full(12, self.rtol)
-        y, h, nfev, status = _propagate(float(t0), y0, float(t1), self._args, rtol,
-                                        self.atol, self.h_next, float(max_step), TABLEAU)
-        self.n_rhs += nfev
-        if status != 0:
-            why = "step-size underflow" if status == 1 else "non-finite state"
-            raise RuntimeError(f"hover truth propagation failed in [{t0}, {t1}] s: {why}")
-        self.h_next = h
-        return y
+        return self.integrate(t0, y0, t1, self._args, max_step)
 
     def apply_impulse(self, y: ArrayLike, dv_thesis: ArrayLike) -> np.ndarray:
         """Copy of ``y`` with the follower's velocity jumped by ``dv_thesis`` [m/s] (thesis LVLH

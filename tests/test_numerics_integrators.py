@@ -4,7 +4,7 @@ import numba as nb
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from proxops.sim.integrators import TABLEAU, specialize
+from proxops.numerics.integrators import TABLEAU, specialize
 
 
 @nb.njit(cache=True)

@@ -1,5 +1,6 @@
 """Truth plant of the Ion Beam Shepherd: chaser and target translation, target attitude and
-chaser mass, propagated together by a compiled DOP853 (IBS paper Sec. 2).
+chaser mass, propagated together by a compiled DOP853 (IBS paper Sec. 2); a
+:class:`~proxops.sim.truth.base.TruthPlant`.
 
 State ``y`` (20 entries, SI units, ECI unless named):
 
@@ -34,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numba as nb
 import numpy as np
@@ -46,7 +48,8 @@ from proxops.astro.frames import lvlh_dcm_nb
 from proxops.astro.gravity import accel_j2
 from proxops.astro.rotations import dcm_from_quat, mat3_mat3t, mat3_vec, mat3t_vec
 from proxops.ibs.kernels import force_torque_exact_hull
-from proxops.sim.integrators import TABLEAU, specialize
+from proxops.numerics.integrators import specialize
+from proxops.sim.truth.base import TruthPlant
 from proxops.validation import InputError, require_choice, require_positive, require_shape
 
 __all__ = [
@@ -276,12 +279,19 @@ def unpack_state(y: np.ndarray) -> dict[str, np.ndarray | float]:
             "q_target": y[12:16], "omega_target": y[16:19], "chaser_mass": float(y[19])}
 
 
-class IbsTruth:
+class IbsTruth(TruthPlant):
     """The compiled truth propagator of the IBS system.
 
     ``grid`` is an :class:`proxops.ibs.BeamGrid` (ray directions and force weights) and
     ``atmosphere`` an :class:`AtmosphereModel` or a model name.
     """
+
+    name = "IBS truth"
+    state_layout = MappingProxyType({
+        "r_chaser": slice(0, 3), "v_chaser": slice(3, 6), "r_target": slice(6, 9),
+        "v_target": slice(9, 12), "q_target": slice(12, 16), "omega_target": slice(16, 19),
+        "chaser_mass": 19})
+    _propagator = staticmethod(propagate_ibs)
 
     def __init__(self, params: IbsTruthParameters, grid, atmosphere: AtmosphereModel | str | None
                  = None, rtol: float = 1e-10, attitude_tol: float = 1e-8) -> None:
@@ -303,19 +313,19 @@ class IbsTruth:
         # the force and torque do not depend on the attitude, which only sets the target's
         # drag area, while a tumbling target at tens of deg/s would otherwise dominate the
         # step-size control.
-        self.rtol = np.array([rtol] * 12 + [max(rtol, att)] * 7 + [rtol])
-        self.atol = np.array([1e-6] * 3 + [1e-9] * 3 + [1e-6] * 3 + [1e-9] * 3 + [att] * 4
-                             + [1e-2 * att] * 3 + [1e-9])
+        super().__init__(
+            rtol=np.array([rtol] * 12 + [max(rtol, att)] * 7 + [rtol]),
+            atol=np.array([1e-6] * 3 + [1e-9] * 3 + [1e-6] * 3 + [1e-9] * 3 + [att] * 4
+                          + [1e-2 * att] * 3 + [1e-9]))
         self._hull = np.ascontiguousarray(grid.hull)
         self._f_full = np.ascontiguousarray(grid.full_impact())
-        self.h_next = 0.0
-        self.n_rhs = 0
 
-    def args(self, inputs: TruthInputs):
-        return self._args(inputs.vector())
-
-    def _args(self, inputs: np.ndarray):
-        return (self._phys, inputs, self.grid.dirs, self.grid.weights, self._hull, self._f_full,
+    def args(self, inputs: TruthInputs | np.ndarray | None = None) -> tuple:
+        """Argument tuple for validated :class:`TruthInputs` or an :func:`input_vector`."""
+        if inputs is None:
+            inputs = TruthInputs()
+        vec = inputs.vector() if isinstance(inputs, TruthInputs) else inputs
+        return (self._phys, vec, self.grid.dirs, self.grid.weights, self._hull, self._f_full,
                 self._h_nodes, self._log_rho)
 
     def beam_force_torque(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -338,15 +348,7 @@ class IbsTruth:
     def propagate_vector(self, t0: float, y0: np.ndarray, t1: float, inputs: np.ndarray,
                          max_step: float = np.inf) -> np.ndarray:
         """:meth:`propagate` with an input vector from :func:`input_vector`."""
-        args = self._args(inputs)
-        y, h, nfev, status = propagate_ibs(float(t0), np.asarray(y0, float), float(t1), args,
-                                           self.rtol, self.atol, self.h_next, float(max_step),
-                                           TABLEAU)
-        self.n_rhs += nfev
-        if status != 0:
-            why = "step-size underflow" if status == 1 else "non-finite state"
-            raise RuntimeError(f"truth propagation failed in t = [{t0}, {t1}] s: {why}")
-        self.h_next = h
+        y = self.integrate(t0, y0, t1, self.args(inputs), max_step)
         # renormalise the quaternion (the integrator preserves the norm to ~rtol only)
         q = y[12:16]
         q /= math.sqrt(float(q @ q))

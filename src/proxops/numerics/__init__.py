@@ -1,0 +1,5 @@
+"""Ground-level numerics that every layer may import: compiled integrators and B-splines.
+
+* :mod:`~proxops.numerics.integrators`: the compiled DOP853 and its per-model specialisation;
+* :mod:`~proxops.numerics.bspline`: clamped B-spline knots, basis matrices and derivatives.
+"""
