@@ -6,6 +6,7 @@ ever enumerated, so the 6-D state sets of the MPC (Urrios et al. 2024, Sec. 4.3-
 * :class:`Polytope` -- H-representation {x : A x <= b}
 * :class:`Box`, :class:`Zonotope` -- closed-form support functions
 * :class:`ConvexSet` protocol, lazy :class:`MinkowskiSum` and :class:`LinearMap`
+* :class:`LosCone` -- the five-plane line-of-sight cone of a docking port (thesis (3.4))
 * :func:`tightened_sets`, :func:`max_positive_invariant`, :func:`is_invariant`
 """
 
@@ -19,6 +20,7 @@ from proxops.sets.invariant import (
     tightened_sets,
     tightening_margins,
 )
+from proxops.sets.los_cone import LosCone, los_sample_times
 from proxops.sets.polytope import Polytope
 from proxops.sets.support import ConvexSet, LinearMap, MinkowskiSum, support_values
 from proxops.sets.zonotope import Zonotope
@@ -28,6 +30,7 @@ __all__ = [
     "ConvexSet",
     "EmptySetError",
     "LinearMap",
+    "LosCone",
     "MinkowskiSum",
     "NotFinitelyDeterminedError",
     "Polytope",
@@ -36,6 +39,7 @@ __all__ = [
     "Zonotope",
     "disturbance_reach_set",
     "is_invariant",
+    "los_sample_times",
     "max_positive_invariant",
     "support_values",
     "tightened_sets",
