@@ -9,7 +9,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "proxops"
 
 # lowest first; a module may import its own layer and any layer to its left
 LAYERS = ["validation", "numerics", "astro", "ibs", "sets", "control", "estimation", "sim",
-          "campaign", "report", "scenarios", "bench", "cli"]
+          "campaign", "report", "scenarios", "bench", "cli", "__main__"]
 RANK = {name: i for i, name in enumerate(LAYERS)}
 # estimation sits beside control (neither imports the other)
 PEERS = {("control", "estimation"), ("estimation", "control")}
@@ -38,7 +38,7 @@ def _files():
 
 def test_every_layer_is_known():
     unknown = {p.relative_to(SRC).parts[0].removesuffix(".py") for p in _files()}
-    unknown -= set(LAYERS) | {"__init__"}
+    unknown -= set(LAYERS) | {"__init__"}  # __init__ re-exports, checked on its own below
     assert not unknown, f"add {unknown} to LAYERS (and to docs/ARCHITECTURE.md)"
 
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
@@ -90,13 +88,15 @@ def test_state_dict_continues_identically() -> None:
     assert len(empty) == 0
 
 
-def test_append_cost_is_small() -> None:
+def test_many_appends_keep_every_row() -> None:
+    # the buffers grow geometrically; every row must survive the reallocations
+    # (speed is measured by the benchmarks, not asserted here)
     rec = Recorder()
-    x, u = np.zeros(6), np.zeros(3)
+    u = np.zeros(3)
     n = 20_000
-    t0 = time.perf_counter()
     for k in range(n):
-        rec.append(t=float(k), altitude=1.0, x=x, u=u, qp_time=0.0, step=k)
-    per_step = (time.perf_counter() - t0) / n
-    assert len(rec) == n
-    assert per_step < 50e-6, f"{per_step * 1e6:.1f} us per append"
+        rec.append(t=float(k), altitude=1.0, x=np.full(6, k, float), u=u, qp_time=0.0, step=k)
+    assert len(rec) == n and rec.capacity >= n
+    np.testing.assert_array_equal(rec["t"], np.arange(n, dtype=float))
+    np.testing.assert_array_equal(rec["x"][:, 3], np.arange(n, dtype=float))
+    np.testing.assert_array_equal(rec["step"], np.arange(n))
