@@ -216,10 +216,18 @@ def test_kernel_inside_njit(us76: US76Atmosphere, expo: ExponentialAtmosphere):
     assert len(_mean_density.signatures) == 1
 
 
-def test_kernel_clamps_out_of_range(us76: US76Atmosphere):
+def test_kernel_clamps_below_and_extrapolates_above(us76: US76Atmosphere):
     h_nodes, log_rho = us76.table()
     assert density_table(-5e3, h_nodes, log_rho) == pytest.approx(1.225, rel=1e-6)
-    assert density_table(2000e3, h_nodes, log_rho) == pytest.approx(np.exp(log_rho[-1]))
+    # above 1000 km: exponential with the top segment's scale height (written out by hand)
+    rho_top = np.exp(log_rho[-1])
+    h_top = -(h_nodes[-1] - h_nodes[-2]) / (log_rho[-1] - log_rho[-2])
+    for h in (1000e3, 1001e3, 1500e3, 21_700e3):
+        want = rho_top * np.exp(-(h - 1000e3) / h_top)
+        assert density_table(h, h_nodes, log_rho) == pytest.approx(want, rel=1e-12)
+    # continuous at the top and decreasing above it (a clamp would hold 3.56e-15)
+    assert density_table(1000e3 + 1e-3, h_nodes, log_rho) == pytest.approx(rho_top, rel=1e-9)
+    assert density_table(2000e3, h_nodes, log_rho) < 0.02 * rho_top
     # exact node values
     assert density_table(400e3, h_nodes, log_rho) == pytest.approx(us76.density(400e3),
                                                                    rel=1e-14)
@@ -302,3 +310,47 @@ def test_model_options_validated():
     with pytest.raises(InputError) as exc:
         us76_mod.upper_atmosphere(0.1)
     assert exc.value.field == "step_m"
+
+
+# --- above the models' range (issue 9, sec. 8) -----------------------------------------------
+
+
+def test_us76_top_scale_height_is_the_diffusive_mixture_scale_height(us76: US76Atmosphere):
+    """The extrapolation's scale height is the physical one of the 1000-km gas: for species in
+    diffusive equilibrium at dT/dz = 0, d ln rho / dz = -sum_i w_i M_i g / (R* T) (w_i mass
+    fractions), computed here from the standard's number densities, independently of the
+    table's finite difference."""
+    from proxops.astro.atmosphere.us76 import _M_I, G0, R0, R_STAR, upper_atmosphere
+
+    prof = upper_atmosphere()
+    n, t, z = prof.n[:, -1], prof.temperature[-1], prof.z[-1]
+    w = _M_I * n / np.sum(_M_I * n)
+    g = G0 * (R0 / (R0 + z)) ** 2
+    h_phys = 1.0 / np.sum(w * _M_I * g / (R_STAR * t))
+    assert us76.top_scale_height() == pytest.approx(h_phys, rel=5e-3)
+    assert 230e3 < h_phys < 245e3
+
+
+def test_density_extrapolate_matches_kernel_and_refuses_by_default(us76, expo):
+    h = np.array([500e3, 1000e3, 1200e3, 5000e3])
+    for model in (us76, expo):
+        got = model.density(h, extrapolate=True)
+        np.testing.assert_allclose(got, model.table().density(h), rtol=2e-5)
+        with pytest.raises(InputError, match="altitude"):
+            model.density(1200e3)
+        with pytest.raises(InputError, match="altitude"):
+            model.density(-1.0, extrapolate=True)
+    # Vallado's open-ended last band keeps its own H = 268 km above 1000 km
+    assert expo.top_scale_height() == pytest.approx(268e3, rel=1e-12)
+    assert expo.density(1268e3, extrapolate=True) == pytest.approx(3.019e-15 / np.e, rel=1e-12)
+
+
+def test_kernel_top_jump_uses_segment_below_and_never_grows():
+    # a jump at the top node: the slope of the segment below, from the jump's upper value
+    h_nodes = np.array([0.0, 1e3, 1e3])
+    log_rho = np.log([4.0, 2.0, 3.0])
+    slope = np.log(0.5) / 1e3
+    assert density_table(2e3, h_nodes, log_rho) == pytest.approx(3.0 * np.exp(slope * 1e3))
+    # an increasing top segment is held constant
+    up = np.log([1.0, 2.0])
+    assert density_table(5e3, np.array([0.0, 1e3]), up) == pytest.approx(2.0)

@@ -19,9 +19,25 @@ model without recompiling per model::
         ...
         rho = density_table(h, h_nodes, log_rho_nodes)
 
-The kernel does not check the altitude range: outside the table it returns the density of the
-nearest end node (clamped). Range checks belong before a run starts
-(:meth:`AtmosphereModel.check_altitude`).
+Outside its range the kernel does one documented thing at each end (it never raises, since it
+runs inside compiled integrators):
+
+* above the top node it **extrapolates exponentially with the scale height of the top
+  segment**, ``rho(h) = rho_top exp(-(h - h_top) / H_top)``, ``H_top = -1 / (d ln rho / dh)``
+  of the highest interval of positive width (an increasing top segment is held constant
+  instead: density never grows with altitude). This is the barometric law with the top
+  layer's temperature, composition and gravity frozen. For US76, H_top = 236.9 km equals the
+  diffusive-equilibrium scale height of its 1000-km mixture (He 91 %, O 7 %, H 2 % by mass,
+  T = 1000 K), ``1/H = sum_i w_i M_i g / (R* T)`` = 1/(237.1 km) (tested). The true
+  exosphere thins more slowly (gravity falls as 1/r^2, so the scale height grows): the law
+  is an underestimate far above, where the density is negligible either way (US76: 12 % of
+  the 1000-km value at 1500 km, 1.5 % at 2000 km, 1e-38 at 21,700 km), instead of the
+  1000-km density held at every altitude by a clamp;
+* below the bottom node (underground) it returns the bottom density (clamped).
+
+The Python-side :meth:`AtmosphereModel.density` refuses altitudes outside ``[h_min, h_max]``
+(:class:`~proxops.validation.InputError`) unless asked to ``extrapolate=True``, which applies
+the same law as the kernel above ``h_max``.
 """
 
 from __future__ import annotations
@@ -44,6 +60,7 @@ __all__ = [
     "density_table_array",
     "make_table",
     "refine_nodes",
+    "top_log_slope",
 ]
 
 
@@ -66,6 +83,23 @@ def _segment(h: float, h_nodes: np.ndarray) -> int:
 
 
 @nb.njit(cache=True)
+def top_log_slope(h_nodes: np.ndarray, log_rho_nodes: np.ndarray) -> float:
+    """``d ln rho / dh`` [1/m] of the highest table interval of positive width, capped at 0.
+
+    The extrapolation slope above the table: ``-1 / H_top`` with ``H_top`` the top segment's
+    density scale height. A repeated top node (a jump) is skipped, so the slope is that of the
+    segment below the jump, applied from the jump's upper value.
+    """
+    n = h_nodes.shape[0]
+    j = n - 2
+    while j > 0 and h_nodes[j] == h_nodes[n - 1]:
+        j -= 1
+    k = j + 1  # the lower copy of a repeated top node closes segment j
+    slope = (log_rho_nodes[k] - log_rho_nodes[j]) / (h_nodes[k] - h_nodes[j])
+    return min(slope, 0.0)
+
+
+@nb.njit(cache=True)
 def density_table(h: float, h_nodes: np.ndarray, log_rho_nodes: np.ndarray) -> float:
     """Density [kg/m^3] at altitude ``h`` [m] from a log-density table.
 
@@ -77,7 +111,8 @@ def density_table(h: float, h_nodes: np.ndarray, log_rho_nodes: np.ndarray) -> f
     if h <= h_nodes[0]:
         return np.exp(log_rho_nodes[0])
     if h >= h_nodes[n - 1]:
-        return np.exp(log_rho_nodes[n - 1])
+        return np.exp(log_rho_nodes[n - 1] + top_log_slope(h_nodes, log_rho_nodes)
+                      * (h - h_nodes[n - 1]))
     i = _segment(h, h_nodes)
     w = (h - h_nodes[i]) / (h_nodes[i + 1] - h_nodes[i])
     return np.exp(log_rho_nodes[i] + w * (log_rho_nodes[i + 1] - log_rho_nodes[i]))
@@ -106,7 +141,8 @@ class DensityTable(NamedTuple):
     log_rho_nodes: np.ndarray
 
     def density(self, h_m: ArrayLike) -> float | np.ndarray:
-        """Evaluate the table (no range check, clamped outside) for a scalar or an array."""
+        """Evaluate the table like the kernel (no range check; extrapolated above the top
+        node, clamped below the bottom) for a scalar or an array."""
         h = np.asarray(h_m, dtype=float)
         rho = density_table_array(np.ascontiguousarray(h.ravel()), self.h_nodes, self.log_rho_nodes)
         return float(rho[0]) if h.ndim == 0 else rho.reshape(h.shape)
@@ -183,15 +219,36 @@ class AtmosphereModel(ABC):
         unless every entry is finite and within ``[h_min, h_max]`` metres."""
         return require_in_range("altitude", h_m, self.h_min, self.h_max, units="m")
 
-    def density(self, h_m: ArrayLike) -> float | np.ndarray:
+    def density(self, h_m: ArrayLike, *, extrapolate: bool = False) -> float | np.ndarray:
         """Mass density [kg/m^3] at geometric altitude ``h_m`` [m] (scalar or array).
 
         Raises :class:`InputError` naming ``altitude`` when any altitude is outside the
-        model's range. Returns a float for a scalar input, else an array of the input shape.
+        model's range, unless ``extrapolate``: then altitudes above ``h_max`` get the
+        exponential extrapolation with the top scale height (what compiled code applies; see
+        :meth:`top_scale_height`), those below ``h_min`` are still refused. Returns a float
+        for a scalar input, else an array of the input shape.
         """
-        h = self.check_altitude(h_m)
-        rho = np.asarray(self._density(np.atleast_1d(h).ravel()), dtype=float)
+        if not extrapolate:
+            h = self.check_altitude(h_m)
+            rho = np.asarray(self._density(np.atleast_1d(h).ravel()), dtype=float)
+            return float(rho[0]) if h.ndim == 0 else rho.reshape(h.shape)
+        h = require_in_range("altitude", h_m, self.h_min, np.inf, units="m")
+        flat = np.atleast_1d(h).ravel()
+        rho = np.empty_like(flat)
+        inside = flat <= self.h_max
+        if np.any(inside):
+            rho[inside] = self._density(flat[inside])
+        if np.any(~inside):
+            top = float(self._density(np.array([self.h_max]))[0])
+            rho[~inside] = top * np.exp(-(flat[~inside] - self.h_max) / self.top_scale_height())
         return float(rho[0]) if h.ndim == 0 else rho.reshape(h.shape)
+
+    def top_scale_height(self) -> float:
+        """Density scale height [m] used above ``h_max``: ``-1 / (d ln rho / dh)`` of the
+        table's top segment (``inf`` if that segment does not decrease)."""
+        t = self.table()
+        slope = float(top_log_slope(t.h_nodes, t.log_rho_nodes))
+        return np.inf if slope == 0.0 else -1.0 / slope
 
     @abstractmethod
     def _density(self, h: np.ndarray) -> np.ndarray:

@@ -12,7 +12,10 @@ What it is
 
 Validity
     0-1000 km. Vallado's last band (base 1000 km, H = 268 km) is open-ended; it is used up to
-    ``h_max_m`` (default 1000 km, at most 2000 km) as a documented extrapolation.
+    ``h_max_m`` (default 1000 km, at most 2000 km) as a documented extrapolation. The
+    table always carries that last band to 2000 km, so compiled code (which extrapolates
+    above the table with the top segment's scale height) applies H = 268 km above 1000 km
+    whatever ``h_max_m``.
 
 Why this model
     It is the usual textbook alternative to US76 at IBS altitudes (340-840 km), fast and
@@ -92,14 +95,12 @@ class ExponentialAtmosphere(AtmosphereModel):
     def _build_table(self) -> DensityTable:
         # each band contributes its two end nodes; interior base altitudes appear twice
         # (left copy closes the band below, right copy opens the band above)
-        tops = np.append(_H0[1:], self.h_max)
+        # the open-ended last band always runs to 2000 km in the table: above the table the
+        # kernel continues with the top segment's scale height, i.e. Vallado's H = 268 km
+        tops = np.append(_H0[1:], _H_MAX_EXTENSION)
         h = np.empty(2 * _H0.size)
         lr = np.empty(2 * _H0.size)
         h[0::2], h[1::2] = _H0, tops
         lr[0::2] = np.log(_RHO0)
         lr[1::2] = np.log(_RHO0) - (tops - _H0) / _SCALE
-        if tops[-1] == _H0[-1]:
-            # h_max = 1000 km: the last band is the single point 1000 km; keep its opening
-            # node (the kernel returns it for h >= 1000 km), drop its zero-width top
-            h, lr = h[:-1], lr[:-1]
         return make_table(h, lr)
