@@ -38,7 +38,7 @@ def test_stays_in_the_state_polytope(mission):
 
 def test_fuel_equals_mass_flow_integral(mission):
     s = mission.summary(0.0)
-    assert s["fuel_kg"]["total"] == pytest.approx(mission.params.m_c_initial - mission.y[19],
+    assert s["fuel_kg"]["total"] == pytest.approx(mission.params.m_c0 - mission.y[19],
                                                   rel=1e-9)
     # the ion part is the eq. (15) flow integrated over the intervals
     p = mission.params

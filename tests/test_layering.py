@@ -38,14 +38,14 @@ def _files():
 
 def test_every_layer_is_known():
     unknown = {p.relative_to(SRC).parts[0].removesuffix(".py") for p in _files()}
-    unknown -= set(LAYERS) | {"__init__"}
+    unknown -= set(LAYERS) | {"__init__", "__main__"}
     assert not unknown, f"add {unknown} to LAYERS (and to docs/ARCHITECTURE.md)"
 
 
 @pytest.mark.parametrize("path", _files(), ids=lambda p: str(p.relative_to(SRC)))
 def test_no_upward_import(path):
     own = path.relative_to(SRC).parts[0].removesuffix(".py")
-    if own == "__init__":
+    if own in ("__init__", "__main__"):  # the package root and `python -m proxops`
         return
     bad = []
     for line, module in _imports(path):

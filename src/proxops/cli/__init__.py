@@ -5,18 +5,35 @@ Each system registers its own subcommands in a module of this package (``ibs``, 
 ``proxops design SCENARIO`` are shared verbs whose second word each system adds, with only the
 options that it uses (an option a scenario does not take is an error). A new system adds one
 module with a ``register(verbs)`` function and one entry in :data:`COMMAND_MODULES`.
+
+:func:`main` is the error boundary of every command: a user error (an
+:class:`~proxops.validation.InputError`, a file that cannot be written) prints one line
+``proxops: error: field = value: rule`` and exits 2; Ctrl-C exits 130 (and prints the
+``--resume`` command of a run that can continue); any other exception is an internal error:
+one line, the path of a log file holding the traceback and how to report it, exit 1. No
+command prints a Python traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import importlib
+import os
 import sys
+import tempfile
+import traceback
+import warnings
 from collections.abc import Sequence
+from pathlib import Path
 
+from proxops.sim.results import RunInterrupted
 from proxops.validation import InputError
 
-__all__ = ["COMMAND_MODULES", "build_parser", "main"]
+__all__ = ["COMMAND_MODULES", "ISSUES_URL", "build_parser", "log_dir", "main"]
+
+ISSUES_URL = "the project's issue tracker"
+"""Where internal errors are to be reported (printed with the log file's path)."""
 
 COMMAND_MODULES = ("proxops.cli.ibs", "proxops.cli.hovering")
 """Modules whose ``register(verbs)`` adds their subcommands (in this order to ``--help``)."""
@@ -62,17 +79,76 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def log_dir() -> Path:
+    """Folder of the internal-error logs: ``$PROXOPS_LOG_DIR``, else ``~/.cache/proxops/logs``
+    (the system's temporary folder if that cannot be created)."""
+    env = os.environ.get("PROXOPS_LOG_DIR")
+    for cand in ([Path(env)] if env else []) + [Path.home() / ".cache" / "proxops" / "logs",
+                                                 Path(tempfile.gettempdir()) / "proxops-logs"]:
+        try:
+            cand.mkdir(parents=True, exist_ok=True)
+            if os.access(cand, os.W_OK):
+                return cand
+        except OSError:
+            continue
+    return Path(tempfile.gettempdir())
+
+
+def _write_log(argv: Sequence[str], exc: BaseException) -> Path | None:
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    path = log_dir() / f"proxops-{stamp}-{os.getpid()}.log"
+    try:
+        import proxops
+
+        version = getattr(proxops, "__version__", "?")
+        path.write_text(f"proxops {version}, python {sys.version.split()[0]}\n"
+                        f"command: proxops {' '.join(argv)}\n\n"
+                        + "".join(traceback.format_exception(exc)), encoding="utf-8")
+        return path
+    except OSError:
+        return None
+
+
+def _quiet_library_warnings() -> None:
+    """Warnings meant for library authors, not for users of the commands."""
+    warnings.filterwarnings("ignore", message=r".*(DPP|dpp).*")  # cvxpy: "not DPP" recompiles
+    warnings.filterwarnings("ignore", category=DeprecationWarning)
+    warnings.filterwarnings("ignore", category=FutureWarning, module=r"(cvxpy|dask|distributed)")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``proxops ARGS``; return the exit status (see the module docstring)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     args = parser.parse_args(argv)
+    _quiet_library_warnings()
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
         print(f"proxops: error: {exc}", file=sys.stderr)
         return 2
+    except RunInterrupted as exc:
+        print(f"proxops: interrupted; what was computed is kept in {exc.path}", file=sys.stderr)
+        if exc.resume:
+            print(f"proxops: continue with: {exc.resume}", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
         print("proxops: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into e.g. `head`: not an error of ours
+        sys.stderr.close()
+        return 0
+    except (PermissionError, IsADirectoryError, NotADirectoryError, FileExistsError) as exc:
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        print(f"proxops: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # an internal error: one line, the log file, how to report it
+        log = _write_log(argv, exc)
+        print(f"proxops: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        if log is not None:
+            print(f"proxops: the details are in {log}; please report it to {ISSUES_URL} "
+                  "with that file and the command you ran", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -1,34 +1,170 @@
-"""Options and output helpers shared by the command modules."""
+"""Options, checks and output helpers shared by the command modules.
+
+Every numeric option is checked by argparse itself, before any work, with the same kind of
+rule as the scenario files (:func:`number` / :func:`count`): finite numbers only, bounds
+stated, a bad value reported as ``--days = -1.0: must be > 0`` (exit 2). Output folders and
+Dask schedulers are checked up front too (:func:`check_output_dir`, :func:`check_scheduler`).
+A new system's command module uses these helpers and gets the same behaviour.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import socket
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+from urllib.parse import urlparse
 
-__all__ = ["add_output_options", "add_scenario_options", "print_bench"]
+from proxops.sim.results import atomic_write_text, check_writable_dir
+from proxops.validation import InputError
+
+__all__ = [
+    "add_output_options",
+    "add_scenario_options",
+    "check_output_dir",
+    "check_scheduler",
+    "count",
+    "number",
+    "print_bench",
+    "status_line",
+]
+
+SCHEDULER_CONNECT_TIMEOUT_S = 3.0
+"""How long ``--scheduler`` waits for a TCP connection before saying what to start."""
 
 
-def add_scenario_options(p: argparse.ArgumentParser, presets: str) -> None:
+def number(option: str, *, gt: float | None = None, ge: float | None = None,
+           le: float | None = None, lt: float | None = None) -> Callable[[str], float]:
+    """An argparse ``type`` for a finite float with optional bounds (``gt``: > , ``ge``: >=,
+    ``le``: <=, ``lt``: <); its error reads ``--option = value: rule``."""
+
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} = {text!r}: must be a number") from None
+        if not math.isfinite(x):
+            raise argparse.ArgumentTypeError(f"{option} = {text}: must be finite (no NaN or inf)")
+        for bound, ok, word in ((gt, lambda b: x > b, ">"), (ge, lambda b: x >= b, ">="),
+                                (le, lambda b: x <= b, "<="), (lt, lambda b: x < b, "<")):
+            if bound is not None and not ok(bound):
+                raise argparse.ArgumentTypeError(f"{option} = {text}: must be {word} {bound:g}")
+        return x
+
+    parse.__name__ = "number"
+    return parse
+
+
+def count(option: str, minimum: int = 1) -> Callable[[str], int]:
+    """An argparse ``type`` for an integer >= ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} = {text!r}: must be an integer") from None
+        if n < minimum:
+            raise argparse.ArgumentTypeError(f"{option} = {n}: must be an integer >= {minimum}")
+        return n
+
+    parse.__name__ = "count"
+    return parse
+
+
+def add_scenario_options(p: argparse.ArgumentParser, presets: tuple[str, ...] | list[str],
+                         default: str) -> None:
     """``--config FILE`` and ``--preset NAME`` (the scenario file layers on the preset)."""
     p.add_argument("--config", default=None, help="scenario TOML file (on top of the preset)")
-    p.add_argument("--preset", default=None, help=f"scenario preset: {presets}")
+    p.add_argument("--preset", default=None, choices=list(presets),
+                   help=f"scenario preset (default: {default})")
 
 
-def add_output_options(p: argparse.ArgumentParser, campaign: bool = False) -> None:
-    """``--out DIR`` and ``--quiet``; with ``campaign``, ``--workers`` and ``--scheduler``."""
-    p.add_argument("--out", default=None, help="results folder")
+def add_output_options(p: argparse.ArgumentParser, campaign: bool = False,
+                       default_out: str | None = None) -> None:
+    """``--out DIR``, ``--overwrite`` and ``--quiet``; with ``campaign``, ``--workers`` and
+    ``--scheduler``."""
+    where = f" (default: {default_out})" if default_out else ""
+    p.add_argument("--out", default=None, help=f"results folder{where}; refused if it already "
+                   "holds results, unless --overwrite")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the results already in --out")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     if campaign:
-        p.add_argument("--workers", type=int, default=None, help="local worker processes")
+        p.add_argument("--workers", type=count("--workers"), default=None,
+                       help="local worker processes (default: the CPUs available)")
         p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
 
 
-def print_bench(result: dict, output: str | None) -> int:
+def check_output_dir(path: str | Path, field: str = "--out") -> Path:
+    """Fail before any work unless ``path`` is (or can be created as) a writable folder."""
+    return check_writable_dir(field, path)
+
+
+def check_scheduler(address: str | None, timeout_s: float = SCHEDULER_CONNECT_TIMEOUT_S
+                    ) -> str | None:
+    """Check a ``--scheduler`` address: a ``tcp://HOST:PORT`` URL with something listening.
+
+    Fails with :class:`InputError` (field ``--scheduler``) on a malformed address or when no
+    TCP connection is accepted within ``timeout_s``, saying what to start.
+    """
+    if address is None:
+        return None
+    url = urlparse(address if "://" in address else f"tcp://{address}")
+    try:
+        port = url.port
+    except ValueError:
+        port = None
+    if url.scheme not in ("tcp", "tls") or not url.hostname or port is None:
+        raise InputError("--scheduler", address, "must be a Dask scheduler address like "
+                         "tcp://127.0.0.1:8786")
+    start = "start one with `dask scheduler` and at least one `dask worker " \
+            f"{url.scheme}://{url.hostname}:{port}`"
+    try:
+        with socket.create_connection((url.hostname, port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        why = exc.strerror or str(exc) or type(exc).__name__
+        raise InputError("--scheduler", address, f"nothing is listening there ({why}, "
+                         f"waited at most {timeout_s:g} s): {start}") from None
+    return address
+
+
+def status_line(message: str) -> Callable[[str], None]:
+    """A one-line progress note on stderr for commands without a bar (e.g. benchmarks)."""
+    import sys
+
+    t0 = time.perf_counter()
+
+    def note(step: str) -> None:
+        print(f"{message}: {step} ({time.perf_counter() - t0:.0f} s)", file=sys.stderr,
+              flush=True)
+
+    return note
+
+
+def print_bench(result: dict[str, Any], output: str | None) -> int:
     """Print a benchmark's JSON (and write it to ``output`` when given)."""
     text = json.dumps(result, indent=2)
     if output:
-        with open(output, "w") as fh:
-            fh.write(text + "\n")
+        atomic_write_text(output, text + "\n")
     print(text)
     return 0
+
+
+def check_output_file(path: str | None, field: str = "--output") -> str | None:
+    """Fail before any work unless the file ``path`` can be written (its folder is writable)."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(field, path, "must be a file name, found a folder")
+    try:
+        check_writable_dir(field, p.parent if str(p.parent) else Path("."))
+    except InputError as exc:
+        raise InputError(field, path, f"cannot be written: {exc.rule}") from None
+    return path

@@ -8,7 +8,17 @@ from __future__ import annotations
 
 import argparse
 
-from proxops.cli.common import add_output_options, add_scenario_options, print_bench
+from proxops.cli.common import (
+    add_output_options,
+    add_scenario_options,
+    check_output_dir,
+    check_output_file,
+    check_scheduler,
+    count,
+    number,
+    print_bench,
+    status_line,
+)
 
 __all__ = ["register"]
 
@@ -20,20 +30,22 @@ _STUDIES = {
 
 
 def register(verbs) -> None:
+    from proxops.scenarios.hovering.config import CONTROLLERS, PRESETS
+
     p = verbs.add("run", "hovering", "event-based impulsive hovering (thesis ch. 5)")
-    add_scenario_options(p, presets="thesis (default), quick")
-    p.add_argument("--controller", default=None,
-                   help="event | event-reactive | global | global-30")
-    p.add_argument("--e0", type=float, default=None, help="leader eccentricity")
-    p.add_argument("--seed", type=int, default=None, help="random seed")
-    add_output_options(p)
+    add_scenario_options(p, PRESETS, default="thesis")
+    p.add_argument("--controller", default=None, choices=list(CONTROLLERS),
+                   help="hovering controller (default: the scenario's, event)")
+    p.add_argument("--e0", type=number("--e0", ge=0.0, le=0.9), default=None,
+                   help="leader eccentricity, in [0, 0.9]")
+    add_output_options(p, default_out="results/hovering-<scenario>")
     p.set_defaults(func=_run)
 
     for study, text in _STUDIES.items():
         p = verbs.add("sweep", study, text)
-        add_scenario_options(p, presets="thesis (default), quick")
-        p.add_argument("--cases", type=int, default=None, help="cases (default 50)")
-        add_output_options(p, campaign=True)
+        add_scenario_options(p, PRESETS, default="thesis")
+        p.add_argument("--cases", type=count("--cases"), default=None, help="cases (default 50)")
+        add_output_options(p, campaign=True, default_out=f"results/{study}")
         p.set_defaults(func=_sweep, study=study)
 
     p = verbs.add("bench", "hovering", "event trigger and SDP of the hovering controllers")
@@ -45,13 +57,9 @@ def register(verbs) -> None:
 def _run(args: argparse.Namespace) -> int:
     from proxops.scenarios.hovering import load_scenario, run_hovering
 
-    sim: dict[str, object] = {}
-    if args.seed is not None:
-        sim["seed"] = int(args.seed)
-    scenario = load_scenario(args.config, args.preset, {"simulation": sim} if sim else None,
-                             controller=args.controller, e0=args.e0)
-    out = args.out or f"results/hovering-{scenario.name}"
-    folder, summary = run_hovering(scenario, out, quiet=args.quiet)
+    scenario = load_scenario(args.config, args.preset, controller=args.controller, e0=args.e0)
+    out = check_output_dir(args.out or f"results/hovering-{scenario.name}")
+    folder, summary = run_hovering(scenario, out, quiet=args.quiet, overwrite=args.overwrite)
     keys = ("time_in_box_pct", "impulses_executed", "impulses_computed", "fuel_m_s",
             "global_calls", "controller_cpu_s")
     for k in keys:
@@ -65,10 +73,11 @@ def _sweep(args: argparse.Namespace) -> int:
     from proxops.scenarios.hovering import load_scenario, run_hovering_sweep
 
     scenario = load_scenario(args.config, args.preset)
-    out = args.out or f"results/{args.study}"
+    out = check_output_dir(args.out or f"results/{args.study}")
+    check_scheduler(args.scheduler)
     records, _ = run_hovering_sweep(args.study, scenario, out, workers=args.workers,
                                     scheduler=args.scheduler, cases=args.cases,
-                                    progress=not args.quiet)
+                                    progress=not args.quiet, overwrite=args.overwrite)
     failed = sum(r["error"] is not None for r in records)
     print(f"{len(records)} cases, {failed} failed; figures in {out}")
     return 0 if failed == 0 else 1
@@ -77,4 +86,7 @@ def _sweep(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from proxops.bench.hovering import run
 
+    check_output_file(args.output)
+    status_line("bench hovering")("two closed loops (e0 = 0.004, 0.6) with every controller "
+                                  "(~1 min)")
     return print_bench(run(), args.output)

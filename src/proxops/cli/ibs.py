@@ -11,64 +11,90 @@ import json
 
 import numpy as np
 
-from proxops.cli.common import add_output_options, add_scenario_options, print_bench
+from proxops.cli.common import (
+    add_output_options,
+    add_scenario_options,
+    check_output_dir,
+    check_output_file,
+    check_scheduler,
+    count,
+    number,
+    print_bench,
+    status_line,
+)
+from proxops.sim.results import RunInterrupted, output_dir, to_jsonable
+from proxops.validation import InputError
 
 __all__ = ["register"]
 
 
+IBS_PRESETS = ("zenit2", "quick", "zenit2-detumble")
+
+
 def register(verbs) -> None:
     p = verbs.add("run", "ibs-deorbit", "the IBS deorbit of a Zenit-2 stage (paper), closed loop")
-    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-detumble")
-    p.add_argument("--days", type=float, default=None, help="simulated-time limit [days]")
-    p.add_argument("--seed", type=int, default=None, help="random seed")
-    p.add_argument("--resume", default=None, metavar="DIR", help="continue the run in DIR")
-    add_output_options(p)
+    add_scenario_options(p, IBS_PRESETS, default="zenit2")
+    p.add_argument("--days", type=number("--days", gt=0.0), default=None,
+                   help="simulated-time limit [days]")
+    p.add_argument("--seed", type=count("--seed", 0), default=None, help="random seed")
+    p.add_argument("--resume", default=None, metavar="DIR",
+                   help="continue the run in DIR (optionally with a new --days)")
+    add_output_options(p, default_out="results/ibs-deorbit-<scenario>")
     p.set_defaults(func=_run)
 
     p = verbs.add("sweep", "ibs-roa", "region of attraction of the robust MPC (paper Fig. 16)")
-    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-detumble")
-    p.add_argument("--points", type=int, default=12, help="points per circle")
-    p.add_argument("--orbits", type=float, default=1.0, help="simulated orbits per case")
-    add_output_options(p, campaign=True)
+    add_scenario_options(p, IBS_PRESETS, default="zenit2")
+    p.add_argument("--points", type=count("--points"), default=12,
+                   help="points per circle (default 12)")
+    p.add_argument("--orbits", type=number("--orbits", gt=0.0), default=1.0,
+                   help="simulated orbits per case (default 1)")
+    add_output_options(p, campaign=True, default_out="results/ibs-roa")
     p.set_defaults(func=_sweep_roa)
 
     p = verbs.add("design", "ibs-deorbit", "synthesize the IBS controller and print its "
                   "disturbance set")
-    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-detumble")
-    p.add_argument("--altitude", type=float, default=None, help="tuning mean altitude [km]")
-    p.add_argument("--mass", type=float, default=None, help="chaser mass at tuning [kg]")
+    add_scenario_options(p, IBS_PRESETS, default="zenit2")
+    p.add_argument("--altitude", type=number("--altitude"), default=None,
+                   help="tuning mean altitude [km] (default: initial_altitude_km)")
+    p.add_argument("--mass", type=number("--mass", gt=0.0), default=None,
+                   help="chaser mass at tuning [kg] (default: m_c0)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_design)
 
     p = verbs.add("bench", "beam", "beam force/torque kernels against a numpy baseline")
-    p.add_argument("--repeats", type=int, default=0, help="timing repeats (0: default)")
+    p.add_argument("--repeats", type=count("--repeats", 0), default=0,
+                   help="timing repeats (0: default)")
     _bench_common(p)
     p.set_defaults(func=_bench_beam)
     p = verbs.add("bench", "qp", "the robust MPC's QP on DAQP, OSQP and Clarabel")
-    p.add_argument("--n-states", type=int, default=10000, help="states sampled")
-    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--n-states", type=count("--n-states"), default=10000, help="states sampled")
+    p.add_argument("--seed", type=count("--seed", 0), default=0, help="random seed")
     _bench_common(p)
     p.set_defaults(func=_bench_qp)
     p = verbs.add("bench", "mission", "the IBS closed loop, compiled truth against SciPy")
-    p.add_argument("--days", type=float, default=2.0, help="simulated days timed")
-    p.add_argument("--target-rate", type=float, default=None, metavar="DEG_S",
+    p.add_argument("--days", type=number("--days", gt=0.0), default=2.0,
+                   help="simulated days timed")
+    p.add_argument("--target-rate", type=number("--target-rate"), default=None,
+                   metavar="DEG_S",
                    help="initial target tumbling rate [deg/s] (default: the paper's)")
     _bench_common(p)
     p.set_defaults(func=_bench_mission)
 
     p = verbs.command("beam", "ion-beam force and torque on the paper's Zenit-2 target")
-    p.add_argument("--position", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
-                   help="cylinder centre in CLVLH [m] (nominal: 0 -12 0)")
-    p.add_argument("--dcm", nargs=9, type=float, required=True, metavar="R",
+    p.add_argument("--position", nargs=3, type=number("--position"), required=True,
+                   metavar=("X", "Y", "Z"), help="cylinder centre in CLVLH [m] (nominal: 0 -12 0)")
+    p.add_argument("--dcm", nargs=9, type=number("--dcm"), required=True, metavar="R",
                    help="CLVLH-to-body DCM, row-major (v_body = R v_clvlh)")
-    p.add_argument("--n-alpha", type=int, default=100)
-    p.add_argument("--n-beta", type=int, default=20)
+    p.add_argument("--n-alpha", type=count("--n-alpha"), default=100)
+    p.add_argument("--n-beta", type=count("--n-beta"), default=20)
     p.add_argument("--method", default="exact", choices=["exact", "raymarch", "accurate"])
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_beam)
 
     p = verbs.command("demo", "the beam-model demonstration")
-    p.add_argument("--out", default="results/demo", help="results folder")
+    p.add_argument("--out", default="results/demo", help="results folder (default: "
+                   "results/demo); refused if it already holds results, unless --overwrite")
+    p.add_argument("--overwrite", action="store_true", help="replace the results in --out")
     p.set_defaults(func=_demo)
 
 
@@ -80,18 +106,26 @@ def _bench_common(p: argparse.ArgumentParser) -> None:
 def _bench_beam(args: argparse.Namespace) -> int:
     from proxops.bench.beam import run
 
+    check_output_file(args.output)
+    status_line("bench beam")("timing the kernels and the numpy baseline (~10-30 s)")
     return print_bench(run(repeats=args.repeats) if args.repeats else run(), args.output)
 
 
 def _bench_qp(args: argparse.Namespace) -> int:
     from proxops.bench.qp import run
 
+    check_output_file(args.output)
+    status_line("bench qp")(f"synthesizing the controller, then {args.n_states} solves on DAQP "
+                            "and subsets on OSQP, Clarabel and cvxpy (~30 s)")
     return print_bench(run(n_states=args.n_states, seed=args.seed), args.output)
 
 
 def _bench_mission(args: argparse.Namespace) -> int:
     from proxops.bench.mission import run
 
+    check_output_file(args.output)
+    status_line("bench mission")(f"{args.days:g} simulated days on the compiled truth, then "
+                                 "the SciPy baseline")
     return print_bench(run(days=args.days, target_rate_deg_s=args.target_rate), args.output)
 
 
@@ -100,6 +134,12 @@ def _run(args: argparse.Namespace) -> int:
     from proxops.scenarios.ibs_deorbit.run import resume_mission, run_mission
 
     if args.resume:
+        unused = [f"--{k}" for k in ("config", "preset", "seed", "out")
+                  if getattr(args, k) is not None] + (["--overwrite"] if args.overwrite else [])
+        if unused:
+            raise InputError(unused[0], getattr(args, unused[0][2:]), "is not used with --resume "
+                             "(the run continues with the configuration in its folder; only "
+                             "--days may change)")
         folder, summary = resume_mission(args.resume, quiet=args.quiet, max_days=args.days)
     else:
         sim: dict[str, object] = {}
@@ -108,11 +148,16 @@ def _run(args: argparse.Namespace) -> int:
         if args.seed is not None:
             sim["seed"] = int(args.seed)
         scenario = load_scenario(args.config, args.preset, {"simulation": sim} if sim else None)
-        out = args.out or f"results/ibs-deorbit-{scenario.name}"
-        folder, summary = run_mission(scenario, out, quiet=args.quiet)
+        out = check_output_dir(args.out or f"results/ibs-deorbit-{scenario.name}")
+        folder, summary = run_mission(scenario, out, quiet=args.quiet, overwrite=args.overwrite)
     _print_summary(summary)
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
+    if summary["status"] == "interrupted":
+        raise RunInterrupted(folder.path, f"proxops run ibs-deorbit --resume {folder.path}")
+    if summary["status"] == "failed":
+        print(f"the run failed; details in {folder.path / 'error.txt'}; what was computed is "
+              f"kept: continue with `proxops run ibs-deorbit --resume {folder.path}`")
     return 0 if summary["status"] in ("deorbited", "time-limit") else 1
 
 
@@ -121,7 +166,7 @@ def _print_summary(summary: dict) -> None:
     days = summary["deorbit_days"]
     print(f"status: {summary['status']}"
           + (f" ({summary['error']})" if summary.get("error") else ""))
-    print(f"simulated {summary['simulated_days']:.2f} days, mean altitude "
+    print(f"simulated {summary['simulated_days']:.2f} days, final mean altitude "
           f"{summary['final_altitude_km']:.1f} km"
           + (f", deorbited in {days:.2f} days" if days is not None else ""))
     print(f"fuel {fuel['total']:.3f} kg (ion {fuel['ion']:.3f}, radial CGT "
@@ -136,11 +181,12 @@ def _sweep_roa(args: argparse.Namespace) -> int:
     from proxops.scenarios.ibs_deorbit.sweep import run_roa_sweep
 
     scenario = load_scenario(args.config, args.preset)
-    out = args.out or "results/ibs-roa"
+    out = check_output_dir(args.out or "results/ibs-roa")
+    check_scheduler(args.scheduler)
     records, fig = run_roa_sweep(scenario, out, n_points=args.points, orbits=args.orbits,
                                  workers=args.workers, scheduler=args.scheduler,
-                                 progress=not args.quiet)
-    ok = [r for r in records if r["result"] is not None]
+                                 progress=not args.quiet, overwrite=args.overwrite)
+    ok = [r for r in records if r["error"] is None]
     conv = sum(r["result"]["converged"] for r in ok)
     feas = sum(r["result"]["converged"] and r["result"]["feasible_from_start"] for r in ok)
     print(f"{len(records)} cases: {conv} converged ({feas} with every QP feasible), "
@@ -158,7 +204,9 @@ def _design(args: argparse.Namespace) -> int:
     )
 
     p = load_scenario(args.config, args.preset).parameters
-    altitude = p.initial_altitude_km if args.altitude is None else args.altitude
+    # the same rule as the scenario file's tuning altitudes (the atmosphere model's range)
+    altitude = (p.initial_altitude_km if args.altitude is None
+                else p.check_altitude_km("--altitude", args.altitude))
     m_c = p.m_c0 if args.mass is None else args.mass
     tuning = tune(p, altitude, m_c)
     d = tuning.mpc.design
@@ -171,10 +219,15 @@ def _design(args: argparse.Namespace) -> int:
         "qp_variables": int(tuning.mpc.qp.n_z), "no_fire_on_time_s": tuning.no_fire_s,
         "synthesis_s": tuning.synthesis_s,
     }
+    table = disturbance_table(tuning.disturbances)
     if args.json:
+        out["disturbance_table"] = [
+            {"source": r[0], "dr_max_m": r[1], "dv_max_m_s": r[2], "paper_dr_m": r[3],
+             "paper_dv_m_s": r[4]} for r in table]
+        out = to_jsonable(out)
         print(json.dumps(out, indent=2))
         return 0
-    print(format_disturbance_table(disturbance_table(tuning.disturbances)))
+    print(format_disturbance_table(table))
     print()
     for k, v in out.items():
         print(f"{k:28s} {v}")
@@ -200,6 +253,8 @@ def _beam(args: argparse.Namespace) -> int:
 def _demo(args: argparse.Namespace) -> int:
     from proxops.scenarios.beam_demo import run_beam_demo
 
-    path = run_beam_demo(args.out)
+    check_output_dir(args.out)
+    with output_dir(args.out, overwrite=args.overwrite) as out:
+        path = run_beam_demo(out)
     print(f"demo written to {path}")
     return 0

@@ -11,18 +11,34 @@ Layout (``RunFolder(path)`` creates the directory, ``figures/`` and ``checkpoint
       checkpoints/         checkpoints of long runs (see :mod:`proxops.sim.checkpoint`)
 
 Every writer writes to a temporary file in the same directory and renames it into place, so a
-reader never sees a half-written file. :func:`to_jsonable` is the one conversion of numpy values
-to JSON-ready Python values used by the summary, the checkpoints and the campaign tables.
+reader never sees a half-written file; files get the mode ``0666 & ~umask`` like any file the
+user creates (not ``mkstemp``'s 0600). :func:`to_jsonable` is the one conversion of numpy
+values to JSON-ready Python values used by the summary, the checkpoints and the campaign tables.
+
+The run-folder rule, one for every run and sweep (use :meth:`RunFolder.new` for a run and
+:func:`output_dir` for a sweep; the CLI's ``--out`` / ``--overwrite`` / ``--resume`` map onto
+them):
+
+* a new run refuses a folder that already holds files, with a message naming ``--resume``
+  (where the command has it) and ``--overwrite``; ``overwrite=True`` empties it first;
+* outputs appear atomically and ``summary.json`` is written **last**
+  (:meth:`RunFolder.write_outputs` defers a first Ctrl-C until they are all written), so a
+  summary never describes figures or a report that are missing;
+* a sweep that fails before writing anything leaves no (empty) folder behind.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import shutil
+import signal
 import tempfile
+import threading
 import tomllib
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -32,8 +48,13 @@ from proxops.validation import InputError
 
 __all__ = [
     "RunFolder",
+    "RunInterrupted",
     "atomic_write_bytes",
     "atomic_write_text",
+    "check_writable_dir",
+    "deferred_sigint",
+    "file_mode",
+    "output_dir",
     "to_jsonable",
     "to_tomlable",
 ]
@@ -99,6 +120,17 @@ def to_tomlable(obj: Any) -> Any:
 # atomic writes
 
 
+_UMASK_LOCK = threading.Lock()
+
+
+def file_mode() -> int:
+    """``0o666 & ~umask``: the mode an ordinary new file gets (read back without changing it)."""
+    with _UMASK_LOCK:
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes | Callable[[Path], None]) -> Path:
     """Write ``data`` (bytes, or a function writing to a given path) to ``path`` atomically.
 
@@ -118,6 +150,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes | Callable[[Pat
                 fh.write(data)
         with open(tmp, "rb+") as fh:  # make the content durable before the rename
             os.fsync(fh.fileno())
+        os.chmod(tmp, file_mode())  # mkstemp makes 0600: respect the umask instead
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -128,6 +161,104 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes | Callable[[Pat
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+# ---------------------------------------------------------------------------------------------
+# the run-folder rule
+
+
+class RunInterrupted(Exception):
+    """Raised after a run was stopped by Ctrl-C and kept what it computed (the CLI exits 130).
+
+    ``path`` is the run folder, ``resume`` the command that continues it (or ``None``)."""
+
+    def __init__(self, path: str | os.PathLike[str], resume: str | None = None) -> None:
+        self.path = Path(path)
+        self.resume = resume
+        super().__init__(f"interrupted; what was computed is in {self.path}")
+
+
+def check_writable_dir(field: str, path: str | os.PathLike[str]) -> Path:
+    """Fail (naming ``field``) unless ``path`` is a directory that exists and is writable, or
+    can be created (its nearest existing ancestor is a writable directory)."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(field, str(p), "must be a directory, found a file")
+    probe = p
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(field, str(p), f"cannot be created: {probe} is not a directory")
+    try:  # a real write: os.access says yes to root everywhere (even on /proc)
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as exc:
+        what = ("is not writable" if probe == p
+                else f"cannot be created ({probe} is not writable)")
+        raise InputError(field, str(p), f"{what}: {exc.strerror or exc}") from None
+    return p
+
+
+def _claim(path: Path, field: str, overwrite: bool, resume: bool) -> None:
+    """The refusal of an existing, non-empty output folder (or its emptying with overwrite)."""
+    check_writable_dir(field, path)
+    if path.is_dir() and any(path.iterdir()):
+        if not overwrite:
+            hint = ("continue it with --resume, " if resume else "")
+            raise InputError(field, str(path), f"already holds results: {hint}replace them "
+                             "with --overwrite, or choose another folder")
+        for child in path.iterdir():
+            if child.is_dir() and not child.is_symlink():
+                shutil.rmtree(child)
+            else:
+                child.unlink()
+
+
+@contextlib.contextmanager
+def output_dir(path: str | os.PathLike[str], *, overwrite: bool = False,
+               field: str = "out") -> Iterator[Path]:
+    """The output folder of a sweep: refused if it holds files (unless ``overwrite``), created
+    on entry, and removed again if the body fails before anything was written into it."""
+    p = Path(path)
+    _claim(p, field, overwrite, resume=False)
+    existed = p.exists()
+    p.mkdir(parents=True, exist_ok=True)
+    try:
+        yield p
+    except BaseException:
+        if not existed and p.is_dir() and not any(p.iterdir()):
+            p.rmdir()
+        raise
+
+
+@contextlib.contextmanager
+def deferred_sigint(message: str = "writing the outputs; Ctrl-C again to abort") -> Iterator[
+        dict[str, bool]]:
+    """Hold a first Ctrl-C until the block ends (main thread only); a second one aborts.
+
+    Yields a dict whose ``"interrupted"`` entry tells whether a Ctrl-C arrived; the caller
+    decides what to do after the block (the outputs are complete by then).
+    """
+    state = {"interrupted": False}
+    if threading.current_thread() is not threading.main_thread():
+        yield state
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        if state["interrupted"]:
+            raise KeyboardInterrupt
+        state["interrupted"] = True
+        import sys
+
+        print(f"proxops: {message}", file=sys.stderr, flush=True)
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield state
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -157,6 +288,34 @@ class RunFolder:
             self.checkpoints_dir.mkdir(parents=True, exist_ok=True)
         elif not self.path.is_dir():
             raise InputError("path", str(self.path), "must be an existing run folder")
+
+    @classmethod
+    def new(cls, path: str | os.PathLike[str], *, overwrite: bool = False,
+            resume: bool = False, field: str = "out") -> RunFolder:
+        """A folder for a new run: refused when ``path`` already holds files (the message
+        names ``--resume`` when the command has it, and ``--overwrite``); with ``overwrite``
+        its contents are removed first. ``RunFolder(path)`` keeps the old, permissive
+        behaviour for callers that manage the folder themselves."""
+        _claim(Path(path), field, overwrite, resume)
+        return cls(path)
+
+    def write_outputs(self, summary: Mapping[str, Any], writers: Iterable[Callable[[], Any]],
+                      *, required_keys: Iterable[str] = ()) -> bool:
+        """Run every output writer, then write ``summary.json`` last.
+
+        A first Ctrl-C during the writes is held until they are done (see
+        :func:`deferred_sigint`); returns whether one arrived. An exception in a writer
+        propagates before the summary is written, so ``summary.json`` never describes outputs
+        that are missing. The summary's keys are checked before any writer runs.
+        """
+        missing = [k for k in required_keys if k not in summary]
+        if missing:
+            raise InputError("summary", sorted(summary), f"missing required keys: {missing}")
+        with deferred_sigint() as state:
+            for write in writers:
+                write()
+            self.write_summary(summary, required_keys=required_keys)
+        return state["interrupted"]
 
     def __repr__(self) -> str:
         return f"RunFolder({str(self.path)!r})"

@@ -10,9 +10,13 @@ mission flies at 340-840 km. This package offers thermosphere models that share 
 * ``"nrlmsis"`` - NRLMSIS 2.x via the optional ``pymsis`` (fixed indices, date and
   horizontal averaging), 0-1000 km.
 
-Every model exports a log-density table (:meth:`AtmosphereModel.table`) evaluated in compiled
-code by the single numba kernel :func:`density_table`, so one compiled right-hand side serves
-every model. Altitudes are geometric, in metres.
+Outside its range each model says what it does: ``density(h)`` refuses with an
+:class:`~proxops.validation.InputError` (or, with ``extrapolate=True``, continues above
+``h_max`` with the top layer's scale height), and the compiled kernel extrapolates the same way
+(see :mod:`proxops.astro.atmosphere.base`). Every model exports a log-density table
+(:meth:`AtmosphereModel.table`) evaluated in compiled code by the single numba kernel
+:func:`density_table`, so one compiled right-hand side serves every model. Altitudes are
+geometric, in metres.
 """
 
 from proxops.astro.atmosphere.base import (
@@ -25,7 +29,12 @@ from proxops.astro.atmosphere.base import (
 )
 from proxops.astro.atmosphere.exponential import ExponentialAtmosphere
 from proxops.astro.atmosphere.msis import MSISAtmosphere, MSISUnavailableError, pymsis_available
-from proxops.astro.atmosphere.registry import ATMOSPHERE_NAMES, DEFAULT_ATMOSPHERE, get_atmosphere
+from proxops.astro.atmosphere.registry import (
+    ATMOSPHERE_NAMES,
+    DEFAULT_ATMOSPHERE,
+    get_atmosphere,
+    model_range_m,
+)
 from proxops.astro.atmosphere.us76 import US76Atmosphere
 
 __all__ = [
@@ -42,5 +51,6 @@ __all__ = [
     "density_table_array",
     "get_atmosphere",
     "make_table",
+    "model_range_m",
     "pymsis_available",
 ]

@@ -22,11 +22,11 @@ orbits) and ``quick`` (the same for 2 hovering orbits).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from proxops.scenarios.scenario_file import layered_config, merge_tables
+from proxops.scenarios.scenario_file import build_table, layered_config, merge_tables
 from proxops.validation import InputError
 
 __all__ = [
@@ -260,16 +260,7 @@ class HoverScenario:
 
 
 def _table(key: str, data: dict[str, Any]) -> Any:
-    cls = _TABLES[key]
-    names = {f.name for f in fields(cls)}
-    unknown = sorted(set(data) - names)
-    if unknown:
-        raise InputError(f"{key}.{unknown[0]}", data[unknown[0]],
-                         f"is not a {key} setting (known: {', '.join(sorted(names))})")
-    try:
-        return cls(**data)
-    except InputError as exc:
-        raise InputError(f"{key}.{exc.field}", exc.value, exc.rule) from None
+    return build_table(_TABLES[key], data, key)
 
 
 def scenario_from_dict(data: dict[str, Any], name: str = "custom") -> HoverScenario:

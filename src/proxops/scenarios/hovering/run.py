@@ -1,19 +1,20 @@
 """Run one hovering experiment into a results folder (intended command ``proxops run hovering``).
 
-Intended CLI (to be wired by the lead in ``proxops.cli``)::
+The command ``proxops run hovering`` (:mod:`proxops.cli.hovering`)::
 
     proxops run hovering [--config FILE] [--preset thesis|quick]
                          [--controller event|event-reactive|global|global-30] [--e0 E]
-                         [--out DIR] [--quiet]
+                         [--out DIR] [--overwrite] [--quiet]
         -> scenario = load_scenario(config, preset, controller=..., e0=...)
-           run_hovering(scenario, out_dir, quiet=quiet)
+           run_hovering(scenario, out_dir, quiet=quiet, overwrite=overwrite)
 
 The folder holds ``config.toml`` (resolved scenario), ``summary.json`` (keys
 :data:`REQUIRED_SUMMARY_KEYS` and more), ``timeseries.parquet`` (one row per 1 deg sample of
 the approach and hovering phases: ``phase`` 0/1, ``t``, ``nu``, ``x[6]``, ``dv[3]``,
 ``in_box``, osculating ``a``/``e``, proximity indicators ``G_xz``, ``G_y``, ``L_xz``, ``L_y``),
 ``figures/`` (trajectory = Figs. 5.8-5.11 style, indicators = Figs. 5.12-5.13 style, position
-vs time) and ``report.html``.
+vs time) and ``report.html``; ``summary.json`` is written last. A folder that already holds
+files is refused unless ``overwrite`` (:meth:`RunFolder.new`).
 """
 
 from __future__ import annotations
@@ -53,11 +54,13 @@ def _series(rec: Recorder, phase: int, run: Any, a: np.ndarray, e: np.ndarray, t
                                      for n in ("G_xz", "G_y", "L_xz", "L_y")})
 
 
-def run_hovering(scenario: HoverScenario, out_dir: str | Path, quiet: bool = False
-                 ) -> tuple[RunFolder, dict[str, Any]]:
-    """Approach + hovering phase of ``scenario`` into ``out_dir``; returns (folder, summary)."""
+def run_hovering(scenario: HoverScenario, out_dir: str | Path, quiet: bool = False, *,
+                 overwrite: bool = False) -> tuple[RunFolder, dict[str, Any]]:
+    """Approach + hovering phase of ``scenario`` into ``out_dir``; returns (folder, summary).
+
+    ``out_dir`` must not hold files unless ``overwrite`` (then they are removed first)."""
     w0 = time.perf_counter()
-    folder = RunFolder(out_dir)
+    folder = RunFolder.new(out_dir, overwrite=overwrite)
     folder.write_config(scenario.to_dict())
     truth, orbit0, _ = build_truth(scenario)
     box, lim = box_and_limits(scenario)
@@ -88,27 +91,33 @@ def run_hovering(scenario: HoverScenario, out_dir: str | Path, quiet: bool = Fal
                                 "G_xz": "m^2", "G_y": "m^2", "L_xz": "rad", "L_y": "rad"})
     _series(rec, 0, ap.run, ap.a, ap.e, 0.0, box, None)
     _series(rec, 1, run, h.a, h.e, ap.t, box, ind)
-    folder.write_summary(summary, required_keys=REQUIRED_SUMMARY_KEYS)
-    folder.write_timeseries(rec)
     e0 = scenario.parameters.e0
-    figs = [
-        (trajectory_figure(run.t, run.states, run.impulses, box, e0,
-                           folder.figure_path("fig5_08_11_trajectory")),
-         "Hovering trajectory (thesis Figs. 5.8-5.11 show e0 = 0, 0.2, 0.4, 0.6)"),
-        (indicator_figure(run.t, ind, run.impulses, period, e0,
-                          folder.figure_path("fig5_12_13_indicators")),
-         "Proximity indicators and impulses (thesis Figs. 5.12-5.13: e0 = 0 and 0.6)"),
-        (_position_figure(ap, h, box, folder.figure_path("position_vs_time")),
-         "Relative position over the approach (grey) and the hovering phase"),
-    ]
-    build_report(folder.path, f"Hovering phase, controller '{kind}', e0 = {e0:g}", summary,
-                 figures=figs,
-                 sections=[("Scenario", f"Scenario `{scenario.name}` (thesis Sec. 5.6.1); "
-                            "resolved configuration in config.toml. Approach by the global "
-                            "stable controller (Algorithm 7, tau_I = "
-                            f"{scenario.controller.approach_tau_i_deg:g} deg) until d is in "
-                            "S_D, then the hovering phase on the J2 + drag truth. Metrics are "
-                            "for the hovering phase only.")])
+    figs: list[Any] = []
+
+    def figures() -> None:
+        figs.extend([
+            (trajectory_figure(run.t, run.states, run.impulses, box, e0,
+                               folder.figure_path("fig5_08_11_trajectory")),
+             "Hovering trajectory (thesis Figs. 5.8-5.11 show e0 = 0, 0.2, 0.4, 0.6)"),
+            (indicator_figure(run.t, ind, run.impulses, period, e0,
+                              folder.figure_path("fig5_12_13_indicators")),
+             "Proximity indicators and impulses (thesis Figs. 5.12-5.13: e0 = 0 and 0.6)"),
+            (_position_figure(ap, h, box, folder.figure_path("position_vs_time")),
+             "Relative position over the approach (grey) and the hovering phase"),
+        ])
+
+    def report() -> None:
+        build_report(folder.path, f"Hovering phase, controller '{kind}', e0 = {e0:g}", summary,
+                     figures=figs,
+                     sections=[("Scenario", f"Scenario `{scenario.name}` (thesis Sec. 5.6.1); "
+                                "resolved configuration in config.toml. Approach by the global "
+                                "stable controller (Algorithm 7, tau_I = "
+                                f"{scenario.controller.approach_tau_i_deg:g} deg) until d is in "
+                                "S_D, then the hovering phase on the J2 + drag truth. Metrics "
+                                "are for the hovering phase only.")])
+
+    folder.write_outputs(summary, [lambda: folder.write_timeseries(rec), figures, report],
+                         required_keys=REQUIRED_SUMMARY_KEYS)
     if not quiet:
         print(f"hovering: {summary['time_in_box_pct']:.2f} % in the box, "
               f"{summary['impulses_executed']} impulses, {100 * summary['fuel_m_s']:.2f} cm/s; "

@@ -1,11 +1,12 @@
 """The three parametric studies of thesis Sec. 5.6.2-5.6.3 (50 cases each, Figs. 5.14-5.21).
 
-Intended CLI (to be wired by the lead in ``proxops.cli``)::
+The commands (:mod:`proxops.cli.hovering`)::
 
     proxops sweep hovering-eccentricity|hovering-min-impulse|hovering-saturation
                   [--config FILE] [--cases N] [--workers W] [--scheduler ADDR] [--out DIR]
+                  [--overwrite]
         -> run_hovering_sweep(study, load_scenario(config), out_dir, workers=W,
-                              scheduler=ADDR, cases=N)
+                              scheduler=ADDR, cases=N, overwrite=...)
 
 * ``hovering-eccentricity``: ``e0`` linear in [0, 0.6] (the range is not printed; notes 9.2),
   ``dV_min = 0.1 cm/s``, ``dV_max = 10 cm/s``;
@@ -36,7 +37,7 @@ import numpy as np
 
 from proxops.campaign import run_campaign, write_campaign
 from proxops.scenarios.hovering.config import CONTROLLERS, HoverScenario, scenario_from_dict
-from proxops.sim.results import to_jsonable
+from proxops.sim.results import atomic_write_text, output_dir, to_jsonable
 from proxops.validation import InputError
 
 __all__ = ["STUDIES", "hover_task", "run_hovering_sweep", "study_cases", "study_summary"]
@@ -137,9 +138,22 @@ def study_summary(records: list[dict[str, Any]], acquired_only: bool = False
 def run_hovering_sweep(study: str, scenario: HoverScenario, out_dir: str | Path, *,
                        workers: int | None = None, scheduler: Any = None,
                        cases: int | None = None, progress: bool = True,
-                       controllers: tuple[str, ...] = CONTROLLERS
+                       controllers: tuple[str, ...] = CONTROLLERS, overwrite: bool = False
                        ) -> tuple[list[dict[str, Any]], list[Path]]:
-    """Run ``study`` with ``cases`` values (default 50); returns (records, figure paths)."""
+    """Run ``study`` with ``cases`` values (default 50); returns (records, figure paths).
+
+    ``out_dir`` must not hold files unless ``overwrite``; it is created only once the cases
+    are valid and removed again if the sweep fails before writing anything."""
+
+    case_list = study_cases(study, scenario, 50 if cases is None else cases, controllers)
+    with output_dir(out_dir, overwrite=overwrite) as out:
+        records = run_campaign(hover_task, case_list, workers=workers, scheduler=scheduler,
+                               out_dir=None, progress=progress, description=study)
+        return records, _write_study(study, scenario, out, case_list, records, workers)
+
+
+def _write_study(study: str, scenario: HoverScenario, out: Path, case_list: list[dict[str, Any]],
+                 records: list[dict[str, Any]], workers: int | None) -> list[Path]:
     from proxops.scenarios.hovering.figures import (
         indicator_figure,
         indicators,
@@ -148,11 +162,6 @@ def run_hovering_sweep(study: str, scenario: HoverScenario, out_dir: str | Path,
     )
     from proxops.scenarios.hovering.mission import box_and_limits
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    case_list = study_cases(study, scenario, 50 if cases is None else cases, controllers)
-    records = run_campaign(hover_task, case_list, workers=workers, scheduler=scheduler,
-                           out_dir=None, progress=progress, description=study)
     slim = []
     for rec in records:
         r = dict(rec)
@@ -165,7 +174,6 @@ def run_hovering_sweep(study: str, scenario: HoverScenario, out_dir: str | Path,
                 wall_s=float(np.nansum([r["wall_s"] for r in records])))
     write_campaign(out, slim, info={"study": study, "scenario": scenario.name,
                                     "cases": len(case_list)})
-    (out / "study_summary.json").write_text(json.dumps(to_jsonable(summ), indent=2) + "\n")
     figs = sweep_figures(study, slim, out)
     box, lim = box_and_limits(scenario)
     mu = scenario.parameters.mu_km3_s2 * 1e9
@@ -184,4 +192,6 @@ def run_hovering_sweep(study: str, scenario: HoverScenario, out_dir: str | Path,
             period = 2 * np.pi * np.sqrt(s["a"][0] ** 3 / mu)
             figs.append(indicator_figure(t, ind, imps, period, e0,
                                          out / f"fig5_12_13_indicators_{tag}.png"))
-    return records, figs
+    # the study summary last: it never describes figures that are missing
+    atomic_write_text(out / "study_summary.json", json.dumps(to_jsonable(summ), indent=2) + "\n")
+    return figs

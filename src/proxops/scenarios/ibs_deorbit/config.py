@@ -18,12 +18,12 @@ mission, run to 340 km) and ``quick`` (the same mission for a few orbits).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 from proxops.scenarios.ibs_deorbit.parameters import IBSDeorbitParameters
-from proxops.scenarios.scenario_file import layered_config
+from proxops.scenarios.scenario_file import build_table, layered_config
 from proxops.validation import InputError, require_choice, require_positive
 
 __all__ = ["PRESETS", "IbsScenario", "SimulationSettings", "load_scenario"]
@@ -93,30 +93,20 @@ class IbsScenario:
         return IbsScenario(self.parameters, _settings(data), self.name)
 
 
+_RENAMED = {"m_c_initial": "m_c0"}  # one parameter per physical quantity (issue 9)
+
+
 def _parameters(table: dict[str, Any]) -> IBSDeorbitParameters:
-    names = {f.name for f in fields(IBSDeorbitParameters)}
-    unknown = sorted(set(table) - names)
-    if unknown:
-        raise InputError(f"parameters.{unknown[0]}", table[unknown[0]],
-                         "is not a parameter of the IBS deorbit scenario")
-    data = {k: (tuple(v) if isinstance(v, list) else v) for k, v in table.items()}
-    try:
-        return IBSDeorbitParameters(**data)
-    except InputError as exc:
-        raise InputError(f"parameters.{exc.field}", exc.value, exc.rule) from None
-    except TypeError as exc:
-        raise InputError("parameters", table, f"could not be read: {exc}") from None
+    for old, new in _RENAMED.items():
+        if old in table:
+            raise InputError(f"parameters.{old}", table[old],
+                             f"is no longer a parameter: the chaser's initial mass is "
+                             f"parameters.{new}")
+    return build_table(IBSDeorbitParameters, table, "parameters")
 
 
 def _settings(table: dict[str, Any]) -> SimulationSettings:
-    names = {f.name for f in fields(SimulationSettings)}
-    unknown = sorted(set(table) - names)
-    if unknown:
-        raise InputError(f"simulation.{unknown[0]}", table[unknown[0]],
-                         "is not a simulation setting (known: " + ", ".join(sorted(names)) + ")")
-    if isinstance(table.get("max_days"), int):
-        table = {**table, "max_days": float(table["max_days"])}
-    return SimulationSettings(**table)
+    return build_table(SimulationSettings, table, "simulation")
 
 
 def scenario_from_dict(data: dict[str, Any], name: str = "custom") -> IbsScenario:

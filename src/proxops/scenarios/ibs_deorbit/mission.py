@@ -74,6 +74,14 @@ class MissionCounters:
     wall_propagation_s: float = 0.0
     wall_controller_s: float = 0.0
     retunes: list = field(default_factory=list)
+    wall_s: float = 0.0  # wall time of the run so far, set at each checkpoint (resume adds)
+
+
+def _trajectory_config(config: dict[str, Any]) -> dict[str, Any]:
+    """The configuration without ``simulation.max_days``: the time limit is run control that
+    does not change the trajectory, so a checkpoint continues under another limit."""
+    sim = {k: v for k, v in config.get("simulation", {}).items() if k != "max_days"}
+    return {**config, "simulation": sim}
 
 
 class IbsMission:
@@ -88,7 +96,7 @@ class IbsMission:
         r_t, v_t = np.array(p.r_t0_eci), np.array(p.v_t0_eci)
         r_c, v_c = lvlh_to_eci(np.array(p.r_c0_tlvlh), np.array(p.v_c0_tlvlh), r_t, v_t)
         self.y = pack_state(r_c, v_c, r_t, v_t, np.array(p.q_ib0),
-                            np.radians(np.array(p.omega_t0_deg)), p.m_c_initial)
+                            np.radians(np.array(p.omega_t0_deg)), p.m_c0)
         self.t = 0.0
         self.rng = np.random.default_rng(sim.seed)
         self.counters = MissionCounters()
@@ -323,7 +331,7 @@ class IbsMission:
         if st.get("version") != CHECKPOINT_VERSION:
             raise InputError("checkpoint", str(path),
                              f"has version {st.get('version')}, expected {CHECKPOINT_VERSION}")
-        if st["config"] != scenario.to_dict():
+        if _trajectory_config(st["config"]) != _trajectory_config(scenario.to_dict()):
             raise InputError("checkpoint", str(path),
                              "was written for a different scenario configuration")
         self = cls.__new__(cls)
@@ -365,7 +373,7 @@ class IbsMission:
                         "cg_out_of_plane": float(fuel_cg[1]), "total": total},
             "cold_gas_share_pct": 100.0 * float(fuel_cg.sum()) / total if total > 0 else 0.0,
             "chaser_mass_kg": float(self.y[19]),
-            "mass_balance_kg": float(self.params.m_c_initial - self.y[19]) - total,
+            "mass_balance_kg": float(self.params.m_c0 - self.y[19]) - total,
             "control_instants": c.steps,
             "control_instants_outside_X": c.outside_x,
             "qp_fallbacks": c.qp_fallbacks,

@@ -66,6 +66,7 @@ __all__ = [
 ]
 
 SENSOR_MODELS = ("paper-W", "lidar", "none")
+_MIN_ORBIT_KM = 100.0  # lowest mean altitude accepted for a tuning (Karman line) [km]
 BEAM_NOISE_TARGETS = ("chaser", "target", "both")
 
 
@@ -109,7 +110,8 @@ class IBSDeorbitParameters:
     Orbit, Sec. 5: perigee_alt_km, apogee_alt_km, inclination_deg
     Initial state, Table 7 (ECI for the target, TLVLH for the chaser):
         r_t0_eci [m], v_t0_eci [m/s], r_c0_tlvlh [m], v_c0_tlvlh [m/s], q_ib0 (scalar first),
-        omega_t0_deg [deg/s], m_c_initial [kg]
+        omega_t0_deg [deg/s] (the chaser's initial mass is ``m_c0``, one parameter per
+        physical quantity: the simulation starts from it and the first tuning uses it)
     Controller, Secs. 4.2-4.5.3 (sets in metres and minutes, ``time_unit = 60`` s):
         t_c [s], horizon N, q_diag, r_diag, t_diag, lambda_t, v_max_m_per_min, d_min [m],
         initial_altitude_km, retune_altitudes_km, mission_end_altitude_km, time_unit [s]
@@ -156,7 +158,6 @@ class IBSDeorbitParameters:
     v_c0_tlvlh: tuple[float, float, float] = (0.0, 0.0, 0.0)
     q_ib0: tuple[float, float, float, float] = (0.5, 0.5, 0.5, 0.5)
     omega_t0_deg: tuple[float, float, float] = (0.0347, 0.0, 0.1970)
-    m_c_initial: float = 500.0
     # --- controller tuning, Sec. 4.5.3
     t_c: float = 120.0
     horizon: int = 10
@@ -195,7 +196,7 @@ class IBSDeorbitParameters:
             "beam_r0", "ion_mass", "beam_n0", "beam_u0", "alpha0_deg", "beam_c",
             "m_c0", "area_c", "cd_c", "d_v", "f_itt", "ict_max_ratio", "f_cg", "isp_ib",
             "isp_cg", "d_ct", "m_t", "r_c", "h_c", "cd_t", "perigee_alt_km", "apogee_alt_km",
-            "m_c_initial", "t_c", "v_max_m_per_min", "d_min", "initial_altitude_km",
+            "t_c", "v_max_m_per_min", "d_min", "initial_altitude_km",
             "mission_end_altitude_km", "time_unit", "beam_noise_fraction", "cg_min_on_time",
         ))
         if not self.alpha0_deg < 90.0:
@@ -237,15 +238,28 @@ class IBSDeorbitParameters:
             object.__setattr__(self, name, v)
         if self.beam_noise_fraction >= 1.0:
             raise InputError("beam_noise_fraction", self.beam_noise_fraction, "must be < 1")
+        if not isinstance(self.atmosphere, str):
+            raise InputError("atmosphere", self.atmosphere, "must be a model name")
         alts = require_finite("retune_altitudes_km", self.retune_altitudes_km)
         if alts.ndim != 1:
             raise InputError("retune_altitudes_km", alts, "must be a 1-D sequence")
-        chain = np.concatenate([[self.initial_altitude_km], alts, [self.mission_end_altitude_km]])
-        if np.any(np.diff(chain) >= 0.0):
+        # every tuning altitude is one where the design evaluates the drag (atmosphere range)
+        self.check_altitude_km("initial_altitude_km", self.initial_altitude_km)
+        for a in alts:
+            self.check_altitude_km("retune_altitudes_km", a)
+        self.check_altitude_km("mission_end_altitude_km", self.mission_end_altitude_km)
+        # the schedule decreases strictly: name the field that breaks it
+        if alts.size and not alts[0] < self.initial_altitude_km:
+            raise InputError("initial_altitude_km", self.initial_altitude_km,
+                             f"must exceed the first re-tuning altitude {alts[0]:g} km "
+                             "(retune_altitudes_km)")
+        if np.any(np.diff(alts) >= 0.0):
             raise InputError("retune_altitudes_km", tuple(alts.tolist()),
-                             "must decrease strictly from initial_altitude_km = "
-                             f"{self.initial_altitude_km} to mission_end_altitude_km = "
-                             f"{self.mission_end_altitude_km}")
+                             "must decrease strictly")
+        last = float(alts[-1]) if alts.size else self.initial_altitude_km
+        if not self.mission_end_altitude_km < last:
+            raise InputError("mission_end_altitude_km", self.mission_end_altitude_km,
+                             f"must be below the last tuning altitude {last:g} km")
         object.__setattr__(self, "retune_altitudes_km", tuple(float(a) for a in alts))
         require_choice("sensor_model", self.sensor_model, SENSOR_MODELS)
         require_choice("w_sensor_model", self.w_sensor_model, SENSOR_MODELS)
@@ -258,8 +272,6 @@ class IBSDeorbitParameters:
         require_choice("beam_gradient_model", self.beam_gradient_model, GRADIENT_MODELS)
         require_choice("beam_gradient_structure", self.beam_gradient_structure,
                        GRADIENT_STRUCTURES)
-        if not isinstance(self.atmosphere, str):
-            raise InputError("atmosphere", self.atmosphere, "must be a model name")
         # geometry of the station keeping (paper eqs. 39-40): the origin must lie in X
         rs = math.sqrt(self.r_c**2 + (0.5 * self.h_c) ** 2)
         if not self.d_ct - self.d_v > rs + self.d_min:
@@ -270,6 +282,22 @@ class IBSDeorbitParameters:
             raise InputError("d_ct", self.d_ct,
                              "must be < d_v + r_c / sin(alpha0) (eq. 39: Delta_y_max > 0, the "
                              "beam must fully hit the target at the nominal station)")
+
+    # ------------------------------------------------------------------ rules
+    def check_altitude_km(self, field: str, value: Any) -> float:
+        """Return the mean altitude ``value`` [km]; fail (naming ``field``) unless it is a
+        finite number in [100 km, top of the atmosphere model's range], the rule every tuning
+        altitude and ``proxops design --altitude`` obey (the design evaluates the drag there)."""
+        from proxops.astro.atmosphere import model_range_m
+
+        if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+            raise InputError(field, value, "must be a number of km")
+        x = float(value)
+        hi = model_range_m(self.atmosphere)[1] / 1e3
+        if not (math.isfinite(x) and _MIN_ORBIT_KM <= x <= hi):
+            raise InputError(field, value, f"must lie in [{_MIN_ORBIT_KM:g}, {hi:g}] km "
+                             f"(an orbit inside the {self.atmosphere} atmosphere model's range)")
+        return x
 
     # ------------------------------------------------------------------ derived values
     @property

@@ -3,8 +3,10 @@
 A run folder holds ``config.toml`` (the resolved scenario), ``summary.json``,
 ``timeseries.parquet`` (one row per control instant), ``figures/`` (the paper's Figs. 11-15),
 ``report.html`` and ``checkpoints/``. Checkpoints are written every ``checkpoint_days`` of
-simulated time (and on Ctrl-C or on a failure); ``resume`` continues from the latest one and
-gives the same numbers as an uninterrupted run.
+simulated time, on Ctrl-C, on a failure and when the run stops (time limit included);
+``resume`` continues from the latest one and gives the same numbers as an uninterrupted run,
+with ``wall_s`` accumulated over every part. ``summary.json`` is written last. A new run
+refuses a folder that already holds files unless ``overwrite`` (:meth:`RunFolder.new`).
 """
 
 from __future__ import annotations
@@ -42,18 +44,23 @@ def _loop(mission: IbsMission, folder: RunFolder, *, quiet: bool, wall_start: fl
     next_ckpt = (mission.t // ckpt_every + 1) * ckpt_every if ckpt_every > 0 else float("inf")
     ckpt_path = folder.checkpoints_dir / CHECKPOINT_NAME
     error = None
+    def wall() -> float:
+        return wall_before + time.perf_counter() - wall_start
+
+    def save() -> None:
+        mission.counters.wall_s = wall()  # carried by the checkpoint: resumed runs add to it
+        mission.save(ckpt_path)
+
     with Progress(total, description="ibs-deorbit", quiet=quiet,
-                  fields={"alt": "alt {:.1f} km", "speed": "{:.2f} sim-d/s"}) as bar:
+                  fields={"alt": "alt {:.1f} km"}) as bar:
         try:
             while not mission.done():
                 mission.step()
                 if mission.t >= next_ckpt:
-                    mission.save(ckpt_path)
+                    save()
                     next_ckpt += ckpt_every
                 if mission.counters.steps % 30 == 0:
-                    elapsed = time.perf_counter() - wall_start
-                    bar.update(mission.t, alt=mission.mean_altitude_km,
-                               speed=mission.t / DAY / max(elapsed + wall_before, 1e-9))
+                    bar.update(mission.t, alt=mission.mean_altitude_km)
                 if bar.stop_requested:
                     mission.status = "interrupted"
                     break
@@ -62,11 +69,12 @@ def _loop(mission: IbsMission, folder: RunFolder, *, quiet: bool, wall_start: fl
             error = f"{type(exc).__name__}: {exc}"
             (folder.path / "error.txt").write_text(traceback.format_exc())
         bar.update(mission.t, alt=mission.mean_altitude_km)
-    if mission.status in ("interrupted", "failed"):
-        mission.save(ckpt_path)
-    elif mission.status == "running":
+    if mission.status == "running":
         mission.status = "time-limit"
-    summary = mission.summary(wall_before + time.perf_counter() - wall_start)
+    # always checkpoint where the run stopped: a resume (e.g. with a longer --days) continues
+    # from here, with this run's configuration (issue 9: a time-limited run left none)
+    save()
+    summary = mission.summary(wall())
     summary["error"] = error
     # peak resident memory of this process (Linux reports ru_maxrss in KiB)
     summary["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -74,28 +82,35 @@ def _loop(mission: IbsMission, folder: RunFolder, *, quiet: bool, wall_start: fl
 
 
 def _write_outputs(mission: IbsMission, folder: RunFolder, summary: dict[str, Any]) -> None:
-    folder.write_summary(summary, required_keys=REQUIRED_SUMMARY_KEYS)
-    folder.write_timeseries(mission.recorder)
-    ts = mission.recorder.as_dict(copy=False)
-    figs = mission_figures(ts, folder.figures_dir, mission.tuning.design.X)
-    table = [{"tuning": r["index"], "t_days": r["t_days"], "mean_altitude_km":
-              r["mean_altitude_km"], "chaser_mass_kg": r["chaser_mass_kg"],
-              "synthesis_s": r["synthesis_s"], "omega_a_rows": r["omega_a_rows"],
-              "no_fire_on_time_s": r["no_fire_on_time_s"]} for r in summary["retunes"]]
-    flat = {k: v for k, v in summary.items() if k != "retunes"}
-    build_report(folder.path, "IBS deorbit of a Zenit-2 second stage", flat, figures=figs,
-                 sections=[("Scenario", f"Scenario `{mission.scenario.name}`; resolved "
-                            "configuration in config.toml.")],
-                 tables=[("Controller tunings", table)] if table else None)
+    """Time series, figures, report, then the summary (last), a first Ctrl-C held meanwhile."""
+    figs: list[Any] = []
+
+    def figures() -> None:
+        ts = mission.recorder.as_dict(copy=False)
+        figs.extend(mission_figures(ts, folder.figures_dir, mission.tuning.design.X))
+
+    def report() -> None:
+        table = [{"tuning": r["index"], "t_days": r["t_days"], "mean_altitude_km":
+                  r["mean_altitude_km"], "chaser_mass_kg": r["chaser_mass_kg"],
+                  "synthesis_s": r["synthesis_s"], "omega_a_rows": r["omega_a_rows"],
+                  "no_fire_on_time_s": r["no_fire_on_time_s"]} for r in summary["retunes"]]
+        flat = {k: v for k, v in summary.items() if k != "retunes"}
+        build_report(folder.path, "IBS deorbit of a Zenit-2 second stage", flat, figures=figs,
+                     sections=[("Scenario", f"Scenario `{mission.scenario.name}`; resolved "
+                                "configuration in config.toml.")],
+                     tables=[("Controller tunings", table)] if table else None)
+
+    # a Ctrl-C held during the writes changes nothing: the run had already stopped
+    folder.write_outputs(summary, [lambda: folder.write_timeseries(mission.recorder), figures,
+                                   report], required_keys=REQUIRED_SUMMARY_KEYS)
 
 
-def run_mission(scenario: IbsScenario, out_dir: str | Path, *, quiet: bool = False
-                ) -> tuple[RunFolder, dict[str, Any]]:
-    """Run a scenario from its initial state into ``out_dir``; returns (folder, summary)."""
-    folder = RunFolder(out_dir)
-    if (folder.checkpoints_dir / CHECKPOINT_NAME).exists():
-        raise InputError("out", str(out_dir), "already holds a run with a checkpoint: "
-                         "use --resume to continue it, or choose another folder")
+def run_mission(scenario: IbsScenario, out_dir: str | Path, *, quiet: bool = False,
+                overwrite: bool = False) -> tuple[RunFolder, dict[str, Any]]:
+    """Run a scenario from its initial state into ``out_dir``; returns (folder, summary).
+
+    ``out_dir`` must not hold files unless ``overwrite`` (then they are removed first)."""
+    folder = RunFolder.new(out_dir, overwrite=overwrite, resume=True)
     folder.write_config(scenario.to_dict())
     wall = time.perf_counter()
     mission = IbsMission(scenario)
@@ -112,14 +127,21 @@ def resume_mission(run_dir: str | Path, *, quiet: bool = False,
     if not ckpt.exists():
         raise InputError("resume", str(run_dir), "holds no checkpoint to resume from")
     scenario = scenario_from_dict(folder.read_config())
-    mission = IbsMission.load(ckpt, scenario)
     if max_days is not None:
+        # max_days is run control (it does not change the trajectory): the checkpoint of the
+        # same configuration with another time limit continues it (IbsMission.load)
         scenario = scenario.replace_simulation(max_days=float(max_days))
-        folder.write_config(scenario.to_dict())
-        mission.scenario = scenario
+    mission = IbsMission.load(ckpt, scenario)
+    if mission.status == "deorbited":
+        raise InputError("resume", str(run_dir), "holds a finished run (deorbited): "
+                         "nothing to continue")
     if mission.status in ("interrupted", "failed", "time-limit"):
         mission.status = "running"
-    wall_before = float(mission.counters.wall_propagation_s + mission.counters.wall_controller_s)
+    folder.write_config(scenario.to_dict())
+    # the wall time of every earlier part (older checkpoints lack it: propagation + control)
+    c = mission.counters
+    wall_before = float(getattr(c, "wall_s", 0.0) or (c.wall_propagation_s
+                                                     + c.wall_controller_s))
     summary = _loop(mission, folder, quiet=quiet, wall_start=time.perf_counter(),
                     wall_before=wall_before)
     _write_outputs(mission, folder, summary)

@@ -25,6 +25,8 @@ import numpy as np
 from proxops.astro.constants import DAY, MU_EARTH
 from proxops.campaign import run_campaign
 from proxops.scenarios.ibs_deorbit.config import IbsScenario, scenario_from_dict
+from proxops.sim.results import output_dir
+from proxops.validation import InputError, require_positive
 
 __all__ = ["roa_cases", "roa_figure", "roa_task", "run_roa_sweep"]
 
@@ -34,6 +36,10 @@ _TUNING_CACHE: dict[str, Any] = {}
 def roa_cases(scenario: IbsScenario, n_points: int = 12, radius: float = 1.5,
               orbits: float = 1.0) -> list[dict[str, Any]]:
     """One case per starting point: ``plane`` ("XY" or "YZ"), angle, offset of the chaser."""
+    if isinstance(n_points, bool) or not isinstance(n_points, int) or n_points < 1:
+        raise InputError("n_points", n_points, "must be an integer >= 1")
+    require_positive("radius", radius)
+    require_positive("orbits", orbits)
     cfg = scenario.to_dict()
     p = scenario.parameters
     a = float(np.linalg.norm(p.r_t0_eci))
@@ -97,7 +103,7 @@ def roa_figure(records: list[dict[str, Any]], X: Any, path: str | Path) -> Path:
         ax.contourf(gx, gy, inside.astype(float), levels=[0.5, 1.5], colors=["tab:red"],
                     alpha=0.2)
         for rec in records:
-            if rec["params"]["plane"] != plane or rec["result"] is None:
+            if rec["params"]["plane"] != plane or rec["error"] is not None:
                 continue
             x = np.asarray(rec["result"]["x"])
             res = rec["result"]
@@ -118,25 +124,32 @@ def roa_figure(records: list[dict[str, Any]], X: Any, path: str | Path) -> Path:
 
 def run_roa_sweep(scenario: IbsScenario, out_dir: str | Path, *, n_points: int = 12,
                   orbits: float = 1.0, workers: int | None = None, scheduler: Any = None,
-                  progress: bool = True) -> tuple[list[dict[str, Any]], Path]:
-    """Run the sweep, write ``campaign.parquet``/``campaign.json`` and ``fig16_roa.png``."""
+                  progress: bool = True, overwrite: bool = False
+                  ) -> tuple[list[dict[str, Any]], Path]:
+    """Run the sweep, write ``campaign.parquet``/``campaign.json`` and ``fig16_roa.png``.
+
+    ``out_dir`` must not hold files unless ``overwrite``; it is created once the cases are
+    valid and removed again if the sweep fails before writing anything."""
+    cases = roa_cases(scenario, n_points=n_points, orbits=orbits)
+    with output_dir(out_dir, overwrite=overwrite) as out:
+        records = run_campaign(roa_task, cases, workers=workers, scheduler=scheduler,
+                               out_dir=None, progress=progress, description="ibs-roa")
+        return records, _write_roa(scenario, out, records, n_points, orbits)
+
+
+def _write_roa(scenario: IbsScenario, out: Path, records: list[dict[str, Any]], n_points: int,
+               orbits: float) -> Path:
     from proxops.scenarios.ibs_deorbit.design import state_set
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    cases = roa_cases(scenario, n_points=n_points, orbits=orbits)
-    records = run_campaign(roa_task, cases, workers=workers, scheduler=scheduler,
-                           out_dir=None, progress=progress, description="ibs-roa")
     slim = []
     for rec in records:
         r = dict(rec)
         r["params"] = {k: v for k, v in rec["params"].items() if k != "config"}
-        if rec["result"] is not None:
-            r["result"] = {k: v for k, v in rec["result"].items() if k != "x"}
+        r["result"] = {k: v for k, v in (rec["result"] or {}).items() if k != "x"}
         slim.append(r)
     from proxops.campaign import write_campaign
 
+    fig = roa_figure(records, state_set(scenario.parameters), out / "fig16_roa.png")
     write_campaign(out, slim, info={"scenario": scenario.name, "n_points": n_points,
                                     "orbits": orbits})
-    fig = roa_figure(records, state_set(scenario.parameters), out / "fig16_roa.png")
-    return records, fig
+    return fig
