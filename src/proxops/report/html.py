@@ -40,7 +40,7 @@ UNIT_SUFFIXES: dict[str, str] = {
     "_rad": "rad", "_deg": "deg", "_rad_s": "rad/s", "_deg_s": "deg/s",
     "_N": "N", "_mN": "mN", "_uN": "µN", "_Nm": "N·m", "_N_m": "N·m", "_Ns": "N·s",
     "_W": "W", "_kW": "kW", "_J": "J", "_V": "V", "_A": "A", "_K": "K", "_Hz": "Hz",
-    "_pct": "%",
+    "_pct": "%", "_mib": "MiB", "_gib": "GiB", "_kib": "KiB", "_mb": "MB", "_bytes": "bytes",
 }
 _SUFFIXES_LONGEST_FIRST = sorted(UNIT_SUFFIXES, key=len, reverse=True)
 _MIME = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".svg": "image/svg+xml"}
@@ -119,13 +119,25 @@ def _is_number(v: Any) -> bool:
 # pieces
 
 
+def _flat_unit(key: str, units: Mapping[str, str] | None) -> str:
+    """Unit of a flattened key: its own suffix, else that of the table holding it
+    (``fuel_kg.ion`` -> kg)."""
+    if units and key in units:
+        return units[key]
+    for part in reversed(key.split(".")):
+        unit = unit_for_key(part, units)
+        if unit:
+            return unit
+    return ""
+
+
 def _summary_table(summary: Mapping[str, Any], units: Mapping[str, str] | None) -> str:
     rows = []
     for key, value in _flatten(summary).items():
         cls = _NUM if _is_number(value) else ""
         rows.append(
             f"<tr><td>{html.escape(key)}</td><td{cls}>{html.escape(format_value(value))}</td>"
-            f'<td class="unit">{html.escape(unit_for_key(key.rsplit(".", 1)[-1], units))}</td>'
+            f'<td class="unit">{html.escape(_flat_unit(key, units))}</td>'
             "</tr>"
         )
     return ("<table><thead><tr><th>quantity</th><th>value</th><th>unit</th></tr></thead>"

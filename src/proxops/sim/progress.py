@@ -53,6 +53,12 @@ class Progress:
         Install the Ctrl-C stop handler while the context is active.
     refresh_s:
         Minimum wall time between display refreshes.
+    whole:
+        Show the progress as whole numbers (``3/8 cases``); default: when ``scale`` is 1 and
+        ``total`` is an integer (counters such as finished cases).
+
+    The bar shows one rate (displayed units per wall-clock second, or per minute when below
+    one per second) and an ETA.
     """
 
     def __init__(
@@ -67,10 +73,13 @@ class Progress:
         console: Any = None,
         handle_sigint: bool = True,
         refresh_s: float = 0.1,
+        whole: bool | None = None,
     ) -> None:
         self.total = require_positive("total", total)
         self.scale = require_positive("scale", scale)
         self.refresh_s = float(refresh_s)
+        self.whole = (self.scale == 1.0 and float(self.total).is_integer()) if whole is None \
+            else bool(whole)
         self.unit = unit
         self.description = description
         self.fields = dict(fields or {})
@@ -129,10 +138,12 @@ class Progress:
         if not console.is_terminal:
             return
         total = self.total * self.scale
+        done_fmt = (f"{{task.completed:.0f}}/{total:.0f} {self.unit}" if self.whole
+                    else f"{{task.completed:.2f}}/{total:.2f} {self.unit}")
         self._rich = RichProgress(
             TextColumn("[bold]{task.description}"),
             BarColumn(),
-            TextColumn(f"{{task.completed:.2f}}/{total:.2f} {self.unit}"),
+            TextColumn(done_fmt),
             TextColumn("{task.fields[rate]}"),
             TextColumn("{task.fields[extra]}"),
             TimeElapsedColumn(),
@@ -184,6 +195,14 @@ class Progress:
         start = self._start_completed or 0.0
         return (self.completed - start) * self.scale / elapsed if elapsed > 0 else 0.0
 
+    def rate_text(self) -> str:
+        """The one rate shown: ``12.3 days/s``, or ``1.5 cases/min`` below one per second,
+        empty before anything was completed."""
+        r = self.rate()
+        if not r > 0.0:
+            return ""
+        return f"{r:.3g} {self.unit}/s" if r >= 1.0 else f"{60.0 * r:.3g} {self.unit}/min"
+
     def _extra(self) -> str:
         parts = []
         for name, fmt in self.fields.items():
@@ -198,6 +217,6 @@ class Progress:
         self._rich.update(
             self._task,
             completed=min(self.completed, self.total) * self.scale,
-            rate=f"{self.rate():.3g} {self.unit}/s",
+            rate=self.rate_text(),
             extra=self._extra(),
         )

@@ -122,6 +122,8 @@ def run_mission(scenario: IbsScenario, out_dir: str | Path, *, quiet: bool = Fal
 def resume_mission(run_dir: str | Path, *, quiet: bool = False,
                    max_days: float | None = None) -> tuple[RunFolder, dict[str, Any]]:
     """Continue the run in ``run_dir`` from its checkpoint (optionally to a new max_days)."""
+    if not Path(run_dir).is_dir():
+        raise InputError("resume", str(run_dir), "must be the folder of an earlier run")
     folder = RunFolder(run_dir, create=False)
     ckpt = folder.checkpoints_dir / CHECKPOINT_NAME
     if not ckpt.exists():
