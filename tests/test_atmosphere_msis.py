@@ -119,6 +119,15 @@ def test_real_pymsis():
     h = np.linspace(300e3, 900e3, 301)
     rho = m.density(h)
     assert np.all(np.diff(rho) < 0.0)
-    assert 1e-12 < m.density(400e3) < 3e-11
+    # the wrapper against pymsis called directly at the same point and inputs (independent of
+    # our chunking, fly-through arrays and index handling)
+    pymsis = pytest.importorskip("pymsis")
+    direct = pymsis.calculate(np.array([np.datetime64("2020-03-20T12:00")]), np.array([0.0]),
+                              np.array([0.0]), np.array([400.0]), np.array([150.0]),
+                              np.array([150.0]), np.full((1, 7), 4.0), version=2.1)
+    assert m.density(400e3) == pytest.approx(float(np.ravel(direct)[0]), rel=1e-9)
+    # and a physical window of a factor 2 around moderate-activity 400-km densities
+    # (Vallado Table 8-4: 2.8e-12 kg/m^3; US76: 2.8e-12)
+    assert 2.0e-12 < m.density(400e3) < 8.0e-12
     rel = np.abs(m.table().density(h) / rho - 1.0)
     assert rel.max() < 1e-3

@@ -372,10 +372,7 @@ def test_closed_loop_with_scenario_disturbance_set():
     pytest.importorskip("proxops.scenarios.ibs_deorbit.disturbances")
     from proxops.bench.qp import ibs_tracking_case
 
-    try:
-        case = ibs_tracking_case()
-    except Exception as exc:  # the scenario layer is developed in parallel
-        pytest.skip(f"scenario problem not buildable: {exc}")
+    case = ibs_tracking_case()  # a failure here is a failure (it used to turn into a skip)
     c = RobustMpcTracking(case.A, case.B, case.X, case.U, case.W, case.N, case.Q, case.R,
                           case.T, lambda_t=case.lambda_t)
     assert c.design.n_theta == 3 and c.synthesis_s < 30.0

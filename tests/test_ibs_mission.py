@@ -60,7 +60,7 @@ def test_altitude_decreases_at_the_beam_rate(mission):
     dt = k * mission.params.t_c
     f = full_impact_force(mission.params.beam_parameters())
     expected = 2.0 * a1**1.5 * f / (mission.params.m_t * np.sqrt(MU_EARTH))
-    assert (a1 - a2) / dt == pytest.approx(expected, rel=0.05)
+    assert (a1 - a2) / dt == pytest.approx(expected, rel=0.012)  # measured agreement 0.7 %
 
 
 def test_checkpoint_and_resume_identical(quick, tmp_path):

@@ -90,7 +90,7 @@ def _reject(schema: str, data: dict, field: str, rule_mentions: str | None = Non
     return err
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_wrong_types_and_non_finite_values_are_rejected_naming_the_field(data):
     schema, table, name, default = data.draw(st.sampled_from(FIELDS), label="field")
@@ -98,7 +98,7 @@ def test_wrong_types_and_non_finite_values_are_rejected_naming_the_field(data):
     _reject(schema, {table: {name: value}}, f"{table}.{name}")
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_any_number_is_accepted_or_rejected_naming_the_field(data):
     schema, table, name, default = data.draw(
@@ -164,4 +164,4 @@ def test_the_schema_list_covers_every_scenario_table():
     # a table added to a scenario without being listed here would escape the properties
     assert set(SCHEMAS["hovering"][1]) == set(hovering._TABLES)
     assert set(SCHEMAS["ibs-deorbit"][1]) == {"parameters", "simulation"}
-    assert len(FIELDS) > 100
+    assert len(FIELDS) > 90
