@@ -86,7 +86,7 @@ def test_short_hovering_run_writes_every_output_and_stays_in_box(tmp_path):
     assert summary["approach_acquired"]
     assert summary["time_in_box_pct"] >= 99.0
     assert summary["global_calls"] == 0
-    assert 0 <= summary["impulses_executed"] <= summary["impulses_computed"] + 0
+    assert 1 <= summary["impulses_executed"] <= summary["impulses_computed"]
     assert summary["fuel_m_s"] < 0.05
     assert summary["controller_cpu_s"] > 0.0
     ts = RunFolder(folder.path, create=False).read_timeseries()

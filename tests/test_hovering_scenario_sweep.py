@@ -36,9 +36,15 @@ def test_two_case_sweep_returns_every_controller(tmp_path):
         res = rec["result"]
         assert res["approach_acquired"]
         assert set(res["controllers"]) == {"event", "event-reactive", "global", "global-30"}
+        # floors from the 50-case study (docs/RESULTS.md: minima 99.0 / 99.0 / 94.5 / 90.7 %
+        # over 10 orbits), lowered for one orbit; a controller that lets the follower drift
+        # out of the box fails here
+        floor = {"event": 98.5, "event-reactive": 98.5, "global": 85.0, "global-30": 80.0}
         for kind, m in res["controllers"].items():
-            assert 0.0 <= m["time_in_box_pct"] <= 100.0
+            assert floor[kind] <= m["time_in_box_pct"] <= 100.0, (kind, m)
             assert m["impulses_executed"] <= m["impulses_computed"] or kind.startswith("event")
+            if kind.startswith("global"):  # a periodic controller fires every cycle
+                assert m["impulses_executed"] >= 1, (kind, m)
             assert m["controller_cpu_s"] > 0.0
         assert res["controllers"]["global"]["impulses_computed"] > 0
     assert (tmp_path / "campaign.parquet").is_file()

@@ -114,6 +114,11 @@ def _quiet_library_warnings() -> None:
     warnings.filterwarnings("ignore", message=r".*(DPP|dpp).*")  # cvxpy: "not DPP" recompiles
     warnings.filterwarnings("ignore", category=DeprecationWarning)
     warnings.filterwarnings("ignore", category=FutureWarning, module=r"(cvxpy|dask|distributed)")
+    # worker processes (spawned) read the same filters from the environment
+    quiet = ("ignore:You are solving a parameterized problem that is not DPP",
+             "ignore::DeprecationWarning")
+    current = os.environ.get("PYTHONWARNINGS", "")
+    os.environ["PYTHONWARNINGS"] = ",".join([*filter(None, current.split(",")), *quiet])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
