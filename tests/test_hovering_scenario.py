@@ -37,7 +37,7 @@ def test_presets_hold_the_thesis_parameters():
 
 @pytest.mark.parametrize(("data", "field", "rule"), [
     ({"parameters": {"e0": 1.2}}, "parameters.e0", "[0, 0.9]"),
-    ({"parameters": {"e0": "x"}}, "parameters.e0", "finite number"),
+    ({"parameters": {"e0": "x"}}, "parameters.e0", "must be a number"),
     ({"parameters": {"dv_min_m_s": 0.2}}, "parameters.dv_min_m_s", "<= dv_max"),
     ({"parameters": {"box_m": [50, 150, 1, 25, -25, 25]}}, "parameters.box_m", "straddle"),
     ({"parameters": {"rho0_m": [1, 2]}}, "parameters.rho0_m", "3 numbers"),

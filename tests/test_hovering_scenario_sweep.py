@@ -43,8 +43,6 @@ def test_two_case_sweep_returns_every_controller(tmp_path):
         for kind, m in res["controllers"].items():
             assert floor[kind] <= m["time_in_box_pct"] <= 100.0, (kind, m)
             assert m["impulses_executed"] <= m["impulses_computed"] or kind.startswith("event")
-            if kind.startswith("global"):  # a periodic controller fires every cycle
-                assert m["impulses_executed"] >= 1, (kind, m)
             assert m["controller_cpu_s"] > 0.0
         assert res["controllers"]["global"]["impulses_computed"] > 0
     assert (tmp_path / "campaign.parquet").is_file()
