@@ -4,7 +4,13 @@ from proxops.bench.mission import run
 
 
 def test_bench_mission_reports_the_split_and_the_baseline():
-    out = run(days=0.02, baseline_days=0.005, target_rate_deg_s=30.0)
+    notes: list[str] = []
+    out = run(days=0.02, baseline_days=0.005, target_rate_deg_s=30.0, note=notes.append)
+    # progress notes (`proxops bench mission` prints them): stages and every quarter
+    assert notes[:2] == ["synthesizing the controller",
+                         "simulating 0.02 days on the compiled truth"]
+    assert notes[2:5] == ["0.005 of 0.02 days", "0.01 of 0.02 days", "0.015 of 0.02 days"]
+    assert notes[5].startswith("the SciPy baseline")
     assert out["target_rate_deg_s"] == 30.0
     assert out["control_steps"] >= 14
     for key in ("propagation_s", "beam_kernel_s", "controller_s", "qp_s", "wall_s"):

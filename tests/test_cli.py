@@ -14,7 +14,6 @@ import os
 import signal
 import socket
 import stat
-import time
 from pathlib import Path
 
 import pytest
@@ -78,16 +77,60 @@ BAD = [
 ]
 
 
+# the entry points of real work: none may be called before the input is checked
+_WORK = {
+    "proxops/control/mpc_tracking.py": {"synthesize_tracking"},
+    "proxops/scenarios/ibs_deorbit/controller.py": {"tune"},
+    "proxops/scenarios/ibs_deorbit/mission.py": {"__init__"},
+    "proxops/scenarios/hovering/mission.py": {"approach", "hover", "build_truth"},
+    "proxops/campaign/runner.py": {"run_campaign"},
+    "proxops/bench/beam.py": {"run"},
+    "proxops/bench/qp.py": {"run"},
+    "proxops/bench/mission.py": {"run"},
+    "proxops/bench/hovering.py": {"run"},
+    "proxops/ibs/model.py": {"beam_force_torque"},
+    "proxops/scenarios/beam_demo.py": {"run_beam_demo"},
+}
+
+
+def _run_watching_work(argv, capsys):
+    """:func:`_run`, plus the list of work entry points (``_WORK``) that were called."""
+    import sys
+
+    called: list[str] = []
+
+    def profile(frame, event, arg):
+        if event == "call":
+            code = frame.f_code
+            path = code.co_filename.replace("\\", "/")
+            for suffix, names in _WORK.items():
+                if path.endswith(suffix) and code.co_name in names:
+                    called.append(f"{suffix}:{code.co_name}")
+
+    sys.setprofile(profile)
+    try:
+        result = _run(argv, capsys)
+    finally:
+        sys.setprofile(None)
+    return (*result, called)
+
+
 @pytest.mark.parametrize("argv, expected", BAD, ids=[" ".join(a[:4]) for a, _ in BAD])
 def test_bad_input_is_one_clear_line(argv, expected, tmp_path, capsys):
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
-    t0 = time.perf_counter()
-    code, out, err = _run(argv, capsys)
+    code, out, err, work = _run_watching_work(argv, capsys)
     assert code == 2, (out, err)
     assert expected.replace("{tmp}", str(tmp_path)) in err
     assert "Traceback" not in err + out
-    assert time.perf_counter() - t0 < 60.0  # nothing was computed (a synthesis takes longer)
+    assert work == []  # refused before any work started
     assert not (tmp_path / "roa").exists()  # no folder left by a refused sweep
+
+
+def test_work_watch_sees_work(capsys):
+    """The watch of the test above is not blind: a valid command is seen to work."""
+    code, _, _, work = _run_watching_work(
+        ["beam", "--position", "1", "-12", "0", "--dcm", *"100010001", "--json"], capsys)
+    assert code == 0 and work == ["proxops/ibs/model.py:beam_force_torque"]
 
 
 @pytest.mark.parametrize("toml, field", [
@@ -109,11 +152,28 @@ def test_scenario_file_errors_name_the_field(toml, field, tmp_path, capsys):
 
 
 def test_scheduler_with_nothing_listening_says_what_to_start(tmp_path, capsys):
-    t0 = time.perf_counter()
     code, _, err = _run(["sweep", "hovering-eccentricity", "--cases", "1", "--scheduler",
                          f"tcp://127.0.0.1:{_free_port()}", "--out", tmp_path / "s"], capsys)
     assert code == 2 and "nothing is listening" in err and "dask scheduler" in err
-    assert time.perf_counter() - t0 < 20.0  # a short connect timeout, not 30 s
+    assert not (tmp_path / "s").exists()
+
+
+def test_scheduler_connect_is_bounded_by_a_short_timeout(monkeypatch, tmp_path, capsys):
+    """A host that never answers: one connect attempt with a timeout of a few seconds (not
+    Dask's 30 s), then the clear error."""
+    import proxops.cli.common as common
+
+    seen: list[float | None] = []
+
+    def silent_host(address, timeout=None):
+        seen.append(timeout)
+        raise TimeoutError("timed out")
+
+    monkeypatch.setattr(common.socket, "create_connection", silent_host)
+    code, _, err = _run(["sweep", "ibs-roa", "--scheduler", "tcp://10.255.255.1:8786",
+                         "--out", tmp_path / "s"], capsys)
+    assert code == 2 and "nothing is listening" in err and "dask worker" in err
+    assert len(seen) == 1 and seen[0] is not None and 0 < seen[0] <= 5.0
     assert not (tmp_path / "s").exists()
 
 

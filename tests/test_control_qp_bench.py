@@ -16,8 +16,12 @@ from proxops.validation import InputError
 def test_bench_small_run(monkeypatch):
     # the paper-like test case, so that the smoke test does not depend on the scenario layer
     monkeypatch.setattr(qp_bench, "build_problem", lambda: (ibs_like_case(), "test case"))
-    out = run(n_states=150, seed=1, n_other=20, n_cvxpy=10)
+    notes: list[str] = []
+    out = run(n_states=150, seed=1, n_other=20, n_cvxpy=10, note=notes.append)
     assert out["problem_source"] == "test case"
+    # progress notes (`proxops bench qp` prints them): every stage announced, in order
+    assert [n.split()[0] for n in notes] == ["building", "sampling", "timing", "timing",
+                                             "timing", "compiling", "cvxpy"]
     json.dumps(out)  # JSON-ready
     for key in ("daqp", "cvxpy_clarabel", "osqp", "clarabel", "daqp_closed_loop"):
         assert out[key]["median_s"] > 0 and out[key]["p99_s"] >= out[key]["median_s"]

@@ -125,7 +125,7 @@ def test_run_folder_and_resume(quick, tmp_path):
     folder2, s2 = resume_mission(tmp_path / "run", quiet=True, max_days=0.06)
     assert s2["control_instants"] == 44
     assert len(folder2.read_timeseries()["t_days"]) == 44
-    with pytest.raises(InputError, match="already holds results.*--resume.*--overwrite"):
+    with pytest.raises(InputError, match=r"already holds results.*--resume.*--overwrite"):
         run_mission(sc, tmp_path / "run", quiet=True)
 
 

@@ -67,8 +67,12 @@ def _rel(x: np.ndarray, ref: np.ndarray) -> float:
     return float(np.linalg.norm(np.asarray(x) - ref) / np.linalg.norm(ref))
 
 
-def run(repeats: int = 300) -> dict:
-    """Time the kernels and the numpy baseline; return a JSON-ready dict (see module doc)."""
+def run(repeats: int = 300, *, note: Callable[[str], None] | None = None) -> dict:
+    """Time the kernels and the numpy baseline; return a JSON-ready dict (see module doc).
+
+    ``note``, if given, is called with a one-line description as each configuration starts.
+    """
+    note = note or (lambda _step: None)
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
         raise InputError("repeats", repeats, "must be an integer >= 1")
     beam = BeamParameters()
@@ -91,6 +95,8 @@ def run(repeats: int = 300) -> dict:
         "accurate_rel_tol": ACCURATE_REL_TOL,
     }
     for prefix, r in CONFIGS.items():
+        note(f"configuration {prefix.rstrip('_') or 'nominal'}: references, then the kernels "
+             f"x {repeats} and the numpy baseline x {base_repeats}")
         methods: dict[str, Callable[[], tuple[np.ndarray, np.ndarray]]] = {
             "exact": lambda r=r: force_torque_exact(r, R, D_V, RADIUS, HEIGHT, grid.dirs,
                                                     grid.weights),

@@ -19,6 +19,7 @@ Target here: trigger median <= 0.5 ms.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -40,8 +41,13 @@ def _stats(prefix: str, v: list[float] | np.ndarray) -> dict[str, float]:
             f"{prefix}_max_s": float(a.max())}
 
 
-def run(e0s: tuple[float, ...] = (0.004, 0.6), hover_orbits: float = 10.0) -> dict[str, Any]:
-    """Time the controllers in closed loop; returns the JSON-ready result."""
+def run(e0s: tuple[float, ...] = (0.004, 0.6), hover_orbits: float = 10.0, *,
+        note: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Time the controllers in closed loop; returns the JSON-ready result.
+
+    ``note``, if given, is called with a one-line description as each stage starts.
+    """
+    note = note or (lambda _step: None)
     from proxops.astro.relative import state_to_d
     from proxops.control.impulsive import region_of_attraction
     from proxops.scenarios.hovering.config import load_scenario
@@ -54,10 +60,13 @@ def run(e0s: tuple[float, ...] = (0.004, 0.6), hover_orbits: float = 10.0) -> di
     for e0 in e0s:
         sc = load_scenario(e0=e0, overrides={"simulation": {"hover_orbits": hover_orbits}})
         truth = build_truth(sc)[0]
+        note(f"e0 = {e0:g}: approach")
         ap = approach(sc, truth)
+        note(f"e0 = {e0:g}: {hover_orbits:g} orbits of event-based hovering")
         w0 = time.perf_counter()
         ev = hover(sc, ap, "event", truth)
         w_ev = time.perf_counter() - w0
+        note(f"e0 = {e0:g}: {hover_orbits:g} orbits of global (SDP) hovering")
         w0 = time.perf_counter()
         gl = hover(sc, ap, "global", truth)
         w_gl = time.perf_counter() - w0

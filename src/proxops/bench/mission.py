@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import resource
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numba as nb
@@ -77,12 +78,19 @@ class _ScipyTruth:
 
 
 def run(days: float = 2.0, baseline_days: float = 0.05,
-        target_rate_deg_s: float | None = None) -> dict[str, Any]:
-    """Time the closed loop; returns the JSON-ready result."""
+        target_rate_deg_s: float | None = None, *,
+        note: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Time the closed loop; returns the JSON-ready result.
+
+    ``note``, if given, is called with a one-line description as each stage starts and at
+    every quarter of the timed simulation.
+    """
+    note = note or (lambda _step: None)
     overrides = None
     if target_rate_deg_s is not None:
         overrides = {"parameters": {"omega_t0_deg": [float(target_rate_deg_s), 0.0, 0.0]}}
     scenario = load_scenario(preset="zenit2", overrides=overrides)
+    note("synthesizing the controller")
     t0 = time.perf_counter()
     mission = IbsMission(scenario)
     synthesis_s = time.perf_counter() - t0
@@ -92,9 +100,14 @@ def run(days: float = 2.0, baseline_days: float = 0.05,
     c = mission.counters
     c0 = (c.wall_propagation_s, c.wall_controller_s, c.qp_time_s, mission.truth.n_rhs, c.steps)
     t_sim0 = mission.t
+    note(f"simulating {days:g} days on the compiled truth")
+    quarter = 1
     t0 = time.perf_counter()
     while mission.t - t_sim0 < days * DAY:
         mission.step()
+        if mission.t - t_sim0 >= quarter * days * DAY / 4 and quarter < 4:
+            note(f"{quarter * days / 4:g} of {days:g} days")
+            quarter += 1
     wall = time.perf_counter() - t0
     steps = c.steps - c0[4]
     n_rhs = mission.truth.n_rhs - c0[3]
@@ -104,6 +117,7 @@ def run(days: float = 2.0, baseline_days: float = 0.05,
     qp = c.qp_time_s - c0[2]
 
     # baseline: the same loop with SciPy integrating the truth
+    note(f"the SciPy baseline over {baseline_days:g} days")
     base = IbsMission(scenario, tuning=mission.tuning)
     base.truth = _ScipyTruth(base.truth)
     base.step()

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import gc
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -119,14 +120,20 @@ def _max_diff(za: list, zb: list) -> float:
 
 
 def run(n_states: int = 10000, seed: int = 0, *, n_other: int = 2000,
-        n_cvxpy: int = 500) -> dict:
-    """Run the benchmark (module doc); return a JSON-ready dict."""
+        n_cvxpy: int = 500, note: Callable[[str], None] | None = None) -> dict:
+    """Run the benchmark (module doc); return a JSON-ready dict.
+
+    ``note``, if given, is called with a one-line description as each stage starts (the CLI
+    prints it with the elapsed time, so a long benchmark is never silent).
+    """
+    note = note or (lambda _step: None)
     for name, v in (("n_states", n_states), ("n_other", n_other), ("n_cvxpy", n_cvxpy)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise InputError(name, v, "must be an integer >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise InputError("seed", seed, "must be an integer")
     rng = np.random.default_rng(seed)
+    note("building the problem and synthesizing the controller (sets, Omega_a)")
     case, source = build_problem()
 
     t0 = time.perf_counter()
@@ -137,7 +144,9 @@ def run(n_states: int = 10000, seed: int = 0, *, n_other: int = 2000,
     synthesis_s = time.perf_counter() - t0
     ctl = RobustMpcTracking.from_design(design, qp=qp, backend="daqp")
 
+    note(f"sampling {n_states} feasible states")
     xs = sample_feasible_states(ctl, n_states, rng)
+    note(f"timing {len(xs)} DAQP solves")
     for x in xs[: min(200, len(xs))]:  # warm-up
         ctl.solve(x)
     t_d, z_d, f_d = _time_solves(ctl, xs)
@@ -167,6 +176,7 @@ def run(n_states: int = 10000, seed: int = 0, *, n_other: int = 2000,
 
     n_o = min(n_other, len(xs))
     for name in ("osqp", "clarabel"):
+        note(f"timing {n_o} {name.upper() if name == 'osqp' else 'Clarabel'} solves")
         c = RobustMpcTracking.from_design(design, qp=qp, backend=name)
         for x in xs[: min(20, n_o)]:
             c.solve(x)
@@ -175,6 +185,7 @@ def run(n_states: int = 10000, seed: int = 0, *, n_other: int = 2000,
         out[name]["max_abs_diff_vs_daqp"] = _max_diff(z_d[:n_o], z_b)
 
     n_c = min(n_cvxpy, len(xs))
+    note(f"compiling the cvxpy model, then timing {n_c} cvxpy + Clarabel solves")
     ctl.cvxpy_problem()  # compile once (the Parameter problem)
     ctl.cvxpy_reference(xs[0], solver="CLARABEL", verbose=False)
     times = np.empty(n_c)
@@ -194,6 +205,7 @@ def run(n_states: int = 10000, seed: int = 0, *, n_other: int = 2000,
     out["cvxpy_clarabel"]["max_abs_diff_vs_daqp"] = _max_diff(z_d[:n_c], z_c)
     # correctness: the same cvxpy model at tight Clarabel tolerances (1e-10) vs DAQP
     n_t = min(100, len(xs))
+    note(f"cvxpy at tight tolerances on {n_t} states, then 20 closed-loop trajectories")
     z_t = [ctl.cvxpy_reference(x)[0] for x in xs[:n_t]]
     out["daqp_vs_cvxpy_tight"] = {"max_abs_diff": _max_diff(z_d[:n_t], z_t), "n_states": n_t}
 

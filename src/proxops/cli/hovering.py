@@ -51,6 +51,7 @@ def register(verbs) -> None:
     p = verbs.add("bench", "hovering", "event trigger and SDP of the hovering controllers")
     p.add_argument("--json", action="store_true", help="print JSON (always on)")
     p.add_argument("--output", default=None, help="also write the JSON to this file")
+    p.add_argument("--quiet", action="store_true", help="no progress notes on stderr")
     p.set_defaults(func=_bench)
 
 
@@ -87,6 +88,7 @@ def _bench(args: argparse.Namespace) -> int:
     from proxops.bench.hovering import run
 
     check_output_file(args.output)
-    status_line("bench hovering")("two closed loops (e0 = 0.004, 0.6) with every controller "
-                                  "(~1 min)")
-    return print_bench(run(), args.output)
+    note = status_line("bench hovering")
+    note("two closed loops (e0 = 0.004, 0.6) with the event-based and global controllers "
+         "(~1 min)")
+    return print_bench(run(note=None if args.quiet else note), args.output)

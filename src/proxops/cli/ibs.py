@@ -101,32 +101,38 @@ def register(verbs) -> None:
 def _bench_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON (always on)")
     p.add_argument("--output", default=None, help="also write the JSON to this file")
+    p.add_argument("--quiet", action="store_true", help="no progress notes on stderr")
 
 
 def _bench_beam(args: argparse.Namespace) -> int:
     from proxops.bench.beam import run
 
     check_output_file(args.output)
-    status_line("bench beam")("timing the kernels and the numpy baseline (~10-30 s)")
-    return print_bench(run(repeats=args.repeats) if args.repeats else run(), args.output)
+    note = status_line("bench beam")
+    note("timing the kernels and the numpy baseline (~10-30 s)")
+    kw = {"repeats": args.repeats} if args.repeats else {}
+    return print_bench(run(**kw, note=None if args.quiet else note), args.output)
 
 
 def _bench_qp(args: argparse.Namespace) -> int:
     from proxops.bench.qp import run
 
     check_output_file(args.output)
-    status_line("bench qp")(f"synthesizing the controller, then {args.n_states} solves on DAQP "
-                            "and subsets on OSQP, Clarabel and cvxpy (~30 s)")
-    return print_bench(run(n_states=args.n_states, seed=args.seed), args.output)
+    note = status_line("bench qp")
+    note(f"synthesizing the controller, then {args.n_states} solves on DAQP and subsets on "
+         "OSQP, Clarabel and cvxpy (~30 s)")
+    return print_bench(run(n_states=args.n_states, seed=args.seed,
+                           note=None if args.quiet else note), args.output)
 
 
 def _bench_mission(args: argparse.Namespace) -> int:
     from proxops.bench.mission import run
 
     check_output_file(args.output)
-    status_line("bench mission")(f"{args.days:g} simulated days on the compiled truth, then "
-                                 "the SciPy baseline")
-    return print_bench(run(days=args.days, target_rate_deg_s=args.target_rate), args.output)
+    note = status_line("bench mission")
+    note(f"{args.days:g} simulated days on the compiled truth, then the SciPy baseline")
+    return print_bench(run(days=args.days, target_rate_deg_s=args.target_rate,
+                           note=None if args.quiet else note), args.output)
 
 
 def _run(args: argparse.Namespace) -> int:
