@@ -47,6 +47,7 @@ BAD = [
     (["design", "ibs-deorbit", "--altitude", "100000"], "--altitude = 100000"),
     (["design", "ibs-deorbit", "--mass", "0"], "--mass = 0"),
     (["design", "ibs-deorbit", "--mass", "nan"], "--mass = nan"),
+    (["design", "ibs-deorbit", "--mass", "600"], "--mass = 600.0: must be <= parameters.m_c0"),
     (["sweep", "ibs-roa", "--points", "0"], "--points = 0"),
     (["sweep", "ibs-roa", "--orbits", "-1"], "--orbits = -1"),
     (["sweep", "ibs-roa", "--workers", "0"], "--workers = 0"),
@@ -142,6 +143,8 @@ def test_work_watch_sees_work(capsys):
     ("[parameters]\nhorizon = 10.5\n", "parameters.horizon = 10.5: must be an integer"),
     ("[simulation]\nmax_days = nan\n", "simulation.max_days = nan"),
     ("[simulation]\nseed = true\n", "simulation.seed = True"),
+    # valid on its own, but no controller exists: the error names the tuning, not matrices
+    ("[parameters]\nm_c0 = 1e12\n", "no robust MPC for tracking exists for this altitude"),
 ])
 def test_scenario_file_errors_name_the_field(toml, field, tmp_path, capsys):
     cfg = tmp_path / "bad.toml"

@@ -57,7 +57,7 @@ def register(verbs) -> None:
     p.add_argument("--altitude", type=number("--altitude"), default=None,
                    help="tuning mean altitude [km] (default: initial_altitude_km)")
     p.add_argument("--mass", type=number("--mass", gt=0.0), default=None,
-                   help="chaser mass at tuning [kg] (default: m_c0)")
+                   help="chaser mass at tuning [kg], in (0, m_c0] (default: m_c0)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_design)
 
@@ -214,6 +214,9 @@ def _design(args: argparse.Namespace) -> int:
     altitude = (p.initial_altitude_km if args.altitude is None
                 else p.check_altitude_km("--altitude", args.altitude))
     m_c = p.m_c0 if args.mass is None else args.mass
+    if m_c > p.m_c0:  # the chaser only loses mass (propellant) after launch
+        raise InputError("--mass", args.mass, f"must be <= parameters.m_c0 = {p.m_c0:g} kg, the "
+                         "chaser's initial mass (set m_c0 in a scenario file for a heavier one)")
     tuning = tune(p, altitude, m_c)
     d = tuning.mpc.design
     out = {

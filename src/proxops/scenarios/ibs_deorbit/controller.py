@@ -17,6 +17,7 @@ from proxops.control.mpc_tracking import RobustMpcTracking, synthesize_tracking
 from proxops.scenarios.ibs_deorbit.design import IBSDesign, build_design
 from proxops.scenarios.ibs_deorbit.disturbances import DisturbanceSet, disturbance_set
 from proxops.scenarios.ibs_deorbit.parameters import IBSDeorbitParameters
+from proxops.validation import InputError
 
 __all__ = ["Tuning", "tune"]
 
@@ -52,9 +53,14 @@ def tune(params: IBSDeorbitParameters, altitude_km: float, m_c: float, *, index:
     design = build_design(params, altitude_km=altitude_km, m_c=m_c)
     dset = disturbance_set(design=design)
     p = params
-    tracking = synthesize_tracking(design.model.A, design.model.B, design.X, design.U, dset.W,
-                                   p.horizon, np.diag(p.q_diag), np.diag(p.r_diag),
-                                   np.diag(p.t_diag), lambda_t=p.lambda_t)
+    try:
+        tracking = synthesize_tracking(design.model.A, design.model.B, design.X, design.U,
+                                       dset.W, p.horizon, np.diag(p.q_diag), np.diag(p.r_diag),
+                                       np.diag(p.t_diag), lambda_t=p.lambda_t)
+    except InputError as exc:  # name the tuning the user chose, not the internal matrices
+        raise InputError("tuning (altitude_km, m_c)", (float(altitude_km), float(m_c)),
+                         f"no robust MPC for tracking exists for this altitude and chaser "
+                         f"mass ({exc.field}: {exc.rule})") from None
     mpc = RobustMpcTracking.from_design(tracking, backend=backend)
     no_fire = max(float(dset.no_fire.min_on_time_s), float(p.cg_min_on_time))
     return Tuning(index, float(altitude_km), float(m_c), design, dset, mpc, no_fire,
