@@ -165,3 +165,26 @@ def test_the_schema_list_covers_every_scenario_table():
     assert set(SCHEMAS["hovering"][1]) == set(hovering._TABLES)
     assert set(SCHEMAS["ibs-deorbit"][1]) == {"parameters", "simulation"}
     assert len(FIELDS) > 90
+
+
+_EXTREMES = {"float": [1e308, -1e308, 1e300, -1e300, 5e-324, -5e-324],
+             "int": [2**63, -(2**63), 10**30]}
+
+
+@pytest.mark.parametrize("schema, table, name, default",
+                         [f for f in FIELDS if _kind(f[3]) in ("int", "float", "vector")],
+                         ids=[f"{f[0]}.{f[1]}.{f[2]}" for f in FIELDS
+                              if _kind(f[3]) in ("int", "float", "vector")])
+def test_extreme_magnitudes_never_escape_as_another_exception(schema, table, name, default):
+    """Every numeric field at the ends of the float range (overflow, underflow to 0 in a
+    rule's arithmetic) is accepted or refused with InputError, never e.g. OverflowError (a
+    traceback for the user). Exhaustive, so no field depends on hypothesis's draws."""
+    kind = _kind(default)
+    values = ([[v] * len(default) for v in _EXTREMES["float"]] if kind == "vector"
+              else _EXTREMES[kind])
+    build = SCHEMAS[schema][0]
+    for value in values:
+        try:
+            build({table: {name: value}})
+        except InputError:
+            pass

@@ -273,12 +273,13 @@ class IBSDeorbitParameters:
         require_choice("beam_gradient_structure", self.beam_gradient_structure,
                        GRADIENT_STRUCTURES)
         # geometry of the station keeping (paper eqs. 39-40): the origin must lie in X
-        rs = math.sqrt(self.r_c**2 + (0.5 * self.h_c) ** 2)
+        rs = math.hypot(self.r_c, 0.5 * self.h_c)  # no overflow for extreme values
         if not self.d_ct - self.d_v > rs + self.d_min:
             raise InputError("d_ct", self.d_ct,
                              f"must exceed d_v + sqrt(r_c^2 + (h_c/2)^2) + d_min = "
                              f"{self.d_v + rs + self.d_min:.4g} m (eq. 40: Delta_y_min < 0)")
-        if not self.r_c / math.sin(math.radians(self.alpha0_deg)) > self.d_ct - self.d_v:
+        # r_c / sin(alpha0) > d_ct - d_v, multiplied out (sin(alpha0) may underflow to 0)
+        if not self.r_c > (self.d_ct - self.d_v) * math.sin(math.radians(self.alpha0_deg)):
             raise InputError("d_ct", self.d_ct,
                              "must be < d_v + r_c / sin(alpha0) (eq. 39: Delta_y_max > 0, the "
                              "beam must fully hit the target at the nominal station)")
