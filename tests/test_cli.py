@@ -65,6 +65,8 @@ BAD = [
     (["bench", "qp", "--n-states", "0"], "--n-states = 0"),
     (["bench", "beam", "--repeats", "-1"], "--repeats = -1"),
     (["beam", "--position", "0", "nan", "0", "--dcm", *"100010001"], "--position = nan"),
+    (["beam", "--position", "1e200", "-12", "0", "--dcm", *"100010001"],
+     "--position = 1e200: must be <= 1e+06"),
     (["beam", "--position", "0", "-12", "0", "--dcm", *"100010001", "--n-alpha", "0"],
      "--n-alpha = 0"),
     (["sweep", "ibs-roa", "--scheduler", "notaurl", "--out", "{tmp}/roa"],

@@ -81,8 +81,11 @@ def register(verbs) -> None:
     p.set_defaults(func=_bench_mission)
 
     p = verbs.command("beam", "ion-beam force and torque on the paper's Zenit-2 target")
-    p.add_argument("--position", nargs=3, type=number("--position"), required=True,
-                   metavar=("X", "Y", "Z"), help="cylinder centre in CLVLH [m] (nominal: 0 -12 0)")
+    # beyond 1000 km the force is exactly 0 in double precision, and past ~1e154 m the kernel's
+    # squared distances overflow (it then returned the full-impact force)
+    p.add_argument("--position", nargs=3, type=number("--position", ge=-1e6, le=1e6),
+                   required=True, metavar=("X", "Y", "Z"),
+                   help="cylinder centre in CLVLH [m], each within +-1e6 (nominal: 0 -12 0)")
     p.add_argument("--dcm", nargs=9, type=number("--dcm"), required=True, metavar="R",
                    help="CLVLH-to-body DCM, row-major (v_body = R v_clvlh)")
     p.add_argument("--n-alpha", type=count("--n-alpha"), default=100)
