@@ -42,7 +42,8 @@ def test_retune_schedule_and_deorbit():
     assert s["deorbit_days"] == pytest.approx(mission.t / DAY) and 1.0 < s["deorbit_days"] < 8.0
     assert s["final_altitude_km"] <= end < alts[-2]
     first, second = s["retunes"]
-    assert first["index"] == 0 and first["mean_altitude_km"] == START_KM
+    # the first tuning: at the orbit-mean altitude of the initial state (Table 7, 4 decimals)
+    assert first["index"] == 0 and first["mean_altitude_km"] == pytest.approx(START_KM, abs=1e-4)
     assert first["chaser_mass_kg"] == params.m_c0
     # the re-tune: at the first instant at or below the re-tune altitude, with that mass
     k = next(i for i, a in enumerate(alts) if a <= retune)

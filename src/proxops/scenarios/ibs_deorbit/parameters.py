@@ -265,9 +265,15 @@ class IBSDeorbitParameters:
         require_choice("w_sensor_model", self.w_sensor_model, SENSOR_MODELS)
         sim, cov = self._bounds(self.sensor_model), self._bounds(self.w_sensor_model)
         if sim[0] > cov[0] or sim[1] > cov[1]:
+            # name every field involved: the one the user changed may be either bound table
+            def bounds_of(model: str) -> str:
+                return {"none": "none", "paper-W": "sensor_paper_w",
+                        "lidar": "sensor_lidar"}.get(model, model)
+
             raise InputError("w_sensor_model", self.w_sensor_model,
-                             f"its bounds {cov} must cover the simulated sensor noise {sim} of "
-                             f"sensor_model = {self.sensor_model!r} (robustness needs w in W)")
+                             f"its bounds ({bounds_of(self.w_sensor_model)}) {cov} must cover "
+                             f"the simulated sensor noise ({bounds_of(self.sensor_model)}) {sim} "
+                             f"of sensor_model = {self.sensor_model!r} (robustness needs w in W)")
         require_choice("beam_noise_on", self.beam_noise_on, BEAM_NOISE_TARGETS)
         require_choice("beam_gradient_model", self.beam_gradient_model, GRADIENT_MODELS)
         require_choice("beam_gradient_structure", self.beam_gradient_structure,
