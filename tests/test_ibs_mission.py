@@ -38,7 +38,7 @@ def test_stays_in_the_state_polytope(mission):
 
 def test_fuel_equals_mass_flow_integral(mission):
     s = mission.summary(0.0)
-    assert s["fuel_kg"]["total"] == pytest.approx(mission.params.m_c_initial - mission.y[19],
+    assert s["fuel_kg"]["total"] == pytest.approx(mission.params.m_c0 - mission.y[19],
                                                   rel=1e-9)
     # the ion part is the eq. (15) flow integrated over the intervals
     p = mission.params
@@ -60,7 +60,7 @@ def test_altitude_decreases_at_the_beam_rate(mission):
     dt = k * mission.params.t_c
     f = full_impact_force(mission.params.beam_parameters())
     expected = 2.0 * a1**1.5 * f / (mission.params.m_t * np.sqrt(MU_EARTH))
-    assert (a1 - a2) / dt == pytest.approx(expected, rel=0.05)
+    assert (a1 - a2) / dt == pytest.approx(expected, rel=0.012)  # measured agreement 0.7 %
 
 
 def test_checkpoint_and_resume_identical(quick, tmp_path):
@@ -125,7 +125,7 @@ def test_run_folder_and_resume(quick, tmp_path):
     folder2, s2 = resume_mission(tmp_path / "run", quiet=True, max_days=0.06)
     assert s2["control_instants"] == 44
     assert len(folder2.read_timeseries()["t_days"]) == 44
-    with pytest.raises(InputError, match="already holds a run"):
+    with pytest.raises(InputError, match=r"already holds results.*--resume.*--overwrite"):
         run_mission(sc, tmp_path / "run", quiet=True)
 
 

@@ -45,7 +45,7 @@ def test_every_layer_is_known():
 @pytest.mark.parametrize("path", _files(), ids=lambda p: str(p.relative_to(SRC)))
 def test_no_upward_import(path):
     own = path.relative_to(SRC).parts[0].removesuffix(".py")
-    if own == "__init__":
+    if own in ("__init__", "__main__"):  # the package root and `python -m proxops`
         return
     bad = []
     for line, module in _imports(path):
