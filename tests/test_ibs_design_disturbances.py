@@ -31,7 +31,7 @@ from proxops.scenarios.ibs_deorbit import disturbances as dist
 from proxops.sets import Box
 from proxops.validation import InputError
 
-P = IBSDeorbitParameters()
+P = IBSDeorbitParameters(navigation="raw")  # the paper's W (sum of the sources)
 R_E = 6378.1366e3
 
 

@@ -187,3 +187,27 @@ def test_detumbling_loop_damps_the_target():
         runs[k] = np.linalg.norm(m.target_momentum_clvlh()) / h0
     assert runs[0.0] > 0.9
     assert runs[3.5e-4] < 0.2
+
+
+def test_one_step_mismatch_inside_W_and_navigation_error_bounded(mission):
+    """W covers what the controller sees: w_hat = x_c+ - (A x_c + B u), recomputed here from
+    the recorded states and commands (one tuning over these steps), and the Kalman error
+    stays inside its guaranteed bound."""
+    assert mission.params.navigation == "kalman"
+    ts = mission.recorder
+    tun = mission.tuning
+    assert set(ts["tuning"]) == {tun.index}
+    A, B = tun.design.model.A, tun.design.model.B
+    xc, x, u = ts["x_ctrl"], ts["x"], ts["u"]
+    w_hat = xc[1:] - (xc[:-1] @ A.T + u[:-1] @ B.T)
+    usage = np.abs(w_hat).max(axis=0) / tun.disturbances.W.radius
+    assert np.all(usage <= 1.0)
+    np.testing.assert_allclose(usage, mission.counters.w_usage_max, rtol=1e-12)
+    err = np.abs(xc - x).max(axis=0)
+    assert np.all(err <= tun.disturbances.navigation.e_sup)
+    # the filter does filter: the estimate's velocity error is below the raw lidar noise
+    raw = np.abs(ts["x_meas"] - x).max(axis=0)
+    assert np.all(np.std(xc - x, axis=0)[3:] < np.std(ts["x_meas"] - x, axis=0)[3:])
+    assert raw[3:].max() <= 0.05 + 1e-12
+    s = mission.summary(0.0)
+    assert s["w_margin_min"] == pytest.approx(1.0 - usage.max())

@@ -45,8 +45,9 @@ def tune(params: IBSDeorbitParameters, altitude_km: float, m_c: float, *, index:
     """Synthesize the controller for mean altitude ``altitude_km`` and chaser mass ``m_c``.
 
     The no-fire threshold of the cold-gas thrusters is the pulse width of the largest command
-    that may be skipped without leaving the filter-mismatch bound (eq. 56), and never below the
-    thrusters' minimum pulse ``cg_min_on_time``.
+    that may be skipped without leaving the filter-mismatch bound (eq. 56), or the paper's
+    0.15 s (``no_fire_threshold = "paper"``, then covered by the filter source of W), and never
+    below the thrusters' minimum pulse ``cg_min_on_time``.
     """
     t0 = time.perf_counter()
     design = build_design(params, altitude_km=altitude_km, m_c=m_c)
@@ -56,6 +57,6 @@ def tune(params: IBSDeorbitParameters, altitude_km: float, m_c: float, *, index:
                                    p.horizon, np.diag(p.q_diag), np.diag(p.r_diag),
                                    np.diag(p.t_diag), lambda_t=p.lambda_t)
     mpc = RobustMpcTracking.from_design(tracking, backend=backend)
-    no_fire = max(float(dset.no_fire.min_on_time_s), float(p.cg_min_on_time))
+    no_fire = float(dset.no_fire_s)  # derived (eq. 56) or the paper's, >= cg_min_on_time
     return Tuning(index, float(altitude_km), float(m_c), design, dset, mpc, no_fire,
                   time.perf_counter() - t0)

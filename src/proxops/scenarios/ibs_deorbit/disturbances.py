@@ -45,6 +45,18 @@ Sources and the choices made
     ``w = (A_0 - A) x + (B_0 - B) u`` with ``(A_0, B_0)`` the model with c = 0. Bounded exactly
     per component by support functions of X and U. Zero when the gradient model is "none".
 
+Navigation (``navigation = "kalman"``, issue 10)
+-----------------------------------------------
+The MPC is then fed the estimate ``x_hat`` of a steady-state Kalman filter (gain ``L``, full
+state measured, ``C = I``) whose inputs are the commands actually applied. Its one-step
+mismatch ``w_hat = x_hat+ - A x_hat - B u`` is ``B (u_applied - u) + L (A e + w + v+)``
+(:mod:`proxops.estimation.error_bound`, ``e`` the estimation error, bounded for every step
+by ``E`` computed from the boxes of w and v). So in W each source (a)-(c), (e)-(g) counts
+as ``|L| h_s`` (``contributions``), the skipped-pulse part of (a) directly (so (a) counts as
+``max(h_a, |L| h_a)``), and the sensing source (d) becomes ``|L A| E + |L| h_v`` with ``h_v``
+the simulated sensor bounds. ``sources`` keep the physical (unfiltered) bounds.
+With the raw measurement (``navigation = "raw"``) W is the paper's sum of the sources.
+
 Measured with the defaults (initial tuning at 840 km, m_C = 500 kg; dr [m], dv [m/s], paper in
 brackets): filter 5.7e-3 / 1.8e-6 (-), J2 2.3e-3 / 3.9e-5 (2e-3 / 4e-5), drag 3.7e-2 /
 6.2e-4 (2e-2 / 4e-4), sensors 0.05 / 1e-3 (same), linearisation 1.3e-2 / 2.4e-4 (9e-3 / 3e-5;
@@ -69,6 +81,12 @@ from proxops.astro.drag import accel_drag, air_relative_velocity
 from proxops.astro.gravity import accel_j2
 from proxops.control.hcw import discretize
 from proxops.control.onoff import FilterBound, NoFireLimit, mismatch_bound, no_fire_limit
+from proxops.estimation import (
+    ErrorBound,
+    estimation_error_bound,
+    steady_state_gain,
+    uniform_covariance,
+)
 from proxops.scenarios.ibs_deorbit.design import (
     IBSDesign,
     build_design,
@@ -193,6 +211,9 @@ class DisturbanceSet:
     design: IBSDesign
     filter_bound: FilterBound
     no_fire: NoFireLimit
+    no_fire_s: float = 0.0
+    contributions: dict = field(default_factory=dict)
+    navigation: ErrorBound | None = None
 
     def source(self, name: str) -> DisturbanceSource:
         for s in self.sources:
@@ -205,21 +226,59 @@ class DisturbanceSet:
         """(6,) half-widths of W (m, m/min)."""
         return self.W.radius
 
+    @property
+    def process_half_widths(self) -> np.ndarray:
+        """(6,) physical (unfiltered) half-widths of every included source but the sensors:
+        the bound of the truth's own one-step mismatch ``x+ - (A x + B u)`` (m, m/min)."""
+        hw = np.zeros(6)
+        for s in self.sources:
+            if s.name in self.included and s.name != "sensors":
+                hw += s.half_widths(self.time_unit)
+        return hw
+
 
 # ---------------------------------------------------------------------------------------------
 # (a) on-off filter
 # ---------------------------------------------------------------------------------------------
-def filter_source(design: IBSDesign, n_grid: int = 401
+def no_fire_on_time(params: IBSDeorbitParameters, nf: NoFireLimit) -> float:
+    """The no-fire threshold flown [s]: eq. (56) (``"derived"``) or the paper's 0.15 s
+    (``"paper"``), never below the thrusters' minimum pulse ``cg_min_on_time``."""
+    chosen = (params.no_fire_paper_s if params.no_fire_threshold == "paper"
+              else float(nf.min_on_time_s))
+    return max(chosen, float(params.cg_min_on_time))
+
+
+def skipped_pulse_bound(design: IBSDesign, on_time_s: float) -> np.ndarray:
+    """(6,) largest ``|Gamma(T_c) e_i u|`` of a command skipped below ``on_time_s`` (eq. 56),
+    ``u < u_max on_time / T_c``; x thruster on the in-plane states, z on the out-of-plane."""
+    m = design.model
+    u_skip = design.u_max_cg * min(on_time_s / design.params.t_c, 1.0)
+    return (np.abs(m.B[:, 0]) + np.abs(m.B[:, 2])) * u_skip
+
+
+def filter_source(design: IBSDesign, n_grid: int = 401, on_time_s: float | None = None
                   ) -> tuple[DisturbanceSource, FilterBound, NoFireLimit]:
-    """Source (a): ``Delta x_fil,max`` (eq. 55) and the no-fire limit (eq. 56)."""
+    """Source (a): ``Delta x_fil,max`` (eq. 55) and the no-fire limit (eq. 56).
+
+    ``on_time_s``: the no-fire threshold flown (default: the parameters' choice); the source
+    is ``max(Delta x_fil,max, skipped-pulse error)``, which is ``Delta x_fil,max`` for the
+    derived threshold (eq. 56 makes them equal on the binding state) and larger for the
+    paper's 0.15 s.
+    """
     u_max = design.u_max_cg
     fb = mismatch_bound(design.model, u_max, n_grid)
     nf = no_fire_limit(design.model, u_max, fb.dx_max)
+    t_nf = no_fire_on_time(design.params, nf) if on_time_s is None else float(on_time_s)
+    skip = skipped_pulse_bound(design, t_nf)
+    hw = np.maximum(fb.dx_max, skip)
     tu = design.model.time_unit
-    src = _source("filter", fb.dx_max[:3], fb.dx_max[3:] / tu,
-                  note="centred pulse vs ZOH over T_c, max over u in [0, u_max] per component",
+    src = _source("filter", hw[:3], hw[3:] / tu,
+                  note="centred pulse vs ZOH over T_c, max over u in [0, u_max] per component,"
+                       f" and skipped pulses below {t_nf:.3g} s",
                   details={"u_max_m_per_min2": u_max, "u_lim": nf.u_lim,
-                           "on_time_s": nf.on_time_s, "binding_state": nf.binding})
+                           "on_time_s": nf.on_time_s, "binding_state": nf.binding,
+                           "no_fire_flown_s": t_nf, "dx_fil_max": fb.dx_max,
+                           "skipped_pulse": skip})
     return src, fb, nf
 
 
@@ -534,12 +593,53 @@ def disturbance_set(params: IBSDeorbitParameters | None = None,
         gradient_mismatch_source(design),
     )
     tu = params.time_unit
+    contributions = {s.name: s.half_widths(tu) for s in sources}
+    nav = None
+    if params.navigation == "kalman":
+        nav, contributions = _kalman_contributions(design, sources, contributions)
     hw = np.zeros(6)
-    for s in sources:
-        if s.name in names:
-            hw += s.half_widths(tu)  # Minkowski sum of centred boxes: summed half-widths
+    for name in names:
+        hw += contributions[name]  # Minkowski sum of centred boxes: summed half-widths
     return DisturbanceSet(sources=sources, included=names, W=Box.symmetric(hw), time_unit=tu,
-                          design=design, filter_bound=fb, no_fire=nf)
+                          design=design, filter_bound=fb, no_fire=nf,
+                          no_fire_s=no_fire_on_time(params, nf), contributions=contributions,
+                          navigation=nav)
+
+
+def navigation_filter(design: IBSDesign, process_half_widths: ArrayLike
+                      ) -> tuple[np.ndarray, ErrorBound]:
+    """Steady-state Kalman gain of the navigation filter and its guaranteed error bound.
+
+    Model: the design's ``(A, B)`` (metre-minute units), ``C = I`` (lidar position and
+    velocity). ``Q``: uniform on the process half-widths times ``navigation_q_scale``;
+    ``R``: uniform on the simulated sensor bounds (floored at 1e-6 m, m/min for perfect
+    sensors). The bound uses the unscaled process half-widths (the guarantee does not depend
+    on the tuning) and the initial error of an estimate set from the first measurement.
+    """
+    p = design.params
+    hw = require_finite("process_half_widths", process_half_widths)
+    dr, dv = p.sensor_bounds
+    hv = np.array([dr] * 3 + [dv] * 3)
+    A = design.model.A
+    L, _ = steady_state_gain(A, np.eye(6), uniform_covariance(hw * p.navigation_q_scale),
+                             uniform_covariance(np.maximum(hv, 1e-6)))
+    return L, estimation_error_bound(A, np.eye(6), L, hw, hv)
+
+
+def _kalman_contributions(design: IBSDesign, sources: Sequence[DisturbanceSource],
+                          raw: dict[str, np.ndarray]) -> tuple[ErrorBound, dict]:
+    hw_proc = sum((raw[s.name] for s in sources if s.name != "sensors"), np.zeros(6))
+    L, eb = navigation_filter(design, hw_proc)
+    absL = np.abs(L)
+    out = {}
+    for s in sources:
+        if s.name == "sensors":
+            out[s.name] = np.abs(L @ design.model.A) @ eb.e_sup + absL @ eb.h_v
+        elif s.name == "filter":  # a skipped pulse enters w_hat directly, a fired one via L
+            out[s.name] = np.maximum(raw[s.name], absL @ raw[s.name])
+        else:
+            out[s.name] = absL @ raw[s.name]
+    return eb, out
 
 
 def disturbance_table(dset: DisturbanceSet | None = None, **kwargs

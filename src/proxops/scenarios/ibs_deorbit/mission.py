@@ -4,9 +4,11 @@ Every control instant (T_c = 120 s):
 
 1. the sensors measure the target's position and velocity relative to the chaser in CLVLH
    with bounded uniform noise (Sec. 2.4); the virtual state is ``x = (r_ref - r_T^C, -v_T^C)``
-   in metres and minutes (Sec. 4.2);
-2. the robust MPC for tracking returns the acceleration command u (Sec. 4.5), or its
-   recursive-feasibility candidate if a QP fails (counted);
+   in metres and minutes (Sec. 4.2); with ``navigation = "kalman"`` the steady-state Kalman
+   filter of the tuning updates its estimate with the measurement (its prediction used the
+   commands applied over the previous interval), otherwise the measurement itself is used;
+2. the robust MPC for tracking returns the acceleration command u (Sec. 4.5) for that state,
+   or its recursive-feasibility candidate if a QP fails (counted);
 3. the ICT thrust follows eq. (14) with the mass at the sampling instant, clipped to
    [0, F_ICT,max]; the radial and out-of-plane cold-gas thrusters fire the centred equal-area
    pulse of eq. (29), skipped below the no-fire threshold (Sec. 4.4.1);
@@ -17,6 +19,13 @@ Every control instant (T_c = 120 s):
 5. fuel is booked per actuator group (eq. 15); the controller is re-tuned when the mean
    altitude crosses 740/640/540/440 km, with the current mean motion and mass (Sec. 4.5.3);
    the mission ends at a mean altitude of 340 km.
+
+W is checked on the truth at every step (issue 10): the one-step mismatch the controller sees,
+``w_hat = x_c+ - (A x_c + B u)`` with ``x_c`` the state fed to the MPC, is divided by W's
+half-widths (``w_usage_max``, per component; <= 1 means inside W), the truth's own
+``x+ - (A x + B u)`` by the process part of W (every source but the sensors,
+``w_truth_usage_max``), and the Kalman error ``x_hat - x`` by its guaranteed bound
+(``nav_error_usage_max``).
 
 The "mean altitude" is that of the circular orbit with the same semi-major axis (Sec. 4.5.3);
 the osculating semi-major axis oscillates by ~+-10 km over an orbit because of J2, so it is
@@ -73,7 +82,12 @@ class MissionCounters:
     max_rate_deg_s: float = 0.0
     wall_propagation_s: float = 0.0
     wall_controller_s: float = 0.0
+    wall_navigation_s: float = 0.0
     retunes: list = field(default_factory=list)
+    w_usage_max: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    w_truth_usage_max: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    nav_error_usage_max: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    nav_error_max: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
 
 class IbsMission:
@@ -100,6 +114,9 @@ class IbsMission:
         self.status = "running"
         self.tuning: Tuning | None = None
         self._next_retune = 0
+        self._x_prior: np.ndarray | None = None  # navigation filter's prediction
+        self._prev: tuple | None = None  # (x_c, x_true, u, A, B, W, W_proc) of the last step
+        self.certificates: list[dict[str, Any]] = []  # one per synthesis (certificate.json)
         if tuning is None:
             self._tune(self.mean_altitude_km)
         else:  # a controller synthesized elsewhere for the same parameters (sweeps)
@@ -118,7 +135,8 @@ class IbsMission:
         self.truth = IbsTruth(
             IbsTruthParameters(target_mass=p.m_t, target_radius=p.r_c, target_height=p.h_c,
                                target_cd=p.cd_t, chaser_area=p.area_c, chaser_cd=p.cd_c,
-                               vertex_offset=p.d_v, atmosphere=p.atmosphere),
+                               vertex_offset=p.d_v, atmosphere=p.atmosphere,
+                               use_j2=p.truth_j2, use_drag=p.truth_drag),
             self.grid, rtol=sim.truth_rtol)
         self.sensor_r, sensor_v = p.sensor_bounds
         self.sensor_v = sensor_v / _TU  # m/min -> m/s
@@ -142,7 +160,10 @@ class IbsMission:
 
     def _use_tuning(self, tuning: Tuning, synthesis_s: float | None = None) -> None:
         """Switch to a tuning; record it; skip the re-tune altitudes already passed."""
+        from proxops.scenarios.ibs_deorbit.certificate import build_certificate
+
         self.tuning = tuning
+        self.certificates.append(build_certificate(tuning))
         self.counters.retunes.append({
             "index": tuning.index, "t_days": self.t / DAY,
             "mean_altitude_km": tuning.altitude_km, "chaser_mass_kg": tuning.m_c,
@@ -150,6 +171,9 @@ class IbsMission:
             "no_fire_on_time_s": tuning.no_fire_s,
             "omega_a_rows": int(tuning.mpc.design.omega_a.A.shape[0]),
             "w_half_widths": tuning.disturbances.W.radius.tolist(),
+            "navigation": self.params.navigation,
+            "nav_error_bound": (None if tuning.disturbances.navigation is None
+                                else tuning.disturbances.navigation.e_sup.tolist()),
         })
         alts = self.params.retune_altitudes_km
         while (self._next_retune < len(alts)
@@ -194,10 +218,23 @@ class IbsMission:
         x_true, x_meas = self.measured_state()
         in_x = bool(tun.design.X.contains(x_true, tol=1e-9))
         c.outside_x += not in_x
+        w0 = time.perf_counter()
+        nav = tun.disturbances.navigation
+        if nav is None:
+            x_ctrl = x_meas
+        else:  # Kalman measurement update (C = I)
+            x_ctrl = (x_meas.copy() if self._x_prior is None
+                      else self._x_prior + nav.L @ (x_meas - self._x_prior))
+            err = np.abs(x_ctrl - x_true)
+            c.nav_error_max = np.maximum(c.nav_error_max, err)
+            c.nav_error_usage_max = np.maximum(c.nav_error_usage_max, err / nav.e_sup)
+        if self._prev is not None:
+            self._book_mismatch(x_ctrl, x_true)
+        c.wall_navigation_s += time.perf_counter() - w0
         if p.detumble_gain > 0.0:
             tun.mpc.set_reference(self.detumble_reference())
         w0 = time.perf_counter()
-        u_model, info = tun.mpc.step(x_meas)
+        u_model, info = tun.mpc.step(x_ctrl)
         c.wall_controller_s += time.perf_counter() - w0
         c.qp_time_s += info.solve_time
         c.qp_time_max_s = max(c.qp_time_max_s, info.solve_time)
@@ -217,6 +254,8 @@ class IbsMission:
         # cold gas, centred equal-area pulses of eq. (29) with the no-fire threshold
         u_max = p.f_cg / m_minus
         pulses = []
+        u_applied = np.zeros(3)  # mean acceleration delivered over the interval [m/s^2]
+        u_applied[1] = (p.f_itt * (1.0 + m_minus / p.m_t) - f_ict) / m_minus  # eq. (14) inverted
         for axis, k in ((0, 0), (2, 1)):
             ratio = min(abs(u[axis]) / u_max, 1.0)
             width = t_c * ratio
@@ -225,6 +264,7 @@ class IbsMission:
                                np.sign(u[axis]) * p.f_cg))
                 c.firings[k] += 1
                 c.fuel_cg_kg[k] += p.f_cg * width / (G0 * p.isp_cg)
+                u_applied[axis] = np.sign(u[axis]) * ratio * u_max
         mdot_ion = (p.f_itt + f_ict_actual) / (G0 * p.isp_ib)  # eq. (15), ion part
         c.fuel_ion_kg += mdot_ion * t_c
 
@@ -254,7 +294,7 @@ class IbsMission:
             self.recorder.append(
                 t_days=self.t / DAY, mean_altitude_km=self.mean_altitude_km,
                 altitude_km=(float(np.linalg.norm(self.y[6:9])) - R_EARTH) / 1e3,
-                x=x_true, x_meas=x_meas, u=u_model, f_ict=f_ict_actual,
+                x=x_true, x_meas=x_meas, x_ctrl=x_ctrl, u=u_model, f_ict=f_ict_actual,
                 on_time_x=next((pl[2] - pl[1] for pl in pulses if pl[0] == 0), 0.0),
                 on_time_z=next((pl[2] - pl[1] for pl in pulses if pl[0] == 2), 0.0),
                 in_x=in_x, qp_s=info.solve_time, fallback=bool(info.fallback),
@@ -263,6 +303,11 @@ class IbsMission:
                 fuel_ion_kg=c.fuel_ion_kg, fuel_cg_radial_kg=float(c.fuel_cg_kg[0]),
                 fuel_cg_out_of_plane_kg=float(c.fuel_cg_kg[1]),
             )
+        model = tun.design.model
+        if nav is not None:  # Kalman time update with the applied commands
+            self._x_prior = model.A @ x_ctrl + model.B @ (u_applied * _TU**2)
+        self._prev = (x_ctrl, x_true, u_model, model.A, model.B, tun.disturbances.W.radius,
+                      tun.disturbances.process_half_widths)
         self.t += t_c
         c.steps += 1
         self.mean_altitude_km = self._update_mean_altitude()
@@ -272,6 +317,15 @@ class IbsMission:
         elif (self._next_retune < len(p.retune_altitudes_km)
               and self.mean_altitude_km <= p.retune_altitudes_km[self._next_retune]):
             self._tune(self.mean_altitude_km)
+
+    def _book_mismatch(self, x_ctrl: np.ndarray, x_true: np.ndarray) -> None:
+        """One-step mismatch of the last interval against W (module docstring)."""
+        xc0, xt0, u0, A, B, W, W_proc = self._prev
+        c = self.counters
+        w_hat = x_ctrl - (A @ xc0 + B @ u0)
+        w_true = x_true - (A @ xt0 + B @ u0)
+        c.w_usage_max = np.maximum(c.w_usage_max, np.abs(w_hat) / W)
+        c.w_truth_usage_max = np.maximum(c.w_truth_usage_max, np.abs(w_true) / W_proc)
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, Any]:
@@ -283,6 +337,7 @@ class IbsMission:
             "recorder": self.recorder.state_dict(), "sma": list(self._sma),
             "mean_altitude_km": self.mean_altitude_km, "deorbit_days": self.deorbit_days,
             "status": self.status, "next_retune": self._next_retune,
+            "x_prior": self._x_prior, "prev": self._prev, "certificates": self.certificates,
             "h_next": self.truth.h_next, "n_rhs": self.truth.n_rhs,
             "tuning": {"index": self.tuning.index, "altitude_km": self.tuning.altitude_km,
                        "m_c": self.tuning.m_c, "design": self.tuning.design,
@@ -340,6 +395,8 @@ class IbsMission:
         self.mean_altitude_km = st["mean_altitude_km"]
         self.deorbit_days, self.status = st["deorbit_days"], st["status"]
         self._next_retune = st["next_retune"]
+        self._x_prior, self._prev = st["x_prior"], st["prev"]
+        self.certificates = st["certificates"]
         tu = st["tuning"]
         mpc = RobustMpcTracking.from_design(tu["tracking"], backend=sim.qp_backend, qp=tu["qp"])
         ms = st["mpc_state"]
@@ -379,6 +436,14 @@ class IbsMission:
             "wall_s": wall_s,
             "wall_propagation_s": c.wall_propagation_s,
             "wall_controller_s": c.wall_controller_s,
+            "wall_navigation_s": c.wall_navigation_s,
+            "navigation": self.params.navigation,
+            "no_fire_threshold": self.params.no_fire_threshold,
+            "w_usage_max": c.w_usage_max.tolist(),
+            "w_margin_min": float(1.0 - np.max(c.w_usage_max)),
+            "w_truth_usage_max": c.w_truth_usage_max.tolist(),
+            "nav_error_max_m_m_per_min": c.nav_error_max.tolist(),
+            "nav_error_usage_max": c.nav_error_usage_max.tolist(),
         }
 
     def done(self) -> bool:

@@ -39,6 +39,18 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   equilibrium target (eq. 63) to ``x_r = k (H_z, 0, -H_x)`` (clipped), with H the target's
   angular momentum in CLVLH, which makes ``dH/dt = -F k H`` in those axes and damps the
   tumbling instead of letting noise-driven offsets spin the target up.
+* ``navigation``: what the MPC is fed. ``"kalman"`` (default: what a real chaser flies) -- a
+  steady-state Kalman filter on the controller's model with the applied commands as inputs
+  and the simulated sensors as measurements (:mod:`proxops.estimation`); its process noise
+  is the W sources other than the sensors (uniform on their boxes, scaled by
+  ``navigation_q_scale``), and W then holds the guaranteed one-step mismatch of the
+  *estimate* (``disturbances``, source ``sensors``). ``"raw"``: the paper-literal loop, the
+  noisy measurement itself, with ``w_sensor_model``'s bounds in W.
+* ``no_fire_threshold``: ``"derived"`` (default: eq. 56 evaluated on the design's model,
+  0.029 s at 840 km) or ``"paper"`` (the paper's stated 0.15 s, ``no_fire_paper_s``); in
+  both cases the filter source of W covers the error of a skipped pulse.
+* ``truth_j2``, ``truth_drag``: switch J2 or drag off in the truth plant only (studies of
+  the deorbit time); the controller and W are unchanged.
 * ``r_c0_tlvlh``: Table 7 prints the chaser position in km; it is 12 **m** (unit slip).
 """
 
@@ -60,6 +72,8 @@ __all__ = [
     "BEAM_NOISE_TARGETS",
     "GRADIENT_MODELS",
     "GRADIENT_STRUCTURES",
+    "NAVIGATION_MODES",
+    "NO_FIRE_THRESHOLDS",
     "SENSOR_MODELS",
     "DisturbanceSettings",
     "IBSDeorbitParameters",
@@ -67,6 +81,8 @@ __all__ = [
 
 SENSOR_MODELS = ("paper-W", "lidar", "none")
 BEAM_NOISE_TARGETS = ("chaser", "target", "both")
+NAVIGATION_MODES = ("raw", "kalman")
+NO_FIRE_THRESHOLDS = ("derived", "paper")
 
 
 def _positive_fields(obj: Any, names: tuple[str, ...]) -> None:
@@ -181,6 +197,14 @@ class IBSDeorbitParameters:
     beam_noise_fraction: float = 0.05
     beam_noise_on: str = "target"
     cg_min_on_time: float = 0.010
+    # --- relative navigation and the no-fire threshold (issue 10)
+    navigation: str = "kalman"
+    navigation_q_scale: float = 1.0
+    no_fire_threshold: str = "derived"
+    no_fire_paper_s: float = 0.15
+    # --- truth-model switches (for studies that isolate an effect; the controller keeps W)
+    truth_j2: bool = True
+    truth_drag: bool = True
     # --- beam-torque detumbling (not in the paper; 0 = the paper's controller)
     detumble_gain: float = 0.0
     detumble_max_offset: float = 0.03
@@ -255,6 +279,13 @@ class IBSDeorbitParameters:
                              f"its bounds {cov} must cover the simulated sensor noise {sim} of "
                              f"sensor_model = {self.sensor_model!r} (robustness needs w in W)")
         require_choice("beam_noise_on", self.beam_noise_on, BEAM_NOISE_TARGETS)
+        require_choice("navigation", self.navigation, NAVIGATION_MODES)
+        for name in ("truth_j2", "truth_drag"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(name, getattr(self, name), "must be true or false")
+        require_choice("no_fire_threshold", self.no_fire_threshold, NO_FIRE_THRESHOLDS)
+        for name in ("navigation_q_scale", "no_fire_paper_s"):
+            object.__setattr__(self, name, require_positive(name, getattr(self, name)))
         require_choice("beam_gradient_model", self.beam_gradient_model, GRADIENT_MODELS)
         require_choice("beam_gradient_structure", self.beam_gradient_structure,
                        GRADIENT_STRUCTURES)

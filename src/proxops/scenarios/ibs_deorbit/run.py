@@ -17,6 +17,7 @@ from typing import Any
 
 from proxops.astro.constants import DAY
 from proxops.report.html import build_report
+from proxops.scenarios.ibs_deorbit.certificate import write_certificate
 from proxops.scenarios.ibs_deorbit.config import IbsScenario, scenario_from_dict
 from proxops.scenarios.ibs_deorbit.figures import mission_figures
 from proxops.scenarios.ibs_deorbit.mission import IbsMission
@@ -75,6 +76,7 @@ def _loop(mission: IbsMission, folder: RunFolder, *, quiet: bool, wall_start: fl
 
 def _write_outputs(mission: IbsMission, folder: RunFolder, summary: dict[str, Any]) -> None:
     folder.write_summary(summary, required_keys=REQUIRED_SUMMARY_KEYS)
+    write_certificate(folder.path, mission.certificates)  # issue 10: one entry per synthesis
     folder.write_timeseries(mission.recorder)
     ts = mission.recorder.as_dict(copy=False)
     figs = mission_figures(ts, folder.figures_dir, mission.tuning.design.X)
