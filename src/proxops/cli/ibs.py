@@ -38,6 +38,10 @@ def register(verbs) -> None:
     p.add_argument("--altitude", type=float, default=None, help="tuning mean altitude [km]")
     p.add_argument("--mass", type=float, default=None, help="chaser mass at tuning [kg]")
     p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--certificate", default=None, metavar="FILE",
+                   help="also write the tuning's robustness certificate (JSON) to FILE")
+    p.add_argument("--check", default=None, metavar="FILE",
+                   help="re-verify a saved certificate.json (no synthesis) and exit")
     p.set_defaults(func=_design)
 
     p = verbs.add("bench", "beam", "beam force/torque kernels against a numpy baseline")
@@ -149,7 +153,18 @@ def _sweep_roa(args: argparse.Namespace) -> int:
     return 0 if len(ok) == len(records) else 1
 
 
+def _check_certificate(path: str) -> int:
+    from proxops.scenarios.ibs_deorbit.certificate import check_certificate
+
+    ok, lines = check_certificate(path)
+    print("\n".join(lines))
+    print("certificate verified" if ok else "certificate FAILED")
+    return 0 if ok else 1
+
+
 def _design(args: argparse.Namespace) -> int:
+    if args.check:
+        return _check_certificate(args.check)
     from proxops.scenarios.ibs_deorbit.config import load_scenario
     from proxops.scenarios.ibs_deorbit.controller import tune
     from proxops.scenarios.ibs_deorbit.disturbances import (
@@ -171,6 +186,14 @@ def _design(args: argparse.Namespace) -> int:
         "qp_variables": int(tuning.mpc.qp.n_z), "no_fire_on_time_s": tuning.no_fire_s,
         "synthesis_s": tuning.synthesis_s,
     }
+    if args.certificate:
+        from proxops.scenarios.ibs_deorbit.certificate import (
+            build_certificate,
+            write_certificate,
+        )
+
+        write_certificate(args.certificate, [build_certificate(tuning)])
+        out["certificate"] = str(args.certificate)
     if args.json:
         print(json.dumps(out, indent=2))
         return 0

@@ -145,8 +145,10 @@ def build_certificate(tuning: Tuning) -> dict[str, Any]:
 
 
 def write_certificate(folder: str | Path, certificates: list[dict[str, Any]]) -> Path:
-    """Write ``certificate.json`` (one entry per synthesis) into ``folder``."""
-    path = Path(folder) / CERTIFICATE_NAME
+    """Write ``certificate.json`` (one entry per synthesis) into ``folder`` (or to ``folder``
+    itself when it names a ``.json`` file)."""
+    path = Path(folder)
+    path = path if path.suffix == ".json" else path / CERTIFICATE_NAME
     path.write_text(json.dumps({"version": CERTIFICATE_VERSION, "tunings": certificates},
                                indent=1))
     return path

@@ -79,7 +79,7 @@ from proxops.astro.atmosphere import get_atmosphere
 from proxops.astro.constants import J2_EARTH, MU_EARTH, OMEGA_EARTH, R_EARTH
 from proxops.astro.drag import accel_drag, air_relative_velocity
 from proxops.astro.gravity import accel_j2
-from proxops.control.hcw import discretize
+from proxops.control.hcw import DiscreteModel, discretize
 from proxops.control.onoff import FilterBound, NoFireLimit, mismatch_bound, no_fire_limit
 from proxops.estimation import (
     ErrorBound,
@@ -526,17 +526,27 @@ def linearization_source(design: IBSDesign, settings: DisturbanceSettings,
 # ---------------------------------------------------------------------------------------------
 # (f) beam noise
 # ---------------------------------------------------------------------------------------------
-def beam_noise_source(params: IBSDeorbitParameters, m_c: float | None = None
-                      ) -> DisturbanceSource:
-    """Source (f): +-``beam_noise_fraction`` of F_ITT, on the y axis (the beam axis)."""
+def beam_noise_source(params: IBSDeorbitParameters, m_c: float | None = None,
+                      model: DiscreteModel | None = None) -> DisturbanceSource:
+    """Source (f): +-``beam_noise_fraction`` of F_ITT, along the beam axis (y).
+
+    With the design's ``model`` the box is the model's exact response to the held
+    acceleration, ``|Gamma(T_c) e_y| a``, which also has radial components (Coriolis,
+    ``~ n T_c`` of the along-track ones: measured on the truth, issue 10); without it the
+    paper's ``a T_c^2 / 2``, ``a T_c`` on y only.
+    """
     m_c = params.m_c0 if m_c is None else require_positive("m_c", m_c)
     df = params.beam_noise_fraction * params.f_itt
     a_ch, a_tg = df / m_c, df / params.m_t
     a = {"chaser": a_ch, "target": a_tg, "both": a_ch + a_tg}[params.beam_noise_on]
-    return _from_accel("beam_noise", [0.0, a, 0.0], params.t_c,
-                       note=f"beam_noise_on = {params.beam_noise_on!r}: "
-                            f"{params.beam_noise_fraction:g} F_ITT along y",
-                       details={"accel_chaser_ict": a_ch, "accel_target": a_tg})
+    note = f"beam_noise_on = {params.beam_noise_on!r}: {params.beam_noise_fraction:g} F_ITT along y"
+    details = {"accel_chaser_ict": a_ch, "accel_target": a_tg}
+    if model is None:
+        return _from_accel("beam_noise", [0.0, a, 0.0], params.t_c, note=note, details=details)
+    tu = model.time_unit
+    hw = np.abs(model.B[:, 1]) * a * tu**2  # model units: m, m/min (B in min, a in m/min^2)
+    return _source("beam_noise", hw[:3], hw[3:] / tu, accel=a, note=note + ", |Gamma e_y| a",
+                   details=details)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -589,7 +599,7 @@ def disturbance_set(params: IBSDeorbitParameters | None = None,
         drag_source(params, settings),
         sensor_source(params),
         linearization_source(design, settings),
-        beam_noise_source(params, design.m_c),
+        beam_noise_source(params, design.m_c, design.model),
         gradient_mismatch_source(design),
     )
     tu = params.time_unit
