@@ -12,11 +12,36 @@ from proxops.report.figures import new_figure, save_figure
 __all__ = ["mission_figures"]
 
 
+def centred_orbit_average(t_days: np.ndarray, trailing_mean_km: np.ndarray,
+                          record_every: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Centred full-orbit average of the semi-major axis from the mission's trailing mean.
+
+    The mission's ``mean_altitude_km`` at sample i is the mean of the last k osculating
+    values (k samples per orbit, the window of its re-tune and end criteria); that is the
+    centred average at the window's middle, ``t_i - (k - 1) dt / 2``. The first k - 1 samples
+    (window still filling: it starts at the osculating 843 km of Table 7 and falls ~9 km in
+    the first orbit) have no complete window and are dropped. ``record_every``: samples kept
+    by the recorder (one control instant in ``record_every``).
+    """
+    from proxops.astro.constants import DAY, MU_EARTH, R_EARTH
+
+    t = np.asarray(t_days, float)
+    h = np.asarray(trailing_mean_km, float)
+    if t.size < 2:
+        return t[:0], h[:0]
+    dt = float(np.median(np.diff(t))) * DAY / max(int(record_every), 1)  # control interval
+    a = R_EARTH + 1e3 * float(h[-1] if h.size < 50 else np.median(h[:50]))
+    k = max(1, round(2.0 * np.pi * np.sqrt(a**3 / MU_EARTH) / dt))
+    start = int(np.searchsorted(t, t[0] + (k - 1) * dt / DAY - 1e-12))
+    return t[start:] - 0.5 * (k - 1) * dt / DAY, h[start:]
+
+
 def _fig11(ts: dict[str, np.ndarray], path: Path) -> Path:
     fig, (a1, a2) = new_figure(2, 1, size=(9, 6), sharex=True)
     t = ts["t_days"]
     a1.plot(t, ts["altitude_km"], lw=0.4, color="0.6", label="osculating")
-    a1.plot(t, ts["mean_altitude_km"], lw=1.2, label="mean (orbit-averaged a)")
+    tc, avg = centred_orbit_average(t, ts["mean_altitude_km"])
+    a1.plot(tc, avg, lw=1.2, label="mean (centred full-orbit average of a)")
     a1.set_ylabel("target altitude [km]")
     a1.legend()
     force = ts["beam_force"] * ts.get("beam_scale", 1.0)  # with the +-5 % beam noise
