@@ -90,7 +90,8 @@ def run(days: float = 2.0, baseline_days: float = 0.05,
     mission.step()  # JIT warm-up (loads the numba cache)
     warmup_s = time.perf_counter() - t0
     c = mission.counters
-    c0 = (c.wall_propagation_s, c.wall_controller_s, c.qp_time_s, mission.truth.n_rhs, c.steps)
+    c0 = (c.wall_propagation_s, c.wall_controller_s, c.qp_time_s, mission.truth.n_rhs, c.steps,
+          c.wall_navigation_s)
     t_sim0 = mission.t
     t0 = time.perf_counter()
     while mission.t - t_sim0 < days * DAY:
@@ -102,6 +103,7 @@ def run(days: float = 2.0, baseline_days: float = 0.05,
     prop = c.wall_propagation_s - c0[0]
     ctrl = c.wall_controller_s - c0[1]
     qp = c.qp_time_s - c0[2]
+    nav = c.wall_navigation_s - c0[5]
 
     # baseline: the same loop with SciPy integrating the truth
     base = IbsMission(scenario, tuning=mission.tuning)
@@ -130,7 +132,13 @@ def run(days: float = 2.0, baseline_days: float = 0.05,
         "rhs_evaluations_per_step": n_rhs / steps,
         "controller_s": ctrl,
         "qp_s": qp,
-        "other_s": wall - prop - ctrl,
+        "navigation_s": nav,
+        "navigation": scenario.parameters.navigation,
+        "per_step_split_s": {"truth": prop / steps, "qp": qp / steps,
+                             "controller_outside_qp": (ctrl - qp) / steps,
+                             "navigation_and_w_check": nav / steps,
+                             "bookkeeping": (wall - prop - ctrl - nav) / steps},
+        "other_s": wall - prop - ctrl - nav,
         "synthesis_s": synthesis_s,
         "jit_warmup_s": warmup_s,
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
