@@ -74,6 +74,37 @@ def register(verbs) -> None:
     p = verbs.command("demo", "the beam-model demonstration")
     p.add_argument("--out", default="results/demo", help="results folder")
     p.set_defaults(func=_demo)
+    _register_mc(verbs)
+
+
+def _register_mc(verbs) -> None:
+    """``sweep ibs-mc``: Monte Carlo of whole deorbits (issue 10)."""
+    p = verbs.add("sweep", "ibs-mc", "Monte Carlo of whole IBS deorbits (resumable cases)")
+    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-detumble")
+    p.add_argument("--runs", type=int, default=20, help="number of missions")
+    p.add_argument("--seed", type=int, default=1, help="base random seed")
+    p.add_argument("--days", type=float, default=None, help="simulated-time limit per case")
+    add_output_options(p, campaign=True)
+    p.set_defaults(func=_sweep_mc)
+
+
+def _sweep_mc(args: argparse.Namespace) -> int:
+    from proxops.scenarios.ibs_deorbit.config import load_scenario
+    from proxops.scenarios.ibs_deorbit.montecarlo import run_mc_sweep
+    from proxops.validation import InputError
+
+    if isinstance(args.runs, bool) or args.runs < 1:
+        raise InputError("runs", args.runs, "must be an integer >= 1")
+    if args.days is not None and not args.days > 0:
+        raise InputError("days", args.days, "must be > 0")
+    scenario = load_scenario(args.config, args.preset)
+    out = args.out or f"results/ibs-mc-{scenario.name}"
+    _, dist = run_mc_sweep(scenario, out, runs=args.runs, seed=args.seed,
+                           max_days=args.days, workers=args.workers,
+                           scheduler=args.scheduler, progress=not args.quiet)
+    print(json.dumps(dist, indent=1))
+    print(f"results: {out}")
+    return 0 if dist["failed"] == 0 and dist["constraint_violations_total"] == 0 else 1
 
 
 def _bench_common(p: argparse.ArgumentParser) -> None:

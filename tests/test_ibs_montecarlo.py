@@ -1,0 +1,43 @@
+"""`sweep ibs-mc`: random whole-mission cases, resumable, at a very short horizon."""
+
+import json
+
+import numpy as np
+
+from proxops.cli import main
+from proxops.scenarios.ibs_deorbit.config import load_scenario
+from proxops.scenarios.ibs_deorbit.design import state_set
+from proxops.scenarios.ibs_deorbit.montecarlo import mc_cases
+
+
+def test_cases_are_reproducible_and_inside_x(tmp_path):
+    sc = load_scenario(preset="quick")
+    a = mc_cases(sc, 5, tmp_path, seed=3)
+    b = mc_cases(sc, 5, tmp_path, seed=3)
+    assert a == b
+    X = state_set(sc.parameters)
+    for c in a:
+        p = c["config"]["parameters"]
+        assert abs(np.linalg.norm(p["q_ib0"]) - 1.0) < 1e-12
+        assert 0.1 <= np.linalg.norm(p["omega_t0_deg"]) <= 0.3
+        assert 8700.0 <= p["m_t"] <= 9300.0
+        off = np.asarray(p["r_c0_tlvlh"]) - np.asarray(sc.parameters.r_c0_tlvlh)
+        assert X.contains(np.r_[off, 0, 0, 0])
+    assert len({c["config"]["simulation"]["seed"] for c in a}) == 5
+
+
+def test_sweep_runs_and_resumes(tmp_path):
+    out = tmp_path / "mc"
+    args = ["sweep", "ibs-mc", "--preset", "quick", "--runs", "1", "--days", "0.004",
+            "--workers", "1", "--quiet", "--out", str(out)]
+    assert main(args) == 0
+    doc = json.loads((out / "campaign.json").read_text())
+    dist = doc["distribution"]
+    assert dist["runs"] == 1 and dist["failed"] == 0 and dist["constraint_violations_total"] == 0
+    assert (out / "campaign.parquet").exists() and (out / "report.html").exists()
+    assert len(list((out / "figures").glob("mc_*.png"))) == 2
+    first = (out / "cases" / "case-0000" / "summary.json").read_text()
+    # a second call over the same folder reads the finished cases back (no re-run)
+    assert main(args) == 0
+    assert (out / "cases" / "case-0000" / "summary.json").read_text() == first
+    assert main(["sweep", "ibs-mc", "--runs", "0", "--out", str(out)]) == 2
