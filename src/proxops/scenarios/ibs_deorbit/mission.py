@@ -121,7 +121,7 @@ class IbsMission:
             self._tune(self.mean_altitude_km)
         else:  # a controller synthesized elsewhere for the same parameters (sweeps)
             tuning.mpc.reset()
-            self._use_tuning(tuning, synthesis_s=0.0)
+            self._use_tuning(tuning, synthesis_s=0.0, certify=False)
             self.restart_solver()
 
     # ------------------------------------------------------------------ helpers
@@ -158,12 +158,16 @@ class IbsMission:
         self._use_tuning(tune(self.params, altitude_km, float(self.y[19]), index=index,
                               backend=self.scenario.simulation.qp_backend))
 
-    def _use_tuning(self, tuning: Tuning, synthesis_s: float | None = None) -> None:
-        """Switch to a tuning; record it; skip the re-tune altitudes already passed."""
+    def _use_tuning(self, tuning: Tuning, synthesis_s: float | None = None,
+                    certify: bool = True) -> None:
+        """Switch to a tuning; record it (with its certificate when this mission synthesized
+        it); skip the re-tune altitudes already passed."""
         from proxops.scenarios.ibs_deorbit.certificate import build_certificate
 
         self.tuning = tuning
-        self.certificates.append(build_certificate(tuning))
+        self._set_fast_paths()
+        if certify:
+            self.certificates.append(build_certificate(tuning))
         self.counters.retunes.append({
             "index": tuning.index, "t_days": self.t / DAY,
             "mean_altitude_km": tuning.altitude_km, "chaser_mass_kg": tuning.m_c,
@@ -179,6 +183,14 @@ class IbsMission:
         while (self._next_retune < len(alts)
                and self.mean_altitude_km <= alts[self._next_retune]):
             self._next_retune += 1
+
+    def _set_fast_paths(self) -> None:
+        """Per-tuning constants of the step (X's rows with the 1e-9 membership tolerance of
+        ``Polytope.contains``, the process part of W)."""
+        X = self.tuning.design.X
+        self._x_rows = X.A
+        self._x_rhs = X.b + 1e-9 * np.linalg.norm(X.A, axis=1)
+        self._w_proc = self.tuning.disturbances.process_half_widths
 
     def measured_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(true, measured) virtual state in metres and m/min (paper Sec. 4.2)."""
@@ -216,7 +228,7 @@ class IbsMission:
         p, c, tun = self.params, self.counters, self.tuning
         t_c = p.t_c
         x_true, x_meas = self.measured_state()
-        in_x = bool(tun.design.X.contains(x_true, tol=1e-9))
+        in_x = bool(np.all(self._x_rows @ x_true <= self._x_rhs))  # X.contains(x, tol=1e-9)
         c.outside_x += not in_x
         w0 = time.perf_counter()
         nav = tun.disturbances.navigation
@@ -307,7 +319,7 @@ class IbsMission:
         if nav is not None:  # Kalman time update with the applied commands
             self._x_prior = model.A @ x_ctrl + model.B @ (u_applied * _TU**2)
         self._prev = (x_ctrl, x_true, u_model, model.A, model.B, tun.disturbances.W.radius,
-                      tun.disturbances.process_half_widths)
+                      self._w_proc)
         self.t += t_c
         c.steps += 1
         self.mean_altitude_km = self._update_mean_altitude()
@@ -404,6 +416,7 @@ class IbsMission:
         mpc.fallback_count, mpc.fallback_events = ms["fallback_count"], ms["fallback_events"]
         self.tuning = Tuning(tu["index"], tu["altitude_km"], tu["m_c"], tu["design"],
                              tu["disturbances"], mpc, tu["no_fire_s"], tu["synthesis_s"])
+        self._set_fast_paths()
         return self
 
     # ------------------------------------------------------------------ results
