@@ -62,7 +62,7 @@ from proxops.sim.truth.ibs import (
 
 __all__ = ["CHECKPOINT_VERSION", "IbsMission", "MissionCounters"]
 
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2  # 2: navigation filter state, W check, certificates (issue 10)
 _TU = 60.0  # controller time unit [s]: metres and minutes inside the controller
 
 
