@@ -11,9 +11,10 @@ source is checked in ``test_estimation`` (the error bound is attained exactly).
 Measured (2026-12-17): drag 0.945 of its bound (along-track, 340 km, chaser at 335 kg, the
 end-of-mission mass), beam noise 0.999, on-off filter 0.995-1.017 (the truth's pulse response
 differs from the model's by 1.7 % in v_y; tolerance 5 %), linearisation 0.57 (circular
-orbits; the bound also covers e = 0.01). J2 is reported, not asserted tight: the truth exceeds
-the paper's J2 bound by 5-13 % on z at 340 km (the chaser's LVLH frame precesses under J2, which
-eqs. 57-58 leave out) and reaches 0.5 of it along-track; W as a whole covers it.
+orbits; the bound also covers e = 0.01). J2: the truth exceeds the paper's bound (eqs. 57-58)
+by 13 % on z at 340 km, because J2 also turns the chaser's LVLH frame about its radial axis;
+with that frame term added to the source (``DisturbanceSettings.j2_frame``) the truth stays
+inside it (measured ratio in the test output).
 """
 
 from __future__ import annotations
@@ -149,7 +150,7 @@ def test_linearization_source_covers_the_truth(setup):
     print(f"linearisation: {r:.3f} of its bound")
 
 
-def test_j2_on_the_truth_is_measured(setup):
+def test_j2_source_covers_the_truth(setup):
     _, ds, grid = setup
     on, off = _truth(grid, use_drag=False), _truth(grid, use_drag=False, use_j2=False)
     worst = np.zeros(6)
@@ -160,7 +161,8 @@ def test_j2_on_the_truth_is_measured(setup):
         for x0 in states:
             y = _state(340.0, u, x0, P.m_c0)
             worst = np.maximum(worst, np.abs(_x(_step(on, y)) - _x(_step(off, y))))
-    ratio = worst / ds.source("j2").half_widths()
-    print(f"J2 truth / bound per component: {np.round(ratio, 3)}")
-    assert 1.0 < ratio[2] < 1.3  # z exceeds the paper's bound (frame precession, see above)
-    assert np.all(worst <= ds.W.radius * 0.05)  # but W as a whole covers it many times over
+    src = ds.source("j2")
+    paper = np.r_[np.full(3, src.details["paper_dr"]), np.full(3, 60.0 * src.details["paper_dv"])]
+    print(f"J2 truth / paper's bound (eqs. 57-58) per component: {np.round(worst / paper, 3)}")
+    assert worst[2] > paper[2]  # the paper's term alone misses the frame's turn on z
+    print(f"J2: {_assert_tight(worst, src.half_widths()):.3f} of its bound (with the frame term)")

@@ -16,7 +16,9 @@ Sources and the choices made
     paper's worst case ``r_T = R_E [1,1,1]/sqrt(3)``, ``Delta r = [20,20,20]`` m, with the
     analytic gradient :func:`j2_gradient` (the paper's eqs. 59-60 are checked against it in the
     tests). Its norm bounds every LVLH axis (Delta a is computed in ECI and the rotation to
-    LVLH is unknown in a worst case).
+    LVLH is unknown in a worst case). Added (issue 10, ``DisturbanceSettings.j2_frame``): the
+    J2 turn of the chaser's LVLH frame about its radial axis, which eqs. 57-58 leave out and
+    which is most of J2's effect on z measured on the truth (:func:`j2_source`).
 (c) ``drag`` -- differential drag (eq. 5) at ``drag_altitude_km`` (340 km: the end of the
     mission, the densest point) with the co-rotating air, (A/m)_T = 1.4e-3 and
     (A/m)_C = 11e-3 m^2/kg, c_D = 2.2, the chaser offset [20, 20, 20] m in ECI and the same
@@ -58,7 +60,8 @@ the simulated sensor bounds. ``sources`` keep the physical (unfiltered) bounds.
 With the raw measurement (``navigation = "raw"``) W is the paper's sum of the sources.
 
 Measured with the defaults (initial tuning at 840 km, m_C = 500 kg; dr [m], dv [m/s], paper in
-brackets): filter 5.7e-3 / 1.8e-6 (-), J2 2.3e-3 / 3.9e-5 (2e-3 / 4e-5), drag 3.7e-2 /
+brackets): filter 5.7e-3 / 1.8e-6 (-), J2 2.3e-3 / 3.9e-5 (2e-3 / 4e-5; z with the frame
+term 4.9e-3 / 4.2e-5), drag 3.7e-2 /
 6.2e-4 (2e-2 / 4e-4), sensors 0.05 / 1e-3 (same), linearisation 1.3e-2 / 2.4e-4 (9e-3 / 3e-5;
 3.2e-5 m/s at x = 0 alone: the paper's value is the nominal state's, the growth with |x| over X
 is real), beam noise 0.119 / 2.0e-3 (6e-3 / 1e-4; the paper's value is the ``"target"``
@@ -327,7 +330,18 @@ def j2_gradient_paper(r: ArrayLike, mu: float = MU_EARTH, j2: float = J2_EARTH,
 
 
 def j2_source(params: IBSDeorbitParameters, settings: DisturbanceSettings) -> DisturbanceSource:
-    """Source (b): ``|grad a_J2(r_T) Delta r|`` at the paper's worst case (eqs. 57-58)."""
+    """Source (b): ``|grad a_J2(r_T) Delta r|`` (eqs. 57-58) plus the J2 turn of the LVLH frame.
+
+    The paper's term is the differential J2 acceleration at its worst case ``r_T = R_E
+    [1,1,1]/sqrt(3)``, ``Delta r = [20,20,20]`` m, on every axis. It leaves out that J2 also
+    turns the chaser's LVLH frame about its radial axis: the osculating frame rotates at
+    ``omega_x = (r / h) a_h`` (a_h the out-of-plane perturbing acceleration), with
+    ``|a_h| <= 3/2 J2 mu R_E^2 / r^4 |sin 2i|`` for J2, so over T_c the apparent relative state
+    turns by ``-omega_x e_x x rho T_c`` (position) and ``-omega_x e_x x (v + n e_z x rho) T_c``
+    (velocity), ``rho = r_ref - x`` over X. This frame term is added per axis when
+    ``settings.j2_frame`` (default); measured on the truth it is most of J2's effect on z
+    (1.49e-3 of 1.69e-3 m at 340 km, ``tests/test_ibs_w_sources.py``).
+    """
     r_t = settings.j2_radius_factor * R_EARTH * np.ones(3) / math.sqrt(3.0)
     dr = np.asarray(settings.j2_offset, float)
     G = j2_gradient(r_t)
@@ -335,10 +349,26 @@ def j2_source(params: IBSDeorbitParameters, settings: DisturbanceSettings) -> Di
     da_direct = accel_j2(r_t + dr) - accel_j2(r_t)
     a = float(np.linalg.norm(da_lin))
     worst_dir = float(np.linalg.norm(G, 2) * np.linalg.norm(dr))
-    return _from_accel("j2", a, params.t_c,
-                       note="|grad a_J2 . Delta r| at r_T = R_E [1,1,1]/sqrt(3), on every axis",
-                       details={"da_linear": da_lin, "da_direct": da_direct,
-                                "da_worst_direction": worst_dir})
+    t_c = params.t_c
+    paper_dr, paper_dv = a * t_c**2 / 2.0, a * t_c  # _from_accel of the paper's term
+    dr_frame, dv_frame, omega_x = np.zeros(3), np.zeros(3), 0.0
+    if settings.j2_frame:
+        r = settings.j2_radius_factor * R_EARTH  # the paper's worst radius (largest rates)
+        n = math.sqrt(MU_EARTH / r**3)
+        # omega_x = (r/h) |a_h|, h = sqrt(mu r): 3/2 J2 (R_E/r)^2 n |sin 2i| (circular orbit)
+        omega_x = 1.5 * J2_EARTH * (R_EARTH / r) ** 2 * n * abs(
+            math.sin(2.0 * math.radians(params.inclination_deg)))
+        rho = np.abs(params.r_ref) + np.max(np.abs(octagon_vertices(params)), axis=0)
+        v = params.v_max_m_per_min / 60.0
+        dr_frame = omega_x * t_c * np.array([0.0, rho[2], rho[1]])  # |e_x x rho| per axis
+        dv_frame = omega_x * t_c * np.array([0.0, v, v + n * rho[0]])
+    return _source("j2", paper_dr + dr_frame, paper_dv + dv_frame, accel=a,
+                   note="|grad a_J2 . Delta r| at r_T = R_E [1,1,1]/sqrt(3), on every axis"
+                        + (", plus the J2 turn of the LVLH frame" if settings.j2_frame else ""),
+                   details={"da_linear": da_lin, "da_direct": da_direct,
+                            "da_worst_direction": worst_dir, "paper_dr": paper_dr,
+                            "paper_dv": paper_dv, "omega_x": omega_x,
+                            "frame_dr": dr_frame, "frame_dv": dv_frame})
 
 
 # ---------------------------------------------------------------------------------------------

@@ -381,7 +381,9 @@ class DisturbanceSettings:
     """Worst-case assumptions of the disturbance bounding (paper Sec. 4.4).
 
     J2 (Sec. 4.4.2): the target at ``j2_radius_factor`` R_E along [1,1,1]/sqrt(3) (the paper
-    uses the Earth's radius itself as a worst case) and the chaser offset ``j2_offset`` [m].
+    uses the Earth's radius itself as a worst case) and the chaser offset ``j2_offset`` [m];
+    ``j2_frame`` adds the J2 turn of the chaser's LVLH frame, which eqs. 57-58 leave out
+    (issue 10; False: the paper's term alone).
     Drag (Sec. 4.4.3): at ``drag_altitude_km``, area-to-mass ratios ``am_target`` and
     ``am_chaser`` [m^2/kg] (the most different of the ranges [1.4, 5.4]e-3 and [8, 11]e-3),
     offset ``drag_offset`` [m]; the orbit of the parameters' inclination is sampled at
@@ -395,6 +397,7 @@ class DisturbanceSettings:
 
     j2_radius_factor: float = 1.0
     j2_offset: tuple[float, float, float] = (20.0, 20.0, 20.0)
+    j2_frame: bool = True
     drag_altitude_km: float = 340.0
     am_target: float = 1.4e-3
     am_chaser: float = 11e-3
@@ -411,6 +414,8 @@ class DisturbanceSettings:
         _positive_fields(self, ("j2_radius_factor", "drag_altitude_km", "am_target",
                                 "am_chaser", "lin_model_offset_km"))
         _vector_field(self, "j2_offset", 3)
+        if not isinstance(self.j2_frame, bool):
+            raise InputError("j2_frame", self.j2_frame, "must be true or false")
         _vector_field(self, "drag_offset", 3)
         e = float(require_finite("lin_eccentricity", self.lin_eccentricity))
         if not 0.0 <= e < 1.0:
