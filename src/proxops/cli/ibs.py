@@ -18,7 +18,7 @@ __all__ = ["register"]
 
 def register(verbs) -> None:
     p = verbs.add("run", "ibs-deorbit", "the IBS deorbit of a Zenit-2 stage (paper), closed loop")
-    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-detumble")
+    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-paper, zenit2-detumble")
     p.add_argument("--days", type=float, default=None, help="simulated-time limit [days]")
     p.add_argument("--seed", type=int, default=None, help="random seed")
     p.add_argument("--resume", default=None, metavar="DIR", help="continue the run in DIR")
@@ -26,7 +26,7 @@ def register(verbs) -> None:
     p.set_defaults(func=_run)
 
     p = verbs.add("sweep", "ibs-roa", "region of attraction of the robust MPC (paper Fig. 16)")
-    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-detumble")
+    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-paper, zenit2-detumble")
     p.add_argument("--points", type=int, default=12, help="points per circle")
     p.add_argument("--orbits", type=float, default=1.0, help="simulated orbits per case")
     add_output_options(p, campaign=True)
@@ -34,7 +34,7 @@ def register(verbs) -> None:
 
     p = verbs.add("design", "ibs-deorbit", "synthesize the IBS controller and print its "
                   "disturbance set")
-    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-detumble")
+    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-paper, zenit2-detumble")
     p.add_argument("--altitude", type=float, default=None, help="tuning mean altitude [km]")
     p.add_argument("--mass", type=float, default=None, help="chaser mass at tuning [kg]")
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -80,7 +80,7 @@ def register(verbs) -> None:
 def _register_mc(verbs) -> None:
     """``sweep ibs-mc``: Monte Carlo of whole deorbits (issue 10)."""
     p = verbs.add("sweep", "ibs-mc", "Monte Carlo of whole IBS deorbits (resumable cases)")
-    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-detumble")
+    add_scenario_options(p, presets="zenit2 (default), quick, zenit2-paper, zenit2-detumble")
     p.add_argument("--runs", type=int, default=20, help="number of missions")
     p.add_argument("--seed", type=int, default=1, help="base random seed")
     p.add_argument("--days", type=float, default=None, help="simulated-time limit per case")
