@@ -129,6 +129,9 @@ def _histograms(records: list[dict[str, Any]], figures_dir: Path) -> list[Path]:
             vals = np.array([r[key] for r in ok if r.get(key) is not None], float)
             if vals.size:
                 ax.hist(vals, bins=max(5, min(30, vals.size // 2 + 1)), color="tab:blue")
+            else:  # e.g. deorbit_days of a short-horizon campaign: say so, not an empty plot
+                ax.text(0.5, 0.5, "no case has a value\n(none reached the end altitude)",
+                        ha="center", va="center", transform=ax.transAxes)
             ax.set_xlabel(key)
             ax.set_ylabel("cases")
         fig.suptitle(f"IBS deorbit Monte Carlo: {len(ok)} cases")
