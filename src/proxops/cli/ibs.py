@@ -22,13 +22,13 @@ from proxops.cli.common import (
     print_bench,
     status_line,
 )
-from proxops.sim.results import RunInterrupted, output_dir, to_jsonable
+from proxops.sim.results import RunFolder, RunInterrupted, output_dir, to_jsonable
 from proxops.validation import InputError
 
 __all__ = ["register"]
 
 
-IBS_PRESETS = ("zenit2", "quick", "zenit2-detumble")
+IBS_PRESETS = ("zenit2", "quick", "zenit2-paper", "zenit2-detumble")
 
 
 def register(verbs) -> None:
@@ -59,6 +59,10 @@ def register(verbs) -> None:
     p.add_argument("--mass", type=number("--mass", gt=0.0), default=None,
                    help="chaser mass at tuning [kg], in (0, m_c0] (default: m_c0)")
     p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--certificate", default=None, metavar="FILE",
+                   help="also write the tuning's robustness certificate (JSON) to FILE")
+    p.add_argument("--check", default=None, metavar="FILE",
+                   help="re-verify a saved certificate.json (no synthesis) and exit")
     p.set_defaults(func=_design)
 
     p = verbs.add("bench", "beam", "beam force/torque kernels against a numpy baseline")
@@ -99,6 +103,47 @@ def register(verbs) -> None:
                    "results/demo); refused if it already holds results, unless --overwrite")
     p.add_argument("--overwrite", action="store_true", help="replace the results in --out")
     p.set_defaults(func=_demo)
+    _register_mc(verbs)
+
+
+def _register_mc(verbs) -> None:
+    """``sweep ibs-mc``: Monte Carlo of whole deorbits (issue 10)."""
+    p = verbs.add("sweep", "ibs-mc", "Monte Carlo of whole IBS deorbits (resumable cases)")
+    add_scenario_options(p, IBS_PRESETS, default="zenit2")
+    p.add_argument("--runs", type=count("--runs"), default=20,
+                   help="number of missions (default 20)")
+    p.add_argument("--seed", type=count("--seed", 0), default=1,
+                   help="base random seed (default 1)")
+    p.add_argument("--days", type=number("--days", gt=0.0), default=None,
+                   help="simulated-time limit per case [days]")
+    p.add_argument("--resume", default=None, metavar="DIR",
+                   help="continue the campaign in DIR (unfinished cases from their checkpoints)")
+    add_output_options(p, campaign=True, default_out="results/ibs-mc-<scenario>")
+    p.set_defaults(func=_sweep_mc)
+
+
+def _sweep_mc(args: argparse.Namespace) -> int:
+    from proxops.scenarios.ibs_deorbit.config import load_scenario
+    from proxops.scenarios.ibs_deorbit.montecarlo import run_mc_sweep
+
+    scenario = load_scenario(args.config, args.preset)
+    check_scheduler(args.scheduler)
+    if args.resume is not None:
+        if args.out is not None or args.overwrite:
+            raise InputError("--resume", args.resume, "continues a campaign in its own folder: "
+                             "drop --out/--overwrite")
+        out = check_output_dir(args.resume, "--resume")
+        if not (out / "cases").is_dir():
+            raise InputError("--resume", args.resume, "holds no ibs-mc campaign")
+    else:
+        out = check_output_dir(args.out or f"results/ibs-mc-{scenario.name}")
+        RunFolder.new(out, overwrite=args.overwrite, resume=True, field="--out")
+    _, dist = run_mc_sweep(scenario, out, runs=args.runs, seed=args.seed,
+                           max_days=args.days, workers=args.workers,
+                           scheduler=args.scheduler, progress=not args.quiet)
+    print(json.dumps(dist, indent=1))
+    print(f"results: {out}")
+    return 0 if dist["failed"] == 0 and dist["constraint_violations_total"] == 0 else 1
 
 
 def _bench_common(p: argparse.ArgumentParser) -> None:
@@ -204,7 +249,18 @@ def _sweep_roa(args: argparse.Namespace) -> int:
     return 0 if len(ok) == len(records) else 1
 
 
+def _check_certificate(path: str) -> int:
+    from proxops.scenarios.ibs_deorbit.certificate import check_certificate
+
+    ok, lines = check_certificate(path)
+    print("\n".join(lines))
+    print("certificate verified" if ok else "certificate FAILED")
+    return 0 if ok else 1
+
+
 def _design(args: argparse.Namespace) -> int:
+    if args.check:
+        return _check_certificate(args.check)
     from proxops.scenarios.ibs_deorbit.config import load_scenario
     from proxops.scenarios.ibs_deorbit.controller import tune
     from proxops.scenarios.ibs_deorbit.disturbances import (
@@ -212,6 +268,7 @@ def _design(args: argparse.Namespace) -> int:
         format_disturbance_table,
     )
 
+    check_output_file(args.certificate, "--certificate")
     p = load_scenario(args.config, args.preset).parameters
     # the same rule as the scenario file's tuning altitudes (the atmosphere model's range)
     altitude = (p.initial_altitude_km if args.altitude is None
@@ -232,6 +289,14 @@ def _design(args: argparse.Namespace) -> int:
         "synthesis_s": tuning.synthesis_s,
     }
     table = disturbance_table(tuning.disturbances)
+    if args.certificate:
+        from proxops.scenarios.ibs_deorbit.certificate import (
+            build_certificate,
+            write_certificate,
+        )
+
+        write_certificate(args.certificate, [build_certificate(tuning)])
+        out["certificate"] = str(args.certificate)
     if args.json:
         out["disturbance_table"] = [
             {"source": r[0], "dr_max_m": r[1], "dv_max_m_s": r[2], "paper_dr_m": r[3],

@@ -39,6 +39,18 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   equilibrium target (eq. 63) to ``x_r = k (H_z, 0, -H_x)`` (clipped), with H the target's
   angular momentum in CLVLH, which makes ``dH/dt = -F k H`` in those axes and damps the
   tumbling instead of letting noise-driven offsets spin the target up.
+* ``navigation``: what the MPC is fed. ``"kalman"`` (default: what a real chaser flies) -- a
+  steady-state Kalman filter on the controller's model with the applied commands as inputs
+  and the simulated sensors as measurements (:mod:`proxops.estimation`); its process noise
+  is the W sources other than the sensors (uniform on their boxes, scaled by
+  ``navigation_q_scale``), and W then holds the guaranteed one-step mismatch of the
+  *estimate* (``disturbances``, source ``sensors``). ``"raw"``: the paper-literal loop, the
+  noisy measurement itself, with ``w_sensor_model``'s bounds in W.
+* ``no_fire_threshold``: ``"derived"`` (default: eq. 56 evaluated on the design's model,
+  0.029 s at 840 km) or ``"paper"`` (the paper's stated 0.15 s, ``no_fire_paper_s``); in
+  both cases the filter source of W covers the error of a skipped pulse.
+* ``truth_j2``, ``truth_drag``: switch J2 or drag off in the truth plant only (studies of
+  the deorbit time); the controller and W are unchanged.
 * ``r_c0_tlvlh``: Table 7 prints the chaser position in km; it is 12 **m** (unit slip).
 """
 
@@ -60,6 +72,8 @@ __all__ = [
     "BEAM_NOISE_TARGETS",
     "GRADIENT_MODELS",
     "GRADIENT_STRUCTURES",
+    "NAVIGATION_MODES",
+    "NO_FIRE_THRESHOLDS",
     "SENSOR_MODELS",
     "DisturbanceSettings",
     "IBSDeorbitParameters",
@@ -68,6 +82,8 @@ __all__ = [
 SENSOR_MODELS = ("paper-W", "lidar", "none")
 _MIN_ORBIT_KM = 100.0  # lowest mean altitude accepted for a tuning (Karman line) [km]
 BEAM_NOISE_TARGETS = ("chaser", "target", "both")
+NAVIGATION_MODES = ("raw", "kalman")
+NO_FIRE_THRESHOLDS = ("derived", "paper")
 
 
 def _positive_fields(obj: Any, names: tuple[str, ...]) -> None:
@@ -182,6 +198,14 @@ class IBSDeorbitParameters:
     beam_noise_fraction: float = 0.05
     beam_noise_on: str = "target"
     cg_min_on_time: float = 0.010
+    # --- relative navigation and the no-fire threshold (issue 10)
+    navigation: str = "kalman"
+    navigation_q_scale: float = 1.0
+    no_fire_threshold: str = "derived"
+    no_fire_paper_s: float = 0.15
+    # --- truth-model switches (for studies that isolate an effect; the controller keeps W)
+    truth_j2: bool = True
+    truth_drag: bool = True
     # --- beam-torque detumbling (not in the paper; 0 = the paper's controller)
     detumble_gain: float = 0.0
     detumble_max_offset: float = 0.03
@@ -275,6 +299,13 @@ class IBSDeorbitParameters:
                              f"the simulated sensor noise ({bounds_of(self.sensor_model)}) {sim} "
                              f"of sensor_model = {self.sensor_model!r} (robustness needs w in W)")
         require_choice("beam_noise_on", self.beam_noise_on, BEAM_NOISE_TARGETS)
+        require_choice("navigation", self.navigation, NAVIGATION_MODES)
+        for name in ("truth_j2", "truth_drag"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(name, getattr(self, name), "must be true or false")
+        require_choice("no_fire_threshold", self.no_fire_threshold, NO_FIRE_THRESHOLDS)
+        for name in ("navigation_q_scale", "no_fire_paper_s"):
+            object.__setattr__(self, name, require_positive(name, getattr(self, name)))
         require_choice("beam_gradient_model", self.beam_gradient_model, GRADIENT_MODELS)
         require_choice("beam_gradient_structure", self.beam_gradient_structure,
                        GRADIENT_STRUCTURES)
@@ -385,7 +416,9 @@ class DisturbanceSettings:
     """Worst-case assumptions of the disturbance bounding (paper Sec. 4.4).
 
     J2 (Sec. 4.4.2): the target at ``j2_radius_factor`` R_E along [1,1,1]/sqrt(3) (the paper
-    uses the Earth's radius itself as a worst case) and the chaser offset ``j2_offset`` [m].
+    uses the Earth's radius itself as a worst case) and the chaser offset ``j2_offset`` [m];
+    ``j2_frame`` adds the J2 turn of the chaser's LVLH frame, which eqs. 57-58 leave out
+    (issue 10; False: the paper's term alone).
     Drag (Sec. 4.4.3): at ``drag_altitude_km``, area-to-mass ratios ``am_target`` and
     ``am_chaser`` [m^2/kg] (the most different of the ranges [1.4, 5.4]e-3 and [8, 11]e-3),
     offset ``drag_offset`` [m]; the orbit of the parameters' inclination is sampled at
@@ -399,6 +432,7 @@ class DisturbanceSettings:
 
     j2_radius_factor: float = 1.0
     j2_offset: tuple[float, float, float] = (20.0, 20.0, 20.0)
+    j2_frame: bool = True
     drag_altitude_km: float = 340.0
     am_target: float = 1.4e-3
     am_chaser: float = 11e-3
@@ -415,6 +449,8 @@ class DisturbanceSettings:
         _positive_fields(self, ("j2_radius_factor", "drag_altitude_km", "am_target",
                                 "am_chaser", "lin_model_offset_km"))
         _vector_field(self, "j2_offset", 3)
+        if not isinstance(self.j2_frame, bool):
+            raise InputError("j2_frame", self.j2_frame, "must be true or false")
         _vector_field(self, "drag_offset", 3)
         e = float(require_finite("lin_eccentricity", self.lin_eccentricity))
         if not 0.0 <= e < 1.0:

@@ -19,6 +19,7 @@ from typing import Any
 
 from proxops.astro.constants import DAY
 from proxops.report.html import build_report
+from proxops.scenarios.ibs_deorbit.certificate import write_certificate
 from proxops.scenarios.ibs_deorbit.config import IbsScenario, scenario_from_dict
 from proxops.scenarios.ibs_deorbit.figures import mission_figures
 from proxops.scenarios.ibs_deorbit.mission import IbsMission
@@ -101,7 +102,9 @@ def _write_outputs(mission: IbsMission, folder: RunFolder, summary: dict[str, An
                      tables=[("Controller tunings", table)] if table else None)
 
     # a Ctrl-C held during the writes changes nothing: the run had already stopped
-    folder.write_outputs(summary, [lambda: folder.write_timeseries(mission.recorder), figures,
+    # issue 10: one certificate entry per synthesis
+    folder.write_outputs(summary, [lambda: write_certificate(folder.path, mission.certificates),
+                                   lambda: folder.write_timeseries(mission.recorder), figures,
                                    report], required_keys=REQUIRED_SUMMARY_KEYS)
 
 
