@@ -39,6 +39,8 @@ from proxops.astro.relative.yamanaka import (
     ya_fundamental,
     ya_propagate,
     ya_stm,
+    ya_time_factors,
+    ya_time_stm,
 )
 
 __all__ = [
@@ -69,4 +71,6 @@ __all__ = [
     "ya_fundamental",
     "ya_propagate",
     "ya_stm",
+    "ya_time_factors",
+    "ya_time_stm",
 ]

@@ -52,6 +52,8 @@ __all__ = [
     "ya_fundamental",
     "ya_propagate",
     "ya_stm",
+    "ya_time_factors",
+    "ya_time_stm",
 ]
 
 
@@ -239,3 +241,35 @@ def positions_from_d(d: ArrayLike, nus: ArrayLike, e: float) -> np.ndarray:
     y = (c * dd[4] + s * dd[5]) / rho
     z = (2 * dd[0] + c * rho * dd[1] + s * rho * dd[2]) / rho
     return np.stack([x, y, z], axis=1)
+
+
+def ya_time_factors(nus: ArrayLike, drift: ArrayLike, orbit: LeaderOrbit
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Factors of the physical-time Yamanaka-Ankersen STM (thesis (2.33)-(2.36), (3.10)).
+
+    For the unwrapped anomalies ``nus`` (n,) and their drift integrals ``drift`` (n,) counted
+    from one common reference (``J = k^2 (t - t_ref)``), returns ``M = U(nu)^-1 Phi_nu(J)``
+    and ``N = Phi_nu(J)^-1 U(nu)``, each (n, 6, 6), so that the transition of the physical
+    thesis-LVLH state from ``t_b`` to ``t_a`` is ``Phi(t_a, t_b) = M[a] @ N[b]`` (any
+    ``t_ref`` gives the same product, notes ch. 3 Sec. 3).
+    """
+    nu = np.atleast_1d(require_finite("nus", nus)).astype(float).ravel()
+    J = np.broadcast_to(np.asarray(drift, float), nu.shape)
+    M = np.empty((nu.size, 6, 6))
+    N = np.empty((nu.size, 6, 6))
+    for i in range(nu.size):
+        F = ya_fundamental(nu[i], orbit.e, float(J[i]))
+        U = scaling_matrix(nu[i], orbit)
+        M[i] = np.linalg.solve(U, F)
+        N[i] = np.linalg.solve(F, U)
+    return M, N
+
+
+def ya_time_stm(t: float, tau: float, nu_tau: float, orbit: LeaderOrbit) -> np.ndarray:
+    """Physical-time STM ``Phi(t, tau) = U(nu_t)^-1 Phi_nu(t) Phi_nu(tau)^-1 U(nu_tau)`` of the
+    thesis-LVLH state ``[rho, rho_dot]`` (notes ch. 3 Sec. 3), with ``nu_tau`` the leader's
+    true anomaly at ``tau`` [s] and ``t`` [s] (either order)."""
+    nu_t = orbit.nu_after(float(nu_tau), float(t) - float(tau))
+    M, N = ya_time_factors([nu_t, float(nu_tau)], [orbit.k2 * (float(t) - float(tau)), 0.0],
+                           orbit)
+    return M[0] @ N[1]
