@@ -39,6 +39,7 @@ from proxops.validation import InputError, require_finite
 __all__ = [
     "ReactionWheelArray",
     "body_rate_from_mrp",
+    "rotate_by_mrp",
     "saturate_wheel_torque",
     "wheel_momentum",
     "wheel_momentum_point",
@@ -81,7 +82,8 @@ def _lin(*terms):
 
 
 def _matvec(M: np.ndarray, a):
-    return tuple(M[i, 0] * a[0] + M[i, 1] * a[1] + M[i, 2] * a[2] for i in range(3))
+    m = [[float(M[i, j]) for j in range(3)] for i in range(3)]  # plain floats (CasADi operands)
+    return tuple(m[i][0] * a[0] + m[i][1] * a[1] + m[i][2] * a[2] for i in range(3))
 
 
 def _dcm_apply(s, v):
@@ -104,6 +106,12 @@ def _cdot_apply(s, sd, v):
     """``C_dot v = [-2 (s'sd) v + 2 sd x v + 2 (sd (s'v) + s (sd'v))] / 4``."""
     return _lin((-0.5 * _dot(s, sd), v), (0.5, _cross(sd, v)), (0.5 * _dot(s, v), sd),
                 (0.5 * _dot(sd, v), s))
+
+
+def rotate_by_mrp(sigma, v):
+    """``R(sigma) v`` (thesis (2.87), passive: A components to B components) on component
+    triples; ``R(sigma)^T v = rotate_by_mrp(-sigma, v)``."""
+    return _dcm_apply(sigma, v)
 
 
 def body_rate_from_mrp(sigma, sigma_dot, omega_li):

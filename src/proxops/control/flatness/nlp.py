@@ -1,0 +1,139 @@
+"""The flatness-based rendezvous NLP (thesis (3.27), corrected as notes ch. 3 Sec. 6.4).
+
+Variables: the thruster impulses ``dV_p,j`` (n_T x (N+1)) and the interior MRP control points
+(the first and last three are pinned to ``sigma0`` / ``sigma_f``, which imposes
+``sigma = sigma0, sigma_dot = sigma_ddot = 0`` at t0 and the same at tf on the clamped spline).
+Objective ``sum dV``. Constraints: the LOS cone on the LOS samples, the terminal state after
+the last impulse, and the wheel momentum and torque at the ``N n_rw + 1`` wheel instants,
+each scaled by its bound (notes pitfall 14.10). CasADi + IPOPT with the exact Hessian
+(tol 1e-8, notes 14.12), from the converted LP warm start.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from proxops.control.flatness.model import impulse_expression, wheel_expressions
+from proxops.control.flatness.problem import RendezvousProblem
+from proxops.control.flatness.warm_start import Plan
+
+__all__ = ["NlpError", "NlpResult", "solve_nlp"]
+
+
+class NlpError(RuntimeError):
+    """IPOPT failed (stage ``NLP``)."""
+
+
+@dataclass(frozen=True)
+class NlpResult:
+    """The NLP's plan, IPOPT's status, iterations and wall time [s]."""
+
+    plan: Plan
+    status: str
+    iterations: int
+    solve_s: float
+    max_violation: float
+    """Largest constraint violation at the solution (LOS [m], terminal, wheels [fraction of
+    the bound])."""
+
+
+_ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def solve_nlp(problem: RendezvousProblem, guess: Plan, *, tol: float = 1e-8,
+              max_iter: int = 3000, acceptable_tol: float = 1e-6,
+              print_level: int = 0, callback=None) -> NlpResult:
+    """Solve the NLP from ``guess`` (module docstring).
+
+    ``callback(iteration, objective)`` is called at every IPOPT iteration (progress display).
+    Raises :class:`NlpError` if IPOPT stops without an optimal or acceptable point.
+    """
+    p = problem
+    nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
+    win = p.window(0)
+    dv = ca.SX.sym("dv", nT, N + 1)
+    cf = ca.SX.sym("c", nc - 6, 3)
+    s0 = ca.DM(np.tile(p.sigma0, (3, 1)))
+    sf = ca.DM(np.tile(p.sigmaf, (3, 1)))
+    c = ca.vertcat(s0, cf, sf)
+    d = impulse_expression(p, dv, c)
+    x = ca.DM(win.F @ p.x0) + ca.mtimes(ca.DM(win.Gamma), d)
+    S = win.los_times.size
+    A_s = np.kron(np.eye(S), p.los.A)
+    g_los = ca.mtimes(ca.DM(A_s), x)
+    b_los = np.tile(p.los.b, S)
+    H, Hd = wheel_expressions(p, c, ca.DM(-win.omega_li[:, 1]), ca.DM(-win.omega_li_dot[:, 1]))
+    n_inst = win.rw_times.size
+    h_scale = np.tile(p.vehicle.wheels.h_max, n_inst)
+    hd_scale = np.tile(p.vehicle.wheels.hdot_max, n_inst)
+    g = ca.vertcat(g_los, x[-6:], H / ca.DM(h_scale), Hd / ca.DM(hd_scale))
+    lbg = np.concatenate([np.full(5 * S, -np.inf), p.xf, -np.ones(2 * 3 * n_inst)])
+    ubg = np.concatenate([b_los, p.xf, np.ones(2 * 3 * n_inst)])
+    z = ca.vertcat(ca.vec(dv), ca.vec(cf))
+    nz_dv = nT * (N + 1)
+    lbz = np.concatenate([np.zeros(nz_dv), np.full(3 * (nc - 6), -np.inf)])
+    ubz = np.concatenate([np.repeat(p.vehicle.thrusters.dv_max[:, None], N + 1, 1).ravel("F"),
+                          np.full(3 * (nc - 6), np.inf)])
+    z0 = np.concatenate([guess.dv.ravel("F"), guess.c[3:nc - 3].ravel("F")])
+    opts = {"ipopt.tol": tol, "ipopt.max_iter": int(max_iter),
+            "ipopt.acceptable_tol": acceptable_tol, "ipopt.print_level": int(print_level),
+            "ipopt.sb": "yes", "print_time": False, "ipopt.hessian_approximation": "exact"}
+    if callback is not None:
+        opts["iteration_callback"] = _IterationCallback(z.numel(), g.numel(), callback)
+    solver = ca.nlpsol("rendezvous_nlp", "ipopt", {"x": z, "f": ca.sum1(ca.vec(dv)), "g": g},
+                       opts)
+    t = time.perf_counter()
+    sol = solver(x0=z0, lbx=lbz, ubx=ubz, lbg=lbg, ubg=ubg)
+    solve_s = time.perf_counter() - t
+    stats = solver.stats()
+    status = str(stats.get("return_status", "unknown"))
+    zs = np.asarray(sol["x"]).ravel()
+    dv_s = np.clip(zs[:nz_dv].reshape(N + 1, nT).T, 0.0, None)
+    c_s = np.vstack([np.tile(p.sigma0, (3, 1)), zs[nz_dv:].reshape(3, nc - 6).T,
+                     np.tile(p.sigmaf, (3, 1))])
+    gv = np.asarray(sol["g"]).ravel()
+    viol = float(max(0.0, np.max(gv - ubg), np.max(lbg - gv)))
+    if status not in _ACCEPTED:
+        raise NlpError(f"NLP: IPOPT stopped with {status} after {stats.get('iter_count')} "
+                       f"iterations (largest constraint violation {viol:.3g})")
+    return NlpResult(Plan(dv_s, c_s), status, int(stats.get("iter_count", -1)), solve_s, viol)
+
+
+class _IterationCallback(ca.Callback):
+    """IPOPT iteration callback forwarding (iteration, objective) to a Python function."""
+
+    def __init__(self, nx: int, ng: int, fn) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.fn, self.it = nx, ng, fn, 0
+        self.construct("rendezvous_nlp_progress", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = ca.nlpsol_out(i)
+        if n in ("f",):
+            return ca.Sparsity.scalar()
+        if n in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if n in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        self.it += 1
+        self.fn(self.it, float(arg[1]))
+        return [0]
