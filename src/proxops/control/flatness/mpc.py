@@ -1,0 +1,192 @@
+"""Linearized flatness MPC: the QP in the increments (thesis Sec. 3.4, Algorithm 1).
+
+At step k (k = 1..N-1) the plan is shifted to the window ``[t_k, t_{k+N}]`` (Algorithm 1
+steps 9-10: the previous impulses and node attitudes, a zero impulse and ``sigma_f`` at rest
+appended at ``t_{k+N}``; the spline refitted with (3.39), its start rows holding the measured
+``sigma_dot``, ``sigma_ddot``, the notes' "cleaner alternative" of Sec. 10), linearized
+(thesis (3.40)-(3.44): ``x_S = F x_k + Gamma (d + dd/ddV xi + dd/dc Dc)``, the cross term
+``xi Dc`` dropped; ``H``, ``Hdot`` to first order in ``Dc``) and the QP (3.45)-(3.50) is
+solved for ``(xi, Dc)``:
+
+    min  sum xi + sum_s h(t_s - t_N) (x_s - x_f)' Q_xf (x_s - x_f)
+         + gamma_sigma sum_i h(t_i - t_N) |sigma_i - sigma_f|^2
+         + gamma_sigma_dot sum_i h(t_i - t_N) |sigma_dot_i|^2
+    s.t. LOS on every sample, 0 <= dV + xi <= dV_max, |H + L_H Dc| <= H_max,
+         |Hdot + L_Hdot Dc| <= Hdot_max, the spline pinned to the measured sigma, sigma_dot,
+         sigma_ddot at t_k, and the trust region |xi| <= xi_max, |Dc| <= Dc_max.
+
+``Q_xf = blkdiag(gamma_rho I, gamma_rho_dot I)`` ([FIX]: the second block is gamma_rho_dot),
+``h`` the Heaviside step with ``h(0) = 1`` applied per LOS sample ([AMBIG] of notes 9.2, its
+recommended reading; samples at nodes are post-impulse states). The trust region is not given
+in the thesis ([AMBIG] 9.1): ``xi_max = dV_max`` and ``Dc_max = 0.1`` by default.
+
+The QP matrices change at every step (the linearization point moves), so they are rebuilt
+each step and handed to a backend of :mod:`proxops.control.qp_backends`; a failed solve keeps
+the shifted plan unchanged (reported, never raised).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from proxops.control.flatness.model import PlanModel
+from proxops.control.flatness.problem import RendezvousProblem
+from proxops.control.flatness.warm_start import Plan
+from proxops.control.qp_backends import make_backend
+from proxops.validation import InputError, require_positive
+
+__all__ = ["FlatnessMpc", "MpcSettings", "MpcStep"]
+
+
+@dataclass(frozen=True)
+class MpcSettings:
+    """Tuning of the QP (thesis Sec. 3.5.1 weights; trust region chosen here)."""
+
+    gamma_rho: float = 10.0
+    gamma_rho_dot: float = 5.0
+    gamma_sigma: float = 2.0
+    gamma_sigma_dot: float = 1.0
+    xi_max_fraction: float = 1.0
+    """``xi_max = xi_max_fraction * dV_max_p``."""
+    dc_max: float = 0.1
+    """Trust region on the MRP control points."""
+    backend: str = "clarabel"
+
+    def __post_init__(self) -> None:
+        for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
+                     "xi_max_fraction", "dc_max"):
+            require_positive(name, getattr(self, name))
+
+
+@dataclass(frozen=True)
+class MpcStep:
+    """Outcome of one MPC step."""
+
+    plan: Plan
+    ok: bool
+    status: str
+    build_s: float
+    solve_s: float
+    iterations: int
+
+
+class FlatnessMpc:
+    """The on-board QP controller of Algorithm 1 (module docstring)."""
+
+    def __init__(self, problem: RendezvousProblem, settings: MpcSettings | None = None,
+                 model: PlanModel | None = None) -> None:
+        self.problem = problem
+        self.settings = settings or MpcSettings()
+        self.model = model or PlanModel(problem)
+        p = problem
+        B = p.basis
+        self._K0 = B["node"]
+        self._K1 = B["node_d"]
+        start = np.zeros(1)
+        sp = p.spline
+        self._start = np.vstack([sp.basis(start, 0), sp.basis(start, 1), sp.basis(start, 2)])
+        S = p.N * p.n_los
+        self._A_s = np.kron(np.eye(S), p.los.A)
+        self._b_s = np.tile(p.los.b, S)
+
+    # --- plan shifting ------------------------------------------------------------------------
+    def shift(self, plan: Plan, sigma_rates: tuple[np.ndarray, np.ndarray]) -> Plan:
+        """Reference plan on the next window (Algorithm 1 steps 9-10) from the plan of the
+        current window; the refit's start rows take the measured ``(sigma_dot, sigma_ddot)``."""
+        p = self.problem
+        dv = np.zeros_like(plan.dv)
+        dv[:, :-1] = plan.dv[:, 1:]
+        sig = np.empty((p.N + 1, 3))
+        sig[:-1] = (self._K0 @ plan.c)[1:]
+        sig[-1] = p.sigmaf
+        return Plan(dv, p.fit_control_points(sig, sigma_rates))
+
+    # --- one QP ----------------------------------------------------------------------------------
+    def step(self, k: int, x_k: np.ndarray, attitude: tuple[np.ndarray, np.ndarray, np.ndarray],
+             reference: Plan) -> MpcStep:
+        """Solve the step-k QP around ``reference`` (already on the window of step k) with the
+        measured pre-impulse state ``x_k`` and attitude ``(sigma, sigma_dot, sigma_ddot)``."""
+        if not 0 <= k < self.problem.N:
+            raise InputError("k", k, f"must lie in [0, {self.problem.N - 1}]")
+        t0 = time.perf_counter()
+        H, f, C, lo, up, lb, ub = self.build(k, x_k, attitude, reference)
+        backend = make_backend(self.settings.backend, H, C, lb, ub)
+        build_s = time.perf_counter() - t0
+        res = backend.solve(f, lo, up)
+        solve_s = time.perf_counter() - t0 - build_s
+        if not res.ok:
+            return MpcStep(reference, False, res.status, build_s, solve_s, res.iterations)
+        p = self.problem
+        nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
+        nxi = nT * (N + 1)
+        xi = res.z[:nxi].reshape(N + 1, nT).T
+        dc = res.z[nxi:].reshape(3, nc).T
+        dv = np.clip(reference.dv + xi, 0.0, p.vehicle.thrusters.dv_max[:, None])
+        return MpcStep(Plan(dv, reference.c + dc), True, res.status, build_s, solve_s,
+                       res.iterations)
+
+    def build(self, k: int, x_k: np.ndarray, attitude, reference: Plan):
+        """QP data ``(H, f, C, lower, upper, lb, ub)`` in the backends' form, variables
+        ``z = [vec(xi), vec(Dc)]`` (column-major, as the CasADi Jacobians)."""
+        p, st, m = self.problem, self.settings, self.model
+        nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
+        win = p.window(k)
+        nxi, ndc = nT * (N + 1), 3 * nc
+        d, Jdv, Jc = m.impulses(reference.dv, reference.c)
+        Hrw, Hd, LH, LHd = m.wheels(reference.c, win.omega_li, win.omega_li_dot)
+        x_ref = win.F @ x_k + win.Gamma @ d
+        Gx = np.hstack([win.Gamma @ Jdv, win.Gamma @ Jc])  # (6S, nz)
+        # terminal costs: Heaviside weights per LOS sample and per node (h(0) = 1)
+        tN = p.N * p.dt
+        tol = 1e-9 * p.dt
+        hs = (win.los_times >= tN - tol).astype(float)
+        hn = (win.nodes >= tN - tol).astype(float)
+        q_x = np.tile(np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)], hs.size)
+        q_x = q_x * np.repeat(hs, 6)
+        e_x = x_ref - np.tile(p.xf, hs.size)
+        Qg = Gx * q_x[:, None]
+        Hq = 2.0 * (Gx.T @ Qg)
+        f = 2.0 * (Qg.T @ e_x)
+        f[:nxi] += 1.0
+        # attitude costs on the node values sigma_i, sigma_dot_i (Dc enters linearly)
+        K0w = self._K0 * (np.sqrt(st.gamma_sigma) * hn)[:, None]
+        K1w = self._K1 * (np.sqrt(st.gamma_sigma_dot) * hn)[:, None]
+        KK = K0w.T @ K0w + K1w.T @ K1w
+        sig_err = self._K0 @ reference.c - p.sigmaf[None, :]
+        sd_ref = self._K1 @ reference.c
+        for a in range(3):
+            sl = slice(nxi + a * nc, nxi + (a + 1) * nc)
+            Hq[sl, sl] += 2.0 * KK
+            f[sl] += 2.0 * (self._K0.T @ (st.gamma_sigma * hn * sig_err[:, a])
+                            + self._K1.T @ (st.gamma_sigma_dot * hn * sd_ref[:, a]))
+        Hq = 0.5 * (Hq + Hq.T)
+        # rows: LOS, wheels, spline pinned to the measured attitude at t_k
+        C_los = self._A_s @ Gx
+        up_los = self._b_s - self._A_s @ x_ref
+        Z = np.zeros((Hrw.size, nxi))
+        C_rw = np.vstack([np.hstack([Z, LH]), np.hstack([Z, LHd])])
+        n_inst = win.rw_times.size
+        hm = np.tile(p.vehicle.wheels.h_max, n_inst)
+        hdm = np.tile(p.vehicle.wheels.hdot_max, n_inst)
+        lo_rw = np.concatenate([-hm - Hrw, -hdm - Hd])
+        up_rw = np.concatenate([hm - Hrw, hdm - Hd])
+        s_meas = np.vstack(attitude)  # (3 orders, 3 components)
+        C_eq = np.zeros((9, nxi + ndc))
+        b_eq = np.zeros(9)
+        for a in range(3):
+            sl = slice(nxi + a * nc, nxi + (a + 1) * nc)
+            for o in range(3):
+                C_eq[3 * o + a, sl] = self._start[o]
+                b_eq[3 * o + a] = s_meas[o, a] - self._start[o] @ reference.c[:, a]
+        C = np.vstack([C_los, C_rw, C_eq])
+        lo = np.concatenate([np.full(up_los.size, -np.inf), lo_rw, b_eq])
+        up = np.concatenate([up_los, up_rw, b_eq])
+        dvm = np.repeat(p.vehicle.thrusters.dv_max[:, None], N + 1, 1).ravel("F")
+        dv_ref = reference.dv.ravel("F")
+        xi_max = st.xi_max_fraction * dvm
+        lb = np.concatenate([np.maximum(-dv_ref, -xi_max), np.full(ndc, -st.dc_max)])
+        ub = np.concatenate([np.minimum(dvm - dv_ref, xi_max), np.full(ndc, st.dc_max)])
+        return Hq, f, C, lo, up, lb, ub
