@@ -68,35 +68,78 @@ def wheel_expressions(problem: RendezvousProblem, c, nu_dot, nu_ddot):
 class PlanModel:
     """Compiled CasADi functions of one problem (see the module docstring).
 
-    ``impulses(dv, c) -> (d, dd/ddv, dd/dc)`` and
-    ``wheels(c, nu_dot, nu_ddot) -> (H, Hdot, dH/dc, dHdot/dc)``; Jacobians are with respect to
-    the column-major ``vec`` of ``dv`` and ``c`` (CasADi's order).
+    ``impulses(dv, c) -> (d, dd/dvec(dv), dd/dvec(c))`` and
+    ``wheels(c, omega_li, omega_li_dot) -> (H, Hdot, dH/dvec(c), dHdot/dvec(c))``; Jacobians
+    are with respect to the column-major ``vec`` of ``dv`` (n_T, N+1) and ``c`` (n_c, 3)
+    (CasADi's order). The Jacobians are evaluated per node / per wheel instant by small
+    mapped functions (3x3 blocks in sigma and its derivatives) and chained with the sparse
+    basis matrices here, which is much faster than one Jacobian of the whole window.
     """
 
     problem: RendezvousProblem
 
     def __post_init__(self) -> None:
         p = self.problem
-        nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
+        nT, N = p.vehicle.thrusters.n, p.N
         n_inst = N * p.n_rw + 1
-        dv = ca.SX.sym("dv", nT, N + 1)
-        c = ca.SX.sym("c", nc, 3)
-        nd = ca.SX.sym("nu_dot", n_inst)
-        ndd = ca.SX.sym("nu_ddot", n_inst)
-        d = impulse_expression(p, dv, c)
-        self._imp = ca.Function("impulses", [dv, c],
-                                [d, ca.jacobian(d, ca.vec(dv)), ca.jacobian(d, ca.vec(c))])
-        H, Hd = wheel_expressions(p, c, nd, ndd)
-        self._rw = ca.Function("wheels", [c, nd, ndd],
-                               [H, Hd, ca.jacobian(H, ca.vec(c)), ca.jacobian(Hd, ca.vec(c))])
+        W = p.vehicle.thrusters.directions
+        # one node: d = sum_p R(sigma)^T w_p dv_p, with its Jacobians in sigma and dv
+        s = ca.SX.sym("s", 3)
+        u = ca.SX.sym("u", nT)
+        sm = (-s[0], -s[1], -s[2])
+        acc = [0, 0, 0]
+        for q in range(nT):
+            r = rotate_by_mrp(sm, tuple(float(x) for x in W[q]))
+            for a in range(3):
+                acc[a] = acc[a] + r[a] * u[q]
+        d = ca.vertcat(*acc)
+        node = ca.Function("node", [s, u], [d, ca.jacobian(d, s), ca.jacobian(d, u)])
+        self._node = node.map(N + 1)
+        # one wheel instant: H(s, sd), Hdot(s, sd, sdd) and the Jacobians in (s, sd, sdd)
+        sd, sdd = ca.SX.sym("sd", 3), ca.SX.sym("sdd", 3)
+        nd, ndd = ca.SX.sym("nd"), ca.SX.sym("ndd")
+        w, wd = (0, -nd, 0), (0, -ndd, 0)
+        J = p.vehicle.inertia
+        h = tuple(float(x) for x in p.h_tot)
+        trip = lambda v: (v[0], v[1], v[2])  # noqa: E731
+        H = ca.vertcat(*wheel_momentum(trip(s), trip(sd), w, J, h))
+        Hd = ca.vertcat(*wheel_torque(trip(s), trip(sd), trip(sdd), w, wd, J, h))
+        z = ca.vertcat(s, sd, sdd)
+        inst = ca.Function("instant", [s, sd, sdd, nd, ndd],
+                           [H, Hd, ca.jacobian(H, z), ca.jacobian(Hd, z)])
+        self._inst = inst.map(n_inst)
+        B = p.basis
+        self._K = np.stack([B["node"]])  # (1, N+1, n_c)
+        self._Krw = np.stack([B["rw0"], B["rw1"], B["rw2"]])  # (3, n, n_c)
 
     def impulses(self, dv: np.ndarray, c: np.ndarray):
         """``(d (3(N+1),), dd/dvec(dv), dd/dvec(c))`` as NumPy arrays."""
-        out = self._imp(dv, c)
-        return (np.asarray(out[0]).ravel(), np.asarray(out[1]), np.asarray(out[2]))
+        p = self.problem
+        nT, N1, nc = dv.shape[0], dv.shape[1], c.shape[0]
+        K = self._K[0]
+        sig = K @ c  # (N+1, 3)
+        d, Js, Ju = self._node(sig.T, dv)
+        d = np.asarray(d).T.ravel()  # node-major
+        Js = np.asarray(Js).reshape(3, N1, 3).transpose(1, 0, 2)  # (node, out, sigma_a)
+        Ju = np.asarray(Ju).reshape(3, N1, nT).transpose(1, 0, 2)  # (node, out, thruster)
+        Jdv = np.zeros((3 * N1, nT * N1))
+        for i in range(N1):
+            Jdv[3 * i:3 * i + 3, nT * i:nT * (i + 1)] = Ju[i]
+        # dd_i/dc[r, a] = Js[i, :, a] K[i, r]; columns ordered (a, r) (vec of (n_c, 3))
+        Jc = np.einsum("ioa,ir->ioar", Js, K).reshape(3 * N1, 3 * nc)
+        del p
+        return d, Jdv, Jc
 
     def wheels(self, c: np.ndarray, omega_li: np.ndarray, omega_li_dot: np.ndarray):
-        """``(H, Hdot, dH/dvec(c), dHdot/dvec(c))``; ``omega_li``: (n, 3) L components."""
-        out = self._rw(c, -omega_li[:, 1], -omega_li_dot[:, 1])
-        return tuple(np.asarray(o) if k >= 2 else np.asarray(o).ravel()
-                     for k, o in enumerate(out))
+        """``(H, Hdot, dH/dvec(c), dHdot/dvec(c))``; ``omega_li``: (n, 3) L components.
+        Values are ordered instant by instant (3 per instant)."""
+        Kr = self._Krw
+        s, sd, sdd = (Kr[o] @ c for o in range(3))
+        H, Hd, JH, JHd = self._inst(s.T, sd.T, sdd.T, -omega_li[:, 1], -omega_li_dot[:, 1])
+        n = s.shape[0]
+        nc = c.shape[0]
+        JH = np.asarray(JH).reshape(3, n, 3, 3)  # (out, inst, order, comp)
+        JHd = np.asarray(JHd).reshape(3, n, 3, 3)
+        LH = np.einsum("xnoa,onr->nxar", JH[:, :, :2], Kr[:2]).reshape(3 * n, 3 * nc)
+        LHd = np.einsum("xnoa,onr->nxar", JHd, Kr).reshape(3 * n, 3 * nc)
+        return (np.asarray(H).T.ravel(), np.asarray(Hd).T.ravel(), LH, LHd)

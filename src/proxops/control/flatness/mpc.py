@@ -54,6 +54,15 @@ class MpcSettings:
     dc_max: float = 0.1
     """Trust region on the MRP control points."""
     backend: str = "clarabel"
+    """QP backend of :mod:`proxops.control.qp_backends` (chosen by measurement,
+    docs/BENCHMARKS.md)."""
+    regularization: float = 1e-3
+    """``rho`` added to the Hessian's diagonal (the terminal costs leave it singular; DAQP
+    needs it positive definite, and fails to converge below ~1e-3 (measured) because the
+    terminal weights put ~1e7 on the diagonal). A 0.1 m/s increment costs 1e-5 against its
+    0.1 m/s of fuel."""
+    fallback: str | None = None
+    """Backend tried when the first one fails (``None``: none)."""
 
     def __post_init__(self) -> None:
         for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
@@ -116,6 +125,11 @@ class FlatnessMpc:
         backend = make_backend(self.settings.backend, H, C, lb, ub)
         build_s = time.perf_counter() - t0
         res = backend.solve(f, lo, up)
+        if not res.ok and self.settings.fallback:
+            first = res.status
+            res = make_backend(self.settings.fallback, H, C, lb, ub).solve(f, lo, up)
+            res = type(res)(res.z, res.ok, f"{first}->{self.settings.fallback}:{res.status}",
+                            res.iterations, res.solve_time)
         solve_s = time.perf_counter() - t0 - build_s
         if not res.ok:
             return MpcStep(reference, False, res.status, build_s, solve_s, res.iterations)
@@ -139,42 +153,65 @@ class FlatnessMpc:
         Hrw, Hd, LH, LHd = m.wheels(reference.c, win.omega_li, win.omega_li_dot)
         x_ref = win.F @ x_k + win.Gamma @ d
         Gx = np.hstack([win.Gamma @ Jdv, win.Gamma @ Jc])  # (6S, nz)
+        nz = nxi + ndc
+        S = win.los_times.size
         # terminal costs: Heaviside weights per LOS sample and per node (h(0) = 1)
         tN = p.N * p.dt
         tol = 1e-9 * p.dt
-        hs = (win.los_times >= tN - tol).astype(float)
+        hs = win.los_times >= tN - tol
         hn = (win.nodes >= tN - tol).astype(float)
-        q_x = np.tile(np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)], hs.size)
-        q_x = q_x * np.repeat(hs, 6)
-        e_x = x_ref - np.tile(p.xf, hs.size)
-        Qg = Gx * q_x[:, None]
-        Hq = 2.0 * (Gx.T @ Qg)
+        q6 = np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)]
+        rows = (np.flatnonzero(hs)[:, None] * 6 + np.arange(6)[None, :]).ravel()
+        q_x = np.tile(q6, int(hs.sum()))
+        Gt = Gx[rows]
+        e_x = x_ref[rows] - np.tile(p.xf, int(hs.sum()))
+        Qg = Gt * q_x[:, None]
+        Hq = 2.0 * (Gt.T @ Qg)
         f = 2.0 * (Qg.T @ e_x)
         f[:nxi] += 1.0
         # attitude costs on the node values sigma_i, sigma_dot_i (Dc enters linearly)
-        K0w = self._K0 * (np.sqrt(st.gamma_sigma) * hn)[:, None]
-        K1w = self._K1 * (np.sqrt(st.gamma_sigma_dot) * hn)[:, None]
-        KK = K0w.T @ K0w + K1w.T @ K1w
-        sig_err = self._K0 @ reference.c - p.sigmaf[None, :]
-        sd_ref = self._K1 @ reference.c
+        K0, K1 = self._K0, self._K1
+        KK = K0.T @ (K0 * (st.gamma_sigma * hn)[:, None]) + K1.T @ (
+            K1 * (st.gamma_sigma_dot * hn)[:, None])
+        sig_err = K0 @ reference.c - p.sigmaf[None, :]
+        sd_ref = K1 @ reference.c
         for a in range(3):
             sl = slice(nxi + a * nc, nxi + (a + 1) * nc)
             Hq[sl, sl] += 2.0 * KK
-            f[sl] += 2.0 * (self._K0.T @ (st.gamma_sigma * hn * sig_err[:, a])
-                            + self._K1.T @ (st.gamma_sigma_dot * hn * sd_ref[:, a]))
+            f[sl] += 2.0 * (K0.T @ (st.gamma_sigma * hn * sig_err[:, a])
+                            + K1.T @ (st.gamma_sigma_dot * hn * sd_ref[:, a]))
         Hq = 0.5 * (Hq + Hq.T)
-        # rows: LOS, wheels, spline pinned to the measured attitude at t_k
-        C_los = self._A_s @ Gx
-        up_los = self._b_s - self._A_s @ x_ref
-        Z = np.zeros((Hrw.size, nxi))
-        C_rw = np.vstack([np.hstack([Z, LH]), np.hstack([Z, LHd])])
+        Hq[np.diag_indices_from(Hq)] += st.regularization
+        # simple bounds: thruster limits within the trust region
+        dvm = np.repeat(p.vehicle.thrusters.dv_max[:, None], N + 1, 1).ravel("F")
+        dv_ref = reference.dv.ravel("F")
+        xi_max = st.xi_max_fraction * dvm
+        lb = np.concatenate([np.maximum(-dv_ref, -xi_max), np.full(ndc, -st.dc_max)])
+        ub = np.concatenate([np.minimum(dvm - dv_ref, xi_max), np.full(ndc, st.dc_max)])
+        mid, rad = 0.5 * (ub + lb), 0.5 * (ub - lb)
+        # LOS rows (thesis (3.4) on every sample); wheel rows (3.44). Rows that no point of
+        # the trust-region box can activate are dropped (exact: the box bounds every
+        # variable, so each row's range over it is known in closed form)
+        A = p.los.A
+        C_los = np.einsum("ka,saz->skz", A, Gx.reshape(S, 6, nz)).reshape(5 * S, nz)
+        up_los = self._b_s - (x_ref.reshape(S, 6) @ A.T).ravel()
+        keep = C_los @ mid + np.abs(C_los) @ rad > up_los
+        C_los, up_los = C_los[keep], up_los[keep]
         n_inst = win.rw_times.size
-        hm = np.tile(p.vehicle.wheels.h_max, n_inst)
-        hdm = np.tile(p.vehicle.wheels.hdot_max, n_inst)
-        lo_rw = np.concatenate([-hm - Hrw, -hdm - Hd])
-        up_rw = np.concatenate([hm - Hrw, hdm - Hd])
+        L = np.vstack([LH, LHd])
+        val = np.concatenate([Hrw, Hd])
+        bound = np.concatenate([np.tile(p.vehicle.wheels.h_max, n_inst),
+                                np.tile(p.vehicle.wheels.hdot_max, n_inst)])
+        centre = val + L @ mid[nxi:]
+        reach = np.abs(L) @ rad[nxi:]
+        keep = centre + reach > bound
+        keep |= centre - reach < -bound
+        C_rw = np.zeros((int(keep.sum()), nz))
+        C_rw[:, nxi:] = L[keep]
+        lo_rw, up_rw = -bound[keep] - val[keep], bound[keep] - val[keep]
+        # spline pinned to the measured attitude at t_k (thesis Sec. 3.4.2)
         s_meas = np.vstack(attitude)  # (3 orders, 3 components)
-        C_eq = np.zeros((9, nxi + ndc))
+        C_eq = np.zeros((9, nz))
         b_eq = np.zeros(9)
         for a in range(3):
             sl = slice(nxi + a * nc, nxi + (a + 1) * nc)
@@ -184,9 +221,4 @@ class FlatnessMpc:
         C = np.vstack([C_los, C_rw, C_eq])
         lo = np.concatenate([np.full(up_los.size, -np.inf), lo_rw, b_eq])
         up = np.concatenate([up_los, up_rw, b_eq])
-        dvm = np.repeat(p.vehicle.thrusters.dv_max[:, None], N + 1, 1).ravel("F")
-        dv_ref = reference.dv.ravel("F")
-        xi_max = st.xi_max_fraction * dvm
-        lb = np.concatenate([np.maximum(-dv_ref, -xi_max), np.full(ndc, -st.dc_max)])
-        ub = np.concatenate([np.minimum(dvm - dv_ref, xi_max), np.full(ndc, st.dc_max)])
         return Hq, f, C, lo, up, lb, ub

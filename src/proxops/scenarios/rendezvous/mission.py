@@ -131,7 +131,9 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
         y, dvl = fire(y, dv, t_k)
         dv_applied += dv
         nodes.append({"t_s": t_k, "x": x_k, "sigma": att[0], "dv": dv, "dv_lvlh": dvl,
-                      "h_rw": y[18:21].copy()})
+                      "h_rw": y[18:21].copy(),
+                      "sigma_plan_next": p.spline.evaluate(plan.c, p.dt)[0],
+                      "sigma_plan_end": (p.basis["node"] @ plan.c)[p.N - k]})
         cmd = truth.command(t_k, T @ plan.c)
         for m in range(1, samples_per_interval + 1):
             t1 = t_k + m * p.dt / samples_per_interval
