@@ -1,0 +1,79 @@
+"""Commands of the 6-DOF rendezvous system (thesis ch. 3).
+
+``proxops run rendezvous``, ``proxops sweep rendezvous-mc`` and ``proxops bench rendezvous``.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from proxops.cli.common import add_output_options, print_bench
+
+__all__ = ["register"]
+
+
+def register(verbs) -> None:
+    p = verbs.add("run", "rendezvous", "6-DOF flatness-based rendezvous: LP, NLP, one "
+                  "closed-loop MPC realization (thesis ch. 3)")
+    p.add_argument("--vehicle", default="cargo", help="cargo (default) | lightweight")
+    p.add_argument("--config", default=None, help="scenario TOML file (on top of the vehicle)")
+    p.add_argument("--seed", type=int, default=None, help="random seed of the mishaps")
+    add_output_options(p)
+    p.set_defaults(func=_run)
+
+    p = verbs.add("sweep", "rendezvous-mc", "thesis Tables 3.4-3.6 / 3.10-3.12: Monte Carlo "
+                  "of the closed loop (NLP solved once)")
+    p.add_argument("--vehicle", default="cargo", help="cargo (default) | lightweight")
+    p.add_argument("--config", default=None, help="scenario TOML file")
+    p.add_argument("--runs", type=int, default=100, help="realizations (default 100)")
+    p.add_argument("--seed", type=int, default=None, help="first seed (default: scenario's)")
+    add_output_options(p, campaign=True)
+    p.set_defaults(func=_sweep)
+
+    p = verbs.add("bench", "rendezvous", "QP step (build + solve) against cvxpy, and the NLP")
+    p.add_argument("--vehicle", default="lightweight", help="cargo | lightweight (default)")
+    p.add_argument("--json", action="store_true", help="print JSON (always on)")
+    p.add_argument("--output", default=None, help="also write the JSON to this file")
+    p.add_argument("--skip-nlp", action="store_true", help="do not time the NLP")
+    p.set_defaults(func=_bench)
+
+
+def _scenario(args: argparse.Namespace):
+    from proxops.scenarios.rendezvous import load_scenario
+
+    over = {"simulation": {"seed": int(args.seed)}} if args.seed is not None else None
+    return load_scenario(args.config, args.vehicle, over)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from proxops.scenarios.rendezvous import run_rendezvous
+
+    scenario = _scenario(args)
+    out = args.out or f"results/rendezvous-{scenario.name}"
+    folder, summary = run_rendezvous(scenario, out, quiet=args.quiet)
+    for k in ("dv_lp_m_s", "dv_nlp_m_s", "dv_mpc_m_s", "terminal_position_error_m",
+              "terminal_velocity_error_m_s", "terminal_attitude_error_deg",
+              "terminal_rate_error_deg_s", "los_violations", "qp_failures",
+              "rw_peak_momentum_nms", "nlp_solve_s", "qp_solve_median_s", "qp_solve_max_s"):
+        print(f"{k:30s} {summary.get(k)}")
+    print(f"results: {folder.path}")
+    print(f"report:  {folder.report_path}")
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from proxops.scenarios.rendezvous.sweep import run_monte_carlo
+
+    scenario = _scenario(args)
+    out = args.out or f"results/rendezvous-mc-{scenario.name}"
+    records, study = run_monte_carlo(scenario, out, runs=args.runs, workers=args.workers,
+                                     scheduler=args.scheduler, progress=not args.quiet)
+    failed = sum(r.get("error") is not None for r in records)
+    print(f"{len(records)} realizations, {failed} failed; study summary in {out}")
+    return 0 if failed == 0 else 1
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from proxops.bench.rendezvous import run
+
+    return print_bench(run(args.vehicle, nlp=not args.skip_nlp), args.output)

@@ -1,0 +1,194 @@
+"""Scenario file of the 6-DOF rendezvous (thesis ch. 3): presets ``cargo`` and ``lightweight``.
+
+Tables (see ``presets/*.toml``)::
+
+    [orbit]      eccentricity, perigee_altitude_m, true_anomaly_deg, mu_m3_s2, earth_radius_m
+    [vehicle]    thruster_directions (body unit vectors), dv_max_m_s, inertia_kg_m2,
+                 wheel_momentum_max_nms, wheel_torque_max_nm
+    [boundary]   duration_s, position0_m, velocity0_m_s, positionf_m, sigma0, sigmaf
+    [planner]    n_intervals, n_los, n_rw, nlp_tol, nlp_max_iter
+    [mpc]        gamma_rho, gamma_rho_dot, gamma_sigma, gamma_sigma_dot, dc_max,
+                 xi_max_fraction, backend
+    [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
+                 level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
+                 "per_run")
+    [simulation] seed, truth_rtol
+
+Every value is checked before any work; a bad one raises
+:class:`~proxops.validation.InputError` naming the field. ``R_E = 6378 km`` and
+``mu = 398600.4 km^3/s^2`` (notes ch. 3 Sec. 1.1: the radius that reproduces the quoted
+``H_tot``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from proxops.astro.reaction_wheels import ReactionWheelArray
+from proxops.astro.relative.orbit import LeaderOrbit
+from proxops.astro.thrusters import ThrusterArray
+from proxops.control.flatness.mpc import MpcSettings
+from proxops.control.flatness.problem import RendezvousProblem, Vehicle
+from proxops.scenarios.rendezvous.mission import Mishaps
+from proxops.scenarios.scenario_file import layered_config
+from proxops.sets.los_cone import LosCone
+from proxops.validation import InputError
+
+__all__ = ["PRESETS", "RendezvousScenario", "load_scenario", "scenario_from_dict"]
+
+PRESET_DIR = Path(__file__).with_name("presets")
+PRESETS = tuple(sorted(p.stem for p in PRESET_DIR.glob("*.toml")))
+
+_DEFAULTS: dict[str, dict[str, Any]] = {
+    "orbit": {"mu_m3_s2": 398600.4e9, "earth_radius_m": 6378e3},
+    "boundary": {"duration_s": 900.0},
+    "planner": {"n_intervals": 20, "n_los": 2, "n_rw": 12, "nlp_tol": 1e-8,
+                "nlp_max_iter": 3000, "los_slope": 1.0, "los_half_width_m": 2.5},
+    "mpc": {"gamma_rho": 10.0, "gamma_rho_dot": 5.0, "gamma_sigma": 2.0,
+            "gamma_sigma_dot": 1.0, "dc_max": 0.1, "xi_max_fraction": 1.0,
+            "backend": "clarabel"},
+    "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
+                "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
+                "misalignment_draw": "per_impulse"},
+    "simulation": {"seed": 1, "truth_rtol": 1e-10},
+}
+_KNOWN = {"orbit": {"eccentricity", "perigee_altitude_m", "true_anomaly_deg", "mu_m3_s2",
+                    "earth_radius_m"},
+          "vehicle": {"thruster_directions", "dv_max_m_s", "inertia_kg_m2",
+                      "wheel_momentum_max_nms", "wheel_torque_max_nm"},
+          "boundary": {"duration_s", "position0_m", "velocity0_m_s", "positionf_m", "sigma0",
+                       "sigmaf"}}
+
+
+def _num(field: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise InputError(field, v, "must be a finite number")
+    return float(v)
+
+
+def _arr(field: str, v: Any, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(field, v, "must be numbers") from None
+    if shape is not None and a.shape != shape:
+        raise InputError(field, v, f"must have shape {shape}")
+    if not np.all(np.isfinite(a)):
+        raise InputError(field, v, "must be finite")
+    return a
+
+
+def _int(field: str, v: Any, lo: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+        raise InputError(field, v, f"must be an integer >= {lo}")
+    return v
+
+
+@dataclass(frozen=True)
+class RendezvousScenario:
+    """A validated rendezvous scenario: the planning problem, the MPC tuning, the mishaps and
+    the run settings; ``data`` is the resolved plain configuration (written as config.toml)."""
+
+    name: str
+    problem: RendezvousProblem
+    mpc: MpcSettings
+    mishaps: Mishaps
+    seed: int
+    truth_rtol: float
+    nlp_tol: float
+    nlp_max_iter: int
+    data: dict
+
+    def to_dict(self) -> dict:
+        return self.data
+
+
+def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
+    """Validate the plain configuration and build the scenario (module docstring)."""
+    d = {k: dict(v) for k, v in _DEFAULTS.items()}
+    for k, v in data.items():
+        if isinstance(v, dict):
+            d[k] = {**d.get(k, {}), **v}
+        else:
+            d[k] = v
+    for table, keys in _KNOWN.items():
+        missing = keys - set(d.get(table, {}))
+        if missing:
+            raise InputError(f"{table}.{sorted(missing)[0]}", None, "is required")
+    for table in d:
+        if isinstance(d[table], dict):
+            allowed = _KNOWN.get(table, set(_DEFAULTS.get(table, {})))
+            extra = set(d[table]) - allowed
+            if extra:
+                raise InputError(f"{table}.{sorted(extra)[0]}", d[table][sorted(extra)[0]],
+                                 "is not a known option")
+    o, v, b, pl, m, mi, s = (d[k] for k in ("orbit", "vehicle", "boundary", "planner", "mpc",
+                                              "mishaps", "simulation"))
+    e = _num("orbit.eccentricity", o["eccentricity"])
+    if not 0.0 <= e < 1.0:
+        raise InputError("orbit.eccentricity", e, "must lie in [0, 1)")
+    hp = _num("orbit.perigee_altitude_m", o["perigee_altitude_m"])
+    if hp <= 0:
+        raise InputError("orbit.perigee_altitude_m", hp, "must be > 0")
+    orbit = LeaderOrbit.from_perigee_altitude(hp, e, r_e=_num("orbit.earth_radius_m",
+                                                             o["earth_radius_m"]),
+                                              mu=_num("orbit.mu_m3_s2", o["mu_m3_s2"]))
+    W = _arr("vehicle.thruster_directions", v["thruster_directions"])
+    thr = ThrusterArray(W, _arr("vehicle.dv_max_m_s", v["dv_max_m_s"]))
+    wheels = ReactionWheelArray(np.full(3, _num("vehicle.wheel_momentum_max_nms",
+                                                v["wheel_momentum_max_nms"])),
+                                np.full(3, _num("vehicle.wheel_torque_max_nm",
+                                                v["wheel_torque_max_nm"])))
+    veh = Vehicle(thr, _arr("vehicle.inertia_kg_m2", v["inertia_kg_m2"], (3, 3)), wheels)
+    x0 = np.concatenate([_arr("boundary.position0_m", b["position0_m"], (3,)),
+                         _arr("boundary.velocity0_m_s", b["velocity0_m_s"], (3,))])
+    xf = np.concatenate([_arr("boundary.positionf_m", b["positionf_m"], (3,)), np.zeros(3)])
+    sig0 = _arr("boundary.sigma0", b["sigma0"], (3,))
+    sigf = _arr("boundary.sigmaf", b["sigmaf"], (3,))
+    for name, sg in (("boundary.sigma0", sig0), ("boundary.sigmaf", sigf)):
+        if sg @ sg > 1.0:
+            raise InputError(name, sg.tolist(), "must be a short-rotation MRP (|sigma| <= 1); "
+                             "use its shadow set -sigma/|sigma|^2")
+    los = LosCone(_num("planner.los_slope", pl["los_slope"]),
+                  _num("planner.los_slope", pl["los_slope"]),
+                  _num("planner.los_half_width_m", pl["los_half_width_m"]),
+                  _num("planner.los_half_width_m", pl["los_half_width_m"]))
+    try:
+        problem = RendezvousProblem(
+            veh, orbit, math.radians(_num("orbit.true_anomaly_deg", o["true_anomaly_deg"])),
+            x0, xf, sig0, sigf, los, duration=_num("boundary.duration_s", b["duration_s"]),
+            n_intervals=_int("planner.n_intervals", pl["n_intervals"], 2),
+            n_los=_int("planner.n_los", pl["n_los"], 1), n_rw=_int("planner.n_rw", pl["n_rw"], 1))
+    except InputError as exc:
+        field = {"x0": "boundary.position0_m", "xf": "boundary.positionf_m"}.get(exc.field,
+                                                                                exc.field)
+        raise InputError(field, exc.value, exc.rule) from None
+    mpc = MpcSettings(**{k: (str(val) if k == "backend" else _num(f"mpc.{k}", val))
+                         for k, val in m.items()})
+    from proxops.control.qp_backends import BACKENDS
+
+    if mpc.backend not in BACKENDS:
+        raise InputError("mpc.backend", mpc.backend, f"must be one of {', '.join(BACKENDS)}")
+    mish = Mishaps(tuple(_arr("mishaps.misalignment_bias_deg", mi["misalignment_bias_deg"],
+                              (3,))),
+                   tuple(_arr("mishaps.misalignment_std_deg", mi["misalignment_std_deg"],
+                              (3,))),
+                   _num("mishaps.level_bias", mi["level_bias"]),
+                   _num("mishaps.level_variance", mi["level_variance"]),
+                   str(mi["level_spread_is"]), str(mi["misalignment_draw"]))
+    return RendezvousScenario(str(d.get("name", "rendezvous")), problem, mpc, mish,
+                              _int("simulation.seed", s["seed"], 0),
+                              _num("simulation.truth_rtol", s["truth_rtol"]),
+                              _num("planner.nlp_tol", pl["nlp_tol"]),
+                              _int("planner.nlp_max_iter", pl["nlp_max_iter"], 1), d)
+
+
+def load_scenario(config: str | Path | None = None, preset: str = "cargo",
+                  overrides: dict[str, Any] | None = None) -> RendezvousScenario:
+    """Preset -> TOML file -> overrides (``proxops.scenarios.scenario_file``), validated."""
+    return scenario_from_dict(layered_config(PRESET_DIR, PRESETS, preset, config, overrides))

@@ -1,0 +1,116 @@
+"""Rendezvous planning: the warm-start LP reproduces the thesis, its conversion, the NLP, the
+scenario validation (thesis ch. 3, notes Secs. 7, 14-15)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from proxops.astro.mrp import dcm_from_mrp
+from proxops.astro.relative.yamanaka import ya_time_stm
+from proxops.control.flatness.nlp import solve_nlp
+from proxops.control.flatness.warm_start import (
+    WarmStartError,
+    convert_to_thruster_plan,
+    solve_lp,
+)
+from proxops.scenarios.rendezvous import load_scenario
+from proxops.scenarios.rendezvous.run import wheel_profile
+from proxops.validation import InputError
+
+SMALL = {"boundary": {"duration_s": 300.0, "position0_m": [120.0, 40.0, 40.0],
+                      "velocity0_m_s": [-0.2, 0.0, 0.0]},
+         "planner": {"n_intervals": 6, "n_rw": 4}}
+
+
+@pytest.mark.parametrize("vehicle, thesis", [("cargo", 4.0823), ("lightweight", 3.4254)])
+def test_lp_warm_start_reproduces_thesis_delta_v(vehicle, thesis):
+    sc = load_scenario(preset=vehicle)
+    lp = solve_lp(sc.problem)
+    assert abs(lp.dv_total - thesis) < 1e-4  # Tables 3.5 / 3.11 ("QCLP")
+    # the LP's own L1 objective (notes Sec. 7.1: 5.1179 / 5.1853)
+    assert abs(lp.l1_objective - {"cargo": 5.1179, "lightweight": 5.1853}[vehicle]) < 1e-4
+
+
+def test_lp_solution_is_feasible_by_independent_propagation():
+    sc = load_scenario(preset="lightweight")
+    p = sc.problem
+    lp = solve_lp(p)
+    # propagate node to node with the physical-time YA STM (independent of the stacked F/Gamma)
+    x = p.x0.copy()
+    nu = p.nu0
+    for j in range(p.N):
+        x[3:] += lp.d[j]
+        for m in range(1, p.n_los + 1):  # LOS samples in (t_j, t_j+1]
+            xs = ya_time_stm(m * p.dt / p.n_los, 0.0, nu, p.orbit) @ x
+            assert not p.los.violations(xs[None, :], tol=1e-7).any()
+        x = ya_time_stm(p.dt, 0.0, nu, p.orbit) @ x
+        nu = p.orbit.nu_after(nu, p.dt)
+    x[3:] += lp.d[p.N]
+    assert np.allclose(x, p.xf, atol=1e-6)
+    assert np.abs(lp.d).max() <= p.vehicle.thrusters.dv_max.max() / np.sqrt(3) + 1e-9
+    # end impulses along thruster 1 at the prescribed attitudes (corrected (3.33))
+    w1 = p.vehicle.thrusters.directions[0]
+    vN = dcm_from_mrp(p.sigmaf).T @ w1
+    assert np.allclose(np.cross(lp.d[p.N], vN), 0.0, atol=1e-9) and lp.d[p.N] @ vN >= 0
+
+
+def test_conversion_points_thruster_one_along_every_lp_impulse_and_matches_peak():
+    sc = load_scenario(preset="lightweight")
+    p = sc.problem
+    lp = solve_lp(p)
+    guess = convert_to_thruster_plan(p, lp)
+    sig = p.basis["node"] @ guess.c
+    assert np.allclose(p.lvlh_impulses(guess.dv, sig), lp.d, atol=1e-9)
+    assert np.allclose(sig[0], p.sigma0) and np.allclose(sig[-1], p.sigmaf)
+    H, _ = wheel_profile(p, guess)
+    # thesis Sec. 3.5.3: "from 5.6927 N m s (QCLP converted to NLP variables)"
+    assert abs(np.abs(H).max() - 5.6927) < 1e-3
+
+
+def test_infeasible_lp_names_the_stage():
+    sc = load_scenario(preset="lightweight", overrides={"vehicle": {"dv_max_m_s": [0.01, 0.01]}})
+    with pytest.raises(WarmStartError, match="warm start LP"):
+        solve_lp(sc.problem)
+
+
+def test_small_nlp_satisfies_its_constraints():
+    sc = load_scenario(preset="lightweight", overrides=SMALL)
+    p = sc.problem
+    lp = solve_lp(p)
+    guess = convert_to_thruster_plan(p, lp)
+    res = solve_nlp(p, guess)
+    plan = res.plan
+    Hg, _ = wheel_profile(p, guess)
+    assert np.abs(Hg).max() > 1.0  # the warm start breaks the wheel limits; the NLP must not
+    assert np.all(plan.dv >= -1e-9) and np.all(plan.dv <= 0.5 + 1e-9)
+    H, Hd = wheel_profile(p, plan)
+    assert np.abs(H).max() <= 1.0 + 1e-6 and np.abs(Hd).max() <= 0.05 + 1e-7
+    # terminal state by independent node-to-node propagation
+    sig = p.basis["node"] @ plan.c
+    d = p.lvlh_impulses(plan.dv, sig)
+    x, nu = p.x0.copy(), p.nu0
+    for j in range(p.N):
+        x[3:] += d[j]
+        x = ya_time_stm(p.dt, 0.0, nu, p.orbit) @ x
+        nu = p.orbit.nu_after(nu, p.dt)
+    x[3:] += d[p.N]
+    assert np.allclose(x, p.xf, atol=1e-5)
+    assert np.allclose(sig[-1], p.sigmaf, atol=1e-12)
+
+
+@pytest.mark.parametrize("over, field", [
+    ({"vehicle": {"thruster_directions": [[0, 0, -2], [-1, 0, 0]]}}, "thrusters.directions[0]"),
+    ({"vehicle": {"dv_max_m_s": [0.5, -1.0]}}, "thrusters.dv_max"),
+    ({"vehicle": {"wheel_torque_max_nm": 0.0}}, "hdot_max"),
+    ({"boundary": {"sigmaf": [0.0, -2.0, 0.0]}}, "boundary.sigmaf"),
+    ({"boundary": {"position0_m": [-50.0, 0.0, 0.0]}}, "boundary.position0_m"),
+    ({"orbit": {"eccentricity": 1.2}}, "orbit.eccentricity"),
+    ({"mpc": {"backend": "gurobi"}}, "mpc.backend"),
+    ({"planner": {"n_intervals": 1}}, "planner.n_intervals"),
+    ({"planner": {"bogus": 1}}, "planner.bogus"),
+])
+def test_bad_scenario_input_names_the_field(over, field):
+    with pytest.raises(InputError) as exc:
+        load_scenario(preset="lightweight", overrides=over)
+    assert field in str(exc.value)
