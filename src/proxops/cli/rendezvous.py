@@ -69,7 +69,9 @@ def _sweep(args: argparse.Namespace) -> int:
     records, study = run_monte_carlo(scenario, out, runs=args.runs, workers=args.workers,
                                      scheduler=args.scheduler, progress=not args.quiet)
     failed = sum(r.get("error") is not None for r in records)
-    print(f"{len(records)} realizations, {failed} failed; study summary in {out}")
+    m = study["measured"]
+    print(f"{len(records)} realizations, {failed} failed; MPC dV {m['dv_mpc_m_s']['mean']:.4f}"
+          f" +- {m['dv_mpc_m_s']['std']:.4f} m/s; study summary in {out}/study_summary.json")
     return 0 if failed == 0 else 1
 
 
