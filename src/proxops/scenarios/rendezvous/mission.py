@@ -154,6 +154,7 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
     nodes.append({"t_s": t_N, "x": x_pre, "sigma": att[0], "dv": dv, "dv_lvlh": dvl,
                   "h_rw": y[18:21].copy()})
     ang, vec = attitude_error(y[12:15], p.sigmaf)
+    ang_plan, _ = attitude_error(y[12:15], (p.basis["node"] @ plan.c)[1])
     w_bl = y[15:18] - dcm_from_mrp(y[12:15]) @ p.omega_li(t_N)[0][0]
     pos = np.array([s[1][:3] for s in samples])
     viol = int(p.los.violations(pos, tol=1e-6).sum())
@@ -166,6 +167,7 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
         "terminal_velocity_error_m_s": float(np.linalg.norm(x_f[3:] - p.xf[3:])),
         "terminal_attitude_error_deg": ang,
         "terminal_attitude_error_vector_deg": vec.tolist(),
+        "terminal_attitude_vs_plan_deg": ang_plan,
         "terminal_rate_error_deg_s": float(np.degrees(np.linalg.norm(w_bl))),
         "los_violations": viol,
         "qp_failures": int(sum(not o for o in qp["ok"])),
