@@ -27,6 +27,8 @@ def register(verbs) -> None:
     p.add_argument("--config", default=None, help="scenario TOML file")
     p.add_argument("--runs", type=int, default=100, help="realizations (default 100)")
     p.add_argument("--seed", type=int, default=None, help="first seed (default: scenario's)")
+    p.add_argument("--plan", default=None, metavar="NPZ",
+                   help="plan_nlp.npz of a run folder (skips the NLP)")
     add_output_options(p, campaign=True)
     p.set_defaults(func=_sweep)
 
@@ -34,7 +36,8 @@ def register(verbs) -> None:
     p.add_argument("--vehicle", default="lightweight", help="cargo | lightweight (default)")
     p.add_argument("--json", action="store_true", help="print JSON (always on)")
     p.add_argument("--output", default=None, help="also write the JSON to this file")
-    p.add_argument("--skip-nlp", action="store_true", help="do not time the NLP")
+    p.add_argument("--plan", default=None, metavar="NPZ",
+                   help="plan_nlp.npz of a run folder: skip (and do not time) the NLP")
     p.set_defaults(func=_bench)
 
 
@@ -62,12 +65,15 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    from proxops.scenarios.rendezvous.run import plan_from_file
     from proxops.scenarios.rendezvous.sweep import run_monte_carlo
 
     scenario = _scenario(args)
     out = args.out or f"results/rendezvous-mc-{scenario.name}"
+    plan = plan_from_file(scenario, args.plan) if args.plan else None
     records, study = run_monte_carlo(scenario, out, runs=args.runs, workers=args.workers,
-                                     scheduler=args.scheduler, progress=not args.quiet)
+                                     scheduler=args.scheduler, progress=not args.quiet,
+                                     plan=plan)
     failed = sum(r.get("error") is not None for r in records)
     m = study["measured"]
     print(f"{len(records)} realizations, {failed} failed; MPC dV {m['dv_mpc_m_s']['mean']:.4f}"
@@ -78,4 +84,4 @@ def _sweep(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from proxops.bench.rendezvous import run
 
-    return print_bench(run(args.vehicle, nlp=not args.skip_nlp), args.output)
+    return print_bench(run(args.vehicle, plan_file=args.plan), args.output)

@@ -34,8 +34,8 @@ from proxops.scenarios.rendezvous.mission import run_closed_loop
 from proxops.sim.recorder import Recorder
 from proxops.sim.results import RunFolder
 
-__all__ = ["REQUIRED_SUMMARY_KEYS", "MissionPlan", "plan_mission", "run_rendezvous",
-           "wheel_profile"]
+__all__ = ["REQUIRED_SUMMARY_KEYS", "MissionPlan", "plan_from_file", "plan_mission",
+           "run_rendezvous", "wheel_profile"]
 
 REQUIRED_SUMMARY_KEYS = (
     "dv_lp_m_s", "dv_nlp_m_s", "dv_mpc_m_s", "terminal_position_error_m",
@@ -98,6 +98,32 @@ def plan_mission(scenario: RendezvousScenario, quiet: bool = True) -> MissionPla
         print(f"rendezvous: NLP {nlp.status}, dV = {nlp.plan.dv_total:.4f} m/s, "
               f"{nlp.iterations} iterations, {nlp.solve_s:.1f} s", flush=True)
     return MissionPlan(lp, guess, nlp)
+
+
+def plan_from_file(scenario: RendezvousScenario, path: str | Path) -> MissionPlan:
+    """The LP and conversion (recomputed, fast) with the NLP plan of a run folder's
+    ``plan_nlp.npz``; the NLP time is read from the folder's ``summary.json`` when present."""
+    import json
+
+    from proxops.validation import InputError
+
+    path = Path(path)
+    try:
+        z = np.load(path)
+        nlp_plan = Plan(np.asarray(z["dv"], float), np.asarray(z["c"], float))
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError("plan", str(path), f"must be a plan_nlp.npz file ({exc})") from None
+    p = scenario.problem
+    if nlp_plan.dv.shape != (p.vehicle.thrusters.n, p.N + 1) or nlp_plan.c.shape != (
+            p.n_coeffs, 3):
+        raise InputError("plan", str(path), "does not match the scenario's vehicle and grid")
+    lp = solve_lp(p)
+    summ = path.with_name("summary.json")
+    info = json.loads(summ.read_text()) if summ.exists() else {}
+    nlp = NlpResult(nlp_plan, f"loaded from {path.name}", int(info.get("nlp_iterations", -1)),
+                    float(info.get("nlp_solve_s", float("nan"))),
+                    float(info.get("nlp_max_violation", float("nan"))))
+    return MissionPlan(lp, convert_to_thruster_plan(p, lp), nlp)
 
 
 def run_rendezvous(scenario: RendezvousScenario, out_dir: str | Path, quiet: bool = False,

@@ -1,0 +1,118 @@
+"""Benchmark of the rendezvous MPC (thesis Tables 3.6 / 3.12; ``proxops bench rendezvous``).
+
+Times, for one vehicle: the NLP (IPOPT, from the LP warm start; optional), then the 19 QPs of
+one closed-loop realization (seed 1), each as matrix building (shift, linearization, Jacobians,
+QP data) plus the solve on each of the project's backends (DAQP, Clarabel, OSQP); and, in the
+same run, the same QPs through cvxpy (problem construction + canonicalization + Clarabel), the
+baseline. Reported: median and max per QP, the ratios, the thesis's MATLAB + Gurobi times
+(QP 1.647 s mean cargo / 1.116 s lightweight, including matrix building; NLP 118.28 s /
+68.93 s) and the objective agreement between our solve and cvxpy's.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import Any
+
+import numpy as np
+
+__all__ = ["THESIS", "run"]
+
+THESIS = {"cargo": {"qp_mean_s": 1.6470, "qp_max_s": 1.8806, "nlp_s": 118.28},
+          "lightweight": {"qp_mean_s": 1.1158, "qp_max_s": 2.0403, "nlp_s": 68.930},
+          "software": "MATLAB, Gurobi (QP), IPOPT (NLP); hardware not reported"}
+
+
+def _cvxpy_solve(H, f, C, lo, up, lb, ub) -> tuple[float, float]:
+    import cvxpy as cp
+
+    t = time.perf_counter()
+    z = cp.Variable(H.shape[0])
+    eq = lo == up
+    fin = np.isfinite(lo) & ~eq
+    cons = [z >= lb, z <= ub, C[~eq] @ z <= up[~eq]]
+    if fin.any():
+        cons.append(C[fin] @ z >= lo[fin])
+    if eq.any():
+        cons.append(C[eq] @ z == up[eq])
+    prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(H)) + f @ z), cons)
+    prob.solve(solver=cp.CLARABEL)
+    return time.perf_counter() - t, float(prob.value)
+
+
+def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 1
+        ) -> dict[str, Any]:
+    """Run the benchmark (module docstring); returns the JSON-ready result. ``plan_file``: a
+    ``plan_nlp.npz`` of a ``proxops run rendezvous`` folder, used instead of solving (and
+    timing) the NLP."""
+    from proxops.control.flatness.mpc import FlatnessMpc
+    from proxops.control.qp_backends import make_backend
+    from proxops.scenarios.rendezvous import load_scenario, plan_mission, run_closed_loop
+
+    sc = load_scenario(preset=vehicle)
+    out: dict[str, Any] = {"vehicle": vehicle, "thesis": THESIS.get(vehicle),
+                           "load_average_1min": os.getloadavg()[0]}
+    if plan_file is None:
+        t = time.perf_counter()
+        mp = plan_mission(sc)
+        out["plan_wall_s"] = time.perf_counter() - t
+        out["nlp_solve_s"] = mp.nlp.solve_s
+        out["nlp_iterations"] = mp.nlp.iterations
+        nlp_plan = mp.nlp.plan
+    else:
+        from proxops.control.flatness.warm_start import Plan
+
+        z = np.load(plan_file)
+        nlp_plan = Plan(z["dv"], z["c"])
+        out["nlp_solve_s"] = None
+        out["plan_file"] = str(plan_file)
+    out["dv_nlp_m_s"] = nlp_plan.dv_total
+    captured: list[tuple] = []
+
+    class Capturing(FlatnessMpc):
+        def step(self, k, x_k, attitude, reference):
+            captured.append((k, x_k.copy(), tuple(a.copy() for a in attitude), reference))
+            return super().step(k, x_k, attitude, reference)
+
+    mpc = Capturing(sc.problem, sc.mpc)
+    run_closed_loop(sc.problem, nlp_plan, mpc, sc.mishaps, seed)
+    build, solves, cvx, agree, sizes = [], {}, [], [], []
+    for k, x_k, att, ref in captured:
+        t = time.perf_counter()
+        H, f, C, lo, up, lb, ub = mpc.build(k, x_k, att, ref)
+        build.append(time.perf_counter() - t)
+        sizes.append(C.shape[0])
+        obj = None
+        for name in ("daqp", "clarabel", "osqp"):
+            t = time.perf_counter()
+            res = make_backend(name, H, C, lb, ub).solve(f, lo, up)
+            solves.setdefault(name, []).append((time.perf_counter() - t, res.ok))
+            if name == sc.mpc.backend and res.ok:
+                obj = float(f @ res.z + 0.5 * res.z @ H @ res.z)
+        tc, oc = _cvxpy_solve(H, f, C, lo, up, lb, ub)
+        cvx.append(tc)
+        if obj is not None:
+            agree.append(abs(obj - oc) / max(1.0, abs(oc)))
+    b = np.asarray(build)
+    out["qp_count"] = len(captured)
+    out["qp_rows_median"] = int(np.median(sizes))
+    out["qp_variables"] = int(captured[0][3].dv.size + captured[0][3].c.size) if captured else 0
+    out["build_median_s"] = float(np.median(b))
+    out["build_max_s"] = float(b.max())
+    for name, v in solves.items():
+        tt = np.array([x[0] for x in v]) + b
+        out[f"{name}_step_median_s"] = float(np.median(tt))
+        out[f"{name}_step_max_s"] = float(tt.max())
+        out[f"{name}_failures"] = int(sum(not x[1] for x in v))
+    c = np.asarray(cvx) + b
+    out["cvxpy_step_median_s"] = float(np.median(c))
+    out["cvxpy_step_max_s"] = float(c.max())
+    main = sc.mpc.backend
+    out["backend"] = main
+    out["speedup_vs_cvxpy"] = out["cvxpy_step_median_s"] / out[f"{main}_step_median_s"]
+    th = THESIS.get(vehicle, {})
+    if th:
+        out["speedup_vs_thesis_qp_mean"] = th["qp_mean_s"] / out[f"{main}_step_median_s"]
+    out["objective_rel_diff_vs_cvxpy_max"] = float(max(agree)) if agree else None
+    return out
