@@ -53,7 +53,7 @@ class MpcSettings:
     """``xi_max = xi_max_fraction * dV_max_p``."""
     dc_max: float = 0.1
     """Trust region on the MRP control points."""
-    backend: str = "clarabel"
+    backend: str = "daqp"
     """QP backend of :mod:`proxops.control.qp_backends` (chosen by measurement,
     docs/BENCHMARKS.md)."""
     regularization: float = 1e-3
@@ -61,7 +61,7 @@ class MpcSettings:
     needs it positive definite, and fails to converge below ~1e-3 (measured) because the
     terminal weights put ~1e7 on the diagonal). A 0.1 m/s increment costs 1e-5 against its
     0.1 m/s of fuel."""
-    fallback: str | None = None
+    fallback: str | None = "clarabel"
     """Backend tried when the first one fails (``None``: none)."""
 
     def __post_init__(self) -> None:
@@ -122,14 +122,24 @@ class FlatnessMpc:
             raise InputError("k", k, f"must lie in [0, {self.problem.N - 1}]")
         t0 = time.perf_counter()
         H, f, C, lo, up, lb, ub = self.build(k, x_k, attitude, reference)
-        backend = make_backend(self.settings.backend, H, C, lb, ub)
+        # diagonal (Jacobi) scaling z = D zs: the terminal weights put ~1e7 on some diagonal
+        # entries and the regularization 1e-3 on others; DAQP fails to converge on the
+        # unscaled QP and converges in tens of iterations on the scaled one (measured,
+        # docs/BENCHMARKS.md)
+        dsc = 1.0 / np.sqrt(np.diag(H))
+        Hs = H * dsc[:, None] * dsc[None, :]
+        Cs = C * dsc[None, :]
+        backend = make_backend(self.settings.backend, Hs, Cs, lb / dsc, ub / dsc)
         build_s = time.perf_counter() - t0
-        res = backend.solve(f, lo, up)
+        res = backend.solve(f * dsc, lo, up)
         if not res.ok and self.settings.fallback:
             first = res.status
-            res = make_backend(self.settings.fallback, H, C, lb, ub).solve(f, lo, up)
+            res = make_backend(self.settings.fallback, Hs, Cs, lb / dsc, ub / dsc).solve(
+                f * dsc, lo, up)
             res = type(res)(res.z, res.ok, f"{first}->{self.settings.fallback}:{res.status}",
                             res.iterations, res.solve_time)
+        if res.ok:
+            res = type(res)(res.z * dsc, True, res.status, res.iterations, res.solve_time)
         solve_s = time.perf_counter() - t0 - build_s
         if not res.ok:
             return MpcStep(reference, False, res.status, build_s, solve_s, res.iterations)

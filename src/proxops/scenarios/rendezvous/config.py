@@ -51,7 +51,7 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
                 "nlp_max_iter": 3000, "los_slope": 1.0, "los_half_width_m": 2.5},
     "mpc": {"gamma_rho": 10.0, "gamma_rho_dot": 5.0, "gamma_sigma": 2.0,
             "gamma_sigma_dot": 1.0, "dc_max": 0.1, "xi_max_fraction": 1.0,
-            "backend": "clarabel"},
+            "backend": "daqp"},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
