@@ -72,7 +72,7 @@ def test_qp_failure_keeps_the_shifted_plan_and_is_recorded(small, monkeypatch):
     monkeypatch.setattr(mpc_mod, "make_backend", lambda *a, **k: Failing())
     r = run_closed_loop(sc.problem, plan, FlatnessMpc(sc.problem, sc.mpc), Mishaps(), seed=0)
     assert r["qp_failures"] == sc.problem.N - 1
-    assert set(r["qp_status"]) == {"forced failure"}
+    assert set(r["qp_status"]) == {"forced failure->clarabel:forced failure"}  # + fallback
     # the NLP plan flown open loop still arrives (no mishaps)
     assert r["terminal_position_error_m"] < 1.0
 
