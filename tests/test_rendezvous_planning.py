@@ -114,3 +114,17 @@ def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:
         load_scenario(preset="lightweight", overrides=over)
     assert field in str(exc.value)
+
+
+def test_cli_reports_an_infeasible_lp_and_a_bad_option(tmp_path, capsys):
+    from proxops.cli import main
+
+    cfg = tmp_path / "weak.toml"
+    cfg.write_text("[vehicle]\ndv_max_m_s = [0.01, 0.01]\n")
+    assert main(["run", "rendezvous", "--vehicle", "lightweight", "--config", str(cfg),
+                 "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    assert "warm start LP" in capsys.readouterr().err
+    cfg.write_text("[mpc]\ngamma_rho = -1.0\n")
+    assert main(["run", "rendezvous", "--vehicle", "lightweight", "--config", str(cfg),
+                 "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    assert "gamma_rho" in capsys.readouterr().err

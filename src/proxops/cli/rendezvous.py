@@ -48,12 +48,25 @@ def _scenario(args: argparse.Namespace):
     return load_scenario(args.config, args.vehicle, over)
 
 
+def _planning_errors():
+    from proxops.control.flatness.nlp import NlpError
+    from proxops.control.flatness.warm_start import WarmStartError
+
+    return (WarmStartError, NlpError)
+
+
 def _run(args: argparse.Namespace) -> int:
+    import sys
+
     from proxops.scenarios.rendezvous import run_rendezvous
 
     scenario = _scenario(args)
     out = args.out or f"results/rendezvous-{scenario.name}"
-    folder, summary = run_rendezvous(scenario, out, quiet=args.quiet)
+    try:
+        folder, summary = run_rendezvous(scenario, out, quiet=args.quiet)
+    except _planning_errors() as exc:  # the stage is named in the message
+        print(f"proxops: error: {exc}", file=sys.stderr)
+        return 2
     for k in ("dv_lp_m_s", "dv_nlp_m_s", "dv_mpc_m_s", "terminal_position_error_m",
               "terminal_velocity_error_m_s", "terminal_attitude_error_deg",
               "terminal_rate_error_deg_s", "los_violations", "qp_failures",
@@ -70,10 +83,16 @@ def _sweep(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
     out = args.out or f"results/rendezvous-mc-{scenario.name}"
+    import sys
+
     plan = plan_from_file(scenario, args.plan) if args.plan else None
-    records, study = run_monte_carlo(scenario, out, runs=args.runs, workers=args.workers,
-                                     scheduler=args.scheduler, progress=not args.quiet,
-                                     plan=plan)
+    try:
+        records, study = run_monte_carlo(scenario, out, runs=args.runs, workers=args.workers,
+                                         scheduler=args.scheduler, progress=not args.quiet,
+                                         plan=plan)
+    except _planning_errors() as exc:
+        print(f"proxops: error: {exc}", file=sys.stderr)
+        return 2
     failed = sum(r.get("error") is not None for r in records)
     m = study["measured"]
     print(f"{len(records)} realizations, {failed} failed; MPC dV {m['dv_mpc_m_s']['mean']:.4f}"
