@@ -4,7 +4,8 @@ Times, for one vehicle: the NLP (IPOPT, from the LP warm start; optional), then 
 one closed-loop realization (seed 1), each as matrix building (shift, linearization, Jacobians,
 QP data) plus the solve on each of the project's backends (DAQP, Clarabel, OSQP); and, in the
 same run, the same QPs through cvxpy (problem construction + canonicalization + Clarabel), the
-baseline. Reported: median and max per QP, the ratios, the thesis's MATLAB + Gurobi times
+baseline (OSQP, which needs its full iteration budget on these QPs, is timed on every sixth
+QP only). Every QP is Jacobi-scaled as in the controller. Reported: median and max per QP, the ratios, the thesis's MATLAB + Gurobi times
 (QP 1.647 s mean cargo / 1.116 s lightweight, including matrix building; NLP 118.28 s /
 68.93 s) and the objective agreement between our solve and cvxpy's.
 """
@@ -78,13 +79,18 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     mpc = Capturing(sc.problem, sc.mpc)
     run_closed_loop(sc.problem, nlp_plan, mpc, sc.mishaps, seed)
     build, solves, cvx, agree, sizes = [], {}, [], [], []
-    for k, x_k, att, ref in captured:
+    for i, (k, x_k, att, ref) in enumerate(captured):
         t = time.perf_counter()
         H, f, C, lo, up, lb, ub = mpc.build(k, x_k, att, ref)
+        dsc = 1.0 / np.sqrt(np.diag(H))  # the controller's Jacobi scaling (FlatnessMpc.step)
+        H = H * dsc[:, None] * dsc[None, :]
+        C, f, lb, ub = C * dsc[None, :], f * dsc, lb / dsc, ub / dsc
         build.append(time.perf_counter() - t)
         sizes.append(C.shape[0])
         obj = None
         for name in ("daqp", "clarabel", "osqp"):
+            if name == "osqp" and i % 6:  # OSQP needs ~20000 ADMM iterations here: sample it
+                continue
             t = time.perf_counter()
             res = make_backend(name, H, C, lb, ub).solve(f, lo, up)
             solves.setdefault(name, []).append((time.perf_counter() - t, res.ok))
