@@ -5,7 +5,8 @@ one closed-loop realization (seed 1), each as matrix building (shift, linearizat
 QP data) plus the solve on each of the project's backends (DAQP, Clarabel, OSQP); and, in the
 same run, the same QPs through cvxpy (problem construction + canonicalization + Clarabel), the
 baseline (OSQP, which needs its full iteration budget on these QPs, is timed on every sixth
-QP only). Every QP is Jacobi-scaled as in the controller. Reported: median and max per QP, the ratios, the thesis's MATLAB + Gurobi times
+QP only). Every QP is Jacobi-scaled as in the controller. Reported: median and max per QP,
+the ratios, the thesis's MATLAB + Gurobi times
 (QP 1.647 s mean cargo / 1.116 s lightweight, including matrix building; NLP 118.28 s /
 68.93 s) and the objective agreement between our solve and cvxpy's.
 """
