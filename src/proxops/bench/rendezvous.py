@@ -94,7 +94,7 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
                 continue
             t = time.perf_counter()
             res = make_backend(name, H, C, lb, ub).solve(f, lo, up)
-            solves.setdefault(name, []).append((time.perf_counter() - t, res.ok))
+            solves.setdefault(name, []).append((time.perf_counter() - t + build[-1], res.ok))
             if name == sc.mpc.backend and res.ok:
                 obj = float(f @ res.z + 0.5 * res.z @ H @ res.z)
         tc, oc = _cvxpy_solve(H, f, C, lo, up, lb, ub)
@@ -108,10 +108,11 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     out["build_median_s"] = float(np.median(b))
     out["build_max_s"] = float(b.max())
     for name, v in solves.items():
-        tt = np.array([x[0] for x in v]) + b
+        tt = np.array([x[0] for x in v])  # build + solve
         out[f"{name}_step_median_s"] = float(np.median(tt))
         out[f"{name}_step_max_s"] = float(tt.max())
         out[f"{name}_failures"] = int(sum(not x[1] for x in v))
+        out[f"{name}_timed"] = len(v)
     c = np.asarray(cvx) + b
     out["cvxpy_step_median_s"] = float(np.median(c))
     out["cvxpy_step_max_s"] = float(c.max())
