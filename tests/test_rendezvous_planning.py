@@ -100,9 +100,16 @@ def test_small_nlp_satisfies_its_constraints():
 
 
 @pytest.mark.parametrize("over, field", [
-    ({"vehicle": {"thruster_directions": [[0, 0, -2], [-1, 0, 0]]}}, "thrusters.directions[0]"),
-    ({"vehicle": {"dv_max_m_s": [0.5, -1.0]}}, "thrusters.dv_max"),
-    ({"vehicle": {"wheel_torque_max_nm": 0.0}}, "hdot_max"),
+    ({"vehicle": {"thruster_directions": [[0, 0, -2], [-1, 0, 0]]}},
+     "vehicle.thruster_directions[0]"),
+    ({"vehicle": {"dv_max_m_s": [0.5, -1.0]}}, "vehicle.dv_max_m_s"),
+    ({"vehicle": {"wheel_torque_max_nm": 0.0}}, "vehicle.wheel_torque_max_nm"),
+    ({"vehicle": {"wheel_momentum_max_nms": -1.0}}, "vehicle.wheel_momentum_max_nms"),
+    ({"vehicle": {"inertia_kg_m2": [[40, 0, 0], [0, -28, 0], [0, 0, 45]]}},
+     "vehicle.inertia_kg_m2"),
+    # 90 deg in 900 s: 1e-5 N m s of wheel momentum turns the body by < 17 deg (necessary
+    # condition of config._check_attitude_reachable)
+    ({"vehicle": {"wheel_momentum_max_nms": 1e-5}}, "boundary.sigmaf"),
     ({"boundary": {"sigmaf": [0.0, -2.0, 0.0]}}, "boundary.sigmaf"),
     ({"boundary": {"position0_m": [-50.0, 0.0, 0.0]}}, "boundary.position0_m"),
     ({"orbit": {"eccentricity": 1.2}}, "orbit.eccentricity"),
@@ -128,3 +135,53 @@ def test_cli_reports_an_infeasible_lp_and_a_bad_option(tmp_path, capsys):
     assert main(["run", "rendezvous", "--vehicle", "lightweight", "--config", str(cfg),
                  "--out", str(tmp_path / "out"), "--quiet"]) == 2
     assert "gamma_rho" in capsys.readouterr().err
+
+
+def test_reachability_bound_is_necessary_not_stricter():
+    """The attitude-reachability check accepts both thesis vehicles (solved in the other
+    tests) and switches at the wheel momentum where the largest body rate allowed by
+    ``J omega = H_tot - h_rw`` for the whole duration, plus the LVLH turn, is the 90 deg
+    between sigma0 and sigmaf (the angle computed here from the DCMs)."""
+    from proxops.astro.mrp import dcm_from_mrp
+
+    for vehicle in ("cargo", "lightweight"):
+        sc = load_scenario(preset=vehicle)  # both thesis vehicles pass
+        p = sc.problem
+        R = dcm_from_mrp(p.sigmaf) @ dcm_from_mrp(p.sigma0).T
+        assert np.isclose(np.degrees(np.arccos((np.trace(R) - 1) / 2)), 90.0)
+    # just above / below the bound for the lightweight: the momentum giving exactly 90 deg
+    p = load_scenario(preset="lightweight").problem
+    d_nu = (p.orbit.nu_after(p.nu0, p.duration) - p.nu0) % (2 * np.pi)
+    lam = np.linalg.eigvalsh(p.vehicle.inertia).min()
+    h_edge = ((np.pi / 2 - d_nu) / p.duration * lam - np.linalg.norm(p.h_tot)) / np.sqrt(3)
+    load_scenario(preset="lightweight",
+                  overrides={"vehicle": {"wheel_momentum_max_nms": 1.01 * h_edge}})
+    with pytest.raises(InputError, match="unreachable"):
+        load_scenario(preset="lightweight",
+                      overrides={"vehicle": {"wheel_momentum_max_nms": 0.99 * h_edge}})
+
+
+def test_failed_nlp_and_bad_workers_are_reported_before_or_at_their_stage(tmp_path, capsys,
+                                                                        monkeypatch):
+    from proxops.cli import main
+    from proxops.scenarios.rendezvous import run as run_mod
+    from proxops.scenarios.rendezvous.sweep import run_monte_carlo
+
+    cfg = tmp_path / "short.toml"
+    cfg.write_text("[boundary]\nduration_s = 300.0\nposition0_m = [120.0, 40.0, 40.0]\n"
+                   "velocity0_m_s = [-0.2, 0.0, 0.0]\n"
+                   "[planner]\nn_intervals = 6\nn_rw = 4\nnlp_max_iter = 2\n")
+    assert main(["run", "rendezvous", "--vehicle", "lightweight", "--config", str(cfg),
+                 "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "NLP: IPOPT stopped with Maximum_Iterations_Exceeded" in err
+    assert "Traceback" not in err
+    # the worker count is checked before the (minute-long) NLP is started
+    sc = load_scenario(preset="lightweight")
+
+    def no_planning(*a, **k):
+        raise AssertionError("planned before the options were checked")
+
+    monkeypatch.setattr(run_mod, "plan_mission", no_planning)
+    with pytest.raises(InputError, match="workers"):
+        run_monte_carlo(sc, tmp_path / "mc", runs=2, workers=0)

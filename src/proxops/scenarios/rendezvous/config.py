@@ -65,6 +65,13 @@ _KNOWN = {"orbit": {"eccentricity", "perigee_altitude_m", "true_anomaly_deg", "m
                        "sigmaf"}}
 
 
+_VEHICLE_FIELDS = {"thrusters.directions": "vehicle.thruster_directions",
+                   "thrusters.dv_max": "vehicle.dv_max_m_s",
+                   "h_max": "vehicle.wheel_momentum_max_nms",
+                   "hdot_max": "vehicle.wheel_torque_max_nm",
+                   "vehicle.inertia": "vehicle.inertia_kg_m2"}
+
+
 def _num(field: str, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
         raise InputError(field, v, "must be a finite number")
@@ -87,6 +94,33 @@ def _int(field: str, v: Any, lo: int) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or v < lo:
         raise InputError(field, v, f"must be an integer >= {lo}")
     return v
+
+
+def _check_attitude_reachable(problem: RendezvousProblem) -> None:
+    """Fail before any solve if the wheels cannot turn the body from ``sigma0`` to
+    ``sigmaf`` within the manoeuvre, by a necessary condition.
+
+    The body rate obeys ``J omega_B/I = H_tot - h_rw`` (thesis (2.97), body axes), so
+    ``|omega_B/I| <= (|H_tot| + |H_max|) / lambda_min(J)`` with the per-axis wheel box; the
+    LVLH frame turns by ``Delta nu`` about the orbit normal over the manoeuvre. The rotation
+    angle is a metric on SO(3), so the angle of ``R(sigmaf) R(sigma0)^T`` cannot exceed
+    ``duration * max |omega_B/I| + Delta nu``.
+    """
+    from proxops.astro.mrp import dcm_from_mrp
+
+    R = dcm_from_mrp(problem.sigmaf) @ dcm_from_mrp(problem.sigma0).T
+    phi = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(R) - 1.0))))  # rotation angle of R
+    veh, orb = problem.vehicle, problem.orbit
+    lam = float(np.linalg.eigvalsh(veh.inertia).min())
+    w_bi = (float(np.linalg.norm(problem.h_tot))
+            + float(np.linalg.norm(veh.wheels.h_max))) / lam
+    d_nu = (orb.nu_after(problem.nu0, problem.duration) - problem.nu0) % (2.0 * math.pi)
+    reach = problem.duration * w_bi + d_nu
+    if phi > reach:
+        raise InputError("boundary.sigmaf", problem.sigmaf.tolist(),
+                         f"unreachable: a {math.degrees(phi):.1f} deg rotation from sigma0 "
+                         f"needs more than the {math.degrees(reach):.2f} deg the wheels can "
+                         f"turn in {problem.duration:g} s (wheel_momentum_max_nms, inertia)")
 
 
 @dataclass(frozen=True)
@@ -139,12 +173,17 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
                                                              o["earth_radius_m"]),
                                               mu=_num("orbit.mu_m3_s2", o["mu_m3_s2"]))
     W = _arr("vehicle.thruster_directions", v["thruster_directions"])
-    thr = ThrusterArray(W, _arr("vehicle.dv_max_m_s", v["dv_max_m_s"]))
-    wheels = ReactionWheelArray(np.full(3, _num("vehicle.wheel_momentum_max_nms",
-                                                v["wheel_momentum_max_nms"])),
-                                np.full(3, _num("vehicle.wheel_torque_max_nm",
-                                                v["wheel_torque_max_nm"])))
-    veh = Vehicle(thr, _arr("vehicle.inertia_kg_m2", v["inertia_kg_m2"], (3, 3)), wheels)
+    try:  # the model classes name their own fields: report the scenario file's names
+        thr = ThrusterArray(W, _arr("vehicle.dv_max_m_s", v["dv_max_m_s"]))
+        wheels = ReactionWheelArray(np.full(3, _num("vehicle.wheel_momentum_max_nms",
+                                                    v["wheel_momentum_max_nms"])),
+                                    np.full(3, _num("vehicle.wheel_torque_max_nm",
+                                                    v["wheel_torque_max_nm"])))
+        veh = Vehicle(thr, _arr("vehicle.inertia_kg_m2", v["inertia_kg_m2"], (3, 3)), wheels)
+    except InputError as exc:
+        head, _, idx = exc.field.partition("[")
+        name = _VEHICLE_FIELDS.get(head, exc.field)
+        raise InputError(name + (f"[{idx}" if idx else ""), exc.value, exc.rule) from None
     x0 = np.concatenate([_arr("boundary.position0_m", b["position0_m"], (3,)),
                          _arr("boundary.velocity0_m_s", b["velocity0_m_s"], (3,))])
     xf = np.concatenate([_arr("boundary.positionf_m", b["positionf_m"], (3,)), np.zeros(3)])
@@ -168,6 +207,7 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
         field = {"x0": "boundary.position0_m", "xf": "boundary.positionf_m"}.get(exc.field,
                                                                                 exc.field)
         raise InputError(field, exc.value, exc.rule) from None
+    _check_attitude_reachable(problem)
     mpc = MpcSettings(**{k: (str(val) if k == "backend" else _num(f"mpc.{k}", val))
                          for k, val in m.items()})
     from proxops.control.qp_backends import BACKENDS

@@ -120,6 +120,9 @@ def run_monte_carlo(scenario: RendezvousScenario, out_dir: str | Path, runs: int
 
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise InputError("runs", runs, "must be an integer >= 1")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):  # checked before the NLP, not after it
+        raise InputError("workers", workers, "must be an integer >= 1")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     plan = plan or plan_mission(scenario, quiet=not progress)
