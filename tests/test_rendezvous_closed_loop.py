@@ -84,3 +84,62 @@ def test_example_script_runs_short():
     spec.loader.exec_module(mod)
     r = mod.main(short=True, seed=2)
     assert r["los_violations"] == 0 and r["qp_failures"] == 0
+
+
+def test_run_folder_holds_summary_series_nodes_and_figures(small, tmp_path):
+    """``run_rendezvous`` (the CLI's run) writes the issue's summary keys, the truth series,
+    one row per node whose impulses add up to the reported MPC dV, and the figures."""
+    import json
+
+    from proxops.control.flatness.nlp import NlpResult
+    from proxops.scenarios.rendezvous.run import (
+        REQUIRED_SUMMARY_KEYS,
+        MissionPlan,
+        run_rendezvous,
+    )
+    from proxops.sim.recorder import read_parquet
+
+    sc, plan = small
+    p = sc.problem
+    lp = solve_lp(p)
+    mp = MissionPlan(lp, convert_to_thruster_plan(p, lp), NlpResult(plan, "given", 0, 0.0, 0.0))
+    folder, _ = run_rendezvous(sc, tmp_path / "run", quiet=True, plan=mp)
+    on_disk = json.loads((folder.path / "summary.json").read_text())
+    assert set(REQUIRED_SUMMARY_KEYS) <= set(on_disk)
+    nodes = read_parquet(folder.path / "nodes.parquet")
+    assert len(nodes["t"]) == p.N + 1
+    dv = np.asarray(nodes["dv"], float)
+    assert np.isclose(dv.sum(), on_disk["dv_mpc_m_s"], rtol=1e-12)
+    series = read_parquet(folder.path / "timeseries.parquet")
+    assert series["t"][-1] == pytest.approx(p.duration)
+    for name in ("trajectory", "states", "impulses", "attitude", "wheels"):
+        assert (folder.path / "figures" / f"{name}.png").stat().st_size > 10_000
+    assert (folder.path / "report.html").exists()
+
+
+def test_monte_carlo_summary_aggregates_the_realizations(small, tmp_path):
+    """Two realizations inline: the study summary's statistics are those of the per-run
+    records (read back from campaign.parquet), beside the thesis's Table 3.11 values."""
+    import json
+
+    import pyarrow.parquet as pq
+
+    from proxops.control.flatness.nlp import NlpResult
+    from proxops.scenarios.rendezvous.run import MissionPlan
+    from proxops.scenarios.rendezvous.sweep import run_monte_carlo
+
+    sc, plan = small
+    p = sc.problem
+    lp = solve_lp(p)
+    mp = MissionPlan(lp, convert_to_thruster_plan(p, lp), NlpResult(plan, "given", 0, 0.0, 0.0))
+    records, _ = run_monte_carlo(sc, tmp_path / "mc", runs=2, workers=1, progress=False,
+                                 plan=mp)
+    assert [r["error"] for r in records] == [None, None]
+    study = json.loads((tmp_path / "mc" / "study_summary.json").read_text())
+    table = pq.read_table(tmp_path / "mc" / "campaign.parquet")
+    dv = np.asarray(table.column("result.dv_mpc_m_s").to_pylist(), float)
+    assert dv.size == 2 and dv[0] != dv[1]  # different mishap draws per seed
+    assert study["measured"]["dv_mpc_m_s"]["mean"] == pytest.approx(dv.mean(), rel=1e-12)
+    assert study["measured"]["dv_mpc_m_s"]["std"] == pytest.approx(dv.std(ddof=1), rel=1e-9)
+    assert study["thesis"]["dv_mpc_m_s"] == {"mean": 3.1481, "std": 0.0266}
+    assert (tmp_path / "mc" / "figures" / "mc_distributions.png").exists()

@@ -5,7 +5,9 @@ one closed-loop realization (seed 1), each as matrix building (shift, linearizat
 QP data) plus the solve on each of the project's backends (DAQP, Clarabel, OSQP); and, in the
 same run, the same QPs through cvxpy (problem construction + canonicalization + Clarabel), the
 baseline (OSQP, which needs its full iteration budget on these QPs, is timed on every sixth
-QP only). Every QP is Jacobi-scaled as in the controller. Reported: median and max per QP,
+QP only). Every QP is Jacobi-scaled as in the controller. Reported: median and max per QP
+(wall time, and the CPU time of this process, ``*_cpu_*``, which a loaded machine inflates
+less),
 the ratios, the thesis's MATLAB + Gurobi times
 (QP 1.647 s mean cargo / 1.116 s lightweight, including matrix building; NLP 118.28 s /
 68.93 s) and the objective agreement between our solve and cvxpy's.
@@ -26,10 +28,10 @@ THESIS = {"cargo": {"qp_mean_s": 1.6470, "qp_max_s": 1.8806, "nlp_s": 118.28},
           "software": "MATLAB, Gurobi (QP), IPOPT (NLP); hardware not reported"}
 
 
-def _cvxpy_solve(H, f, C, lo, up, lb, ub) -> tuple[float, float]:
+def _cvxpy_solve(H, f, C, lo, up, lb, ub) -> tuple[float, float, float]:
     import cvxpy as cp
 
-    t = time.perf_counter()
+    t, tc = time.perf_counter(), time.process_time()
     z = cp.Variable(H.shape[0])
     eq = lo == up
     fin = np.isfinite(lo) & ~eq
@@ -40,7 +42,7 @@ def _cvxpy_solve(H, f, C, lo, up, lb, ub) -> tuple[float, float]:
         cons.append(C[eq] @ z == up[eq])
     prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(H)) + f @ z), cons)
     prob.solve(solver=cp.CLARABEL)
-    return time.perf_counter() - t, float(prob.value)
+    return time.perf_counter() - t, time.process_time() - tc, float(prob.value)
 
 
 def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 1
@@ -79,26 +81,29 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
 
     mpc = Capturing(sc.problem, sc.mpc)
     run_closed_loop(sc.problem, nlp_plan, mpc, sc.mishaps, seed)
-    build, solves, cvx, agree, sizes = [], {}, [], [], []
+    build, build_cpu, solves, cvx, cvx_cpu, agree, sizes = [], [], {}, [], [], [], []
     for i, (k, x_k, att, ref) in enumerate(captured):
-        t = time.perf_counter()
+        t, tc = time.perf_counter(), time.process_time()
         H, f, C, lo, up, lb, ub = mpc.build(k, x_k, att, ref)
         dsc = 1.0 / np.sqrt(np.diag(H))  # the controller's Jacobi scaling (FlatnessMpc.step)
         H = H * dsc[:, None] * dsc[None, :]
         C, f, lb, ub = C * dsc[None, :], f * dsc, lb / dsc, ub / dsc
         build.append(time.perf_counter() - t)
+        build_cpu.append(time.process_time() - tc)
         sizes.append(C.shape[0])
         obj = None
         for name in ("daqp", "clarabel", "osqp"):
             if name == "osqp" and i % 6:  # OSQP needs ~20000 ADMM iterations here: sample it
                 continue
-            t = time.perf_counter()
+            t, tc = time.perf_counter(), time.process_time()
             res = make_backend(name, H, C, lb, ub).solve(f, lo, up)
-            solves.setdefault(name, []).append((time.perf_counter() - t + build[-1], res.ok))
+            solves.setdefault(name, []).append((time.perf_counter() - t + build[-1], res.ok,
+                                                time.process_time() - tc + build_cpu[-1]))
             if name == sc.mpc.backend and res.ok:
                 obj = float(f @ res.z + 0.5 * res.z @ H @ res.z)
-        tc, oc = _cvxpy_solve(H, f, C, lo, up, lb, ub)
-        cvx.append(tc)
+        tw, tcpu, oc = _cvxpy_solve(H, f, C, lo, up, lb, ub)
+        cvx.append(tw)
+        cvx_cpu.append(tcpu)
         if obj is not None:
             agree.append(abs(obj - oc) / max(1.0, abs(oc)))
     b = np.asarray(build)
@@ -107,20 +112,28 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     out["qp_variables"] = int(captured[0][3].dv.size + captured[0][3].c.size) if captured else 0
     out["build_median_s"] = float(np.median(b))
     out["build_max_s"] = float(b.max())
+    out["build_cpu_median_s"] = float(np.median(build_cpu))
     for name, v in solves.items():
         tt = np.array([x[0] for x in v])  # build + solve
         out[f"{name}_step_median_s"] = float(np.median(tt))
         out[f"{name}_step_max_s"] = float(tt.max())
+        tcpu = np.array([x[2] for x in v])  # CPU time of this process: less load-dependent
+        out[f"{name}_step_cpu_median_s"] = float(np.median(tcpu))
+        out[f"{name}_step_cpu_max_s"] = float(tcpu.max())
         out[f"{name}_failures"] = int(sum(not x[1] for x in v))
         out[f"{name}_timed"] = len(v)
     c = np.asarray(cvx) + b
     out["cvxpy_step_median_s"] = float(np.median(c))
     out["cvxpy_step_max_s"] = float(c.max())
+    out["cvxpy_step_cpu_median_s"] = float(np.median(np.asarray(cvx_cpu) + np.asarray(
+        build_cpu)))
     main = sc.mpc.backend
     out["backend"] = main
     out["speedup_vs_cvxpy"] = out["cvxpy_step_median_s"] / out[f"{main}_step_median_s"]
     th = THESIS.get(vehicle, {})
     if th:
         out["speedup_vs_thesis_qp_mean"] = th["qp_mean_s"] / out[f"{main}_step_median_s"]
+        out["speedup_vs_thesis_qp_mean_cpu"] = th["qp_mean_s"] / out[
+            f"{main}_step_cpu_median_s"]
     out["objective_rel_diff_vs_cvxpy_max"] = float(max(agree)) if agree else None
     return out

@@ -162,6 +162,13 @@ def run_rendezvous(scenario: RendezvousScenario, out_dir: str | Path, quiet: boo
         rec.append(t=float(t), x=np.asarray(x), sigma=np.asarray(s), sigma_dot=np.asarray(sd),
                    h_rw=np.asarray(h))
     folder.write_timeseries(rec)
+    nrec = Recorder(32, units={"t": "s", "x": "m, m/s", "sigma": "MRP", "dv": "m/s",
+                               "dv_lvlh": "m/s", "h_rw": "N m s"})
+    for n in cl["nodes"]:  # state before and impulses fired at every node, on the truth
+        nrec.append(t=float(n["t_s"]), x=np.asarray(n["x"]), sigma=np.asarray(n["sigma"]),
+                    dv=np.asarray(n["dv"]), dv_lvlh=np.asarray(n["dv_lvlh"]),
+                    h_rw=np.asarray(n["h_rw"]))
+    nrec.write_parquet(folder.path / "nodes.parquet")
     _figures(scenario, plan, cl, folder)
     build_report(folder.path, f"6-DOF rendezvous, {scenario.name} vehicle (thesis ch. 3)",
                  summary, sections=[("Scenario", _SCENARIO_TEXT.format(name=scenario.name))])

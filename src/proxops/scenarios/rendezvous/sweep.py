@@ -76,6 +76,15 @@ def rendezvous_mc_task(case: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _thesis_table(name: str) -> dict[str, Any]:
+    """The thesis's tables for a scenario named after a vehicle (``lightweight``,
+    ``lightweight-std``, ``cargo-...``); empty for any other name."""
+    for vehicle, table in THESIS_TABLES.items():
+        if name == vehicle or name.startswith(vehicle + "-"):
+            return table
+    return {}
+
+
 def _stats(v: np.ndarray) -> dict[str, float]:
     return {"mean": float(np.mean(v)), "std": float(np.std(v, ddof=1)) if v.size > 1 else 0.0,
             "min": float(np.min(v)), "max": float(np.max(v))}
@@ -104,7 +113,7 @@ def study_summary(scenario: RendezvousScenario, plan_summary: dict[str, Any],
         "rw_peak_reduction_pct": plan_summary["rw_peak_reduction_pct"],
     }
     return {"scenario": scenario.name, "measured": meas,
-            "thesis": THESIS_TABLES.get(scenario.name, {}),
+            "thesis": _thesis_table(scenario.name),
             "notes": ("terminal_attitude_error_deg is the rotation angle between the final and "
                       "the desired attitude; the thesis's Tables 3.4 / 3.10 print achieved "
                       "Euler angles whose convention cannot be reconstructed (notes ch. 3, "
