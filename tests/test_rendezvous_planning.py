@@ -185,3 +185,12 @@ def test_failed_nlp_and_bad_workers_are_reported_before_or_at_their_stage(tmp_pa
     monkeypatch.setattr(run_mod, "plan_mission", no_planning)
     with pytest.raises(InputError, match="workers"):
         run_monte_carlo(sc, tmp_path / "mc", runs=2, workers=0)
+
+
+def test_extra_ipopt_options_reach_the_solver():
+    from proxops.control.flatness.nlp import NlpError
+
+    p = load_scenario(preset="lightweight", overrides=SMALL).problem
+    guess = convert_to_thruster_plan(p, solve_lp(p))
+    with pytest.raises(NlpError, match="Maximum_Iterations_Exceeded after 1 iterations"):
+        solve_nlp(p, guess, ipopt_options={"max_iter": 1})

@@ -46,11 +46,13 @@ _ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 def solve_nlp(problem: RendezvousProblem, guess: Plan, *, tol: float = 1e-8,
               max_iter: int = 3000, acceptable_tol: float = 1e-6,
-              print_level: int = 0, callback=None) -> NlpResult:
+              print_level: int = 0, callback=None,
+              ipopt_options: dict | None = None) -> NlpResult:
     """Solve the NLP from ``guess`` (module docstring).
 
     ``callback(iteration, objective)`` is called at every IPOPT iteration (progress display).
-    Raises :class:`NlpError` if IPOPT stops without an optimal or acceptable point.
+    ``ipopt_options``: extra IPOPT options (``{"mu_strategy": "adaptive"}``), on top of the
+    defaults. Raises :class:`NlpError` if IPOPT stops without an optimal or acceptable point.
     """
     p = problem
     nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
@@ -82,6 +84,7 @@ def solve_nlp(problem: RendezvousProblem, guess: Plan, *, tol: float = 1e-8,
     opts = {"ipopt.tol": tol, "ipopt.max_iter": int(max_iter),
             "ipopt.acceptable_tol": acceptable_tol, "ipopt.print_level": int(print_level),
             "ipopt.sb": "yes", "print_time": False, "ipopt.hessian_approximation": "exact"}
+    opts.update({f"ipopt.{k}": v for k, v in (ipopt_options or {}).items()})
     if callback is not None:
         opts["iteration_callback"] = _IterationCallback(z.numel(), g.numel(), callback)
     solver = ca.nlpsol("rendezvous_nlp", "ipopt", {"x": z, "f": ca.sum1(ca.vec(dv)), "g": g},
