@@ -35,7 +35,7 @@ __all__ = ["COMMAND_MODULES", "ISSUES_URL", "build_parser", "log_dir", "main"]
 ISSUES_URL = "the project's issue tracker"
 """Where internal errors are to be reported (printed with the log file's path)."""
 
-COMMAND_MODULES = ("proxops.cli.ibs", "proxops.cli.hovering")
+COMMAND_MODULES = ("proxops.cli.ibs", "proxops.cli.hovering", "proxops.cli.rendezvous")
 """Modules whose ``register(verbs)`` adds their subcommands (in this order to ``--help``)."""
 
 _VERBS = {

@@ -1,0 +1,145 @@
+"""Rendezvous closed loop on the truth (thesis Algorithm 1) at a short horizon, the example
+script, and the recorded (never raised) QP failure."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from proxops.control.flatness import mpc as mpc_mod
+from proxops.control.flatness.mpc import FlatnessMpc
+from proxops.control.flatness.nlp import solve_nlp
+from proxops.control.flatness.warm_start import convert_to_thruster_plan, solve_lp
+from proxops.control.qp_backends import BackendResult
+from proxops.scenarios.rendezvous import Mishaps, load_scenario, run_closed_loop
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = {"boundary": {"duration_s": 300.0, "position0_m": [120.0, 40.0, 40.0],
+                      "velocity0_m_s": [-0.2, 0.0, 0.0]},
+         "planner": {"n_intervals": 6, "n_rw": 4}}
+
+
+@pytest.fixture(scope="module")
+def small():
+    sc = load_scenario(preset="lightweight", overrides=SMALL)
+    p = sc.problem
+    nlp = solve_nlp(p, convert_to_thruster_plan(p, solve_lp(p)))
+    return sc, nlp.plan
+
+
+def test_closed_loop_reaches_target_inside_the_cone_without_mishaps(small):
+    sc, plan = small
+    r = run_closed_loop(sc.problem, plan, FlatnessMpc(sc.problem, sc.mpc), Mishaps(), seed=0)
+    assert r["qp_failures"] == 0
+    assert r["los_violations"] == 0
+    # without mishaps the truth differs from the plan only by the nonlinear relative motion;
+    # the two-thruster vehicle cannot null a 3-D error at its last node (its attitude there is
+    # pinned by the measurement, so it has two thrust directions): sub-metre, as Table 3.10
+    assert r["terminal_position_error_m"] < 1.0
+    assert r["terminal_velocity_error_m_s"] < 0.03
+    # the truth attitude follows the last plan (flatness torque, no saturation reached) ...
+    assert r["terminal_attitude_vs_plan_deg"] < 0.5
+    # ... and that plan trades attitude accuracy for fuel through the soft terminal cost
+    # (gamma_sigma = 2 per MRP^2 against 1 per m/s; docs/RESULTS.md)
+    assert r["terminal_attitude_error_deg"] < 30.0
+    assert r["dv_mpc_m_s"] < 1.1 * plan.dv_total
+
+
+def test_closed_loop_with_mishaps_is_reproducible(small):
+    sc, plan = small
+    mpc = FlatnessMpc(sc.problem, sc.mpc)
+    r1 = run_closed_loop(sc.problem, plan, mpc, sc.mishaps, seed=7)
+    r2 = run_closed_loop(sc.problem, plan, mpc, sc.mishaps, seed=7)
+    assert r1["dv_mpc_m_s"] == r2["dv_mpc_m_s"]
+    assert np.array_equal(r1["final_state"], r2["final_state"])
+    assert r1["los_violations"] == 0 and r1["qp_failures"] == 0
+    assert r1["terminal_position_error_m"] < 2.0
+
+
+def test_qp_failure_keeps_the_shifted_plan_and_is_recorded(small, monkeypatch):
+    sc, plan = small
+
+    class Failing:
+        def __init__(self, *a, **k):
+            pass
+
+        def solve(self, f, lo, up):
+            return BackendResult(None, False, "forced failure", 0, 0.0)
+
+    monkeypatch.setattr(mpc_mod, "make_backend", lambda *a, **k: Failing())
+    r = run_closed_loop(sc.problem, plan, FlatnessMpc(sc.problem, sc.mpc), Mishaps(), seed=0)
+    assert r["qp_failures"] == sc.problem.N - 1
+    assert set(r["qp_status"]) == {"forced failure->clarabel:forced failure"}  # + fallback
+    # the NLP plan flown open loop still arrives (no mishaps)
+    assert r["terminal_position_error_m"] < 1.0
+
+
+def test_example_script_runs_short():
+    spec = importlib.util.spec_from_file_location("rv_example",
+                                                  ROOT / "examples" / "rendezvous_flatness.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    r = mod.main(short=True, seed=2)
+    assert r["los_violations"] == 0 and r["qp_failures"] == 0
+
+
+def test_run_folder_holds_summary_series_nodes_and_figures(small, tmp_path):
+    """``run_rendezvous`` (the CLI's run) writes the issue's summary keys, the truth series,
+    one row per node whose impulses add up to the reported MPC dV, and the figures."""
+    import json
+
+    from proxops.control.flatness.nlp import NlpResult
+    from proxops.scenarios.rendezvous.run import (
+        REQUIRED_SUMMARY_KEYS,
+        MissionPlan,
+        run_rendezvous,
+    )
+    from proxops.sim.recorder import read_parquet
+
+    sc, plan = small
+    p = sc.problem
+    lp = solve_lp(p)
+    mp = MissionPlan(lp, convert_to_thruster_plan(p, lp), NlpResult(plan, "given", 0, 0.0, 0.0))
+    folder, _ = run_rendezvous(sc, tmp_path / "run", quiet=True, plan=mp)
+    on_disk = json.loads((folder.path / "summary.json").read_text())
+    assert set(REQUIRED_SUMMARY_KEYS) <= set(on_disk)
+    nodes = read_parquet(folder.path / "nodes.parquet")
+    assert len(nodes["t"]) == p.N + 1
+    dv = np.asarray(nodes["dv"], float)
+    assert np.isclose(dv.sum(), on_disk["dv_mpc_m_s"], rtol=1e-12)
+    series = read_parquet(folder.path / "timeseries.parquet")
+    assert series["t"][-1] == pytest.approx(p.duration)
+    for name in ("trajectory", "states", "impulses", "attitude", "wheels"):
+        assert (folder.path / "figures" / f"{name}.png").stat().st_size > 10_000
+    assert (folder.path / "report.html").exists()
+
+
+def test_monte_carlo_summary_aggregates_the_realizations(small, tmp_path):
+    """Two realizations inline: the study summary's statistics are those of the per-run
+    records (read back from campaign.parquet), beside the thesis's Table 3.11 values."""
+    import json
+
+    import pyarrow.parquet as pq
+
+    from proxops.control.flatness.nlp import NlpResult
+    from proxops.scenarios.rendezvous.run import MissionPlan
+    from proxops.scenarios.rendezvous.sweep import run_monte_carlo
+
+    sc, plan = small
+    p = sc.problem
+    lp = solve_lp(p)
+    mp = MissionPlan(lp, convert_to_thruster_plan(p, lp), NlpResult(plan, "given", 0, 0.0, 0.0))
+    records, _ = run_monte_carlo(sc, tmp_path / "mc", runs=2, workers=1, progress=False,
+                                 plan=mp)
+    assert [r["error"] for r in records] == [None, None]
+    study = json.loads((tmp_path / "mc" / "study_summary.json").read_text())
+    table = pq.read_table(tmp_path / "mc" / "campaign.parquet")
+    dv = np.asarray(table.column("result.dv_mpc_m_s").to_pylist(), float)
+    assert dv.size == 2 and dv[0] != dv[1]  # different mishap draws per seed
+    assert study["measured"]["dv_mpc_m_s"]["mean"] == pytest.approx(dv.mean(), rel=1e-12)
+    assert study["measured"]["dv_mpc_m_s"]["std"] == pytest.approx(dv.std(ddof=1), rel=1e-9)
+    assert study["thesis"]["dv_mpc_m_s"] == {"mean": 3.1481, "std": 0.0266}
+    assert (tmp_path / "mc" / "figures" / "mc_distributions.png").exists()
