@@ -116,6 +116,7 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"backend": "gurobi"}}, "mpc.backend"),
     ({"planner": {"n_intervals": 1}}, "planner.n_intervals"),
     ({"planner": {"bogus": 1}}, "planner.bogus"),
+    ({"planner": {"nlp_mu_strategy": "fast"}}, "planner.nlp_mu_strategy"),
 ])
 def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:

@@ -6,7 +6,8 @@ Tables (see ``presets/*.toml``)::
     [vehicle]    thruster_directions (body unit vectors), dv_max_m_s, inertia_kg_m2,
                  wheel_momentum_max_nms, wheel_torque_max_nm
     [boundary]   duration_s, position0_m, velocity0_m_s, positionf_m, sigma0, sigmaf
-    [planner]    n_intervals, n_los, n_rw, nlp_tol, nlp_max_iter
+    [planner]    n_intervals, n_los, n_rw, nlp_tol, nlp_max_iter, nlp_mu_strategy
+                 (IPOPT's barrier update: "monotone", its default, or "adaptive")
     [mpc]        gamma_rho, gamma_rho_dot, gamma_sigma, gamma_sigma_dot, dc_max,
                  xi_max_fraction, backend
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
@@ -48,7 +49,8 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
     "orbit": {"mu_m3_s2": 398600.4e9, "earth_radius_m": 6378e3},
     "boundary": {"duration_s": 900.0},
     "planner": {"n_intervals": 20, "n_los": 2, "n_rw": 12, "nlp_tol": 1e-8,
-                "nlp_max_iter": 3000, "los_slope": 1.0, "los_half_width_m": 2.5},
+                "nlp_max_iter": 3000, "nlp_mu_strategy": "monotone", "los_slope": 1.0,
+                "los_half_width_m": 2.5},
     "mpc": {"gamma_rho": 10.0, "gamma_rho_dot": 5.0, "gamma_sigma": 2.0,
             "gamma_sigma_dot": 1.0, "dc_max": 0.1, "xi_max_fraction": 1.0,
             "backend": "daqp"},
@@ -137,6 +139,7 @@ class RendezvousScenario:
     nlp_tol: float
     nlp_max_iter: int
     data: dict
+    nlp_mu_strategy: str = "monotone"
 
     def to_dict(self) -> dict:
         return self.data
@@ -221,11 +224,15 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
                    _num("mishaps.level_bias", mi["level_bias"]),
                    _num("mishaps.level_variance", mi["level_variance"]),
                    str(mi["level_spread_is"]), str(mi["misalignment_draw"]))
+    mu = pl["nlp_mu_strategy"]
+    if mu not in ("monotone", "adaptive"):
+        raise InputError("planner.nlp_mu_strategy", mu, "must be 'monotone' or 'adaptive'")
     return RendezvousScenario(str(d.get("name", "rendezvous")), problem, mpc, mish,
                               _int("simulation.seed", s["seed"], 0),
                               _num("simulation.truth_rtol", s["truth_rtol"]),
                               _num("planner.nlp_tol", pl["nlp_tol"]),
-                              _int("planner.nlp_max_iter", pl["nlp_max_iter"], 1), d)
+                              _int("planner.nlp_max_iter", pl["nlp_max_iter"], 1), d,
+                              mu)
 
 
 def load_scenario(config: str | Path | None = None, preset: str = "cargo",

@@ -93,7 +93,7 @@ def plan_mission(scenario: RendezvousScenario, quiet: bool = True) -> MissionPla
             if it % 25 == 0:
                 print(f"  NLP iteration {it:4d}  objective {obj:.5f} m/s", flush=True)
     nlp = solve_nlp(p, guess, tol=scenario.nlp_tol, max_iter=scenario.nlp_max_iter,
-                    callback=cb)
+                    callback=cb, ipopt_options={"mu_strategy": scenario.nlp_mu_strategy})
     if not quiet:
         print(f"rendezvous: NLP {nlp.status}, dV = {nlp.plan.dv_total:.4f} m/s, "
               f"{nlp.iterations} iterations, {nlp.solve_s:.1f} s", flush=True)
