@@ -136,6 +136,9 @@ def test_cli_reports_an_infeasible_lp_and_a_bad_option(tmp_path, capsys):
     assert main(["run", "rendezvous", "--vehicle", "lightweight", "--config", str(cfg),
                  "--out", str(tmp_path / "out"), "--quiet"]) == 2
     assert "gamma_rho" in capsys.readouterr().err
+    assert main(["sweep", "rendezvous-mc", "--vehicle", "soyuz", "--runs", "2",
+                 "--out", str(tmp_path / "mc"), "--quiet"]) == 2
+    assert "--vehicle = 'soyuz': must be one of cargo, lightweight" in capsys.readouterr().err
 
 
 def test_reachability_bound_is_necessary_not_stricter():

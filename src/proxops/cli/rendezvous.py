@@ -42,8 +42,11 @@ def register(verbs) -> None:
 
 
 def _scenario(args: argparse.Namespace):
-    from proxops.scenarios.rendezvous import load_scenario
+    from proxops.scenarios.rendezvous import PRESETS, load_scenario
+    from proxops.validation import InputError
 
+    if args.vehicle not in PRESETS:  # name the option, not the loader's "preset"
+        raise InputError("--vehicle", args.vehicle, f"must be one of {', '.join(PRESETS)}")
     over = {"simulation": {"seed": int(args.seed)}} if args.seed is not None else None
     return load_scenario(args.config, args.vehicle, over)
 
@@ -102,5 +105,9 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     from proxops.bench.rendezvous import run
+    from proxops.scenarios.rendezvous import PRESETS
+    from proxops.validation import InputError
 
+    if args.vehicle not in PRESETS:
+        raise InputError("--vehicle", args.vehicle, f"must be one of {', '.join(PRESETS)}")
     return print_bench(run(args.vehicle, plan_file=args.plan), args.output)
