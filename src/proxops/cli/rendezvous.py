@@ -7,7 +7,14 @@ from __future__ import annotations
 
 import argparse
 
-from proxops.cli.common import add_output_options, print_bench
+from proxops.cli.common import (
+    add_output_options,
+    check_output_dir,
+    check_output_file,
+    check_scheduler,
+    count,
+    print_bench,
+)
 
 __all__ = ["register"]
 
@@ -17,19 +24,22 @@ def register(verbs) -> None:
                   "closed-loop MPC realization (thesis ch. 3)")
     p.add_argument("--vehicle", default="cargo", help="cargo (default) | lightweight")
     p.add_argument("--config", default=None, help="scenario TOML file (on top of the vehicle)")
-    p.add_argument("--seed", type=int, default=None, help="random seed of the mishaps")
-    add_output_options(p)
+    p.add_argument("--seed", type=count("--seed", 0), default=None,
+                   help="random seed of the mishaps")
+    add_output_options(p, default_out="results/rendezvous-<vehicle>")
     p.set_defaults(func=_run)
 
     p = verbs.add("sweep", "rendezvous-mc", "thesis Tables 3.4-3.6 / 3.10-3.12: Monte Carlo "
                   "of the closed loop (NLP solved once)")
     p.add_argument("--vehicle", default="cargo", help="cargo (default) | lightweight")
     p.add_argument("--config", default=None, help="scenario TOML file")
-    p.add_argument("--runs", type=int, default=100, help="realizations (default 100)")
-    p.add_argument("--seed", type=int, default=None, help="first seed (default: scenario's)")
+    p.add_argument("--runs", type=count("--runs"), default=100,
+                   help="realizations (default 100)")
+    p.add_argument("--seed", type=count("--seed", 0), default=None,
+                   help="first seed (default: scenario's)")
     p.add_argument("--plan", default=None, metavar="NPZ",
                    help="plan_nlp.npz of a run folder (skips the NLP)")
-    add_output_options(p, campaign=True)
+    add_output_options(p, campaign=True, default_out="results/rendezvous-mc-<vehicle>")
     p.set_defaults(func=_sweep)
 
     p = verbs.add("bench", "rendezvous", "QP step (build + solve) against cvxpy, and the NLP")
@@ -62,9 +72,11 @@ def _run(args: argparse.Namespace) -> int:
     import sys
 
     from proxops.scenarios.rendezvous import run_rendezvous
+    from proxops.sim.results import RunFolder
 
     scenario = _scenario(args)
-    out = args.out or f"results/rendezvous-{scenario.name}"
+    out = check_output_dir(args.out or f"results/rendezvous-{scenario.name}")
+    RunFolder.new(out, overwrite=args.overwrite)  # the run-folder rule, before the NLP
     try:
         folder, summary = run_rendezvous(scenario, out, quiet=args.quiet)
     except _planning_errors() as exc:  # the stage is named in the message
@@ -81,13 +93,16 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from proxops.scenarios.rendezvous.run import plan_from_file
-    from proxops.scenarios.rendezvous.sweep import run_monte_carlo
-
-    scenario = _scenario(args)
-    out = args.out or f"results/rendezvous-mc-{scenario.name}"
     import sys
 
+    from proxops.scenarios.rendezvous.run import plan_from_file
+    from proxops.scenarios.rendezvous.sweep import run_monte_carlo
+    from proxops.sim.results import RunFolder
+
+    scenario = _scenario(args)
+    out = check_output_dir(args.out or f"results/rendezvous-mc-{scenario.name}")
+    check_scheduler(args.scheduler)
+    RunFolder.new(out, overwrite=args.overwrite)  # the run-folder rule, before the NLP
     plan = plan_from_file(scenario, args.plan) if args.plan else None
     try:
         records, study = run_monte_carlo(scenario, out, runs=args.runs, workers=args.workers,
@@ -110,4 +125,5 @@ def _bench(args: argparse.Namespace) -> int:
 
     if args.vehicle not in PRESETS:
         raise InputError("--vehicle", args.vehicle, f"must be one of {', '.join(PRESETS)}")
+    check_output_file(args.output)
     return print_bench(run(args.vehicle, plan_file=args.plan), args.output)

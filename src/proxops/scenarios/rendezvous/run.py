@@ -10,6 +10,7 @@ The folder holds ``config.toml``, ``summary.json`` (keys :data:`REQUIRED_SUMMARY
 
 from __future__ import annotations
 
+import io
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +33,7 @@ from proxops.scenarios.rendezvous import figures as figs
 from proxops.scenarios.rendezvous.config import RendezvousScenario
 from proxops.scenarios.rendezvous.mission import run_closed_loop
 from proxops.sim.recorder import Recorder
-from proxops.sim.results import RunFolder
+from proxops.sim.results import RunFolder, atomic_write_bytes
 
 __all__ = ["REQUIRED_SUMMARY_KEYS", "MissionPlan", "plan_from_file", "plan_mission",
            "run_rendezvous", "wheel_profile"]
@@ -153,25 +154,35 @@ def run_rendezvous(scenario: RendezvousScenario, out_dir: str | Path, quiet: boo
     summary["qp_status"] = cl["qp_status"]
     summary["qp_backend"] = scenario.mpc.backend
     summary["wall_s"] = time.perf_counter() - w0
-    folder.write_summary(summary, required_keys=REQUIRED_SUMMARY_KEYS)
-    np.savez(folder.path / "plan_nlp.npz", dv=plan.nlp.plan.dv, c=plan.nlp.plan.c)
-    # series
-    rec = Recorder(512, units={"t": "s", "x": "m, m/s", "sigma": "MRP", "sigma_dot": "1/s",
-                               "h_rw": "N m s"})
-    for t, x, s, sd, h in cl["samples"]:
-        rec.append(t=float(t), x=np.asarray(x), sigma=np.asarray(s), sigma_dot=np.asarray(sd),
-                   h_rw=np.asarray(h))
-    folder.write_timeseries(rec)
-    nrec = Recorder(32, units={"t": "s", "x": "m, m/s", "sigma": "MRP", "dv": "m/s",
-                               "dv_lvlh": "m/s", "h_rw": "N m s"})
-    for n in cl["nodes"]:  # state before and impulses fired at every node, on the truth
-        nrec.append(t=float(n["t_s"]), x=np.asarray(n["x"]), sigma=np.asarray(n["sigma"]),
-                    dv=np.asarray(n["dv"]), dv_lvlh=np.asarray(n["dv_lvlh"]),
-                    h_rw=np.asarray(n["h_rw"]))
-    nrec.write_parquet(folder.path / "nodes.parquet")
-    _figures(scenario, plan, cl, folder)
-    build_report(folder.path, f"6-DOF rendezvous, {scenario.name} vehicle (thesis ch. 3)",
-                 summary, sections=[("Scenario", _SCENARIO_TEXT.format(name=scenario.name))])
+
+    def plan_file() -> None:
+        buf = io.BytesIO()  # np.savez on a path would append ".npz" to the temporary name
+        np.savez(buf, dv=plan.nlp.plan.dv, c=plan.nlp.plan.c)
+        atomic_write_bytes(folder.path / "plan_nlp.npz", buf.getvalue())
+
+    def series() -> None:
+        rec = Recorder(512, units={"t": "s", "x": "m, m/s", "sigma": "MRP",
+                                   "sigma_dot": "1/s", "h_rw": "N m s"})
+        for t, x, s, sd, h in cl["samples"]:
+            rec.append(t=float(t), x=np.asarray(x), sigma=np.asarray(s),
+                       sigma_dot=np.asarray(sd), h_rw=np.asarray(h))
+        folder.write_timeseries(rec)
+        nrec = Recorder(32, units={"t": "s", "x": "m, m/s", "sigma": "MRP", "dv": "m/s",
+                                   "dv_lvlh": "m/s", "h_rw": "N m s"})
+        for n in cl["nodes"]:  # state before and impulses fired at every node, on the truth
+            nrec.append(t=float(n["t_s"]), x=np.asarray(n["x"]), sigma=np.asarray(n["sigma"]),
+                        dv=np.asarray(n["dv"]), dv_lvlh=np.asarray(n["dv_lvlh"]),
+                        h_rw=np.asarray(n["h_rw"]))
+        nrec.write_parquet(folder.path / "nodes.parquet")
+
+    def report() -> None:
+        _figures(scenario, plan, cl, folder)
+        build_report(folder.path, f"6-DOF rendezvous, {scenario.name} vehicle (thesis ch. 3)",
+                     summary, sections=[("Scenario", _SCENARIO_TEXT.format(name=scenario.name))])
+
+    # outputs first, summary.json last (the run-folder rule of proxops.sim.results)
+    folder.write_outputs(summary, [plan_file, series, report],
+                         required_keys=REQUIRED_SUMMARY_KEYS)
     if not quiet:
         print(f"rendezvous: MPC dV = {cl['dv_mpc_m_s']:.4f} m/s, terminal error "
               f"{cl['terminal_position_error_m']:.3f} m / "
