@@ -261,6 +261,7 @@ def test_ibs_run_rerun_and_resume_chain(cached_mission, tmp_path, capsys):
                              capsys)
     assert code == 0, err
     assert "status: time-limit" in stdout and "final mean altitude" in stdout
+    assert "ibs-deorbit:" not in err  # --quiet: no progress lines
     first = json.loads((out / "summary.json").read_text())
     assert first["simulated_days"] == pytest.approx(0.02, abs=0.0015)
     figures = sorted(p.name for p in (out / "figures").glob("*.png"))
@@ -288,10 +289,12 @@ def test_ibs_run_rerun_and_resume_chain(cached_mission, tmp_path, capsys):
         walls.append(s["wall_s"])
     assert walls[0] < walls[1] < walls[2]  # accumulated over the parts
     assert "max_days = 0.04" in (out / "config.toml").read_text()
-    # --overwrite replaces the run
-    code, _, err = _run(["run", "ibs-deorbit", "--config", cfg, "--out", out, "--quiet",
-                         "--overwrite"], capsys)
+    # --overwrite replaces the run (not quiet: the stages around the bar are announced)
+    code, _, err = _run(["run", "ibs-deorbit", "--config", cfg, "--out", out, "--overwrite"],
+                        capsys)
     assert code == 0, err
+    assert "ibs-deorbit: synthesizing the controller" in err
+    assert "ibs-deorbit: writing the time series, figures and report" in err
     assert json.loads((out / "summary.json").read_text())["simulated_days"] == pytest.approx(
         0.02, abs=0.0015)
 

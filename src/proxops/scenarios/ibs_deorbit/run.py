@@ -12,6 +12,7 @@ refuses a folder that already holds files unless ``overwrite`` (:meth:`RunFolder
 from __future__ import annotations
 
 import resource
+import sys
 import time
 import traceback
 from pathlib import Path
@@ -105,6 +106,12 @@ def _write_outputs(mission: IbsMission, folder: RunFolder, summary: dict[str, An
                                    report], required_keys=REQUIRED_SUMMARY_KEYS)
 
 
+def _note(quiet: bool, text: str) -> None:
+    """One progress line on stderr (the stages around the progress bar), unless ``quiet``."""
+    if not quiet:
+        print(f"ibs-deorbit: {text}", file=sys.stderr, flush=True)
+
+
 def run_mission(scenario: IbsScenario, out_dir: str | Path, *, quiet: bool = False,
                 overwrite: bool = False) -> tuple[RunFolder, dict[str, Any]]:
     """Run a scenario from its initial state into ``out_dir``; returns (folder, summary).
@@ -113,8 +120,10 @@ def run_mission(scenario: IbsScenario, out_dir: str | Path, *, quiet: bool = Fal
     folder = RunFolder.new(out_dir, overwrite=overwrite, resume=True)
     folder.write_config(scenario.to_dict())
     wall = time.perf_counter()
+    _note(quiet, "synthesizing the controller (sets, W, Omega_a; ~10-30 s)")
     mission = IbsMission(scenario)
     summary = _loop(mission, folder, quiet=quiet, wall_start=wall, wall_before=0.0)
+    _note(quiet, "writing the time series, figures and report")
     _write_outputs(mission, folder, summary)
     return folder, summary
 
@@ -133,6 +142,7 @@ def resume_mission(run_dir: str | Path, *, quiet: bool = False,
         # max_days is run control (it does not change the trajectory): the checkpoint of the
         # same configuration with another time limit continues it (IbsMission.load)
         scenario = scenario.replace_simulation(max_days=float(max_days))
+    _note(quiet, f"loading the checkpoint of {run_dir}")
     mission = IbsMission.load(ckpt, scenario)
     if mission.status == "deorbited":
         raise InputError("resume", str(run_dir), "holds a finished run (deorbited): "
@@ -146,5 +156,6 @@ def resume_mission(run_dir: str | Path, *, quiet: bool = False,
                                                      + c.wall_controller_s))
     summary = _loop(mission, folder, quiet=quiet, wall_start=time.perf_counter(),
                     wall_before=wall_before)
+    _note(quiet, "writing the time series, figures and report")
     _write_outputs(mission, folder, summary)
     return folder, summary
