@@ -114,6 +114,11 @@ class HoverParameters:
             _pos(name, getattr(self, name))
         for name in ("j2", "inclination_deg", "raan_deg", "argp_deg", "nu0_deg"):
             _num(name, getattr(self, name))
+        if self.j2 < 0.0:
+            raise InputError("j2", self.j2, "must be >= 0 (an oblate Earth; disable J2 with "
+                             "use_j2 = false)")
+        if not 0.0 <= self.inclination_deg <= 180.0:
+            raise InputError("inclination_deg", self.inclination_deg, "must lie in [0, 180] deg")
         for name in ("use_j2", "use_drag"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "must be true or false")

@@ -89,9 +89,12 @@ def _open_unit(name: str, value: Any) -> float:
     return x
 
 
-def _count(name: str, value: Any, minimum: int = 1) -> int:
+def _count(name: str, value: Any, minimum: int = 1, maximum: int | None = None,
+           why: str = "") -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise InputError(name, value, f"must be an integer >= {minimum}")
+    if maximum is not None and value > maximum:
+        raise InputError(name, value, f"must be an integer in [{minimum}, {maximum}] ({why})")
     return int(value)
 
 
@@ -228,9 +231,14 @@ class IBSDeorbitParameters:
             if min(getattr(self, name)) < 0.0:
                 raise InputError(name, getattr(self, name), "bounds must be >= 0")
         object.__setattr__(self, "lambda_t", _open_unit("lambda_t", self.lambda_t))
-        object.__setattr__(self, "horizon", _count("horizon", self.horizon))
-        object.__setattr__(self, "n_alpha", _count("n_alpha", self.n_alpha))
-        object.__setattr__(self, "n_beta", _count("n_beta", self.n_beta))
+        # resource bounds: the condensed QP grows as N^2 (paper N = 10); a beam grid of
+        # n_alpha x n_beta rays is evaluated at every right-hand side (paper 100 x 20; the
+        # benchmark's reference grid is 2000 x 2000)
+        object.__setattr__(self, "horizon", _count("horizon", self.horizon, 1, 200,
+                                                   "the QP grows as N^2; the paper uses 10"))
+        for name in ("n_alpha", "n_beta"):
+            object.__setattr__(self, name, _count(name, getattr(self, name), 1, 5000,
+                                                  "rays per right-hand side; paper 100 x 20"))
         for name in ("detumble_gain", "detumble_max_offset"):
             v = float(require_finite(name, getattr(self, name)))
             if v < 0.0:
