@@ -69,6 +69,8 @@ BAD = [
      "--position = 1e200: must be <= 1e+06"),
     (["beam", "--position", "0", "-12", "0", "--dcm", *"100010001", "--n-alpha", "0"],
      "--n-alpha = 0"),
+    (["beam", "--position", "0", "-12", "0", "--dcm", *"100010001", "--n-beta", "100000000"],
+     "--n-beta = 100000000: must be an integer <= 5000"),
     (["sweep", "ibs-roa", "--scheduler", "notaurl", "--out", "{tmp}/roa"],
      "--scheduler = 'notaurl'"),
     (["run", "ibs-deorbit", "--out", "/proc/proxops-test"], "--out = '/proc/proxops-test'"),

@@ -59,8 +59,8 @@ def number(option: str, *, gt: float | None = None, ge: float | None = None,
     return parse
 
 
-def count(option: str, minimum: int = 1) -> Callable[[str], int]:
-    """An argparse ``type`` for an integer >= ``minimum``."""
+def count(option: str, minimum: int = 1, maximum: int | None = None) -> Callable[[str], int]:
+    """An argparse ``type`` for an integer >= ``minimum`` (and <= ``maximum`` if given)."""
 
     def parse(text: str) -> int:
         try:
@@ -69,6 +69,8 @@ def count(option: str, minimum: int = 1) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"{option} = {text!r}: must be an integer") from None
         if n < minimum:
             raise argparse.ArgumentTypeError(f"{option} = {n}: must be an integer >= {minimum}")
+        if maximum is not None and n > maximum:
+            raise argparse.ArgumentTypeError(f"{option} = {n}: must be an integer <= {maximum}")
         return n
 
     parse.__name__ = "count"

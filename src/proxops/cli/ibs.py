@@ -88,8 +88,9 @@ def register(verbs) -> None:
                    help="cylinder centre in CLVLH [m], each within +-1e6 (nominal: 0 -12 0)")
     p.add_argument("--dcm", nargs=9, type=number("--dcm"), required=True, metavar="R",
                    help="CLVLH-to-body DCM, row-major (v_body = R v_clvlh)")
-    p.add_argument("--n-alpha", type=count("--n-alpha"), default=100)
-    p.add_argument("--n-beta", type=count("--n-beta"), default=20)
+    # the scenario file's bound on the beam grid (rays per evaluation)
+    p.add_argument("--n-alpha", type=count("--n-alpha", 1, 5000), default=100)
+    p.add_argument("--n-beta", type=count("--n-beta", 1, 5000), default=20)
     p.add_argument("--method", default="exact", choices=["exact", "raymarch", "accurate"])
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_beam)
