@@ -141,6 +141,8 @@ def test_work_watch_sees_work(capsys):
 @pytest.mark.parametrize("toml, field", [
     ("[parameters]\nm_t = true\n", "parameters.m_t = True: must be a number, not a boolean"),
     ("[parameters]\nm_c_initial = 400.0\n", "parameters.m_c_initial"),
+    ("[parameters]\nperigee_alt_km = 600.0\n", "parameters.perigee_alt_km = 600.0: is no "
+     "longer a parameter: it was never read"),
     ("[parameters]\ninitial_altitude_km = 50\n", "parameters.initial_altitude_km = 50"),
     ("[parameters]\ninitial_altitude_km = 700.0\n", "parameters.initial_altitude_km = 700"),
     ("[parameters]\nmission_end_altitude_km = 450.0\n", "parameters.mission_end_altitude_km"),

@@ -194,3 +194,17 @@ def test_extreme_magnitudes_never_escape_as_another_exception(schema, table, nam
             build({table: {name: value}})
         except InputError:
             pass
+
+
+def test_archived_run_configs_still_load():
+    """The config.toml of every archived IBS run (docs/results) is a valid scenario file: a
+    parameter removed from the schema is removed from the records too."""
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "docs" / "results"
+    configs = sorted(root.glob("*/config.toml"))
+    assert len(configs) >= 2
+    for cfg in configs:
+        with cfg.open("rb") as f:
+            ibs.scenario_from_dict(tomllib.load(f))

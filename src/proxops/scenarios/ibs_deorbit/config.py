@@ -93,15 +93,21 @@ class IbsScenario:
         return IbsScenario(self.parameters, _settings(data), self.name)
 
 
-_RENAMED = {"m_c_initial": "m_c0"}  # one parameter per physical quantity (issue 9)
+# one parameter per physical quantity (issue 9): a removed name says where its quantity is
+_REMOVED = {
+    "m_c_initial": "the chaser's initial mass is parameters.m_c0",
+    "perigee_alt_km": "it was never read; the initial orbit is parameters.r_t0_eci and "
+                      "v_t0_eci (paper Table 7); remove the line",
+    "apogee_alt_km": "it was never read; the initial orbit is parameters.r_t0_eci and "
+                     "v_t0_eci (paper Table 7); remove the line",
+}
 
 
 def _parameters(table: dict[str, Any]) -> IBSDeorbitParameters:
-    for old, new in _RENAMED.items():
+    for old, where in _REMOVED.items():
         if old in table:
             raise InputError(f"parameters.{old}", table[old],
-                             f"is no longer a parameter: the chaser's initial mass is "
-                             f"parameters.{new}")
+                             f"is no longer a parameter: {where}")
     return build_table(IBSDeorbitParameters, table, "parameters")
 
 

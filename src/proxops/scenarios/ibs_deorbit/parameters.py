@@ -110,7 +110,8 @@ class IBSDeorbitParameters:
         isp_ib [s], isp_cg [s], d_ct [m] chaser-target COM distance
     Target (Zenit-2 second stage), Table 6 and Sec. 5:
         m_t [kg], r_c [m] radius, h_c [m] height, cd_t [-]
-    Orbit, Sec. 5: perigee_alt_km, apogee_alt_km, inclination_deg
+    Orbit, Sec. 5: inclination_deg (used by the J2 term of W; the orbit itself is the Table 7
+    state below, whose 839 x 849 km perigee x apogee the paper quotes)
     Initial state, Table 7 (ECI for the target, TLVLH for the chaser):
         r_t0_eci [m], v_t0_eci [m/s], r_c0_tlvlh [m], v_c0_tlvlh [m/s], q_ib0 (scalar first),
         omega_t0_deg [deg/s] (the chaser's initial mass is ``m_c0``, one parameter per
@@ -151,8 +152,6 @@ class IBSDeorbitParameters:
     h_c: float = 12.0
     cd_t: float = 2.2
     # --- orbit, Sec. 5
-    perigee_alt_km: float = 839.0
-    apogee_alt_km: float = 849.0
     inclination_deg: float = 71.0
     # --- initial state, Table 7
     r_t0_eci: tuple[float, float, float] = (7217.14e3, 0.0, 0.0)
@@ -198,7 +197,7 @@ class IBSDeorbitParameters:
         _positive_fields(self, (
             "beam_r0", "ion_mass", "beam_n0", "beam_u0", "alpha0_deg", "beam_c",
             "m_c0", "area_c", "cd_c", "d_v", "f_itt", "ict_max_ratio", "f_cg", "isp_ib",
-            "isp_cg", "d_ct", "m_t", "r_c", "h_c", "cd_t", "perigee_alt_km", "apogee_alt_km",
+            "isp_cg", "d_ct", "m_t", "r_c", "h_c", "cd_t",
             "t_c", "v_max_m_per_min", "d_min", "initial_altitude_km",
             "mission_end_altitude_km", "time_unit", "beam_noise_fraction", "cg_min_on_time",
         ))
@@ -208,9 +207,6 @@ class IBSDeorbitParameters:
             # u_min,ICT < 0 needs F_ICT,max > F_ITT (eq. 45)
             raise InputError("ict_max_ratio", self.ict_max_ratio,
                              "must be >= 1 (F_ICT,max >= F_ITT, else no negative in-track control)")
-        if self.apogee_alt_km < self.perigee_alt_km:
-            raise InputError("apogee_alt_km", self.apogee_alt_km,
-                             f"must be >= perigee_alt_km = {self.perigee_alt_km}")
         inc = float(require_finite("inclination_deg", self.inclination_deg))
         if not 0.0 <= inc <= 180.0:
             raise InputError("inclination_deg", inc, "must lie in [0, 180] deg")
