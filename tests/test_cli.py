@@ -69,6 +69,8 @@ BAD = [
      "--position = 1e200: must be <= 1e+06"),
     (["beam", "--position", "0", "-12", "0", "--dcm", *"100010001", "--n-alpha", "0"],
      "--n-alpha = 0"),
+    (["beam", "--position", "0", "-12", "0", "--dcm", *"100010001", "--n-beta", "100000000"],
+     "--n-beta = 100000000: must be an integer <= 5000"),
     (["sweep", "ibs-roa", "--scheduler", "notaurl", "--out", "{tmp}/roa"],
      "--scheduler = 'notaurl'"),
     (["run", "ibs-deorbit", "--out", "/proc/proxops-test"], "--out = '/proc/proxops-test'"),
@@ -139,6 +141,8 @@ def test_work_watch_sees_work(capsys):
 @pytest.mark.parametrize("toml, field", [
     ("[parameters]\nm_t = true\n", "parameters.m_t = True: must be a number, not a boolean"),
     ("[parameters]\nm_c_initial = 400.0\n", "parameters.m_c_initial"),
+    ("[parameters]\nperigee_alt_km = 600.0\n", "parameters.perigee_alt_km = 600.0: is no "
+     "longer a parameter: it was never read"),
     ("[parameters]\ninitial_altitude_km = 50\n", "parameters.initial_altitude_km = 50"),
     ("[parameters]\ninitial_altitude_km = 700.0\n", "parameters.initial_altitude_km = 700"),
     ("[parameters]\nmission_end_altitude_km = 450.0\n", "parameters.mission_end_altitude_km"),
@@ -261,6 +265,7 @@ def test_ibs_run_rerun_and_resume_chain(cached_mission, tmp_path, capsys):
                              capsys)
     assert code == 0, err
     assert "status: time-limit" in stdout and "final mean altitude" in stdout
+    assert "ibs-deorbit:" not in err  # --quiet: no progress lines
     first = json.loads((out / "summary.json").read_text())
     assert first["simulated_days"] == pytest.approx(0.02, abs=0.0015)
     figures = sorted(p.name for p in (out / "figures").glob("*.png"))
@@ -288,10 +293,12 @@ def test_ibs_run_rerun_and_resume_chain(cached_mission, tmp_path, capsys):
         walls.append(s["wall_s"])
     assert walls[0] < walls[1] < walls[2]  # accumulated over the parts
     assert "max_days = 0.04" in (out / "config.toml").read_text()
-    # --overwrite replaces the run
-    code, _, err = _run(["run", "ibs-deorbit", "--config", cfg, "--out", out, "--quiet",
-                         "--overwrite"], capsys)
+    # --overwrite replaces the run (not quiet: the stages around the bar are announced)
+    code, _, err = _run(["run", "ibs-deorbit", "--config", cfg, "--out", out, "--overwrite"],
+                        capsys)
     assert code == 0, err
+    assert "ibs-deorbit: synthesizing the controller" in err
+    assert "ibs-deorbit: writing the time series, figures and report" in err
     assert json.loads((out / "summary.json").read_text())["simulated_days"] == pytest.approx(
         0.02, abs=0.0015)
 

@@ -133,6 +133,12 @@ BOUNDARIES = [
     ("ibs-deorbit", "parameters", "mission_end_altitude_km", 100.0, 100.0 - 1e-6),
     ("ibs-deorbit", "parameters", "lambda_t", 0.999999, 1.0),
     ("ibs-deorbit", "parameters", "horizon", 1, 0),
+    ("ibs-deorbit", "parameters", "horizon", 200, 201),
+    ("ibs-deorbit", "parameters", "n_alpha", 5000, 5001),
+    ("ibs-deorbit", "parameters", "n_beta", 5000, 5001),
+    ("hovering", "parameters", "j2", 0.0, -1e-12),
+    ("hovering", "parameters", "inclination_deg", 180.0, 180.0 + 1e-9),
+    ("hovering", "parameters", "inclination_deg", 0.0, -1e-9),
     ("ibs-deorbit", "parameters", "m_t", 1e-9, 0.0),
     ("ibs-deorbit", "parameters", "m_c0", 1e-9, -1.0),
     ("ibs-deorbit", "parameters", "inclination_deg", 180.0, 180.0 + 1e-9),
@@ -188,3 +194,17 @@ def test_extreme_magnitudes_never_escape_as_another_exception(schema, table, nam
             build({table: {name: value}})
         except InputError:
             pass
+
+
+def test_archived_run_configs_still_load():
+    """The config.toml of every archived IBS run (docs/results) is a valid scenario file: a
+    parameter removed from the schema is removed from the records too."""
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "docs" / "results"
+    configs = sorted(root.glob("*/config.toml"))
+    assert len(configs) >= 2
+    for cfg in configs:
+        with cfg.open("rb") as f:
+            ibs.scenario_from_dict(tomllib.load(f))
