@@ -1,6 +1,6 @@
 """Where the IBS deorbit time comes from: the Table 7 state's mean altitude and the spiral.
 
-Shows, with the Python API:
+What it shows, with the Python API:
 
 1. the osculating semi-major axis of the paper's Table 7 target state (843.4 km above R_E);
 2. its average over the first orbit on the truth plant (J2 on, drag and beam off): 835.2 km,
@@ -46,7 +46,7 @@ def main() -> dict[str, float]:
     for j2 in (True, False):
         truth = IbsTruth(IbsTruthParameters(use_drag=False, use_j2=j2), grid, rtol=1e-10)
         r_c, v_c = lvlh_to_eci(np.array(p.r_c0_tlvlh), np.zeros(3), r_t, v_t)
-        y = pack_state(r_c, v_c, r_t, v_t, np.array(p.q_ib0), np.zeros(3), p.m_c_initial)
+        y = pack_state(r_c, v_c, r_t, v_t, np.array(p.q_ib0), np.zeros(3), p.m_c0)
         samples = []
         for i in range(k):
             samples.append(_sma(y[6:9], y[9:12]))

@@ -1,7 +1,8 @@
 """The beam-torque detumbling loop with raw and with Kalman navigation (issue 10 study).
 
-From a target tumbling at ~1 deg/s, the mission of the ``quick`` preset (840 km, lidar noise,
-beam noise) runs ``steps`` control steps with and without the detumbling outer loop
+What it shows: from a target tumbling at ~1 deg/s, the mission of the ``quick`` preset
+(840 km, lidar noise, beam noise) runs ``steps`` control steps with and without the detumbling
+outer loop
 (``detumble_gain = 3.5e-4``, ``detumble_max_offset = 0.10``, as ``zenit2-detumble``), once
 with the raw measurement and once with the Kalman filter. Printed: the target's angular
 momentum at the end over the initial one, its rate, and the spread of the chaser's true

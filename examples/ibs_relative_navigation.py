@@ -1,6 +1,6 @@
 """Relative navigation of the IBS chaser: Kalman filter, guaranteed error bound, and W.
 
-Shows, with the Python API (no CLI):
+What it shows, with the Python API (no CLI):
 
 1. the controller's model at the first tuning (840 km) and the W sources of the paper;
 2. the steady-state Kalman filter fed by the lidar (+-1 cm, +-5 cm/min) with the W sources

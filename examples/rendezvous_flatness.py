@@ -1,6 +1,6 @@
 """Flatness-based 6-DOF rendezvous (thesis ch. 3) through the Python API.
 
-Shows how the pieces are wired: the scenario's planning problem (vehicle, target orbit,
+What it shows: how the pieces are wired: the scenario's planning problem (vehicle, target orbit,
 boundary conditions), the warm-start LP and its conversion, the flatness NLP (IPOPT), the QP
 MPC and the nonlinear truth with thruster mishaps, for one closed-loop realization. With
 ``--short`` the lightweight vehicle flies a 5-minute, 6-interval version (seconds to run);

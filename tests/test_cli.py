@@ -373,18 +373,14 @@ def test_design_json_has_the_disturbance_table(cached_mission, monkeypatch, ibs_
     assert rows[-1]["dr_max_m"] == pytest.approx(max(w[:3]))
 
 
-def test_roa_sweep_fig16_all_converge(ibs_tuning, tmp_path, capsys):
-    """Paper Fig. 16 through the CLI: from 1.5 m offsets, 8 points per circle, one orbit,
-    every case converges; the five farthest from X (XY at 0, 45, 180 deg; YZ at 90, 270 deg)
-    need the fallback after an infeasible first QP (docs/RESULTS.md)."""
-    from proxops.scenarios.ibs_deorbit import sweep
-    from proxops.scenarios.ibs_deorbit.config import load_scenario
-
-    cfg = load_scenario().to_dict()
-    sweep._TUNING_CACHE[repr(sorted(cfg["parameters"].items()))] = ibs_tuning
+def test_roa_sweep_fig16_all_converge(tmp_path, capsys):
+    """Paper Fig. 16 through the CLI, with the paper's controller (preset zenit2-paper: raw
+    navigation, the paper's W): from 1.5 m offsets, 8 points per circle, one orbit, every case
+    converges; the five farthest from X (XY at 0, 45, 180 deg; YZ at 90, 270 deg) need the
+    fallback after an infeasible first QP (docs/RESULTS.md)."""
     out = tmp_path / "roa"
-    code, stdout, err = _run(["sweep", "ibs-roa", "--points", "8", "--workers", "1", "--out",
-                              out, "--quiet"], capsys)
+    code, stdout, err = _run(["sweep", "ibs-roa", "--preset", "zenit2-paper", "--points", "8",
+                              "--workers", "1", "--out", out, "--quiet"], capsys)
     assert code == 0, err
     assert "16 cases: 16 converged (11 with every QP feasible), 0 failed" in stdout
     doc = json.loads((out / "campaign.json").read_text())

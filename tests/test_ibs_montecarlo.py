@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from proxops.cli import main
 from proxops.scenarios.ibs_deorbit.config import load_scenario
@@ -37,7 +38,10 @@ def test_sweep_runs_and_resumes(tmp_path):
     assert (out / "campaign.parquet").exists() and (out / "report.html").exists()
     assert len(list((out / "figures").glob("mc_*.png"))) == 2
     first = (out / "cases" / "case-0000" / "summary.json").read_text()
-    # a second call over the same folder reads the finished cases back (no re-run)
-    assert main(args) == 0
+    # the same folder again is refused (the run-folder rule); --resume reads the finished
+    # cases back (no re-run)
+    assert main(args) == 2
+    assert main([*args[:-2], "--resume", str(out)]) == 0
     assert (out / "cases" / "case-0000" / "summary.json").read_text() == first
-    assert main(["sweep", "ibs-mc", "--runs", "0", "--out", str(out)]) == 2
+    with pytest.raises(SystemExit):  # argparse: --runs = 0: must be an integer >= 1
+        main(["sweep", "ibs-mc", "--runs", "0", "--out", str(out)])
