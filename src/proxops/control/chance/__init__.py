@@ -1,0 +1,19 @@
+"""Chance-constrained robust MPC for rendezvous along an NRHO (thesis ch. 4, notes Secs. 3-6).
+
+* :mod:`.tightening`: the chi-square level ``alpha`` and the LOS tightening ``b_dx`` of thesis
+  (4.26)/(4.31) with the notes' corrections (per-disturbance rows, the mean counted once, the
+  index set of the samples);
+* :mod:`.impulsive`: the condensed stochastic prediction (4.38) on the LOS samples and the
+  open-loop (4.44) and receding-horizon (4.47) QPs for impulses, robust or nominal.
+"""
+
+from proxops.control.chance.impulsive import ImpulsiveChanceMpc, ImpulsiveMpcSettings, MpcPlan
+from proxops.control.chance.tightening import chi2_level, los_tightening
+
+__all__ = [
+    "ImpulsiveChanceMpc",
+    "ImpulsiveMpcSettings",
+    "MpcPlan",
+    "chi2_level",
+    "los_tightening",
+]

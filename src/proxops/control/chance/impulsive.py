@@ -1,0 +1,298 @@
+"""Impulsive chance-constrained MPC along an NRHO (thesis Secs. 4.3-4.4, notes Secs. 5-6).
+
+At MPC step ``k`` the horizon is ``[t_k, t_{k+N}]`` (it slides past ``t_f``, notes 6.2) with
+impulses ``dV_k .. dV_{k+N}`` at the nodes and LOS samples ``t_{k+j,l}`` (4.30). The condensed
+stochastic prediction (4.38)-(4.39), with the [FIX]ed blocks of notes 5.3::
+
+    x_S = F x_k + G_dV dV_S + G_dx (1 (x) m)
+
+``F = Phi(t_{j,l}, t_k)``; ``G_dV`` block ``Phi(t_{j,l}, t_i) B`` for ``i <= j-1`` and ``B`` for
+the final sample with ``i = N`` (the final sample is after the braking impulse); ``G_dx`` the
+same with ``Phi`` and ``I``. Constraints: the tightened LOS rows ``A_S x_S <= b_S + b_dx``
+(:mod:`.tightening`), the box ``|dV| <= dV_bar`` (4.5). Cost: ``dV_S^T dV_S`` plus, for
+``k >= 1``, the terminal penalty ``(x - x_f)^T Q_xf (x - x_f)`` on the node samples whose
+absolute time is ``>= t_N`` (Heaviside gating of (3.47)-(3.50), notes 6.3 [AMB]: node samples
+only). At ``k = 0`` the open-loop program (4.44) imposes ``x(t_N) = x_f`` as an equality
+(the row dropped from the printed (4.44), notes 5.4 [FIX]); if that QP is infeasible the soft
+terminal cost is used instead (notes 5.4 [AMB]).
+
+The non-robust baseline (notes 6.4) is the same program with zero mean and covariance.
+
+Everything that does not depend on the measured state or the disturbance estimate (the
+prediction blocks, the Hessian, the constraint matrix) is built once per step index ``k`` and
+reused by every run of a campaign; per step only vectors change (thesis Algorithm 2 steps 2-3
+precompute the same data). Variables are scaled to mm/s for the solver (notes 11.9); the
+objective is the thesis's in SI.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from proxops.astro.crtbp.relative import RelativeStmTable
+from proxops.control.chance.tightening import chi2_level, los_tightening
+from proxops.control.qp_backends import make_backend
+from proxops.sets.los_cone import LosCone
+from proxops.validation import InputError, require_positive
+
+__all__ = ["ImpulsiveChanceMpc", "ImpulsiveMpcSettings", "MpcPlan"]
+
+
+def be_rows(be) -> np.ndarray:
+    """The general constraint rows of a backend (for the post-solve check)."""
+    return be._C
+
+_SV = 1e-3  # solver unit of the impulses: mm/s
+
+
+@dataclass(frozen=True)
+class ImpulsiveMpcSettings:
+    """Tuning of the impulsive program (thesis Sec. 4.5, notes 9.5 / 9.7).
+
+    ``n_intervals`` N, ``dt_s`` the sampling interval, ``n_los`` LOS samples per interval,
+    ``dv_max_m_s`` the per-axis bound, ``gamma_rho`` / ``gamma_rhodot`` the terminal weights
+    (SI), ``p`` the chance level (``alpha = chi2_6^-1(p)``, rounded as the thesis), ``rho_f_m``
+    the final point, ``backend`` the QP solver, ``hard_terminal_k0`` the open-loop equality.
+    """
+
+    n_intervals: int = 40
+    dt_s: float = 540.0
+    n_los: int = 2
+    dv_max_m_s: tuple[float, float, float] = (0.1, 0.1, 0.1)
+    gamma_rho: float = 1e6
+    gamma_rhodot: float = 0.0
+    p: float = 0.95
+    alpha_thesis_rounding: bool = True
+    rho_f_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    backend: str = "daqp"
+    hard_terminal_k0: bool = True
+    dv_cost_unit_m_s: float = 1e-3
+    """Unit of the impulses in the cost ``sum dV^T dV`` against ``gamma_rho |rho - rho_f|^2``
+    with ``rho`` in m (notes 9.7 [AMB]: the thesis does not give the units of its weights).
+    ``1.0`` is SI; the default ``1e-3`` (mm/s) because in SI the condensed Hessian has a
+    condition number ~1e14 and DAQP returned points violating the rows (measured)."""
+    tightening: str = "thesis"
+    """``"thesis"`` (sum of per-disturbance worst cases, (4.26) corrected) or ``"gaussian"``
+    (exact single-row quantile), see :func:`~proxops.control.chance.tightening.los_tightening`."""
+
+    def __post_init__(self) -> None:
+        for name in ("n_intervals", "n_los"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or v < 1:
+                raise InputError(name, v, "must be an integer >= 1")
+        require_positive("dt_s", self.dt_s)
+        if len(self.dv_max_m_s) != 3 or min(self.dv_max_m_s) <= 0:
+            raise InputError("dv_max_m_s", self.dv_max_m_s, "must be 3 numbers > 0")
+        if self.gamma_rho < 0 or self.gamma_rhodot < 0:
+            raise InputError("gamma_rho", (self.gamma_rho, self.gamma_rhodot), "must be >= 0")
+        chi2_level(self.p)  # validates p in (0, 1)
+        if self.tightening not in ("thesis", "gaussian"):
+            raise InputError("tightening", self.tightening, "must be thesis or gaussian")
+
+    @property
+    def alpha(self) -> float:
+        return chi2_level(self.p, 6, self.alpha_thesis_rounding)
+
+    @property
+    def x_f(self) -> np.ndarray:
+        return np.concatenate([np.asarray(self.rho_f_m, float), np.zeros(3)])
+
+
+@dataclass
+class MpcPlan:
+    """One solved (or failed) program: impulses ``dv`` (N+1, 3) [m/s] at ``t_k .. t_{k+N}``."""
+
+    k: int
+    dv: np.ndarray | None
+    ok: bool
+    status: str
+    solve_s: float
+    build_s: float
+    terminal: str = "soft"
+    predicted: np.ndarray | None = field(default=None, repr=False)
+    """Predicted mean states at the LOS samples (n_samples, 6)."""
+
+
+@dataclass
+class _StepData:
+    F: np.ndarray        # (nS, 6, 6)
+    G: np.ndarray        # (nS*6, 3(N+1)) impulse -> sample state [m per m/s]
+    Gdx: np.ndarray      # (nS, 6, 6) summed disturbance blocks (constant mean)
+    rows: np.ndarray     # (nS, N+1, 5, 6) A_LOS Phi(t_s, t_i)
+    mask: np.ndarray     # (nS, N+1)
+    term_idx: np.ndarray  # sample indices with a terminal weight
+    backends: dict
+
+
+class ImpulsiveChanceMpc:
+    """Robust (or nominal) impulsive MPC on a precomputed LVLH STM table.
+
+    The table must start at ``t_0`` of the manoeuvre with step ``dt / n_los`` and hold at least
+    ``2 N n_los`` steps.
+    """
+
+    def __init__(self, table: RelativeStmTable, settings: ImpulsiveMpcSettings,
+                 cone: LosCone) -> None:
+        s = settings
+        self.settings = s
+        self.cone = cone
+        self.table = table
+        need = 2 * s.n_intervals * s.n_los
+        if table.step_stm.shape[0] < need - s.n_los:
+            raise InputError("table", table.step_stm.shape[0],
+                             f"needs >= {need - s.n_los} steps of dt/n_los")
+        if abs(table.h - s.dt_s / s.n_los) > 1e-9 * s.dt_s:
+            raise InputError("table.h", table.h, f"must equal dt/n_los = {s.dt_s / s.n_los}")
+        self.alpha = s.alpha
+        self._steps: dict[int, _StepData] = {}
+        self.A = cone.A
+        self.b = cone.b
+
+    # --- offline data ---------------------------------------------------------------------------
+    @property
+    def n_samples(self) -> int:
+        return self.settings.n_intervals * self.settings.n_los
+
+    def step_data(self, k: int) -> _StepData:
+        """Prediction blocks and QP matrices of step ``k`` (built once, then cached)."""
+        if k in self._steps:
+            return self._steps[k]
+        s = self.settings
+        N, nl = s.n_intervals, s.n_los
+        nS = N * nl
+        P = self.table.cumulative(k * nl, nS)
+        Pinv = np.linalg.inv(P[::nl])  # (N+1, 6, 6), nodes t_{k+i}
+        Phi = np.einsum("sab,ibc->siac", P[1:], Pinv)  # Phi(t_s, t_{k+i})
+        j = np.arange(nS) // nl + 1  # interval of each sample
+        mask = np.arange(N + 1)[None, :] <= (j[:, None] - 1)
+        mask[-1, N] = True  # the final sample is after the braking impulse
+        Phi *= mask[:, :, None, None]
+        G = np.ascontiguousarray(Phi[:, :, :, 3:6].transpose(0, 2, 1, 3).reshape(nS * 6,
+                                                                              3 * (N + 1)))
+        Gdx = Phi.sum(axis=1)
+        rows = np.einsum("ra,siab->sirb", self.A, Phi)
+        node = np.arange(1, N + 1) * nl - 1
+        term_idx = node[k + np.arange(1, N + 1) >= N] if k > 0 else np.array([nS - 1])
+        data = _StepData(P[1:], G, Gdx, rows, mask, term_idx, {})
+        self._steps[k] = data
+        return data
+
+    def _terminal_weights(self) -> tuple[np.ndarray, np.ndarray]:
+        s = self.settings
+        w = np.sqrt(np.array([s.gamma_rho] * 3 + [s.gamma_rhodot] * 3))
+        comp = np.flatnonzero(w > 0)
+        return comp, w[comp]
+
+    def _backend(self, k: int, kind: str):
+        """Solver workspace of step ``k``.
+
+        ``soft``: the terminal penalty condensed into the Hessian ``2 (I + sum G^T Q G)``.
+        With ``gamma_rho = 1e6`` in SI its condition number is ~1e14 (measured); DAQP solves
+        it when the terminal point is reachable but, when the tightening makes it unreachable,
+        returned "optimal" points violating the rows by metres, so :meth:`plan` checks every
+        solution against the rows and records a violating one as a failed solve. (A sparse
+        form with the terminal errors as variables made DAQP, Clarabel and OSQP all fail on
+        the same problem: iteration limit / insufficient progress.)
+        ``hard``: ``x(t_N) = x_f`` as equality rows (k = 0, thesis (4.44)).
+        """
+        d = self.step_data(k)
+        if kind in d.backends:
+            return d.backends[kind]
+        s = self.settings
+        N = s.n_intervals
+        nv = 3 * (N + 1)
+        C_los = _SV * np.einsum("ra,sab->srb", self.A,
+                                d.G.reshape(-1, 6, nv)).reshape(-1, nv)
+        ub = np.tile(np.asarray(s.dv_max_m_s, float) / _SV, N + 1)
+        if kind == "hard":
+            E = _SV * d.G[-6:]
+            scale = np.linalg.norm(E, axis=1)
+            C = np.vstack([C_los, E / scale[:, None]])
+            H = 2.0 * np.eye(nv)
+            extra = 0
+        else:
+            comp, w = self._terminal_weights()
+            r = (_SV / s.dv_cost_unit_m_s) ** 2
+            H = r * np.eye(nv)
+            for si in d.term_idx:
+                Gs = _SV * d.G[6 * si + comp]  # [m or m/s per mm/s]
+                H += (w[:, None] * Gs).T @ (w[:, None] * Gs)
+            H *= 2.0
+            C, scale, extra = C_los, None, 0
+        be = make_backend(s.backend, H, C, -ub, ub)
+        d.backends[kind] = (be, scale, extra)
+        return d.backends[kind]
+
+    def prepare(self, steps: range | None = None) -> float:
+        """Build the data and solver workspaces of the given steps (all by default); returns
+        the time it took [s]."""
+        w0 = time.perf_counter()
+        for k in steps if steps is not None else range(self.settings.n_intervals):
+            self._backend(k, "soft")
+            if k == 0 and self.settings.hard_terminal_k0:
+                self._backend(0, "hard")
+        return time.perf_counter() - w0
+
+    # --- online ---------------------------------------------------------------------------------
+    def predict_mean(self, k: int, x: np.ndarray, dv: np.ndarray, mean: np.ndarray) -> np.ndarray:
+        """Predicted mean state at every LOS sample, (n_samples, 6)."""
+        d = self.step_data(k)
+        c = d.F @ x + d.Gdx @ mean
+        return c + (d.G @ np.ravel(dv)).reshape(-1, 6)
+
+    def predict_next_node(self, k: int, x: np.ndarray, dv_k: np.ndarray) -> np.ndarray:
+        """Nominal state at ``t_{k+1}`` (pre-impulse) from ``x`` at ``t_k`` with the impulse
+        ``dv_k``, no disturbance term (thesis (4.48))."""
+        d = self.step_data(k)
+        s = self.settings.n_los - 1
+        return d.F[s] @ x + d.G[6 * s:6 * s + 6, 0:3] @ np.asarray(dv_k, float)
+
+    def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
+             cov: np.ndarray | None = None) -> MpcPlan:
+        """Solve the program of step ``k`` from the measured state ``x`` (pre-impulse) with the
+        disturbance estimate ``(mean, cov)`` (``None``: zero, the non-robust baseline)."""
+        w0 = time.perf_counter()
+        s = self.settings
+        N = s.n_intervals
+        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
+        d = self.step_data(k)
+        c = (d.F @ x + d.Gdx @ mean)  # (nS, 6) state-dependent part
+        b = np.tile(self.b, self.n_samples)
+        if cov is not None and np.any(cov):
+            b = b + los_tightening(d.rows, d.mask, np.asarray(cov, float), self.alpha,
+                                   s.tightening, s.p).ravel()
+        upper = b - (c @ self.A.T).ravel()
+        x_f = s.x_f
+        kinds = ["hard", "soft"] if (k == 0 and s.hard_terminal_k0) else ["soft"]
+        res = None
+        kind = kinds[0]
+        for kind in kinds:
+            be, scale, extra = self._backend(k, kind)
+            f = np.zeros(3 * (N + 1) + extra)
+            if kind == "hard":
+                eq = (x_f - c[-1]) / scale
+                lower = np.concatenate([np.full(upper.size, -np.inf), eq])
+                up = np.concatenate([upper, eq])
+            else:
+                comp, w = self._terminal_weights()
+                for si in d.term_idx:
+                    Gs = d.G[6 * si + comp]
+                    f += 2.0 * _SV * Gs.T @ (w**2 * (c[si, comp] - x_f[comp]))
+                lower, up = np.full(upper.size, -np.inf), upper
+            res = be.solve(f, lower, up)
+            if res.ok:
+                # the soft program's Hessian is ill conditioned (gamma_rho = 1e6 in SI):
+                # verify the returned point against the rows and reject it if it violates
+                viol = float(np.max(be_rows(be) @ res.z - up)) if kind == "soft" else 0.0
+                if viol > 1e-6 * (1.0 + float(np.max(np.abs(up)))):
+                    res = type(res)(None, False, f"inaccurate (rows violated by {viol:.3g} m)",
+                                    res.iterations, res.solve_time)
+                    continue
+                break
+        dv = None if not res.ok else res.z[:3 * (N + 1)].reshape(N + 1, 3) * _SV
+        pred = None if dv is None else c + (d.G @ dv.ravel()).reshape(-1, 6)
+        return MpcPlan(k, dv, res.ok, res.status, res.solve_time,
+                       time.perf_counter() - w0 - res.solve_time, kind, pred)

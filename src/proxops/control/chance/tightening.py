@@ -1,0 +1,82 @@
+"""Chance-constraint tightening of the LOS rows (thesis Sec. 4.3.1, notes Sec. 4).
+
+Each additive disturbance ``dx_i ~ N(m, Sigma)`` is confined to its own ellipsoid
+``(dx_i - m)^T (alpha Sigma)^-1 (dx_i - m) <= 1`` with ``P(chi2_6 <= alpha) = p`` (4.16)-(4.19);
+the worst case of row ``s`` over the ellipsoids is ``sqrt(a_s Phi(t, t_i) alpha Sigma
+Phi(t, t_i)^T a_s^T)`` per disturbance (4.20)-(4.25). Corrections of notes 4.2 [FIX], form (a):
+
+* per-disturbance rows ``g_i = a_s Phi(t, t_i)`` (the printed row of the summed STM does not
+  represent the model (4.11));
+* the prediction already contains the mean ``G_dx m``, so the tightening has no mean term
+  (the literal (4.26) would count it twice);
+* the sample ``t_{j,l}`` in ``(t_{j-1}, t_j]`` sees the disturbances ``i = 0..j-1``; the final
+  sample also ``i = N`` (identity block).
+
+    b_dx^s(t) = - sum_{i in I(t)} sqrt(alpha a_s Phi(t, t_i) Sigma Phi(t, t_i)^T a_s^T)
+
+No inverse of ``Sigma`` is needed (a rank-deficient estimate is fine).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import chi2
+
+from proxops.validation import InputError
+
+__all__ = ["chi2_level", "los_tightening"]
+
+
+def chi2_level(p: float, dof: int = 6, thesis_rounding: bool = True) -> float:
+    """``alpha`` with ``P(chi2_dof <= alpha) = p``; ``p`` must lie in (0, 1).
+
+    ``thesis_rounding`` rounds to one decimal as the thesis does (p = 0.95 -> 12.6 instead of
+    12.5916, ``chi2.cdf(12.6, 6) = 0.95015``).
+    """
+    try:
+        pf = float(p)
+    except (TypeError, ValueError) as exc:
+        raise InputError("p", p, "must be a number in (0, 1)") from exc
+    if not (np.isfinite(pf) and 0.0 < pf < 1.0):
+        raise InputError("p", p, "must lie in (0, 1) (a probability)")
+    a = float(chi2.ppf(pf, dof))
+    return round(a, 1) if thesis_rounding else a
+
+
+def los_tightening(rows: np.ndarray, mask: np.ndarray, sigma: np.ndarray, alpha: float,
+                   form: str = "thesis", p: float = 0.95) -> np.ndarray:
+    """``b_dx`` for every sample and LOS row.
+
+    Parameters
+    ----------
+    rows : (n_samples, n_dist, n_rows, 6)
+        ``a_s Phi(t_sample, t_i)`` for every sample and disturbance.
+    mask : (n_samples, n_dist) bool
+        Which disturbances act on each sample (the index set ``I(t)``).
+    sigma : (6, 6)
+        Disturbance covariance.
+    alpha : float
+        Chi-square level.
+    form : {"thesis", "gaussian"}
+        ``"thesis"``: the sum of per-disturbance worst cases above (the default, for
+        reproduction). ``"gaussian"``: the exact single-row quantile of the Gaussian sum,
+        ``Phi_N^-1(p) sqrt(sum_i a_s Phi_i Sigma Phi_i^T a_s^T)`` (notes 4.2, not in the
+        thesis; far less conservative over long horizons).
+    p : float
+        Probability level of the ``"gaussian"`` form.
+
+    Returns
+    -------
+    (n_samples, n_rows) array of ``b_dx <= 0`` [m].
+    """
+    flat = rows.reshape(-1, rows.shape[-1])
+    q = np.einsum("ij,ij->i", flat @ sigma, flat).reshape(rows.shape[:3])
+    if form == "gaussian":
+        from scipy.stats import norm
+
+        var = (np.maximum(q, 0.0) * mask[:, :, None]).sum(axis=1)
+        return -float(norm.ppf(p)) * np.sqrt(var)
+    if form != "thesis":
+        raise InputError("form", form, "must be thesis or gaussian")
+    w = np.sqrt(np.maximum(alpha * q, 0.0)) * mask[:, :, None]
+    return -w.sum(axis=1)

@@ -1,0 +1,232 @@
+"""Scenario file of the NRHO rendezvous (thesis Sec. 4.5): a validated model loadable from TOML.
+
+Tables ``[orbit]``, ``[truth]``, ``[controller]``, ``[mishaps]``, ``[simulation]`` (see the
+preset ``presets/impulsive.toml`` for every key, its thesis source and the [AMB] choices of
+notes 9.7). Every value is checked before anything runs: a bad one raises
+:class:`~proxops.validation.InputError` naming the field (``controller.p``), the value and the
+rule; an unknown key is an error too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from proxops.scenarios.scenario_file import layered_config
+from proxops.sets.los_cone import LosCone
+from proxops.validation import InputError
+
+__all__ = ["PRESETS", "NrhoScenario", "load_scenario", "scenario_from_dict"]
+
+PRESET_DIR = Path(__file__).with_name("presets")
+PRESETS = tuple(sorted(p.stem for p in PRESET_DIR.glob("*.toml")))
+
+
+def _num(field: str, v: Any, lo: float = -math.inf, hi: float = math.inf,
+         open_lo: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise InputError(field, v, "must be a finite number")
+    if v < lo or v > hi or (open_lo and v == lo):
+        lo_b = "(" if open_lo else "["
+        raise InputError(field, v, f"must lie in {lo_b}{lo}, {hi}]")
+    return float(v)
+
+
+def _vec(field: str, v: Any, n: int = 3) -> tuple[float, ...]:
+    if not isinstance(v, list | tuple) or len(v) != n:
+        raise InputError(field, v, f"must be a list of {n} numbers")
+    return tuple(_num(field, x) for x in v)
+
+
+def _int(field: str, v: Any, lo: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+        raise InputError(field, v, f"must be an integer >= {lo}")
+    return v
+
+
+def _bool(field: str, v: Any) -> bool:
+    if not isinstance(v, bool):
+        raise InputError(field, v, "must be true or false")
+    return v
+
+
+def _choice(field: str, v: Any, options: tuple[str, ...]) -> str:
+    if v not in options:
+        raise InputError(field, v, f"must be one of {', '.join(options)}")
+    return v
+
+
+@dataclass(frozen=True)
+class OrbitSection:
+    resonance: str = "4:1"
+    period_days: float | None = None
+    start: str = "perilune"
+    """"perilune", "apolune" or an orbit fraction "0.25" (0 = apolune, 0.5 = perilune)."""
+
+    def start_fraction(self) -> float:
+        if self.start == "perilune":
+            return 0.5
+        if self.start == "apolune":
+            return 0.0
+        try:
+            f = float(self.start)
+        except ValueError as exc:
+            raise InputError("orbit.start", self.start,
+                             "must be perilune, apolune or a fraction in [0, 1)") from exc
+        return _num("orbit.start", f, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class TruthSection:
+    elliptic: bool = False
+    moon_true_anomaly_deg: float = 0.0
+    eccentricity: float = 0.0554006
+
+
+@dataclass(frozen=True)
+class ControllerSection:
+    n_intervals: int = 40
+    dt_s: float = 540.0
+    n_los: int = 2
+    dv_max_m_s: tuple[float, float, float] = (0.1, 0.1, 0.1)
+    gamma_rho: float = 1e6
+    gamma_rhodot: float = 0.0
+    p: float = 0.95
+    alpha_thesis_rounding: bool = True
+    forgetting: float = 0.25
+    covariance_form: str = "thesis"
+    rho_f_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    backend: str = "daqp"
+    infeasible_action: str = "previous-plan"
+    hard_terminal_k0: bool = True
+    tightening: str = "thesis"
+    dv_cost_unit_m_s: float = 1e-3
+
+
+@dataclass(frozen=True)
+class MishapSection:
+    misalignment_bias_deg: tuple[float, float, float] = (2.5, 2.5, 2.5)
+    misalignment_sigma_deg: float = 2.5
+    scale_error_sigma: float = 0.0
+    additive_bias_halfwidth_m_s: float = 0.17e-3
+    additive_sigma_m_s: float = 0.5e-3
+    per_impulse: bool = True
+    enabled: bool = True
+
+
+@dataclass(frozen=True)
+class SimulationSection:
+    rho0_m: tuple[float, float, float] = (400.0, 200.0, 200.0)
+    rho_dot0_m_s: tuple[float, float, float] = (0.1, 0.0, 0.1)
+    los_check_step_s: float = 10.0
+    seed: int = 1
+    linear_truth: bool = False
+    """Propagate the linear model instead of the nonlinear truth (the Fig. 4.3-4.4 study)."""
+
+
+_SECTIONS = {"orbit": OrbitSection, "truth": TruthSection, "controller": ControllerSection,
+             "mishaps": MishapSection, "simulation": SimulationSection}
+
+
+@dataclass(frozen=True)
+class NrhoScenario:
+    """A resolved NRHO rendezvous scenario."""
+
+    name: str
+    actuation: str
+    orbit: OrbitSection
+    truth: TruthSection
+    controller: ControllerSection
+    mishaps: MishapSection
+    simulation: SimulationSection
+
+    @property
+    def cone(self) -> LosCone:
+        """Thesis ch. 4 LOS cone: c = 1/tan(30 deg), y0 = z0 = 5 m (notes 1.3)."""
+        return LosCone.from_half_angle(30.0, 5.0)
+
+    @property
+    def x0(self) -> np.ndarray:
+        return np.array(self.simulation.rho0_m + self.simulation.rho_dot0_m_s)
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"name": self.name, "actuation": self.actuation}
+        for key in _SECTIONS:
+            sec = asdict(getattr(self, key))
+            d[key] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in sec.items()
+                      if v is not None}
+        return d
+
+
+def _section(key: str, cls: type, raw: dict[str, Any]) -> Any:
+    if not isinstance(raw, dict):
+        raise InputError(key, raw, "must be a table")
+    known = {f.name: f for f in fields(cls)}
+    out = {}
+    for k, v in raw.items():
+        name = f"{key}.{k}"
+        if k not in known:
+            raise InputError(name, v, f"unknown key (known: {', '.join(known)})")
+        default = known[k].default
+        if isinstance(default, bool):
+            out[k] = _bool(name, v)
+        elif isinstance(default, tuple):
+            out[k] = _vec(name, v, len(default))
+        elif isinstance(default, int):
+            out[k] = _int(name, v, 1 if k != "seed" else 0)
+        elif isinstance(default, float) or (default is None and k == "period_days"):
+            out[k] = _num(name, v)
+        else:
+            if not isinstance(v, str):
+                raise InputError(name, v, "must be a string")
+            out[k] = v
+    return cls(**out)
+
+
+def scenario_from_dict(data: dict[str, Any]) -> NrhoScenario:
+    """Validate plain data (a parsed TOML) into a scenario."""
+    d = dict(data)
+    name = str(d.pop("name", "custom"))
+    actuation = _choice("actuation", d.pop("actuation", "impulsive"), ("impulsive",
+                                                                      "continuous"))
+    secs = {}
+    for key, cls in _SECTIONS.items():
+        secs[key] = _section(key, cls, d.pop(key, {}))
+    if d:
+        k = next(iter(d))
+        raise InputError(k, d[k], f"unknown table (known: {', '.join(_SECTIONS)})")
+    sc = NrhoScenario(name, actuation, **secs)
+    c = sc.controller
+    _choice("controller.covariance_form", c.covariance_form, ("thesis", "exact"))
+    _choice("controller.backend", c.backend, ("daqp", "osqp", "clarabel"))
+    _choice("controller.tightening", c.tightening, ("thesis", "gaussian"))
+    _choice("controller.infeasible_action", c.infeasible_action, ("previous-plan", "zero"))
+    if not 0.0 < c.p < 1.0:
+        raise InputError("controller.p", c.p, "must lie in (0, 1) (a probability)")
+    _num("controller.forgetting", c.forgetting, 0.0)
+    _num("controller.dt_s", c.dt_s, 0.0, open_lo=True)
+    if min(c.dv_max_m_s) <= 0:
+        raise InputError("controller.dv_max_m_s", c.dv_max_m_s, "must be > 0 per axis")
+    _num("simulation.los_check_step_s", sc.simulation.los_check_step_s, 0.0, open_lo=True)
+    sc.orbit.start_fraction()
+    if sc.orbit.period_days is None:
+        from proxops.astro.crtbp.periodic import resonant_period_days
+
+        resonant_period_days(sc.orbit.resonance)
+    if bool(sc.cone.violations(sc.x0[None, :3])[0]):
+        raise InputError("simulation.rho0_m", list(sc.simulation.rho0_m),
+                         "the initial position must lie inside the LOS cone (thesis (4.4): "
+                         "x >= sqrt(3)(|y| - 5), x >= sqrt(3)(|z| - 5), x >= 0)")
+    return sc
+
+
+def load_scenario(config: str | Path | None = None, preset: str | None = None,
+                  overrides: dict[str, Any] | None = None) -> NrhoScenario:
+    """Preset (``impulsive`` by default) -> TOML file -> overrides, validated."""
+    data = layered_config(PRESET_DIR, PRESETS, preset or "impulsive", config, overrides)
+    data.setdefault("actuation", "continuous" if (preset == "continuous") else "impulsive")
+    return scenario_from_dict(data)

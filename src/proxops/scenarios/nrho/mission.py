@@ -1,0 +1,241 @@
+"""Wiring of the NRHO rendezvous: model, controller, estimator and truth as separate objects
+(thesis Algorithm 2, notes Sec. 8).
+
+* model: the 4:1 NRHO (:func:`proxops.astro.crtbp.nrho`) and the LVLH STM table over
+  ``2 N`` intervals (Algorithm 2 step 2), built once per process and cached (:func:`model`);
+* controller: :class:`~proxops.control.chance.ImpulsiveChanceMpc` (robust or nominal, one
+  object shared by both: the nominal runs pass a zero estimate);
+* estimator: :class:`~proxops.estimation.disturbance.ExpWeightedDisturbanceEstimator` fed with
+  the measured disturbance (4.48);
+* truth: :class:`~proxops.sim.truth.nrho.NrhoTruth` with the mishaps (2.66)-(2.67).
+
+The loop (:func:`simulate`) measures the pre-impulse LVLH state at ``t_k`` (perfect knowledge),
+updates the estimate (robust only), solves the QP, applies the first impulse through the
+mishap model, propagates the truth to ``t_{k+1}`` checking the LOS cone every
+``los_check_step_s``, and at ``t_N`` applies the braking impulse of the last plan (notes 8
+step 9 [AMB]). An infeasible QP is recorded and the previous plan's impulse for ``t_k`` is
+applied (``infeasible_action = "previous-plan"``) or none (``"zero"``), notes 11.10.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from proxops.astro.crtbp import nrho, relative_stm_table
+from proxops.astro.crtbp.periodic import PeriodicOrbit
+from proxops.astro.crtbp.relative import RelativeStmTable
+from proxops.control.chance import ImpulsiveChanceMpc, ImpulsiveMpcSettings
+from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator
+from proxops.scenarios.nrho.config import NrhoScenario
+from proxops.sim.truth.nrho import NrhoTruth, NrhoTruthParameters, apply_mishap
+from proxops.validation import InputError
+
+__all__ = ["NrhoModel", "NrhoRun", "model", "simulate"]
+
+_CACHE: dict[Any, NrhoModel] = {}
+
+
+@dataclass
+class NrhoModel:
+    """Everything computed once per scenario geometry (shared by all runs of a process)."""
+
+    orbit: PeriodicOrbit
+    table: RelativeStmTable
+    mpc: ImpulsiveChanceMpc
+    stm_s: float
+    prepare_s: float
+
+
+def _settings(sc: NrhoScenario) -> ImpulsiveMpcSettings:
+    c = sc.controller
+    return ImpulsiveMpcSettings(c.n_intervals, c.dt_s, c.n_los, c.dv_max_m_s, c.gamma_rho,
+                                c.gamma_rhodot, c.p, c.alpha_thesis_rounding, c.rho_f_m,
+                                c.backend, c.hard_terminal_k0, c.dv_cost_unit_m_s,
+                                c.tightening)
+
+
+def model(sc: NrhoScenario) -> NrhoModel:
+    """The cached orbit, STM table and controller of ``sc``."""
+    key = (sc.actuation, sc.orbit, sc.controller)
+    if key in _CACHE:
+        return _CACHE[key]
+    o = sc.orbit
+    orbit = nrho(o.resonance, o.period_days)
+    c = sc.controller
+    w0 = time.perf_counter()
+    table = relative_stm_table(orbit, o.start_fraction() * orbit.period, c.dt_s / c.n_los,
+                               2 * c.n_intervals * c.n_los)
+    stm_s = time.perf_counter() - w0
+    mpc = ImpulsiveChanceMpc(table, _settings(sc), sc.cone)
+    prep = mpc.prepare()
+    m = NrhoModel(orbit, table, mpc, stm_s, prep)
+    _CACHE[key] = m
+    return m
+
+
+@dataclass
+class NrhoRun:
+    """One closed-loop realization."""
+
+    controller: str
+    t: np.ndarray                  # fine-grid times [s]
+    x: np.ndarray                  # LVLH states on the fine grid (n, 6)
+    t_nodes: np.ndarray
+    x_nodes: np.ndarray            # measured pre-impulse states at t_0..t_N (N+1, 6)
+    dv_cmd: np.ndarray             # commanded impulses (N+1, 3) [m/s]
+    dv_true: np.ndarray            # applied (with mishaps)
+    est_mean: np.ndarray           # (N, 6) estimate used at step k
+    est_std: np.ndarray            # (N, 6) sqrt(diag(Sigma))
+    qp_ok: np.ndarray
+    qp_status: list[str]
+    qp_solve_s: np.ndarray
+    qp_build_s: np.ndarray
+    x_final: np.ndarray
+    los_margin: np.ndarray         # min margin over the 5 rows on the fine grid
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
+def _mishap_draws(sc: NrhoScenario, rng: np.random.Generator, n: int) -> tuple:
+    m = sc.mishaps
+    if not m.enabled:
+        z = np.zeros((n, 3))
+        return z, np.zeros(n), z, np.zeros(3)
+    bias = rng.uniform(-m.additive_bias_halfwidth_m_s, m.additive_bias_halfwidth_m_s, 3)
+    k = n if m.per_impulse else 1
+    theta = np.radians(np.asarray(m.misalignment_bias_deg)
+                       + m.misalignment_sigma_deg * rng.standard_normal((k, 3)))
+    eps = m.scale_error_sigma * rng.standard_normal(k)
+    add = bias + m.additive_sigma_m_s * rng.standard_normal((k, 3))
+    if k == 1:
+        theta, eps, add = (np.repeat(a, n, axis=0) for a in (theta, eps, add))
+    return theta, eps, add, bias
+
+
+def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = None,
+             record: bool = True) -> NrhoRun:
+    """One realization with the ``robust`` or ``nominal`` (non-robust) controller."""
+    if controller not in ("robust", "nominal"):
+        raise InputError("controller", controller, "must be robust or nominal")
+    if sc.actuation != "impulsive":
+        raise InputError("actuation", sc.actuation,
+                         "only the impulsive variant is implemented in this version")
+    m = model(sc)
+    c = sc.controller
+    N, dt = c.n_intervals, c.dt_s
+    mpc = m.mpc
+    rng = np.random.default_rng(sc.simulation.seed if seed is None else seed)
+    theta, eps, add, bias = _mishap_draws(sc, rng, N + 1)
+    robust = controller == "robust"
+    est = ExpWeightedDisturbanceEstimator(c.forgetting, 6, covariance=c.covariance_form)
+    linear = sc.simulation.linear_truth
+    truth = NrhoTruth(NrhoTruthParameters(elliptic=sc.truth.elliptic,
+                                          eccentricity=sc.truth.eccentricity,
+                                          moon_true_anomaly_deg=sc.truth.moon_true_anomaly_deg))
+    x0 = sc.x0
+    y = None if linear else truth.initial_state(m.table.target_nd[0], x0)
+    xl = x0.copy()
+    nl = c.n_los
+    # the linear model (no mismatch) advances on the STM grid dt / n_los
+    n_sub = nl if linear else max(1, int(np.ceil(dt / sc.simulation.los_check_step_s)))
+    ts, xs = [0.0], [x0.copy()]
+    x_nodes = np.zeros((N + 1, 6))
+    dv_cmd = np.zeros((N + 1, 3))
+    dv_true = np.zeros((N + 1, 3))
+    est_mean = np.zeros((N, 6))
+    est_std = np.zeros((N, 6))
+    ok = np.zeros(N, bool)
+    status: list[str] = []
+    solve_s = np.zeros(N)
+    build_s = np.zeros(N)
+    prev_plan: np.ndarray | None = None
+    prev_k = 0
+    mean = np.zeros(6)
+    cov = np.zeros((6, 6))
+    x_prev = None
+    for k in range(N + 1):
+        x_meas = xl if linear else truth.relative_lvlh(y)
+        x_nodes[k] = x_meas
+        if k == N:
+            # braking impulse of the last plan at t_N (Algorithm 2 step 17)
+            dv = prev_plan[N - prev_k] if prev_plan is not None else np.zeros(3)
+        else:
+            if robust and k >= 1:
+                dx = x_meas - mpc.predict_next_node(k - 1, x_prev, dv_cmd[k - 1])  # (4.48)
+                mean, cov = est.update(dx)
+            est_mean[k] = mean
+            est_std[k] = np.sqrt(np.maximum(np.diag(cov), 0.0))
+            plan = mpc.plan(k, x_meas, mean if robust else None, cov if robust else None)
+            ok[k] = plan.ok
+            status.append(plan.status)
+            solve_s[k], build_s[k] = plan.solve_s, plan.build_s
+            if plan.ok:
+                prev_plan, prev_k = plan.dv, k
+                dv = plan.dv[0]
+            elif c.infeasible_action == "previous-plan" and prev_plan is not None:
+                dv = prev_plan[k - prev_k]
+            else:
+                dv = np.zeros(3)
+        dv_cmd[k] = dv
+        dvt = apply_mishap(dv, theta[k], eps[k], add[k])
+        dv_true[k] = dvt
+        x_prev = x_meas
+        if linear:
+            xl = xl.copy()
+            xl[3:] += dvt
+        else:
+            y = truth.apply_impulse(y, dvt)
+        if k == N:
+            x_after = xl if linear else truth.relative_lvlh(y)
+            ts.append(N * dt)
+            xs.append(x_after)
+            break
+        for i in range(n_sub):
+            t_a = k * dt + i * dt / n_sub
+            t_b = k * dt + (i + 1) * dt / n_sub
+            if linear:
+                xl = m.table.step_stm[k * nl + i] @ xl
+                xnow = xl
+            else:
+                y = truth.propagate(t_a, y, t_b)
+                xnow = truth.relative_lvlh(y)
+            if record or i == n_sub - 1:
+                ts.append(t_b)
+                xs.append(xnow)
+    t = np.asarray(ts)
+    x = np.asarray(xs)
+    margin = np.min(sc.cone.margins(x[:-1]), axis=1)  # the last point is after braking
+    run = NrhoRun(controller, t, x, np.arange(N + 1) * dt, x_nodes, dv_cmd, dv_true, est_mean,
+                  est_std, ok, status, solve_s, build_s, x[-1], margin)
+    run.metrics = _metrics(sc, run, bias)
+    return run
+
+
+def _metrics(sc: NrhoScenario, run: NrhoRun, bias: np.ndarray) -> dict[str, Any]:
+    viol = run.los_margin < -1e-9
+    n_bad = int(np.sum(viol))
+    rho_f = np.asarray(sc.controller.rho_f_m)
+    vmag = np.linalg.norm(run.est_mean[:, 3:6], axis=1)
+    return {
+        "controller": run.controller,
+        "los_satisfied": bool(n_bad == 0),
+        "los_violations": n_bad,
+        "los_min_margin_m": float(np.min(run.los_margin)),
+        "dv_l1_m_s": float(np.sum(np.abs(run.dv_cmd))),
+        "dv_l1_applied_m_s": float(np.sum(np.abs(run.dv_true))),
+        "terminal_position_error_m": float(np.linalg.norm(run.x_final[:3] - rho_f)),
+        "terminal_velocity_m_s": float(np.linalg.norm(run.x_final[3:6])),
+        "qp_infeasible": int(np.sum(~run.qp_ok)),
+        "qp_first_infeasible_step": (int(np.argmin(run.qp_ok)) if not run.qp_ok.all()
+                                     else None),
+        "qp_solve_median_s": float(np.median(run.qp_solve_s)),
+        "qp_solve_max_s": float(np.max(run.qp_solve_s)),
+        "qp_step_median_s": float(np.median(run.qp_solve_s + run.qp_build_s)),
+        "disturbance_velocity_mean_m_s": float(np.mean(vmag[1:])) if vmag.size > 1 else 0.0,
+        "disturbance_velocity_std_m_s": float(np.mean(np.linalg.norm(run.est_std[1:, 3:6],
+                                                                      axis=1))),
+        "additive_bias_l1_m_s": float(np.sum(np.abs(bias))),
+    }

@@ -1,0 +1,132 @@
+"""Chance-constrained MPC of the NRHO rendezvous: tightening, estimator, QP, scenario input."""
+
+import numpy as np
+import pytest
+
+from proxops.astro.crtbp import nrho, relative_stm_table
+from proxops.control.chance import ImpulsiveChanceMpc, ImpulsiveMpcSettings, chi2_level
+from proxops.control.chance.tightening import los_tightening
+from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator, batch_statistics
+from proxops.sets.los_cone import LosCone
+from proxops.validation import InputError
+
+N = 8
+
+
+@pytest.fixture(scope="module")
+def mpc():
+    o = nrho("4:1")
+    s = ImpulsiveMpcSettings(n_intervals=N)
+    tab = relative_stm_table(o, 0.5 * o.period, s.dt_s / s.n_los, 2 * N * s.n_los)
+    return ImpulsiveChanceMpc(tab, s, LosCone.from_half_angle(30.0, 5.0))
+
+
+def _random_cov(rng):
+    L = rng.standard_normal((6, 6)) * np.array([0.1, 0.1, 0.1, 1e-4, 1e-4, 1e-4])[:, None]
+    return L @ L.T
+
+
+@pytest.mark.parametrize("form", ["thesis", "gaussian"])
+def test_tightening_against_monte_carlo(mpc, form):
+    # empirical satisfaction of every row >= p when each dx_i ~ N(0, Sigma) independently
+    rng = np.random.default_rng(0)
+    d = mpc.step_data(0)
+    sigma = _random_cov(rng)
+    b = los_tightening(d.rows, d.mask, sigma, mpc.alpha, form, 0.95)  # (nS, 5)
+    n_mc = 4000
+    dx = rng.multivariate_normal(np.zeros(6), sigma, size=(n_mc, N + 1))  # (mc, i, 6)
+    # deviation of row r at sample s: sum_i a_r Phi(s, i) dx_i (an independent evaluation)
+    dev = np.einsum("sirj,mij->msr", d.rows * d.mask[:, :, None, None], dx)
+    sat = np.mean(dev <= -b[None], axis=0)
+    assert np.all(sat >= 0.95 - 3 * np.sqrt(0.05 * 0.95 / n_mc))
+    if form == "gaussian":  # exact: not far above p
+        assert np.all(sat <= 0.97)
+
+
+def test_tightening_zero_and_sqrt_alpha(mpc):
+    d = mpc.step_data(1)
+    assert np.all(los_tightening(d.rows, d.mask, np.zeros((6, 6)), 12.6) == 0.0)
+    sigma = _random_cov(np.random.default_rng(1))
+    b1 = los_tightening(d.rows, d.mask, sigma, 4.0)
+    b2 = los_tightening(d.rows, d.mask, sigma, 16.0)
+    assert np.allclose(b2, 2 * b1)
+    # one disturbance: the worst case over the ellipsoid by brute force on its boundary
+    s, r = d.rows.shape[0] - 3, 0
+    g = d.rows[s, 0, r]
+    z = np.random.default_rng(2).standard_normal((20000, 6))
+    z /= np.linalg.norm(z, axis=1)[:, None]
+    Lc = np.linalg.cholesky(12.6 * sigma + 1e-30 * np.eye(6))
+    bound = np.sqrt(12.6 * g @ sigma @ g)
+    assert np.max((z @ Lc.T) @ g) <= bound * (1 + 1e-12)  # no boundary point exceeds it
+    z_star = Lc.T @ g / np.linalg.norm(Lc.T @ g)  # thesis (4.24) maximiser
+    assert (Lc @ z_star) @ g == pytest.approx(bound, rel=1e-10)
+
+
+def test_chi2_level_and_bad_p():
+    assert chi2_level(0.95) == 12.6
+    assert chi2_level(0.95, thesis_rounding=False) == pytest.approx(12.5916, abs=1e-4)
+    for bad in (0.0, 1.0, 1.5, -0.1):
+        with pytest.raises(InputError, match="p = "):
+            chi2_level(bad)
+
+
+def test_estimator_recursion_equals_batch():
+    rng = np.random.default_rng(3)
+    xs = rng.standard_normal((15, 6)) + np.linspace(0, 3, 15)[:, None]
+    exact = ExpWeightedDisturbanceEstimator(0.25, covariance="exact")
+    thesis = ExpWeightedDisturbanceEstimator(0.25, covariance="thesis",
+                                             prior_mean=np.ones(6), prior_cov=np.eye(6))
+    for k in range(1, 16):
+        m_e, c_e = exact.update(xs[k - 1])
+        m_t, c_t = thesis.update(xs[k - 1])
+        m_b, c_b = batch_statistics(xs[:k], 0.25)
+        assert np.allclose(m_e, m_b, atol=1e-12) and np.allclose(m_t, m_b, atol=1e-12)
+        assert np.allclose(c_e, c_b, atol=1e-12)
+    # the printed covariance recursion omits the mean shift (notes 7.3): it differs
+    assert not np.allclose(c_t, c_b, atol=1e-3)
+    assert np.allclose(thesis.mean, m_b)  # the prior is forgotten at k = 1
+
+
+def test_open_loop_qp_meets_terminal_and_matches_cvxpy(mpc):
+    import cvxpy as cp
+
+    x0 = np.array([400, 200, 200, 0.1, 0, 0.1])
+    plan = mpc.plan(0, x0)
+    assert plan.ok and plan.terminal == "hard"
+    assert np.allclose(plan.predicted[-1], 0.0, atol=1e-6)  # x(t_N) = x_f exactly
+    # independent transcription through cvxpy: propagate the linear model step by step
+    tab, s = mpc.table, mpc.settings
+    dv = cp.Variable((N + 1, 3))
+    cons, x = [cp.abs(dv) <= 0.1], x0
+    cone = mpc.cone
+    for j in range(N):
+        for l in range(s.n_los):
+            m = j * s.n_los + l
+            x = tab.step_stm[m] @ (x + (cp.hstack([np.zeros(3), dv[j]]) if l == 0 else 0))
+            if not (j == N - 1 and l == s.n_los - 1):
+                cons.append(cone.A @ x <= cone.b)
+    x = x + cp.hstack([np.zeros(3), dv[N]])
+    cons += [cone.A @ x <= cone.b, x == 0]
+    cp.Problem(cp.Minimize(cp.sum_squares(dv)), cons).solve(solver="CLARABEL")
+    assert np.allclose(plan.dv, dv.value, atol=1e-6)
+
+
+def test_nominal_equals_zero_estimate_and_robust_is_tighter(mpc):
+    x0 = np.array([400, 200, 200, 0.1, 0, 0.1])
+    nom = mpc.plan(2, x0)
+    same = mpc.plan(2, x0, np.zeros(6), np.zeros((6, 6)))
+    assert np.allclose(nom.dv, same.dv)
+    rob = mpc.plan(2, x0, np.zeros(6), 1e-8 * np.eye(6))
+    margins = mpc.cone.margins(rob.predicted)
+    assert rob.ok and np.min(margins) > 0.01  # strictly inside by the tightening
+
+
+def test_scenario_input_errors():
+    from proxops.scenarios.nrho import load_scenario
+
+    with pytest.raises(InputError, match=r"simulation\.rho0_m"):
+        load_scenario(overrides={"simulation": {"rho0_m": [10.0, 50.0, 0.0]}})
+    with pytest.raises(InputError, match=r"controller\.p"):
+        load_scenario(overrides={"controller": {"p": 1.2}})
+    with pytest.raises(InputError, match=r"controller\.bogus"):
+        load_scenario(overrides={"controller": {"bogus": 1}})
