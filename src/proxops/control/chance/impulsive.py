@@ -250,11 +250,31 @@ class ImpulsiveChanceMpc:
         s = self.settings.n_los - 1
         return d.F[s] @ x + d.G[6 * s:6 * s + 6, 0:3] @ np.asarray(dv_k, float)
 
-    def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
-             cov: np.ndarray | None = None) -> MpcPlan:
-        """Solve the program of step ``k`` from the measured state ``x`` (pre-impulse) with the
-        disturbance estimate ``(mean, cov)`` (``None``: zero, the non-robust baseline)."""
-        w0 = time.perf_counter()
+    def qp_data(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
+                cov: np.ndarray | None = None, kind: str = "soft") -> dict[str, np.ndarray]:
+        """The QP of step ``k`` as arrays (for cross-checks and the cvxpy baseline):
+        ``min 1/2 z'Hz + f'z, lb <= z[:nb] <= ub, lower <= C z <= upper`` with ``z`` the
+        impulses in mm/s."""
+        be, scale, extra = self._backend(k, kind)
+        f, lower, upper = self._vectors(k, x, mean, cov, kind, scale, extra)
+        s = self.settings
+        ub = np.tile(np.asarray(s.dv_max_m_s, float) / _SV, s.n_intervals + 1)
+        H = 2.0 * np.eye(ub.size) if kind == "hard" else self._soft_hessian(k)
+        return {"H": H, "f": f, "C": be_rows(be), "lower": lower, "upper": upper,
+                "lb": -ub, "ub": ub}
+
+    def _soft_hessian(self, k: int) -> np.ndarray:
+        d = self.step_data(k)
+        s = self.settings
+        comp, w = self._terminal_weights()
+        nv = 3 * (s.n_intervals + 1)
+        H = (_SV / s.dv_cost_unit_m_s) ** 2 * np.eye(nv)
+        for si in d.term_idx:
+            Gs = _SV * d.G[6 * si + comp]
+            H += (w[:, None] * Gs).T @ (w[:, None] * Gs)
+        return 2.0 * H
+
+    def _vectors(self, k, x, mean, cov, kind, scale, extra):
         s = self.settings
         N = s.n_intervals
         mean = np.zeros(6) if mean is None else np.asarray(mean, float)
@@ -266,25 +286,34 @@ class ImpulsiveChanceMpc:
                                    s.tightening, s.p).ravel()
         upper = b - (c @ self.A.T).ravel()
         x_f = s.x_f
+        f = np.zeros(3 * (N + 1) + extra)
+        if kind == "hard":
+            eq = (x_f - c[-1]) / scale
+            return (f, np.concatenate([np.full(upper.size, -np.inf), eq]),
+                    np.concatenate([upper, eq]))
+        comp, w = self._terminal_weights()
+        for si in d.term_idx:
+            Gs = d.G[6 * si + comp]
+            f += 2.0 * _SV * Gs.T @ (w**2 * (c[si, comp] - x_f[comp]))
+        return f, np.full(upper.size, -np.inf), upper
+
+    def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
+             cov: np.ndarray | None = None) -> MpcPlan:
+        """Solve the program of step ``k`` from the measured state ``x`` (pre-impulse) with the
+        disturbance estimate ``(mean, cov)`` (``None``: zero, the non-robust baseline)."""
+        w0 = time.perf_counter()
+        s = self.settings
+        N = s.n_intervals
+        d = self.step_data(k)
         kinds = ["hard", "soft"] if (k == 0 and s.hard_terminal_k0) else ["soft"]
         res = None
         kind = kinds[0]
         for kind in kinds:
             be, scale, extra = self._backend(k, kind)
-            f = np.zeros(3 * (N + 1) + extra)
-            if kind == "hard":
-                eq = (x_f - c[-1]) / scale
-                lower = np.concatenate([np.full(upper.size, -np.inf), eq])
-                up = np.concatenate([upper, eq])
-            else:
-                comp, w = self._terminal_weights()
-                for si in d.term_idx:
-                    Gs = d.G[6 * si + comp]
-                    f += 2.0 * _SV * Gs.T @ (w**2 * (c[si, comp] - x_f[comp]))
-                lower, up = np.full(upper.size, -np.inf), upper
+            f, lower, up = self._vectors(k, x, mean, cov, kind, scale, extra)
             res = be.solve(f, lower, up)
             if res.ok:
-                # the soft program's Hessian is ill conditioned (gamma_rho = 1e6 in SI):
+                # the soft program's Hessian is ill conditioned (gamma_rho = 1e6):
                 # verify the returned point against the rows and reject it if it violates
                 viol = float(np.max(be_rows(be) @ res.z - up)) if kind == "soft" else 0.0
                 if viol > 1e-6 * (1.0 + float(np.max(np.abs(up)))):
@@ -292,6 +321,8 @@ class ImpulsiveChanceMpc:
                                     res.iterations, res.solve_time)
                     continue
                 break
+        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
+        c = d.F @ x + d.Gdx @ mean
         dv = None if not res.ok else res.z[:3 * (N + 1)].reshape(N + 1, 3) * _SV
         pred = None if dv is None else c + (d.G @ dv.ravel()).reshape(-1, 6)
         return MpcPlan(k, dv, res.ok, res.status, res.solve_time,

@@ -1,0 +1,122 @@
+"""Commands of the NRHO rendezvous system (thesis ch. 4).
+
+``proxops orbit nrho``, ``proxops run nrho``, ``proxops sweep nrho-mc|nrho-location`` and
+``proxops bench nrho``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from proxops.cli.common import add_output_options, add_scenario_options, print_bench
+from proxops.validation import InputError
+
+__all__ = ["register"]
+
+
+def register(verbs) -> None:
+    p = verbs.command("orbit", "periodic orbits of the CRTBP")
+    sub = p.add_subparsers(dest="family", required=True)
+    q = sub.add_parser("nrho", help="Earth-Moon L2 southern NRHO (thesis Table 4.1, App. B)")
+    g = q.add_mutually_exclusive_group()
+    g.add_argument("--period-days", type=float, default=None, help="period [d] (6-11)")
+    g.add_argument("--resonance", default=None, help="M:N with the 29.5 d month (default 4:1)")
+    q.add_argument("--json", action="store_true", help="print JSON (always on)")
+    q.set_defaults(func=_orbit)
+
+    p = verbs.add("run", "nrho", "NRHO rendezvous, chance-constrained MPC (thesis ch. 4)")
+    add_scenario_options(p, presets="impulsive (default)")
+    p.add_argument("--actuation", default="impulsive", help="impulsive | continuous")
+    p.add_argument("--controller", default="robust", help="robust | nominal")
+    p.add_argument("--seed", type=int, default=None, help="random seed")
+    add_output_options(p)
+    p.set_defaults(func=_run)
+
+    p = verbs.add("sweep", "nrho-mc", "thesis Figs. 4.10 / 4.16: Monte Carlo, both controllers")
+    add_scenario_options(p, presets="impulsive (default)")
+    p.add_argument("--actuation", default="impulsive", help="impulsive | continuous")
+    p.add_argument("--runs", type=int, default=100, help="realizations (default 100)")
+    add_output_options(p, campaign=True)
+    p.set_defaults(func=_mc)
+
+    p = verbs.add("sweep", "nrho-location", "thesis Figs. 4.3-4.4: dV along the orbit")
+    add_scenario_options(p, presets="impulsive (default)")
+    p.add_argument("--cases", type=int, default=24, help="initial locations (default 24)")
+    add_output_options(p, campaign=True)
+    p.set_defaults(func=_location)
+
+    p = verbs.add("bench", "nrho", "STM precomputation and the per-step QP vs cvxpy")
+    p.add_argument("--json", action="store_true", help="print JSON (always on)")
+    p.add_argument("--output", default=None, help="also write the JSON to this file")
+    p.set_defaults(func=_bench)
+
+
+def _actuation(a: str) -> str:
+    if a not in ("impulsive", "continuous"):
+        raise InputError("--actuation", a, "must be impulsive or continuous")
+    if a == "continuous":
+        raise InputError("--actuation", a, "the continuous-thrust variant is not implemented "
+                         "in this version (impulsive only)")
+    return a
+
+
+def _orbit(args: argparse.Namespace) -> int:
+    from proxops.astro.crtbp import nrho
+
+    o = nrho(args.resonance or "4:1", args.period_days)
+    print(json.dumps(o.summary(), indent=2))
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from proxops.scenarios.nrho import load_scenario
+    from proxops.scenarios.nrho.run import run_nrho
+
+    _actuation(args.actuation)
+    if args.controller not in ("robust", "nominal"):
+        raise InputError("--controller", args.controller, "must be robust or nominal")
+    sc = load_scenario(args.config, args.preset)
+    out = args.out or f"results/nrho-{sc.name}-{args.controller}"
+    folder, summary = run_nrho(sc, out, args.controller, args.seed, quiet=args.quiet)
+    for k in ("los_satisfied", "los_violations", "dv_l1_m_s", "terminal_position_error_m",
+              "qp_infeasible", "qp_solve_median_s", "stm_s"):
+        print(f"{k:28s} {summary.get(k)}")
+    print(f"results: {folder.path}")
+    print(f"report:  {folder.report_path}")
+    return 0
+
+
+def _mc(args: argparse.Namespace) -> int:
+    from proxops.scenarios.nrho import load_scenario
+    from proxops.scenarios.nrho.sweep import run_mc
+
+    _actuation(args.actuation)
+    sc = load_scenario(args.config, args.preset)
+    out = args.out or f"results/nrho-mc-{sc.name}"
+    _records, summary = run_mc(sc, out, args.runs, workers=args.workers,
+                              scheduler=args.scheduler, progress=not args.quiet)
+    print(json.dumps({k: summary[k] for k in ("runs", "failed", "robust", "nominal")
+                      if k in summary}, indent=2))
+    print(f"results: {out}")
+    return 0 if summary["failed"] == 0 else 1
+
+
+def _location(args: argparse.Namespace) -> int:
+    from proxops.scenarios.nrho import load_scenario
+    from proxops.scenarios.nrho.sweep import run_location_study
+
+    sc = load_scenario(args.config, args.preset,
+                       {"simulation": {"linear_truth": True}, "mishaps": {"enabled": False}})
+    out = args.out or "results/nrho-location"
+    _records, summary = run_location_study(sc, out, args.cases, workers=args.workers,
+                                          scheduler=args.scheduler, progress=not args.quiet)
+    print(json.dumps(summary, indent=2))
+    print(f"results: {out}")
+    return 0 if summary.get("solved") == args.cases else 1
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from proxops.bench.nrho import run
+
+    return print_bench(run(), args.output)

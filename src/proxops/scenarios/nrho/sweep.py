@@ -1,0 +1,169 @@
+"""Campaigns of the NRHO rendezvous (``proxops sweep nrho-mc`` / ``nrho-location``).
+
+* ``nrho-mc`` (thesis Sec. 4.5.2-4.5.3, Figs. 4.10 / 4.16): ``runs`` realizations of the
+  mishaps; each case runs the robust and the non-robust controller with the same seed (common
+  random numbers, notes 9.7). Output: ``campaign.parquet`` / ``campaign.json``,
+  ``study_summary.json`` (LOS satisfaction rates with 95 % Wilson intervals, mean dV, the
+  robust / non-robust ratio, mean disturbance estimate, QP times) and the Fig. 4.10 figure.
+* ``nrho-location`` (Figs. 4.3-4.4, notes 9.8): no model mismatch (linear prediction = linear
+  simulation), no mishaps, ``rho0 = [500, 0, 0] m``, zero velocity, 6 h, the 41-impulse
+  open-loop program (4.44) from ``cases`` initial target locations along the orbit.
+
+Both go through :func:`proxops.campaign.run_campaign` (local processes or Dask).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from proxops.campaign import run_campaign
+from proxops.scenarios.nrho.config import NrhoScenario, scenario_from_dict
+from proxops.sim.results import to_jsonable
+from proxops.validation import InputError
+
+__all__ = ["location_task", "mc_task", "run_location_study", "run_mc", "wilson_interval"]
+
+
+def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a binomial rate ``k / n``."""
+    if n == 0:
+        return (float("nan"), float("nan"))
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (float(c - h), float(c + h))
+
+
+def mc_task(case: dict[str, Any]) -> dict[str, Any]:
+    """Both controllers on one mishap realization (top-level: picklable for the workers)."""
+    from proxops.scenarios.nrho.mission import simulate
+
+    sc = scenario_from_dict(case["scenario"])
+    out = {}
+    for ctl in ("robust", "nominal"):
+        out[ctl] = simulate(sc, ctl, int(case["seed"]), record=False).metrics
+    return out
+
+
+def _mc_summary(records: list[dict]) -> dict[str, Any]:
+    rows = {c: [r["result"][c] for r in records if r["error"] is None] for c in
+            ("robust", "nominal")}
+    out: dict[str, Any] = {"runs": len(records),
+                           "failed": sum(r["error"] is not None for r in records)}
+    for c, rs in rows.items():
+        n = len(rs)
+        k = sum(bool(r["los_satisfied"]) for r in rs)
+        dv = np.array([r["dv_l1_m_s"] for r in rs])
+        dist = np.array([r["disturbance_velocity_mean_m_s"] for r in rs])
+        out[c] = {
+            "los_satisfied_pct": 100.0 * k / max(n, 1),
+            "los_satisfied_ci95_pct": [100 * v for v in wilson_interval(k, n)],
+            "dv_l1_mean_m_s": float(dv.mean()) if n else None,
+            "dv_l1_std_m_s": float(dv.std(ddof=1)) if n > 1 else None,
+            "terminal_error_median_m": float(np.median([r["terminal_position_error_m"]
+                                                        for r in rs])) if n else None,
+            "qp_infeasible_runs": int(sum(r["qp_infeasible"] > 0 for r in rs)),
+            "disturbance_velocity_mean_m_s": float(dist.mean()) if n else None,
+            "qp_solve_median_s": float(np.median([r["qp_solve_median_s"] for r in rs]))
+            if n else None,
+            "qp_step_median_s": float(np.median([r["qp_step_median_s"] for r in rs]))
+            if n else None,
+        }
+    if rows["robust"] and rows["nominal"]:
+        out["dv_ratio_robust_over_nominal"] = (out["robust"]["dv_l1_mean_m_s"]
+                                               / out["nominal"]["dv_l1_mean_m_s"])
+    return out
+
+
+def run_mc(scenario: NrhoScenario, out_dir: str | Path, runs: int = 100,
+           workers: int | None = None, scheduler: Any = None, progress: bool = True,
+           seed0: int = 1000) -> tuple[list[dict], dict[str, Any]]:
+    """The Monte Carlo of both controllers (see the module docstring)."""
+    from proxops.scenarios.nrho.figures import mc_figure
+
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise InputError("runs", runs, "must be an integer >= 1")
+    cases = [{"scenario": scenario.to_dict(), "seed": seed0 + i} for i in range(runs)]
+    out = Path(out_dir)
+    records = run_campaign(mc_task, cases, workers=workers, scheduler=scheduler,
+                           out_dir=out, progress=progress, description="nrho-mc")
+    summary = _mc_summary(records)
+    summary["scenario"] = scenario.name
+    summary["seeds"] = [seed0, seed0 + runs - 1]
+    (out / "study_summary.json").write_text(json.dumps(to_jsonable(summary), indent=2) + "\n")
+    flat = [{"controller": c, **r["result"][c]} for r in records if r["error"] is None
+            for c in ("robust", "nominal")]
+    if flat:
+        mc_figure(flat, out / "figures" / "fig4_10_mc.png")
+    return records, summary
+
+
+def location_task(case: dict[str, Any]) -> dict[str, Any]:
+    """Open-loop 41-impulse transfer from one initial orbit location (no mismatch)."""
+    from proxops.astro.crtbp import nrho, relative_stm_table
+    from proxops.control.chance import ImpulsiveChanceMpc
+    from proxops.scenarios.nrho.mission import _settings
+
+    sc = scenario_from_dict(case["scenario"])
+    c = sc.controller
+    orbit = nrho(sc.orbit.resonance, sc.orbit.period_days)
+    tab = relative_stm_table(orbit, float(case["orbit_fraction"]) * orbit.period,
+                             c.dt_s / c.n_los, 2 * c.n_intervals * c.n_los)
+    mpc = ImpulsiveChanceMpc(tab, _settings(sc), sc.cone)
+    x0 = np.array(case["x0"], float)
+    plan = mpc.plan(0, x0)
+    if not plan.ok:
+        return {"ok": False, "status": plan.status}
+    return {"ok": True, "orbit_fraction": float(case["orbit_fraction"]),
+            "dv_l1_m_s": float(np.abs(plan.dv).sum()),
+            "dv_l2_m_s": float(np.linalg.norm(plan.dv, axis=1).sum()),
+            "terminal": plan.terminal,
+            "x_samples": plan.predicted[:, :3].tolist()}
+
+
+def run_location_study(scenario: NrhoScenario, out_dir: str | Path, cases: int = 24,
+                       workers: int | None = None, scheduler: Any = None,
+                       progress: bool = True) -> tuple[list[dict], dict[str, Any]]:
+    """The Fig. 4.3-4.4 study (see the module docstring)."""
+    from proxops.report.figures import new_figure, save_figure
+    from proxops.scenarios.nrho.figures import location_figure
+
+    if isinstance(cases, bool) or not isinstance(cases, int) or cases < 2:
+        raise InputError("cases", cases, "must be an integer >= 2")
+    fr = np.arange(cases) / cases
+    x0 = [500.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    sc = scenario.to_dict()
+    task_cases = [{"scenario": sc, "orbit_fraction": float(f), "x0": x0} for f in fr]
+    out = Path(out_dir)
+    records = run_campaign(location_task, task_cases, workers=workers, scheduler=scheduler,
+                           out_dir=out, progress=progress, description="nrho-location")
+    rows = [r["result"] for r in records if r["error"] is None and r["result"].get("ok")]
+    peri = [r for r in rows if abs(r["orbit_fraction"] - 0.5) < 1e-9]
+    apo = [r for r in rows if abs(r["orbit_fraction"]) < 1e-9]
+    summary: dict[str, Any] = {"cases": cases, "solved": len(rows)}
+    if peri and apo:
+        summary.update({
+            "dv_l1_perilune_m_s": peri[0]["dv_l1_m_s"], "dv_l1_apolune_m_s": apo[0]["dv_l1_m_s"],
+            "dv_l2_perilune_m_s": peri[0]["dv_l2_m_s"], "dv_l2_apolune_m_s": apo[0]["dv_l2_m_s"],
+            "ratio_l1_perilune_over_apolune": peri[0]["dv_l1_m_s"] / apo[0]["dv_l1_m_s"],
+            "ratio_l2_perilune_over_apolune": peri[0]["dv_l2_m_s"] / apo[0]["dv_l2_m_s"],
+        })
+    (out / "study_summary.json").write_text(json.dumps(to_jsonable(summary), indent=2) + "\n")
+    if rows:
+        location_figure(rows, out / "figures" / "fig4_04_dv_vs_location.png")
+        fig, ax = new_figure(1, 1, size=(7, 4.5))
+        for r in rows:
+            xs = np.array([x0[:3]] + r["x_samples"])
+            f = r["orbit_fraction"]
+            ax.plot(xs[:, 0], xs[:, 2], color=("tab:red" if abs(f - 0.5) < 0.13 else
+                                               "tab:blue"), lw=0.8)
+        ax.set_xlabel("x (LVLH) [m]")
+        ax.set_ylabel("z (LVLH) [m]")
+        ax.set_title("xz transfers; red: starts within 0.125 of perilune (Fig. 4.3)")
+        save_figure(fig, out / "figures" / "fig4_03_xz_transfers.png")
+    return records, summary

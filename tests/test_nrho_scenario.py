@@ -1,0 +1,92 @@
+"""NRHO scenario: closed loop, results folder, CLI, campaigns and the example (short horizons)."""
+
+import json
+import runpy
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from proxops.scenarios.nrho import load_scenario, simulate
+
+SHORT = {"controller": {"n_intervals": 8}}
+
+
+def test_closed_loop_linear_no_mishaps_reaches_target():
+    # no mismatch, no mishaps: the open-loop plan is exact and the MPC keeps it
+    sc = load_scenario(overrides={**SHORT, "mishaps": {"enabled": False},
+                                  "simulation": {"linear_truth": True}})
+    r = simulate(sc, "nominal", 1)
+    assert r.metrics["terminal_position_error_m"] < 1e-3
+    assert r.metrics["qp_infeasible"] == 0
+    assert r.metrics["los_min_margin_m"] > -1e-6
+
+
+def test_robust_and_nominal_with_mishaps_are_reproducible():
+    sc = load_scenario(overrides=SHORT)
+    a = simulate(sc, "robust", 5)
+    b = simulate(sc, "robust", 5)
+    assert np.array_equal(a.dv_cmd, b.dv_cmd)
+    n = simulate(sc, "nominal", 5)
+    # common random numbers: the same additive bias for both controllers
+    assert a.metrics["additive_bias_l1_m_s"] == n.metrics["additive_bias_l1_m_s"]
+    # the robust controller estimates a non-zero disturbance, the nominal none
+    assert a.metrics["disturbance_velocity_mean_m_s"] > 1e-5
+    assert n.metrics["disturbance_velocity_mean_m_s"] == 0.0
+
+
+def test_cli_run_orbit_and_errors(tmp_path, capsys):
+    from proxops.cli import main
+
+    assert main(["orbit", "nrho", "--resonance", "4:1", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    for k in ("state0", "period_days", "stability_index", "perilune_altitude_km",
+              "apolune_altitude_km"):
+        assert k in d
+    assert main(["orbit", "nrho", "--period-days", "12"]) == 2
+    assert "period_days = 12.0" in capsys.readouterr().err
+    cfg = tmp_path / "short.toml"
+    cfg.write_text("[controller]\nn_intervals = 6\n")
+    out = tmp_path / "run"
+    assert main(["run", "nrho", "--config", str(cfg), "--controller", "nominal", "--seed", "2",
+                 "--out", str(out), "--quiet"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    for k in ("los_satisfied", "los_violations", "dv_l1_m_s", "terminal_position_error_m",
+              "qp_infeasible", "qp_solve_median_s", "stm_s"):
+        assert k in s
+    assert (out / "timeseries.parquet").exists() and (out / "report.html").exists()
+    assert len(list((out / "figures").glob("*.png"))) == 4
+    assert main(["run", "nrho", "--controller", "bogus", "--out", str(out)]) == 2
+
+
+def test_mc_and_location_campaigns(tmp_path):
+    from proxops.scenarios.nrho.sweep import run_location_study, run_mc
+
+    sc = load_scenario(overrides={"controller": {"n_intervals": 6}})
+    _records, summary = run_mc(sc, tmp_path / "mc", runs=2, workers=1, progress=False)
+    assert summary["failed"] == 0 and summary["robust"]["los_satisfied_ci95_pct"][1] <= 100
+    assert (tmp_path / "mc" / "figures" / "fig4_10_mc.png").exists()
+    loc = load_scenario(overrides={"controller": {"n_intervals": 6},
+                                   "simulation": {"linear_truth": True},
+                                   "mishaps": {"enabled": False}})
+    _, s = run_location_study(loc, tmp_path / "loc", cases=4, workers=1, progress=False)
+    assert s["solved"] == 4 and s["ratio_l2_perilune_over_apolune"] > 1.0
+
+
+def test_example_runs_short(monkeypatch):
+    path = Path(__file__).resolve().parents[1] / "examples" / "nrho_rendezvous.py"
+    monkeypatch.setattr(sys, "argv", [str(path), "6"])
+    ns = runpy.run_path(str(path), run_name="not_main")
+    out = ns["main"](6, 3)
+    assert set(out) == {"robust", "nominal"}
+
+
+@pytest.mark.parametrize("bad", [{"orbit": {"resonance": "x"}},
+                                 {"controller": {"tightening": "nope"}},
+                                 {"truth": {"elliptic": 1}}])
+def test_bad_scenarios(bad):
+    from proxops.validation import InputError
+
+    with pytest.raises(InputError):
+        load_scenario(overrides=bad)
