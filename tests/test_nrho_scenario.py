@@ -90,3 +90,36 @@ def test_bad_scenarios(bad):
 
     with pytest.raises(InputError):
         load_scenario(overrides=bad)
+
+
+def test_continuous_plan_matches_truth_and_keeps_continuity():
+    # the (4.37) integrals against the nonlinear truth driven by the planned B-spline
+    from proxops.scenarios.nrho.mission import model
+    from proxops.sim.truth.nrho import NrhoTruth
+
+    sc = load_scenario(preset="continuous", overrides={"controller": {"n_intervals": 4},
+                                                       "mishaps": {"enabled": False}})
+    m = model(sc)
+    mpc = m.mpc
+    plan = mpc.plan(0, sc.x0)
+    assert plan.ok
+    truth = NrhoTruth()
+    y = truth.initial_state(m.table.target_nd[0], sc.x0)
+    n = 540
+    for i in range(n):  # 1 s piecewise-constant steps over the first interval
+        u = mpc.accel(plan.zeta, i + 0.5)[0]
+        y = truth.propagate(float(i), y, float(i + 1), u)
+    x_truth = truth.relative_lvlh(y)
+    x_pred = mpc.predict_next_node(0, sc.x0, plan.zeta)
+    assert np.allclose(x_truth[:3], x_pred[:3], atol=2e-3)  # mm over 9 min
+    assert np.all(np.abs(mpc.accel(plan.zeta, np.linspace(0, 540, 50))) <= 1e-4 * (1 + 1e-6))
+    # u, u', u'' vanish at t0 (notes 5.4)
+    for nu in range(3):
+        assert np.allclose(mpc.accel(plan.zeta, 0.0, nu), 0.0, atol=1e-15)
+    # the next plan continues u, u', u'' of this one at t_1
+    u_state = np.vstack([mpc.accel(plan.zeta, 540.0, nu)[0] for nu in range(3)])
+    nxt = mpc.plan(1, x_pred, None, None, u_state)
+    assert nxt.ok
+    for nu in range(3):
+        assert np.allclose(mpc.accel(nxt.zeta, 0.0, nu)[0], u_state[nu],
+                           atol=1e-9 * 10.0 ** (-2 * nu))

@@ -26,7 +26,7 @@ def register(verbs) -> None:
     q.set_defaults(func=_orbit)
 
     p = verbs.add("run", "nrho", "NRHO rendezvous, chance-constrained MPC (thesis ch. 4)")
-    add_scenario_options(p, presets="impulsive (default)")
+    add_scenario_options(p, presets="impulsive (default), continuous")
     p.add_argument("--actuation", default="impulsive", help="impulsive | continuous")
     p.add_argument("--controller", default="robust", help="robust | nominal")
     p.add_argument("--seed", type=int, default=None, help="random seed")
@@ -34,7 +34,7 @@ def register(verbs) -> None:
     p.set_defaults(func=_run)
 
     p = verbs.add("sweep", "nrho-mc", "thesis Figs. 4.10 / 4.16: Monte Carlo, both controllers")
-    add_scenario_options(p, presets="impulsive (default)")
+    add_scenario_options(p, presets="impulsive (default), continuous")
     p.add_argument("--actuation", default="impulsive", help="impulsive | continuous")
     p.add_argument("--runs", type=int, default=100, help="realizations (default 100)")
     add_output_options(p, campaign=True)
@@ -52,12 +52,13 @@ def register(verbs) -> None:
     p.set_defaults(func=_bench)
 
 
-def _actuation(a: str) -> str:
+def _preset(args: argparse.Namespace) -> str:
+    """The preset: ``--preset`` if given, else the one named by ``--actuation``."""
+    a = args.actuation
     if a not in ("impulsive", "continuous"):
         raise InputError("--actuation", a, "must be impulsive or continuous")
-    if a == "continuous":
-        raise InputError("--actuation", a, "the continuous-thrust variant is not implemented "
-                         "in this version (impulsive only)")
+    if args.preset is not None and args.preset != a:
+        raise InputError("--preset", args.preset, f"conflicts with --actuation {a}")
     return a
 
 
@@ -73,14 +74,16 @@ def _run(args: argparse.Namespace) -> int:
     from proxops.scenarios.nrho import load_scenario
     from proxops.scenarios.nrho.run import run_nrho
 
-    _actuation(args.actuation)
+    preset = _preset(args)
     if args.controller not in ("robust", "nominal"):
         raise InputError("--controller", args.controller, "must be robust or nominal")
-    sc = load_scenario(args.config, args.preset)
+    sc = load_scenario(args.config, preset)
     out = args.out or f"results/nrho-{sc.name}-{args.controller}"
     folder, summary = run_nrho(sc, out, args.controller, args.seed, quiet=args.quiet)
-    for k in ("los_satisfied", "los_violations", "dv_l1_m_s", "terminal_position_error_m",
-              "qp_infeasible", "qp_solve_median_s", "stm_s"):
+    for k in ("los_satisfied", "los_violations", "dv_l1_m_s", "control_effort_um2_s4",
+              "terminal_position_error_m", "qp_infeasible", "qp_solve_median_s", "stm_s"):
+        if k not in summary:
+            continue
         print(f"{k:28s} {summary.get(k)}")
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
@@ -91,8 +94,7 @@ def _mc(args: argparse.Namespace) -> int:
     from proxops.scenarios.nrho import load_scenario
     from proxops.scenarios.nrho.sweep import run_mc
 
-    _actuation(args.actuation)
-    sc = load_scenario(args.config, args.preset)
+    sc = load_scenario(args.config, _preset(args))
     out = args.out or f"results/nrho-mc-{sc.name}"
     _records, summary = run_mc(sc, out, args.runs, workers=args.workers,
                               scheduler=args.scheduler, progress=not args.quiet)

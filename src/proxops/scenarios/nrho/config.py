@@ -105,10 +105,19 @@ class ControllerSection:
     hard_terminal_k0: bool = True
     tightening: str = "thesis"
     dv_cost_unit_m_s: float = 1e-3
+    # continuous thrust (thesis Sec. 4.5.3)
+    n_u: int = 4
+    degree: int = 4
+    n_quad: int = 10
+    u_max_m_s2: tuple[float, float, float] = (1e-4, 1e-4, 1e-4)
+    gamma_zeta: float = 1.0
 
 
 @dataclass(frozen=True)
 class MishapSection:
+    """Mishaps (thesis Tables 4.2 / 4.3). The additive terms are in m/s for impulses and in
+    m/s^2 for continuous thrust (Table 4.3's garbled "umm/s^2" read as um/s^2, notes 9.4)."""
+
     misalignment_bias_deg: tuple[float, float, float] = (2.5, 2.5, 2.5)
     misalignment_sigma_deg: float = 2.5
     scale_error_sigma: float = 0.0
@@ -228,5 +237,5 @@ def load_scenario(config: str | Path | None = None, preset: str | None = None,
                   overrides: dict[str, Any] | None = None) -> NrhoScenario:
     """Preset (``impulsive`` by default) -> TOML file -> overrides, validated."""
     data = layered_config(PRESET_DIR, PRESETS, preset or "impulsive", config, overrides)
-    data.setdefault("actuation", "continuous" if (preset == "continuous") else "impulsive")
+    data.setdefault("actuation", "impulsive")
     return scenario_from_dict(data)

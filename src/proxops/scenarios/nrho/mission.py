@@ -29,6 +29,7 @@ from proxops.astro.crtbp import nrho, relative_stm_table
 from proxops.astro.crtbp.periodic import PeriodicOrbit
 from proxops.astro.crtbp.relative import RelativeStmTable
 from proxops.control.chance import ImpulsiveChanceMpc, ImpulsiveMpcSettings
+from proxops.control.chance.continuous import ContinuousChanceMpc, ContinuousMpcSettings
 from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator
 from proxops.scenarios.nrho.config import NrhoScenario
 from proxops.sim.truth.nrho import NrhoTruth, NrhoTruthParameters, apply_mishap
@@ -45,7 +46,7 @@ class NrhoModel:
 
     orbit: PeriodicOrbit
     table: RelativeStmTable
-    mpc: ImpulsiveChanceMpc
+    mpc: ImpulsiveChanceMpc | ContinuousChanceMpc
     stm_s: float
     prepare_s: float
 
@@ -58,6 +59,13 @@ def _settings(sc: NrhoScenario) -> ImpulsiveMpcSettings:
                                 c.tightening)
 
 
+def _continuous_settings(sc: NrhoScenario) -> ContinuousMpcSettings:
+    c = sc.controller
+    return ContinuousMpcSettings(c.n_intervals, c.dt_s, c.n_los, c.n_u, c.degree, c.n_quad,
+                                 c.u_max_m_s2, c.gamma_rho, c.gamma_rhodot, c.gamma_zeta, c.p,
+                                 c.alpha_thesis_rounding, c.rho_f_m, c.backend, c.tightening)
+
+
 def model(sc: NrhoScenario) -> NrhoModel:
     """The cached orbit, STM table and controller of ``sc``."""
     key = (sc.actuation, sc.orbit, sc.controller)
@@ -67,10 +75,16 @@ def model(sc: NrhoScenario) -> NrhoModel:
     orbit = nrho(o.resonance, o.period_days)
     c = sc.controller
     w0 = time.perf_counter()
-    table = relative_stm_table(orbit, o.start_fraction() * orbit.period, c.dt_s / c.n_los,
-                               2 * c.n_intervals * c.n_los)
+    nq = c.n_quad if sc.actuation == "continuous" else 1
+    table = relative_stm_table(orbit, o.start_fraction() * orbit.period,
+                               c.dt_s / (c.n_los * nq), 2 * c.n_intervals * c.n_los * nq)
+    if sc.actuation == "continuous":
+        mpc = ContinuousChanceMpc(table, _continuous_settings(sc), sc.cone)
+        for k in range(c.n_intervals):  # the (4.37) integrals belong to the precomputation
+            mpc.step_data(k)
+    else:
+        mpc = ImpulsiveChanceMpc(table, _settings(sc), sc.cone)
     stm_s = time.perf_counter() - w0
-    mpc = ImpulsiveChanceMpc(table, _settings(sc), sc.cone)
     prep = mpc.prepare()
     m = NrhoModel(orbit, table, mpc, stm_s, prep)
     _CACHE[key] = m
@@ -120,9 +134,8 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
     """One realization with the ``robust`` or ``nominal`` (non-robust) controller."""
     if controller not in ("robust", "nominal"):
         raise InputError("controller", controller, "must be robust or nominal")
-    if sc.actuation != "impulsive":
-        raise InputError("actuation", sc.actuation,
-                         "only the impulsive variant is implemented in this version")
+    if sc.actuation == "continuous":
+        return _simulate_continuous(sc, controller, seed, record)
     m = model(sc)
     c = sc.controller
     N, dt = c.n_intervals, c.dt_s
@@ -211,6 +224,101 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
     run = NrhoRun(controller, t, x, np.arange(N + 1) * dt, x_nodes, dv_cmd, dv_true, est_mean,
                   est_std, ok, status, solve_s, build_s, x[-1], margin)
     run.metrics = _metrics(sc, run, bias)
+    return run
+
+
+def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
+                         record: bool) -> NrhoRun:
+    """The continuous-thrust loop: plan ``k`` drives ``[t_k, t_{k+1})`` (notes 11.5); the
+    truth holds the acceleration constant over ``los_check_step_s`` sub-steps (its midpoint
+    value) and draws the mishaps once per MPC interval (notes 9.4 [AMB])."""
+    m = model(sc)
+    c = sc.controller
+    N, dt = c.n_intervals, c.dt_s
+    mpc: ContinuousChanceMpc = m.mpc  # type: ignore[assignment]
+    rng = np.random.default_rng(sc.simulation.seed if seed is None else seed)
+    theta, eps, add, bias = _mishap_draws(sc, rng, N)
+    robust = controller == "robust"
+    est = ExpWeightedDisturbanceEstimator(c.forgetting, 6, covariance=c.covariance_form)
+    linear = sc.simulation.linear_truth
+    truth = NrhoTruth(NrhoTruthParameters(elliptic=sc.truth.elliptic,
+                                          eccentricity=sc.truth.eccentricity,
+                                          moon_true_anomaly_deg=sc.truth.moon_true_anomaly_deg))
+    if linear:
+        raise InputError("simulation.linear_truth", True,
+                         "the linear truth is only available for impulses")
+    x0 = sc.x0
+    y = truth.initial_state(m.table.target_nd[0], x0)
+    n_sub = max(1, int(np.ceil(dt / sc.simulation.los_check_step_s)))
+    ts, xs, us = [0.0], [x0.copy()], []
+    x_nodes = np.zeros((N + 1, 6))
+    est_mean = np.zeros((N, 6))
+    est_std = np.zeros((N, 6))
+    ok = np.zeros(N, bool)
+    status: list[str] = []
+    solve_s = np.zeros(N)
+    build_s = np.zeros(N)
+    prev, prev_k = None, 0
+    mean, cov = np.zeros(6), np.zeros((6, 6))
+    x_prev = None
+    zeta_used = None
+    tau_prev_end = dt
+    effort = 0.0
+    for k in range(N):
+        x_meas = truth.relative_lvlh(y)
+        x_nodes[k] = x_meas
+        if robust and k >= 1:
+            dx = x_meas - mpc.predict_next_node(k - 1, x_prev, zeta_used)  # (4.48)
+            mean, cov = est.update(dx)
+        est_mean[k] = mean
+        est_std[k] = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        # continuity with the plan applied on the previous interval, at its local time dt
+        if zeta_used is None:
+            u_state = np.zeros((3, 3))
+        else:
+            te = min(tau_prev_end, mpc.spline.tf)
+            u_state = np.vstack([mpc.accel(zeta_used, te, nu)[0] for nu in range(3)])
+        plan = mpc.plan(k, x_meas, mean if robust else None, cov if robust else None, u_state)
+        ok[k] = plan.ok
+        status.append(plan.status)
+        solve_s[k], build_s[k] = plan.solve_s, plan.build_s
+        if plan.ok:
+            prev, prev_k = plan.zeta, k
+        # the plan in force and its local time offset on this interval
+        if plan.ok:
+            zeta_used, off = plan.zeta, 0.0
+        elif prev is not None and c.infeasible_action == "previous-plan":
+            zeta_used, off = prev, (k - prev_k) * dt
+        else:
+            zeta_used, off = None, 0.0
+        tau_prev_end = off + dt
+        x_prev = x_meas
+        for i in range(n_sub):
+            t_a = k * dt + i * dt / n_sub
+            t_b = k * dt + (i + 1) * dt / n_sub
+            if zeta_used is None:
+                u = np.zeros(3)
+            else:
+                tau = min(off + (i + 0.5) * dt / n_sub, mpc.spline.tf)
+                u = mpc.accel(zeta_used, tau)[0]
+            effort += float(u @ u) * (t_b - t_a)
+            u_true = apply_mishap(u, theta[k], eps[k], add[k])
+            y = truth.propagate(t_a, y, t_b, u_true)
+            if record or i == n_sub - 1:
+                ts.append(t_b)
+                xs.append(truth.relative_lvlh(y))
+                us.append(u)
+    x_nodes[N] = truth.relative_lvlh(y)
+    t = np.asarray(ts)
+    x = np.asarray(xs)
+    margin = np.min(sc.cone.margins(x), axis=1)
+    run = NrhoRun(controller, t, x, np.arange(N + 1) * dt, x_nodes, np.zeros((N + 1, 3)),
+                  np.zeros((N + 1, 3)), est_mean, est_std, ok, status, solve_s, build_s,
+                  x[-1], margin)
+    run.metrics = _metrics(sc, run, bias)
+    run.metrics["control_effort_m2_s4"] = effort / (N * dt)
+    run.metrics["control_effort_um2_s4"] = effort / (N * dt) * 1e12
+    run.u = np.asarray(us) if us else np.zeros((0, 3))
     return run
 
 

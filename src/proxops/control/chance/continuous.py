@@ -1,0 +1,270 @@
+"""Continuous-thrust (B-spline) chance-constrained MPC along an NRHO (thesis Secs. 4.3-4.4).
+
+The acceleration over the horizon ``[t_k, t_{k+N}]`` is ``u(t) = sum_i B_{i,q}(t) zeta_i``
+(2.65), clamped knots ``[t_k x (q+1), t_{k+1} .. t_{k+N-1}, t_{k+N} x (q+1)]`` (notes 5.2:
+standard clamped splines, ``q = 4`` gives ``n_c = N + q = 44``), through the shared
+:class:`~proxops.numerics.bspline.ClampedBSpline`. The grid is uniform, so in local time
+``t - t_k`` the basis is the same at every step; only the STMs change.
+
+Prediction (4.38) on the LOS samples: ``x_S = F x_k + G_zeta zeta_S + G_dx (1 (x) m)`` with
+``B_zeta_i(t_s) = int_{t_k}^{t_s} Phi(t_s, tau) B B_i(tau) dtau`` (4.37) computed as
+``Phi(t_s, t_k) int Phi(tau, t_k)^-1 B B_i(tau) dtau`` by composite Simpson quadrature on the
+STM table's sub-grid (``n_quad`` points per LOS sub-interval). Constraints: tightened LOS rows
+(:mod:`.tightening`), ``|u(t_{j,m})| <= u_bar`` at ``n_u`` samples per interval (4.42)-(4.43),
+continuity of ``(u, u', u'')`` with the previous plan at ``t_k`` (zero at ``k = 0``) as
+equality rows (with clamped knots they fix ``zeta_1..zeta_3``, notes 11.7), and at ``k = 0``
+the terminal equality ``x(t_N) = x_f`` (4.44); for ``k >= 1`` the gated terminal penalty of the
+impulsive program. Cost: ``gamma_zeta |zeta|^2`` (4.3) with ``zeta`` in um/s^2 (the thesis
+does not give ``gamma_zeta`` or its units, notes 9.7 [AMB]) plus the terminal penalty.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from proxops.astro.crtbp.relative import RelativeStmTable
+from proxops.control.chance.tightening import chi2_level, los_tightening
+from proxops.control.qp_backends import make_backend
+from proxops.numerics.bspline import ClampedBSpline
+from proxops.sets.los_cone import LosCone
+from proxops.validation import InputError, require_positive
+
+__all__ = ["ContinuousChanceMpc", "ContinuousMpcSettings", "SplinePlan"]
+
+_SU = 1e-6  # solver unit of the control points: um/s^2
+
+
+@dataclass(frozen=True)
+class ContinuousMpcSettings:
+    """Tuning of the continuous program (thesis Sec. 4.5.3, notes 9.5-9.7)."""
+
+    n_intervals: int = 40
+    dt_s: float = 540.0
+    n_los: int = 2
+    n_u: int = 4
+    degree: int = 4
+    n_quad: int = 10
+    u_max_m_s2: tuple[float, float, float] = (1e-4, 1e-4, 1e-4)
+    gamma_rho: float = 1e6
+    gamma_rhodot: float = 0.0
+    gamma_zeta: float = 1.0
+    p: float = 0.95
+    alpha_thesis_rounding: bool = True
+    rho_f_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    backend: str = "daqp"
+    tightening: str = "thesis"
+
+    def __post_init__(self) -> None:
+        for name in ("n_intervals", "n_los", "n_u", "degree", "n_quad"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or v < 1:
+                raise InputError(name, v, "must be an integer >= 1")
+        if self.n_quad % 2:
+            raise InputError("n_quad", self.n_quad, "must be even (composite Simpson)")
+        if self.degree < 3:
+            raise InputError("degree", self.degree, "must be >= 3 (u, u', u'' continuity)")
+        require_positive("dt_s", self.dt_s)
+        if len(self.u_max_m_s2) != 3 or min(self.u_max_m_s2) <= 0:
+            raise InputError("u_max_m_s2", self.u_max_m_s2, "must be 3 numbers > 0")
+        if self.gamma_zeta <= 0:
+            raise InputError("gamma_zeta", self.gamma_zeta, "must be > 0")
+        chi2_level(self.p)
+
+    @property
+    def alpha(self) -> float:
+        return chi2_level(self.p, 6, self.alpha_thesis_rounding)
+
+    @property
+    def x_f(self) -> np.ndarray:
+        return np.concatenate([np.asarray(self.rho_f_m, float), np.zeros(3)])
+
+
+@dataclass
+class SplinePlan:
+    """One solved (or failed) program: control points ``zeta`` (n_c, 3) [m/s^2]."""
+
+    k: int
+    zeta: np.ndarray | None
+    ok: bool
+    status: str
+    solve_s: float
+    build_s: float
+    terminal: str = "soft"
+    predicted: np.ndarray | None = field(default=None, repr=False)
+
+
+@dataclass
+class _Data:
+    F: np.ndarray
+    Gz: np.ndarray       # (nS*6, 3 n_c) [m or m/s per um/s^2]
+    Gdx: np.ndarray
+    rows: np.ndarray
+    mask: np.ndarray
+    term_idx: np.ndarray
+    backends: dict
+
+
+class ContinuousChanceMpc:
+    """Robust (or nominal) B-spline MPC on a precomputed LVLH STM table with step
+    ``dt / (n_los n_quad)`` and at least ``2 N n_los n_quad`` steps."""
+
+    def __init__(self, table: RelativeStmTable, settings: ContinuousMpcSettings,
+                 cone: LosCone) -> None:
+        s = settings
+        self.settings, self.cone, self.table = s, cone, table
+        h = s.dt_s / (s.n_los * s.n_quad)
+        if abs(table.h - h) > 1e-9 * s.dt_s:
+            raise InputError("table.h", table.h, f"must equal dt/(n_los n_quad) = {h}")
+        need = (2 * s.n_intervals - 1) * s.n_los * s.n_quad
+        if table.step_stm.shape[0] < need:
+            raise InputError("table", table.step_stm.shape[0], f"needs >= {need} steps")
+        self.alpha = s.alpha
+        self.A, self.b = cone.A, cone.b
+        N = s.n_intervals
+        self.spline = ClampedBSpline(np.arange(N + 1) * s.dt_s, s.degree)
+        self.n_c = self.spline.n_coeffs
+        M = N * s.n_los * s.n_quad
+        self._tau = np.arange(M + 1) * h
+        self._Bq = self.spline.basis(self._tau)  # (M+1, n_c)
+        tu = (np.arange(N)[:, None] * s.dt_s + np.arange(1, s.n_u + 1)[None, :] * s.dt_s
+              / s.n_u).ravel()
+        self._Ku = np.kron(self.spline.basis(tu), np.eye(3))  # (3 N n_u, 3 n_c)
+        self._K0 = np.vstack([np.kron(self.spline.basis([0.0], nu), np.eye(3))
+                              for nu in range(3)])  # (9, 3 n_c)
+        # composite Simpson weights from 0 to every sample (samples at multiples of n_quad)
+        nS = N * s.n_los
+        W = np.zeros((nS, M + 1))
+        for si in range(nS):
+            m = (si + 1) * s.n_quad
+            w = np.ones(m + 1)
+            w[1:m:2], w[2:m:2] = 4.0, 2.0
+            W[si, :m + 1] = w * h / 3.0
+        self._W = W
+        self._steps: dict[int, _Data] = {}
+
+    @property
+    def n_samples(self) -> int:
+        return self.settings.n_intervals * self.settings.n_los
+
+    def step_data(self, k: int) -> _Data:
+        """Prediction blocks of step ``k`` (built once, cached)."""
+        if k in self._steps:
+            return self._steps[k]
+        s = self.settings
+        N, nl, nq = s.n_intervals, s.n_los, s.n_quad
+        nS, M = N * nl, N * nl * nq
+        P = self.table.cumulative(k * nl * nq, M)
+        ms = (np.arange(nS) + 1) * nq
+        Ps = P[ms]
+        Pinv = np.linalg.inv(P)
+        Y = Pinv[:, :, 3:6]  # Phi(tau, t_k)^-1 B
+        S = np.einsum("sq,qab,qi->saib", self._W, Y, self._Bq, optimize=True)
+        Gz = _SU * np.einsum("sac,scib->saib", Ps, S, optimize=True).reshape(nS * 6,
+                                                                               3 * self.n_c)
+        nodes = Pinv[::nl * nq]  # (N+1)
+        Phi = np.einsum("sab,ibc->siac", Ps, nodes)
+        j = np.arange(nS) // nl + 1
+        mask = np.arange(N + 1)[None, :] <= (j[:, None] - 1)
+        mask[-1, N] = True
+        Phi *= mask[:, :, None, None]
+        rows = np.einsum("ra,siab->sirb", self.A, Phi)
+        node = np.arange(1, N + 1) * nl - 1
+        term_idx = node[k + np.arange(1, N + 1) >= N] if k > 0 else np.array([nS - 1])
+        d = _Data(Ps, Gz, Phi.sum(axis=1), rows, mask, term_idx, {})
+        self._steps[k] = d
+        return d
+
+    def _terminal_weights(self):
+        s = self.settings
+        w = np.sqrt(np.array([s.gamma_rho] * 3 + [s.gamma_rhodot] * 3))
+        comp = np.flatnonzero(w > 0)
+        return comp, w[comp]
+
+    def _backend(self, k: int, kind: str):
+        d = self.step_data(k)
+        if kind in d.backends:
+            return d.backends[kind]
+        s = self.settings
+        nv = 3 * self.n_c
+        C_los = np.einsum("ra,sab->srb", self.A, d.Gz.reshape(-1, 6, nv)).reshape(-1, nv)
+        H = s.gamma_zeta * np.eye(nv)
+        rows = [C_los, self._Ku, self._K0]
+        if kind == "hard":
+            rows.append(d.Gz[-6:])
+        else:
+            comp, w = self._terminal_weights()
+            for si in d.term_idx:
+                Gs = d.Gz[6 * si + comp]
+                H = H + (w[:, None] * Gs).T @ (w[:, None] * Gs)
+        be = make_backend(s.backend, 2.0 * H, np.vstack(rows), np.zeros(0), np.zeros(0))
+        d.backends[kind] = (be, np.vstack(rows))
+        return d.backends[kind]
+
+    def prepare(self, steps: range | None = None) -> float:
+        """Build the data and workspaces of the given steps (all by default) [s]."""
+        w0 = time.perf_counter()
+        for k in steps if steps is not None else range(self.settings.n_intervals):
+            self._backend(k, "soft")
+            if k == 0:
+                self._backend(0, "hard")
+        return time.perf_counter() - w0
+
+    def predict_next_node(self, k: int, x: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+        """Nominal state at ``t_{k+1}`` from ``x`` at ``t_k`` under plan ``zeta`` (4.48)."""
+        d = self.step_data(k)
+        si = self.settings.n_los - 1
+        return d.F[si] @ x + d.Gz[6 * si:6 * si + 6] @ (np.ravel(zeta) / _SU)
+
+    def accel(self, zeta: np.ndarray, tau: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        """``u`` (or its ``nu``-th derivative) of a plan at local times ``tau`` [m/s^2]."""
+        return self.spline.evaluate(zeta, np.atleast_1d(tau), nu)
+
+    def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
+             cov: np.ndarray | None = None, u_state: np.ndarray | None = None) -> SplinePlan:
+        """Solve step ``k`` from ``x``; ``u_state`` = rows ``(u, u', u'')`` at ``t_k`` of the
+        previous plan (3 x 3, zero at ``k = 0``)."""
+        w0 = time.perf_counter()
+        s = self.settings
+        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
+        d = self.step_data(k)
+        c = d.F @ x + d.Gdx @ mean
+        b = np.tile(self.b, self.n_samples)
+        if cov is not None and np.any(cov):
+            b = b + los_tightening(d.rows, d.mask, np.asarray(cov, float), self.alpha,
+                                   s.tightening, s.p).ravel()
+        up_los = b - (c @ self.A.T).ravel()
+        umax = np.tile(np.asarray(s.u_max_m_s2) / _SU, self._Ku.shape[0] // 3)
+        u0 = (np.zeros(9) if u_state is None else np.asarray(u_state, float).ravel()) / _SU
+        kinds = ["hard", "soft"] if k == 0 else ["soft"]
+        res, kind = None, kinds[0]
+        for kind in kinds:
+            be, C = self._backend(k, kind)
+            lower = [np.full(up_los.size, -np.inf), -umax, u0]
+            upper = [up_los, umax, u0]
+            f = np.zeros(3 * self.n_c)
+            if kind == "hard":
+                eq = s.x_f - c[-1]
+                lower.append(eq)
+                upper.append(eq)
+            else:
+                comp, w = self._terminal_weights()
+                for si in d.term_idx:
+                    Gs = d.Gz[6 * si + comp]
+                    f += 2.0 * Gs.T @ (w**2 * (c[si, comp] - s.x_f[comp]))
+            lo, hi = np.concatenate(lower), np.concatenate(upper)
+            res = be.solve(f, lo, hi)
+            if res.ok:
+                r = C @ res.z
+                viol = float(max(np.max(r - hi), np.max(lo - r)))
+                if viol > 1e-6 * (1.0 + float(np.max(np.abs(hi[np.isfinite(hi)])))):
+                    res = type(res)(None, False, f"inaccurate (rows violated by {viol:.3g})",
+                                    res.iterations, res.solve_time)
+                    continue
+                break
+        zeta = None if not res.ok else res.z.reshape(self.n_c, 3) * _SU
+        pred = None if zeta is None else c + (d.Gz @ (zeta.ravel() / _SU)).reshape(-1, 6)
+        return SplinePlan(k, zeta, res.ok, res.status, res.solve_time,
+                          time.perf_counter() - w0 - res.solve_time, kind, pred)
