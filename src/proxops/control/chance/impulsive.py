@@ -43,7 +43,7 @@ __all__ = ["ImpulsiveChanceMpc", "ImpulsiveMpcSettings", "MpcPlan"]
 
 def be_rows(be) -> np.ndarray:
     """The general constraint rows of a backend (for the post-solve check)."""
-    return be._C
+    return be.rows_matrix
 
 _SV = 1e-3  # solver unit of the impulses: mm/s
 
@@ -223,6 +223,7 @@ class ImpulsiveChanceMpc:
             H *= 2.0
             C, scale, extra = C_los, None, 0
         be = make_backend(s.backend, H, C, -ub, ub)
+        be.rows_matrix = C
         d.backends[kind] = (be, scale, extra)
         return d.backends[kind]
 
