@@ -123,3 +123,16 @@ def test_continuous_plan_matches_truth_and_keeps_continuity():
     for nu in range(3):
         assert np.allclose(mpc.accel(nxt.zeta, 0.0, nu)[0], u_state[nu],
                            atol=1e-9 * 10.0 ** (-2 * nu))
+
+
+def test_cli_run_continuous(tmp_path):
+    from proxops.cli import main
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[controller]\nn_intervals = 3\n")
+    out = tmp_path / "runc"
+    assert main(["run", "nrho", "--actuation", "continuous", "--config", str(cfg),
+                 "--controller", "robust", "--seed", "1", "--out", str(out), "--quiet"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["actuation"] == "continuous" and "control_effort_um2_s4" in s
+    assert (out / "figures" / "fig4_13_acceleration.png").exists()

@@ -8,9 +8,14 @@ Clarabel with the same condensed data, and through cvxpy (the problem built from
 arrays at every step and solved by Clarabel: the baseline). Each backend's solution is compared
 with DAQP's.
 
-Thesis (MATLAB + Gurobi, Table 4.4, impulsive): STM 1.3659 s mean, R-MPC 0.2631 s mean.
-Target: the QP step at least 100x faster (<= 2.6 ms). The continuous-thrust variant is not
-implemented in this version, so its row is absent.
+The continuous-thrust variant is timed the same way: its precomputation is the STM table on
+the Simpson sub-grid plus the (4.37) integrals of every step (thesis Table 4.5 "incl.
+continuous-control integrals"), then the per-step B-spline program of one replayed robust
+realization on DAQP, OSQP and Clarabel, and through cvxpy + Clarabel.
+
+Thesis (MATLAB + Gurobi): impulsive (Table 4.4) STM 1.3659 s, R-MPC 0.2631 s mean; continuous
+(Table 4.5) STM 3.2649 s, R-MPC 1.1726 s mean. Target: the QP step at least 100x faster
+(<= 2.6 ms impulsive, <= 12 ms continuous).
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["THESIS", "run"]
+__all__ = ["THESIS", "run", "run_continuous"]
 
 THESIS = {"impulsive_stm_mean_s": 1.3659, "impulsive_rmpc_mean_s": 0.2631,
           "impulsive_nrmpc_mean_s": 0.2467, "continuous_stm_mean_s": 3.2649,
@@ -31,6 +36,121 @@ def _stats(v) -> dict[str, float]:
     a = np.asarray(v, float)
     return {"median_s": float(np.median(a)), "mean_s": float(a.mean()),
             "p90_s": float(np.percentile(a, 90)), "max_s": float(a.max()), "n": int(a.size)}
+
+
+def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
+    """The program ``min 1/2 z'Hz + f'z, lower <= C z <= upper`` built and solved by cvxpy."""
+    import cvxpy as cp
+
+    z = cp.Variable(d["H"].shape[0])
+    lo, hi = d["lower"], d["upper"]
+    eq = lo == hi
+    up = np.isfinite(hi) & ~eq
+    dn = np.isfinite(lo) & ~eq
+    cons = [d["C"][up] @ z <= hi[up]]
+    if dn.any():
+        cons.append(d["C"][dn] @ z >= lo[dn])
+    if eq.any():
+        cons.append(d["C"][eq] @ z == hi[eq])
+    prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(d["H"])) + d["f"] @ z),
+                      cons)
+    prob.solve(solver="CLARABEL")
+    return z.value
+
+
+def run_continuous(seed: int = 1) -> dict[str, Any]:
+    """The continuous-thrust rows of the benchmark (see the module docstring)."""
+    from dataclasses import replace
+
+    from proxops.astro.crtbp import nrho, relative_stm_table
+    from proxops.control.chance.continuous import ContinuousChanceMpc
+    from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator
+    from proxops.scenarios.nrho.config import load_scenario
+    from proxops.scenarios.nrho.mission import _continuous_settings, simulate
+
+    sc = load_scenario(None, "continuous")
+    c = sc.controller
+    orbit = nrho(sc.orbit.resonance)
+    stm, mpc0 = [], None
+    for _ in range(2):
+        w0 = time.perf_counter()
+        tab = relative_stm_table(orbit, 0.5 * orbit.period, c.dt_s / (c.n_los * c.n_quad),
+                                 2 * c.n_intervals * c.n_los * c.n_quad)
+        mpc0 = ContinuousChanceMpc(tab, _continuous_settings(sc), sc.cone)
+        for k in range(c.n_intervals):
+            mpc0.step_data(k)
+        stm.append(time.perf_counter() - w0)
+    mpcs, prep = {}, {}
+    for name in ("daqp", "osqp", "clarabel"):
+        m = ContinuousChanceMpc(tab, replace(_continuous_settings(sc), backend=name), sc.cone)
+        m._steps = {k: replace(d, backends={}) for k, d in mpc0._steps.items()}
+        w0 = time.perf_counter()
+        m.prepare()
+        prep[name] = time.perf_counter() - w0
+        mpcs[name] = m
+    ref = mpcs["daqp"]
+    run1 = simulate(sc, "robust", seed)
+    # replay: the states of the run, its estimates and the continuity rows of DAQP's plans
+    est = ExpWeightedDisturbanceEstimator(c.forgetting, 6, covariance=c.covariance_form)
+    mean, cov = np.zeros(6), np.zeros((6, 6))
+    steps, zeta = [], None
+    for k in range(c.n_intervals):
+        if k >= 1:
+            mean, cov = est.update(run1.x_nodes[k] - ref.predict_next_node(k - 1,
+                                                                            run1.x_nodes[k - 1],
+                                                                            zeta))
+        u_state = (np.zeros((3, 3)) if zeta is None else
+                   np.vstack([ref.accel(zeta, c.dt_s, nu)[0] for nu in range(3)]))
+        steps.append((k, run1.x_nodes[k].copy(), mean.copy(), cov.copy(), u_state))
+        p = ref.plan(k, run1.x_nodes[k], mean, cov, u_state)
+        zeta = p.zeta if p.ok else zeta
+    out: dict[str, Any] = {"continuous_stm_precompute": _stats(stm),
+                           "continuous_qp_prepare_s": prep,
+                           "continuous_qp_size": {"variables": 3 * ref.n_c,
+                                                  "rows": int(ref._backend(1, "soft")[1]
+                                                              .shape[0])}}
+    sols: dict[str, list] = {}
+    for name, mpc in mpcs.items():
+        for st in steps[:2]:
+            mpc.plan(*st)
+        total, solve, ok = [], [], 0
+        sols[name] = []
+        for st in steps:
+            w0 = time.perf_counter()
+            p = mpc.plan(*st)
+            total.append(time.perf_counter() - w0)
+            solve.append(p.solve_s)
+            ok += p.ok
+            sols[name].append(p.zeta)
+        out[f"continuous_qp_step_{name}"] = {**_stats(total), "solve_only": _stats(solve),
+                                             "solved": ok}
+    for name in ("osqp", "clarabel"):
+        diffs = [float(np.max(np.abs(a - b))) for a, b in zip(sols[name], sols["daqp"],
+                                                              strict=True)
+                 if a is not None and b is not None]
+        out[f"continuous_qp_step_{name}"]["max_zeta_diff_vs_daqp_m_s2"] = max(diffs,
+                                                                               default=None)
+    total, dev = [], []
+    for st in steps[1:]:
+        w0 = time.perf_counter()
+        z = _cvxpy_step(ref.qp_data(*st))
+        total.append(time.perf_counter() - w0)
+        zd = sols["daqp"][st[0]]
+        if z is not None and zd is not None:
+            dev.append(float(np.max(np.abs(z * 1e-6 - zd.ravel()))))
+    out["continuous_qp_step_cvxpy_clarabel"] = {**_stats(total),
+                                                "max_zeta_diff_vs_daqp_m_s2": max(dev,
+                                                                                  default=None)}
+    out["continuous_ratios"] = {
+        "cvxpy_over_daqp_median": out["continuous_qp_step_cvxpy_clarabel"]["median_s"]
+        / out["continuous_qp_step_daqp"]["median_s"],
+        "thesis_rmpc_mean_over_daqp_mean": THESIS["continuous_rmpc_mean_s"]
+        / out["continuous_qp_step_daqp"]["mean_s"],
+        "thesis_stm_over_stm_mean": THESIS["continuous_stm_mean_s"]
+        / out["continuous_stm_precompute"]["mean_s"],
+    }
+    out["continuous_target_qp_step_s"] = 12e-3
+    return out
 
 
 def run(seed: int = 1) -> dict[str, Any]:
@@ -125,5 +245,5 @@ def run(seed: int = 1) -> dict[str, Any]:
         / out["stm_precompute"]["mean_s"],
     }
     out["target_qp_step_s"] = 2.6e-3
-    out["continuous"] = "not implemented in this version"
+    out.update(run_continuous(seed))
     return out

@@ -183,6 +183,18 @@ class ContinuousChanceMpc:
         comp = np.flatnonzero(w > 0)
         return comp, w[comp]
 
+    def _hessian(self, k: int, kind: str) -> np.ndarray:
+        """``2 (gamma_zeta I + sum G_s' W G_s)`` (4.3 with the gated terminal penalty)."""
+        s = self.settings
+        d = self.step_data(k)
+        H = s.gamma_zeta * np.eye(3 * self.n_c)
+        if kind != "hard":
+            comp, w = self._terminal_weights()
+            for si in d.term_idx:
+                Gs = d.Gz[6 * si + comp]
+                H = H + (w[:, None] * Gs).T @ (w[:, None] * Gs)
+        return 2.0 * H
+
     def _backend(self, k: int, kind: str):
         d = self.step_data(k)
         if kind in d.backends:
@@ -190,16 +202,11 @@ class ContinuousChanceMpc:
         s = self.settings
         nv = 3 * self.n_c
         C_los = np.einsum("ra,sab->srb", self.A, d.Gz.reshape(-1, 6, nv)).reshape(-1, nv)
-        H = s.gamma_zeta * np.eye(nv)
         rows = [C_los, self._Ku, self._K0]
         if kind == "hard":
             rows.append(d.Gz[-6:])
-        else:
-            comp, w = self._terminal_weights()
-            for si in d.term_idx:
-                Gs = d.Gz[6 * si + comp]
-                H = H + (w[:, None] * Gs).T @ (w[:, None] * Gs)
-        be = make_backend(s.backend, 2.0 * H, np.vstack(rows), np.zeros(0), np.zeros(0))
+        be = make_backend(s.backend, self._hessian(k, kind), np.vstack(rows), np.zeros(0),
+                          np.zeros(0))
         d.backends[kind] = (be, np.vstack(rows))
         return d.backends[kind]
 
@@ -222,11 +229,11 @@ class ContinuousChanceMpc:
         """``u`` (or its ``nu``-th derivative) of a plan at local times ``tau`` [m/s^2]."""
         return self.spline.evaluate(zeta, np.atleast_1d(tau), nu)
 
-    def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
-             cov: np.ndarray | None = None, u_state: np.ndarray | None = None) -> SplinePlan:
-        """Solve step ``k`` from ``x``; ``u_state`` = rows ``(u, u', u'')`` at ``t_k`` of the
-        previous plan (3 x 3, zero at ``k = 0``)."""
-        w0 = time.perf_counter()
+    def _vectors(self, k: int, x: np.ndarray, mean: np.ndarray | None,
+                 cov: np.ndarray | None, u_state: np.ndarray | None,
+                 kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Linear cost and row bounds of step ``k`` (``z`` = control points in um/s^2); also
+        the state-dependent prediction ``c`` (4.38) of the LOS samples."""
         s = self.settings
         mean = np.zeros(6) if mean is None else np.asarray(mean, float)
         d = self.step_data(k)
@@ -238,23 +245,42 @@ class ContinuousChanceMpc:
         up_los = b - (c @ self.A.T).ravel()
         umax = np.tile(np.asarray(s.u_max_m_s2) / _SU, self._Ku.shape[0] // 3)
         u0 = (np.zeros(9) if u_state is None else np.asarray(u_state, float).ravel()) / _SU
+        lower = [np.full(up_los.size, -np.inf), -umax, u0]
+        upper = [up_los, umax, u0]
+        f = np.zeros(3 * self.n_c)
+        if kind == "hard":
+            eq = s.x_f - c[-1]  # (4.44) terminal equality at k = 0
+            lower.append(eq)
+            upper.append(eq)
+        else:
+            comp, w = self._terminal_weights()
+            for si in d.term_idx:
+                Gs = d.Gz[6 * si + comp]
+                f += 2.0 * Gs.T @ (w**2 * (c[si, comp] - s.x_f[comp]))
+        return f, np.concatenate(lower), np.concatenate(upper), c
+
+    def qp_data(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
+                cov: np.ndarray | None = None, u_state: np.ndarray | None = None,
+                kind: str = "soft") -> dict[str, np.ndarray]:
+        """The QP of step ``k`` as arrays (for cross-checks and the cvxpy baseline):
+        ``min 1/2 z'Hz + f'z, lower <= C z <= upper`` with ``z`` the control points in um/s^2
+        (``H`` is the backend's Hessian)."""
+        _be, C = self._backend(k, kind)
+        f, lo, hi, _c = self._vectors(k, x, mean, cov, u_state, kind)
+        return {"H": self._hessian(k, kind), "f": f, "C": C, "lower": lo, "upper": hi}
+
+    def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
+             cov: np.ndarray | None = None, u_state: np.ndarray | None = None) -> SplinePlan:
+        """Solve step ``k`` from ``x``; ``u_state`` = rows ``(u, u', u'')`` at ``t_k`` of the
+        previous plan (3 x 3, zero at ``k = 0``)."""
+        w0 = time.perf_counter()
+        d = self.step_data(k)
         kinds = ["hard", "soft"] if k == 0 else ["soft"]
         res, kind = None, kinds[0]
+        c = None
         for kind in kinds:
             be, C = self._backend(k, kind)
-            lower = [np.full(up_los.size, -np.inf), -umax, u0]
-            upper = [up_los, umax, u0]
-            f = np.zeros(3 * self.n_c)
-            if kind == "hard":
-                eq = s.x_f - c[-1]
-                lower.append(eq)
-                upper.append(eq)
-            else:
-                comp, w = self._terminal_weights()
-                for si in d.term_idx:
-                    Gs = d.Gz[6 * si + comp]
-                    f += 2.0 * Gs.T @ (w**2 * (c[si, comp] - s.x_f[comp]))
-            lo, hi = np.concatenate(lower), np.concatenate(upper)
+            f, lo, hi, c = self._vectors(k, x, mean, cov, u_state, kind)
             res = be.solve(f, lo, hi)
             if res.ok:
                 r = C @ res.z

@@ -9,8 +9,8 @@ import numpy as np
 
 from proxops.report.figures import new_figure, save_figure
 
-__all__ = ["disturbance_figure", "impulses_figure", "location_figure", "los_margin_figure",
-           "mc_figure", "trajectory_figure"]
+__all__ = ["accel_figure", "disturbance_figure", "impulses_figure", "location_figure",
+           "los_margin_figure", "mc_figure", "trajectory_figure"]
 
 
 def _cone_lines(ax, cone, plane: str, xmax: float) -> None:
@@ -57,6 +57,17 @@ def impulses_figure(run: Any, path: Path) -> Path:
     return save_figure(fig, path)
 
 
+def accel_figure(run: Any, path: Path) -> Path:
+    """Commanded B-spline acceleration per axis vs time (Fig. 4.13)."""
+    fig, axes = new_figure(3, 1, size=(8, 6), sharex=True)
+    t = run.t[1:1 + len(run.u)] / 3600.0
+    for k, ax in enumerate(axes):
+        ax.plot(t, 1e6 * run.u[:, k], color="tab:blue")
+        ax.set_ylabel(f"u_{'xyz'[k]} [um/s^2]")
+    axes[-1].set_xlabel("time [h]")
+    return save_figure(fig, path)
+
+
 def disturbance_figure(run: Any, path: Path) -> Path:
     """Estimated velocity-disturbance mean and 1-sigma per axis (Fig. 4.8)."""
     fig, axes = new_figure(3, 1, size=(8, 6), sharex=True)
@@ -76,7 +87,7 @@ def los_margin_figure(runs: list[Any], path: Path) -> Path:
     """Smallest LOS margin over the five planes vs time (< 0: outside the cone)."""
     fig, ax = new_figure(1, 1, size=(8, 3.2))
     for r in runs:
-        ax.plot(r.t[:-1] / 3600.0, r.los_margin, lw=0.8, label=r.controller)
+        ax.plot(r.t[:len(r.los_margin)] / 3600.0, r.los_margin, lw=0.8, label=r.controller)
     ax.axhline(0.0, color="k", lw=0.7)
     ax.set_yscale("symlog", linthresh=0.1)
     ax.set_xlabel("time [h]")
@@ -85,21 +96,25 @@ def los_margin_figure(runs: list[Any], path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def mc_figure(rows: list[dict], path: Path, effort_key: str = "dv_l1_m_s") -> Path:
-    """Total dV vs additive-bias magnitude, LOS satisfied or not, per controller (Fig. 4.10)."""
+def mc_figure(rows: list[dict], path: Path, continuous: bool = False) -> Path:
+    """Total dV (impulsive, Fig. 4.10) or control effort (continuous, Fig. 4.16) vs the
+    additive-bias magnitude, LOS satisfied or not, per controller."""
+    effort_key = "control_effort_um2_s4" if continuous else "dv_l1_m_s"
+    bias_key = "additive_bias_l1_m_s2" if continuous else "additive_bias_l1_m_s"
     fig, axes = new_figure(1, 2, size=(10, 3.8))
     for ax, ctl in zip(axes, ("robust", "nominal"), strict=True):
         sel = [r for r in rows if r["controller"] == ctl]
         if not sel:
             continue
-        b = 1e3 * np.array([r["additive_bias_l1_m_s"] for r in sel])
+        b = (1e6 if continuous else 1e3) * np.array([r[bias_key] for r in sel])
         v = np.array([r[effort_key] for r in sel])
         ok = np.array([r["los_satisfied"] for r in sel])
         ax.plot(b[ok], v[ok], "o", ms=3, color="tab:blue", label="LOS satisfied")
         ax.plot(b[~ok], v[~ok], "x", ms=4, color="tab:red", label="LOS violated")
         ax.set_title(f"{ctl}: {100 * ok.mean():.0f} % satisfied, mean {v.mean():.4f}")
-        ax.set_xlabel("|additive bias|_1 [mm/s]")
-        ax.set_ylabel("sum |dV|_1 [m/s]")
+        ax.set_xlabel("|additive bias|_1 [um/s^2]" if continuous else
+                      "|additive bias|_1 [mm/s]")
+        ax.set_ylabel("mean u'u [(um/s^2)^2]" if continuous else "sum |dV|_1 [m/s]")
         ax.legend(loc="best")
     return save_figure(fig, path)
 

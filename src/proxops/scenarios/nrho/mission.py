@@ -318,6 +318,8 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     run.metrics = _metrics(sc, run, bias)
     run.metrics["control_effort_m2_s4"] = effort / (N * dt)
     run.metrics["control_effort_um2_s4"] = effort / (N * dt) * 1e12
+    # the continuous mishap bias is an acceleration
+    run.metrics["additive_bias_l1_m_s2"] = run.metrics.pop("additive_bias_l1_m_s")
     run.u = np.asarray(us) if us else np.zeros((0, 3))
     return run
 

@@ -17,6 +17,7 @@ import numpy as np
 from proxops.report.html import build_report
 from proxops.scenarios.nrho.config import NrhoScenario
 from proxops.scenarios.nrho.figures import (
+    accel_figure,
     disturbance_figure,
     impulses_figure,
     los_margin_figure,
@@ -52,7 +53,8 @@ def run_nrho(scenario: NrhoScenario, out_dir: str | Path, controller: str = "rob
         "wall_s": time.perf_counter() - w0,
     }
     folder.write_summary(summary, required_keys=REQUIRED_SUMMARY_KEYS)
-    folder.write_timeseries({"t": run.t[:-1], "x": run.x[:-1], "los_margin": run.los_margin},
+    n = len(run.los_margin)
+    folder.write_timeseries({"t": run.t[:n], "x": run.x[:n], "los_margin": run.los_margin},
                             units={"t": "s", "x": "m, m/s (LVLH)", "los_margin": "m"})
     cone = scenario.cone
     figs = [
@@ -60,8 +62,11 @@ def run_nrho(scenario: NrhoScenario, out_dir: str | Path, controller: str = "rob
                            f"{controller} MPC, seed {seed}"),
          "Trajectory in the LVLH frame, x-z and x-y projections, with the LOS cone "
          "(thesis Figs. 4.5-4.6 robust, 4.9 non-robust)"),
-        (impulses_figure(run, folder.figure_path("fig4_07_impulses")),
-         "Commanded (bars) and applied (dots, with mishaps) impulses (thesis Fig. 4.7)"),
+        ((impulses_figure(run, folder.figure_path("fig4_07_impulses")),
+          "Commanded (bars) and applied (dots, with mishaps) impulses (thesis Fig. 4.7)")
+         if scenario.actuation == "impulsive" else
+         (accel_figure(run, folder.figure_path("fig4_13_acceleration")),
+          "Commanded B-spline acceleration (thesis Fig. 4.13)")),
         (disturbance_figure(run, folder.figure_path("fig4_08_disturbance")),
          "Estimated velocity disturbance, mean and 1 sigma (thesis Fig. 4.8; zero for the "
          "non-robust controller, which does not estimate)"),

@@ -59,12 +59,15 @@ def _mc_summary(records: list[dict]) -> dict[str, Any]:
         n = len(rs)
         k = sum(bool(r["los_satisfied"]) for r in rs)
         dv = np.array([r["dv_l1_m_s"] for r in rs])
+        eff = np.array([r.get("control_effort_um2_s4", np.nan) for r in rs])
         dist = np.array([r["disturbance_velocity_mean_m_s"] for r in rs])
         out[c] = {
             "los_satisfied_pct": 100.0 * k / max(n, 1),
             "los_satisfied_ci95_pct": [100 * v for v in wilson_interval(k, n)],
             "dv_l1_mean_m_s": float(dv.mean()) if n else None,
             "dv_l1_std_m_s": float(dv.std(ddof=1)) if n > 1 else None,
+            "control_effort_mean_um2_s4": float(eff.mean()) if n else None,
+            "control_effort_std_um2_s4": float(eff.std(ddof=1)) if n > 1 else None,
             "terminal_error_median_m": float(np.median([r["terminal_position_error_m"]
                                                         for r in rs])) if n else None,
             "qp_infeasible_runs": int(sum(r["qp_infeasible"] > 0 for r in rs)),
@@ -75,8 +78,14 @@ def _mc_summary(records: list[dict]) -> dict[str, Any]:
             if n else None,
         }
     if rows["robust"] and rows["nominal"]:
-        out["dv_ratio_robust_over_nominal"] = (out["robust"]["dv_l1_mean_m_s"]
-                                               / out["nominal"]["dv_l1_mean_m_s"])
+        if out["nominal"]["dv_l1_mean_m_s"] > 0:
+            out["dv_ratio_robust_over_nominal"] = (out["robust"]["dv_l1_mean_m_s"]
+                                                   / out["nominal"]["dv_l1_mean_m_s"])
+        if np.isfinite(out["nominal"]["control_effort_mean_um2_s4"]):
+            # thesis Sec. 4.5.3: effort = (1 / (t_f - t_0)) int u'u dt, ratio ~0.32
+            out["effort_ratio_robust_over_nominal"] = (
+                out["robust"]["control_effort_mean_um2_s4"]
+                / out["nominal"]["control_effort_mean_um2_s4"])
     return out
 
 
@@ -99,7 +108,10 @@ def run_mc(scenario: NrhoScenario, out_dir: str | Path, runs: int = 100,
     flat = [{"controller": c, **r["result"][c]} for r in records if r["error"] is None
             for c in ("robust", "nominal")]
     if flat:
-        mc_figure(flat, out / "figures" / "fig4_10_mc.png")
+        if scenario.actuation == "continuous":
+            mc_figure(flat, out / "figures" / "fig4_16_mc.png", continuous=True)
+        else:
+            mc_figure(flat, out / "figures" / "fig4_10_mc.png")
     return records, summary
 
 
