@@ -67,6 +67,13 @@ def test_mc_and_location_campaigns(tmp_path):
     _records, summary = run_mc(sc, tmp_path / "mc", runs=2, workers=1, progress=False)
     assert summary["failed"] == 0 and summary["robust"]["los_satisfied_ci95_pct"][1] <= 100
     assert (tmp_path / "mc" / "figures" / "fig4_10_mc.png").exists()
+    cs = load_scenario(preset="continuous", overrides={"controller": {"n_intervals": 3}})
+    recs, csum = run_mc(cs, tmp_path / "mcc", runs=2, workers=1, progress=False)
+    eff = [np.mean([r["result"][c]["control_effort_um2_s4"] for r in recs])
+           for c in ("robust", "nominal")]
+    assert csum["effort_ratio_robust_over_nominal"] == pytest.approx(eff[0] / eff[1])
+    assert "dv_ratio_robust_over_nominal" not in csum  # no impulses
+    assert (tmp_path / "mcc" / "figures" / "fig4_16_mc.png").exists()
     loc = load_scenario(overrides={"controller": {"n_intervals": 6},
                                    "simulation": {"linear_truth": True},
                                    "mishaps": {"enabled": False}})
@@ -123,6 +130,18 @@ def test_continuous_plan_matches_truth_and_keeps_continuity():
     for nu in range(3):
         assert np.allclose(mpc.accel(nxt.zeta, 0.0, nu)[0], u_state[nu],
                            atol=1e-9 * 10.0 ** (-2 * nu))
+    # the same program (robust, with a tightening that binds: without the covariance the
+    # solution moves by ~100 %) through cvxpy + Clarabel
+    from proxops.bench.nrho import _cvxpy_step
+
+    cov = np.diag([1.0, 1.0, 1.0, 4e-5, 4e-5, 4e-5])
+    mean = np.array([0.0, 0.0, 0.0, 1e-4, -1e-4, 0.0])
+    rob = mpc.plan(1, x_pred, mean, cov, u_state)
+    z = _cvxpy_step(mpc.qp_data(1, x_pred, mean, cov, u_state))
+    assert rob.ok and z is not None
+    assert np.max(np.abs(z * 1e-6 - rob.zeta.ravel())) < 1e-3 * np.max(np.abs(rob.zeta))
+    loose = mpc.plan(1, x_pred, mean, None, u_state)
+    assert np.max(np.abs(loose.zeta - rob.zeta)) > 0.1 * np.max(np.abs(rob.zeta))
 
 
 def test_cli_run_continuous(tmp_path):

@@ -34,7 +34,7 @@ def trajectory_figure(runs: list[Any], cone, path: Path, title: str = "") -> Pat
         if len(runs) == 1:
             r = runs[0]
             ax.plot(r.x_nodes[:, 0], r.x_nodes[:, k], "o", ms=2.5, color="tab:orange",
-                    label="impulse nodes")
+                    label="MPC nodes")
             ax.legend(loc="best")
         _cone_lines(ax, cone, plane, xmax)
         ax.set_xlabel("x (LVLH) [m]")

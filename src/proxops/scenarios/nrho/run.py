@@ -85,8 +85,11 @@ def run_nrho(scenario: NrhoScenario, out_dir: str | Path, controller: str = "rob
     build_report(folder.path, f"NRHO rendezvous, {controller} MPC", summary, figures=figs,
                  sections=[("Scenario", text)])
     if not quiet:
-        print(f"nrho: LOS {'satisfied' if run.metrics['los_satisfied'] else 'VIOLATED'}, "
-              f"sum|dV|_1 = {run.metrics['dv_l1_m_s']:.4f} m/s; results in {folder.path}",
-              flush=True)
+        mm = run.metrics
+        cost = (f"mean u'u = {mm['control_effort_um2_s4']:.1f} (um/s^2)^2"
+                if scenario.actuation == "continuous" else
+                f"sum|dV|_1 = {mm['dv_l1_m_s']:.4f} m/s")
+        print(f"nrho: LOS {'satisfied' if mm['los_satisfied'] else 'VIOLATED'}, {cost}; "
+              f"results in {folder.path}", flush=True)
     _ = np
     return folder, summary
