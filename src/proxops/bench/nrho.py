@@ -4,8 +4,10 @@ Measured in one run: the STM precomputation (the LVLH STM table over ``2 N`` int
 thesis Algorithm 2 step 2) and the per-step QP data (Algorithm 2 step 3, built once per step
 index); then the closed-loop states of one robust realization are replayed and every step's
 program (4.47) is timed as matrix/vector building plus solve on DAQP (the default), OSQP and
-Clarabel with the same condensed data, and through cvxpy (the problem built from the same
-arrays at every step and solved by Clarabel: the baseline). Each backend's solution is compared
+Clarabel with the same condensed data (wall time, and the thread's CPU time beside it, which
+does not count the time the process waited for a core on a loaded machine), and through
+cvxpy (the problem built from the same arrays at every step and solved by Clarabel: the
+baseline). Each backend's solution is compared
 with DAQP's.
 
 The continuous-thrust variant is timed the same way: its precomputation is the STM table on
@@ -113,32 +115,34 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
     for name, mpc in mpcs.items():
         for st in steps[:2]:
             mpc.plan(*st)
-        total, solve, ok = [], [], 0
+        total, cpu, solve, ok = [], [], [], 0
         sols[name] = []
         for st in steps:
-            w0 = time.perf_counter()
+            w0, c0 = time.perf_counter(), time.thread_time()
             p = mpc.plan(*st)
             total.append(time.perf_counter() - w0)
+            cpu.append(time.thread_time() - c0)
             solve.append(p.solve_s)
             ok += p.ok
             sols[name].append(p.zeta)
-        out[f"continuous_qp_step_{name}"] = {**_stats(total), "solve_only": _stats(solve),
-                                             "solved": ok}
+        out[f"continuous_qp_step_{name}"] = {**_stats(total), "cpu": _stats(cpu),
+                                             "solve_only": _stats(solve), "solved": ok}
     for name in ("osqp", "clarabel"):
         diffs = [float(np.max(np.abs(a - b))) for a, b in zip(sols[name], sols["daqp"],
                                                               strict=True)
                  if a is not None and b is not None]
         out[f"continuous_qp_step_{name}"]["max_zeta_diff_vs_daqp_m_s2"] = max(diffs,
                                                                                default=None)
-    total, dev = [], []
+    total, cpu, dev = [], [], []
     for st in steps[1:]:
-        w0 = time.perf_counter()
+        w0, c0 = time.perf_counter(), time.thread_time()
         z = _cvxpy_step(ref.qp_data(*st))
         total.append(time.perf_counter() - w0)
+        cpu.append(time.thread_time() - c0)
         zd = sols["daqp"][st[0]]
         if z is not None and zd is not None:
             dev.append(float(np.max(np.abs(z * 1e-6 - zd.ravel()))))
-    out["continuous_qp_step_cvxpy_clarabel"] = {**_stats(total),
+    out["continuous_qp_step_cvxpy_clarabel"] = {**_stats(total), "cpu": _stats(cpu),
                                                 "max_zeta_diff_vs_daqp_m_s2": max(dev,
                                                                                   default=None)}
     out["continuous_ratios"] = {
@@ -205,30 +209,32 @@ def run(seed: int = 1) -> dict[str, Any]:
     for name, mpc in mpcs.items():
         for k, x, m, s in steps[:2]:  # warm the workspaces
             mpc.plan(k, x, m, s)
-        total, solve, ok = [], [], 0
+        total, cpu, solve, ok = [], [], [], 0
         sols[name] = []
         for k, x, m, s in steps:
-            w0 = time.perf_counter()
+            w0, c0 = time.perf_counter(), time.thread_time()
             p = mpc.plan(k, x, m, s)
             total.append(time.perf_counter() - w0)
+            cpu.append(time.thread_time() - c0)
             solve.append(p.solve_s)
             ok += p.ok
             sols[name].append(p.dv)
-        out[f"impulsive_qp_step_{name}"] = {**_stats(total), "solve_only": _stats(solve),
-                                            "solved": ok}
+        out[f"impulsive_qp_step_{name}"] = {**_stats(total), "cpu": _stats(cpu),
+                                            "solve_only": _stats(solve), "solved": ok}
     # cvxpy baseline on the same arrays (soft program, k >= 1)
-    total, dev = [], []
+    total, cpu, dev = [], [], []
     for k, x, m, s in steps[1:]:
-        w0 = time.perf_counter()
+        w0, c0 = time.perf_counter(), time.thread_time()
         d = ref.qp_data(k, x, m, s)
         z = cp.Variable(d["H"].shape[0])
         prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(d["H"])) + d["f"] @ z),
                           [z >= d["lb"], z <= d["ub"], d["C"] @ z <= d["upper"]])
         prob.solve(solver="CLARABEL")
         total.append(time.perf_counter() - w0)
+        cpu.append(time.thread_time() - c0)
         if z.value is not None and sols["daqp"][k] is not None:
             dev.append(float(np.max(np.abs(z.value * 1e-3 - sols["daqp"][k].ravel()))))
-    out["impulsive_qp_step_cvxpy_clarabel"] = {**_stats(total),
+    out["impulsive_qp_step_cvxpy_clarabel"] = {**_stats(total), "cpu": _stats(cpu),
                                                "max_dv_diff_vs_daqp_m_s": max(dev, default=None)}
     for name in ("osqp", "clarabel"):
         diffs = [float(np.max(np.abs(a - b))) for a, b in zip(sols[name], sols["daqp"],
