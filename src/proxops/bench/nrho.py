@@ -56,7 +56,10 @@ def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
         cons.append(d["C"][eq] @ z == hi[eq])
     prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(d["H"])) + d["f"] @ z),
                       cons)
-    prob.solve(solver="CLARABEL")
+    try:
+        prob.solve(solver="CLARABEL")
+    except cp.error.SolverError:  # counted as a baseline failure by the caller
+        return None
     return z.value
 
 
@@ -133,16 +136,18 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
                  if a is not None and b is not None]
         out[f"continuous_qp_step_{name}"]["max_zeta_diff_vs_daqp_m_s2"] = max(diffs,
                                                                                default=None)
-    total, cpu, dev = [], [], []
+    total, cpu, dev, failed = [], [], [], 0
     for st in steps[1:]:
         w0, c0 = time.perf_counter(), time.thread_time()
         z = _cvxpy_step(ref.qp_data(*st))
         total.append(time.perf_counter() - w0)
         cpu.append(time.thread_time() - c0)
+        failed += z is None
         zd = sols["daqp"][st[0]]
         if z is not None and zd is not None:
             dev.append(float(np.max(np.abs(z * 1e-6 - zd.ravel()))))
     out["continuous_qp_step_cvxpy_clarabel"] = {**_stats(total), "cpu": _stats(cpu),
+                                                "solver_failures": failed,
                                                 "max_zeta_diff_vs_daqp_m_s2": max(dev,
                                                                                   default=None)}
     out["continuous_ratios"] = {
@@ -222,19 +227,23 @@ def run(seed: int = 1) -> dict[str, Any]:
         out[f"impulsive_qp_step_{name}"] = {**_stats(total), "cpu": _stats(cpu),
                                             "solve_only": _stats(solve), "solved": ok}
     # cvxpy baseline on the same arrays (soft program, k >= 1)
-    total, cpu, dev = [], [], []
+    total, cpu, dev, failed = [], [], [], 0
     for k, x, m, s in steps[1:]:
         w0, c0 = time.perf_counter(), time.thread_time()
         d = ref.qp_data(k, x, m, s)
         z = cp.Variable(d["H"].shape[0])
         prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(d["H"])) + d["f"] @ z),
                           [z >= d["lb"], z <= d["ub"], d["C"] @ z <= d["upper"]])
-        prob.solve(solver="CLARABEL")
+        try:
+            prob.solve(solver="CLARABEL")
+        except cp.error.SolverError:
+            failed += 1
         total.append(time.perf_counter() - w0)
         cpu.append(time.thread_time() - c0)
         if z.value is not None and sols["daqp"][k] is not None:
             dev.append(float(np.max(np.abs(z.value * 1e-3 - sols["daqp"][k].ravel()))))
     out["impulsive_qp_step_cvxpy_clarabel"] = {**_stats(total), "cpu": _stats(cpu),
+                                               "solver_failures": failed,
                                                "max_dv_diff_vs_daqp_m_s": max(dev, default=None)}
     for name in ("osqp", "clarabel"):
         diffs = [float(np.max(np.abs(a - b))) for a, b in zip(sols[name], sols["daqp"],

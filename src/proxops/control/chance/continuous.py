@@ -161,16 +161,18 @@ class ContinuousChanceMpc:
         Ps = P[ms]
         Pinv = np.linalg.inv(P)
         Y = Pinv[:, :, 3:6]  # Phi(tau, t_k)^-1 B
-        S = np.einsum("sq,qab,qi->saib", self._W, Y, self._Bq, optimize=True)
-        Gz = _SU * np.einsum("sac,scib->saib", Ps, S, optimize=True).reshape(nS * 6,
-                                                                               3 * self.n_c)
+        # (4.37) by Simpson: S_s = sum_q W_sq Phi(tau_q, t_k)^-1 B B_i(tau_q), as one GEMM
+        Q = Y.shape[0]
+        T = (Y[:, :, None, :] * self._Bq[:, None, :, None]).reshape(Q, -1)  # (q, a, i, b)
+        S = (self._W @ T).reshape(nS, 6, 3 * self.n_c)
+        Gz = _SU * np.matmul(Ps, S).reshape(nS * 6, 3 * self.n_c)
         nodes = Pinv[::nl * nq]  # (N+1)
-        Phi = np.einsum("sab,ibc->siac", Ps, nodes)
+        Phi = np.matmul(Ps[:, None], nodes[None])  # Phi(t_s, t_k) Phi(t_i, t_k)^-1
         j = np.arange(nS) // nl + 1
         mask = np.arange(N + 1)[None, :] <= (j[:, None] - 1)
         mask[-1, N] = True
         Phi *= mask[:, :, None, None]
-        rows = np.einsum("ra,siab->sirb", self.A, Phi)
+        rows = np.matmul(self.A, Phi)
         node = np.arange(1, N + 1) * nl - 1
         term_idx = node[k + np.arange(1, N + 1) >= N] if k > 0 else np.array([nS - 1])
         d = _Data(Ps, Gz, Phi.sum(axis=1), rows, mask, term_idx, {})
@@ -201,7 +203,7 @@ class ContinuousChanceMpc:
             return d.backends[kind]
         s = self.settings
         nv = 3 * self.n_c
-        C_los = np.einsum("ra,sab->srb", self.A, d.Gz.reshape(-1, 6, nv)).reshape(-1, nv)
+        C_los = np.matmul(self.A, d.Gz.reshape(-1, 6, nv)).reshape(-1, nv)
         rows = [C_los, self._Ku, self._K0]
         if kind == "hard":
             rows.append(d.Gz[-6:])
