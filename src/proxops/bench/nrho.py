@@ -1,0 +1,264 @@
+"""Benchmark of the NRHO chance-constrained MPC (``proxops bench nrho --json``).
+
+Measured in one run: the STM precomputation (the LVLH STM table over ``2 N`` intervals,
+thesis Algorithm 2 step 2) and the per-step QP data (Algorithm 2 step 3, built once per step
+index); then the closed-loop states of one robust realization are replayed and every step's
+program (4.47) is timed as matrix/vector building plus solve on DAQP (the default), OSQP and
+Clarabel with the same condensed data (wall time, and the thread's CPU time beside it, which
+does not count the time the process waited for a core on a loaded machine), and through
+cvxpy (the problem built from the same arrays at every step and solved by Clarabel: the
+baseline). Each backend's solution is compared
+with DAQP's.
+
+The continuous-thrust variant is timed the same way: its precomputation is the STM table on
+the Simpson sub-grid plus the (4.37) integrals of every step (thesis Table 4.5 "incl.
+continuous-control integrals"), then the per-step B-spline program of one replayed robust
+realization on DAQP, OSQP and Clarabel, and through cvxpy + Clarabel.
+
+Thesis (MATLAB + Gurobi): impulsive (Table 4.4) STM 1.3659 s, R-MPC 0.2631 s mean; continuous
+(Table 4.5) STM 3.2649 s, R-MPC 1.1726 s mean. Target: the QP step at least 100x faster
+(<= 2.6 ms impulsive, <= 12 ms continuous).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+__all__ = ["THESIS", "run", "run_continuous"]
+
+THESIS = {"impulsive_stm_mean_s": 1.3659, "impulsive_rmpc_mean_s": 0.2631,
+          "impulsive_nrmpc_mean_s": 0.2467, "continuous_stm_mean_s": 3.2649,
+          "continuous_rmpc_mean_s": 1.1726, "software": "MATLAB ode45 + Gurobi"}
+
+
+def _stats(v) -> dict[str, float]:
+    a = np.asarray(v, float)
+    return {"median_s": float(np.median(a)), "mean_s": float(a.mean()),
+            "p90_s": float(np.percentile(a, 90)), "max_s": float(a.max()), "n": int(a.size)}
+
+
+def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
+    """The program ``min 1/2 z'Hz + f'z, lower <= C z <= upper`` built and solved by cvxpy."""
+    import cvxpy as cp
+
+    z = cp.Variable(d["H"].shape[0])
+    lo, hi = d["lower"], d["upper"]
+    eq = lo == hi
+    up = np.isfinite(hi) & ~eq
+    dn = np.isfinite(lo) & ~eq
+    cons = [d["C"][up] @ z <= hi[up]]
+    if dn.any():
+        cons.append(d["C"][dn] @ z >= lo[dn])
+    if eq.any():
+        cons.append(d["C"][eq] @ z == hi[eq])
+    prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(d["H"])) + d["f"] @ z),
+                      cons)
+    try:
+        prob.solve(solver="CLARABEL")
+    except cp.error.SolverError:  # counted as a baseline failure by the caller
+        return None
+    return z.value
+
+
+def run_continuous(seed: int = 1) -> dict[str, Any]:
+    """The continuous-thrust rows of the benchmark (see the module docstring)."""
+    from dataclasses import replace
+
+    from proxops.astro.crtbp import nrho, relative_stm_table
+    from proxops.control.chance.continuous import ContinuousChanceMpc
+    from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator
+    from proxops.scenarios.nrho.config import load_scenario
+    from proxops.scenarios.nrho.mission import _continuous_settings, simulate
+
+    sc = load_scenario(None, "continuous")
+    c = sc.controller
+    orbit = nrho(sc.orbit.resonance)
+    stm, mpc0 = [], None
+    for _ in range(2):
+        w0 = time.perf_counter()
+        tab = relative_stm_table(orbit, 0.5 * orbit.period, c.dt_s / (c.n_los * c.n_quad),
+                                 2 * c.n_intervals * c.n_los * c.n_quad)
+        mpc0 = ContinuousChanceMpc(tab, _continuous_settings(sc), sc.cone)
+        for k in range(c.n_intervals):
+            mpc0.step_data(k)
+        stm.append(time.perf_counter() - w0)
+    mpcs, prep = {}, {}
+    for name in ("daqp", "osqp", "clarabel"):
+        m = ContinuousChanceMpc(tab, replace(_continuous_settings(sc), backend=name), sc.cone)
+        m._steps = {k: replace(d, backends={}) for k, d in mpc0._steps.items()}
+        w0 = time.perf_counter()
+        m.prepare()
+        prep[name] = time.perf_counter() - w0
+        mpcs[name] = m
+    ref = mpcs["daqp"]
+    run1 = simulate(sc, "robust", seed)
+    # replay: the states of the run, its estimates and the continuity rows of DAQP's plans
+    est = ExpWeightedDisturbanceEstimator(c.forgetting, 6, covariance=c.covariance_form)
+    mean, cov = np.zeros(6), np.zeros((6, 6))
+    steps, zeta = [], None
+    for k in range(c.n_intervals):
+        if k >= 1:
+            mean, cov = est.update(run1.x_nodes[k] - ref.predict_next_node(k - 1,
+                                                                            run1.x_nodes[k - 1],
+                                                                            zeta))
+        u_state = (np.zeros((3, 3)) if zeta is None else
+                   np.vstack([ref.accel(zeta, c.dt_s, nu)[0] for nu in range(3)]))
+        steps.append((k, run1.x_nodes[k].copy(), mean.copy(), cov.copy(), u_state))
+        p = ref.plan(k, run1.x_nodes[k], mean, cov, u_state)
+        zeta = p.zeta if p.ok else zeta
+    out: dict[str, Any] = {"continuous_stm_precompute": _stats(stm),
+                           "continuous_qp_prepare_s": prep,
+                           "continuous_qp_size": {"variables": 3 * ref.n_c,
+                                                  "rows": int(ref._backend(1, "soft")[1]
+                                                              .shape[0])}}
+    sols: dict[str, list] = {}
+    for name, mpc in mpcs.items():
+        for st in steps[:2]:
+            mpc.plan(*st)
+        total, cpu, solve, ok = [], [], [], 0
+        sols[name] = []
+        for st in steps:
+            w0, c0 = time.perf_counter(), time.thread_time()
+            p = mpc.plan(*st)
+            total.append(time.perf_counter() - w0)
+            cpu.append(time.thread_time() - c0)
+            solve.append(p.solve_s)
+            ok += p.ok
+            sols[name].append(p.zeta)
+        out[f"continuous_qp_step_{name}"] = {**_stats(total), "cpu": _stats(cpu),
+                                             "solve_only": _stats(solve), "solved": ok}
+    for name in ("osqp", "clarabel"):
+        diffs = [float(np.max(np.abs(a - b))) for a, b in zip(sols[name], sols["daqp"],
+                                                              strict=True)
+                 if a is not None and b is not None]
+        out[f"continuous_qp_step_{name}"]["max_zeta_diff_vs_daqp_m_s2"] = max(diffs,
+                                                                               default=None)
+    total, cpu, dev, failed = [], [], [], 0
+    for st in steps[1:]:
+        w0, c0 = time.perf_counter(), time.thread_time()
+        z = _cvxpy_step(ref.qp_data(*st))
+        total.append(time.perf_counter() - w0)
+        cpu.append(time.thread_time() - c0)
+        failed += z is None
+        zd = sols["daqp"][st[0]]
+        if z is not None and zd is not None:
+            dev.append(float(np.max(np.abs(z * 1e-6 - zd.ravel()))))
+    out["continuous_qp_step_cvxpy_clarabel"] = {**_stats(total), "cpu": _stats(cpu),
+                                                "solver_failures": failed,
+                                                "max_zeta_diff_vs_daqp_m_s2": max(dev,
+                                                                                  default=None)}
+    out["continuous_ratios"] = {
+        "cvxpy_over_daqp_median": out["continuous_qp_step_cvxpy_clarabel"]["median_s"]
+        / out["continuous_qp_step_daqp"]["median_s"],
+        "thesis_rmpc_mean_over_daqp_mean": THESIS["continuous_rmpc_mean_s"]
+        / out["continuous_qp_step_daqp"]["mean_s"],
+        "thesis_stm_over_stm_mean": THESIS["continuous_stm_mean_s"]
+        / out["continuous_stm_precompute"]["mean_s"],
+    }
+    out["continuous_target_qp_step_s"] = 12e-3
+    return out
+
+
+def run(seed: int = 1) -> dict[str, Any]:
+    """Time the precomputation and the per-step QP; returns the JSON-ready result."""
+    import os
+
+    import cvxpy as cp
+
+    from proxops.astro.crtbp import nrho, relative_stm_table
+    from proxops.control.chance import ImpulsiveChanceMpc
+    from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator
+    from proxops.scenarios.nrho.config import load_scenario
+    from proxops.scenarios.nrho.mission import _settings, simulate
+
+    sc = load_scenario()
+    c = sc.controller
+    orbit = nrho(sc.orbit.resonance)
+    nrep = 3
+    stm = []
+    for _ in range(nrep):
+        w0 = time.perf_counter()
+        tab = relative_stm_table(orbit, 0.5 * orbit.period, c.dt_s / c.n_los,
+                                 2 * c.n_intervals * c.n_los)
+        stm.append(time.perf_counter() - w0)
+    mpcs = {}
+    prep = {}
+    for name in ("daqp", "osqp", "clarabel"):
+        from dataclasses import replace
+
+        mpcs[name] = ImpulsiveChanceMpc(tab, replace(_settings(sc), backend=name), sc.cone)
+        w0 = time.perf_counter()
+        mpcs[name].prepare()
+        prep[name] = time.perf_counter() - w0
+    # one robust realization gives the states and estimates to replay
+    run1 = simulate(sc, "robust", seed)
+    est = ExpWeightedDisturbanceEstimator(c.forgetting, 6, covariance=c.covariance_form)
+    steps = []
+    mean, cov = np.zeros(6), np.zeros((6, 6))
+    ref = mpcs["daqp"]
+    for k in range(c.n_intervals):
+        if k >= 1:
+            dx = run1.x_nodes[k] - ref.predict_next_node(k - 1, run1.x_nodes[k - 1],
+                                                         run1.dv_cmd[k - 1])
+            mean, cov = est.update(dx)
+        steps.append((k, run1.x_nodes[k].copy(), mean.copy(), cov.copy()))
+    out: dict[str, Any] = {"thesis": THESIS, "cpu_count": os.cpu_count(),
+                           "load_avg_1min": os.getloadavg()[0],
+                           "stm_precompute": _stats(stm), "qp_prepare_s": prep,
+                           "qp_size": {"variables": 3 * (c.n_intervals + 1),
+                                       "los_rows": 5 * c.n_los * c.n_intervals}}
+    sols: dict[str, list] = {}
+    for name, mpc in mpcs.items():
+        for k, x, m, s in steps[:2]:  # warm the workspaces
+            mpc.plan(k, x, m, s)
+        total, cpu, solve, ok = [], [], [], 0
+        sols[name] = []
+        for k, x, m, s in steps:
+            w0, c0 = time.perf_counter(), time.thread_time()
+            p = mpc.plan(k, x, m, s)
+            total.append(time.perf_counter() - w0)
+            cpu.append(time.thread_time() - c0)
+            solve.append(p.solve_s)
+            ok += p.ok
+            sols[name].append(p.dv)
+        out[f"impulsive_qp_step_{name}"] = {**_stats(total), "cpu": _stats(cpu),
+                                            "solve_only": _stats(solve), "solved": ok}
+    # cvxpy baseline on the same arrays (soft program, k >= 1)
+    total, cpu, dev, failed = [], [], [], 0
+    for k, x, m, s in steps[1:]:
+        w0, c0 = time.perf_counter(), time.thread_time()
+        d = ref.qp_data(k, x, m, s)
+        z = cp.Variable(d["H"].shape[0])
+        prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(d["H"])) + d["f"] @ z),
+                          [z >= d["lb"], z <= d["ub"], d["C"] @ z <= d["upper"]])
+        try:
+            prob.solve(solver="CLARABEL")
+        except cp.error.SolverError:
+            failed += 1
+        total.append(time.perf_counter() - w0)
+        cpu.append(time.thread_time() - c0)
+        if z.value is not None and sols["daqp"][k] is not None:
+            dev.append(float(np.max(np.abs(z.value * 1e-3 - sols["daqp"][k].ravel()))))
+    out["impulsive_qp_step_cvxpy_clarabel"] = {**_stats(total), "cpu": _stats(cpu),
+                                               "solver_failures": failed,
+                                               "max_dv_diff_vs_daqp_m_s": max(dev, default=None)}
+    for name in ("osqp", "clarabel"):
+        diffs = [float(np.max(np.abs(a - b))) for a, b in zip(sols[name], sols["daqp"],
+                                                              strict=True)
+                 if a is not None and b is not None]
+        out[f"impulsive_qp_step_{name}"]["max_dv_diff_vs_daqp_m_s"] = max(diffs, default=None)
+    base = out["impulsive_qp_step_cvxpy_clarabel"]["median_s"]
+    best = out["impulsive_qp_step_daqp"]["median_s"]
+    out["ratios"] = {
+        "cvxpy_over_daqp_median": base / best,
+        "thesis_rmpc_mean_over_daqp_mean": THESIS["impulsive_rmpc_mean_s"]
+        / out["impulsive_qp_step_daqp"]["mean_s"],
+        "thesis_stm_over_stm_mean": THESIS["impulsive_stm_mean_s"]
+        / out["stm_precompute"]["mean_s"],
+    }
+    out["target_qp_step_s"] = 2.6e-3
+    out.update(run_continuous(seed))
+    return out

@@ -1,0 +1,157 @@
+"""NRHO scenario: closed loop, results folder, CLI, campaigns and the example (short horizons)."""
+
+import json
+import runpy
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from proxops.scenarios.nrho import load_scenario, simulate
+
+SHORT = {"controller": {"n_intervals": 8}}
+
+
+def test_closed_loop_linear_no_mishaps_reaches_target():
+    # no mismatch, no mishaps: the open-loop plan is exact and the MPC keeps it
+    sc = load_scenario(overrides={**SHORT, "mishaps": {"enabled": False},
+                                  "simulation": {"linear_truth": True}})
+    r = simulate(sc, "nominal", 1)
+    assert r.metrics["terminal_position_error_m"] < 1e-3
+    assert r.metrics["qp_infeasible"] == 0
+    assert r.metrics["los_min_margin_m"] > -1e-6
+
+
+def test_robust_and_nominal_with_mishaps_are_reproducible():
+    sc = load_scenario(overrides=SHORT)
+    a = simulate(sc, "robust", 5)
+    b = simulate(sc, "robust", 5)
+    assert np.array_equal(a.dv_cmd, b.dv_cmd)
+    n = simulate(sc, "nominal", 5)
+    # common random numbers: the same additive bias for both controllers
+    assert a.metrics["additive_bias_l1_m_s"] == n.metrics["additive_bias_l1_m_s"]
+    # the robust controller estimates a non-zero disturbance, the nominal none
+    assert a.metrics["disturbance_velocity_mean_m_s"] > 1e-5
+    assert n.metrics["disturbance_velocity_mean_m_s"] == 0.0
+
+
+def test_cli_run_orbit_and_errors(tmp_path, capsys):
+    from proxops.cli import main
+
+    assert main(["orbit", "nrho", "--resonance", "4:1", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    for k in ("state0", "period_days", "stability_index", "perilune_altitude_km",
+              "apolune_altitude_km"):
+        assert k in d
+    assert main(["orbit", "nrho", "--period-days", "12"]) == 2
+    assert "period_days = 12.0" in capsys.readouterr().err
+    cfg = tmp_path / "short.toml"
+    cfg.write_text("[controller]\nn_intervals = 6\n")
+    out = tmp_path / "run"
+    assert main(["run", "nrho", "--config", str(cfg), "--controller", "nominal", "--seed", "2",
+                 "--out", str(out), "--quiet"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    for k in ("los_satisfied", "los_violations", "dv_l1_m_s", "terminal_position_error_m",
+              "qp_infeasible", "qp_solve_median_s", "stm_s"):
+        assert k in s
+    assert (out / "timeseries.parquet").exists() and (out / "report.html").exists()
+    assert len(list((out / "figures").glob("*.png"))) == 4
+    assert main(["run", "nrho", "--controller", "bogus", "--out", str(out)]) == 2
+
+
+def test_mc_and_location_campaigns(tmp_path):
+    from proxops.scenarios.nrho.sweep import run_location_study, run_mc
+
+    sc = load_scenario(overrides={"controller": {"n_intervals": 6}})
+    _records, summary = run_mc(sc, tmp_path / "mc", runs=2, workers=1, progress=False)
+    assert summary["failed"] == 0 and summary["robust"]["los_satisfied_ci95_pct"][1] <= 100
+    assert (tmp_path / "mc" / "figures" / "fig4_10_mc.png").exists()
+    cs = load_scenario(preset="continuous", overrides={"controller": {"n_intervals": 3}})
+    recs, csum = run_mc(cs, tmp_path / "mcc", runs=2, workers=1, progress=False)
+    eff = [np.mean([r["result"][c]["control_effort_um2_s4"] for r in recs])
+           for c in ("robust", "nominal")]
+    assert csum["effort_ratio_robust_over_nominal"] == pytest.approx(eff[0] / eff[1])
+    assert "dv_ratio_robust_over_nominal" not in csum  # no impulses
+    assert (tmp_path / "mcc" / "figures" / "fig4_16_mc.png").exists()
+    loc = load_scenario(overrides={"controller": {"n_intervals": 6},
+                                   "simulation": {"linear_truth": True},
+                                   "mishaps": {"enabled": False}})
+    _, s = run_location_study(loc, tmp_path / "loc", cases=4, workers=1, progress=False)
+    assert s["solved"] == 4 and s["ratio_l2_perilune_over_apolune"] > 1.0
+
+
+def test_example_runs_short(monkeypatch):
+    path = Path(__file__).resolve().parents[1] / "examples" / "nrho_rendezvous.py"
+    monkeypatch.setattr(sys, "argv", [str(path), "6"])
+    ns = runpy.run_path(str(path), run_name="not_main")
+    out = ns["main"](6, 3)
+    assert set(out) == {"robust", "nominal"}
+
+
+@pytest.mark.parametrize("bad", [{"orbit": {"resonance": "x"}},
+                                 {"controller": {"tightening": "nope"}},
+                                 {"truth": {"elliptic": 1}}])
+def test_bad_scenarios(bad):
+    from proxops.validation import InputError
+
+    with pytest.raises(InputError):
+        load_scenario(overrides=bad)
+
+
+def test_continuous_plan_matches_truth_and_keeps_continuity():
+    # the (4.37) integrals against the nonlinear truth driven by the planned B-spline
+    from proxops.scenarios.nrho.mission import model
+    from proxops.sim.truth.nrho import NrhoTruth
+
+    sc = load_scenario(preset="continuous", overrides={"controller": {"n_intervals": 4},
+                                                       "mishaps": {"enabled": False}})
+    m = model(sc)
+    mpc = m.mpc
+    plan = mpc.plan(0, sc.x0)
+    assert plan.ok
+    truth = NrhoTruth()
+    y = truth.initial_state(m.table.target_nd[0], sc.x0)
+    n = 540
+    for i in range(n):  # 1 s piecewise-constant steps over the first interval
+        u = mpc.accel(plan.zeta, i + 0.5)[0]
+        y = truth.propagate(float(i), y, float(i + 1), u)
+    x_truth = truth.relative_lvlh(y)
+    x_pred = mpc.predict_next_node(0, sc.x0, plan.zeta)
+    assert np.allclose(x_truth[:3], x_pred[:3], atol=2e-3)  # mm over 9 min
+    assert np.all(np.abs(mpc.accel(plan.zeta, np.linspace(0, 540, 50))) <= 1e-4 * (1 + 1e-6))
+    # u, u', u'' vanish at t0 (notes 5.4)
+    for nu in range(3):
+        assert np.allclose(mpc.accel(plan.zeta, 0.0, nu), 0.0, atol=1e-15)
+    # the next plan continues u, u', u'' of this one at t_1
+    u_state = np.vstack([mpc.accel(plan.zeta, 540.0, nu)[0] for nu in range(3)])
+    nxt = mpc.plan(1, x_pred, None, None, u_state)
+    assert nxt.ok
+    for nu in range(3):
+        assert np.allclose(mpc.accel(nxt.zeta, 0.0, nu)[0], u_state[nu],
+                           atol=1e-9 * 10.0 ** (-2 * nu))
+    # the same program (robust, with a tightening that binds: without the covariance the
+    # solution moves by ~100 %) through cvxpy + Clarabel
+    from proxops.bench.nrho import _cvxpy_step
+
+    cov = np.diag([1.0, 1.0, 1.0, 4e-5, 4e-5, 4e-5])
+    mean = np.array([0.0, 0.0, 0.0, 1e-4, -1e-4, 0.0])
+    rob = mpc.plan(1, x_pred, mean, cov, u_state)
+    z = _cvxpy_step(mpc.qp_data(1, x_pred, mean, cov, u_state))
+    assert rob.ok and z is not None
+    assert np.max(np.abs(z * 1e-6 - rob.zeta.ravel())) < 1e-3 * np.max(np.abs(rob.zeta))
+    loose = mpc.plan(1, x_pred, mean, None, u_state)
+    assert np.max(np.abs(loose.zeta - rob.zeta)) > 0.1 * np.max(np.abs(rob.zeta))
+
+
+def test_cli_run_continuous(tmp_path):
+    from proxops.cli import main
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[controller]\nn_intervals = 3\n")
+    out = tmp_path / "runc"
+    assert main(["run", "nrho", "--actuation", "continuous", "--config", str(cfg),
+                 "--controller", "robust", "--seed", "1", "--out", str(out), "--quiet"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["actuation"] == "continuous" and "control_effort_um2_s4" in s
+    assert (out / "figures" / "fig4_13_acceleration.png").exists()
