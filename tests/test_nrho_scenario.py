@@ -57,7 +57,10 @@ def test_cli_run_orbit_and_errors(tmp_path, capsys):
         assert k in s
     assert (out / "timeseries.parquet").exists() and (out / "report.html").exists()
     assert len(list((out / "figures").glob("*.png"))) == 4
-    assert main(["run", "nrho", "--controller", "bogus", "--out", str(out)]) == 2
+    with pytest.raises(SystemExit):  # argparse: invalid choice
+        main(["run", "nrho", "--controller", "bogus", "--out", str(out)])
+    # the run-folder rule: the same folder again is refused before any work
+    assert main(["run", "nrho", "--config", str(cfg), "--out", str(out), "--quiet"]) == 2
 
 
 def test_mc_and_location_campaigns(tmp_path):

@@ -9,10 +9,22 @@ from __future__ import annotations
 import argparse
 import json
 
-from proxops.cli.common import add_output_options, add_scenario_options, print_bench
+from proxops.cli.common import (
+    add_output_options,
+    add_scenario_options,
+    check_output_dir,
+    check_output_file,
+    check_scheduler,
+    count,
+    number,
+    print_bench,
+)
+from proxops.sim.results import RunFolder
 from proxops.validation import InputError
 
 __all__ = ["register"]
+
+NRHO_PRESETS = ("impulsive", "continuous")
 
 
 def register(verbs) -> None:
@@ -20,30 +32,36 @@ def register(verbs) -> None:
     sub = p.add_subparsers(dest="family", required=True)
     q = sub.add_parser("nrho", help="Earth-Moon L2 southern NRHO (thesis Table 4.1, App. B)")
     g = q.add_mutually_exclusive_group()
-    g.add_argument("--period-days", type=float, default=None, help="period [d] (6-11)")
+    g.add_argument("--period-days", type=number("--period-days", gt=0.0), default=None,
+                   help="period [d] (6-11)")
     g.add_argument("--resonance", default=None, help="M:N with the 29.5 d month (default 4:1)")
     q.add_argument("--json", action="store_true", help="print JSON (always on)")
     q.set_defaults(func=_orbit)
 
     p = verbs.add("run", "nrho", "NRHO rendezvous, chance-constrained MPC (thesis ch. 4)")
-    add_scenario_options(p, presets="impulsive (default), continuous")
-    p.add_argument("--actuation", default="impulsive", help="impulsive | continuous")
-    p.add_argument("--controller", default="robust", help="robust | nominal")
-    p.add_argument("--seed", type=int, default=None, help="random seed")
-    add_output_options(p)
+    add_scenario_options(p, NRHO_PRESETS, default="the --actuation")
+    p.add_argument("--actuation", default="impulsive", choices=NRHO_PRESETS,
+                   help="impulsive (default) | continuous")
+    p.add_argument("--controller", default="robust", choices=("robust", "nominal"),
+                   help="robust (default) | nominal")
+    p.add_argument("--seed", type=count("--seed", 0), default=None, help="random seed")
+    add_output_options(p, default_out="results/nrho-<scenario>-<controller>")
     p.set_defaults(func=_run)
 
     p = verbs.add("sweep", "nrho-mc", "thesis Figs. 4.10 / 4.16: Monte Carlo, both controllers")
-    add_scenario_options(p, presets="impulsive (default), continuous")
-    p.add_argument("--actuation", default="impulsive", help="impulsive | continuous")
-    p.add_argument("--runs", type=int, default=100, help="realizations (default 100)")
-    add_output_options(p, campaign=True)
+    add_scenario_options(p, NRHO_PRESETS, default="the --actuation")
+    p.add_argument("--actuation", default="impulsive", choices=NRHO_PRESETS,
+                   help="impulsive (default) | continuous")
+    p.add_argument("--runs", type=count("--runs"), default=100,
+                   help="realizations (default 100)")
+    add_output_options(p, campaign=True, default_out="results/nrho-mc-<scenario>")
     p.set_defaults(func=_mc)
 
     p = verbs.add("sweep", "nrho-location", "thesis Figs. 4.3-4.4: dV along the orbit")
-    add_scenario_options(p, presets="impulsive (default)")
-    p.add_argument("--cases", type=int, default=24, help="initial locations (default 24)")
-    add_output_options(p, campaign=True)
+    add_scenario_options(p, ("impulsive",), default="impulsive")
+    p.add_argument("--cases", type=count("--cases"), default=24,
+                   help="initial locations (default 24)")
+    add_output_options(p, campaign=True, default_out="results/nrho-location")
     p.set_defaults(func=_location)
 
     p = verbs.add("bench", "nrho", "STM precomputation and the per-step QP vs cvxpy")
@@ -78,7 +96,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.controller not in ("robust", "nominal"):
         raise InputError("--controller", args.controller, "must be robust or nominal")
     sc = load_scenario(args.config, preset)
-    out = args.out or f"results/nrho-{sc.name}-{args.controller}"
+    out = check_output_dir(args.out or f"results/nrho-{sc.name}-{args.controller}")
+    RunFolder.new(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_nrho(sc, out, args.controller, args.seed, quiet=args.quiet)
     for k in ("los_satisfied", "los_violations", "dv_l1_m_s", "control_effort_um2_s4",
               "terminal_position_error_m", "qp_infeasible", "qp_solve_median_s", "stm_s"):
@@ -95,7 +114,9 @@ def _mc(args: argparse.Namespace) -> int:
     from proxops.scenarios.nrho.sweep import run_mc
 
     sc = load_scenario(args.config, _preset(args))
-    out = args.out or f"results/nrho-mc-{sc.name}"
+    out = check_output_dir(args.out or f"results/nrho-mc-{sc.name}")
+    check_scheduler(args.scheduler)
+    RunFolder.new(out, overwrite=args.overwrite)
     _records, summary = run_mc(sc, out, args.runs, workers=args.workers,
                               scheduler=args.scheduler, progress=not args.quiet)
     print(json.dumps({k: summary[k] for k in ("runs", "failed", "robust", "nominal")
@@ -110,7 +131,9 @@ def _location(args: argparse.Namespace) -> int:
 
     sc = load_scenario(args.config, args.preset,
                        {"simulation": {"linear_truth": True}, "mishaps": {"enabled": False}})
-    out = args.out or "results/nrho-location"
+    out = check_output_dir(args.out or "results/nrho-location")
+    check_scheduler(args.scheduler)
+    RunFolder.new(out, overwrite=args.overwrite)
     _records, summary = run_location_study(sc, out, args.cases, workers=args.workers,
                                           scheduler=args.scheduler, progress=not args.quiet)
     print(json.dumps(summary, indent=2))
@@ -121,4 +144,5 @@ def _location(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from proxops.bench.nrho import run
 
+    check_output_file(args.output)
     return print_bench(run(), args.output)

@@ -52,38 +52,41 @@ def run_nrho(scenario: NrhoScenario, out_dir: str | Path, controller: str = "rob
         "orbit_stability_index": m.orbit.stability_index,
         "wall_s": time.perf_counter() - w0,
     }
-    folder.write_summary(summary, required_keys=REQUIRED_SUMMARY_KEYS)
-    n = len(run.los_margin)
-    folder.write_timeseries({"t": run.t[:n], "x": run.x[:n], "los_margin": run.los_margin},
-                            units={"t": "s", "x": "m, m/s (LVLH)", "los_margin": "m"})
-    cone = scenario.cone
-    figs = [
-        (trajectory_figure([run], cone, folder.figure_path("fig4_05_06_trajectory"),
-                           f"{controller} MPC, seed {seed}"),
-         "Trajectory in the LVLH frame, x-z and x-y projections, with the LOS cone "
-         "(thesis Figs. 4.5-4.6 robust, 4.9 non-robust)"),
-        ((impulses_figure(run, folder.figure_path("fig4_07_impulses")),
-          "Commanded (bars) and applied (dots, with mishaps) impulses (thesis Fig. 4.7)")
-         if scenario.actuation == "impulsive" else
-         (accel_figure(run, folder.figure_path("fig4_13_acceleration")),
-          "Commanded B-spline acceleration (thesis Fig. 4.13)")),
-        (disturbance_figure(run, folder.figure_path("fig4_08_disturbance")),
-         "Estimated velocity disturbance, mean and 1 sigma (thesis Fig. 4.8; zero for the "
-         "non-robust controller, which does not estimate)"),
-        (los_margin_figure([run], folder.figure_path("los_margin")),
-         "Smallest margin to the five LOS planes on the 10 s truth grid"),
-    ]
-    c = scenario.controller
-    text = (f"Scenario `{scenario.name}` ({scenario.actuation}), thesis Sec. 4.5: target on "
-            f"the {m.orbit.period_days:.3f} d L2 southern NRHO (kappa = "
-            f"{m.orbit.stability_index:.4f}) starting at {scenario.orbit.start}; N = "
-            f"{c.n_intervals}, dt = {c.dt_s:g} s, n_LOS = {c.n_los}, p = {c.p:g}, tightening "
-            f"`{c.tightening}`, QP on {c.backend}. Truth: "
-            f"{'elliptic primaries' if scenario.truth.elliptic else 'CRTBP'} nonlinear "
-            "relative motion with the mishaps of Table 4.2. Resolved configuration in "
-            "config.toml.")
-    build_report(folder.path, f"NRHO rendezvous, {controller} MPC", summary, figures=figs,
-                 sections=[("Scenario", text)])
+    def outputs() -> None:
+        n = len(run.los_margin)
+        folder.write_timeseries({"t": run.t[:n], "x": run.x[:n], "los_margin": run.los_margin},
+                                units={"t": "s", "x": "m, m/s (LVLH)", "los_margin": "m"})
+        cone = scenario.cone
+        figs = [
+            (trajectory_figure([run], cone, folder.figure_path("fig4_05_06_trajectory"),
+                               f"{controller} MPC, seed {seed}"),
+             "Trajectory in the LVLH frame, x-z and x-y projections, with the LOS cone "
+             "(thesis Figs. 4.5-4.6 robust, 4.9 non-robust)"),
+            ((impulses_figure(run, folder.figure_path("fig4_07_impulses")),
+              "Commanded (bars) and applied (dots, with mishaps) impulses (thesis Fig. 4.7)")
+             if scenario.actuation == "impulsive" else
+             (accel_figure(run, folder.figure_path("fig4_13_acceleration")),
+              "Commanded B-spline acceleration (thesis Fig. 4.13)")),
+            (disturbance_figure(run, folder.figure_path("fig4_08_disturbance")),
+             "Estimated velocity disturbance, mean and 1 sigma (thesis Fig. 4.8; zero for the "
+             "non-robust controller, which does not estimate)"),
+            (los_margin_figure([run], folder.figure_path("los_margin")),
+             "Smallest margin to the five LOS planes on the 10 s truth grid"),
+        ]
+        c = scenario.controller
+        text = (f"Scenario `{scenario.name}` ({scenario.actuation}), thesis Sec. 4.5: target on "
+                f"the {m.orbit.period_days:.3f} d L2 southern NRHO (kappa = "
+                f"{m.orbit.stability_index:.4f}) starting at {scenario.orbit.start}; N = "
+                f"{c.n_intervals}, dt = {c.dt_s:g} s, n_LOS = {c.n_los}, p = {c.p:g}, tightening "
+                f"`{c.tightening}`, QP on {c.backend}. Truth: "
+                f"{'elliptic primaries' if scenario.truth.elliptic else 'CRTBP'} nonlinear "
+                "relative motion with the mishaps of Table 4.2. Resolved configuration in "
+                "config.toml.")
+        build_report(folder.path, f"NRHO rendezvous, {controller} MPC", summary, figures=figs,
+                     sections=[("Scenario", text)])
+
+    # outputs first, summary.json last (the run-folder rule of proxops.sim.results)
+    folder.write_outputs(summary, [outputs], required_keys=REQUIRED_SUMMARY_KEYS)
     if not quiet:
         mm = run.metrics
         cost = (f"mean u'u = {mm['control_effort_um2_s4']:.1f} (um/s^2)^2"
