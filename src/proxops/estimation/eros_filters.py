@@ -1,0 +1,528 @@
+"""The two adaptive UKFs of the Eros navigation (thesis Sec. 6.2.2-6.2.3, notes 2.3-2.5).
+
+* :class:`OrbitFilter` - 27 states for ``n_orb = 4``: ``[p, f, g, h, k, L]`` then the
+  normalized ``C_nm`` (n = 2..n_orb, m = 0..n) then ``S_nm`` (m >= 1), lexicographic (6.11)-(6.12).
+  Process (6.13)-(6.14): one forward-Euler step of the MEE GVE with the estimated field
+  (degrees 2..n_orb, rotating with the asteroid, evaluated at the step's start) and the known
+  command ``u`` (RTN); the coefficients are constant; no Sun, no SRP (the thesis's GNC model).
+  Measurements (6.15)-(6.22): pixels and ranges of up to 3 landmarks known in A, with the
+  attitude taken from the attitude filter (``rho^C = R_B^C R(sigma_BI) rho^I``).
+  The filter predicts the pixel *without* the floor of (6.21) and subtracts its mean 0.5 px:
+  with sigma points only ~0.5 m apart the floor would make them identical (notes P33); the
+  floor's quantization variance 1/12 px^2 is added to the 0.25 px^2 of Table 6.2.
+* :class:`AttitudeFilter` - 14 states ``[sigma_BI, omega_B, C20, C21, C22, S21, S22, bias]``
+  (6.23). Process (6.25)-(6.26): forward Euler of (2.89) and Euler's equation with the
+  five-mass gravity-gradient torque (2.93) in the point mass + estimated degree-2 field at the
+  orbit filter's position; measurements (6.27)-(6.28): ``[sigma_star; omega_B + bias]``.
+  The MRP mean is switched to the shadow set when ``|sigma| > 1``, its covariance block mapped
+  by ``J_s = 2 s s^T/|s|^4 - I/|s|^2``, and the star-tracker MRP is compared in the set nearer
+  the prediction (notes P34; the thesis does not discuss it).
+
+The exchange of Algorithm 5 (notes 2.5): the orbit filter gives the position to the attitude
+filter, the attitude filter its orientation to the orbit filter, and :func:`sync_gravity`
+copies the degree-2 means between them (``att_to_orb`` is the thesis's literal step 10;
+covariances are left unchanged, notes P20).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from proxops.astro.gravity_sh import sh_acceleration
+from proxops.astro.mee import mee_rate, rtn_dcm, rv_from_mee
+from proxops.astro.mrp import dcm_from_mrp, mrp_kinematics_matrix
+from proxops.astro.smallbody.environment import asteroid_dcm
+from proxops.astro.smallbody.spacecraft import gravity_gradient_torque
+from proxops.estimation.sensors import R_B_TO_C
+from proxops.estimation.ukf import UnscentedKalmanFilter
+from proxops.validation import InputError, require_choice
+
+__all__ = [
+    "AttitudeFilter",
+    "FilterTuning",
+    "OrbitFilter",
+    "coefficient_layout",
+    "f_att_batch",
+    "f_orb_batch",
+    "g_att_batch",
+    "g_orb_batch",
+    "sync_gravity",
+]
+
+
+def coefficient_layout(n_max: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(n, m)`` of the estimated ``C`` (m = 0..n) and ``S`` (m = 1..n) for n = 2..n_max."""
+    c = [(n, m) for n in range(2, n_max + 1) for m in range(n + 1)]
+    s = [(n, m) for n in range(2, n_max + 1) for m in range(1, n + 1)]
+    return np.array(c, dtype=np.int64).reshape(-1, 2), np.array(s, dtype=np.int64).reshape(-1, 2)
+
+
+R_B_TO_C_NB = np.ascontiguousarray(R_B_TO_C)
+
+
+@nb.njit(cache=True)
+def _fill_cs(row, off, cidx, sidx, n_max):
+    C = np.zeros((n_max + 1, n_max + 1))
+    S = np.zeros((n_max + 1, n_max + 1))
+    for i in range(cidx.shape[0]):
+        C[cidx[i, 0], cidx[i, 1]] = row[off + i]
+    o = off + cidx.shape[0]
+    for i in range(sidx.shape[0]):
+        S[sidx[i, 0], sidx[i, 1]] = row[o + i]
+    return C, S
+
+
+@nb.njit(cache=True)
+def f_orb_batch(X, t, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max):
+    """Orbit-filter process (6.13)-(6.14) on every sigma-point row of ``X``."""
+    Y = X.copy()
+    R_IA = asteroid_dcm(t, omega, phase)
+    for k in range(X.shape[0]):
+        mee = X[k, 0:6]
+        C, S = _fill_cs(X[k], 6, cidx, sidx, n_max)
+        r, v = rv_from_mee(mee, mu)
+        a_I = R_IA.T @ sh_acceleration(R_IA @ r, mu, radius, C, S, 2, n_max)
+        rate = mee_rate(mee, mu, rtn_dcm(r, v) @ a_I + u_O)
+        for i in range(6):
+            Y[k, i] = mee[i] + dt * rate[i]
+    return Y
+
+
+@nb.njit(cache=True)
+def g_orb_batch(X, t, lmk_A, sigma_BI, focal, pixel_width, mu, omega, phase, pixel_offset):
+    """Orbit-filter measurements (6.16)-(6.22): ``[u_1, v_1, ..., u_l, v_l, rho_1..rho_l]``."""
+    nl = lmk_A.shape[0]
+    Z = np.empty((X.shape[0], 3 * nl))
+    R_IA = asteroid_dcm(t, omega, phase)
+    R_IC = R_B_TO_C_NB @ dcm_from_mrp(sigma_BI)
+    for k in range(X.shape[0]):
+        r, _ = rv_from_mee(X[k, 0:6], mu)
+        for q in range(nl):
+            rho = r - R_IA.T @ lmk_A[q]
+            c = R_IC @ rho
+            Z[k, 2 * q] = focal * c[0] / c[2] / pixel_width - pixel_offset
+            Z[k, 2 * q + 1] = focal * c[1] / c[2] / pixel_width - pixel_offset
+            Z[k, 2 * nl + q] = np.sqrt(rho[0] ** 2 + rho[1] ** 2 + rho[2] ** 2)
+    return Z
+
+
+@nb.njit(cache=True)
+def f_att_batch(X, t, dt, r_I, T_u, J, J_inv, offsets, masses, mu, radius, omega, phase):
+    """Attitude-filter process (6.25)-(6.26) on every sigma-point row of ``X``."""
+    Y = X.copy()
+    R_IA = asteroid_dcm(t, omega, phase)
+    C = np.zeros((3, 3))
+    S = np.zeros((3, 3))
+    C[0, 0] = 1.0
+    for k in range(X.shape[0]):
+        s = X[k, 0:3]
+        w = X[k, 3:6]
+        C[2, 0], C[2, 1], C[2, 2] = X[k, 6], X[k, 7], X[k, 8]
+        S[2, 1], S[2, 2] = X[k, 9], X[k, 10]
+        T = gravity_gradient_torque(r_I, dcm_from_mrp(s), R_IA, offsets, masses, mu, radius,
+                                    C, S, 2)
+        ds = mrp_kinematics_matrix(s) @ w
+        dw = J_inv @ (T + T_u - np.cross(w, J @ w))
+        for i in range(3):
+            Y[k, i] = s[i] + dt * ds[i]
+            Y[k, 3 + i] = w[i] + dt * dw[i]
+    return Y
+
+
+@nb.njit(cache=True)
+def g_att_batch(X):
+    """Attitude-filter measurements (6.27)-(6.28): ``[sigma_BI; omega_B + bias]``."""
+    Z = np.empty((X.shape[0], 6))
+    for k in range(X.shape[0]):
+        for i in range(3):
+            Z[k, i] = X[k, i]
+            Z[k, 3 + i] = X[k, 3 + i] + X[k, 11 + i]
+    return Z
+
+
+# --- compiled UKF steps (the same algebra as proxops.estimation.ukf / unscented, fused) -------
+@nb.njit(cache=True)
+def _cholesky(A):
+    """Lower Cholesky factor of the symmetrized ``A``; ok = False if not positive definite."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        d = 0.5 * (A[j, j] + A[j, j])
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            return L, False
+        L[j, j] = np.sqrt(d)
+        for i in range(j + 1, n):
+            v = 0.5 * (A[i, j] + A[j, i])
+            for k in range(j):
+                v -= L[i, k] * L[j, k]
+            L[i, j] = v / L[j, j]
+    return L, True
+
+
+@nb.njit(cache=True)
+def _points(x, P, spread):
+    n = x.shape[0]
+    L, ok = _cholesky(P)
+    X = np.empty((2 * n + 1, n))
+    X[0] = x
+    for i in range(n):
+        for j in range(n):
+            c = spread * L[j, i]
+            X[1 + i, j] = x[j] + c
+            X[1 + n + i, j] = x[j] - c
+    return X, ok
+
+
+@nb.njit(cache=True)
+def _moments(Y, wi, tail):
+    D = Y[1:] - Y[0]
+    m = wi * D.sum(axis=0)
+    P = wi * (D.T @ D) + tail * np.outer(m, m)
+    return Y[0] + m, P, D, m
+
+
+@nb.njit(cache=True)
+def _update(x, P, Q, X, Z, z, Rm, wi, tail, eta):
+    _, _, DX, mX = _moments(X, wi, tail)
+    zp, Pzz, DZ, mZ = _moments(Z, wi, tail)
+    Pzz = Pzz + Rm
+    Pxz = wi * (DX.T @ DZ) + tail * np.outer(mX, mZ)
+    K = np.linalg.solve(Pzz, Pxz.T).T
+    nu = z - zp
+    corr = K @ nu
+    x = x + corr
+    P = P - Pxz @ K.T
+    P = 0.5 * (P + P.T)
+    Q = (1.0 - eta) * np.outer(corr, corr) + eta * Q
+    return x, P, Q, nu
+
+
+@nb.njit(cache=True)
+def orbit_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, u_O, mu, radius, omega, phase,
+                   cidx, sidx, n_max, z, lmk_A, sigma_BI, focal, pixel_width, pixel_offset,
+                   Rdiag):
+    """One compiled orbit-UKF step (Algorithm 4): status 0 ok, 1/2 = covariance not PD before
+    the prediction / the update (the caller repairs and retries)."""
+    X, ok = _points(x, P, spread)
+    if not ok:
+        return x, P, Q, np.zeros(z.shape[0]), 1
+    Y = f_orb_batch(X, t0, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max)
+    x1, P1, _, _ = _moments(Y, wi, tail)
+    P1 = P1 + Q
+    if z.shape[0] == 0:
+        return x1, P1, Q, np.zeros(0), 0
+    X2, ok = _points(x1, P1, spread)
+    if not ok:
+        return x1, P1, Q, np.zeros(z.shape[0]), 2
+    Z = g_orb_batch(X2, t0 + dt, lmk_A, sigma_BI, focal, pixel_width, mu, omega, phase,
+                    pixel_offset)
+    x2, P2, Q2, nu = _update(x1, P1, Q, X2, Z, z, np.diag(Rdiag), wi, tail, eta)
+    return x2, P2, Q2, nu, 0
+
+
+@nb.njit(cache=True)
+def attitude_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, r_I, T_u, J, J_inv, offsets,
+                      masses, mu, radius, omega, phase, z, Rdiag):
+    """One compiled attitude-UKF step; the star-tracker MRP is taken in the set nearer the
+    predicted one (notes P34). Status as :func:`orbit_ukf_step`."""
+    X, ok = _points(x, P, spread)
+    if not ok:
+        return x, P, Q, np.zeros(6), 1
+    Y = f_att_batch(X, t0, dt, r_I, T_u, J, J_inv, offsets, masses, mu, radius, omega,
+                    phase)
+    x1, P1, _, _ = _moments(Y, wi, tail)
+    P1 = P1 + Q
+    X2, ok = _points(x1, P1, spread)
+    if not ok:
+        return x1, P1, Q, np.zeros(6), 2
+    zz = z.copy()
+    s2 = z[0] ** 2 + z[1] ** 2 + z[2] ** 2
+    if s2 > 0.0:
+        d0 = 0.0
+        d1 = 0.0
+        for i in range(3):
+            d0 += (z[i] - x1[i]) ** 2
+            d1 += (-z[i] / s2 - x1[i]) ** 2
+        if d1 < d0:
+            for i in range(3):
+                zz[i] = -z[i] / s2
+    Z = g_att_batch(X2)
+    x2, P2, Q2, nu = _update(x1, P1, Q, X2, Z, zz, np.diag(Rdiag), wi, tail, eta)
+    return x2, P2, Q2, nu, 0
+
+
+def _repair(P: np.ndarray) -> np.ndarray:
+    d, V = np.linalg.eigh(0.5 * (P + P.T))
+    d = np.maximum(d, 1e-14 * max(float(d.max()), 1e-300))
+    return (V * d) @ V.T
+
+
+@dataclass(frozen=True)
+class FilterTuning:
+    """UKF weights and the (unspecified by the thesis, notes P22-P23) priors.
+
+    All sigmas are 1-sigma; the initial process noise is ``q0_scale`` times the prior
+    covariance (diagonal).
+    """
+
+    theta: float = 1e-3
+    beta: float = 2.0
+    eta: float = 0.98
+    sigma_position: float = 20.0
+    """Initial position uncertainty [m], mapped into p, f, g, h, k, L."""
+    sigma_coefficient: float = 0.05
+    """Initial uncertainty of every normalized SH coefficient (mean 0: unknown field)."""
+    sigma_mrp: float = 1e-4
+    sigma_rate: float = 1e-6
+    """[rad/s]"""
+    sigma_bias: float = 10.0 * np.pi / (180 * 3600)
+    """[rad/s] (10 deg/h)"""
+    q0_scale: float = 1e-8
+    pixel_sigma: float = 0.5
+    range_sigma: float = 5.0
+    pixel_floor_variance: float = 1.0 / 12.0
+    star_variance: float = float(np.tan(10.0 * np.pi / (180 * 3600) / 4) ** 2 / 3)
+    gyro_sigma: float = 0.05 * np.pi / (180 * 3600)
+
+    def __post_init__(self) -> None:
+        for name in ("theta", "sigma_position", "sigma_coefficient", "sigma_mrp", "sigma_rate",
+                     "sigma_bias", "pixel_sigma", "range_sigma", "star_variance",
+                     "gyro_sigma"):
+            if not getattr(self, name) > 0:
+                raise InputError(name, getattr(self, name), "must be > 0")
+        if not 0 <= self.eta <= 1:
+            raise InputError("eta", self.eta, "must be in [0, 1]")
+
+
+class OrbitFilter:
+    """27-state orbit UKF (see the module docstring).
+
+    Parameters
+    ----------
+    mee0 : ndarray (6,)
+        Initial MEE estimate.
+    mu, radius : float
+        Known gravitational parameter [m^3/s^2] and reference radius [m].
+    omega, phase : float
+        Known asteroid rotation (6.1).
+    n_max : int
+        Estimated degree (thesis 4).
+    coefficients0 : ndarray or None
+        Initial coefficient means (default 0: unknown gravity).
+    """
+
+    def __init__(self, mee0: np.ndarray, mu: float, radius: float, omega: float, phase: float,
+                 tuning: FilterTuning | None = None, n_max: int = 4,
+                 coefficients0: np.ndarray | None = None, camera_focal: float = 0.3,
+                 pixel_width: float = 75.8e-6) -> None:
+        if not isinstance(n_max, (int, np.integer)) or not 2 <= n_max <= 15:
+            raise InputError("n_orb", n_max, "must be an integer in [2, 15]")
+        self.tuning = tu = tuning if tuning is not None else FilterTuning()
+        self.n_max = int(n_max)
+        self.cidx, self.sidx = coefficient_layout(self.n_max)
+        nc = self.cidx.shape[0] + self.sidx.shape[0]
+        self.n = 6 + nc
+        x0 = np.zeros(self.n)
+        x0[:6] = mee0
+        if coefficients0 is not None:
+            x0[6:] = coefficients0
+        p = mee0[0]
+        d = tu.sigma_position / p
+        var = np.concatenate([[tu.sigma_position ** 2], np.full(5, d * d),
+                              np.full(nc, tu.sigma_coefficient ** 2)])
+        self.ukf = UnscentedKalmanFilter(x0, np.diag(var), np.diag(var * tu.q0_scale),
+                                         theta=tu.theta, beta=tu.beta, eta=tu.eta)
+        self.mu, self.radius, self.omega, self.phase = mu, radius, omega, phase
+        self.focal, self.pixel_width = camera_focal, pixel_width
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.ukf.x
+
+    @property
+    def P(self) -> np.ndarray:
+        return self.ukf.P
+
+    def position(self) -> np.ndarray:
+        """Estimated inertial position [m]."""
+        return rv_from_mee(self.ukf.x[:6], self.mu)[0]
+
+    def coefficients(self) -> dict[tuple[int, int], tuple[str, float, float]]:
+        """``{(C|S, n, m): (mean, 1-sigma)}`` of the estimated field."""
+        out = {}
+        sd = np.sqrt(np.diag(self.ukf.P))
+        for i, (n, m) in enumerate(self.cidx):
+            out[("C", int(n), int(m))] = (self.ukf.x[6 + i], sd[6 + i])
+        o = 6 + self.cidx.shape[0]
+        for i, (n, m) in enumerate(self.sidx):
+            out[("S", int(n), int(m))] = (self.ukf.x[o + i], sd[o + i])
+        return out
+
+    def predict(self, t: float, dt: float, u_O: np.ndarray) -> None:
+        """Process step from ``t`` over ``dt`` with the command ``u_O`` (RTN, m/s^2)."""
+        self.ukf.predict(f_orb_batch, float(t), float(dt), np.asarray(u_O, float), self.mu,
+                         self.radius, self.omega, self.phase, self.cidx, self.sidx, self.n_max)
+
+    def update(self, t: float, z: np.ndarray, landmarks_A: np.ndarray,
+               sigma_BI: np.ndarray) -> None:
+        """Measurement step at ``t``: ``z = [pixels (2l), ranges (l)]`` of the landmarks."""
+        nl = landmarks_A.shape[0]
+        if nl == 0:
+            return
+        tu = self.tuning
+        R = np.diag(np.concatenate([np.full(2 * nl, tu.pixel_sigma ** 2
+                                            + tu.pixel_floor_variance),
+                                    np.full(nl, tu.range_sigma ** 2)]))
+        self.ukf.update(z, g_orb_batch, R, float(t), np.ascontiguousarray(landmarks_A),
+                        np.asarray(sigma_BI, float), self.focal, self.pixel_width, self.mu,
+                        self.omega, self.phase, 0.5)
+
+    def step(self, t0: float, dt: float, u_O: np.ndarray, z: np.ndarray | None = None,
+             landmarks_A: np.ndarray | None = None, sigma_BI: np.ndarray | None = None
+             ) -> np.ndarray:
+        """Compiled :meth:`predict` + :meth:`update` (the measurement at ``t0 + dt``; ``z``
+        None or empty: prediction only). Returns the innovation ``z - z'``."""
+        tu = self.tuning
+        w = self.ukf.weights
+        if z is None or len(z) == 0:
+            z = np.zeros(0)
+            lmk = np.zeros((0, 3))
+            s = np.zeros(3)
+        else:
+            z = np.asarray(z, float)
+            if not np.all(np.isfinite(z)):
+                raise InputError("z", z, "measurement must be finite (no NaN/inf)")
+            lmk = np.ascontiguousarray(landmarks_A, dtype=float)
+            s = np.asarray(sigma_BI, float)
+        nl = lmk.shape[0]
+        Rd = np.concatenate([np.full(2 * nl, tu.pixel_sigma ** 2 + tu.pixel_floor_variance),
+                             np.full(nl, tu.range_sigma ** 2)])
+        nu = _fast_step(self.ukf, lambda x, P, Q: orbit_ukf_step(
+            x, P, Q, w.spread, w.wi, w.tail, self.ukf.eta, float(t0), float(dt),
+            np.asarray(u_O, float), self.mu, self.radius, self.omega, self.phase, self.cidx,
+            self.sidx, self.n_max, z, lmk, s, self.focal, self.pixel_width, 0.5, Rd))
+        self.ukf.innovation = nu
+        return nu
+
+
+def _fast_step(ukf, call):
+    """Run a compiled step; repair a non-PD covariance (eigenvalue clip) once and retry."""
+    for attempt in range(2):
+        x, P, Q, nu, status = call(ukf.x, ukf.P, ukf.Q)
+        if status == 0:
+            ukf.x, ukf.P, ukf.Q = x, P, Q
+            return nu
+        ukf.repairs += 1
+        if status == 1:
+            ukf.P = _repair(ukf.P)
+        else:  # the predicted covariance failed: keep the prediction, repair it, update again
+            ukf.x, ukf.P = x, _repair(P)
+            raise_on = attempt
+    raise InputError("covariance", f"not positive definite after repair (try {raise_on})",
+                     "the filter diverged")
+
+
+def _mrp_near(z: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    s2 = z @ z
+    if s2 > 0:
+        sh = -z / s2
+        if np.sum((sh - ref) ** 2) < np.sum((z - ref) ** 2):
+            return sh
+    return z
+
+
+class AttitudeFilter:
+    """14-state attitude UKF (see the module docstring)."""
+
+    def __init__(self, sigma0: np.ndarray, omega0: np.ndarray, inertia: np.ndarray,
+                 offsets_B: np.ndarray, masses: np.ndarray, mu: float, radius: float,
+                 omega_A: float, phase: float, tuning: FilterTuning | None = None) -> None:
+        self.tuning = tu = tuning if tuning is not None else FilterTuning()
+        x0 = np.zeros(14)
+        x0[0:3], x0[3:6] = sigma0, omega0
+        var = np.concatenate([np.full(3, tu.sigma_mrp ** 2), np.full(3, tu.sigma_rate ** 2),
+                              np.full(5, tu.sigma_coefficient ** 2),
+                              np.full(3, tu.sigma_bias ** 2)])
+        self.ukf = UnscentedKalmanFilter(x0, np.diag(var), np.diag(var * tu.q0_scale),
+                                         theta=tu.theta, beta=tu.beta, eta=tu.eta)
+        self.J = np.ascontiguousarray(inertia, dtype=float)
+        self.J_inv = np.linalg.inv(self.J)
+        self.offsets = np.ascontiguousarray(offsets_B, dtype=float)
+        self.masses = np.ascontiguousarray(masses, dtype=float)
+        self.mu, self.radius, self.omega_A, self.phase = mu, radius, omega_A, phase
+        self.R = np.diag(np.concatenate([np.full(3, tu.star_variance),
+                                         np.full(3, tu.gyro_sigma ** 2)]))
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.ukf.x
+
+    @property
+    def P(self) -> np.ndarray:
+        return self.ukf.P
+
+    def _switch(self) -> None:
+        s = self.ukf.x[0:3]
+        s2 = s @ s
+        if s2 <= 1.0:
+            return
+        Js = 2.0 * np.outer(s, s) / s2 ** 2 - np.eye(3) / s2
+        M = np.eye(14)
+        M[0:3, 0:3] = Js
+        self.ukf.x[0:3] = -s / s2
+        self.ukf.P = M @ self.ukf.P @ M.T
+        self.ukf.Q = M @ self.ukf.Q @ M.T
+
+    def predict(self, t: float, dt: float, r_I: np.ndarray, T_u: np.ndarray) -> None:
+        """Process step from ``t`` over ``dt`` with the position estimate ``r_I`` [m] and the
+        commanded torque ``T_u`` (B, N m)."""
+        self._switch()
+        self.ukf.predict(f_att_batch, float(t), float(dt), np.asarray(r_I, float),
+                         np.asarray(T_u, float), self.J, self.J_inv, self.offsets,
+                         self.masses, self.mu, self.radius, self.omega_A, self.phase)
+
+    def step(self, t0: float, dt: float, r_I: np.ndarray, T_u: np.ndarray,
+             sigma_star: np.ndarray, omega_gyro: np.ndarray) -> np.ndarray:
+        """Compiled :meth:`predict` + :meth:`update`; returns the innovation."""
+        z = np.concatenate([np.asarray(sigma_star, float), np.asarray(omega_gyro, float)])
+        if not np.all(np.isfinite(z)):
+            raise InputError("z", z, "measurement must be finite (no NaN/inf)")
+        self._switch()
+        w = self.ukf.weights
+        Rd = np.ascontiguousarray(np.diag(self.R))
+        nu = _fast_step(self.ukf, lambda x, P, Q: attitude_ukf_step(
+            x, P, Q, w.spread, w.wi, w.tail, self.ukf.eta, float(t0), float(dt),
+            np.asarray(r_I, float), np.asarray(T_u, float), self.J, self.J_inv, self.offsets,
+            self.masses, self.mu, self.radius, self.omega_A, self.phase, z, Rd))
+        self.ukf.innovation = nu
+        self._switch()
+        return nu
+
+    def update(self, sigma_star: np.ndarray, omega_gyro: np.ndarray) -> None:
+        """Measurement step with the star tracker MRP and the gyro rate [rad/s]."""
+        z = np.concatenate([_mrp_near(np.asarray(sigma_star, float), self.ukf.x[0:3]),
+                            np.asarray(omega_gyro, float)])
+        self.ukf.update(z, g_att_batch, self.R)
+        self._switch()
+
+
+def sync_gravity(orbit: OrbitFilter, attitude: AttitudeFilter, mode: str = "att_to_orb"
+                 ) -> None:
+    """Exchange the degree-2 means (Algorithm 5 step 10; notes P20): ``att_to_orb``,
+    ``orb_to_att`` or ``none``; covariances are left unchanged."""
+    require_choice("sync", mode, ("att_to_orb", "orb_to_att", "none"))
+    if mode == "none":
+        return
+    # orbit layout: C20, C21, C22 at 6..8; S21, S22 after all C's
+    nc = orbit.cidx.shape[0]
+    oi = [6, 7, 8, 6 + nc, 6 + nc + 1]
+    ai = [6, 7, 8, 9, 10]
+    if mode == "att_to_orb":
+        orbit.ukf.x[oi] = attitude.ukf.x[ai]
+    else:
+        attitude.ukf.x[ai] = orbit.ukf.x[oi]
