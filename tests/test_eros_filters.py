@@ -1,0 +1,98 @@
+"""Eros orbit (27) and attitude (14) UKFs: the compiled fused steps against the generic UKF,
+the pixel model against the camera, MRP shadow handling, and a short closed loop whose
+errors and residuals must match the sensor noise."""
+
+import numpy as np
+import pytest
+
+from proxops.astro.mee import rtn_dcm, rv_from_mee
+from proxops.astro.mrp import dcm_from_mrp, mrp_from_dcm, mrp_shadow
+from proxops.astro.smallbody import ErosModel, PointMassSpacecraft, asteroid_dcm
+from proxops.estimation.eros_filters import AttitudeFilter, OrbitFilter, g_orb_batch
+from proxops.estimation.sensors import R_B_TO_C, Camera
+from proxops.scenarios.eros.config import NavigationConfig
+from proxops.scenarios.eros.navigation import simulate_navigation
+from proxops.validation import InputError
+
+EROS = ErosModel()
+MU, RE, WA = EROS.mu, EROS.gravity.radius, EROS.omega
+MEE0 = np.array([34e3, 1e-3, -2e-3, 1.0, 0.01, 0.3])
+
+
+def _orbit_filter():
+    f = OrbitFilter(MEE0, MU, RE, WA, 0.0)
+    f.ukf.x[6:] = np.random.default_rng(0).normal(scale=0.02, size=21)
+    return f
+
+
+def test_orbit_state_layout_and_compiled_step_equal_generic():
+    a, b = _orbit_filter(), _orbit_filter()
+    assert a.n == 27
+    r, v = rv_from_mee(MEE0, MU)
+    R_IA = asteroid_dcm(36.0, WA, 0.0)
+    lmk = R_IA @ (0.6 * r) + np.array([[0, 0, 0], [500.0, 0, 0], [0, -700.0, 300.0]])
+    s_bi = mrp_from_dcm(rtn_dcm(r, v))
+    z = g_orb_batch(a.x[None, :], 36.0, lmk, s_bi, 0.3, 75.8e-6, MU, WA, 0.0, 0.5)[0] + 1.0
+    u = np.array([1e-6, -2e-6, 0.0])
+    nu = a.step(0.0, 36.0, u, z, lmk, s_bi)
+    b.predict(0.0, 36.0, u)
+    b.update(36.0, z, lmk, s_bi)
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-10, atol=1e-13)
+    np.testing.assert_allclose(a.P, b.P, rtol=1e-7, atol=1e-14 * np.abs(b.P).max())
+    np.testing.assert_allclose(nu, b.ukf.innovation, rtol=1e-8, atol=1e-9)
+    with pytest.raises(InputError, match="finite"):
+        a.step(36.0, 36.0, u, np.full(9, np.nan), lmk, s_bi)
+
+
+def test_pixel_model_matches_the_camera():
+    r, v = rv_from_mee(MEE0, MU)
+    R_IA = asteroid_dcm(100.0, WA, 0.0)
+    s_bi = mrp_from_dcm(rtn_dcm(r, v))
+    lmk = np.array([R_IA @ (0.5 * r) + [300.0, -200.0, 100.0]])
+    x = np.zeros(27)
+    x[:6] = MEE0
+    z = g_orb_batch(x[None, :], 100.0, lmk, s_bi, 0.3, 75.8e-6, MU, WA, 0.0, 0.0)[0]
+    rho_I = r - R_IA.T @ lmk[0]
+    pix = Camera().project((R_B_TO_C @ dcm_from_mrp(s_bi) @ rho_I)[None, :])[0]
+    np.testing.assert_allclose(z[:2], pix, rtol=1e-12)
+    assert z[2] == pytest.approx(np.linalg.norm(rho_I), rel=1e-14)
+
+
+def test_attitude_step_and_shadow_set():
+    sc = PointMassSpacecraft()
+    r = rv_from_mee(MEE0, MU)[0]
+    args = (sc.inertia, sc.offsets_B, sc.masses, MU, RE, WA, 0.0)
+    s0 = np.array([0.5, -0.6, 0.62])                       # |s| ~ 1.0: near the switch
+    w0 = np.array([1e-5, -2e-5, 1.1e-4])
+    a, b = AttitudeFilter(s0, w0, *args), AttitudeFilter(s0, w0, *args)
+    zs, zg = s0 + 1e-6, w0 + 2e-5
+    a.step(0.0, 3.6, r, np.zeros(3), zs, zg)
+    b.predict(0.0, 3.6, r, np.zeros(3))
+    b.update(zs, zg)
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-9, atol=1e-14)
+    np.testing.assert_allclose(a.P, b.P, rtol=1e-6, atol=1e-12 * np.abs(b.P).max())
+    # the star tracker reporting the shadow set of the same attitude changes nothing
+    c = AttitudeFilter(s0, w0, *args)
+    c.step(0.0, 3.6, r, np.zeros(3), mrp_shadow(zs), zg)
+    np.testing.assert_allclose(dcm_from_mrp(c.x[:3]), dcm_from_mrp(a.x[:3]), atol=1e-12)
+    # a state past |s| = 1 is switched with its covariance (same attitude, |s| <= 1)
+    d = AttitudeFilter(mrp_shadow(s0 * 0.9), w0, *args)
+    R0 = dcm_from_mrp(d.x[:3])
+    d.step(0.0, 1e-3, r, np.zeros(3), d.x[:3].copy(), w0)
+    assert np.linalg.norm(d.x[:3]) <= 1.0
+    np.testing.assert_allclose(dcm_from_mrp(d.x[:3]), R0, atol=1e-5)
+    assert np.all(np.linalg.eigvalsh(d.P) > 0)
+
+
+def test_short_closed_loop_navigation():
+    run = simulate_navigation(NavigationConfig(days=0.05, seed=3))
+    err = np.linalg.norm(run.pos_err_rtn, axis=1)
+    assert run.n_landmarks.mean() > 2.5
+    assert err[len(err) // 2:].mean() < 15.0                # 20 m initial error shrinks
+    assert np.degrees(np.abs(run.att_err)).max() < 0.05
+    pix = run.orb_residuals["pixel"]
+    # innovations: noise 0.5 px + floor (1/12 px^2) and 5 m plus the prior spread
+    assert 0.5 < pix.std() < 1.5
+    assert 4.0 < run.orb_residuals["range"].std() < 8.0
+    star = run.att_residuals[:, :3]
+    assert 0.7 * 7.0e-6 < star.std() < 2.0 * 7.0e-6
