@@ -1,0 +1,55 @@
+"""Commands of the Eros navigation system (thesis ch. 6, navigation half).
+
+``proxops run eros-navigation [--inclination DEG] [--days D] [--seed S] [--out DIR]`` and
+``proxops bench eros``.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from proxops.cli.common import add_output_options, print_bench
+
+__all__ = ["register"]
+
+
+def register(verbs) -> None:
+    p = verbs.add("run", "eros-navigation",
+                  "Eros truth + sensors + orbit/attitude UKFs (thesis ch. 6, Tables 6.9-6.12)")
+    p.add_argument("--inclination", type=float, default=90.0,
+                   help="initial inclination i0 [deg] (thesis: 30, 60, 90, 120, 150)")
+    p.add_argument("--days", type=float, default=14.0, help="simulated days (thesis 14)")
+    p.add_argument("--radius", type=float, default=34e3, help="orbit radius [m] (thesis 34 km)")
+    p.add_argument("--seed", type=int, default=1, help="random seed (sensors, landmarks, "
+                   "initial errors)")
+    p.add_argument("--sync", default="att_to_orb",
+                   help="degree-2 exchange: att_to_orb (thesis), orb_to_att, none")
+    add_output_options(p)
+    p.set_defaults(func=_run)
+
+    p = verbs.add("bench", "eros", "orbit/attitude UKF steps, truth step, SH acceleration")
+    p.add_argument("--json", action="store_true", help="print JSON (always on)")
+    p.add_argument("--repeats", type=int, default=200, help="timed repetitions")
+    p.add_argument("--output", default=None, help="also write the JSON to this file")
+    p.set_defaults(func=_bench)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from proxops.scenarios.eros import NavigationConfig, run_eros_navigation
+
+    cfg = NavigationConfig(inclination_deg=args.inclination, days=args.days,
+                           radius_m=args.radius, seed=args.seed, sync=args.sync)
+    out = args.out or f"results/eros-navigation-i{args.inclination:g}"
+    folder, summary = run_eros_navigation(cfg, out, quiet=args.quiet)
+    for k in ("position_error_mean_m", "position_error_max_m", "radial_error_mean_m",
+              "attitude_error_max_deg", "gyro_bias_error_deg_h"):
+        print(f"{k:26s} {summary[k]:.6g}")
+    print(f"results: {folder.path}")
+    print(f"report:  {folder.report_path}")
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from proxops.bench.eros import run
+
+    return print_bench(run(repeats=args.repeats), args.output)
