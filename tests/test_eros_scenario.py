@@ -39,8 +39,13 @@ def test_bad_configuration_and_seeds():
         NavigationConfig(radius_m=10e3)
     with pytest.raises(InputError, match="sync"):
         NavigationConfig(sync="both")
-    a = simulate_navigation(NavigationConfig(days=0.005, seed=4))
+    snaps = []
+    a = simulate_navigation(NavigationConfig(days=0.005, seed=4),
+                            snapshot=lambda p: snaps.append(p), snapshot_every_s=180.0)
     b = simulate_navigation(NavigationConfig(days=0.005, seed=4))
+    # snapshots of a long run hold the series so far (here after 180 s and 360 s)
+    assert [len(p.t) for p in snaps] == [5, 10]
+    np.testing.assert_array_equal(snaps[0].pos_err_rtn, a.pos_err_rtn[:5])
     np.testing.assert_array_equal(a.pos_err_rtn, b.pos_err_rtn)
     np.testing.assert_array_equal(a.att_residuals, b.att_residuals)
 

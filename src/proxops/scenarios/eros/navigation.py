@@ -99,8 +99,13 @@ class NavigationRun:
     truth_bias: np.ndarray
 
 
-def simulate_navigation(cfg: NavigationConfig, progress: Any = None) -> NavigationRun:
-    """Run the truth, sensors and both filters for ``cfg.days``; see the module docstring."""
+def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: Any = None,
+                        snapshot_every_s: float = 86400.0) -> NavigationRun:
+    """Run the truth, sensors and both filters for ``cfg.days``; see the module docstring.
+
+    ``progress(i, n)`` is called after every orbit-filter step; ``snapshot(run)`` every
+    ``snapshot_every_s`` simulated seconds with the series so far (a long run keeps what it
+    computed)."""
     eros = ErosModel()
     sc = PointMassSpacecraft()
     truth = ErosTruth(eros, sc, degree=cfg.truth_degree, rtol=cfg.truth_rtol)
@@ -134,11 +139,30 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None) -> Navigati
                          field.S[2, 2]])
     n_orb = round(cfg.days * 86400.0 / cfg.dt_orbit)
     K = cfg.attitude_steps_per_orbit_step
+    snap_every = max(1, round(snapshot_every_s / cfg.dt_orbit))
     dta = cfg.dt_attitude
     rec = {k: [] for k in ("t", "pos", "att", "bias", "co", "cos", "ca", "cas", "nl", "rad",
                            "tq", "u")}
     res_pix, res_rng, res_att, t_att = [], [], [], []
     t_orb_ukf, t_att_ukf = [], []
+    def collect() -> NavigationRun:
+        pix = np.concatenate(res_pix) if res_pix else np.zeros((0, 2))
+        rng = np.concatenate(res_rng) if res_rng else np.zeros(0)
+        # time stamps of the residual rows (one per landmark measurement)
+        return NavigationRun(
+            t=np.array(rec["t"]), pos_err_rtn=np.array(rec["pos"]), att_err=np.array(rec["att"]),
+            bias_err=np.array(rec["bias"]), coef_orb=np.array(rec["co"]),
+            coef_orb_sd=np.array(rec["cos"]), coef_att=np.array(rec["ca"]),
+            coef_att_sd=np.array(rec["cas"]), n_landmarks=np.array(rec["nl"]),
+            radius=np.array(rec["rad"]), torque=np.array(rec["tq"]), thrust=np.array(rec["u"]),
+            orb_residuals={"pixel": pix, "range": rng,
+                           "t": np.repeat(np.array(rec["t"]), np.array(rec["nl"]))},
+            att_residuals=np.array(res_att), t_att=np.array(t_att), truth_coefficients=truth_c,
+            truth_coefficients_att=truth_ca, coefficient_names=names,
+            timing={"orbit_ukf": np.array(t_orb_ukf), "attitude_ukf": np.array(t_att_ukf)},
+            repairs={"orbit": orb.ukf.repairs, "attitude": att.ukf.repairs},
+            truth_bias=np.asarray(gyro.bias) / DEG_PER_H)
+
     T_cmd = np.zeros(3)
     u_cmd = np.zeros(3)
     u_hold = np.zeros(3)
@@ -199,19 +223,7 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None) -> Navigati
         rec["u"].append(u_cmd.copy())
         if progress is not None:
             progress(i + 1, n_orb)
-    pix = np.concatenate(res_pix) if res_pix else np.zeros((0, 2))
-    rng = np.concatenate(res_rng) if res_rng else np.zeros(0)
-    # time stamps of the residual rows (one per landmark measurement)
-    return NavigationRun(
-        t=np.array(rec["t"]), pos_err_rtn=np.array(rec["pos"]), att_err=np.array(rec["att"]),
-        bias_err=np.array(rec["bias"]), coef_orb=np.array(rec["co"]),
-        coef_orb_sd=np.array(rec["cos"]), coef_att=np.array(rec["ca"]),
-        coef_att_sd=np.array(rec["cas"]), n_landmarks=np.array(rec["nl"]),
-        radius=np.array(rec["rad"]), torque=np.array(rec["tq"]), thrust=np.array(rec["u"]),
-        orb_residuals={"pixel": pix, "range": rng,
-                       "t": np.repeat(np.array(rec["t"]), np.array(rec["nl"]))},
-        att_residuals=np.array(res_att), t_att=np.array(t_att), truth_coefficients=truth_c,
-        truth_coefficients_att=truth_ca, coefficient_names=names,
-        timing={"orbit_ukf": np.array(t_orb_ukf), "attitude_ukf": np.array(t_att_ukf)},
-        repairs={"orbit": orb.ukf.repairs, "attitude": att.ukf.repairs},
-        truth_bias=np.asarray(gyro.bias) / DEG_PER_H)
+        if snapshot is not None and i + 1 < n_orb and (i + 1) % snap_every == 0:
+            snapshot(collect())
+    return collect()
+

@@ -179,15 +179,19 @@ def _table_rows(m: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def write_navigation_results(cfg: NavigationConfig, run: NavigationRun, out_dir: str | Path,
-                             wall_s: float) -> tuple[RunFolder, dict[str, Any]]:
-    """Results folder of one navigation run: config, summary, time series, figures, report."""
+                             wall_s: float, complete: bool = True
+                             ) -> tuple[RunFolder, dict[str, Any]]:
+    """Results folder of one navigation run: config, summary, time series, figures, report.
+    ``complete=False`` marks a snapshot of a run still going (``days_completed``)."""
     folder = RunFolder(out_dir)
     folder.write_config(cfg.to_dict())
-    m = navigation_metrics(run, cfg.days)
+    done_days = float(run.t[-1] / 86400.0)
+    m = navigation_metrics(run, done_days if not complete else cfg.days)
     to = run.timing
     summary: dict[str, Any] = {
         "scenario": "eros-navigation", "inclination_deg": cfg.inclination_deg,
-        "days": cfg.days, "seed": cfg.seed,
+        "days": cfg.days, "seed": cfg.seed, "complete": complete,
+        "days_completed": done_days,
         "position_error_mean_m": m["total"][0], "position_error_max_m": m["total"][1],
         "position_error_mean_last2d_m": m["total"][2],
         "radial_error_mean_m": m["radial"][0],
@@ -267,5 +271,10 @@ def run_eros_navigation(cfg: NavigationConfig, out_dir: str | Path, quiet: bool 
             print(f"eros-navigation: {i}/{n} orbit-filter steps, "
                   f"{time.perf_counter() - w0:.0f} s", flush=True)
 
-    run = simulate_navigation(cfg, progress=progress)
+    def snapshot(partial) -> None:
+        # a long run keeps what it computed: the folder is rewritten every simulated day
+        write_navigation_results(cfg, partial, out_dir, time.perf_counter() - w0,
+                                 complete=False)
+
+    run = simulate_navigation(cfg, progress=progress, snapshot=snapshot)
     return write_navigation_results(cfg, run, out_dir, time.perf_counter() - w0)
