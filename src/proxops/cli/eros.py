@@ -22,8 +22,9 @@ def register(verbs) -> None:
     p.add_argument("--radius", type=float, default=34e3, help="orbit radius [m] (thesis 34 km)")
     p.add_argument("--seed", type=int, default=1, help="random seed (sensors, landmarks, "
                    "initial errors)")
-    p.add_argument("--sync", default="att_to_orb",
-                   help="degree-2 exchange: att_to_orb (thesis), orb_to_att, none")
+    p.add_argument("--sync", default="none",
+                   help="degree-2 exchange: none (default, see docs/RESULTS.md), "
+                   "att_to_orb (thesis Algorithm 5 step 10), orb_to_att")
     add_output_options(p)
     p.set_defaults(func=_run)
 

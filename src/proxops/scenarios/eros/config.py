@@ -34,7 +34,7 @@ class NavigationConfig:
     truth_degree: int = 15
     landmarks: int = 500
     max_landmarks: int = 3
-    sync: str = "att_to_orb"
+    sync: str = "none"
     attitude_control: str = "pd"
     orbit_control: str = "feedforward"
     thrust_limit: float = 0.01
@@ -45,6 +45,12 @@ class NavigationConfig:
     initial_attitude_error_deg: float = 0.01
     truth_rtol: float = 1e-10
     tuning: FilterTuning = field(default_factory=FilterTuning)
+
+    # sync: the thesis's Algorithm 5 step 10 copies the attitude filter's degree-2 means into
+    # the orbit filter ("att_to_orb"). Measured (docs/RESULTS.md, 12 h at i0 = 90 deg): the
+    # attitude filter's degree-2 estimates stay 35-50 % off (the gravity-gradient torque
+    # observes them weakly), and copying them holds the orbit filter's at 12-43 % instead of
+    # the 0.7-1.0 % it reaches alone; so the default is "none".
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.inclination_deg < 180.0:
