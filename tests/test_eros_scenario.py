@@ -29,6 +29,13 @@ def test_run_eros_navigation_cli(tmp_path, capsys):
         assert k in s
     assert set(s["gravity_error_pct"]) >= {"C20", "C22", "S22"}
     assert s["position_error_mean_m"] < 30.0
+    # the time series carries the attitude filter's rate error, degree-2 means and repairs
+    from proxops.sim.results import RunFolder
+    ts = RunFolder(out).read_timeseries()
+    n = len(ts["t"])
+    assert ts["rate_err"].shape == (n, 3) and ts["repairs"].shape == (n, 2)
+    assert np.all(np.abs(ts["rate_err"]) < 1e-5)             # rad/s: the filter tracks the rate
+    assert ts["est_att_C20"].shape == (n,)
     assert main(["run", "eros-navigation", "--inclination", "180", "--quiet",
                  "--out", str(tmp_path / "bad")]) == 2
     assert "inclination_deg = 180" in capsys.readouterr().err

@@ -97,6 +97,11 @@ class NavigationRun:
     timing: dict[str, np.ndarray]
     repairs: dict[str, int]
     truth_bias: np.ndarray
+    rate_err: np.ndarray | None = None
+    """Attitude-filter rate error ``omega_hat - omega`` [rad/s] (B), per orbit-filter row."""
+    repairs_series: np.ndarray | None = None
+    """Cumulative covariance repairs ``[orbit, attitude]`` up to each row (where a filter
+    lost positive definiteness)."""
 
 
 def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: Any = None,
@@ -142,7 +147,7 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
     snap_every = max(1, round(snapshot_every_s / cfg.dt_orbit))
     dta = cfg.dt_attitude
     rec = {k: [] for k in ("t", "pos", "att", "bias", "co", "cos", "ca", "cas", "nl", "rad",
-                           "tq", "u")}
+                           "tq", "u", "werr", "rep")}
     res_pix, res_rng, res_att, t_att = [], [], [], []
     t_orb_ukf, t_att_ukf = [], []
     def collect() -> NavigationRun:
@@ -161,7 +166,9 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
             truth_coefficients_att=truth_ca, coefficient_names=names,
             timing={"orbit_ukf": np.array(t_orb_ukf), "attitude_ukf": np.array(t_att_ukf)},
             repairs={"orbit": orb.ukf.repairs, "attitude": att.ukf.repairs},
-            truth_bias=np.asarray(gyro.bias) / DEG_PER_H)
+            truth_bias=np.asarray(gyro.bias) / DEG_PER_H,
+            rate_err=np.array(rec["werr"]).reshape(-1, 3),
+            repairs_series=np.array(rec["rep"], dtype=np.int64).reshape(-1, 2))
 
     T_cmd = np.zeros(3)
     u_cmd = np.zeros(3)
@@ -211,6 +218,8 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
         rec["pos"].append(R_IO @ (r_hat - y[0:3]))
         rec["att"].append(small_angles(dcm_from_mrp(att.x[0:3]), dcm_from_mrp(y[6:9])))
         rec["bias"].append(att.x[11:14] - gyro.bias)
+        rec["werr"].append(att.x[3:6] - y[9:12])
+        rec["rep"].append((orb.ukf.repairs, att.ukf.repairs))
         sd = np.sqrt(np.diag(orb.P))
         rec["co"].append(orb.x[6:].copy())
         rec["cos"].append(sd[6:])

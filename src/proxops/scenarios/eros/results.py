@@ -179,10 +179,11 @@ def _table_rows(m: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def write_navigation_results(cfg: NavigationConfig, run: NavigationRun, out_dir: str | Path,
-                             wall_s: float, complete: bool = True
+                             wall_s: float, complete: bool = True, figures: bool = True
                              ) -> tuple[RunFolder, dict[str, Any]]:
     """Results folder of one navigation run: config, summary, time series, figures, report.
-    ``complete=False`` marks a snapshot of a run still going (``days_completed``)."""
+    ``complete=False`` marks a snapshot of a run still going (``days_completed``);
+    ``figures=False`` writes only config, summary and time series (the daily snapshots)."""
     folder = RunFolder(out_dir)
     folder.write_config(cfg.to_dict())
     done_days = float(run.t[-1] / 86400.0)
@@ -223,9 +224,18 @@ def write_navigation_results(cfg: NavigationConfig, run: NavigationRun, out_dir:
     for i, n in enumerate(run.coefficient_names):
         cols[f"est_{n}"] = run.coef_orb[:, i]
         cols[f"sd_{n}"] = run.coef_orb_sd[:, i]
+    for i, n in enumerate(("C20", "C21", "C22", "S21", "S22")):
+        cols[f"est_att_{n}"] = run.coef_att[:, i]
+        cols[f"sd_att_{n}"] = run.coef_att_sd[:, i]
+    if run.rate_err is not None:
+        cols["rate_err"] = run.rate_err
+    if run.repairs_series is not None:
+        cols["repairs"] = run.repairs_series
     folder.write_timeseries(cols, units={"t": "s", "pos_err_rtn": "m", "att_err": "rad",
                                          "bias_err": "rad/s", "radius": "m", "torque": "N m",
-                                         "thrust": "m/s^2"})
+                                         "thrust": "m/s^2", "rate_err": "rad/s"})
+    if not figures:
+        return folder, summary
     figs = [
         (_fig_position(run, folder.figure_path("fig6_14_position_error")),
          "Position navigation error in RTN (thesis Fig. 6.14, Table 6.9)"),
@@ -273,8 +283,9 @@ def run_eros_navigation(cfg: NavigationConfig, out_dir: str | Path, quiet: bool 
 
     def snapshot(partial) -> None:
         # a long run keeps what it computed: the folder is rewritten every simulated day
+        # (summary and time series only: the figures and report are drawn at the end)
         write_navigation_results(cfg, partial, out_dir, time.perf_counter() - w0,
-                                 complete=False)
+                                 complete=False, figures=False)
 
     run = simulate_navigation(cfg, progress=progress, snapshot=snapshot)
     return write_navigation_results(cfg, run, out_dir, time.perf_counter() - w0)
