@@ -9,7 +9,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "proxops"
 
 # lowest first; a module may import its own layer and any layer to its left
 LAYERS = ["validation", "numerics", "astro", "ibs", "sets", "control", "estimation", "sim",
-          "campaign", "report", "scenarios", "bench", "cli"]
+          "campaign", "report", "scenarios", "bench", "cli", "__main__"]
 RANK = {name: i for i, name in enumerate(LAYERS)}
 # estimation sits beside control (neither imports the other)
 PEERS = {("control", "estimation"), ("estimation", "control")}
