@@ -220,10 +220,12 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
         rec["bias"].append(att.x[11:14] - gyro.bias)
         rec["werr"].append(att.x[3:6] - y[9:12])
         rec["rep"].append((orb.ukf.repairs, att.ukf.repairs))
-        sd = np.sqrt(np.diag(orb.P))
+        # a negative variance (a filter that lost positive definiteness) is recorded as NaN
+        with np.errstate(invalid="ignore"):
+            sd = np.sqrt(np.diag(orb.P))
+            sda = np.sqrt(np.diag(att.P))
         rec["co"].append(orb.x[6:].copy())
         rec["cos"].append(sd[6:])
-        sda = np.sqrt(np.diag(att.P))
         rec["ca"].append(att.x[6:11].copy())
         rec["cas"].append(sda[6:11])
         rec["nl"].append(nl)
