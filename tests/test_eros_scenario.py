@@ -36,9 +36,14 @@ def test_run_eros_navigation_cli(tmp_path, capsys):
     assert ts["rate_err"].shape == (n, 3) and ts["repairs"].shape == (n, 2)
     assert np.all(np.abs(ts["rate_err"]) < 1e-5)             # rad/s: the filter tracks the rate
     assert ts["est_att_C20"].shape == (n,)
-    assert main(["run", "eros-navigation", "--inclination", "180", "--quiet",
-                 "--out", str(tmp_path / "bad")]) == 2
-    assert "inclination_deg = 180" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # argparse, before any work
+        main(["run", "eros-navigation", "--inclination", "180", "--quiet",
+              "--out", str(tmp_path / "bad")])
+    assert exc.value.code == 2
+    assert "--inclination = 180: must be < 180" in capsys.readouterr().err
+    # the run-folder rule: the finished run's folder is refused before any work
+    assert main(["run", "eros-navigation", "--days", "0.01", "--quiet", "--out", str(out)]) == 2
+    assert "--overwrite" in capsys.readouterr().err
 
 
 def test_bad_configuration_and_seeds():

@@ -8,7 +8,15 @@ from __future__ import annotations
 
 import argparse
 
-from proxops.cli.common import add_output_options, print_bench
+from proxops.cli.common import (
+    add_output_options,
+    check_output_dir,
+    check_output_file,
+    count,
+    number,
+    print_bench,
+)
+from proxops.sim.results import RunFolder
 
 __all__ = ["register"]
 
@@ -16,21 +24,24 @@ __all__ = ["register"]
 def register(verbs) -> None:
     p = verbs.add("run", "eros-navigation",
                   "Eros truth + sensors + orbit/attitude UKFs (thesis ch. 6, Tables 6.9-6.12)")
-    p.add_argument("--inclination", type=float, default=90.0,
+    p.add_argument("--inclination", type=number("--inclination", ge=0.0, lt=180.0), default=90.0,
                    help="initial inclination i0 [deg] (thesis: 30, 60, 90, 120, 150)")
-    p.add_argument("--days", type=float, default=14.0, help="simulated days (thesis 14)")
-    p.add_argument("--radius", type=float, default=34e3, help="orbit radius [m] (thesis 34 km)")
-    p.add_argument("--seed", type=int, default=1, help="random seed (sensors, landmarks, "
-                   "initial errors)")
-    p.add_argument("--sync", default="none",
+    p.add_argument("--days", type=number("--days", gt=0.0), default=14.0,
+                   help="simulated days (thesis 14)")
+    p.add_argument("--radius", type=number("--radius", ge=20e3), default=34e3,
+                   help="orbit radius [m] (thesis 34 km; >= 20 km, outside the body)")
+    p.add_argument("--seed", type=count("--seed", 0), default=1,
+                   help="random seed (sensors, landmarks, initial errors)")
+    p.add_argument("--sync", default="none", choices=("none", "att_to_orb", "orb_to_att"),
                    help="degree-2 exchange: none (default, see docs/RESULTS.md), "
                    "att_to_orb (thesis Algorithm 5 step 10), orb_to_att")
-    add_output_options(p)
+    add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 
     p = verbs.add("bench", "eros", "orbit/attitude UKF steps, truth step, SH acceleration")
     p.add_argument("--json", action="store_true", help="print JSON (always on)")
-    p.add_argument("--repeats", type=int, default=200, help="timed repetitions")
+    p.add_argument("--repeats", type=count("--repeats"), default=200,
+                   help="timed repetitions")
     p.add_argument("--output", default=None, help="also write the JSON to this file")
     p.set_defaults(func=_bench)
 
@@ -40,7 +51,8 @@ def _run(args: argparse.Namespace) -> int:
 
     cfg = NavigationConfig(inclination_deg=args.inclination, days=args.days,
                            radius_m=args.radius, seed=args.seed, sync=args.sync)
-    out = args.out or f"results/eros-navigation-i{args.inclination:g}"
+    out = check_output_dir(args.out or f"results/eros-navigation-i{args.inclination:g}")
+    RunFolder.new(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_eros_navigation(cfg, out, quiet=args.quiet)
     for k in ("position_error_mean_m", "position_error_max_m", "radial_error_mean_m",
               "attitude_error_max_deg", "gyro_bias_error_deg_h"):
@@ -53,4 +65,5 @@ def _run(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from proxops.bench.eros import run
 
+    check_output_file(args.output)
     return print_bench(run(repeats=args.repeats), args.output)

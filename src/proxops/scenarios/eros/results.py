@@ -216,54 +216,58 @@ def write_navigation_results(cfg: NavigationConfig, run: NavigationRun, out_dir:
         "covariance_repairs": run.repairs,
         "wall_s": wall_s,
     }
-    folder.write_summary(summary, required_keys=REQUIRED_SUMMARY_KEYS)
-    cols: dict[str, np.ndarray] = {"t": run.t, "pos_err_rtn": run.pos_err_rtn,
-                                   "att_err": run.att_err, "bias_err": run.bias_err,
-                                   "n_landmarks": run.n_landmarks, "radius": run.radius,
-                                   "torque": run.torque, "thrust": run.thrust}
-    for i, n in enumerate(run.coefficient_names):
-        cols[f"est_{n}"] = run.coef_orb[:, i]
-        cols[f"sd_{n}"] = run.coef_orb_sd[:, i]
-    for i, n in enumerate(("C20", "C21", "C22", "S21", "S22")):
-        cols[f"est_att_{n}"] = run.coef_att[:, i]
-        cols[f"sd_att_{n}"] = run.coef_att_sd[:, i]
-    if run.rate_err is not None:
-        cols["rate_err"] = run.rate_err
-    if run.repairs_series is not None:
-        cols["repairs"] = run.repairs_series
-    folder.write_timeseries(cols, units={"t": "s", "pos_err_rtn": "m", "att_err": "rad",
-                                         "bias_err": "rad/s", "radius": "m", "torque": "N m",
-                                         "thrust": "m/s^2", "rate_err": "rad/s"})
-    if not figures:
-        return folder, summary
-    figs = [
-        (_fig_position(run, folder.figure_path("fig6_14_position_error")),
-         "Position navigation error in RTN (thesis Fig. 6.14, Table 6.9)"),
-        (_fig_attitude(run, folder.figure_path("fig6_16_attitude_error")),
-         "Attitude error and gyro-bias error (thesis Fig. 6.16, Table 6.11)"),
-        (_fig_gravity(run, ("C20", "C22", "S22"), folder.figure_path("fig6_22_gravity_deg2"),
-                      "Second-order coefficients (thesis Fig. 6.22 right)"),
-         "Degree-2 coefficients: estimate, 1-sigma, NEAR15A truth"),
-        (_fig_gravity(run, ("C31", "C33", "S31", "S33", "C40", "C42", "C44", "S42", "S44"),
-                      folder.figure_path("fig6_23_gravity_deg34"),
-                      "Relevant third- and fourth-order coefficients (thesis Fig. 6.23)"),
-         "Relevant degree-3 and 4 coefficients"),
-        (_fig_residuals(run, folder.figure_path("fig6_15_17_residuals")),
-         "Innovation histograms (thesis Figs. 6.15, 6.17)"),
-    ]
-    text = ("Truth: NEAR15A 15x15 gravity, Sun, SRP, five-mass gravity-gradient torque, "
-            "first-order actuator transient. Orbit UKF (27 states, 4x4 field) every "
-            f"{cfg.dt_orbit:g} s with up to {cfg.max_landmarks} landmarks (camera + LIDAR) of "
-            f"{cfg.landmarks} on the 1708-plate model; attitude UKF (14 states) every "
-            f"{cfg.dt_attitude:g} s. Control: {cfg.attitude_control} attitude hold and "
-            f"{cfg.orbit_control} orbit guidance on the estimates (not the thesis's MPC). "
-            "Table: mean / max of the errors and bias / 1-sigma of the residuals.")
-    build_report(folder.path, f"Eros navigation, i0 = {cfg.inclination_deg:g} deg, "
-                 f"{cfg.days:g} days", {k: v for k, v in summary.items()
-                                         if k != "metrics_vs_thesis"}, figures=figs,
-                 sections=[("Scenario", text)],
-                 tables=[("Navigation errors and residuals vs thesis Tables 6.9-6.12",
-                          _table_rows(m))])
+    def series() -> None:
+        cols: dict[str, np.ndarray] = {"t": run.t, "pos_err_rtn": run.pos_err_rtn,
+                                       "att_err": run.att_err, "bias_err": run.bias_err,
+                                       "n_landmarks": run.n_landmarks, "radius": run.radius,
+                                       "torque": run.torque, "thrust": run.thrust}
+        for i, n in enumerate(run.coefficient_names):
+            cols[f"est_{n}"] = run.coef_orb[:, i]
+            cols[f"sd_{n}"] = run.coef_orb_sd[:, i]
+        for i, n in enumerate(("C20", "C21", "C22", "S21", "S22")):
+            cols[f"est_att_{n}"] = run.coef_att[:, i]
+            cols[f"sd_att_{n}"] = run.coef_att_sd[:, i]
+        if run.rate_err is not None:
+            cols["rate_err"] = run.rate_err
+        if run.repairs_series is not None:
+            cols["repairs"] = run.repairs_series
+        folder.write_timeseries(cols, units={"t": "s", "pos_err_rtn": "m", "att_err": "rad",
+                                             "bias_err": "rad/s", "radius": "m", "torque": "N m",
+                                             "thrust": "m/s^2", "rate_err": "rad/s"})
+
+    def report() -> None:
+        figs = [
+            (_fig_position(run, folder.figure_path("fig6_14_position_error")),
+             "Position navigation error in RTN (thesis Fig. 6.14, Table 6.9)"),
+            (_fig_attitude(run, folder.figure_path("fig6_16_attitude_error")),
+             "Attitude error and gyro-bias error (thesis Fig. 6.16, Table 6.11)"),
+            (_fig_gravity(run, ("C20", "C22", "S22"), folder.figure_path("fig6_22_gravity_deg2"),
+                          "Second-order coefficients (thesis Fig. 6.22 right)"),
+             "Degree-2 coefficients: estimate, 1-sigma, NEAR15A truth"),
+            (_fig_gravity(run, ("C31", "C33", "S31", "S33", "C40", "C42", "C44", "S42", "S44"),
+                          folder.figure_path("fig6_23_gravity_deg34"),
+                          "Relevant third- and fourth-order coefficients (thesis Fig. 6.23)"),
+             "Relevant degree-3 and 4 coefficients"),
+            (_fig_residuals(run, folder.figure_path("fig6_15_17_residuals")),
+             "Innovation histograms (thesis Figs. 6.15, 6.17)"),
+        ]
+        text = ("Truth: NEAR15A 15x15 gravity, Sun, SRP, five-mass gravity-gradient torque, "
+                "first-order actuator transient. Orbit UKF (27 states, 4x4 field) every "
+                f"{cfg.dt_orbit:g} s with up to {cfg.max_landmarks} landmarks (camera + LIDAR) of "
+                f"{cfg.landmarks} on the 1708-plate model; attitude UKF (14 states) every "
+                f"{cfg.dt_attitude:g} s. Control: {cfg.attitude_control} attitude hold and "
+                f"{cfg.orbit_control} orbit guidance on the estimates (not the thesis's MPC). "
+                "Table: mean / max of the errors and bias / 1-sigma of the residuals.")
+        build_report(folder.path, f"Eros navigation, i0 = {cfg.inclination_deg:g} deg, "
+                     f"{cfg.days:g} days", {k: v for k, v in summary.items()
+                                             if k != "metrics_vs_thesis"}, figures=figs,
+                     sections=[("Scenario", text)],
+                     tables=[("Navigation errors and residuals vs thesis Tables 6.9-6.12",
+                              _table_rows(m))])
+
+    # outputs first, summary.json last (the run-folder rule of proxops.sim.results)
+    folder.write_outputs(summary, [series, report] if figures else [series],
+                         required_keys=REQUIRED_SUMMARY_KEYS)
     return folder, summary
 
 
