@@ -1,11 +1,10 @@
 """NRHO rendezvous with chance-constrained robust MPC (thesis ch. 4), through the Python API.
 
-Shows the wiring of model (4:1 NRHO, LVLH STM table), controller (robust and non-robust
-impulsive MPC), estimator and nonlinear truth with mishaps: one realization of each controller
-with the same seed (common random numbers), printing the LOS outcome, the total dV and the
-disturbance estimate. Run with ``python examples/nrho_rendezvous.py [N_INTERVALS]`` (default
-the thesis's 40 intervals of 9 min).
-"""
+What it shows: the wiring of model (4:1 NRHO, LVLH STM table), controller (robust and non-
+robust impulsive MPC), estimator and nonlinear truth with mishaps: one realization of each
+controller with the same seed (common random numbers), printing the LOS outcome, the total dV
+and the disturbance estimate. Run with ``python examples/nrho_rendezvous.py [N_INTERVALS]``
+(default the thesis's 40 intervals of 9 min). """
 
 import sys
 

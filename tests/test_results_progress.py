@@ -66,7 +66,7 @@ def test_counter_mode_and_validation() -> None:
                   handle_sigint=False) as p:
         for _ in range(4):
             p.advance()
-    assert p.completed == 4 and "4.00/4.00 cases" in buf.getvalue()
+    assert p.completed == 4 and "4/4 cases" in buf.getvalue()  # whole counts (issue 9)
     with pytest.raises(InputError):
         Progress(0.0)
     with pytest.raises(InputError):

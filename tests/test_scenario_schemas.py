@@ -203,8 +203,13 @@ def test_archived_run_configs_still_load():
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1] / "docs" / "results"
-    configs = sorted(root.glob("*/config.toml"))
-    assert len(configs) >= 2
-    for cfg in configs:
+    configs = []
+    for cfg in sorted(root.glob("*/config.toml")):
         with cfg.open("rb") as f:
-            ibs.scenario_from_dict(tomllib.load(f))
+            data = tomllib.load(f)
+        if set(data) <= {"name", "parameters", "simulation"} and "m_t" in data.get(
+                "parameters", {}):  # an IBS run (the other systems archive their own)
+            configs.append(data)
+    assert len(configs) >= 2
+    for data in configs:
+        ibs.scenario_from_dict(data)
