@@ -69,6 +69,14 @@ def test_complex_step_jacobian_matches_closed_form_gravity_gradient():
         np.testing.assert_allclose(Bc[k], B[k], atol=1e-8)
         np.testing.assert_allclose(B[k], np.vstack([np.zeros((3, 3)), np.eye(3)]), atol=1e-14)
     np.testing.assert_allclose(f, kepler(np.zeros(5), x, u), rtol=1e-14)
+    # control-affine shortcut: B given, only the state directions perturbed
+    Bk = np.broadcast_to(np.vstack([np.zeros((3, 3)), np.eye(3)]), (5, 6, 3))
+    for method in ("complex", "central"):
+        A2, B2, f2 = jacobians(kepler, np.zeros(5), x, u, method,
+                               input_matrix=lambda t, x: Bk)
+        np.testing.assert_allclose(A2, A, atol=1e-8)
+        np.testing.assert_allclose(f2, f, rtol=1e-14)
+        assert B2 is Bk or np.array_equal(B2, Bk)
 
 
 def test_transition_input_matrix_and_drift_match_matrix_exponential():
@@ -158,10 +166,10 @@ def test_drift_of_an_inconsistent_reference_matches_nonlinear_truth():
     np.testing.assert_allclose(D, true, atol=2e-2 * np.abs(true).max())
 
 
-@pytest.mark.parametrize("solver", ["daqp", "osqp"])
-def test_condensed_qp_matches_cvxpy_on_the_uncondensed_problem(solver):
+@pytest.mark.parametrize(("solver", "scale"), [("daqp", None), ("osqp", None), ("daqp", 0.01)])
+def test_condensed_qp_matches_cvxpy_on_the_uncondensed_problem(solver, scale):
     cp = pytest.importorskip("cvxpy")
-    mpc = make_mpc(N=8, dt=0.3, umax=0.02, solver=solver)
+    mpc = make_mpc(N=8, dt=0.3, umax=0.02, solver=solver, input_scale=scale)
     ref = ref_samples(mpc, 0.0)
     dx0 = np.array([0.01, -0.005, 0.002, 0.0, 0.003, 0.0])
     st = mpc.step(ref.x[0] + dx0, ref)

@@ -121,7 +121,8 @@ class MpcStep:
 
 
 def jacobians(dynamics: Dynamics, t: np.ndarray, x: np.ndarray, u: np.ndarray,
-              method: str = "complex", rel_step: float | None = None
+              method: str = "complex", rel_step: float | None = None,
+              input_matrix: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A = df/dx, B = df/du and f at K points in one vectorized call of ``dynamics``.
 
@@ -131,6 +132,9 @@ def jacobians(dynamics: Dynamics, t: np.ndarray, x: np.ndarray, u: np.ndarray,
     t, x, u : (K,), (K, n), (K, m)
     method : "complex" (complex step, h = 1e-30 * max(1, |z_i|)) or "central" (central
         differences, h = rel_step * max(1, |z_i|), rel_step default 1e-6)
+    input_matrix : optional ``B(t, x) -> (K, n, m)`` of a control-affine system
+        ``f = f0(t, x) + B(t, x) u``; then only the n state directions are perturbed (A still
+        includes d(B u)/dx, since f is evaluated at u)
 
     Returns
     -------
@@ -142,6 +146,12 @@ def jacobians(dynamics: Dynamics, t: np.ndarray, x: np.ndarray, u: np.ndarray,
     u = np.asarray(u, float)
     K, n = x.shape
     m = u.shape[1]
+    if input_matrix is not None:
+        def fx(tt, xx, uu_unused):
+            return dynamics(tt, xx, np.broadcast_to(u, (xx.shape[0] // K, K, m))
+                            .reshape(-1, m).astype(xx.dtype))
+        A, _, f0 = jacobians(fx, t, x, np.zeros((K, 0)), method, rel_step)
+        return A, np.asarray(input_matrix(t, x)), f0
     nd = n + m
     z = np.concatenate([x, u], axis=1)  # (K, nd)
     if method == "complex":
@@ -150,7 +160,8 @@ def jacobians(dynamics: Dynamics, t: np.ndarray, x: np.ndarray, u: np.ndarray,
         idx = np.arange(nd)
         zc[idx, :, idx] += 1j * h.T
         tt = np.broadcast_to(t, (nd, K)).reshape(-1)
-        fz = np.asarray(dynamics(tt, zc[..., :n].reshape(-1, n), zc[..., n:].reshape(-1, m)))
+        fz = np.asarray(dynamics(tt, zc[..., :n].reshape(nd * K, n),
+                                    zc[..., n:].reshape(nd * K, m)))
         fz = fz.reshape(nd, K, n)
         J = (fz.imag / h.T[:, :, None]).transpose(1, 2, 0)  # (K, n, nd)
         f0 = fz[0].real
@@ -162,7 +173,8 @@ def jacobians(dynamics: Dynamics, t: np.ndarray, x: np.ndarray, u: np.ndarray,
         zp[0, idx, :, idx] += h.T
         zp[1, idx, :, idx] -= h.T
         tt = np.broadcast_to(t, (2, nd, K)).reshape(-1)
-        fz = np.asarray(dynamics(tt, zp[..., :n].reshape(-1, n), zp[..., n:].reshape(-1, m)))
+        fz = np.asarray(dynamics(tt, zp[..., :n].reshape(2 * nd * K, n),
+                                    zp[..., n:].reshape(2 * nd * K, m)))
         fz = fz.reshape(2, nd, K, n)
         J = ((fz[0] - fz[1]) / (2.0 * h.T[:, :, None])).transpose(1, 2, 0)
         f0 = np.asarray(dynamics(t, x, u))
@@ -261,13 +273,19 @@ class LtvMpc:
     jacobian : "complex" | "central" | a callable ``jac(t, x, u) -> (A, B, f)`` batched
     solver : "daqp" | "osqp"
     state_error : optional ``e(x, x_ref) -> Δx`` (e.g. to wrap an angle); default x - x_ref
+    input_matrix : optional ``B(t, x) -> (K, n, m)`` for a control-affine model (saves the
+        m input directions of the numerical Jacobian)
+    input_scale : (m,) positive scale of the QP's variables, z = Δu / input_scale (only the
+        conditioning of the QP changes, not its solution: R and the bounds are in input units)
     """
 
     def __init__(self, dynamics: Dynamics, n_x: int, n_u: int, horizon: int, dt: float,
                  Q: np.ndarray, R: np.ndarray | None = None, *, u_min: np.ndarray,
                  u_max: np.ndarray, fixed_inputs: tuple[int, ...] = (), substeps: int = 4,
                  jacobian: str | Callable = "complex", solver: str = "daqp",
-                 state_error: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+                 state_error: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+                 input_scale: np.ndarray | None = None,
+                 input_matrix: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
                  ) -> None:
         n, m = int(n_x), int(n_u)
         if n < 1 or m < 1:
@@ -298,6 +316,7 @@ class LtvMpc:
         self.dynamics = dynamics
         self.n, self.m, self.N, self.M = n, m, N, int(substeps)
         self.jacobian = jacobian
+        self.input_matrix = input_matrix
         self.state_error = state_error
         self.Q, self.R = Q, R
         w, V = np.linalg.eigh(Q)
@@ -309,7 +328,12 @@ class LtvMpc:
         self.fixed = np.array(fixed, dtype=int)
         mf = self.free.size
         self._cols = (np.arange(N)[:, None] * m + self.free[None, :]).reshape(-1)
-        Rf = R[np.ix_(self.free, self.free)]
+        scale = np.ones(m) if input_scale is None else require_finite(
+            "input_scale", np.broadcast_to(input_scale, (m,))).astype(float)
+        if np.any(scale <= 0):
+            raise InputError("input_scale", scale, "must be positive")
+        self._zs = np.tile(scale[self.free], N)  # Δu = z * _zs
+        Rf = R[np.ix_(self.free, self.free)] * np.outer(scale[self.free], scale[self.free])
         self._R2 = 2.0 * np.kron(np.eye(N), Rf)
         self._qp = (_DaqpLtv if solver == "daqp" else _OsqpLtv)(N * mf)
         self.solver = solver
@@ -325,7 +349,8 @@ class LtvMpc:
         if callable(self.jacobian):
             A, B, f = self.jacobian(ref.t, ref.x, ref.u)
         else:
-            A, B, f = jacobians(self.dynamics, ref.t, ref.x, ref.u, self.jacobian)
+            A, B, f = jacobians(self.dynamics, ref.t, ref.x, ref.u, self.jacobian,
+                                input_matrix=self.input_matrix)
         return np.asarray(A), np.asarray(B), np.asarray(f) - ref.xdot
 
     def _integrate(self, A, B, c):
@@ -409,24 +434,24 @@ class LtvMpc:
         dx0 = (self.state_error(x0, ref.x[0]) if self.state_error is not None
                else x0 - ref.x[0])
         free_rhs = F @ dx0 + D  # Δx_S with Δu = 0 (fixed inputs have Δu ≡ 0)
-        Gf = G[:, self._cols]
+        Gf = G[:, self._cols] * self._zs  # columns of the scaled variables z
         N, n, mf = self.N, self.n, self.free.size
         Lw = self._L
-        Gw = np.einsum("rn,jnc->jrc", Lw, Gf.reshape(N, n, -1)).reshape(-1, Gf.shape[1])
-        ew = np.einsum("rn,jn->jr", Lw, free_rhs.reshape(N, n)).reshape(-1)
+        Gw = (Lw @ Gf.reshape(N, n, -1)).reshape(-1, Gf.shape[1])  # Q-weighted rows
+        ew = (free_rhs.reshape(N, n) @ Lw.T).reshape(-1)
         H = 2.0 * (Gw.T @ Gw) + self._R2
         H = 0.5 * (H + H.T)
         f = 2.0 * (Gw.T @ ew)
         uf = u_ff[:, self.free].reshape(-1)
-        lb = np.tile(self.u_min[self.free], N) - uf
-        ub = np.tile(self.u_max[self.free], N) - uf
+        lb = (np.tile(self.u_min[self.free], N) - uf) / self._zs
+        ub = (np.tile(self.u_max[self.free], N) - uf) / self._zs
         t_cond = time.perf_counter()
         res = self._qp.solve(H, f, lb, ub)
         t_qp = time.perf_counter()
         du = np.zeros((N, self.m))
         if res.ok and np.all(np.isfinite(res.z)):
             z = np.clip(res.z, lb, ub)  # solver tolerance never leaks past the actuator box
-            du[:, self.free] = z.reshape(N, mf)
+            du[:, self.free] = (z * self._zs).reshape(N, mf)
             cost = float(0.5 * z @ H @ z + f @ z + ew @ ew)
             ok, status = True, res.status
         else:
