@@ -18,7 +18,7 @@ from proxops.validation import InputError
 
 __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 
-COMMAND_MODULES = ("proxops.cli.ibs", "proxops.cli.hovering")
+COMMAND_MODULES = ("proxops.cli.ibs", "proxops.cli.hovering", "proxops.cli.eros_mpc")
 """Modules whose ``register(verbs)`` adds their subcommands (in this order to ``--help``)."""
 
 _VERBS = {

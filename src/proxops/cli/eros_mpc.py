@@ -1,0 +1,69 @@
+"""Commands of the Eros learning-based MPC system (thesis ch. 6, control half).
+
+``proxops run eros`` and ``proxops bench eros-mpc``. The sweeps of Tables 6.4-6.8 and
+6.14-6.16 (``sweep eros-inclination|eros-insertion|eros-constellation``) are not registered
+yet: they need the navigation filters in the loop (see docs/RESULTS.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from proxops.cli.common import print_bench
+
+__all__ = ["register"]
+
+
+def register(verbs) -> None:
+    p = verbs.add("run", "eros", "Eros station keeping, orbit + attitude LTV MPC (thesis ch. 6)")
+    p.add_argument("--inclination", type=float, default=90.0, help="i0 [deg] (default 90)")
+    p.add_argument("--a0-km", type=float, default=34.0, help="initial radius [km] (34)")
+    p.add_argument("--controller", default="learning", help="learning | keplerian")
+    p.add_argument("--out-of-plane", default="nullified", help="nullified | free")
+    p.add_argument("--days", type=float, default=14.0, help="simulated days (14)")
+    p.add_argument("--satellites", type=int, default=1, help="1 (3, 6, 9 need the filters)")
+    p.add_argument("--navigation", default="perfect", help="perfect (UKFs not wired yet)")
+    p.add_argument("--torque-unit", type=float, default=1e-3,
+                   help="attitude QP torque unit [N m] (notes P21; default 1e-3)")
+    p.add_argument("--solver", default="daqp", help="daqp | osqp")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--out", default=None, help="results folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run)
+
+    p = verbs.add("bench", "eros-mpc", "orbit and attitude MPC steps vs the cvxpy baseline")
+    p.add_argument("--json", action="store_true", help="print JSON (always on)")
+    p.add_argument("--steps", type=int, default=30, help="MPC steps timed (30)")
+    p.add_argument("--output", default=None, help="also write the JSON to this file")
+    p.set_defaults(func=_bench)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from proxops.scenarios.eros.mission import run_eros
+    from proxops.scenarios.eros.mission_config import ErosRunConfig
+
+    cfg = ErosRunConfig(inclination_deg=args.inclination, a0_km=args.a0_km,
+                        controller=args.controller, out_of_plane=args.out_of_plane,
+                        days=args.days, satellites=args.satellites,
+                        navigation=args.navigation, torque_unit=args.torque_unit,
+                        solver=args.solver, seed=args.seed)
+    out = args.out or (f"results/eros-{cfg.controller}-i{cfg.inclination_deg:g}"
+                       f"-a{cfg.a0_km:g}-{cfg.out_of_plane}")
+    folder, summary = run_eros(cfg, out, quiet=args.quiet)
+    for k in ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm",
+              "attitude_error_mean_deg", "attitude_error_max_deg", "orbit_qp_failures",
+              "attitude_qp_failures", "wall_s", "error"):
+        print(f"{k:26s} {summary.get(k)}")
+    print(f"results: {folder.path}")
+    print(f"report:  {folder.report_path}")
+    return 0 if summary.get("error") is None else 1
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from proxops.bench.eros_mpc import run
+
+    if args.steps < 1:
+        from proxops.validation import InputError
+
+        raise InputError("--steps", args.steps, "must be >= 1")
+    return print_bench(run(steps=args.steps), args.output)

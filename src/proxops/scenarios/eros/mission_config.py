@@ -1,0 +1,57 @@
+"""Configuration of ``proxops run eros`` (thesis Sec. 6.5.1, Table 6.3), validated up front."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from proxops.validation import InputError, require_choice, require_in_range, require_positive
+
+__all__ = ["ErosRunConfig"]
+
+
+@dataclass(frozen=True)
+class ErosRunConfig:
+    """One closed-loop station-keeping run.
+
+    inclination_deg, a0_km : initial circular orbit (Ω = ω = ν = 0), thesis 30..150 deg, 34 km
+    a_ref_km : reference radius ă (34 km)
+    controller : "learning" (guidance and models with the gravity estimate) | "keplerian"
+    out_of_plane : "nullified" (6.53) | "free"
+    days : simulated time
+    navigation : "perfect" (truth state; learning = converged 4x4 / 2x2 gravity) -- the thesis's
+        UKFs are the other engineer's part (issue 13) and are not wired in yet
+    satellites : 1 (constellations need the filters' covariances for the fusion)
+    torque_unit : attitude-QP torque unit [N m] (notes P21; default mN m)
+    solver : "daqp" | "osqp"
+    seed : random seed (the perfect-navigation run is deterministic; kept for the filters)
+    """
+
+    inclination_deg: float = 90.0
+    a0_km: float = 34.0
+    a_ref_km: float = 34.0
+    controller: str = "learning"
+    out_of_plane: str = "nullified"
+    days: float = 14.0
+    navigation: str = "perfect"
+    satellites: int = 1
+    torque_unit: float = 1e-3
+    solver: str = "daqp"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        require_in_range("inclination_deg", self.inclination_deg, 0.0, 179.0, units="deg")
+        require_in_range("a0_km", self.a0_km, 20.0, 200.0, units="km")
+        require_in_range("a_ref_km", self.a_ref_km, 20.0, 200.0, units="km")
+        require_choice("controller", self.controller, ("learning", "keplerian"))
+        require_choice("out_of_plane", self.out_of_plane, ("nullified", "free"))
+        require_in_range("days", self.days, 0.01, 60.0, units="days")
+        require_choice("navigation", self.navigation, ("perfect",))
+        if self.satellites != 1:
+            raise InputError("satellites", self.satellites,
+                             "only 1 is available: constellations (3, 6, 9) fuse the orbit "
+                             "filters' estimates, which are not wired in yet")
+        require_positive("torque_unit", self.torque_unit)
+        require_choice("solver", self.solver, ("daqp", "osqp"))
+
+    def to_dict(self) -> dict:
+        return asdict(self)

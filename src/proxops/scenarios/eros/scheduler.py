@@ -1,0 +1,178 @@
+"""Algorithm 5 of the thesis: the learning-based GNC loop at Eros (notes ch. 6 Sec. 3.6).
+
+Per orbit-MPC period (360 s): [constellation fusion (6.56)-(6.57)], orbit guidance (6.29)-
+(6.31) from the current estimate, orbit QP (6.53), then ten attitude periods (36 s) of
+attitude guidance (6.34) + attitude QP (6.55), each with the truth propagated under the held
+commands and the navigation updated (attitude filter every 3.6 s, orbit filter every 36 s,
+the degree-2 synchronization of step 10 inside the navigation object).
+
+The navigation is an object with the :class:`Navigation` interface, so the same loop runs
+with the thesis's two UKFs or with :class:`PerfectNavigation` (truth state, fixed gravity
+knowledge): the latter is the limit of a fully converged learning filter (learning) or the
+Keplerian baseline (non-learning), and it is what runs until the filters are wired in.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from proxops.astro.mee import mee_from_rv, rtn_dcm
+from proxops.astro.mrp import dcm_from_mrp, mrp_from_dcm
+from proxops.scenarios.eros.control import AttitudeMpc, OrbitMpc
+from proxops.scenarios.eros.guidance import AttitudeGuidance, OrbitGuidance
+
+__all__ = ["GncLoop", "LoopLog", "Navigation", "PerfectNavigation", "euler_angles_deg"]
+
+
+class Navigation(Protocol):
+    """What the loop needs from navigation (one satellite)."""
+
+    attitude_period: float  # s between attitude updates (thesis 3.6; perfect: 36)
+
+    def update(self, t: float, y_truth: np.ndarray, u_O: np.ndarray, T_B: np.ndarray,
+               orbit: bool) -> None: ...
+
+    def mee(self) -> np.ndarray: ...
+
+    def attitude_state(self) -> np.ndarray: ...
+
+    def orbit_gravity(self) -> tuple[np.ndarray, np.ndarray, int]: ...
+
+    def attitude_gravity(self) -> tuple[np.ndarray, np.ndarray, int]: ...
+
+
+class PerfectNavigation:
+    """The truth state as the estimate, with a fixed gravity knowledge.
+
+    ``orbit_degree`` / ``attitude_degree`` of the truth field are known (learning limit: 4 and
+    2; Keplerian baseline: 0)."""
+
+    attitude_period = 36.0
+
+    def __init__(self, mu: float, C: np.ndarray, S: np.ndarray, orbit_degree: int,
+                 attitude_degree: int) -> None:
+        self.mu = mu
+        self._C, self._S = np.ascontiguousarray(C), np.ascontiguousarray(S)
+        self._no, self._na = int(orbit_degree), int(attitude_degree)
+        self._mee = None
+        self._att = None
+
+    def update(self, t, y_truth, u_O, T_B, orbit) -> None:
+        r, v = y_truth[0:3], y_truth[3:6]
+        m = mee_from_rv(r, v, self.mu)
+        if self._mee is not None:  # keep L continuous (notes P35)
+            m[5] = self._mee[5] + np.angle(np.exp(1j * (m[5] - self._mee[5])))
+        self._mee = m
+        R_OB = dcm_from_mrp(y_truth[6:9]) @ rtn_dcm(r, v).T
+        self._att = np.concatenate([mrp_from_dcm(R_OB), y_truth[9:12]])
+
+    def mee(self) -> np.ndarray:
+        return self._mee.copy()
+
+    def attitude_state(self) -> np.ndarray:
+        return self._att.copy()
+
+    def orbit_gravity(self):
+        return self._C, self._S, self._no
+
+    def attitude_gravity(self):
+        return self._C, self._S, self._na
+
+
+def euler_angles_deg(sigma_BO: np.ndarray) -> np.ndarray:
+    """[pitch θ1, roll θ2, yaw θ3] [deg] of B relative to O, R_O^B = R_z(θ2) R_y(θ1) R_x(θ3)
+    (passive elementary rotations; the literal reading of the thesis's sequence, notes P28):
+    pitch about the in-track axis, roll about the orbit normal, yaw about the radial axis."""
+    from scipy.spatial.transform import Rotation
+
+    R = dcm_from_mrp(np.asarray(sigma_BO, float))
+    yaw, pitch, roll = Rotation.from_matrix(R.T).as_euler("XYZ")  # active = R^T = Ax Ay Az
+    return np.degrees([pitch, roll, yaw])
+
+
+@dataclass
+class LoopLog:
+    """Samples every attitude period (36 s) and per-step diagnostics."""
+
+    t: list = field(default_factory=list)
+    radius: list = field(default_factory=list)
+    mee: list = field(default_factory=list)
+    u: list = field(default_factory=list)
+    torque: list = field(default_factory=list)
+    euler: list = field(default_factory=list)
+    orbit_qp_fail: int = 0
+    attitude_qp_fail: int = 0
+    orbit_qp_status: list = field(default_factory=list)
+    orbit_step_s: list = field(default_factory=list)
+    attitude_step_s: list = field(default_factory=list)
+    truth_s: float = 0.0
+
+
+class GncLoop:
+    """One satellite's Algorithm 5 (without the constellation step, done by the caller)."""
+
+    def __init__(self, truth, nav: Navigation, orbit_guidance: OrbitGuidance,
+                 attitude_guidance: AttitudeGuidance, orbit_mpc: OrbitMpc,
+                 attitude_mpc: AttitudeMpc, learning: bool) -> None:
+        self.truth, self.nav = truth, nav
+        self.og, self.ag = orbit_guidance, attitude_guidance
+        self.om, self.am = orbit_mpc, attitude_mpc
+        self.learning = learning
+        self.log = LoopLog()
+        self.u = np.zeros(3)
+        self.T = np.zeros(3)
+
+    def orbit_period(self, t: float, y: np.ndarray) -> np.ndarray:
+        """One orbit-MPC period from (t, y); returns the truth state at t + 360 s."""
+        nav, log = self.nav, self.log
+        if self.learning:  # steps 15-16: guidance and model with the current estimate
+            C, S, n = nav.orbit_gravity()
+            self.og.set_gravity(C, S, n)
+            self.om.set_gravity(C, S, n)
+            Ca, Sa, na = nav.attitude_gravity()
+            self.am.set_gravity(Ca, Sa, na)
+        w0 = time.perf_counter()
+        mee = nav.mee()
+        ref = self.og.reference(self.om.mpc.nodes(t), mee)
+        st = self.om.mpc.step(mee, ref)
+        log.orbit_step_s.append(time.perf_counter() - w0)
+        if not st.ok:  # the feed-forward is applied (st.u) and the failure recorded
+            log.orbit_qp_fail += 1
+            log.orbit_qp_status.append((t, st.status))
+        self.u = st.u
+        self.ag.set_orbit_reference(ref)
+        dt_att = self.am.mpc.dt
+        n_att = round(self.om.mpc.dt / dt_att)
+        n_sub = max(1, round(dt_att / nav.attitude_period))
+        for i in range(n_att):
+            ta = t + i * dt_att
+            w0 = time.perf_counter()
+            aref, nodes = self.ag.reference(self.am.mpc.nodes(ta))
+            self.am.set_nodes(nodes)
+            sa = self.am.mpc.step(nav.attitude_state(), aref)
+            log.attitude_step_s.append(time.perf_counter() - w0)
+            log.attitude_qp_fail += not sa.ok
+            self.T = sa.u
+            w0 = time.perf_counter()
+            for j in range(n_sub):  # attitude filter period
+                t0 = ta + j * dt_att / n_sub
+                y = self.truth.step(t0, y, t0 + dt_att / n_sub, self.u, self.T)
+                nav.update(t0 + dt_att / n_sub, y, self.u, self.T, orbit=(j == n_sub - 1))
+            log.truth_s += time.perf_counter() - w0
+            self._record(ta + dt_att, y)
+        return y
+
+    def _record(self, t, y):
+        log = self.log
+        r = np.linalg.norm(y[0:3])
+        log.t.append(t)
+        log.radius.append(r)
+        log.mee.append(self.nav.mee())
+        log.u.append(self.u.copy())
+        log.torque.append(self.T.copy())
+        R_OB = dcm_from_mrp(y[6:9]) @ rtn_dcm(y[0:3], y[3:6]).T
+        log.euler.append(euler_angles_deg(mrp_from_dcm(R_OB)))
