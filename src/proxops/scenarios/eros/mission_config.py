@@ -44,7 +44,7 @@ class ErosRunConfig:
         require_in_range("a_ref_km", self.a_ref_km, 20.0, 200.0, units="km")
         require_choice("controller", self.controller, ("learning", "keplerian"))
         require_choice("out_of_plane", self.out_of_plane, ("nullified", "free"))
-        require_in_range("days", self.days, 0.01, 60.0, units="days")
+        require_in_range("days", self.days, 1e-3, 60.0, units="days")
         require_choice("navigation", self.navigation, ("perfect",))
         if self.satellites != 1:
             raise InputError("satellites", self.satellites,

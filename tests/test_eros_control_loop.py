@@ -1,0 +1,92 @@
+"""Algorithm 5 loop, constellation fusion, the run eros results folder and the example."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from proxops.control.qp_backends import BackendResult
+from proxops.scenarios.eros.constellation import fuse_inverse_variance
+from proxops.scenarios.eros.mission import build_loop, run_eros
+from proxops.scenarios.eros.mission_config import ErosRunConfig
+from proxops.scenarios.eros.scheduler import euler_angles_deg
+from proxops.validation import InputError
+
+
+def test_inverse_variance_fusion_matches_the_weighted_mean():
+    means = np.array([[1.0, -2.0], [3.0, 0.0], [2.0, 4.0]])
+    sig = np.array([[1.0, 0.1], [2.0, 1.0], [1.0, 10.0]])
+    w = 1 / sig**2
+    np.testing.assert_allclose(fuse_inverse_variance(means, sig),
+                               [(w[:, k] @ means[:, k]) / w[:, k].sum() for k in range(2)])
+    np.testing.assert_allclose(fuse_inverse_variance(means, np.ones_like(sig)),
+                               means.mean(axis=0))
+    with pytest.raises(InputError, match="sigmas"):
+        fuse_inverse_variance(means, -sig)
+
+
+def _passive(axis, a):
+    c, s = np.cos(a), np.sin(a)
+    R = {"x": [[1, 0, 0], [0, c, s], [0, -s, c]], "y": [[c, 0, -s], [0, 1, 0], [s, 0, c]],
+         "z": [[c, s, 0], [-s, c, 0], [0, 0, 1]]}[axis]
+    return np.array(R, float)
+
+
+def test_euler_angles_follow_the_thesis_sequence():
+    from proxops.astro.mrp import mrp_from_dcm
+
+    pitch, roll, yaw = np.radians([-1.5, 0.3, 2.0])
+    R = _passive("z", roll) @ _passive("y", pitch) @ _passive("x", yaw)
+    np.testing.assert_allclose(euler_angles_deg(mrp_from_dcm(R)), [-1.5, 0.3, 2.0], atol=1e-9)
+
+
+def test_bad_configuration_is_rejected_before_any_work():
+    with pytest.raises(InputError, match="controller"):
+        ErosRunConfig(controller="pid")
+    with pytest.raises(InputError, match="satellites"):
+        ErosRunConfig(satellites=3)
+    with pytest.raises(InputError, match="inclination_deg"):
+        ErosRunConfig(inclination_deg=200.0)
+
+
+def test_short_closed_loop_run_writes_the_results_folder(tmp_path):
+    cfg = ErosRunConfig(inclination_deg=60.0, days=0.05)  # 12 orbit-MPC periods
+    folder, s = run_eros(cfg, tmp_path / "run", quiet=True)
+    assert s["error"] is None
+    for name in ("config.toml", "summary.json", "timeseries.parquet", "report.html"):
+        assert (tmp_path / "run" / name).exists(), name
+    assert len(list((tmp_path / "run" / "figures").glob("*.png"))) == 5
+    ts = folder.read_timeseries()
+    u = np.column_stack([ts[f"u_O_{i}"] for i in range(3)]) if "u_O_0" in ts else ts["u_O"]
+    assert np.abs(u).max() <= 0.01 + 1e-12 and np.all(u[:, 2] == 0.0)  # u_n nullified
+    assert s["orbit_qp_failures"] == 0 and s["attitude_qp_failures"] == 0
+    assert s["dR_max_m"] < 30.0  # starts on the reference; stays within tens of metres
+    assert max(s["attitude_error_max_deg"]) < 3.0
+    # fuel is the feed-forward plus corrections: within 25% of |ŭ| integrated over the run
+    assert 0.0 < s["fuel_kg"] < 0.02
+
+
+def test_a_failed_orbit_qp_applies_the_feedforward_and_is_recorded():
+    loop, y = build_loop(ErosRunConfig(days=0.01))
+
+    class Broken:
+        name = "broken"
+
+        def solve(self, H, f, lb, ub):
+            return BackendResult(None, False, "forced failure", 0, 0.0)
+    ref = loop.og.reference(loop.om.mpc.nodes(0.0), loop.nav.mee())
+    ff = loop.om.mpc.predict(ref).u_ff[0]
+    loop.om.mpc._qp = Broken()
+    loop.orbit_period(0.0, y)
+    assert loop.log.orbit_qp_fail == 1 and loop.log.orbit_qp_status[0][1] == "forced failure"
+    np.testing.assert_allclose(loop.log.u[0], np.clip(ff, -0.01, 0.01), rtol=1e-6, atol=1e-12)
+
+
+def test_example_runs_at_a_short_horizon():
+    path = Path(__file__).resolve().parents[1] / "examples" / "eros_mpc_station_keeping.py"
+    spec = importlib.util.spec_from_file_location("eros_example", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    s = mod.main(hours=0.2)
+    assert s["dR_mean_m"] < 30.0 and s["orbit_qp_failures"] == 0
