@@ -15,6 +15,7 @@ A run that fails or is interrupted still writes what it computed, with the reaso
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -145,6 +146,7 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False
              ) -> tuple[RunFolder, dict[str, Any]]:
     """Run ``cfg`` into ``out_dir``; returns (folder, summary)."""
     w0 = time.perf_counter()
+    c0 = time.process_time()
     folder = RunFolder(out_dir)
     folder.write_config(cfg.to_dict())
     loop, y = build_loop(cfg)
@@ -167,7 +169,10 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False
     log = loop.log
     summary = summarize(cfg, log) if log.t else {}
     summary.update({"config": cfg.to_dict(), "error": error,
-                    "wall_s": time.perf_counter() - w0})
+                    "wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
+                    "load_average": list(os.getloadavg())})
+    if log.t:  # CPU seconds per simulated day (wall time is meaningless on a loaded machine)
+        summary["cpu_s_per_day"] = summary["cpu_s"] / max(summary["simulated_days"], 1e-9)
     folder.write_summary(summary)
     if log.t:
         folder.write_timeseries({"t": np.asarray(log.t), "radius": np.asarray(log.radius),
