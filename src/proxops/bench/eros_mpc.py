@@ -8,6 +8,9 @@ the tracking state displaced so that the box constraints are active on some step
 same run, the same condensed QP (H, f, bounds) is solved through cvxpy (Clarabel) as the
 baseline, and the other QP backend (OSQP or DAQP) too; their solutions are compared.
 
+Wall and CPU (``time.process_time``) times are both reported: on a shared, loaded machine the
+wall time includes waiting for a core, the CPU time does not.
+
 Thesis Table 6.13 (hardware and language unstated): orbit MPC 3.721 s mean (max 4.097 s),
 attitude MPC 1.645 s mean (max 2.408 s). Targets: <= 37 ms orbit, <= 16 ms attitude.
 """
@@ -92,26 +95,30 @@ def run(steps: int = 30, inclination_deg: float = 90.0, seed: int = 0) -> dict[s
         am.set_nodes(nodes)
         am.mpc.step(aref.x[0], aref)
         t_orb, t_att, parts_o, parts_a = [], [], [], []
+        c_orb, c_att = [], []  # CPU time (process_time): not inflated by a loaded machine
         qp_cvx_o, qp_cvx_a, dev_o, dev_a, fails = [], [], [], [], 0
         for k in range(steps):
             tk = 360.0 * k
             xk = x.copy()
             xk[5] = np.sqrt(ast.mu / a_ref**3) * tk
             xk[:3] += [rng.normal(0, 300.0), rng.normal(0, 2e-3), rng.normal(0, 2e-3)]
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             ref = og.reference(om.mpc.nodes(tk), xk)
             st = om.mpc.step(xk, ref)
             t_orb.append(time.perf_counter() - t0)
+            c_orb.append(time.process_time() - c0)
             parts_o.append(st.timings)
             fails += not st.ok
             ag.set_orbit_reference(ref)
             ta = tk + 36.0 * (k % 10)
-            t0 = time.perf_counter()
+            xa_noise = np.concatenate([rng.normal(0, 0.01, 3), rng.normal(0, 2e-5, 3)])
+            t0, c0 = time.perf_counter(), time.process_time()
             aref, nodes = ag.reference(am.mpc.nodes(ta))
             am.set_nodes(nodes)
-            xa = aref.x[0] + np.concatenate([rng.normal(0, 0.01, 3), rng.normal(0, 2e-5, 3)])
+            xa = aref.x[0] + xa_noise
             sa = am.mpc.step(xa, aref)
             t_att.append(time.perf_counter() - t0)
+            c_att.append(time.process_time() - c0)
             parts_a.append(sa.timings)
             fails += not sa.ok
             if k < min(steps, 10):  # the cvxpy baseline on the identical QPs
@@ -123,6 +130,7 @@ def run(steps: int = 30, inclination_deg: float = 90.0, seed: int = 0) -> dict[s
                     zs = (s.du[:, mpc.free].reshape(-1) / mpc._zs)
                     dl.append(float(np.abs(zs - z).max() / max(1.0, np.abs(z).max())))
         res = {**_stats("orbit_step", t_orb), **_stats("attitude_step", t_att),
+               **_stats("orbit_step_cpu", c_orb), **_stats("attitude_step_cpu", c_att),
                **_stats("orbit_qp", [p["qp"] for p in parts_o]),
                **_stats("attitude_qp", [p["qp"] for p in parts_a]),
                **_stats("orbit_qp_cvxpy", qp_cvx_o), **_stats("attitude_qp_cvxpy", qp_cvx_a),
@@ -138,6 +146,10 @@ def run(steps: int = 30, inclination_deg: float = 90.0, seed: int = 0) -> dict[s
             "orbit_step_mean_s"]
         res["attitude_speedup_vs_thesis_mean"] = THESIS["attitude_mpc_mean_s"] / res[
             "attitude_step_mean_s"]
+        res["orbit_cpu_speedup_vs_thesis_mean"] = THESIS["orbit_mpc_mean_s"] / res[
+            "orbit_step_cpu_mean_s"]
+        res["attitude_cpu_speedup_vs_thesis_mean"] = THESIS["attitude_mpc_mean_s"] / res[
+            "attitude_step_cpu_mean_s"]
         res["orbit_qp_speedup_vs_cvxpy_median"] = res["orbit_qp_cvxpy_median_s"] / res[
             "orbit_qp_median_s"]
         res["attitude_qp_speedup_vs_cvxpy_median"] = res["attitude_qp_cvxpy_median_s"] / res[
