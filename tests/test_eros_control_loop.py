@@ -90,3 +90,12 @@ def test_example_runs_at_a_short_horizon():
     spec.loader.exec_module(mod)
     s = mod.main(hours=0.2)
     assert s["dR_mean_m"] < 30.0 and s["orbit_qp_failures"] == 0
+
+
+def test_cli_rejects_bad_options_with_a_clear_error(capsys):
+    from proxops.cli import main
+
+    assert main(["run", "eros", "--satellites", "3", "--days", "0.01"]) == 2
+    assert "satellites = 3" in capsys.readouterr().err
+    assert main(["run", "eros", "--controller", "lqr"]) == 2
+    assert "controller" in capsys.readouterr().err
