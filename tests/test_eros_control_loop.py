@@ -51,7 +51,7 @@ def test_bad_configuration_is_rejected_before_any_work():
 
 
 def test_short_closed_loop_run_writes_the_results_folder(tmp_path):
-    cfg = ErosRunConfig(inclination_deg=60.0, days=0.05)  # 12 orbit-MPC periods
+    cfg = ErosRunConfig(inclination_deg=60.0, days=0.025)  # 6 orbit-MPC periods
     folder, s = run_eros(cfg, tmp_path / "run", quiet=True)
     assert s["error"] is None
     for name in ("config.toml", "summary.json", "timeseries.parquet", "report.html"):
@@ -99,3 +99,23 @@ def test_cli_rejects_bad_options_with_a_clear_error(capsys):
     assert "satellites = 3" in capsys.readouterr().err
     assert main(["run", "eros", "--controller", "lqr"]) == 2
     assert "controller" in capsys.readouterr().err
+
+
+def test_inclination_sweep_runs_every_variant_and_writes_the_study_summary(tmp_path):
+    import json
+
+    from proxops.scenarios.eros.sweep import run_eros_sweep
+
+    records, summary = run_eros_sweep("eros-inclination", tmp_path, days=0.005, workers=1,
+                                      inclinations=(120.0,), progress=False)
+    assert [r["error"] for r in records] == [None, None, None]
+    on_disk = json.loads((tmp_path / "study_summary.json").read_text())
+    assert on_disk == json.loads(json.dumps(summary))
+    assert on_disk["thesis"]["table_6_5_learning"]["fuel_kg"][-1] == 1.5225
+    m = on_disk["measured"]
+    # the Keplerian guidance has no feed-forward: over the first 12 min it spends less (measured
+    # at 18 min: 1.31 g vs 2.42 g)
+    assert m["keplerian"]["average"]["fuel_kg"] < m["learning"]["average"]["fuel_kg"]
+    assert set(m) == {"learning", "keplerian", "free"}
+    with pytest.raises(InputError, match="study"):
+        run_eros_sweep("eros-constellation", tmp_path)

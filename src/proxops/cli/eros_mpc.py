@@ -1,15 +1,15 @@
 """Commands of the Eros learning-based MPC system (thesis ch. 6, control half).
 
-``proxops run eros`` and ``proxops bench eros-mpc``. The sweeps of Tables 6.4-6.8 and
-6.14-6.16 (``sweep eros-inclination|eros-insertion|eros-constellation``) are not registered
-yet: they need the navigation filters in the loop (see docs/RESULTS.md).
+``proxops run eros``, ``proxops sweep eros-inclination|eros-insertion`` (Tables 6.4-6.8) and
+``proxops bench eros-mpc``. ``sweep eros-constellation`` (Tables 6.14-6.16) is not registered:
+the fusion needs the navigation filters in the loop (see docs/RESULTS.md).
 """
 
 from __future__ import annotations
 
 import argparse
 
-from proxops.cli.common import print_bench
+from proxops.cli.common import add_output_options, print_bench
 
 __all__ = ["register"]
 
@@ -23,13 +23,24 @@ def register(verbs) -> None:
     p.add_argument("--days", type=float, default=14.0, help="simulated days (14)")
     p.add_argument("--satellites", type=int, default=1, help="1 (3, 6, 9 need the filters)")
     p.add_argument("--navigation", default="perfect", help="perfect (UKFs not wired yet)")
-    p.add_argument("--torque-unit", type=float, default=1e-3,
-                   help="attitude QP torque unit [N m] (notes P21; default 1e-3)")
+    p.add_argument("--torque-unit", type=float, default=1.0,
+                   help="attitude QP torque unit [N m] (notes P21; default 1 = SI)")
     p.add_argument("--solver", default="daqp", help="daqp | osqp")
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--out", default=None, help="results folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run)
+
+    for study, text in (("eros-inclination", "thesis Tables 6.4-6.7: 5 inclinations x "
+                         "learning / keplerian / u_n free"),
+                        ("eros-insertion", "thesis Table 6.8: a0 in 33..35 km x 5 "
+                         "inclinations x learning / keplerian")):
+        p = verbs.add("sweep", study, text)
+        p.add_argument("--days", type=float, default=14.0, help="simulated days per run")
+        p.add_argument("--inclinations", default=None,
+                       help="comma-separated subset of 30,60,90,120,150 [deg]")
+        add_output_options(p, campaign=True)
+        p.set_defaults(func=_sweep, study=study)
 
     p = verbs.add("bench", "eros-mpc", "orbit and attitude MPC steps vs the cvxpy baseline")
     p.add_argument("--json", action="store_true", help="print JSON (always on)")
@@ -57,6 +68,27 @@ def _run(args: argparse.Namespace) -> int:
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
     return 0 if summary.get("error") is None else 1
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from proxops.scenarios.eros.sweep import INCLINATIONS, run_eros_sweep
+
+    incs = INCLINATIONS
+    if args.inclinations:
+        try:
+            incs = tuple(float(v) for v in args.inclinations.split(","))
+        except ValueError:
+            from proxops.validation import InputError
+
+            raise InputError("--inclinations", args.inclinations,
+                             "must be comma-separated numbers") from None
+    out = args.out or f"results/{args.study}"
+    records, _ = run_eros_sweep(args.study, out, days=args.days, workers=args.workers,
+                                scheduler=args.scheduler, inclinations=incs,
+                                progress=not args.quiet)
+    failed = sum(r["error"] is not None for r in records)
+    print(f"{len(records)} runs, {failed} failed; study_summary.json in {out}")
+    return 0 if failed == 0 else 1
 
 
 def _bench(args: argparse.Namespace) -> int:

@@ -9,9 +9,11 @@ Two instances of the generic :class:`proxops.control.ltv_mpc.LtvMpc`:
 Units of the cost (notes P21 [UNSPEC]): the thesis's γ = 1000 only means something in some
 units. The defaults here: the orbit cost in canonical units (length ă, time sqrt(ă^3/mu), so
 acceleration mu/ă^2: a 100 m error in p weighs γ (100/ă)^2 against Δu in units of the
-Keplerian acceleration), and the attitude cost with σ dimensionless and the torque in mN m.
-Both are options (``length_unit``, ``accel_unit``, ``torque_unit``), since the thesis does
-not state them.
+Keplerian acceleration), and the attitude cost in SI (σ dimensionless, torque in N m). Both
+are options (``length_unit``, ``torque_unit``), since the thesis does not state them. Measured
+(``proxops run eros --days 2``, i0 = 90 deg, perfect navigation): with the torque in mN m the
+6-min attitude horizon sees too little of the 10-h libration about the orbit normal to pay for
+the torque, and that libration grows to 22 deg in two days; in N m it stays below 0.01 deg.
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ class MpcTuning:
     attitude_gamma: float = 1000.0
     torque_max: float = 0.01  # N m per axis
     length_unit: float | None = None  # default: ă
-    torque_unit: float = 1e-3  # N m (mN m)
+    torque_unit: float = 1.0  # N m (SI; see the module docstring)
     substeps_orbit: int = 2
     substeps_attitude: int = 2
     solver: str = "daqp"
@@ -105,7 +107,7 @@ class AttitudeMpc:
                           u_min=-tuning.torque_max * np.ones(3),
                           u_max=tuning.torque_max * np.ones(3),
                           substeps=tuning.substeps_attitude, jacobian="central",
-                          solver=tuning.solver, input_scale=tuning.torque_unit,
+                          solver=tuning.solver, input_scale=1e-3,
                           input_matrix=self._B)
         self._Bbody = np.vstack([np.zeros((3, 3)), np.linalg.inv(self.J)])
 

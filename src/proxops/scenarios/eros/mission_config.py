@@ -21,7 +21,7 @@ class ErosRunConfig:
     navigation : "perfect" (truth state; learning = converged 4x4 / 2x2 gravity) -- the thesis's
         UKFs are the other engineer's part (issue 13) and are not wired in yet
     satellites : 1 (constellations need the filters' covariances for the fusion)
-    torque_unit : attitude-QP torque unit [N m] (notes P21; default mN m)
+    torque_unit : attitude-QP torque unit [N m] (notes P21; default 1 = SI, see control.py)
     solver : "daqp" | "osqp"
     seed : random seed (the perfect-navigation run is deterministic; kept for the filters)
     """
@@ -34,7 +34,7 @@ class ErosRunConfig:
     days: float = 14.0
     navigation: str = "perfect"
     satellites: int = 1
-    torque_unit: float = 1e-3
+    torque_unit: float = 1.0
     solver: str = "daqp"
     seed: int = 0
 
