@@ -118,4 +118,6 @@ def test_inclination_sweep_runs_every_variant_and_writes_the_study_summary(tmp_p
     assert m["keplerian"]["average"]["fuel_kg"] < m["learning"]["average"]["fuel_kg"]
     assert set(m) == {"learning", "keplerian", "free"}
     with pytest.raises(InputError, match="study"):
-        run_eros_sweep("eros-constellation", tmp_path)
+        run_eros_sweep("eros-moons", tmp_path)
+    with pytest.raises(InputError, match="navigation"):  # the fusion needs the filters
+        run_eros_sweep("eros-constellation", tmp_path, navigation="perfect")

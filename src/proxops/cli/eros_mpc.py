@@ -1,8 +1,7 @@
 """Commands of the Eros learning-based MPC system (thesis ch. 6, control half).
 
-``proxops run eros``, ``proxops sweep eros-inclination|eros-insertion`` (Tables 6.4-6.8) and
-``proxops bench eros-mpc``. ``sweep eros-constellation`` (Tables 6.14-6.16) is not registered:
-the fusion needs the navigation filters in the loop (see docs/RESULTS.md).
+``proxops run eros``, ``proxops sweep eros-inclination|eros-insertion`` (Tables 6.4-6.8),
+``proxops sweep eros-constellation`` (Tables 6.14-6.16) and ``proxops bench eros-mpc``.
 """
 
 from __future__ import annotations
@@ -21,8 +20,9 @@ def register(verbs) -> None:
     p.add_argument("--controller", default="learning", help="learning | keplerian")
     p.add_argument("--out-of-plane", default="nullified", help="nullified | free")
     p.add_argument("--days", type=float, default=14.0, help="simulated days (14)")
-    p.add_argument("--satellites", type=int, default=1, help="1 (3, 6, 9 need the filters)")
-    p.add_argument("--navigation", default="perfect", help="perfect (UKFs not wired yet)")
+    p.add_argument("--satellites", type=int, default=1,
+                   help="1 | 3 | 6 | 9 (constellations of notes 4.9; need --navigation ukf)")
+    p.add_argument("--navigation", default="perfect", help="perfect | ukf (the thesis's two UKFs)")
     p.add_argument("--torque-unit", type=float, default=1.0,
                    help="attitude QP torque unit [N m] (notes P21; default 1 = SI)")
     p.add_argument("--solver", default="daqp", help="daqp | osqp")
@@ -34,11 +34,18 @@ def register(verbs) -> None:
     for study, text in (("eros-inclination", "thesis Tables 6.4-6.7: 5 inclinations x "
                          "learning / keplerian / u_n free"),
                         ("eros-insertion", "thesis Table 6.8: a0 in 33..35 km x 5 "
-                         "inclinations x learning / keplerian")):
+                         "inclinations x learning / keplerian"),
+                        ("eros-constellation", "thesis Tables 6.14-6.16: single satellites "
+                         "at 5 inclinations beside 3, 6, 9 satellites (UKF navigation)")):
         p = verbs.add("sweep", study, text)
         p.add_argument("--days", type=float, default=14.0, help="simulated days per run")
         p.add_argument("--inclinations", default=None,
                        help="comma-separated subset of 30,60,90,120,150 [deg]")
+        p.add_argument("--navigation", default="ukf" if study == "eros-constellation"
+                       else "perfect", help="perfect | ukf")
+        if study == "eros-constellation":
+            p.add_argument("--satellites", default="3,6,9",
+                           help="comma-separated subset of 3,6,9")
         add_output_options(p, campaign=True)
         p.set_defaults(func=_sweep, study=study)
 
@@ -82,10 +89,20 @@ def _sweep(args: argparse.Namespace) -> int:
 
             raise InputError("--inclinations", args.inclinations,
                              "must be comma-separated numbers") from None
+    sats = (3, 6, 9)
+    if getattr(args, "satellites", None):
+        try:
+            sats = tuple(int(v) for v in args.satellites.split(","))
+        except ValueError:
+            from proxops.validation import InputError
+
+            raise InputError("--satellites", args.satellites,
+                             "must be comma-separated integers") from None
     out = args.out or f"results/{args.study}"
     records, _ = run_eros_sweep(args.study, out, days=args.days, workers=args.workers,
                                 scheduler=args.scheduler, inclinations=incs,
-                                progress=not args.quiet)
+                                progress=not args.quiet, navigation=args.navigation,
+                                satellites=sats)
     failed = sum(r["error"] is not None for r in records)
     print(f"{len(records)} runs, {failed} failed; study_summary.json in {out}")
     return 0 if failed == 0 else 1

@@ -28,7 +28,7 @@ from proxops.scenarios.eros.mission_config import ErosRunConfig
 from proxops.sim.progress import Progress
 from proxops.sim.results import RunFolder
 
-__all__ = ["build_loop", "run_eros", "summarize"]
+__all__ = ["build_loop", "run_eros", "satellite_configs", "summarize"]
 
 G0, ISP, M0 = 9.8066, 2900.0, 1000.0  # thesis Sec. 6.5.1
 
@@ -49,7 +49,17 @@ def build_loop(cfg: ErosRunConfig):
     learning = cfg.controller == "learning"
     no, na = (4, 2) if learning else (0, 0)
     F4 = f.truncated(4)
-    nav = PerfectNavigation(f.mu, F4.C, F4.S, no, na)
+    inc = np.radians(cfg.inclination_deg)
+    y0 = truth.initial_state(np.array([cfg.a0_km * 1e3, 0, 0, np.tan(inc / 2), 0, 0]))
+    if cfg.navigation == "perfect":
+        nav = PerfectNavigation(f.mu, F4.C, F4.S, no, na)
+        nav.update(0.0, y0, np.zeros(3), np.zeros(3), True)
+    else:  # the thesis's two UKFs (issue 13), seeded
+        from proxops.astro.smallbody import PointMassSpacecraft
+        from proxops.scenarios.eros.config import NavigationConfig
+        from proxops.scenarios.eros.ukf_navigation import UkfNavigation
+
+        nav = UkfNavigation(eros, PointMassSpacecraft(), y0, NavigationConfig(seed=cfg.seed))
     tun = MpcTuning(out_of_plane=cfg.out_of_plane, torque_unit=cfg.torque_unit,
                     solver=cfg.solver)
     a_ref = cfg.a_ref_km * 1e3
@@ -58,9 +68,6 @@ def build_loop(cfg: ErosRunConfig):
     om = OrbitMpc(ast, a_ref, tun, F4.C, F4.S, no)
     am = AttitudeMpc(ast, tun, F4.C, F4.S, na)
     loop = GncLoop(truth, nav, og, ag, om, am, learning)
-    inc = np.radians(cfg.inclination_deg)
-    y0 = truth.initial_state(np.array([cfg.a0_km * 1e3, 0, 0, np.tan(inc / 2), 0, 0]))
-    nav.update(0.0, y0, np.zeros(3), np.zeros(3), True)
     return loop, y0
 
 
@@ -87,7 +94,6 @@ def summarize(cfg: ErosRunConfig, log) -> dict[str, Any]:
         "attitude_mpc_step_median_s": float(np.median(log.attitude_step_s)),
         "attitude_mpc_step_max_s": float(np.max(log.attitude_step_s)),
         "truth_wall_s": float(log.truth_s),
-        "gravity_errors": None if cfg.navigation == "perfect" else "see navigation",
     }
 
 
@@ -142,50 +148,192 @@ def _figures(folder: RunFolder, cfg: ErosRunConfig, log) -> list[tuple[Path, str
     return out
 
 
+def satellite_configs(cfg: ErosRunConfig) -> list[ErosRunConfig]:
+    """One config per satellite: ``cfg`` itself, or the thesis's constellation (notes 4.9:
+    satellite k at the k-th radius and inclination, ă = a0, its own sensor seed)."""
+    from dataclasses import replace
+
+    from proxops.scenarios.eros.constellation import CONSTELLATIONS
+
+    if cfg.satellites == 1:
+        return [cfg]
+    radii, incs = CONSTELLATIONS[cfg.satellites]
+    return [replace(cfg, inclination_deg=i, a0_km=a, a_ref_km=a, satellites=1,
+                    seed=cfg.seed + k) for k, (a, i) in enumerate(zip(radii, incs))]
+
+
+def _fuse(navs) -> np.ndarray:
+    """Algorithm 5 steps 13-14: inverse-variance fusion (6.56)-(6.57) of the orbit filters'
+    coefficient means, written back into every filter (covariances untouched)."""
+    from proxops.scenarios.eros.constellation import fuse_inverse_variance
+
+    means, sds = zip(*(n.coefficients() for n in navs))
+    fused = fuse_inverse_variance(np.array(means), np.array(sds))
+    for n in navs:
+        n.set_coefficients(fused)
+    return fused
+
+
+def _gravity_summary(navs, fused_t, fused_c) -> tuple[dict | None, dict | None]:
+    """Final errors and convergence times (notes 4.2) of the relevant coefficients, with the
+    gravity series: one satellite's filter after every orbit update, or the fused means of a
+    constellation at every orbit-MPC period (and once more at t_f)."""
+    from proxops.scenarios.eros.constellation import gravity_convergence
+
+    if not hasattr(navs[0], "history_coef"):
+        return None, None
+    nav = navs[0]
+    if len(navs) == 1:
+        t, c = np.array(nav.history_t), np.array(nav.history_coef)
+    else:
+        t, c = np.array(fused_t), np.array(fused_c)
+    g = gravity_convergence(t, c, nav.truth_coefficients, nav.coefficient_names)
+    return g, {"t": t, "coefficients": c, "truth": nav.truth_coefficients,
+               "names": nav.coefficient_names}
+
+
 def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False
              ) -> tuple[RunFolder, dict[str, Any]]:
-    """Run ``cfg`` into ``out_dir``; returns (folder, summary)."""
+    """Run ``cfg`` (one satellite or a constellation) into ``out_dir``; returns (folder,
+    summary)."""
     w0 = time.perf_counter()
     c0 = time.process_time()
     folder = RunFolder(out_dir)
     folder.write_config(cfg.to_dict())
-    loop, y = build_loop(cfg)
+    cfgs = satellite_configs(cfg)
+    built = [build_loop(c) for c in cfgs]
+    loops, ys = [b[0] for b in built], [b[1] for b in built]
+    navs = [lp.nav for lp in loops]
+    dt = loops[0].om.mpc.dt
     t_end = cfg.days * 86400.0
-    n_periods = int(np.ceil(t_end / loop.om.mpc.dt))
+    n_periods = int(np.ceil(t_end / dt))
     t = 0.0
     error = None
+    fused_t: list[float] = []
+    fused_c: list[np.ndarray] = []
     try:
-        with Progress(t_end, description=f"eros {cfg.controller}", quiet=quiet,
+        with Progress(t_end, description=f"eros {cfg.controller} x{len(loops)}", quiet=quiet,
                       fields={"dR": "dR {:.0f} m"}) as prog:
             for _ in range(n_periods):
                 if prog.stop_requested:
                     error = "interrupted"
                     break
-                y = loop.orbit_period(t, y)
-                t += loop.om.mpc.dt
-                prog.update(t, dR=abs(loop.log.radius[-1] - cfg.a_ref_km * 1e3))
+                if len(loops) > 1:  # steps 13-14, before the guidance of step 15
+                    fused_t.append(t)
+                    fused_c.append(_fuse(navs))
+                for k, lp in enumerate(loops):
+                    ys[k] = lp.orbit_period(t, ys[k])
+                t += dt
+                prog.update(t, dR=max(abs(lp.log.radius[-1] - c.a_ref_km * 1e3)
+                                      for lp, c in zip(loops, cfgs)))
     except Exception as exc:  # keep what was computed and say why it stopped
         error = f"{type(exc).__name__}: {exc}"
-    log = loop.log
-    summary = summarize(cfg, log) if log.t else {}
+    if len(loops) > 1 and fused_t:
+        fused_t.append(t)
+        fused_c.append(_fuse(navs))
+    ok = all(lp.log.t for lp in loops)
+    if len(loops) == 1:
+        summary = summarize(cfg, loops[0].log) if ok else {}
+    else:
+        per = [dict(summarize(c, lp.log), a0_km=c.a0_km, inclination_deg=c.inclination_deg)
+               for c, lp in zip(cfgs, loops)] if ok else []
+        summary = {"satellites": per}
+        if per:
+            for k in ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm",
+                      "pitch_mean_signed_deg", "simulated_days"):
+                summary[k] = float(np.mean([p[k] for p in per]))
+            summary["fuel_kg_total"] = float(np.sum([p["fuel_kg"] for p in per]))
+    grav, series = _gravity_summary(navs, fused_t, fused_c)
+    summary["gravity"] = grav
     summary.update({"config": cfg.to_dict(), "error": error,
                     "wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
                     "load_average": list(os.getloadavg())})
-    if log.t:  # CPU seconds per simulated day (wall time is meaningless on a loaded machine)
+    if ok:  # CPU seconds per simulated day (wall time is meaningless on a loaded machine)
         summary["cpu_s_per_day"] = summary["cpu_s"] / max(summary["simulated_days"], 1e-9)
     folder.write_summary(summary)
-    if log.t:
+    if not ok:
+        return folder, summary
+    figs = []
+    if series is not None:
+        _write_gravity(folder, series)
+        figs.append(_fig_gravity(folder, series, len(loops)))
+    if len(loops) == 1:
+        log = loops[0].log
         folder.write_timeseries({"t": np.asarray(log.t), "radius": np.asarray(log.radius),
                                  "mee": np.asarray(log.mee), "u_O": np.asarray(log.u),
                                  "T_B": np.asarray(log.torque),
                                  "euler_deg": np.asarray(log.euler)},
                                 units={"t": "s", "radius": "m", "u_O": "m/s^2",
                                        "T_B": "N m", "euler_deg": "deg"})
-        figs = _figures(folder, cfg, log)
-        build_report(folder.path, f"Eros station keeping: {cfg.controller} MPC, "
-                     f"i0 = {cfg.inclination_deg:g} deg, {cfg.days:g} days", summary,
-                     figures=figs, sections=[("Setup", _SETUP)])
+        figs = _figures(folder, cfg, log) + figs
+        title = (f"Eros station keeping: {cfg.controller} MPC, i0 = {cfg.inclination_deg:g} "
+                 f"deg, {cfg.days:g} days, navigation {cfg.navigation}")
+    else:
+        logs = [lp.log for lp in loops]
+        n = min(len(lg.t) for lg in logs)
+        folder.write_timeseries(
+            {"t": np.asarray(logs[0].t[:n]),
+             "radius": np.array([lg.radius[:n] for lg in logs]).T,
+             "u_O": np.array([np.asarray(lg.u[:n]) for lg in logs]).transpose(1, 0, 2)
+             .reshape(n, -1),
+             "euler_deg": np.array([np.asarray(lg.euler[:n]) for lg in logs])
+             .transpose(1, 0, 2).reshape(n, -1)},
+            units={"t": "s", "radius": "m", "u_O": "m/s^2", "euler_deg": "deg"})
+        figs = _figures_constellation(folder, cfgs, logs) + figs
+        title = (f"Eros constellation of {len(loops)}: {cfg.controller} MPC, "
+                 f"{cfg.days:g} days, fused gravity (6.56)-(6.57)")
+    build_report(folder.path, title, summary, figures=figs, sections=[("Setup", _SETUP)])
     return folder, summary
+
+
+def _write_gravity(folder: RunFolder, series: dict) -> None:
+    """``gravity.parquet``: the coefficient series behind ``summary['gravity']``."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    cols = {"t_s": series["t"]}
+    for k, name in enumerate(series["names"]):
+        cols[name] = series["coefficients"][:, k]
+    pq.write_table(pa.table(cols), folder.path / "gravity.parquet", compression="zstd")
+
+
+def _fig_gravity(folder: RunFolder, series: dict, n_sat: int) -> tuple[Path, str]:
+    from proxops.scenarios.eros.constellation import RELEVANT
+
+    th = series["t"] / 3600.0
+    fig, axes = new_figure(3, 1, size=(9, 8), sharex=True)
+    for name_k, name in enumerate(series["names"]):
+        if name not in RELEVANT:
+            continue
+        k = name_k
+        d = 100 * np.abs((series["coefficients"][:, k] - series["truth"][k]) / series["truth"][k])
+        axes[int(name[1]) - 2].semilogy(th, np.maximum(d, 1e-4), lw=0.8, label=name)
+    for d, ax in zip((2, 3, 4), axes):
+        ax.axhline(20.0, color="k", lw=0.6, ls="--")
+        ax.set_ylabel(f"degree {d}: |δ| [%]")
+        ax.legend(fontsize=7, ncol=5)
+    axes[-1].set_xlabel("time [h]")
+    what = "fused (6.56)-(6.57)" if n_sat > 1 else "orbit UKF"
+    return (save_figure(fig, folder.figure_path("fig6_gravity_errors")),
+            f"Relative errors of the relevant coefficients, {what}; dashed: the 20% "
+            "convergence bound of (6.66) (thesis Figs. 6.13-6.17 / 6.21-6.23)")
+
+
+def _figures_constellation(folder: RunFolder, cfgs, logs) -> list[tuple[Path, str]]:
+    out = []
+    fig, axes = new_figure(2, 1, size=(9, 7), sharex=True)
+    for c, lg in zip(cfgs, logs):
+        th = np.asarray(lg.t) / 86400.0
+        lab = f"{c.a0_km:g} km, {c.inclination_deg:g} deg"
+        axes[0].plot(th, np.asarray(lg.radius) / 1e3 - c.a_ref_km, lw=0.7, label=lab)
+        axes[1].plot(th, np.asarray(lg.euler)[:, 0], lw=0.7, label=lab)
+    axes[0].set_ylabel("r - ă [km]")
+    axes[1].set_ylabel("pitch [deg]")
+    axes[1].set_xlabel("time [days]")
+    axes[0].legend(fontsize=7, ncol=3)
+    out.append((save_figure(fig, folder.figure_path("fig6_20_radius_pitch")),
+                "Radius error and pitch of every satellite (thesis Figs. 6.19-6.20)"))
+    return out
 
 
 _SETUP = ("Thesis Sec. 6.5.1: circular orbit at a0 (Ω = ω = ν = 0), reference ă; truth "
@@ -193,5 +341,6 @@ _SETUP = ("Thesis Sec. 6.5.1: circular orbit at a0 (Ω = ω = ν = 0), reference
           "Algorithm 5 with the orbit MPC (N = 40, 360 s, γ = 1000) and attitude MPC (N = 10, "
           "36 s, γ = 1000). Navigation `perfect`: the truth state is the estimate and the "
           "learning controller knows the 4x4 (orbit) / 2x2 (attitude) truth coefficients, i.e. "
-          "the limit of fully converged learning; the thesis's UKFs are not in this run. "
+          "the limit of fully converged learning. Navigation `ukf`: the thesis's two adaptive UKFs "
+          "with camera/LIDAR landmarks, star tracker and gyro (issue 13's estimators). "
           "Fuel is the 2-norm of the commanded acceleration (notes P29).")

@@ -18,9 +18,10 @@ class ErosRunConfig:
     controller : "learning" (guidance and models with the gravity estimate) | "keplerian"
     out_of_plane : "nullified" (6.53) | "free"
     days : simulated time
-    navigation : "perfect" (truth state; learning = converged 4x4 / 2x2 gravity) -- the thesis's
-        UKFs are the other engineer's part (issue 13) and are not wired in yet
-    satellites : 1 (constellations need the filters' covariances for the fusion)
+    navigation : "perfect" (truth state; learning = converged 4x4 / 2x2 gravity) or "ukf" (the
+        thesis's two adaptive UKFs of issue 13, gravity initially unknown)
+    satellites : 1, or the thesis's constellations 3 | 6 | 9 (notes 4.9 radii and
+        inclinations, overriding inclination_deg / a0_km / a_ref_km; navigation "ukf")
     torque_unit : attitude-QP torque unit [N m] (notes P21; default 1 = SI, see control.py)
     solver : "daqp" | "osqp"
     seed : random seed (the perfect-navigation run is deterministic; kept for the filters)
@@ -45,11 +46,12 @@ class ErosRunConfig:
         require_choice("controller", self.controller, ("learning", "keplerian"))
         require_choice("out_of_plane", self.out_of_plane, ("nullified", "free"))
         require_in_range("days", self.days, 1e-3, 60.0, units="days")
-        require_choice("navigation", self.navigation, ("perfect",))
-        if self.satellites != 1:
+        require_choice("navigation", self.navigation, ("perfect", "ukf"))
+        require_choice("satellites", self.satellites, (1, 3, 6, 9))
+        if self.satellites != 1 and self.navigation != "ukf":
             raise InputError("satellites", self.satellites,
-                             "only 1 is available: constellations (3, 6, 9) fuse the orbit "
-                             "filters' estimates, which are not wired in yet")
+                             "3, 6 and 9 need navigation = 'ukf' (the fusion (6.56)-(6.57) "
+                             "weights the orbit filters' estimates by their covariances)")
         require_positive("torque_unit", self.torque_unit)
         require_choice("solver", self.solver, ("daqp", "osqp"))
 

@@ -7,7 +7,7 @@
 
 Each case is one :func:`proxops.scenarios.eros.mission.run_eros` (local processes or Dask);
 ``study_summary.json`` holds the per-case metrics, the averages per controller and the thesis's
-tables side by side. Navigation is the configured one (today: perfect).
+tables side by side. Navigation is ``perfect`` or ``ukf`` (the thesis's two filters).
 """
 
 from __future__ import annotations
@@ -50,7 +50,41 @@ STUDIES = {
     "eros-inclination": {"variants": ("learning", "keplerian", "free"), "a0": (34.0,)},
     "eros-insertion": {"variants": ("learning", "keplerian"),
                        "a0": (33.0, 33.5, 34.0, 34.5, 35.0)},
+    "eros-constellation": {"variants": ("learning",), "a0": (34.0,), "satellites": (3, 6, 9)},
 }
+
+# thesis Tables 6.14-6.16 (notes 4.9): final |δ| [%] and convergence time [h] (None = "no")
+_T14_NAMES = ("C20", "C22", "S22", "C31", "C33", "S31", "S33", "C40", "C42", "C44", "S42",
+              "S44")
+_T14 = {  # rows: i0 = 30, 60, 90, 120, 150, 3 sats, 6 sats, 9 sats; pairs (δ, t) per name
+    "30": [0.2027, 6.4, 0.5796, 6.5, 2.2642, 74.8, 13.712, 279.0, 18.729, 320.3, 10.179, 187.1,
+           0.0732, 80.9, 2.4286, 180.9, 11.680, 93.0, 17.764, 204.7, 4.0302, 187.1, 1.6548,
+           152.7],
+    "60": [0.6010, 2.0, 0.0815, 1.3, 1.3459, 7.8, 4.7739, 104.2, 55.491, None, 14.222, 172.6,
+           0.0951, 159.7, 15.562, 268.9, 3.3268, 84.4, 14.513, 197.6, 2.2619, 39.1, 31.160,
+           None],
+    "90": [0.1482, 1.9, 0.1400, 1.7, 7.3956, 193.1, 11.943, 140.2, 73.011, None, 21.608, None,
+           0.1352, 185.3, 8.1015, 125.0, 3.3383, 114.6, 32.887, None, 14.194, 329.5, 56.613,
+           None],
+    "120": [0.1856, 2.5, 0.5236, 0.6, 0.6305, 38.5, 30.669, None, 45.803, None, 5.9831, 248.5,
+            8.4806, 134.7, 3.8394, 80.6, 0.3583, 97.2, 24.283, None, 26.187, None, 26.900,
+            None],
+    "150": [0.3760, 3.5, 0.2751, 0.5, 2.2060, 34.1, 47.641, None, 31.365, None, 0.0857, 156.6,
+            1.4666, 37.3, 12.150, 145.9, 3.9113, 168.7, 25.408, None, 32.276, None, 7.2245,
+            142.7],
+    "3 sats": [0.3490, 1.7, 0.6779, 0.8, 2.4628, 43.2, 1.3464, 122.9, 40.868, None, 1.2289,
+               120.0, 10.096, 180.9, 6.0512, 172.6, 1.6459, 113.3, 24.165, None, 3.0307, 99.7,
+               22.265, None],
+    "6 sats": [0.5284, 1.7, 0.3093, 1.0, 1.1560, 5.7, 10.7600, 117.0, 5.9992, 254.9, 9.6157,
+               31.2, 4.6747, 82.9, 3.9950, 105.1, 4.9765, 106.6, 5.8115, 198.8, 3.2776, 150.2,
+               7.2308, 225.4],
+    "9 sats": [0.4747, 1.7, 1.6169, 1.0, 0.2184, 6.0, 7.2493, 109.7, 0.3219, 176.0, 4.5998,
+               26.6, 3.4082, 61.7, 10.202, 99.3, 12.684, 73.2, 3.1098, 171.7, 11.797, 57.4,
+               1.0366, 92.5],
+}
+THESIS_GRAVITY = {row: {"final_error_pct": dict(zip(_T14_NAMES, v[0::2])),
+                        "convergence_time_h": dict(zip(_T14_NAMES, v[1::2]))}
+                  for row, v in _T14.items()}
 METRICS = ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm", "pitch_mean_signed_deg",
            "cpu_s_per_day")
 
@@ -62,35 +96,61 @@ def eros_case(case: dict[str, Any]) -> dict[str, Any]:
 
     controller, oop = _VARIANTS[case["variant"]]
     cfg = ErosRunConfig(inclination_deg=case["inclination_deg"], a0_km=case["a0_km"],
-                        controller=controller, out_of_plane=oop, days=case["days"])
+                        a_ref_km=case["a0_km"] if case.get("satellites", 1) > 1 else 34.0,
+                        controller=controller, out_of_plane=oop, days=case["days"],
+                        navigation=case.get("navigation", "perfect"),
+                        satellites=case.get("satellites", 1), seed=case.get("seed", 0))
     _, s = run_eros(cfg, case["out"], quiet=True)
     if s.get("error"):
         raise RuntimeError(s["error"])
-    return {k: s[k] for k in METRICS}
+    out = {k: s[k] for k in METRICS}
+    if s.get("gravity"):
+        out["gravity"] = s["gravity"]
+    return out
 
 
 def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
                    workers: int | None = None, scheduler: Any = None,
-                   inclinations: tuple[float, ...] = INCLINATIONS, progress: bool = True
+                   inclinations: tuple[float, ...] = INCLINATIONS, progress: bool = True,
+                   navigation: str = "perfect", satellites: tuple[int, ...] = (3, 6, 9)
                    ) -> tuple[list[dict], dict]:
     """Run a study; writes ``campaign.json``/``.parquet`` and ``study_summary.json``."""
     if study not in STUDIES:
         raise InputError("study", study, f"must be one of {', '.join(STUDIES)}")
     if not 0 < days <= 60:
         raise InputError("days", days, "must lie in (0, 60]")
+    if navigation not in ("perfect", "ukf"):
+        raise InputError("navigation", navigation, "must be one of perfect, ukf")
+    if study == "eros-constellation" and navigation != "ukf":
+        raise InputError("navigation", navigation,
+                         "eros-constellation fuses the UKFs' estimates: must be ukf")
+    for i in inclinations:
+        if float(i) not in INCLINATIONS:
+            raise InputError("inclinations", i, "must be among 30, 60, 90, 120, 150")
+    for n in satellites:
+        if n not in (3, 6, 9):
+            raise InputError("satellites", n, "must be among 3, 6, 9")
     out = Path(out_dir)
     spec = STUDIES[study]
     cases = [{"variant": v, "inclination_deg": float(i), "a0_km": float(a), "days": days,
-              "out": str(out / "runs" / f"{v}-i{i:g}-a{a:g}")}
+              "navigation": navigation, "out": str(out / "runs" / f"{v}-i{i:g}-a{a:g}")}
              for v in spec["variants"] for i in inclinations for a in spec["a0"]]
+    if study == "eros-constellation":
+        cases += [{"variant": "learning", "inclination_deg": 90.0, "a0_km": 34.0,
+                   "days": days, "navigation": "ukf", "satellites": n,
+                   "out": str(out / "runs" / f"constellation-{n}")} for n in satellites]
     records = run_campaign(eros_case, cases, workers=workers, scheduler=scheduler,
                            out_dir=out, progress=progress, description=study)
-    summary: dict[str, Any] = {"study": study, "days": days, "navigation": "perfect",
+    summary: dict[str, Any] = {"study": study, "days": days, "navigation": navigation,
                                "inclinations_deg": list(inclinations), "measured": {},
                                "thesis": THESIS_TABLES,
                                "failed_cases": [r["params"] for r in records if r["error"]]}
+    if study == "eros-constellation":
+        summary["thesis"] = {"tables_6_14_6_16": THESIS_GRAVITY}
+        summary["gravity"] = _gravity_table(records)
     for v in spec["variants"]:
-        rows = [r for r in records if r["params"]["variant"] == v and not r["error"]]
+        rows = [r for r in records if r["params"]["variant"] == v and not r["error"]
+                and r["params"].get("satellites", 1) == 1]
         per_inc = {}
         for i in inclinations:
             sel = [r["result"] for r in rows if r["params"]["inclination_deg"] == i]
@@ -99,5 +159,22 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
         avg = ({k: float(np.mean([p[k] for p in per_inc.values()])) for k in METRICS}
                if per_inc else {})
         summary["measured"][v] = {"per_inclination": per_inc, "average": avg}
+    if study == "eros-constellation":
+        summary["measured"]["constellations"] = {
+            f"{r['params']['satellites']} sats": {k: r["result"][k] for k in METRICS}
+            for r in records if r["params"].get("satellites", 1) > 1 and not r["error"]}
     (out / "study_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return records, summary
+
+
+def _gravity_table(records: list[dict]) -> dict[str, Any]:
+    """Rows of Tables 6.14-6.16 measured: per single satellite (i0) and per constellation,
+    beside the thesis's row."""
+    rows: dict[str, Any] = {}
+    for r in records:
+        if r["error"] or not r["result"].get("gravity"):
+            continue
+        n = r["params"].get("satellites", 1)
+        key = f"{n} sats" if n > 1 else f"{r['params']['inclination_deg']:g}"
+        rows[key] = {"measured": r["result"]["gravity"], "thesis": THESIS_GRAVITY.get(key)}
+    return rows
