@@ -50,10 +50,20 @@ def test_bad_configuration_is_rejected_before_any_work():
         ErosRunConfig(inclination_deg=200.0)
 
 
-def test_short_closed_loop_run_writes_the_results_folder(tmp_path):
+def test_short_closed_loop_run_writes_the_results_folder(tmp_path, monkeypatch):
+    from proxops.sim.results import RunFolder
+
+    written = []
+    orig = RunFolder.write_summary
+    monkeypatch.setattr(RunFolder, "write_summary",
+                        lambda self, d, *a, **k: (written.append(dict(d)), orig(self, d, *a,
+                                                                                **k))[1])
     cfg = ErosRunConfig(inclination_deg=60.0, days=0.025)  # 6 orbit-MPC periods
-    folder, s = run_eros(cfg, tmp_path / "run", quiet=True)
+    folder, s = run_eros(cfg, tmp_path / "run", quiet=True, snapshot_days=0.0125)
     assert s["error"] is None
+    # one snapshot after 3 periods (the metrics so far), then the complete summary
+    assert [w["complete"] for w in written] == [False, True]
+    assert written[0]["simulated_days"] == pytest.approx(0.0125)
     for name in ("config.toml", "summary.json", "timeseries.parquet", "report.html"):
         assert (tmp_path / "run" / name).exists(), name
     assert len(list((tmp_path / "run" / "figures").glob("*.png"))) == 5

@@ -192,10 +192,36 @@ def _gravity_summary(navs, fused_t, fused_c) -> tuple[dict | None, dict | None]:
                "names": nav.coefficient_names}
 
 
-def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False
-             ) -> tuple[RunFolder, dict[str, Any]]:
+def _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0):
+    """(summary, gravity series, ok) of the run so far."""
+    ok = all(lp.log.t for lp in loops)
+    if len(loops) == 1:
+        summary = summarize(cfg, loops[0].log) if ok else {}
+    else:
+        per = [dict(summarize(c, lp.log), a0_km=c.a0_km, inclination_deg=c.inclination_deg)
+               for c, lp in zip(cfgs, loops)] if ok else []
+        summary = {"satellites": per}
+        if per:
+            for k in ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm",
+                      "pitch_mean_signed_deg", "simulated_days"):
+                summary[k] = float(np.mean([p[k] for p in per]))
+            summary["fuel_kg_total"] = float(np.sum([p["fuel_kg"] for p in per]))
+    grav, series = ((None, None) if len(loops) > 1 and not fused_t
+                    else _gravity_summary(navs, fused_t, fused_c))
+    summary["gravity"] = grav
+    summary.update({"config": cfg.to_dict(), "error": error,
+                    "wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
+                    "load_average": list(os.getloadavg())})
+    if ok:  # CPU seconds per simulated day (wall time is meaningless on a loaded machine)
+        summary["cpu_s_per_day"] = summary["cpu_s"] / max(summary["simulated_days"], 1e-9)
+    return summary, series, ok
+
+
+def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
+             snapshot_days: float = 1.0) -> tuple[RunFolder, dict[str, Any]]:
     """Run ``cfg`` (one satellite or a constellation) into ``out_dir``; returns (folder,
-    summary)."""
+    summary). Every ``snapshot_days`` simulated days ``summary.json`` is rewritten with the
+    metrics so far (``complete = false``), so a long run keeps what it computed."""
     w0 = time.perf_counter()
     c0 = time.process_time()
     folder = RunFolder(out_dir)
@@ -211,6 +237,7 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False
     error = None
     fused_t: list[float] = []
     fused_c: list[np.ndarray] = []
+    snapshot_every = max(1, round(snapshot_days * 86400.0 / dt))
     try:
         with Progress(t_end, description=f"eros {cfg.controller} x{len(loops)}", quiet=quiet,
                       fields={"dR": "dR {:.0f} m"}) as prog:
@@ -226,30 +253,18 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False
                 t += dt
                 prog.update(t, dR=max(abs(lp.log.radius[-1] - c.a_ref_km * 1e3)
                                       for lp, c in zip(loops, cfgs)))
+                if round(t / dt) % snapshot_every == 0 and t < t_end:  # a long run keeps
+                    part, _, _ = _collect(cfg, cfgs, loops, navs, fused_t, fused_c,
+                                          "running", w0, c0)  # what it computed so far
+                    part["complete"] = False
+                    folder.write_summary(part)
     except Exception as exc:  # keep what was computed and say why it stopped
         error = f"{type(exc).__name__}: {exc}"
     if len(loops) > 1 and fused_t:
         fused_t.append(t)
         fused_c.append(_fuse(navs))
-    ok = all(lp.log.t for lp in loops)
-    if len(loops) == 1:
-        summary = summarize(cfg, loops[0].log) if ok else {}
-    else:
-        per = [dict(summarize(c, lp.log), a0_km=c.a0_km, inclination_deg=c.inclination_deg)
-               for c, lp in zip(cfgs, loops)] if ok else []
-        summary = {"satellites": per}
-        if per:
-            for k in ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm",
-                      "pitch_mean_signed_deg", "simulated_days"):
-                summary[k] = float(np.mean([p[k] for p in per]))
-            summary["fuel_kg_total"] = float(np.sum([p["fuel_kg"] for p in per]))
-    grav, series = _gravity_summary(navs, fused_t, fused_c)
-    summary["gravity"] = grav
-    summary.update({"config": cfg.to_dict(), "error": error,
-                    "wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
-                    "load_average": list(os.getloadavg())})
-    if ok:  # CPU seconds per simulated day (wall time is meaningless on a loaded machine)
-        summary["cpu_s_per_day"] = summary["cpu_s"] / max(summary["simulated_days"], 1e-9)
+    summary, series, ok = _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0)
+    summary["complete"] = error is None
     folder.write_summary(summary)
     if not ok:
         return folder, summary
