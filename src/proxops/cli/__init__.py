@@ -36,7 +36,7 @@ ISSUES_URL = "the project's issue tracker"
 """Where internal errors are to be reported (printed with the log file's path)."""
 
 COMMAND_MODULES = ("proxops.cli.ibs", "proxops.cli.hovering", "proxops.cli.rendezvous",
-                   "proxops.cli.nrho", "proxops.cli.eros")
+                   "proxops.cli.nrho", "proxops.cli.eros", "proxops.cli.eros_mpc")
 """Modules whose ``register(verbs)`` adds their subcommands (in this order to ``--help``)."""
 
 _VERBS = {
