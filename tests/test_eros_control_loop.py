@@ -107,8 +107,9 @@ def test_cli_rejects_bad_options_with_a_clear_error(capsys):
 
     assert main(["run", "eros", "--satellites", "3", "--days", "0.01"]) == 2
     assert "satellites = 3" in capsys.readouterr().err
-    assert main(["run", "eros", "--controller", "lqr"]) == 2
-    assert "controller" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # argparse: invalid choice, before any work
+        main(["run", "eros", "--controller", "lqr"])
+    assert "--controller" in capsys.readouterr().err
 
 
 def test_inclination_sweep_runs_every_variant_and_writes_the_study_summary(tmp_path):

@@ -16,7 +16,7 @@ from proxops.cli.common import (
     number,
     print_bench,
 )
-from proxops.sim.results import RunFolder
+from proxops.sim.results import claim_output_dir
 
 __all__ = ["register"]
 
@@ -52,7 +52,7 @@ def _run(args: argparse.Namespace) -> int:
     cfg = NavigationConfig(inclination_deg=args.inclination, days=args.days,
                            radius_m=args.radius, seed=args.seed, sync=args.sync)
     out = check_output_dir(args.out or f"results/eros-navigation-i{args.inclination:g}")
-    RunFolder.new(out, overwrite=args.overwrite)  # the run-folder rule, before any work
+    claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_eros_navigation(cfg, out, quiet=args.quiet)
     for k in ("position_error_mean_m", "position_error_max_m", "radial_error_mean_m",
               "attitude_error_max_deg", "gyro_bias_error_deg_h"):

@@ -8,27 +8,42 @@ from __future__ import annotations
 
 import argparse
 
-from proxops.cli.common import add_output_options, print_bench
+from proxops.cli.common import (
+    add_output_options,
+    check_output_dir,
+    check_output_file,
+    check_scheduler,
+    count,
+    number,
+    print_bench,
+)
+from proxops.sim.results import claim_output_dir
 
 __all__ = ["register"]
 
 
 def register(verbs) -> None:
     p = verbs.add("run", "eros", "Eros station keeping, orbit + attitude LTV MPC (thesis ch. 6)")
-    p.add_argument("--inclination", type=float, default=90.0, help="i0 [deg] (default 90)")
-    p.add_argument("--a0-km", type=float, default=34.0, help="initial radius [km] (34)")
-    p.add_argument("--controller", default="learning", help="learning | keplerian")
-    p.add_argument("--out-of-plane", default="nullified", help="nullified | free")
-    p.add_argument("--days", type=float, default=14.0, help="simulated days (14)")
-    p.add_argument("--satellites", type=int, default=1,
+    p.add_argument("--inclination", type=number("--inclination", ge=0.0, lt=180.0),
+                   default=90.0, help="i0 [deg] (default 90)")
+    p.add_argument("--a0-km", type=number("--a0-km", gt=0.0), default=34.0,
+                   help="initial radius [km] (34)")
+    p.add_argument("--controller", default="learning", choices=("learning", "keplerian"),
+                   help="learning (default) | keplerian")
+    p.add_argument("--out-of-plane", default="nullified", choices=("nullified", "free"),
+                   help="nullified (default) | free")
+    p.add_argument("--days", type=number("--days", gt=0.0), default=14.0,
+                   help="simulated days (14)")
+    p.add_argument("--satellites", type=int, default=1, choices=(1, 3, 6, 9),
                    help="1 | 3 | 6 | 9 (constellations of notes 4.9; need --navigation ukf)")
-    p.add_argument("--navigation", default="perfect", help="perfect | ukf (the thesis's two UKFs)")
-    p.add_argument("--torque-unit", type=float, default=1.0,
+    p.add_argument("--navigation", default="perfect", choices=("perfect", "ukf"),
+                   help="perfect (default) | ukf (the thesis's two UKFs)")
+    p.add_argument("--torque-unit", type=number("--torque-unit", gt=0.0), default=1.0,
                    help="attitude QP torque unit [N m] (notes P21; default 1 = SI)")
-    p.add_argument("--solver", default="daqp", help="daqp | osqp")
-    p.add_argument("--seed", type=int, default=0, help="random seed")
-    p.add_argument("--out", default=None, help="results folder")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--solver", default="daqp", choices=("daqp", "osqp"),
+                   help="daqp (default) | osqp")
+    p.add_argument("--seed", type=count("--seed", 0), default=0, help="random seed")
+    add_output_options(p, default_out="results/eros-<controller>-i<deg>-a<km>-<out-of-plane>")
     p.set_defaults(func=_run)
 
     for study, text in (("eros-inclination", "thesis Tables 6.4-6.7: 5 inclinations x "
@@ -38,20 +53,21 @@ def register(verbs) -> None:
                         ("eros-constellation", "thesis Tables 6.14-6.16: single satellites "
                          "at 5 inclinations beside 3, 6, 9 satellites (UKF navigation)")):
         p = verbs.add("sweep", study, text)
-        p.add_argument("--days", type=float, default=14.0, help="simulated days per run")
+        p.add_argument("--days", type=number("--days", gt=0.0), default=14.0,
+                       help="simulated days per run")
         p.add_argument("--inclinations", default=None,
                        help="comma-separated subset of 30,60,90,120,150 [deg]")
         p.add_argument("--navigation", default="ukf" if study == "eros-constellation"
-                       else "perfect", help="perfect | ukf")
+                       else "perfect", choices=("perfect", "ukf"), help="perfect | ukf")
         if study == "eros-constellation":
             p.add_argument("--satellites", default="3,6,9",
                            help="comma-separated subset of 3,6,9")
-        add_output_options(p, campaign=True)
+        add_output_options(p, campaign=True, default_out=f"results/{study}")
         p.set_defaults(func=_sweep, study=study)
 
     p = verbs.add("bench", "eros-mpc", "orbit and attitude MPC steps vs the cvxpy baseline")
     p.add_argument("--json", action="store_true", help="print JSON (always on)")
-    p.add_argument("--steps", type=int, default=30, help="MPC steps timed (30)")
+    p.add_argument("--steps", type=count("--steps"), default=30, help="MPC steps timed (30)")
     p.add_argument("--output", default=None, help="also write the JSON to this file")
     p.set_defaults(func=_bench)
 
@@ -65,8 +81,10 @@ def _run(args: argparse.Namespace) -> int:
                         days=args.days, satellites=args.satellites,
                         navigation=args.navigation, torque_unit=args.torque_unit,
                         solver=args.solver, seed=args.seed)
-    out = args.out or (f"results/eros-{cfg.controller}-i{cfg.inclination_deg:g}"
-                       f"-a{cfg.a0_km:g}-{cfg.out_of_plane}")
+    out = check_output_dir(args.out or (f"results/eros-{cfg.controller}-i"
+                                        f"{cfg.inclination_deg:g}-a{cfg.a0_km:g}-"
+                                        f"{cfg.out_of_plane}"))
+    claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_eros(cfg, out, quiet=args.quiet)
     for k in ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm",
               "attitude_error_mean_deg", "attitude_error_max_deg", "orbit_qp_failures",
@@ -98,7 +116,9 @@ def _sweep(args: argparse.Namespace) -> int:
 
             raise InputError("--satellites", args.satellites,
                              "must be comma-separated integers") from None
-    out = args.out or f"results/{args.study}"
+    out = check_output_dir(args.out or f"results/{args.study}")
+    check_scheduler(args.scheduler)
+    claim_output_dir(out, overwrite=args.overwrite)
     records, _ = run_eros_sweep(args.study, out, days=args.days, workers=args.workers,
                                 scheduler=args.scheduler, inclinations=incs,
                                 progress=not args.quiet, navigation=args.navigation,
@@ -111,8 +131,5 @@ def _sweep(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from proxops.bench.eros_mpc import run
 
-    if args.steps < 1:
-        from proxops.validation import InputError
-
-        raise InputError("--steps", args.steps, "must be >= 1")
+    check_output_file(args.output)
     return print_bench(run(steps=args.steps), args.output)

@@ -22,7 +22,7 @@ from proxops.cli.common import (
     print_bench,
     status_line,
 )
-from proxops.sim.results import RunFolder, RunInterrupted, output_dir, to_jsonable
+from proxops.sim.results import RunInterrupted, claim_output_dir, output_dir, to_jsonable
 from proxops.validation import InputError
 
 __all__ = ["register"]
@@ -138,7 +138,7 @@ def _sweep_mc(args: argparse.Namespace) -> int:
             raise InputError("--resume", args.resume, "holds no ibs-mc campaign")
     else:
         out = check_output_dir(args.out or f"results/ibs-mc-{scenario.name}")
-        RunFolder.new(out, overwrite=args.overwrite, resume=True, field="--out")
+        claim_output_dir(out, overwrite=args.overwrite, resume=True)
     _, dist = run_mc_sweep(scenario, out, runs=args.runs, seed=args.seed,
                            max_days=args.days, workers=args.workers,
                            scheduler=args.scheduler, progress=not args.quiet)

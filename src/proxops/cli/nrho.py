@@ -19,7 +19,7 @@ from proxops.cli.common import (
     number,
     print_bench,
 )
-from proxops.sim.results import RunFolder
+from proxops.sim.results import claim_output_dir
 from proxops.validation import InputError
 
 __all__ = ["register"]
@@ -97,7 +97,7 @@ def _run(args: argparse.Namespace) -> int:
         raise InputError("--controller", args.controller, "must be robust or nominal")
     sc = load_scenario(args.config, preset)
     out = check_output_dir(args.out or f"results/nrho-{sc.name}-{args.controller}")
-    RunFolder.new(out, overwrite=args.overwrite)  # the run-folder rule, before any work
+    claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_nrho(sc, out, args.controller, args.seed, quiet=args.quiet)
     for k in ("los_satisfied", "los_violations", "dv_l1_m_s", "control_effort_um2_s4",
               "terminal_position_error_m", "qp_infeasible", "qp_solve_median_s", "stm_s"):
@@ -116,7 +116,7 @@ def _mc(args: argparse.Namespace) -> int:
     sc = load_scenario(args.config, _preset(args))
     out = check_output_dir(args.out or f"results/nrho-mc-{sc.name}")
     check_scheduler(args.scheduler)
-    RunFolder.new(out, overwrite=args.overwrite)
+    claim_output_dir(out, overwrite=args.overwrite)
     _records, summary = run_mc(sc, out, args.runs, workers=args.workers,
                               scheduler=args.scheduler, progress=not args.quiet)
     print(json.dumps({k: summary[k] for k in ("runs", "failed", "robust", "nominal")
@@ -133,7 +133,7 @@ def _location(args: argparse.Namespace) -> int:
                        {"simulation": {"linear_truth": True}, "mishaps": {"enabled": False}})
     out = check_output_dir(args.out or "results/nrho-location")
     check_scheduler(args.scheduler)
-    RunFolder.new(out, overwrite=args.overwrite)
+    claim_output_dir(out, overwrite=args.overwrite)
     _records, summary = run_location_study(sc, out, args.cases, workers=args.workers,
                                           scheduler=args.scheduler, progress=not args.quiet)
     print(json.dumps(summary, indent=2))

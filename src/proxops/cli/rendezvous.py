@@ -72,11 +72,11 @@ def _run(args: argparse.Namespace) -> int:
     import sys
 
     from proxops.scenarios.rendezvous import run_rendezvous
-    from proxops.sim.results import RunFolder
+    from proxops.sim.results import claim_output_dir
 
     scenario = _scenario(args)
     out = check_output_dir(args.out or f"results/rendezvous-{scenario.name}")
-    RunFolder.new(out, overwrite=args.overwrite)  # the run-folder rule, before the NLP
+    claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before the NLP
     try:
         folder, summary = run_rendezvous(scenario, out, quiet=args.quiet)
     except _planning_errors() as exc:  # the stage is named in the message
@@ -97,12 +97,12 @@ def _sweep(args: argparse.Namespace) -> int:
 
     from proxops.scenarios.rendezvous.run import plan_from_file
     from proxops.scenarios.rendezvous.sweep import run_monte_carlo
-    from proxops.sim.results import RunFolder
+    from proxops.sim.results import claim_output_dir
 
     scenario = _scenario(args)
     out = check_output_dir(args.out or f"results/rendezvous-mc-{scenario.name}")
     check_scheduler(args.scheduler)
-    RunFolder.new(out, overwrite=args.overwrite)  # the run-folder rule, before the NLP
+    claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before the NLP
     plan = plan_from_file(scenario, args.plan) if args.plan else None
     try:
         records, study = run_monte_carlo(scenario, out, runs=args.runs, workers=args.workers,

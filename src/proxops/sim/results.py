@@ -52,6 +52,7 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_text",
     "check_writable_dir",
+    "claim_output_dir",
     "deferred_sigint",
     "file_mode",
     "output_dir",
@@ -214,6 +215,16 @@ def _claim(path: Path, field: str, overwrite: bool, resume: bool) -> None:
                 shutil.rmtree(child)
             else:
                 child.unlink()
+
+
+def claim_output_dir(path: str | os.PathLike[str], *, overwrite: bool = False,
+                     resume: bool = False, field: str = "--out") -> Path:
+    """The run-folder rule without creating anything: refuse a folder that already holds
+    files (naming ``--resume`` when the command has it, and ``--overwrite``), or empty it
+    with ``overwrite``. For commands that hand the folder to a scenario writing it later."""
+    p = Path(path)
+    _claim(p, field, overwrite, resume)
+    return p
 
 
 @contextlib.contextmanager

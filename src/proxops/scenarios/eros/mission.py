@@ -265,39 +265,44 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
         fused_c.append(_fuse(navs))
     summary, series, ok = _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0)
     summary["complete"] = error is None
-    folder.write_summary(summary)
     if not ok:
+        folder.write_summary(summary)
         return folder, summary
-    figs = []
-    if series is not None:
-        _write_gravity(folder, series)
-        figs.append(_fig_gravity(folder, series, len(loops)))
-    if len(loops) == 1:
-        log = loops[0].log
-        folder.write_timeseries({"t": np.asarray(log.t), "radius": np.asarray(log.radius),
-                                 "mee": np.asarray(log.mee), "u_O": np.asarray(log.u),
-                                 "T_B": np.asarray(log.torque),
-                                 "euler_deg": np.asarray(log.euler)},
-                                units={"t": "s", "radius": "m", "u_O": "m/s^2",
-                                       "T_B": "N m", "euler_deg": "deg"})
-        figs = _figures(folder, cfg, log) + figs
-        title = (f"Eros station keeping: {cfg.controller} MPC, i0 = {cfg.inclination_deg:g} "
-                 f"deg, {cfg.days:g} days, navigation {cfg.navigation}")
-    else:
-        logs = [lp.log for lp in loops]
-        n = min(len(lg.t) for lg in logs)
-        folder.write_timeseries(
-            {"t": np.asarray(logs[0].t[:n]),
-             "radius": np.array([lg.radius[:n] for lg in logs]).T,
-             "u_O": np.array([np.asarray(lg.u[:n]) for lg in logs]).transpose(1, 0, 2)
-             .reshape(n, -1),
-             "euler_deg": np.array([np.asarray(lg.euler[:n]) for lg in logs])
-             .transpose(1, 0, 2).reshape(n, -1)},
-            units={"t": "s", "radius": "m", "u_O": "m/s^2", "euler_deg": "deg"})
-        figs = _figures_constellation(folder, cfgs, logs) + figs
-        title = (f"Eros constellation of {len(loops)}: {cfg.controller} MPC, "
-                 f"{cfg.days:g} days, fused gravity (6.56)-(6.57)")
-    build_report(folder.path, title, summary, figures=figs, sections=[("Setup", _SETUP)])
+
+    def outputs() -> None:
+        figs = []
+        if series is not None:
+            _write_gravity(folder, series)
+            figs.append(_fig_gravity(folder, series, len(loops)))
+        if len(loops) == 1:
+            log = loops[0].log
+            folder.write_timeseries({"t": np.asarray(log.t), "radius": np.asarray(log.radius),
+                                     "mee": np.asarray(log.mee), "u_O": np.asarray(log.u),
+                                     "T_B": np.asarray(log.torque),
+                                     "euler_deg": np.asarray(log.euler)},
+                                    units={"t": "s", "radius": "m", "u_O": "m/s^2",
+                                           "T_B": "N m", "euler_deg": "deg"})
+            figs = _figures(folder, cfg, log) + figs
+            title = (f"Eros station keeping: {cfg.controller} MPC, i0 = {cfg.inclination_deg:g} "
+                     f"deg, {cfg.days:g} days, navigation {cfg.navigation}")
+        else:
+            logs = [lp.log for lp in loops]
+            n = min(len(lg.t) for lg in logs)
+            folder.write_timeseries(
+                {"t": np.asarray(logs[0].t[:n]),
+                 "radius": np.array([lg.radius[:n] for lg in logs]).T,
+                 "u_O": np.array([np.asarray(lg.u[:n]) for lg in logs]).transpose(1, 0, 2)
+                 .reshape(n, -1),
+                 "euler_deg": np.array([np.asarray(lg.euler[:n]) for lg in logs])
+                 .transpose(1, 0, 2).reshape(n, -1)},
+                units={"t": "s", "radius": "m", "u_O": "m/s^2", "euler_deg": "deg"})
+            figs = _figures_constellation(folder, cfgs, logs) + figs
+            title = (f"Eros constellation of {len(loops)}: {cfg.controller} MPC, "
+                     f"{cfg.days:g} days, fused gravity (6.56)-(6.57)")
+        build_report(folder.path, title, summary, figures=figs, sections=[("Setup", _SETUP)])
+
+    # outputs first, summary.json last (the run-folder rule of proxops.sim.results)
+    folder.write_outputs(summary, [outputs])
     return folder, summary
 
 
