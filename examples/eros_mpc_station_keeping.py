@@ -1,9 +1,10 @@
 """Eros station keeping with the learning-based orbit and attitude LTV MPC (thesis ch. 6).
 
-Shows the Python API: build the Algorithm 5 loop (truth, navigation, guidance, the two MPCs)
-for a circular 34 km orbit at i0 = 90 deg, run a few orbit-MPC periods and print the
-tracking error, the commands and the MPC step times. Navigation is `perfect` (truth state,
-converged 4x4/2x2 gravity); the thesis's UKFs are not wired in yet.
+What it shows, with the Python API: build the Algorithm 5 loop (truth, navigation, guidance,
+the two MPCs) for a circular 34 km orbit at i0 = 90 deg, run a few orbit-MPC periods and print
+the tracking error, the commands and the MPC step times. Navigation is `perfect` here (truth
+state, converged 4x4/2x2 gravity); ``ErosRunConfig(navigation="ukf")`` (``proxops run eros
+--navigation ukf``) flies the thesis's two UKFs instead.
 
     python examples/eros_mpc_station_keeping.py [hours]
 """
