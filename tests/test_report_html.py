@@ -83,6 +83,7 @@ def test_units_and_formatting() -> None:
     assert unit_for_key("dv_m_s") == "m/s" and unit_for_key("t_s") == "s"
     assert unit_for_key("acc_m_s2") == "m/s²" and unit_for_key("mass_kg") == "kg"
     assert unit_for_key("n_steps") == "" and unit_for_key("_s") == ""
+    assert unit_for_key("torque_mean_mNm") == "mN·m"
     assert unit_for_key("x", {"x": "furlong"}) == "furlong"
     assert format_value(1 / 3) == "0.333333" and format_value(np.float32("nan")) == "NaN"
     assert format_value(None) == "n/a" and format_value(np.arange(10)).endswith(", ...]")

@@ -38,7 +38,7 @@ UNIT_SUFFIXES: dict[str, str] = {
     "_kg": "kg", "_g": "g", "_kg_s": "kg/s", "_kg_m3": "kg/m³",
     "_m_s": "m/s", "_mm_s": "mm/s", "_km_s": "km/s", "_m_s2": "m/s²",
     "_rad": "rad", "_deg": "deg", "_rad_s": "rad/s", "_deg_s": "deg/s",
-    "_N": "N", "_mN": "mN", "_uN": "µN", "_Nm": "N·m", "_N_m": "N·m", "_Ns": "N·s",
+    "_N": "N", "_mN": "mN", "_mNm": "mN·m", "_uN": "µN", "_Nm": "N·m", "_N_m": "N·m", "_Ns": "N·s",
     "_W": "W", "_kW": "kW", "_J": "J", "_V": "V", "_A": "A", "_K": "K", "_Hz": "Hz",
     "_pct": "%", "_mib": "MiB", "_gib": "GiB", "_kib": "KiB", "_mb": "MB", "_bytes": "bytes",
 }

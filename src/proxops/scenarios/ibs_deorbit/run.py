@@ -100,7 +100,8 @@ def _write_outputs(mission: IbsMission, folder: RunFolder, summary: dict[str, An
         build_report(folder.path, "IBS deorbit of a Zenit-2 second stage", flat, figures=figs,
                      sections=[("Scenario", f"Scenario `{mission.scenario.name}`; resolved "
                                 "configuration in config.toml.")],
-                     tables=[("Controller tunings", table)] if table else None)
+                     tables=[("Controller tunings", table)] if table else None,
+                     units={"w_margin_min": "", "nav_error_max_m_m_per_min": "m, m/min"})
 
     # a Ctrl-C held during the writes changes nothing: the run had already stopped
     # issue 10: one certificate entry per synthesis
