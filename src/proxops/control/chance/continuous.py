@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from proxops.astro.crtbp.relative import RelativeStmTable
-from proxops.control.chance.tightening import chi2_level, los_tightening
+from proxops.control.chance.tightening import ChanceTarget, chi2_level, los_tightening
 from proxops.control.qp_backends import make_backend
 from proxops.numerics.bspline import ClampedBSpline
 from proxops.sets.los_cone import LosCone
@@ -38,7 +38,7 @@ _SU = 1e-6  # solver unit of the control points: um/s^2
 
 
 @dataclass(frozen=True)
-class ContinuousMpcSettings:
+class ContinuousMpcSettings(ChanceTarget):
     """Tuning of the continuous program (thesis Sec. 4.5.3, notes 9.5-9.7)."""
 
     n_intervals: int = 40
@@ -72,14 +72,6 @@ class ContinuousMpcSettings:
         if self.gamma_zeta <= 0:
             raise InputError("gamma_zeta", self.gamma_zeta, "must be > 0")
         chi2_level(self.p)
-
-    @property
-    def alpha(self) -> float:
-        return chi2_level(self.p, 6, self.alpha_thesis_rounding)
-
-    @property
-    def x_f(self) -> np.ndarray:
-        return np.concatenate([np.asarray(self.rho_f_m, float), np.zeros(3)])
 
 
 @dataclass

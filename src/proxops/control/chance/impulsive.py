@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from proxops.astro.crtbp.relative import RelativeStmTable
-from proxops.control.chance.tightening import chi2_level, los_tightening
+from proxops.control.chance.tightening import ChanceTarget, chi2_level, los_tightening
 from proxops.control.qp_backends import make_backend
 from proxops.sets.los_cone import LosCone
 from proxops.validation import InputError, require_positive
@@ -49,7 +49,7 @@ _SV = 1e-3  # solver unit of the impulses: mm/s
 
 
 @dataclass(frozen=True)
-class ImpulsiveMpcSettings:
+class ImpulsiveMpcSettings(ChanceTarget):
     """Tuning of the impulsive program (thesis Sec. 4.5, notes 9.5 / 9.7).
 
     ``n_intervals`` N, ``dt_s`` the sampling interval, ``n_los`` LOS samples per interval,
@@ -91,14 +91,6 @@ class ImpulsiveMpcSettings:
         chi2_level(self.p)  # validates p in (0, 1)
         if self.tightening not in ("thesis", "gaussian"):
             raise InputError("tightening", self.tightening, "must be thesis or gaussian")
-
-    @property
-    def alpha(self) -> float:
-        return chi2_level(self.p, 6, self.alpha_thesis_rounding)
-
-    @property
-    def x_f(self) -> np.ndarray:
-        return np.concatenate([np.asarray(self.rho_f_m, float), np.zeros(3)])
 
 
 @dataclass

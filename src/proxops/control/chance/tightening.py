@@ -24,7 +24,7 @@ from scipy.stats import chi2
 
 from proxops.validation import InputError
 
-__all__ = ["chi2_level", "los_tightening"]
+__all__ = ["ChanceTarget", "chi2_level", "los_tightening"]
 
 
 def chi2_level(p: float, dof: int = 6, thesis_rounding: bool = True) -> float:
@@ -80,3 +80,22 @@ def los_tightening(rows: np.ndarray, mask: np.ndarray, sigma: np.ndarray, alpha:
         raise InputError("form", form, "must be thesis or gaussian")
     w = np.sqrt(np.maximum(alpha * q, 0.0)) * mask[:, :, None]
     return -w.sum(axis=1)
+
+
+class ChanceTarget:
+    """Mixin of the MPC settings (impulsive and continuous): the chance level ``alpha`` of
+    ``p`` (chi2_6^-1(p), rounded as the thesis unless ``alpha_thesis_rounding`` is off) and the
+    terminal state ``x_f`` (position ``rho_f_m``, zero velocity). The class using it defines
+    ``p``, ``alpha_thesis_rounding`` and ``rho_f_m``."""
+
+    p: float
+    alpha_thesis_rounding: bool
+    rho_f_m: tuple[float, float, float]
+
+    @property
+    def alpha(self) -> float:
+        return chi2_level(self.p, 6, self.alpha_thesis_rounding)
+
+    @property
+    def x_f(self) -> np.ndarray:
+        return np.concatenate([np.asarray(self.rho_f_m, float), np.zeros(3)])
