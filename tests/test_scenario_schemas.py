@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 from proxops.scenarios.hovering import config as hovering
 from proxops.scenarios.ibs_deorbit import config as ibs
 from proxops.scenarios.ibs_deorbit.parameters import IBSDeorbitParameters
+from proxops.scenarios.nrho import config as nrho
 from proxops.validation import InputError
 
 SCHEMAS = {
@@ -30,6 +31,7 @@ SCHEMAS = {
     "hovering": (hovering.scenario_from_dict, {"parameters": hovering.HoverParameters,
                                                "controller": hovering.ControllerSettings,
                                                "simulation": hovering.HoverSimulation}),
+    "nrho": (nrho.scenario_from_dict, dict(nrho._SECTIONS)),
 }
 
 
@@ -47,7 +49,7 @@ def _kind(default) -> str:
         return "bool"
     if isinstance(default, int):
         return "int"
-    if isinstance(default, float):
+    if isinstance(default, float) or default is None:  # None: an optional number
         return "float"
     if isinstance(default, str):
         return "str"
@@ -127,6 +129,25 @@ def test_any_number_is_accepted_or_rejected_naming_the_field(data):
         assert stored == value
 
 
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_any_text_is_accepted_or_rejected_naming_the_field(data):
+    """A string field (a choice, a resonance, a fraction) takes any text: accepted and kept,
+    or refused naming the field, never another exception."""
+    schema, table, name, default = data.draw(
+        st.sampled_from([f for f in FIELDS if _kind(f[3]) == "str"]), label="field")
+    value = data.draw(st.one_of(st.text(max_size=6), st.sampled_from(
+        ["", "nan", "inf", "-1", "1.0", "0:1", "1e999", "4:1:2", default.upper()])),
+        label="value")
+    build = SCHEMAS[schema][0]
+    try:
+        scenario = build({table: {name: value}})
+    except InputError as err:
+        assert err.field == f"{table}.{name}", (name, str(err))
+        return
+    assert scenario.to_dict()[table][name] == value
+
+
 # explicit boundaries of the documented rules (each side of the bound)
 BOUNDARIES = [
     ("ibs-deorbit", "parameters", "initial_altitude_km", 1000.0, 1000.0 + 1e-6),
@@ -152,6 +173,23 @@ BOUNDARIES = [
     ("hovering", "controller", "n_impulses", 3, 2),
     ("hovering", "simulation", "truth_rtol", 1e-6, 1.1e-6),
     ("hovering", "simulation", "n_sub", 1, 0),
+    ("nrho", "controller", "p", 0.999, 1.0),
+    ("nrho", "controller", "p", 1e-9, 0.0),
+    ("nrho", "controller", "dt_s", 1e-9, 0.0),
+    ("nrho", "controller", "forgetting", 0.0, -1e-12),
+    ("nrho", "controller", "n_intervals", 1, 0),
+    ("nrho", "controller", "n_quad", 2, 3),
+    ("nrho", "controller", "degree", 3, 2),
+    ("nrho", "controller", "gamma_rho", 0.0, -1e-9),
+    ("nrho", "controller", "gamma_zeta", 1e-9, 0.0),
+    ("nrho", "controller", "dv_cost_unit_m_s", 1e-9, 0.0),
+    ("nrho", "truth", "eccentricity", 0.0, -1e-12),
+    ("nrho", "truth", "eccentricity", 0.999, 1.0),
+    ("nrho", "orbit", "period_days", 1e-9, 0.0),
+    ("nrho", "orbit", "start", "0.999", "1.0"),
+    ("nrho", "mishaps", "misalignment_sigma_deg", 0.0, -1e-12),
+    ("nrho", "simulation", "los_check_step_s", 1e-9, 0.0),
+    ("nrho", "simulation", "seed", 0, -1),
 ]
 
 
@@ -170,6 +208,7 @@ def test_the_schema_list_covers_every_scenario_table():
     # a table added to a scenario without being listed here would escape the properties
     assert set(SCHEMAS["hovering"][1]) == set(hovering._TABLES)
     assert set(SCHEMAS["ibs-deorbit"][1]) == {"parameters", "simulation"}
+    assert set(SCHEMAS["nrho"][1]) == set(nrho._SECTIONS)
     assert len(FIELDS) > 90
 
 

@@ -10,13 +10,13 @@ rule; an unknown key is an error too.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from proxops.scenarios.scenario_file import layered_config
+from proxops.scenarios.scenario_file import build_table, layered_config
 from proxops.sets.los_cone import LosCone
 from proxops.validation import InputError
 
@@ -60,12 +60,39 @@ def _choice(field: str, v: Any, options: tuple[str, ...]) -> str:
     return v
 
 
+def _len(field: str, v: tuple[float, ...], n: int = 3) -> None:
+    if len(v) != n:
+        raise InputError(field, list(v), f"must be a list of {n} numbers")
+
+
+def _ints(sec: Any, names: tuple[str, ...], lo: int) -> None:
+    for name in names:
+        _int(name, getattr(sec, name), lo)
+
+
+def _nonneg(sec: Any, names: tuple[str, ...]) -> None:
+    for name in names:
+        if _num(name, getattr(sec, name)) < 0.0:
+            raise InputError(name, getattr(sec, name), "must be >= 0")
+
+
 @dataclass(frozen=True)
 class OrbitSection:
     resonance: str = "4:1"
     period_days: float | None = None
     start: str = "perilune"
     """"perilune", "apolune" or an orbit fraction "0.25" (0 = apolune, 0.5 = perilune)."""
+
+    def __post_init__(self) -> None:
+        if self.period_days is not None:
+            _num("period_days", self.period_days, 0.0, open_lo=True)
+        self.start_fraction()
+        from proxops.astro.crtbp.periodic import resonant_period_days
+
+        try:  # the resonance names the family even when period_days overrides the period
+            resonant_period_days(self.resonance)
+        except InputError as exc:
+            raise InputError("orbit.resonance", exc.value, exc.rule) from None
 
     def start_fraction(self) -> float:
         if self.start == "perilune":
@@ -77,7 +104,10 @@ class OrbitSection:
         except ValueError as exc:
             raise InputError("orbit.start", self.start,
                              "must be perilune, apolune or a fraction in [0, 1)") from exc
-        return _num("orbit.start", f, 0.0, 1.0)
+        f = _num("orbit.start", f, 0.0, 1.0)
+        if f == 1.0:
+            raise InputError("orbit.start", self.start, "a fraction must lie in [0, 1)")
+        return f
 
 
 @dataclass(frozen=True)
@@ -85,6 +115,12 @@ class TruthSection:
     elliptic: bool = False
     moon_true_anomaly_deg: float = 0.0
     eccentricity: float = 0.0554006
+
+    def __post_init__(self) -> None:
+        _num("moon_true_anomaly_deg", self.moon_true_anomaly_deg)
+        e = _num("eccentricity", self.eccentricity)
+        if not 0.0 <= e < 1.0:
+            raise InputError("eccentricity", e, "must lie in [0, 1) (the Moon's orbit)")
 
 
 @dataclass(frozen=True)
@@ -112,6 +148,30 @@ class ControllerSection:
     u_max_m_s2: tuple[float, float, float] = (1e-4, 1e-4, 1e-4)
     gamma_zeta: float = 1.0
 
+    def __post_init__(self) -> None:
+        # the rules of ImpulsiveMpcSettings / ContinuousMpcSettings, checked at load
+        _ints(self, ("n_intervals", "n_los", "n_u", "degree", "n_quad"), 1)
+        if self.n_quad % 2:
+            raise InputError("n_quad", self.n_quad, "must be even (composite Simpson)")
+        if self.degree < 3:
+            raise InputError("degree", self.degree, "must be >= 3 (u, u', u'' continuity)")
+        _choice("covariance_form", self.covariance_form, ("thesis", "exact"))
+        _choice("backend", self.backend, ("daqp", "osqp", "clarabel"))
+        _choice("tightening", self.tightening, ("thesis", "gaussian"))
+        _choice("infeasible_action", self.infeasible_action, ("previous-plan", "zero"))
+        if not 0.0 < _num("p", self.p) < 1.0:
+            raise InputError("p", self.p, "must lie in (0, 1) (a probability)")
+        _num("forgetting", self.forgetting, 0.0)
+        _num("dt_s", self.dt_s, 0.0, open_lo=True)
+        _num("dv_cost_unit_m_s", self.dv_cost_unit_m_s, 0.0, open_lo=True)
+        _nonneg(self, ("gamma_rho", "gamma_rhodot"))
+        _num("gamma_zeta", self.gamma_zeta, 0.0, open_lo=True)
+        for name in ("dv_max_m_s", "rho_f_m", "u_max_m_s2"):
+            _len(name, getattr(self, name))
+        for name in ("dv_max_m_s", "u_max_m_s2"):
+            if min(getattr(self, name)) <= 0:
+                raise InputError(name, list(getattr(self, name)), "must be > 0 per axis")
+
 
 @dataclass(frozen=True)
 class MishapSection:
@@ -126,6 +186,11 @@ class MishapSection:
     per_impulse: bool = True
     enabled: bool = True
 
+    def __post_init__(self) -> None:
+        _len("misalignment_bias_deg", self.misalignment_bias_deg)
+        _nonneg(self, ("misalignment_sigma_deg", "scale_error_sigma",
+                       "additive_bias_halfwidth_m_s", "additive_sigma_m_s"))
+
 
 @dataclass(frozen=True)
 class SimulationSection:
@@ -135,6 +200,12 @@ class SimulationSection:
     seed: int = 1
     linear_truth: bool = False
     """Propagate the linear model instead of the nonlinear truth (the Fig. 4.3-4.4 study)."""
+
+    def __post_init__(self) -> None:
+        _len("rho0_m", self.rho0_m)
+        _len("rho_dot0_m_s", self.rho_dot0_m_s)
+        _num("los_check_step_s", self.los_check_step_s, 0.0, open_lo=True)
+        _int("seed", self.seed, 0)
 
 
 _SECTIONS = {"orbit": OrbitSection, "truth": TruthSection, "controller": ControllerSection,
@@ -171,31 +242,6 @@ class NrhoScenario:
         return d
 
 
-def _section(key: str, cls: type, raw: dict[str, Any]) -> Any:
-    if not isinstance(raw, dict):
-        raise InputError(key, raw, "must be a table")
-    known = {f.name: f for f in fields(cls)}
-    out = {}
-    for k, v in raw.items():
-        name = f"{key}.{k}"
-        if k not in known:
-            raise InputError(name, v, f"unknown key (known: {', '.join(known)})")
-        default = known[k].default
-        if isinstance(default, bool):
-            out[k] = _bool(name, v)
-        elif isinstance(default, tuple):
-            out[k] = _vec(name, v, len(default))
-        elif isinstance(default, int):
-            out[k] = _int(name, v, 1 if k != "seed" else 0)
-        elif isinstance(default, float) or (default is None and k == "period_days"):
-            out[k] = _num(name, v)
-        else:
-            if not isinstance(v, str):
-                raise InputError(name, v, "must be a string")
-            out[k] = v
-    return cls(**out)
-
-
 def scenario_from_dict(data: dict[str, Any]) -> NrhoScenario:
     """Validate plain data (a parsed TOML) into a scenario."""
     d = dict(data)
@@ -204,28 +250,11 @@ def scenario_from_dict(data: dict[str, Any]) -> NrhoScenario:
                                                                       "continuous"))
     secs = {}
     for key, cls in _SECTIONS.items():
-        secs[key] = _section(key, cls, d.pop(key, {}))
+        secs[key] = build_table(cls, d.pop(key, {}), key)
     if d:
         k = next(iter(d))
         raise InputError(k, d[k], f"unknown table (known: {', '.join(_SECTIONS)})")
     sc = NrhoScenario(name, actuation, **secs)
-    c = sc.controller
-    _choice("controller.covariance_form", c.covariance_form, ("thesis", "exact"))
-    _choice("controller.backend", c.backend, ("daqp", "osqp", "clarabel"))
-    _choice("controller.tightening", c.tightening, ("thesis", "gaussian"))
-    _choice("controller.infeasible_action", c.infeasible_action, ("previous-plan", "zero"))
-    if not 0.0 < c.p < 1.0:
-        raise InputError("controller.p", c.p, "must lie in (0, 1) (a probability)")
-    _num("controller.forgetting", c.forgetting, 0.0)
-    _num("controller.dt_s", c.dt_s, 0.0, open_lo=True)
-    if min(c.dv_max_m_s) <= 0:
-        raise InputError("controller.dv_max_m_s", c.dv_max_m_s, "must be > 0 per axis")
-    _num("simulation.los_check_step_s", sc.simulation.los_check_step_s, 0.0, open_lo=True)
-    sc.orbit.start_fraction()
-    if sc.orbit.period_days is None:
-        from proxops.astro.crtbp.periodic import resonant_period_days
-
-        resonant_period_days(sc.orbit.resonance)
     if bool(sc.cone.violations(sc.x0[None, :3])[0]):
         raise InputError("simulation.rho0_m", list(sc.simulation.rho0_m),
                          "the initial position must lie inside the LOS cone (thesis (4.4): "
