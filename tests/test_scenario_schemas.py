@@ -23,7 +23,20 @@ from proxops.scenarios.hovering import config as hovering
 from proxops.scenarios.ibs_deorbit import config as ibs
 from proxops.scenarios.ibs_deorbit.parameters import IBSDeorbitParameters
 from proxops.scenarios.nrho import config as nrho
+from proxops.scenarios.rendezvous import config as rendezvous
+from proxops.scenarios.scenario_file import layered_config, merge_tables
 from proxops.validation import InputError
+
+# the rendezvous file has required tables (orbit, vehicle, boundary) and no dataclasses: a
+# table is changed on top of the cargo preset, whose resolved values are the fields' defaults
+_CARGO = layered_config(rendezvous.PRESET_DIR, rendezvous.PRESETS, "cargo")
+_CARGO_TABLES = {t: dict(v) for t, v in rendezvous.scenario_from_dict(_CARGO).to_dict().items()
+                 if isinstance(v, dict)}
+
+
+def _rendezvous(data: dict):
+    return rendezvous.scenario_from_dict(merge_tables(_CARGO, data))
+
 
 SCHEMAS = {
     "ibs-deorbit": (ibs.scenario_from_dict, {"parameters": IBSDeorbitParameters,
@@ -32,6 +45,7 @@ SCHEMAS = {
                                                "controller": hovering.ControllerSettings,
                                                "simulation": hovering.HoverSimulation}),
     "nrho": (nrho.scenario_from_dict, dict(nrho._SECTIONS)),
+    "rendezvous": (_rendezvous, _CARGO_TABLES),
 }
 
 
@@ -39,9 +53,16 @@ def _default(f: dataclasses.Field):
     return f.default if f.default is not dataclasses.MISSING else f.default_factory()
 
 
-FIELDS = [(name, table, f.name, _default(f))
+def _fields(spec) -> list[tuple[str, object]]:
+    """(field, default) of a table: a dataclass, or a dict of the defaults."""
+    if isinstance(spec, dict):
+        return list(spec.items())
+    return [(f.name, _default(f)) for f in dataclasses.fields(spec)]
+
+
+FIELDS = [(name, table, field, default)
           for name, (_, tables) in SCHEMAS.items()
-          for table, cls in tables.items() for f in dataclasses.fields(cls)]
+          for table, spec in tables.items() for field, default in _fields(spec)]
 
 
 def _kind(default) -> str:
@@ -190,6 +211,21 @@ BOUNDARIES = [
     ("nrho", "mishaps", "misalignment_sigma_deg", 0.0, -1e-12),
     ("nrho", "simulation", "los_check_step_s", 1e-9, 0.0),
     ("nrho", "simulation", "seed", 0, -1),
+    ("rendezvous", "orbit", "eccentricity", 0.0, -1e-12),
+    ("rendezvous", "orbit", "eccentricity", 0.9, 1.0),
+    ("rendezvous", "orbit", "perigee_altitude_m", 1e9 - 6378e3, 1e9 - 6378e3 + 1.0),
+    ("rendezvous", "orbit", "perigee_altitude_m", 1e-9, 0.0),
+    ("rendezvous", "orbit", "earth_radius_m", 1e-9, 0.0),
+    ("rendezvous", "orbit", "mu_m3_s2", 1e-9, 0.0),
+    ("rendezvous", "planner", "los_slope", 1e-9, 0.0),
+    ("rendezvous", "planner", "los_half_width_m", 1e-9, 0.0),
+    ("rendezvous", "planner", "n_intervals", 2, 1),
+    ("rendezvous", "mpc", "dc_max", 1e-9, 0.0),
+    ("rendezvous", "mishaps", "level_variance", 0.0, -1e-12),
+    ("rendezvous", "simulation", "seed", 0, -1),
+    ("rendezvous", "simulation", "truth_rtol", 1e-6, 1.1e-6),
+    ("rendezvous", "simulation", "truth_rtol", 1e-300, 0.0),
+    ("rendezvous", "planner", "nlp_tol", 1e-300, 0.0),
 ]
 
 
@@ -209,6 +245,8 @@ def test_the_schema_list_covers_every_scenario_table():
     assert set(SCHEMAS["hovering"][1]) == set(hovering._TABLES)
     assert set(SCHEMAS["ibs-deorbit"][1]) == {"parameters", "simulation"}
     assert set(SCHEMAS["nrho"][1]) == set(nrho._SECTIONS)
+    assert set(SCHEMAS["rendezvous"][1]) == {"orbit", "vehicle", "boundary", "planner", "mpc",
+                                             "mishaps", "simulation"}
     assert len(FIELDS) > 90
 
 

@@ -287,7 +287,8 @@ class IBSDeorbitParameters:
         last = float(alts[-1]) if alts.size else self.initial_altitude_km
         if not self.mission_end_altitude_km < last:
             raise InputError("mission_end_altitude_km", self.mission_end_altitude_km,
-                             f"must be below the last tuning altitude {last:g} km")
+                             f"must be below the last tuning altitude {last:g} km "
+                             "(retune_altitudes_km, or initial_altitude_km without re-tuning)")
         object.__setattr__(self, "retune_altitudes_km", tuple(float(a) for a in alts))
         require_choice("sensor_model", self.sensor_model, SENSOR_MODELS)
         require_choice("w_sensor_model", self.w_sensor_model, SENSOR_MODELS)
@@ -322,8 +323,8 @@ class IBSDeorbitParameters:
         # r_c / sin(alpha0) > d_ct - d_v, multiplied out (sin(alpha0) may underflow to 0)
         if not self.r_c > (self.d_ct - self.d_v) * math.sin(math.radians(self.alpha0_deg)):
             raise InputError("d_ct", self.d_ct,
-                             "must be < d_v + r_c / sin(alpha0) (eq. 39: Delta_y_max > 0, the "
-                             "beam must fully hit the target at the nominal station)")
+                             "must be < d_v + r_c / sin(alpha0_deg) (eq. 39: Delta_y_max > 0, "
+                             "the beam must fully hit the target at the nominal station)")
 
     # ------------------------------------------------------------------ rules
     def check_altitude_km(self, field: str, value: Any) -> float:

@@ -36,7 +36,7 @@ from proxops.astro.thrusters import ThrusterArray
 from proxops.control.flatness.mpc import MpcSettings
 from proxops.control.flatness.problem import RendezvousProblem, Vehicle
 from proxops.scenarios.rendezvous.mission import Mishaps
-from proxops.scenarios.scenario_file import layered_config
+from proxops.scenarios.scenario_file import check_field_type, layered_config
 from proxops.sets.los_cone import LosCone
 from proxops.validation import InputError
 
@@ -65,6 +65,42 @@ _KNOWN = {"orbit": {"eccentricity", "perigee_altitude_m", "true_anomaly_deg", "m
                       "wheel_momentum_max_nms", "wheel_torque_max_nm"},
           "boundary": {"duration_s", "position0_m", "velocity0_m_s", "positionf_m", "sigma0",
                        "sigmaf"}}
+
+
+# the TOML type of every field (strict: a boolean or a string is not a number; a matrix is a
+# list of rows of numbers); anything not listed is a float
+_VECTORS = {"vehicle.dv_max_m_s", "boundary.position0_m", "boundary.velocity0_m_s",
+            "boundary.positionf_m", "boundary.sigma0", "boundary.sigmaf",
+            "mishaps.misalignment_bias_deg", "mishaps.misalignment_std_deg"}
+_MATRICES = {"vehicle.thruster_directions", "vehicle.inertia_kg_m2"}
+_INTS = {"planner.n_intervals", "planner.n_los", "planner.n_rw", "planner.nlp_max_iter",
+         "simulation.seed"}
+_STRINGS = {"planner.nlp_mu_strategy", "mpc.backend", "mishaps.level_spread_is",
+            "mishaps.misalignment_draw"}
+_R_MAX_M = 1e9
+"""Bound of the leader's perigee radius (the Earth's sphere of influence is 0.93e9 m)."""
+
+
+def _typed(field: str, v: Any) -> Any:
+    """``v`` checked against the TOML type of ``field`` (lists stay lists: plain data)."""
+    if field in _MATRICES:
+        if not isinstance(v, list | tuple) or not v:
+            raise InputError(field, v, "must be a list of rows (lists of numbers)")
+        return [list(check_field_type(field, row, (0.0,))) for row in v]
+    if field in _VECTORS:
+        return list(check_field_type(field, v, (0.0,)))
+    if field in _INTS:
+        return check_field_type(field, v, 0)
+    if field in _STRINGS:
+        return check_field_type(field, v, "")
+    return check_field_type(field, v, 0.0)
+
+
+def _rename(exc: InputError, names: dict[str, str], also: str = "") -> InputError:
+    """``exc`` with a model class's field name replaced by the scenario file's."""
+    head, _, idx = exc.field.partition("[")
+    name = names.get(head, exc.field)
+    return InputError(name + (f"[{idx}" if idx else ""), exc.value, exc.rule + also)
 
 
 _VEHICLE_FIELDS = {"thrusters.directions": "vehicle.thruster_directions",
@@ -122,10 +158,11 @@ def _check_attitude_reachable(problem: RendezvousProblem) -> None:
         raise InputError("boundary.sigmaf", problem.sigmaf.tolist(),
                          f"unreachable: a {math.degrees(phi):.1f} deg rotation from sigma0 "
                          f"needs more than the {math.degrees(reach):.2f} deg the wheels can "
-                         f"turn in {problem.duration:g} s (wheel_momentum_max_nms, inertia)")
+                         f"turn in {problem.duration:g} s (boundary.duration_s, "
+                         "vehicle.wheel_momentum_max_nms, vehicle.inertia_kg_m2)")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RendezvousScenario:
     """A validated rendezvous scenario: the planning problem, the MPC tuning, the mishaps and
     the run settings; ``data`` is the resolved plain configuration (written as config.toml)."""
@@ -143,6 +180,15 @@ class RendezvousScenario:
 
     def to_dict(self) -> dict:
         return self.data
+
+    def __eq__(self, other: object) -> bool:
+        """Equal scenarios have equal resolved configurations (the rest derives from it;
+        the generated ``==`` would compare numpy arrays, which raises)."""
+        if not isinstance(other, RendezvousScenario):
+            return NotImplemented
+        return self.data == other.data
+
+    __hash__ = None  # type: ignore[assignment]
 
 
 def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
@@ -164,6 +210,7 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
             if extra:
                 raise InputError(f"{table}.{sorted(extra)[0]}", d[table][sorted(extra)[0]],
                                  "is not a known option")
+            d[table] = {k: _typed(f"{table}.{k}", val) for k, val in d[table].items()}
     o, v, b, pl, m, mi, s = (d[k] for k in ("orbit", "vehicle", "boundary", "planner", "mpc",
                                               "mishaps", "simulation"))
     e = _num("orbit.eccentricity", o["eccentricity"])
@@ -172,21 +219,30 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
     hp = _num("orbit.perigee_altitude_m", o["perigee_altitude_m"])
     if hp <= 0:
         raise InputError("orbit.perigee_altitude_m", hp, "must be > 0")
-    orbit = LeaderOrbit.from_perigee_altitude(hp, e, r_e=_num("orbit.earth_radius_m",
-                                                             o["earth_radius_m"]),
-                                              mu=_num("orbit.mu_m3_s2", o["mu_m3_s2"]))
+    r_e = _num("orbit.earth_radius_m", o["earth_radius_m"])
+    if r_e <= 0:
+        raise InputError("orbit.earth_radius_m", r_e, "must be > 0")
+    if r_e + hp > _R_MAX_M:
+        raise InputError("orbit.perigee_altitude_m", hp, f"perigee radius (earth_radius_m + "
+                         f"perigee_altitude_m) must be <= {_R_MAX_M:g} m (Earth's sphere of "
+                         "influence)")
+    mu = _num("orbit.mu_m3_s2", o["mu_m3_s2"])
+    if mu <= 0:
+        raise InputError("orbit.mu_m3_s2", mu, "must be > 0")
+    orbit = LeaderOrbit.from_perigee_altitude(hp, e, r_e=r_e, mu=mu)
     W = _arr("vehicle.thruster_directions", v["thruster_directions"])
+    if W.ndim != 2 or W.shape[1] != 3:
+        raise InputError("vehicle.thruster_directions", v["thruster_directions"],
+                         "must be rows of 3 numbers (one body unit vector per thruster)")
     try:  # the model classes name their own fields: report the scenario file's names
-        thr = ThrusterArray(W, _arr("vehicle.dv_max_m_s", v["dv_max_m_s"]))
+        thr = ThrusterArray(W, _arr("vehicle.dv_max_m_s", v["dv_max_m_s"], (len(W),)))
         wheels = ReactionWheelArray(np.full(3, _num("vehicle.wheel_momentum_max_nms",
                                                     v["wheel_momentum_max_nms"])),
                                     np.full(3, _num("vehicle.wheel_torque_max_nm",
                                                     v["wheel_torque_max_nm"])))
         veh = Vehicle(thr, _arr("vehicle.inertia_kg_m2", v["inertia_kg_m2"], (3, 3)), wheels)
     except InputError as exc:
-        head, _, idx = exc.field.partition("[")
-        name = _VEHICLE_FIELDS.get(head, exc.field)
-        raise InputError(name + (f"[{idx}" if idx else ""), exc.value, exc.rule) from None
+        raise _rename(exc, _VEHICLE_FIELDS) from None
     x0 = np.concatenate([_arr("boundary.position0_m", b["position0_m"], (3,)),
                          _arr("boundary.velocity0_m_s", b["velocity0_m_s"], (3,))])
     xf = np.concatenate([_arr("boundary.positionf_m", b["positionf_m"], (3,)), np.zeros(3)])
@@ -196,10 +252,11 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
         if sg @ sg > 1.0:
             raise InputError(name, sg.tolist(), "must be a short-rotation MRP (|sigma| <= 1); "
                              "use its shadow set -sigma/|sigma|^2")
-    los = LosCone(_num("planner.los_slope", pl["los_slope"]),
-                  _num("planner.los_slope", pl["los_slope"]),
-                  _num("planner.los_half_width_m", pl["los_half_width_m"]),
-                  _num("planner.los_half_width_m", pl["los_half_width_m"]))
+    slope, half = (_num(f"planner.{k}", pl[k]) for k in ("los_slope", "los_half_width_m"))
+    for k, val in (("los_slope", slope), ("los_half_width_m", half)):
+        if not val > 0:
+            raise InputError(f"planner.{k}", val, "must be > 0")
+    los = LosCone(slope, slope, half, half)
     try:
         problem = RendezvousProblem(
             veh, orbit, math.radians(_num("orbit.true_anomaly_deg", o["true_anomaly_deg"])),
@@ -207,16 +264,22 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
             n_intervals=_int("planner.n_intervals", pl["n_intervals"], 2),
             n_los=_int("planner.n_los", pl["n_los"], 1), n_rw=_int("planner.n_rw", pl["n_rw"], 1))
     except InputError as exc:
-        field = {"x0": "boundary.position0_m", "xf": "boundary.positionf_m"}.get(exc.field,
-                                                                                exc.field)
-        raise InputError(field, exc.value, exc.rule) from None
+        cone = " (planner.los_slope, planner.los_half_width_m)" if "cone" in exc.rule else ""
+        raise _rename(exc, {"x0": "boundary.position0_m", "xf": "boundary.positionf_m",
+                            "duration": "boundary.duration_s"}, cone) from None
     _check_attitude_reachable(problem)
-    mpc = MpcSettings(**{k: (str(val) if k == "backend" else _num(f"mpc.{k}", val))
-                         for k, val in m.items()})
+    try:
+        mpc = MpcSettings(**{k: (str(val) if k == "backend" else _num(f"mpc.{k}", val))
+                             for k, val in m.items()})
+    except InputError as exc:
+        raise _rename(exc, {k: f"mpc.{k}" for k in m}) from None
     from proxops.control.qp_backends import BACKENDS
 
     if mpc.backend not in BACKENDS:
         raise InputError("mpc.backend", mpc.backend, f"must be one of {', '.join(BACKENDS)}")
+    for k in ("misalignment_std_deg", "level_variance"):
+        if np.min(_arr(f"mishaps.{k}", mi[k], (3,) if k.endswith("deg") else ())) < 0:
+            raise InputError(f"mishaps.{k}", mi[k], "must be >= 0 (a spread)")
     mish = Mishaps(tuple(_arr("mishaps.misalignment_bias_deg", mi["misalignment_bias_deg"],
                               (3,))),
                    tuple(_arr("mishaps.misalignment_std_deg", mi["misalignment_std_deg"],
@@ -227,6 +290,12 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
     mu = pl["nlp_mu_strategy"]
     if mu not in ("monotone", "adaptive"):
         raise InputError("planner.nlp_mu_strategy", mu, "must be 'monotone' or 'adaptive'")
+    rtol = _num("simulation.truth_rtol", s["truth_rtol"])
+    if not 0.0 < rtol <= 1e-6:
+        raise InputError("simulation.truth_rtol", rtol, "must lie in (0, 1e-6] (the truth "
+                         "integrator's relative tolerance)")
+    if not _num("planner.nlp_tol", pl["nlp_tol"]) > 0.0:
+        raise InputError("planner.nlp_tol", pl["nlp_tol"], "must be > 0 (IPOPT's tolerance)")
     return RendezvousScenario(str(d.get("name", "rendezvous")), problem, mpc, mish,
                               _int("simulation.seed", s["seed"], 0),
                               _num("simulation.truth_rtol", s["truth_rtol"]),
