@@ -26,7 +26,8 @@ covariances are left unchanged, notes P20).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields
 
 import numba as nb
 import numpy as np
@@ -290,6 +291,14 @@ class FilterTuning:
     gyro_sigma: float = 0.05 * np.pi / (180 * 3600)
 
     def __post_init__(self) -> None:
+        for f in fields(self):  # strict: a boolean or a string is not a number
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise InputError(f.name, v, "must be a finite number")
+            object.__setattr__(self, f.name, float(v))
+        for name in ("q0_scale", "pixel_floor_variance"):
+            if getattr(self, name) < 0:
+                raise InputError(name, getattr(self, name), "must be >= 0")
         for name in ("theta", "sigma_position", "sigma_coefficient", "sigma_mrp", "sigma_rate",
                      "sigma_bias", "pixel_sigma", "range_sigma", "star_variance",
                      "gyro_sigma"):

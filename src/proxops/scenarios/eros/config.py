@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
 from proxops.estimation.eros_filters import FilterTuning
+from proxops.scenarios.scenario_file import check_field_type
 from proxops.validation import InputError, require_choice, require_positive
+
+_PLATES = 1708
+"""Plates of the shipped Eros shape model (one landmark per plate at most)."""
+_MAX_ORBIT_STEPS = 1e7
+"""Orbit-filter steps of one run at most (14 days at 36 s are 33600)."""
 
 __all__ = ["NavigationConfig"]
 
@@ -53,32 +59,58 @@ class NavigationConfig:
     # the 0.7-1.0 % it reaches alone; so the default is "none".
 
     def __post_init__(self) -> None:
+        # strict types first (a boolean or a string is not a number, an int field takes no
+        # float, NaN/inf refused), then the rules; every error names the field
+        for f in fields(self):
+            if f.name == "tuning":
+                if not isinstance(self.tuning, FilterTuning):
+                    raise InputError("tuning", self.tuning, "must be a FilterTuning")
+                continue
+            object.__setattr__(self, f.name,
+                               check_field_type(f.name, getattr(self, f.name), f.default))
         if not 0.0 <= self.inclination_deg < 180.0:
             raise InputError("inclination_deg", self.inclination_deg,
                              "must be in [0, 180) (MEE are singular at 180)")
         require_positive("radius_m", self.radius_m)
-        if self.radius_m < 20e3:
+        if not 20e3 <= self.radius_m <= 200e3:
             raise InputError("radius_m", self.radius_m,
-                             "must be >= 20 km (outside the Brillouin sphere of NEAR15A and "
-                             "the body, whose longest semi-axis is ~17.7 km)")
+                             "must lie in [20, 200] km (outside the Brillouin sphere of NEAR15A "
+                             "and the body, whose longest semi-axis is ~17.7 km; 200 km as "
+                             "run eros)")
         require_positive("days", self.days)
         require_positive("dt_attitude", self.dt_attitude)
-        if not isinstance(self.attitude_steps_per_orbit_step, int) or \
-                self.attitude_steps_per_orbit_step < 1:
+        if self.attitude_steps_per_orbit_step < 1:
             raise InputError("attitude_steps_per_orbit_step",
                              self.attitude_steps_per_orbit_step, "must be an integer >= 1")
-        if not isinstance(self.n_orbit_filter, int) or not 2 <= self.n_orbit_filter <= 15:
+        steps = self.days * 86400.0 / self.dt_orbit
+        if not 1.0 <= steps <= _MAX_ORBIT_STEPS:
+            raise InputError("days", self.days,
+                             f"days * 86400 / dt_orbit (dt_attitude * "
+                             f"attitude_steps_per_orbit_step = {self.dt_orbit:g} s) must give "
+                             f"1 to {_MAX_ORBIT_STEPS:g} orbit steps, not {steps:g}")
+        if not 2 <= self.n_orbit_filter <= 15:
             raise InputError("n_orbit_filter", self.n_orbit_filter, "must be an integer in [2, 15]")
-        if not isinstance(self.truth_degree, int) or not 0 <= self.truth_degree <= 15:
+        if not 0 <= self.truth_degree <= 15:
             raise InputError("truth_degree", self.truth_degree,
                              "must be an integer in [0, 15] (NEAR15A is 15x15)")
+        if not 1 <= self.landmarks <= _PLATES:
+            raise InputError("landmarks", self.landmarks,
+                             f"must be an integer in [1, {_PLATES}] (plates of the Eros model)")
+        if not 1 <= self.max_landmarks <= self.landmarks:
+            raise InputError("max_landmarks", self.max_landmarks,
+                             f"must be an integer in [1, landmarks = {self.landmarks}]")
         require_choice("sync", self.sync, ("att_to_orb", "orb_to_att", "none"))
         require_choice("attitude_control", self.attitude_control, ("pd", "none"))
         require_choice("orbit_control", self.orbit_control, ("feedforward", "none"))
-        require_positive("pd_period_s", self.pd_period_s)
-        require_positive("torque_limit", self.torque_limit)
-        if not isinstance(self.seed, int):
-            raise InputError("seed", self.seed, "must be an integer")
+        for name in ("pd_period_s", "torque_limit", "thrust_limit"):
+            require_positive(name, getattr(self, name))
+        for name in ("pd_damping", "initial_position_error_m", "initial_attitude_error_deg"):
+            if getattr(self, name) < 0.0:
+                raise InputError(name, getattr(self, name), "must be >= 0")
+        if not 0.0 < self.truth_rtol <= 1e-6:
+            raise InputError("truth_rtol", self.truth_rtol, "must lie in (0, 1e-6]")
+        if self.seed < 0:
+            raise InputError("seed", self.seed, "must be an integer >= 0")
 
     @property
     def dt_orbit(self) -> float:

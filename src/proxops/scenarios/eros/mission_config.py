@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
+from proxops.scenarios.scenario_file import check_field_type
 from proxops.validation import InputError, require_choice, require_in_range, require_positive
 
 __all__ = ["ErosRunConfig"]
@@ -40,6 +41,11 @@ class ErosRunConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        # strict types first (a boolean or a string is not a number, satellites takes no
+        # float, NaN/inf refused), then the rules; every error names the field
+        for f in fields(self):
+            object.__setattr__(self, f.name,
+                               check_field_type(f.name, getattr(self, f.name), f.default))
         require_in_range("inclination_deg", self.inclination_deg, 0.0, 179.0, units="deg")
         require_in_range("a0_km", self.a0_km, 20.0, 200.0, units="km")
         require_in_range("a_ref_km", self.a_ref_km, 20.0, 200.0, units="km")
@@ -54,6 +60,8 @@ class ErosRunConfig:
                              "weights the orbit filters' estimates by their covariances)")
         require_positive("torque_unit", self.torque_unit)
         require_choice("solver", self.solver, ("daqp", "osqp"))
+        if self.seed < 0:
+            raise InputError("seed", self.seed, "must be an integer >= 0")
 
     def to_dict(self) -> dict:
         return asdict(self)
