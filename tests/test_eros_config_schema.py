@@ -106,6 +106,7 @@ BOUNDARIES = [
     ("navigation", "truth_degree", 0, -1),
     ("navigation", "landmarks", 1708, 1709),
     ("navigation", "max_landmarks", 1, 0),
+    ("navigation", "max_landmarks", 500, 501),  # <= landmarks (500)
     ("navigation", "truth_rtol", 1e-6, 1.1e-6),
     ("navigation", "seed", 0, -1),
     ("navigation", "thrust_limit", 1e-300, 0.0),

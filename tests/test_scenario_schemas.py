@@ -211,6 +211,7 @@ BOUNDARIES = [
     ("nrho", "mishaps", "misalignment_sigma_deg", 0.0, -1e-12),
     ("nrho", "simulation", "los_check_step_s", 1e-9, 0.0),
     ("nrho", "simulation", "seed", 0, -1),
+    ("nrho", "simulation", "rho0_m", [1e8, 0.0, 0.0], [1e8 + 1.0, 0.0, 0.0]),
     ("rendezvous", "orbit", "eccentricity", 0.0, -1e-12),
     ("rendezvous", "orbit", "eccentricity", 0.9, 1.0),
     ("rendezvous", "orbit", "perigee_altitude_m", 1e9 - 6378e3, 1e9 - 6378e3 + 1.0),

@@ -28,8 +28,8 @@ def register(verbs) -> None:
                    help="initial inclination i0 [deg] (thesis: 30, 60, 90, 120, 150)")
     p.add_argument("--days", type=number("--days", gt=0.0), default=14.0,
                    help="simulated days (thesis 14)")
-    p.add_argument("--radius", type=number("--radius", ge=20e3), default=34e3,
-                   help="orbit radius [m] (thesis 34 km; >= 20 km, outside the body)")
+    p.add_argument("--radius", type=number("--radius", ge=20e3, le=200e3), default=34e3,
+                   help="orbit radius [m] (thesis 34 km; 20 to 200 km, outside the body)")
     p.add_argument("--seed", type=count("--seed", 0), default=1,
                    help="random seed (sensors, landmarks, initial errors)")
     p.add_argument("--sync", default="none", choices=("none", "att_to_orb", "orb_to_att"),

@@ -204,6 +204,9 @@ class SimulationSection:
     def __post_init__(self) -> None:
         _len("rho0_m", self.rho0_m)
         _len("rho_dot0_m_s", self.rho_dot0_m_s)
+        if max(abs(x) for x in self.rho0_m) > 1e8:  # also keeps the cone test finite
+            raise InputError("rho0_m", list(self.rho0_m), "must lie within 1e8 m of the "
+                             "target per axis (relative motion; the NRHO spans ~7e7 m)")
         _num("los_check_step_s", self.los_check_step_s, 0.0, open_lo=True)
         _int("seed", self.seed, 0)
 

@@ -249,7 +249,7 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
     sig0 = _arr("boundary.sigma0", b["sigma0"], (3,))
     sigf = _arr("boundary.sigmaf", b["sigmaf"], (3,))
     for name, sg in (("boundary.sigma0", sig0), ("boundary.sigmaf", sigf)):
-        if sg @ sg > 1.0:
+        if np.max(np.abs(sg)) > 1.0 or sg @ sg > 1.0:  # the first keeps sg @ sg finite
             raise InputError(name, sg.tolist(), "must be a short-rotation MRP (|sigma| <= 1); "
                              "use its shadow set -sigma/|sigma|^2")
     slope, half = (_num(f"planner.{k}", pl[k]) for k in ("los_slope", "los_half_width_m"))
