@@ -7,7 +7,10 @@ scenario survives a round trip through its own ``to_dict`` -- or rejected naming
 a rule that mentions it), never by another exception. All of it happens in
 ``scenario_from_dict``, i.e. before any work starts.
 
-A new scenario adds one line to :data:`SCHEMAS`: its ``scenario_from_dict`` and its tables.
+A new scenario adds one line to :data:`SCHEMAS`: its ``scenario_from_dict`` (taking the plain
+data only) and its tables, each a frozen dataclass with defaults or, for a file without
+dataclasses (rendezvous), a dict of the fields' defaults. The Eros run configurations (flat
+dataclasses from CLI options) have the analogous ``test_eros_config_schema.py``.
 """
 
 from __future__ import annotations
