@@ -172,6 +172,15 @@ def test_any_text_is_accepted_or_rejected_naming_the_field(data):
     assert scenario.to_dict()[table][name] == value
 
 
+@pytest.mark.parametrize("schema", sorted(SCHEMAS))
+def test_a_table_that_is_not_a_table_or_an_unknown_table_is_rejected_naming_it(schema):
+    tables = SCHEMAS[schema][1]
+    for table in tables:
+        for value in (5, "x", [1.0], True):
+            _reject(schema, {table: value}, table)
+    _reject(schema, {"no_such_table": {}}, "no_such_table")
+
+
 # explicit boundaries of the documented rules (each side of the bound)
 BOUNDARIES = [
     ("ibs-deorbit", "parameters", "initial_altitude_km", 1000.0, 1000.0 + 1e-6),

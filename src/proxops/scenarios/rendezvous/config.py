@@ -193,6 +193,15 @@ class RendezvousScenario:
 
 def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
     """Validate the plain configuration and build the scenario (module docstring)."""
+    tables = {*_DEFAULTS, *_KNOWN}
+    for k, v in data.items():
+        if k == "name":
+            continue
+        if k not in tables:
+            raise InputError(k, v, f"is not a table of a rendezvous scenario file (known: "
+                             f"name, {', '.join(sorted(tables))})")
+        if not isinstance(v, dict):
+            raise InputError(k, v, "must be a table")
     d = {k: dict(v) for k, v in _DEFAULTS.items()}
     for k, v in data.items():
         if isinstance(v, dict):
