@@ -7,7 +7,10 @@ scenario survives a round trip through its own ``to_dict`` -- or rejected naming
 a rule that mentions it), never by another exception. All of it happens in
 ``scenario_from_dict``, i.e. before any work starts.
 
-A new scenario adds one line to :data:`SCHEMAS`: its ``scenario_from_dict`` and its tables.
+A new scenario adds one line to :data:`SCHEMAS`: its ``scenario_from_dict`` (taking the plain
+data only) and its tables, each a frozen dataclass with defaults or, for a file without
+dataclasses (rendezvous), a dict of the fields' defaults. The Eros run configurations (flat
+dataclasses from CLI options) have the analogous ``test_eros_config_schema.py``.
 """
 
 from __future__ import annotations
@@ -22,7 +25,21 @@ from hypothesis import strategies as st
 from proxops.scenarios.hovering import config as hovering
 from proxops.scenarios.ibs_deorbit import config as ibs
 from proxops.scenarios.ibs_deorbit.parameters import IBSDeorbitParameters
+from proxops.scenarios.nrho import config as nrho
+from proxops.scenarios.rendezvous import config as rendezvous
+from proxops.scenarios.scenario_file import layered_config, merge_tables
 from proxops.validation import InputError
+
+# the rendezvous file has required tables (orbit, vehicle, boundary) and no dataclasses: a
+# table is changed on top of the cargo preset, whose resolved values are the fields' defaults
+_CARGO = layered_config(rendezvous.PRESET_DIR, rendezvous.PRESETS, "cargo")
+_CARGO_TABLES = {t: dict(v) for t, v in rendezvous.scenario_from_dict(_CARGO).to_dict().items()
+                 if isinstance(v, dict)}
+
+
+def _rendezvous(data: dict):
+    return rendezvous.scenario_from_dict(merge_tables(_CARGO, data))
+
 
 SCHEMAS = {
     "ibs-deorbit": (ibs.scenario_from_dict, {"parameters": IBSDeorbitParameters,
@@ -30,6 +47,8 @@ SCHEMAS = {
     "hovering": (hovering.scenario_from_dict, {"parameters": hovering.HoverParameters,
                                                "controller": hovering.ControllerSettings,
                                                "simulation": hovering.HoverSimulation}),
+    "nrho": (nrho.scenario_from_dict, dict(nrho._SECTIONS)),
+    "rendezvous": (_rendezvous, _CARGO_TABLES),
 }
 
 
@@ -37,9 +56,16 @@ def _default(f: dataclasses.Field):
     return f.default if f.default is not dataclasses.MISSING else f.default_factory()
 
 
-FIELDS = [(name, table, f.name, _default(f))
+def _fields(spec) -> list[tuple[str, object]]:
+    """(field, default) of a table: a dataclass, or a dict of the defaults."""
+    if isinstance(spec, dict):
+        return list(spec.items())
+    return [(f.name, _default(f)) for f in dataclasses.fields(spec)]
+
+
+FIELDS = [(name, table, field, default)
           for name, (_, tables) in SCHEMAS.items()
-          for table, cls in tables.items() for f in dataclasses.fields(cls)]
+          for table, spec in tables.items() for field, default in _fields(spec)]
 
 
 def _kind(default) -> str:
@@ -47,7 +73,7 @@ def _kind(default) -> str:
         return "bool"
     if isinstance(default, int):
         return "int"
-    if isinstance(default, float):
+    if isinstance(default, float) or default is None:  # None: an optional number
         return "float"
     if isinstance(default, str):
         return "str"
@@ -127,6 +153,34 @@ def test_any_number_is_accepted_or_rejected_naming_the_field(data):
         assert stored == value
 
 
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_any_text_is_accepted_or_rejected_naming_the_field(data):
+    """A string field (a choice, a resonance, a fraction) takes any text: accepted and kept,
+    or refused naming the field, never another exception."""
+    schema, table, name, default = data.draw(
+        st.sampled_from([f for f in FIELDS if _kind(f[3]) == "str"]), label="field")
+    value = data.draw(st.one_of(st.text(max_size=6), st.sampled_from(
+        ["", "nan", "inf", "-1", "1.0", "0:1", "1e999", "4:1:2", default.upper()])),
+        label="value")
+    build = SCHEMAS[schema][0]
+    try:
+        scenario = build({table: {name: value}})
+    except InputError as err:
+        assert err.field == f"{table}.{name}", (name, str(err))
+        return
+    assert scenario.to_dict()[table][name] == value
+
+
+@pytest.mark.parametrize("schema", sorted(SCHEMAS))
+def test_a_table_that_is_not_a_table_or_an_unknown_table_is_rejected_naming_it(schema):
+    tables = SCHEMAS[schema][1]
+    for table in tables:
+        for value in (5, "x", [1.0], True):
+            _reject(schema, {table: value}, table)
+    _reject(schema, {"no_such_table": {}}, "no_such_table")
+
+
 # explicit boundaries of the documented rules (each side of the bound)
 BOUNDARIES = [
     ("ibs-deorbit", "parameters", "initial_altitude_km", 1000.0, 1000.0 + 1e-6),
@@ -152,6 +206,39 @@ BOUNDARIES = [
     ("hovering", "controller", "n_impulses", 3, 2),
     ("hovering", "simulation", "truth_rtol", 1e-6, 1.1e-6),
     ("hovering", "simulation", "n_sub", 1, 0),
+    ("nrho", "controller", "p", 0.999, 1.0),
+    ("nrho", "controller", "p", 1e-9, 0.0),
+    ("nrho", "controller", "dt_s", 1e-9, 0.0),
+    ("nrho", "controller", "forgetting", 0.0, -1e-12),
+    ("nrho", "controller", "n_intervals", 1, 0),
+    ("nrho", "controller", "n_quad", 2, 3),
+    ("nrho", "controller", "degree", 3, 2),
+    ("nrho", "controller", "gamma_rho", 0.0, -1e-9),
+    ("nrho", "controller", "gamma_zeta", 1e-9, 0.0),
+    ("nrho", "controller", "dv_cost_unit_m_s", 1e-9, 0.0),
+    ("nrho", "truth", "eccentricity", 0.0, -1e-12),
+    ("nrho", "truth", "eccentricity", 0.999, 1.0),
+    ("nrho", "orbit", "period_days", 1e-9, 0.0),
+    ("nrho", "orbit", "start", "0.999", "1.0"),
+    ("nrho", "mishaps", "misalignment_sigma_deg", 0.0, -1e-12),
+    ("nrho", "simulation", "los_check_step_s", 1e-9, 0.0),
+    ("nrho", "simulation", "seed", 0, -1),
+    ("nrho", "simulation", "rho0_m", [1e8, 0.0, 0.0], [1e8 + 1.0, 0.0, 0.0]),
+    ("rendezvous", "orbit", "eccentricity", 0.0, -1e-12),
+    ("rendezvous", "orbit", "eccentricity", 0.9, 1.0),
+    ("rendezvous", "orbit", "perigee_altitude_m", 1e9 - 6378e3, 1e9 - 6378e3 + 1.0),
+    ("rendezvous", "orbit", "perigee_altitude_m", 1e-9, 0.0),
+    ("rendezvous", "orbit", "earth_radius_m", 1e-9, 0.0),
+    ("rendezvous", "orbit", "mu_m3_s2", 1e-9, 0.0),
+    ("rendezvous", "planner", "los_slope", 1e-9, 0.0),
+    ("rendezvous", "planner", "los_half_width_m", 1e-9, 0.0),
+    ("rendezvous", "planner", "n_intervals", 2, 1),
+    ("rendezvous", "mpc", "dc_max", 1e-9, 0.0),
+    ("rendezvous", "mishaps", "level_variance", 0.0, -1e-12),
+    ("rendezvous", "simulation", "seed", 0, -1),
+    ("rendezvous", "simulation", "truth_rtol", 1e-6, 1.1e-6),
+    ("rendezvous", "simulation", "truth_rtol", 1e-300, 0.0),
+    ("rendezvous", "planner", "nlp_tol", 1e-300, 0.0),
 ]
 
 
@@ -170,6 +257,9 @@ def test_the_schema_list_covers_every_scenario_table():
     # a table added to a scenario without being listed here would escape the properties
     assert set(SCHEMAS["hovering"][1]) == set(hovering._TABLES)
     assert set(SCHEMAS["ibs-deorbit"][1]) == {"parameters", "simulation"}
+    assert set(SCHEMAS["nrho"][1]) == set(nrho._SECTIONS)
+    assert set(SCHEMAS["rendezvous"][1]) == {"orbit", "vehicle", "boundary", "planner", "mpc",
+                                             "mishaps", "simulation"}
     assert len(FIELDS) > 90
 
 
