@@ -79,7 +79,10 @@ def test_mirror_symmetry(q, x, dy, z, method):
     R = _dcm(q)
     r = np.array([x, -12.0 + dy, z])
     f, m = beam_force_torque(r, R, method=method)
-    scale = 1e-12 * F_FULL
+    # exact: to rounding; accurate: to its adaptive quadrature's error (measured 7e-8 of F,
+    # docs/BENCHMARKS.md), which is not mirror-symmetric (hypothesis found 4e-9 of F at a
+    # 180-deg turn about z): a sign or axis error would be of the order of F
+    scale = (1e-12 if method == "exact" else 1e-7) * F_FULL
     for S in (S_X, S_Z):
         f2, m2 = beam_force_torque(S @ r, S @ R @ S, method=method)
         assert np.allclose(f2, S @ f, rtol=0, atol=scale)
