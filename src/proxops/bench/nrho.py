@@ -71,7 +71,7 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
     from proxops.control.chance.continuous import ContinuousChanceMpc
     from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator
     from proxops.scenarios.nrho.config import load_scenario
-    from proxops.scenarios.nrho.mission import _continuous_settings, simulate
+    from proxops.scenarios.nrho.mission import simulate
 
     sc = load_scenario(None, "continuous")
     c = sc.controller
@@ -81,13 +81,14 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
         w0 = time.perf_counter()
         tab = relative_stm_table(orbit, 0.5 * orbit.period, c.dt_s / (c.n_los * c.n_quad),
                                  2 * c.n_intervals * c.n_los * c.n_quad)
-        mpc0 = ContinuousChanceMpc(tab, _continuous_settings(sc), sc.cone)
+        mpc0 = ContinuousChanceMpc(tab, sc.controller.continuous_settings(), sc.cone)
         for k in range(c.n_intervals):
             mpc0.step_data(k)
         stm.append(time.perf_counter() - w0)
     mpcs, prep = {}, {}
     for name in ("daqp", "osqp", "clarabel"):
-        m = ContinuousChanceMpc(tab, replace(_continuous_settings(sc), backend=name), sc.cone)
+        m = ContinuousChanceMpc(tab, replace(sc.controller.continuous_settings(), backend=name),
+                                sc.cone)
         m._steps = {k: replace(d, backends={}) for k, d in mpc0._steps.items()}
         w0 = time.perf_counter()
         m.prepare()
@@ -172,7 +173,7 @@ def run(seed: int = 1) -> dict[str, Any]:
     from proxops.control.chance import ImpulsiveChanceMpc
     from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator
     from proxops.scenarios.nrho.config import load_scenario
-    from proxops.scenarios.nrho.mission import _settings, simulate
+    from proxops.scenarios.nrho.mission import simulate
 
     sc = load_scenario()
     c = sc.controller
@@ -189,7 +190,8 @@ def run(seed: int = 1) -> dict[str, Any]:
     for name in ("daqp", "osqp", "clarabel"):
         from dataclasses import replace
 
-        mpcs[name] = ImpulsiveChanceMpc(tab, replace(_settings(sc), backend=name), sc.cone)
+        mpcs[name] = ImpulsiveChanceMpc(
+            tab, replace(sc.controller.impulsive_settings(), backend=name), sc.cone)
         w0 = time.perf_counter()
         mpcs[name].prepare()
         prep[name] = time.perf_counter() - w0

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from proxops.control.chance.continuous import ContinuousMpcSettings
+from proxops.control.chance.impulsive import ImpulsiveMpcSettings
 from proxops.scenarios.scenario_file import build_table, layered_config
 from proxops.sets.los_cone import LosCone
 from proxops.validation import InputError
@@ -63,11 +65,6 @@ def _choice(field: str, v: Any, options: tuple[str, ...]) -> str:
 def _len(field: str, v: tuple[float, ...], n: int = 3) -> None:
     if len(v) != n:
         raise InputError(field, list(v), f"must be a list of {n} numbers")
-
-
-def _ints(sec: Any, names: tuple[str, ...], lo: int) -> None:
-    for name in names:
-        _int(name, getattr(sec, name), lo)
 
 
 def _nonneg(sec: Any, names: tuple[str, ...]) -> None:
@@ -149,28 +146,33 @@ class ControllerSection:
     gamma_zeta: float = 1.0
 
     def __post_init__(self) -> None:
-        # the rules of ImpulsiveMpcSettings / ContinuousMpcSettings, checked at load
-        _ints(self, ("n_intervals", "n_los", "n_u", "degree", "n_quad"), 1)
-        if self.n_quad % 2:
-            raise InputError("n_quad", self.n_quad, "must be even (composite Simpson)")
-        if self.degree < 3:
-            raise InputError("degree", self.degree, "must be >= 3 (u, u', u'' continuity)")
+        # the section's own rules, then the controllers' (their settings check themselves),
+        # so that every rule is checked at load, before any orbit or STM work
         _choice("covariance_form", self.covariance_form, ("thesis", "exact"))
         _choice("backend", self.backend, ("daqp", "osqp", "clarabel"))
-        _choice("tightening", self.tightening, ("thesis", "gaussian"))
         _choice("infeasible_action", self.infeasible_action, ("previous-plan", "zero"))
-        if not 0.0 < _num("p", self.p) < 1.0:
-            raise InputError("p", self.p, "must lie in (0, 1) (a probability)")
         _num("forgetting", self.forgetting, 0.0)
-        _num("dt_s", self.dt_s, 0.0, open_lo=True)
         _num("dv_cost_unit_m_s", self.dv_cost_unit_m_s, 0.0, open_lo=True)
-        _nonneg(self, ("gamma_rho", "gamma_rhodot"))
-        _num("gamma_zeta", self.gamma_zeta, 0.0, open_lo=True)
-        for name in ("dv_max_m_s", "rho_f_m", "u_max_m_s2"):
-            _len(name, getattr(self, name))
-        for name in ("dv_max_m_s", "u_max_m_s2"):
-            if min(getattr(self, name)) <= 0:
-                raise InputError(name, list(getattr(self, name)), "must be > 0 per axis")
+        _nonneg(self, ("gamma_rho", "gamma_rhodot"))  # named one by one (the settings pair them)
+        _len("rho_f_m", self.rho_f_m)
+        self.impulsive_settings()
+        self.continuous_settings()
+
+    def impulsive_settings(self) -> ImpulsiveMpcSettings:
+        """The impulsive controller's settings (thesis Sec. 4.5.2)."""
+        return ImpulsiveMpcSettings(self.n_intervals, self.dt_s, self.n_los, self.dv_max_m_s,
+                                    self.gamma_rho, self.gamma_rhodot, self.p,
+                                    self.alpha_thesis_rounding, self.rho_f_m, self.backend,
+                                    self.hard_terminal_k0, self.dv_cost_unit_m_s,
+                                    self.tightening)
+
+    def continuous_settings(self) -> ContinuousMpcSettings:
+        """The continuous-thrust controller's settings (thesis Sec. 4.5.3)."""
+        return ContinuousMpcSettings(self.n_intervals, self.dt_s, self.n_los, self.n_u,
+                                     self.degree, self.n_quad, self.u_max_m_s2, self.gamma_rho,
+                                     self.gamma_rhodot, self.gamma_zeta, self.p,
+                                     self.alpha_thesis_rounding, self.rho_f_m, self.backend,
+                                     self.tightening)
 
 
 @dataclass(frozen=True)

@@ -28,8 +28,8 @@ import numpy as np
 from proxops.astro.crtbp import nrho, relative_stm_table
 from proxops.astro.crtbp.periodic import PeriodicOrbit
 from proxops.astro.crtbp.relative import RelativeStmTable
-from proxops.control.chance import ImpulsiveChanceMpc, ImpulsiveMpcSettings
-from proxops.control.chance.continuous import ContinuousChanceMpc, ContinuousMpcSettings
+from proxops.control.chance import ImpulsiveChanceMpc
+from proxops.control.chance.continuous import ContinuousChanceMpc
 from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator
 from proxops.scenarios.nrho.config import NrhoScenario
 from proxops.sim.truth.nrho import NrhoTruth, NrhoTruthParameters, apply_mishap
@@ -51,21 +51,6 @@ class NrhoModel:
     prepare_s: float
 
 
-def _settings(sc: NrhoScenario) -> ImpulsiveMpcSettings:
-    c = sc.controller
-    return ImpulsiveMpcSettings(c.n_intervals, c.dt_s, c.n_los, c.dv_max_m_s, c.gamma_rho,
-                                c.gamma_rhodot, c.p, c.alpha_thesis_rounding, c.rho_f_m,
-                                c.backend, c.hard_terminal_k0, c.dv_cost_unit_m_s,
-                                c.tightening)
-
-
-def _continuous_settings(sc: NrhoScenario) -> ContinuousMpcSettings:
-    c = sc.controller
-    return ContinuousMpcSettings(c.n_intervals, c.dt_s, c.n_los, c.n_u, c.degree, c.n_quad,
-                                 c.u_max_m_s2, c.gamma_rho, c.gamma_rhodot, c.gamma_zeta, c.p,
-                                 c.alpha_thesis_rounding, c.rho_f_m, c.backend, c.tightening)
-
-
 def model(sc: NrhoScenario) -> NrhoModel:
     """The cached orbit, STM table and controller of ``sc``."""
     key = (sc.actuation, sc.orbit, sc.controller)
@@ -79,11 +64,11 @@ def model(sc: NrhoScenario) -> NrhoModel:
     table = relative_stm_table(orbit, o.start_fraction() * orbit.period,
                                c.dt_s / (c.n_los * nq), 2 * c.n_intervals * c.n_los * nq)
     if sc.actuation == "continuous":
-        mpc = ContinuousChanceMpc(table, _continuous_settings(sc), sc.cone)
+        mpc = ContinuousChanceMpc(table, sc.controller.continuous_settings(), sc.cone)
         for k in range(c.n_intervals):  # the (4.37) integrals belong to the precomputation
             mpc.step_data(k)
     else:
-        mpc = ImpulsiveChanceMpc(table, _settings(sc), sc.cone)
+        mpc = ImpulsiveChanceMpc(table, sc.controller.impulsive_settings(), sc.cone)
     stm_s = time.perf_counter() - w0
     prep = mpc.prepare()
     m = NrhoModel(orbit, table, mpc, stm_s, prep)

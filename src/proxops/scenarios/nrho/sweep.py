@@ -119,14 +119,13 @@ def location_task(case: dict[str, Any]) -> dict[str, Any]:
     """Open-loop 41-impulse transfer from one initial orbit location (no mismatch)."""
     from proxops.astro.crtbp import nrho, relative_stm_table
     from proxops.control.chance import ImpulsiveChanceMpc
-    from proxops.scenarios.nrho.mission import _settings
 
     sc = scenario_from_dict(case["scenario"])
     c = sc.controller
     orbit = nrho(sc.orbit.resonance, sc.orbit.period_days)
     tab = relative_stm_table(orbit, float(case["orbit_fraction"]) * orbit.period,
                              c.dt_s / c.n_los, 2 * c.n_intervals * c.n_los)
-    mpc = ImpulsiveChanceMpc(tab, _settings(sc), sc.cone)
+    mpc = ImpulsiveChanceMpc(tab, sc.controller.impulsive_settings(), sc.cone)
     x0 = np.array(case["x0"], float)
     plan = mpc.plan(0, x0)
     if not plan.ok:
