@@ -143,3 +143,30 @@ def test_monte_carlo_summary_aggregates_the_realizations(small, tmp_path):
     assert study["measured"]["dv_mpc_m_s"]["std"] == pytest.approx(dv.std(ddof=1), rel=1e-9)
     assert study["thesis"]["dv_mpc_m_s"] == {"mean": 3.1481, "std": 0.0266}
     assert (tmp_path / "mc" / "figures" / "mc_distributions.png").exists()
+
+
+def test_reference_starts_at_the_measured_attitude_so_a_drifted_attitude_stays_feasible(small):
+    """Algorithm 1 step 10 with the truth attitude 0.15 MRP (> dc_max = 0.1) away from the
+    plan at t_1: the literal shift (``reference_start = "plan"``) centres the trust region on
+    the plan's sigma(t_1), so the pinning equality Dc_1 = 0.15 cannot be met and the QP is
+    infeasible; the default refits the reference through the measured attitude, the QP solves
+    and its plan starts at the measured sigma, sigma_dot, sigma_ddot (spline evaluated
+    independently of the QP's equality rows)."""
+    from dataclasses import replace
+
+    sc, plan = small
+    p = sc.problem
+    sig1 = p.spline.evaluate(plan.c, p.dt)[0]
+    meas = (sig1 + np.array([0.15, 0.0, 0.0]), np.array([1e-4, 0.0, 0.0]), np.zeros(3))
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    out = {}
+    for start in ("plan", "measured"):
+        mpc = FlatnessMpc(p, replace(sc.mpc, reference_start=start))
+        ref = mpc.shift(plan, meas[1:], meas[0])
+        out[start] = mpc.step(1, x1, meas, ref)
+    assert not out["plan"].ok
+    st = out["measured"]
+    assert st.ok, st.status
+    for order in range(3):
+        got = p.spline.evaluate(st.plan.c, 0.0, order)[0]
+        assert np.abs(got - meas[order]).max() < 1e-9

@@ -159,3 +159,66 @@ def test_thruster_array_validation_and_misalignment():
     a = np.radians([1.0, 1.0, 1.0])
     K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
     assert np.abs(misalignment_dcm(a) - (np.eye(3) + K)).max() < 5e-4
+
+
+def _truth_slew(h_max: float, rate: tuple = (0.002, -0.003, 0.001),
+                acc: tuple = (1e-5, 2e-5, -1e-5)):
+    """Cargo-sized truth (J = diag(31, 31, 5) t m^2, |H_tot| = 33 N m s) slewing along one
+    commanded quintic piece for 300 s; the states at 31 instants and the command."""
+    from proxops.astro.elements import Elements
+    from proxops.sim.truth.rendezvous import RendezvousTruth
+
+    J = np.diag([31e3, 31e3, 5e3])
+    h_tot = np.array([0.0, -33.3649, 0.0])
+    truth = RendezvousTruth(J, h_tot, [h_max] * 3, [1e3] * 3, MU)
+    el = Elements(7753.333e3, 0.1, 0.0, 0.0, 0.0, math.pi / 4)
+    y = truth.initial_state(el, [400.0, -250.0, -200.0, 1.0, 1.0, -1.0], np.zeros(3))
+    taylor = np.zeros((6, 3))
+    taylor[1] = rate  # MRP rate ~ 3e-3 1/s: |omega| ~ 0.01 rad/s
+    taylor[2] = acc
+    cmd = truth.command(0.0, taylor)
+    # the truth starts at rest relative to LVLH; the command starts with a rate, so give
+    # the truth that rate (its wheels hold H_tot - J omega, (3.14))
+    nu_dot = np.linalg.norm(np.cross(y[0:3], y[3:6])) / (y[0:3] @ y[0:3])
+    w = np.linalg.solve(mrp_kinematics_matrix(np.zeros(3)), taylor[1]) + np.array(
+        [0.0, -nu_dot, 0.0])
+    y[15:18], y[18:21] = w, h_tot - J @ w
+    ts = np.linspace(0.0, 300.0, 31)
+    ys = [y]
+    for t0, t1 in zip(ts[:-1], ts[1:], strict=True):
+        ys.append(truth.propagate(t0, ys[-1], t1, cmd))
+    return truth, J, h_tot, taylor, ts, np.array(ys)
+
+
+def test_truth_wheel_momentum_is_the_planners_momentum_3_14():
+    """Unsaturated, the truth follows the commanded attitude and its wheel momentum state is
+    the planner's (3.14) ``H_tot - J omega`` of the commanded ``(sigma, sigma_dot)`` (the
+    quantity the NLP and the QP limit), not the integral of the torque alone, which drifts
+    from it by ``-int omega x H_tot`` (here ~1e2 N m s; notes pitfall 14.5)."""
+    truth, J, h_tot, a, ts, ys = _truth_slew(1e6)
+    for t, y in zip(ts, ys, strict=True):
+        s = sum(a[m] * t**m for m in range(6))
+        sd = sum(m * a[m] * t ** (m - 1) for m in range(1, 6))
+        nu_dot = np.linalg.norm(np.cross(y[0:3], y[3:6])) / (y[0:3] @ y[0:3])
+        h_plan = wheel_momentum_point(s, sd, np.array([0.0, -nu_dot, 0.0]), J, h_tot)
+        assert np.abs(y[12:15] - s).max() < 1e-7
+        assert np.abs(y[18:21] - h_plan).max() < 1e-5 * np.abs(h_plan).max()
+    # the drift the old model (dH/dt = u) accumulated: int omega x H_tot dt, trapezoidal
+    g = np.array([np.cross(y[15:18], h_tot) for y in ys])
+    drift = np.abs(np.trapezoid(g, ts, axis=0)).max()
+    assert drift > 10.0  # so the check above discriminates the two models
+
+
+def test_truth_saturates_on_the_planners_momentum_and_holds_it():
+    """The momentum limit acts on (3.14): with a cap at half the unsaturated peak (a slew
+    spun up from rest), the wheels reach the cap and stay on it."""
+    spin_up = {"rate": (0.0, 0.0, 0.0), "acc": (2e-5, -3e-5, 1e-5)}
+    truth, J, h_tot, a, ts, ys = _truth_slew(1e6, **spin_up)
+    h_cap = 0.5 * np.abs(ys[:, 18:21]).max()
+    assert np.abs(ys[0, 18:21]).max() < 0.1 * h_cap
+    truth, J, h_tot, a, ts, ys = _truth_slew(h_cap, **spin_up)
+    assert np.abs(ys[:, 18:21]).max() <= h_cap * (1 + 1e-6)
+    assert np.abs(ys[:, 18:21]).max() >= h_cap * (1 - 1e-3)  # the limit was reached
+    # the state is still (3.14) of the truth's own rate
+    for y in ys:
+        assert np.abs(y[18:21] - (h_tot - J @ y[15:18])).max() < 1e-6 * h_cap

@@ -212,13 +212,17 @@ def wheel_torque_point(sigma: np.ndarray, sigma_dot: np.ndarray, sigma_ddot: np.
 
 @nb.njit(cache=True)
 def saturate_wheel_torque(h_rw: np.ndarray, hdot_cmd: np.ndarray, h_max: np.ndarray,
-                          hdot_max: np.ndarray) -> np.ndarray:
-    """Applied wheel torque: the command clipped to ``+-hdot_max``, and zero on an axis whose
-    momentum sits at ``+-h_max`` and would be pushed further (notes ch. 3 Sec. 11.2)."""
+                          hdot_max: np.ndarray, h_drift: np.ndarray) -> np.ndarray:
+    """Applied wheel torque ``u``: the command clipped to ``+-hdot_max``; on an axis whose
+    momentum sits at ``+-h_max`` and whose rate ``u + h_drift`` would push it further, the
+    torque that holds it, ``-h_drift`` (clipped), instead (notes ch. 3 Sec. 11.2). ``h_drift``
+    is the momentum rate at zero torque (``omega x H_tot`` in the thesis model (2.97) with
+    ``H_rw = H_tot - J omega``; zeros for a momentum that integrates the torque alone)."""
     out = np.empty(3)
     for i in range(3):
         u = min(max(hdot_cmd[i], -hdot_max[i]), hdot_max[i])
-        if (h_rw[i] >= h_max[i] and u > 0.0) or (h_rw[i] <= -h_max[i] and u < 0.0):
-            u = 0.0
+        rate = u + h_drift[i]
+        if (h_rw[i] >= h_max[i] and rate > 0.0) or (h_rw[i] <= -h_max[i] and rate < 0.0):
+            u = min(max(-h_drift[i], -hdot_max[i]), hdot_max[i])
         out[i] = u
     return out

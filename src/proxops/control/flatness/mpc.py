@@ -63,11 +63,22 @@ class MpcSettings:
     0.1 m/s of fuel."""
     fallback: str | None = "clarabel"
     """Backend tried when the first one fails (``None``: none)."""
+    reference_start: str = "measured"
+    """Where the shifted reference spline starts (Algorithm 1 step 10, [AMBIG] of notes 10):
+    ``measured`` (default): the refit's start rows hold the measured ``sigma``, ``sigma_dot``,
+    ``sigma_ddot``, so the pinning equalities are met at ``Dc = 0`` and the trust region is
+    centred on a plan consistent with the measured attitude; ``plan``: the previous plan's
+    ``sigma(t_k)`` (the thesis's literal shift) with the measured rates; the QP is then
+    infeasible whenever the truth attitude has drifted from the plan by more than ``dc_max``
+    (measured: 22 of the 24 cargo failures, docs/RESULTS.md)."""
 
     def __post_init__(self) -> None:
         for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
                      "xi_max_fraction", "dc_max"):
             require_positive(name, getattr(self, name))
+        if self.reference_start not in ("measured", "plan"):
+            raise InputError("reference_start", self.reference_start,
+                             "must be 'measured' or 'plan'")
 
 
 @dataclass(frozen=True)
@@ -102,15 +113,20 @@ class FlatnessMpc:
         self._b_s = np.tile(p.los.b, S)
 
     # --- plan shifting ------------------------------------------------------------------------
-    def shift(self, plan: Plan, sigma_rates: tuple[np.ndarray, np.ndarray]) -> Plan:
+    def shift(self, plan: Plan, sigma_rates: tuple[np.ndarray, np.ndarray],
+              sigma: np.ndarray | None = None) -> Plan:
         """Reference plan on the next window (Algorithm 1 steps 9-10) from the plan of the
-        current window; the refit's start rows take the measured ``(sigma_dot, sigma_ddot)``."""
+        current window; the refit's start rows take the measured ``(sigma_dot, sigma_ddot)``
+        and, with ``reference_start = "measured"`` and ``sigma`` given, the measured
+        ``sigma`` as the start node."""
         p = self.problem
         dv = np.zeros_like(plan.dv)
         dv[:, :-1] = plan.dv[:, 1:]
         sig = np.empty((p.N + 1, 3))
         sig[:-1] = (self._K0 @ plan.c)[1:]
         sig[-1] = p.sigmaf
+        if sigma is not None and self.settings.reference_start == "measured":
+            sig[0] = sigma
         return Plan(dv, p.fit_control_points(sig, sigma_rates))
 
     # --- one QP ----------------------------------------------------------------------------------
@@ -216,6 +232,12 @@ class FlatnessMpc:
         reach = np.abs(L) @ rad[nxi:]
         keep = centre + reach > bound
         keep |= centre - reach < -bound
+        # the wheel instant t_k itself is fixed by the pinned sigma, sigma_dot, sigma_ddot
+        # (the measurement, not a decision): its rows are dropped. The truth saturates the
+        # wheels, so the measured state can sit on a limit and its linearized value just
+        # beyond it (measured: -500.56 against 500 N m s), which made the QP infeasible
+        keep[0:3] = False
+        keep[3 * n_inst:3 * n_inst + 3] = False
         C_rw = np.zeros((int(keep.sum()), nz))
         C_rw[:, nxi:] = L[keep]
         lo_rw, up_rw = -bound[keep] - val[keep], bound[keep] - val[keep]

@@ -84,7 +84,7 @@ def _taylor_rows(problem: RendezvousProblem) -> np.ndarray:
 
 def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
                     mishaps: Mishaps, seed: int, *, target_elements: Elements | None = None,
-                    truth_rtol: float = 1e-10, samples_per_interval: int = 9,
+                    truth_rtol: float = 1e-10, samples_per_interval: int = 10,
                     progress=None) -> dict:
     """Run Algorithm 1 once (module docstring). Returns a dict with the per-node series
     (``nodes``), the dense truth samples (``samples``) and the scalar results."""
@@ -118,7 +118,7 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
         x_k = truth.relative_state(y)
         if k >= 1:
             att = truth.attitude(t_k, y, cmd)
-            ref = mpc.shift(plan, (att[1], att[2]))
+            ref = mpc.shift(plan, (att[1], att[2]), att[0])
             st = mpc.step(k, x_k, att, ref)
             plan = st.plan
             qp["ok"].append(st.ok)
@@ -158,6 +158,11 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
     w_bl = y[15:18] - dcm_from_mrp(y[12:15]) @ p.omega_li(t_N)[0][0]
     pos = np.array([s[1][:3] for s in samples])
     viol = int(p.los.violations(pos, tol=1e-6).sum())
+    # cone exit depth [m] over the dense samples and at the planner's own LOS instants
+    # (thesis (3.18): n_los per interval; those samples are where the QP imposes the cone)
+    depth = np.maximum(0.0, -p.los.margins(pos).min(axis=1))
+    m_idx = np.arange(depth.size) % samples_per_interval + 1
+    at_los = (m_idx * p.n_los) % samples_per_interval == 0
     solve = np.array(qp["build_s"]) + np.array(qp["solve_s"])
     return {
         "seed": int(seed),
@@ -170,6 +175,9 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
         "terminal_attitude_vs_plan_deg": ang_plan,
         "terminal_rate_error_deg_s": float(np.degrees(np.linalg.norm(w_bl))),
         "los_violations": viol,
+        "los_max_depth_m": float(depth.max()) if depth.size else 0.0,
+        "los_violations_at_los_instants": int((depth[at_los] > 1e-6).sum()),
+        "los_max_depth_at_los_instants_m": float(depth[at_los].max()) if at_los.any() else 0.0,
         "qp_failures": int(sum(not o for o in qp["ok"])),
         "qp_status": qp["status"],
         "qp_solve_median_s": float(np.median(solve)) if solve.size else float("nan"),

@@ -68,7 +68,8 @@ def rendezvous_mc_task(case: dict[str, Any]) -> dict[str, Any]:
                         truth_rtol=sc.truth_rtol)
     keys = ("seed", "dv_mpc_m_s", "terminal_position_error_m", "terminal_velocity_error_m_s",
             "terminal_attitude_error_deg", "terminal_rate_error_deg_s", "los_violations",
-            "qp_failures", "qp_solve_median_s", "qp_solve_max_s")
+            "los_max_depth_m", "los_violations_at_los_instants",
+            "los_max_depth_at_los_instants_m", "qp_failures", "qp_solve_median_s", "qp_solve_max_s")
     out = {k: r[k] for k in keys}
     out["terminal_attitude_error_vector_deg"] = r["terminal_attitude_error_vector_deg"]
     out["qp_times_s"] = r["qp_times_s"]
@@ -106,6 +107,11 @@ def study_summary(scenario: RendezvousScenario, plan_summary: dict[str, Any],
         "terminal_attitude_error_deg": _stats(col("terminal_attitude_error_deg")),
         "terminal_rate_error_deg_s": _stats(col("terminal_rate_error_deg_s")),
         "los_violations_total": int(col("los_violations").sum()),
+        "los_runs_with_exit": int((col("los_violations") > 0).sum()),
+        "los_max_depth_m": _stats(col("los_max_depth_m")),
+        "los_runs_with_exit_at_los_instants": int(
+            (col("los_violations_at_los_instants") > 0).sum()),
+        "los_max_depth_at_los_instants_m": _stats(col("los_max_depth_at_los_instants_m")),
         "qp_failures_total": int(col("qp_failures").sum()),
         "nlp_solve_s": plan_summary["nlp_solve_s"],
         "qp_solve_s": _stats(qp),

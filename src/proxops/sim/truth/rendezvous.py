@@ -9,13 +9,17 @@ TRUE attitude at the impulse).
 Attitude: the thesis model, the same as the predictor's (notes 11.2): ``sigma = sigma_B/L``
 with kinematics (2.90) ``sigma_dot = C(sigma)(omega - R(sigma) omega_LI)``, the rigid body with
 the wheels ``J omega_dot = -(Hdot_rw + omega x H_tot)`` with the constant body-frame
-``H_tot`` (2.96)-(2.97), and the wheel momentum ``H_rw`` integrated from the applied torque.
+``H_tot`` (2.96)-(2.97), and the wheel momentum ``H_rw = H_tot - J omega`` (3.14), the quantity
+the planner limits, integrated as ``d H_rw/dt = u + omega x H_tot``. (The integral of the
+applied torque ``u`` alone differs from (3.14) by ``-int omega x H_tot dt``, the thesis model's
+inconsistency of notes pitfall 14.5: measured up to 315 N m s on the cargo run, so saturating
+on it made the truth clip wheels the plan kept inside their limits.)
 The commanded torque is the flatness torque (3.13) of the planned attitude on the current
 interval (one quintic polynomial piece of the spline between two nodes, passed as its Taylor
 coefficients), evaluated with the target's TRUE ``nu_dot = |r x v| / r^2`` and ``nu_ddot =
--2 nu_dot (r . v) / r^2``; it is saturated per axis to ``+-Hdot_max``, and set to zero on an
-axis whose momentum sits at ``+-H_max`` and would grow ([AMBIG] of notes 11.2, implemented as
-the notes recommend).
+-2 nu_dot (r . v) / r^2``; it is saturated per axis to ``+-Hdot_max``, and on an axis whose
+momentum sits at ``+-H_max`` and would grow it is set to hold that momentum ([AMBIG] of notes
+11.2, implemented as the notes recommend).
 
 State (21): ``[r_target, v_target, r_chaser, v_chaser]`` (ECI, SI), ``sigma_B/L``,
 ``omega_B/I`` (body, rad/s), ``H_rw`` (body, N m s).
@@ -71,7 +75,10 @@ def _attitude_terms(t, y, params, command):
         if m >= 2:
             sdd += m * (m - 1) * a * tau ** (m - 2)
     cmd = wheel_torque_point(s, sd, sdd, w_li, wd_li, J, h_tot)
-    u = saturate_wheel_torque(y[18:21], cmd, params[22:25], params[25:28])
+    # the wheel momentum is the thesis's (3.14) H_rw = H_tot - J omega (the quantity the
+    # planner limits); with (2.97) its rate is u + omega x H_tot, not u (notes pitfall 14.5)
+    g = np.cross(y[15:18], h_tot)
+    u = saturate_wheel_torque(y[18:21], cmd, params[22:25], params[25:28], g)
     return mu, w_li, u
 
 
@@ -92,8 +99,10 @@ def rendezvous_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
     sigma = y[12:15]
     omega = y[15:18]
     dy[12:15] = mrp_kinematics_matrix(sigma) @ (omega - dcm_from_mrp(sigma) @ w_li)
-    dy[15:18] = -Jinv @ (u + np.cross(omega, h_tot))
-    dy[18:21] = u
+    g = np.cross(omega, h_tot)
+    dy[15:18] = -Jinv @ (u + g)
+    # d/dt (H_tot - J omega) = u + omega x H_tot (2.97): the state stays equal to (3.14)
+    dy[18:21] = u + g
     return dy
 
 
