@@ -7,6 +7,7 @@ gives, finite differences of the B-spline basis.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -185,9 +186,9 @@ def _truth_slew(h_max: float, rate: tuple = (0.002, -0.003, 0.001),
     y[15:18], y[18:21] = w, h_tot - J @ w
     ts = np.linspace(0.0, 300.0, 31)
     ys = [y]
-    for t0, t1 in zip(ts[:-1], ts[1:], strict=True):
+    for t0, t1 in itertools.pairwise(ts):
         ys.append(truth.propagate(t0, ys[-1], t1, cmd))
-    return truth, J, h_tot, taylor, ts, np.array(ys)
+    return J, h_tot, taylor, ts, np.array(ys)
 
 
 def test_truth_wheel_momentum_is_the_planners_momentum_3_14():
@@ -195,7 +196,7 @@ def test_truth_wheel_momentum_is_the_planners_momentum_3_14():
     the planner's (3.14) ``H_tot - J omega`` of the commanded ``(sigma, sigma_dot)`` (the
     quantity the NLP and the QP limit), not the integral of the torque alone, which drifts
     from it by ``-int omega x H_tot`` (here ~1e2 N m s; notes pitfall 14.5)."""
-    truth, J, h_tot, a, ts, ys = _truth_slew(1e6)
+    J, h_tot, a, ts, ys = _truth_slew(1e6)
     for t, y in zip(ts, ys, strict=True):
         s = sum(a[m] * t**m for m in range(6))
         sd = sum(m * a[m] * t ** (m - 1) for m in range(1, 6))
@@ -213,10 +214,10 @@ def test_truth_saturates_on_the_planners_momentum_and_holds_it():
     """The momentum limit acts on (3.14): with a cap at half the unsaturated peak (a slew
     spun up from rest), the wheels reach the cap and stay on it."""
     spin_up = {"rate": (0.0, 0.0, 0.0), "acc": (2e-5, -3e-5, 1e-5)}
-    truth, J, h_tot, a, ts, ys = _truth_slew(1e6, **spin_up)
+    ys = _truth_slew(1e6, **spin_up)[-1]
     h_cap = 0.5 * np.abs(ys[:, 18:21]).max()
     assert np.abs(ys[0, 18:21]).max() < 0.1 * h_cap
-    truth, J, h_tot, a, ts, ys = _truth_slew(h_cap, **spin_up)
+    J, h_tot, _, _, ys = _truth_slew(h_cap, **spin_up)
     assert np.abs(ys[:, 18:21]).max() <= h_cap * (1 + 1e-6)
     assert np.abs(ys[:, 18:21]).max() >= h_cap * (1 - 1e-3)  # the limit was reached
     # the state is still (3.14) of the truth's own rate
