@@ -170,3 +170,26 @@ def test_reference_starts_at_the_measured_attitude_so_a_drifted_attitude_stays_f
     for order in range(3):
         got = p.spline.evaluate(st.plan.c, 0.0, order)[0]
         assert np.abs(got - meas[order]).max() < 1e-9
+
+
+def test_los_margin_backs_off_the_side_planes_only(small):
+    """``los_margin_m`` moves each side plane of the QP's cone inward by the margin (the
+    distance along the plane's normal is margin / |normal| = margin / sqrt(2) here) and leaves
+    the collision plane ``x >= 0`` alone: the QP's LOS rows, rebuilt from the cone planes
+    independently, are those of the backed-off cone."""
+    from dataclasses import replace
+
+    sc, plan = small
+    p = sc.problem
+    base = FlatnessMpc(p, replace(sc.mpc, los_margin_m=0.0))
+    tight = FlatnessMpc(p, replace(sc.mpc, los_margin_m=1.2))
+    S = p.N * p.n_los
+    shift = (base._b_s - tight._b_s).reshape(S, 5)
+    assert np.allclose(shift[:, :4], 1.2) and np.allclose(shift[:, 4], 0.0)
+    # a point 0.5 m (along the normal) inside a side plane passes the plain cone and fails
+    # the backed-off one, whose planes sit 1.2 / sqrt(2) = 0.85 m further in
+    n = p.los.A[0, :3] / np.linalg.norm(p.los.A[0, :3])
+    on_plane = np.array([10.0, (10.0 + p.los.c_y * p.los.y0) / p.los.c_y, 0.0])
+    x = on_plane - 0.5 * n
+    assert np.all(p.los.A[:, :3] @ x <= base._b_s[:5])
+    assert not np.all(p.los.A[:, :3] @ x <= tight._b_s[:5])

@@ -117,6 +117,10 @@ def test_small_nlp_satisfies_its_constraints():
     ({"planner": {"n_intervals": 1}}, "planner.n_intervals"),
     ({"planner": {"bogus": 1}}, "planner.bogus"),
     ({"planner": {"nlp_mu_strategy": "fast"}}, "planner.nlp_mu_strategy"),
+    ({"mpc": {"reference_start": "previous"}}, "mpc.reference_start"),
+    ({"mpc": {"los_margin_m": -0.1}}, "mpc.los_margin_m"),
+    # x_f = [2, 0, 0] lies 4.5 m inside the side planes: a 4.5 m back-off excludes it
+    ({"mpc": {"los_margin_m": 4.5}}, "mpc.los_margin_m"),
 ])
 def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:

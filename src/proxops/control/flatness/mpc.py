@@ -72,7 +72,16 @@ class MpcSettings:
     infeasible whenever the truth attitude has drifted from the plan by more than ``dc_max``
     (measured: 22 of the 24 cargo failures, docs/RESULTS.md)."""
 
+    los_margin_m: float = 0.0
+    """Back-off [m] of the four side planes of the cone in the QP only (not in the thesis,
+    which has none: default 0). The plan rides the cone face (an active constraint, zero
+    margin), so any thruster mishap on the interval's impulse takes the truth outside until
+    the next node; a back-off of the order of ``|dV error| * dt`` keeps it inside
+    (docs/RESULTS.md). Must stay below the tail's margin at ``x_f``."""
+
     def __post_init__(self) -> None:
+        if not (np.isfinite(self.los_margin_m) and self.los_margin_m >= 0.0):
+            raise InputError("los_margin_m", self.los_margin_m, "must be finite and >= 0")
         for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
                      "xi_max_fraction", "dc_max"):
             require_positive(name, getattr(self, name))
@@ -110,7 +119,14 @@ class FlatnessMpc:
         self._start = np.vstack([sp.basis(start, 0), sp.basis(start, 1), sp.basis(start, 2)])
         S = p.N * p.n_los
         self._A_s = np.kron(np.eye(S), p.los.A)
-        self._b_s = np.tile(p.los.b, S)
+        b = p.los.b.copy()
+        b[:4] -= self.settings.los_margin_m  # side planes only; x >= 0 keeps its own value
+        side = float(p.los.margins(p.xf[:3])[0, :4].min())
+        if self.settings.los_margin_m >= side:
+            raise InputError("los_margin_m", self.settings.los_margin_m,
+                             f"must be < {side:g} m, the final position's distance to the "
+                             "cone's side planes")
+        self._b_s = np.tile(b, S)
 
     # --- plan shifting ------------------------------------------------------------------------
     def shift(self, plan: Plan, sigma_rates: tuple[np.ndarray, np.ndarray],

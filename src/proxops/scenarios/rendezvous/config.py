@@ -9,7 +9,7 @@ Tables (see ``presets/*.toml``)::
     [planner]    n_intervals, n_los, n_rw, nlp_tol, nlp_max_iter, nlp_mu_strategy
                  (IPOPT's barrier update: "monotone", its default, or "adaptive")
     [mpc]        gamma_rho, gamma_rho_dot, gamma_sigma, gamma_sigma_dot, dc_max,
-                 xi_max_fraction, backend, reference_start
+                 xi_max_fraction, backend, reference_start, los_margin_m
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
                  level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
                  "per_run")
@@ -53,7 +53,7 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
                 "los_half_width_m": 2.5},
     "mpc": {"gamma_rho": 10.0, "gamma_rho_dot": 5.0, "gamma_sigma": 2.0,
             "gamma_sigma_dot": 1.0, "dc_max": 0.1, "xi_max_fraction": 1.0,
-            "backend": "daqp", "reference_start": "measured"},
+            "backend": "daqp", "reference_start": "measured", "los_margin_m": 0.0},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
@@ -283,6 +283,11 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
                              for k, val in m.items()})
     except InputError as exc:
         raise _rename(exc, {k: f"mpc.{k}" for k in m}) from None
+    side = float(problem.los.margins(problem.xf[:3])[0, :4].min())
+    if mpc.los_margin_m >= side:
+        raise InputError("mpc.los_margin_m", mpc.los_margin_m,
+                         f"must be < {side:g} m, the final position's distance to the cone's "
+                         "side planes")
     from proxops.control.qp_backends import BACKENDS
 
     if mpc.backend not in BACKENDS:
