@@ -179,7 +179,7 @@ def test_los_margin_backs_off_the_side_planes_only(small):
     independently, are those of the backed-off cone."""
     from dataclasses import replace
 
-    sc, plan = small
+    sc, _ = small
     p = sc.problem
     base = FlatnessMpc(p, replace(sc.mpc, los_margin_m=0.0))
     tight = FlatnessMpc(p, replace(sc.mpc, los_margin_m=1.2))
