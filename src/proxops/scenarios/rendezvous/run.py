@@ -3,7 +3,7 @@
 Steps (thesis Algorithm 1): the warm-start LP and its conversion, the NLP from it (IPOPT),
 then one closed-loop realization of the QP MPC on the nonlinear truth with thruster mishaps.
 The folder holds ``config.toml``, ``summary.json`` (keys :data:`REQUIRED_SUMMARY_KEYS`),
-``timeseries.parquet`` (the truth every 5 s: ``t``, ``x[6]`` thesis LVLH, ``sigma[3]``,
+``timeseries.parquet`` (the truth every 4.5 s: ``t``, ``x[6]`` thesis LVLH, ``sigma[3]``,
 ``sigma_dot[3]``, ``h_rw[3]``), ``nodes.parquet`` (impulses per node), ``plan_nlp.npz``,
 ``figures/`` (thesis Figs. 3.3-3.12 for the vehicle) and ``report.html``.
 """
@@ -148,7 +148,9 @@ def run_rendezvous(scenario: RendezvousScenario, out_dir: str | Path, quiet: boo
     keys = ("dv_mpc_m_s", "dv_per_thruster_m_s", "terminal_position_error_m",
             "terminal_velocity_error_m_s", "terminal_attitude_error_deg",
             "terminal_attitude_error_vector_deg", "terminal_rate_error_deg_s",
-            "los_violations", "qp_failures", "qp_solve_median_s", "qp_solve_max_s")
+            "los_violations", "los_max_depth_m", "los_violations_at_los_instants",
+            "los_max_depth_at_los_instants_m", "qp_failures", "qp_solve_median_s",
+            "qp_solve_max_s")
     summary.update({k: cl[k] for k in keys})
     summary["mpc_vs_nlp_pct"] = 100.0 * (cl["dv_mpc_m_s"] / plan.nlp.plan.dv_total - 1.0)
     summary["qp_status"] = cl["qp_status"]
