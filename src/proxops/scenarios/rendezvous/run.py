@@ -207,9 +207,11 @@ def _figures(scenario: RendezvousScenario, plan: MissionPlan, cl: dict, folder: 
              ) -> None:
     p = scenario.problem
     name = scenario.name
-    fig_no = {"cargo": ("3.3", "3.4", "3.5", "3.6", "3.7"),
-              "lightweight": ("3.8", "3.9", "3.10", "3.11", "3.12")}.get(
-        name, ("", "", "", "", ""))
+    numbers = {"cargo": ("3.3", "3.4", "3.5", "3.6", "3.7"),
+               "lightweight": ("3.8", "3.9", "3.10", "3.11", "3.12")}
+    # variants named after their vehicle ("cargo-std") get its figure numbers; others none
+    fig_no = next(([f" (thesis Fig. {n})" for n in v] for k, v in numbers.items()
+                   if name == k or name.startswith(k + "-")), [""] * 5)
     t = np.array([s[0] for s in cl["samples"]])
     x = np.array([s[1] for s in cl["samples"]])
     sig = np.array([s[2] for s in cl["samples"]])
@@ -219,13 +221,13 @@ def _figures(scenario: RendezvousScenario, plan: MissionPlan, cl: dict, folder: 
     plan_x = p.states(d)
     figs.trajectory_figure(np.vstack([p.x0, plan_x]), x[:, :3], p.los,
                            folder.figure_path("trajectory"),
-                           f"Approach in LVLH (thesis Fig. {fig_no[0]})")
+                           f"Approach in LVLH{fig_no[0]}")
     figs.states_figure(t, x, folder.figure_path("states"),
-                       f"Relative position and velocity (thesis Fig. {fig_no[1]})")
+                       f"Relative position and velocity{fig_no[1]}")
     nodes_t = np.arange(p.N + 1) * p.dt
     dv_mpc = np.array([n["dv"] for n in cl["nodes"]]).T
     figs.impulses_figure(nodes_t, nlp.dv, dv_mpc, folder.figure_path("impulses"),
-                         f"Thruster impulses (thesis Fig. {fig_no[2]})")
+                         f"Thruster impulses{fig_no[2]}")
     # body rate relative to LVLH from sigma, sigma_dot: omega_BL = C^-1 sigma_dot
     from proxops.astro.reaction_wheels import body_rate_from_mrp
 
@@ -234,7 +236,7 @@ def _figures(scenario: RendezvousScenario, plan: MissionPlan, cl: dict, folder: 
     t_rw = p.window(0).rw_times
     figs.attitude_figure(t, sig, np.degrees(np.stack(w_bl, axis=1)), t_rw,
                          p.basis["rw0"] @ nlp.c, p.sigmaf, folder.figure_path("attitude"),
-                         f"Attitude (thesis Fig. {fig_no[3]})")
+                         f"Attitude{fig_no[3]}")
     Hg, Hdg = wheel_profile(p, plan.guess)
     Hn, Hdn = wheel_profile(p, nlp)
     h_cl = np.array([s[4] for s in cl["samples"]])
@@ -243,4 +245,4 @@ def _figures(scenario: RendezvousScenario, plan: MissionPlan, cl: dict, folder: 
                               "closed loop": (t, h_cl, hd_cl)},
                        float(p.vehicle.wheels.h_max[0]), float(p.vehicle.wheels.hdot_max[0]),
                        folder.figure_path("wheels"),
-                       f"Reaction-wheel momentum and torque (thesis Fig. {fig_no[4]})")
+                       f"Reaction-wheel momentum and torque{fig_no[4]}")
