@@ -193,3 +193,32 @@ def test_los_margin_backs_off_the_side_planes_only(small):
     x = on_plane - 0.5 * n
     assert np.all(p.los.A[:, :3] @ x <= base._b_s[:5])
     assert not np.all(p.los.A[:, :3] @ x <= tight._b_s[:5])
+
+
+def test_plan_check_example_confirms_the_small_nlp_independently(small, tmp_path):
+    """``examples/rendezvous_check_plan.py`` on the small NLP plan: the Tschauner-Hempel
+    integration (not the planner's YA STM) lands on x_f and the dense wheel maps stay within
+    the sampling's excursions; a plan with one impulse perturbed misses x_f."""
+    _, plan = small
+    (tmp_path / "small.toml").write_text(
+        "[boundary]\nduration_s = 300.0\nposition0_m = [120.0, 40.0, 40.0]\n"
+        "velocity0_m_s = [-0.2, 0.0, 0.0]\n[planner]\nn_intervals = 6\nn_rw = 4\n")
+    np.savez(tmp_path / "plan_nlp.npz", dv=plan.dv, c=plan.c)
+    spec = importlib.util.spec_from_file_location(
+        "rv_check", ROOT / "examples" / "rendezvous_check_plan.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = mod.check("lightweight", str(tmp_path / "plan_nlp.npz"), str(tmp_path / "small.toml"),
+                    los_step=1.0, rw_step=1.0)
+    assert out["dv_total_m_s"] == pytest.approx(plan.dv_total)
+    assert out["terminal_position_error_m"] < 1e-3
+    assert out["terminal_velocity_error_m_s"] < 1e-5
+    assert out["thruster_bound_violation_m_s"] < 1e-6
+    assert out["wheel_momentum_peak_over_limit"] < 1.05
+    assert out["wheel_torque_peak_over_limit"] < 1.05
+    bad = plan.dv.copy()
+    bad[:, 2] += 0.01
+    np.savez(tmp_path / "plan_nlp.npz", dv=bad, c=plan.c)
+    off = mod.check("lightweight", str(tmp_path / "plan_nlp.npz"),
+                    str(tmp_path / "small.toml"), los_step=1.0, rw_step=1.0)
+    assert off["terminal_position_error_m"] > 0.1
