@@ -158,3 +158,28 @@ def test_cli_run_continuous(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["actuation"] == "continuous" and "control_effort_um2_s4" in s
     assert (out / "figures" / "fig4_13_acceleration.png").exists()
+
+
+def test_continuous_replayed_plan_prediction():
+    # (4.48) for a plan replayed after an infeasible QP: predicting interval k' + j from the
+    # state at t_{k'+j} with the plan of step k' at local time j dt must equal the plan's own
+    # prediction of step k' (the (4.37) blocks, a different code path), by linearity
+    from proxops.scenarios.nrho.mission import model
+
+    sc = load_scenario(preset="continuous", overrides={"controller": {"n_intervals": 5},
+                                                       "mishaps": {"enabled": False}})
+    mpc = model(sc).mpc
+    plan = mpc.plan(0, sc.x0)
+    assert plan.ok
+    nl, dt = sc.controller.n_los, sc.controller.dt_s
+    d = mpc.step_data(0)
+    z = plan.zeta.ravel() * 1e6
+    for j in (1, 2, 3):
+        a, b = j * nl - 1, (j + 1) * nl - 1
+        x_j = d.F[a] @ sc.x0 + d.Gz[6 * a:6 * a + 6] @ z
+        x_next = d.F[b] @ sc.x0 + d.Gz[6 * b:6 * b + 6] @ z
+        got = mpc.predict_next_node(j, x_j, plan.zeta, j * dt)
+        assert np.allclose(got, x_next, rtol=1e-9, atol=1e-9 * np.max(np.abs(x_next)))
+        # the plan read from its own start instead (the old behaviour) is far off
+        wrong = mpc.predict_next_node(j, x_j, plan.zeta)
+        assert np.max(np.abs(wrong[:3] - x_next[:3])) > 1e-3

@@ -213,11 +213,41 @@ class ContinuousChanceMpc:
                 self._backend(0, "hard")
         return time.perf_counter() - w0
 
-    def predict_next_node(self, k: int, x: np.ndarray, zeta: np.ndarray) -> np.ndarray:
-        """Nominal state at ``t_{k+1}`` from ``x`` at ``t_k`` under plan ``zeta`` (4.48)."""
+    def predict_next_node(self, k: int, x: np.ndarray, zeta: np.ndarray,
+                          offset_s: float = 0.0) -> np.ndarray:
+        """Nominal state at ``t_{k+1}`` from ``x`` at ``t_k`` under plan ``zeta`` (4.48).
+
+        Parameters
+        ----------
+        k : int
+            MPC step (the interval ``[t_k, t_{k+1})``).
+        x : (6,) array
+            State at ``t_k`` [m, m/s].
+        zeta : (n_c, 3) array
+            Control points of the plan in force [m/s^2].
+        offset_s : float
+            Local time of that plan at ``t_k`` [s]: 0 for the plan solved at step ``k``,
+            ``(k - k') dt`` when the plan of an earlier step ``k'`` is replayed after an
+            infeasible QP (``infeasible_action = "previous-plan"``).
+
+        Returns
+        -------
+        (6,) array, the predicted pre-impulse state at ``t_{k+1}``.
+        """
         d = self.step_data(k)
         si = self.settings.n_los - 1
-        return d.F[si] @ x + d.Gz[6 * si:6 * si + 6] @ (np.ravel(zeta) / _SU)
+        if offset_s == 0.0:
+            return d.F[si] @ x + d.Gz[6 * si:6 * si + 6] @ (np.ravel(zeta) / _SU)
+        # (4.48) integral of the replayed plan over its local times [offset, offset + dt]:
+        # Phi(t_{k+1}, t_k) int Phi(tau, t_k)^-1 B u(offset + tau - t_k) dtau, by the same
+        # composite Simpson rule as (4.37)
+        s = self.settings
+        m = s.n_los * s.n_quad
+        P = self.table.cumulative(k * m, m)
+        Y = np.linalg.inv(P)[:, :, 3:6]
+        u = self.accel(zeta, np.minimum(offset_s + self._tau[:m + 1], self.spline.tf))
+        integral = np.einsum("q,qab,qb->a", self._W[si, :m + 1], Y, u)
+        return d.F[si] @ x + P[m] @ integral
 
     def accel(self, zeta: np.ndarray, tau: np.ndarray | float, nu: int = 0) -> np.ndarray:
         """``u`` (or its ``nu``-th derivative) of a plan at local times ``tau`` [m/s^2]."""

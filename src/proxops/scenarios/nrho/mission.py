@@ -247,13 +247,16 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     mean, cov = np.zeros(6), np.zeros((6, 6))
     x_prev = None
     zeta_used = None
+    off = 0.0
     tau_prev_end = dt
     effort = 0.0
     for k in range(N):
         x_meas = truth.relative_lvlh(y)
         x_nodes[k] = x_meas
         if robust and k >= 1:
-            dx = x_meas - mpc.predict_next_node(k - 1, x_prev, zeta_used)  # (4.48)
+            # (4.48) with the plan in force on [t_{k-1}, t_k) at its local time
+            z_prev = np.zeros((mpc.n_c, 3)) if zeta_used is None else zeta_used
+            dx = x_meas - mpc.predict_next_node(k - 1, x_prev, z_prev, off)
             mean, cov = est.update(dx)
         est_mean[k] = mean
         est_std[k] = np.sqrt(np.maximum(np.diag(cov), 0.0))
