@@ -33,6 +33,12 @@ def test_tightening_against_monte_carlo(mpc, form):
     d = mpc.step_data(0)
     sigma = _random_cov(rng)
     b = los_tightening(d.rows, d.mask, sigma, mpc.alpha, form, 0.95)  # (nS, 5)
+    # the controllers' compact form (active pairs only) is the same tightening
+    for k in (0, 3):
+        dk = mpc.step_data(k)
+        ref = los_tightening(dk.rows, dk.mask, sigma, mpc.alpha, form, 0.95)
+        assert np.allclose(dk.compact.tightening(sigma, mpc.alpha, form, 0.95), ref,
+                           rtol=1e-12, atol=0.0)
     n_mc = 4000
     dx = rng.multivariate_normal(np.zeros(6), sigma, size=(n_mc, N + 1))  # (mc, i, 6)
     # deviation of row r at sample s: sum_i a_r Phi(s, i) dx_i (an independent evaluation)

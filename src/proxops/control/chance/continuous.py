@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from proxops.astro.crtbp.relative import RelativeStmTable
-from proxops.control.chance.tightening import ChanceTarget, chi2_level, los_tightening
+from proxops.control.chance.tightening import ChanceTarget, CompactRows, chi2_level
 from proxops.control.qp_backends import make_backend
 from proxops.numerics.bspline import ClampedBSpline
 from proxops.sets.los_cone import LosCone
@@ -97,6 +97,8 @@ class _Data:
     mask: np.ndarray
     term_idx: np.ndarray
     backends: dict
+    compact: CompactRows | None = None  # the active rows of the tightening
+    term_G: np.ndarray | None = None    # Gz rows of the weighted terminal components
 
 
 class ContinuousChanceMpc:
@@ -167,7 +169,9 @@ class ContinuousChanceMpc:
         rows = np.matmul(self.A, Phi)
         node = np.arange(1, N + 1) * nl - 1
         term_idx = node[k + np.arange(1, N + 1) >= N] if k > 0 else np.array([nS - 1])
-        d = _Data(Ps, Gz, Phi.sum(axis=1), rows, mask, term_idx, {})
+        d = _Data(Ps, Gz, Phi.sum(axis=1), rows, mask, term_idx, {}, CompactRows(rows, mask))
+        comp, _w = self._terminal_weights()
+        d.term_G = Gz[(6 * term_idx[:, None] + comp[None, :]).ravel()]
         self._steps[k] = d
         return d
 
@@ -264,8 +268,8 @@ class ContinuousChanceMpc:
         c = d.F @ x + d.Gdx @ mean
         b = np.tile(self.b, self.n_samples)
         if cov is not None and np.any(cov):
-            b = b + los_tightening(d.rows, d.mask, np.asarray(cov, float), self.alpha,
-                                   s.tightening, s.p).ravel()
+            b = b + d.compact.tightening(np.asarray(cov, float), self.alpha, s.tightening,
+                                         s.p).ravel()
         up_los = b - (c @ self.A.T).ravel()
         umax = np.tile(np.asarray(s.u_max_m_s2) / _SU, self._Ku.shape[0] // 3)
         u0 = (np.zeros(9) if u_state is None else np.asarray(u_state, float).ravel()) / _SU
@@ -277,10 +281,9 @@ class ContinuousChanceMpc:
             lower.append(eq)
             upper.append(eq)
         else:
+            # gradient of the gated terminal penalty, one product (see _hessian)
             comp, w = self._terminal_weights()
-            for si in d.term_idx:
-                Gs = d.Gz[6 * si + comp]
-                f += 2.0 * Gs.T @ (w**2 * (c[si, comp] - s.x_f[comp]))
+            f += 2.0 * (d.term_G.T @ (w**2 * (c[d.term_idx][:, comp] - s.x_f[comp])).ravel())
         return f, np.concatenate(lower), np.concatenate(upper), c
 
     def qp_data(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,

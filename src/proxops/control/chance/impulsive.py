@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from proxops.astro.crtbp.relative import RelativeStmTable
-from proxops.control.chance.tightening import ChanceTarget, chi2_level, los_tightening
+from proxops.control.chance.tightening import ChanceTarget, CompactRows, chi2_level
 from proxops.control.qp_backends import make_backend
 from proxops.sets.los_cone import LosCone
 from proxops.validation import InputError, require_positive
@@ -117,6 +117,8 @@ class _StepData:
     mask: np.ndarray     # (nS, N+1)
     term_idx: np.ndarray  # sample indices with a terminal weight
     backends: dict
+    compact: CompactRows | None = None  # the active rows of the tightening
+    term_G: np.ndarray | None = None    # G rows of the weighted terminal components
 
 
 class ImpulsiveChanceMpc:
@@ -168,7 +170,9 @@ class ImpulsiveChanceMpc:
         rows = np.einsum("ra,siab->sirb", self.A, Phi)
         node = np.arange(1, N + 1) * nl - 1
         term_idx = node[k + np.arange(1, N + 1) >= N] if k > 0 else np.array([nS - 1])
-        data = _StepData(P[1:], G, Gdx, rows, mask, term_idx, {})
+        data = _StepData(P[1:], G, Gdx, rows, mask, term_idx, {}, CompactRows(rows, mask))
+        comp, _w = self._terminal_weights()
+        data.term_G = G[(6 * term_idx[:, None] + comp[None, :]).ravel()]
         self._steps[k] = data
         return data
 
@@ -275,8 +279,8 @@ class ImpulsiveChanceMpc:
         c = (d.F @ x + d.Gdx @ mean)  # (nS, 6) state-dependent part
         b = np.tile(self.b, self.n_samples)
         if cov is not None and np.any(cov):
-            b = b + los_tightening(d.rows, d.mask, np.asarray(cov, float), self.alpha,
-                                   s.tightening, s.p).ravel()
+            b = b + d.compact.tightening(np.asarray(cov, float), self.alpha, s.tightening,
+                                         s.p).ravel()
         upper = b - (c @ self.A.T).ravel()
         x_f = s.x_f
         f = np.zeros(3 * (N + 1) + extra)
@@ -284,10 +288,10 @@ class ImpulsiveChanceMpc:
             eq = (x_f - c[-1]) / scale
             return (f, np.concatenate([np.full(upper.size, -np.inf), eq]),
                     np.concatenate([upper, eq]))
+        # gradient of the gated terminal penalty: 2 sum_s G_s^T Q (c_s - x_f), one product
         comp, w = self._terminal_weights()
-        for si in d.term_idx:
-            Gs = d.G[6 * si + comp]
-            f += 2.0 * _SV * Gs.T @ (w**2 * (c[si, comp] - x_f[comp]))
+        r = (w**2 * (c[d.term_idx][:, comp] - x_f[comp])).ravel()
+        f[:3 * (N + 1)] += 2.0 * _SV * (d.term_G.T @ r)
         return f, np.full(upper.size, -np.inf), upper
 
     def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,

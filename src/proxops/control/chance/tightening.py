@@ -24,7 +24,7 @@ from scipy.stats import chi2
 
 from proxops.validation import InputError
 
-__all__ = ["ChanceTarget", "chi2_level", "los_tightening"]
+__all__ = ["ChanceTarget", "CompactRows", "chi2_level", "los_tightening"]
 
 
 def chi2_level(p: float, dof: int = 6, thesis_rounding: bool = True) -> float:
@@ -80,6 +80,47 @@ def los_tightening(rows: np.ndarray, mask: np.ndarray, sigma: np.ndarray, alpha:
         raise InputError("form", form, "must be thesis or gaussian")
     w = np.sqrt(np.maximum(alpha * q, 0.0)) * mask[:, :, None]
     return -w.sum(axis=1)
+
+
+class CompactRows:
+    """The active ``(sample, disturbance)`` pairs of a step's LOS rows, precomputed once per
+    MPC step so that the per-step tightening touches only the pairs of the index set
+    ``I(t)`` (about half of the dense ``(n_samples, n_dist)`` grid) in one matrix product.
+
+    Parameters
+    ----------
+    rows : (n_samples, n_dist, n_rows, 6)
+        ``a_s Phi(t_sample, t_i)``, as for :func:`los_tightening`.
+    mask : (n_samples, n_dist) bool
+        The index set ``I(t)``; every sample must see at least one disturbance.
+    """
+
+    def __init__(self, rows: np.ndarray, mask: np.ndarray) -> None:
+        n_s, _n_d, n_r, nx = rows.shape
+        s_idx, i_idx = np.nonzero(mask)  # row-major: grouped by sample
+        if np.unique(s_idx).size != n_s:
+            raise InputError("mask", "a sample without disturbances",
+                             "every sample must see at least one disturbance")
+        self.flat = np.ascontiguousarray(rows[s_idx, i_idx].reshape(-1, nx))
+        self.starts = np.searchsorted(s_idx, np.arange(n_s))
+        self.n_rows = n_r
+
+    def tightening(self, sigma: np.ndarray, alpha: float, form: str = "thesis",
+                   p: float = 0.95) -> np.ndarray:
+        """The same ``b_dx`` as :func:`los_tightening` (same forms and arguments), shape
+        ``(n_samples, n_rows)`` [m]."""
+        f = self.flat
+        # (4.25) per pair and row: q = a_s Phi_i Sigma Phi_i^T a_s^T
+        q = np.einsum("ij,ij->i", f @ sigma, f).reshape(-1, self.n_rows)
+        if form == "gaussian":
+            from scipy.stats import norm
+
+            var = np.add.reduceat(np.maximum(q, 0.0), self.starts, axis=0)
+            return -float(norm.ppf(p)) * np.sqrt(var)
+        if form != "thesis":
+            raise InputError("form", form, "must be thesis or gaussian")
+        # (4.26) corrected (notes 4.2 form (a)): sum over I(t) of sqrt(alpha q)
+        return -np.add.reduceat(np.sqrt(np.maximum(alpha * q, 0.0)), self.starts, axis=0)
 
 
 class ChanceTarget:
