@@ -70,6 +70,10 @@ def test_mc_and_location_campaigns(tmp_path):
     _records, summary = run_mc(sc, tmp_path / "mc", runs=2, workers=1, progress=False)
     assert summary["failed"] == 0 and summary["robust"]["los_satisfied_ci95_pct"][1] <= 100
     assert (tmp_path / "mc" / "figures" / "fig4_10_mc.png").exists()
+    assert (tmp_path / "mc" / "figures" / "fig4_09_mc_nominal_xz.png").exists()
+    # the node trace kept per run is the truth at t_0..t_N plus the post-braking point
+    xn = np.asarray(_records[0]["result"]["nominal"]["x_nodes_m"])
+    assert xn.shape == (6 + 2, 3) and np.allclose(xn[0], sc.x0[:3])
     cs = load_scenario(preset="continuous", overrides={"controller": {"n_intervals": 3}})
     recs, csum = run_mc(cs, tmp_path / "mcc", runs=2, workers=1, progress=False)
     eff = [np.mean([r["result"][c]["control_effort_um2_s4"] for r in recs])
@@ -77,6 +81,7 @@ def test_mc_and_location_campaigns(tmp_path):
     assert csum["effort_ratio_robust_over_nominal"] == pytest.approx(eff[0] / eff[1])
     assert "dv_ratio_robust_over_nominal" not in csum  # no impulses
     assert (tmp_path / "mcc" / "figures" / "fig4_16_mc.png").exists()
+    assert (tmp_path / "mcc" / "figures" / "fig4_15_mc_nominal_xz.png").exists()
     loc = load_scenario(overrides={"controller": {"n_intervals": 6},
                                    "simulation": {"linear_truth": True},
                                    "mishaps": {"enabled": False}})
@@ -183,3 +188,24 @@ def test_continuous_replayed_plan_prediction():
         # the plan read from its own start instead (the old behaviour) is far off
         wrong = mpc.predict_next_node(j, x_j, plan.zeta)
         assert np.max(np.abs(wrong[:3] - x_next[:3])) > 1e-3
+
+
+@pytest.mark.parametrize("preset,seed", [("impulsive", 1000), ("continuous", 1001)])
+def test_los_checked_on_the_fine_grid_without_recording(preset, seed):
+    # the Monte Carlo runs with record=False: the LOS cone must still be checked on every
+    # los_check_step_s sample, so its metrics equal those of a recorded run
+    from proxops.scenarios.nrho.mission import simulate
+
+    # (the full preset: these seeds leave the cone between the 9 min nodes)
+    sc = load_scenario(preset=preset)
+    n = sc.controller.n_intervals
+    full = simulate(sc, "nominal", seed, record=True)
+    thin = simulate(sc, "nominal", seed, record=False)
+    assert len(thin.t) == n + 1 + (preset == "impulsive") < len(full.t)
+    for key in ("los_satisfied", "los_violations", "los_min_margin_m",
+                "terminal_position_error_m"):
+        assert thin.metrics[key] == full.metrics[key], key
+    # independent count on the recorded trace
+    m = np.min(sc.cone.margins(full.x[:-1] if preset == "impulsive" else full.x), axis=1)
+    assert full.metrics["los_min_margin_m"] == pytest.approx(float(m.min()), abs=0.0)
+    assert np.all(np.isin(thin.x_nodes, full.x_nodes))

@@ -10,7 +10,7 @@ import numpy as np
 from proxops.report.figures import new_figure, save_figure
 
 __all__ = ["accel_figure", "disturbance_figure", "impulses_figure", "location_figure",
-           "los_margin_figure", "mc_figure", "trajectory_figure"]
+           "los_margin_figure", "mc_figure", "mc_trajectories_figure", "trajectory_figure"]
 
 
 def _cone_lines(ax, cone, plane: str, xmax: float) -> None:
@@ -116,6 +116,30 @@ def mc_figure(rows: list[dict], path: Path, continuous: bool = False) -> Path:
                       "|additive bias|_1 [mm/s]")
         ax.set_ylabel("mean u'u [(um/s^2)^2]" if continuous else "sum |dV|_1 [m/s]")
         ax.legend(loc="best")
+    return save_figure(fig, path)
+
+
+def mc_trajectories_figure(rows: list[dict], cone, controller: str, path: Path) -> Path:
+    """All Monte Carlo trajectories of one controller in the x-z and x-y planes with the LOS
+    cone (thesis Figs. 4.6 / 4.9 impulsive, 4.12 / 4.15 continuous); red: LOS violated.
+    The campaign keeps the truth positions at the MPC nodes (9 min apart; ``x_nodes_m``), so
+    the lines join the nodes (the LOS check itself is on the 10 s truth grid)."""
+    sel = [r for r in rows if r["controller"] == controller and "x_nodes_m" in r]
+    fig, axes = new_figure(1, 2, size=(10, 4.2))
+    if not sel:
+        return save_figure(fig, path)
+    xs = [np.asarray(r["x_nodes_m"], float) for r in sel]
+    xmax = max(float(np.max(x[:, 0])) for x in xs) * 1.05
+    ok = np.array([bool(r["los_satisfied"]) for r in sel])
+    for ax, k, plane in ((axes[0], 2, "z"), (axes[1], 1, "y")):
+        for x, good in sorted(zip(xs, ok, strict=True), key=lambda p: not p[1]):
+            ax.plot(x[:, 0], x[:, k], color="tab:blue" if good else "tab:red", lw=0.6,
+                    alpha=0.6)
+        _cone_lines(ax, cone, plane, xmax)
+        ax.set_xlabel("x (LVLH) [m]")
+        ax.set_ylabel(f"{plane} (LVLH) [m]")
+    axes[0].set_title(f"{controller}: {len(sel)} runs, {100 * ok.mean():.0f} % LOS satisfied "
+                      "(red: violated)")
     return save_figure(fig, path)
 
 

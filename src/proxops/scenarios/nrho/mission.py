@@ -114,62 +114,129 @@ def _mishap_draws(sc: NrhoScenario, rng: np.random.Generator, n: int) -> tuple:
     return theta, eps, add, bias
 
 
+class _Loop:
+    """Bookkeeping shared by the impulsive and the continuous closed loops: the mishap draws,
+    the estimator, the truth, the per-step records and the truth trace.
+
+    Every truth sub-step (``los_check_step_s``) is kept for the LOS check, whatever
+    ``record`` says; ``record = False`` only thins the returned trace to the nodes.
+    """
+
+    def __init__(self, sc: NrhoScenario, controller: str, seed: int | None,
+                 n_draws: int) -> None:
+        c = sc.controller
+        self.sc, self.N, self.dt = sc, c.n_intervals, c.dt_s
+        self.m = model(sc)
+        rng = np.random.default_rng(sc.simulation.seed if seed is None else seed)
+        self.theta, self.eps, self.add, self.bias = _mishap_draws(sc, rng, n_draws)
+        self.controller = controller
+        self.robust = controller == "robust"
+        self.est = ExpWeightedDisturbanceEstimator(c.forgetting, 6,
+                                                   covariance=c.covariance_form)
+        self.truth = NrhoTruth(NrhoTruthParameters(
+            elliptic=sc.truth.elliptic, eccentricity=sc.truth.eccentricity,
+            moon_true_anomaly_deg=sc.truth.moon_true_anomaly_deg))
+        N = self.N
+        self.mean, self.cov = np.zeros(6), np.zeros((6, 6))
+        self.x_nodes = np.zeros((N + 1, 6))
+        self.est_mean = np.zeros((N, 6))
+        self.est_std = np.zeros((N, 6))
+        self.ok = np.zeros(N, bool)
+        self.status: list[str] = []
+        self.solve_s = np.zeros(N)
+        self.build_s = np.zeros(N)
+        self.ts, self.xs, self.keep = [0.0], [sc.x0.copy()], [True]
+
+    def estimate(self, k: int, dx: np.ndarray | None) -> tuple[Any, Any]:
+        """Update the estimate with the measured disturbance ``dx`` (4.48) (robust, k >= 1)
+        and record it; returns the ``(mean, cov)`` the controller is given (``None`` for the
+        non-robust baseline)."""
+        if dx is not None:
+            self.mean, self.cov = self.est.update(dx)
+        self.est_mean[k] = self.mean
+        self.est_std[k] = np.sqrt(np.maximum(np.diag(self.cov), 0.0))
+        return (self.mean, self.cov) if self.robust else (None, None)
+
+    def solved(self, k: int, plan: Any) -> None:
+        self.ok[k] = plan.ok
+        self.status.append(plan.status)
+        self.solve_s[k], self.build_s[k] = plan.solve_s, plan.build_s
+
+    def trace(self, t: float, x: np.ndarray, node: bool) -> None:
+        self.ts.append(t)
+        self.xs.append(x)
+        self.keep.append(node)
+
+    def finish(self, record: bool, dv_cmd: np.ndarray, dv_true: np.ndarray,
+               drop_last: bool) -> NrhoRun:
+        """The run: the LOS margins on every kept truth sample (``drop_last``: the last one
+        is after the braking impulse), the metrics on all of them."""
+        t = np.asarray(self.ts)
+        x = np.asarray(self.xs)
+        checked = x[:-1] if drop_last else x
+        margin = np.min(self.sc.cone.margins(checked), axis=1)
+        keep = np.ones(t.size, bool) if record else np.asarray(self.keep)
+        run = NrhoRun(self.controller, t[keep], x[keep], np.arange(self.N + 1) * self.dt,
+                      self.x_nodes, dv_cmd, dv_true, self.est_mean, self.est_std, self.ok,
+                      self.status, self.solve_s, self.build_s, x[-1], margin)
+        run.metrics = _metrics(self.sc, run, self.bias)
+        if not record:  # the trace returned is thinned; the margins stay those checked
+            run.los_margin = margin[keep[:margin.size]]
+        return run
+
+
 def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = None,
              record: bool = True) -> NrhoRun:
-    """One realization with the ``robust`` or ``nominal`` (non-robust) controller."""
+    """One realization with the ``robust`` or ``nominal`` (non-robust) controller.
+
+    Parameters
+    ----------
+    sc : NrhoScenario
+        The scenario (preset ``impulsive`` or ``continuous`` plus overrides).
+    controller : {"robust", "nominal"}
+        The chance-constrained controller or the non-robust baseline (notes 6.4).
+    seed : int, optional
+        Seed of the mishap draws (default: ``simulation.seed``).
+    record : bool
+        Keep the whole truth trace in the run (default); ``False`` keeps the nodes only.
+        The LOS cone is checked on every ``los_check_step_s`` sample either way.
+
+    Returns
+    -------
+    NrhoRun
+    """
     if controller not in ("robust", "nominal"):
         raise InputError("controller", controller, "must be robust or nominal")
     if sc.actuation == "continuous":
         return _simulate_continuous(sc, controller, seed, record)
-    m = model(sc)
     c = sc.controller
-    N, dt = c.n_intervals, c.dt_s
+    L = _Loop(sc, controller, seed, c.n_intervals + 1)
+    m, N, dt, truth = L.m, L.N, L.dt, L.truth
     mpc = m.mpc
-    rng = np.random.default_rng(sc.simulation.seed if seed is None else seed)
-    theta, eps, add, bias = _mishap_draws(sc, rng, N + 1)
-    robust = controller == "robust"
-    est = ExpWeightedDisturbanceEstimator(c.forgetting, 6, covariance=c.covariance_form)
     linear = sc.simulation.linear_truth
-    truth = NrhoTruth(NrhoTruthParameters(elliptic=sc.truth.elliptic,
-                                          eccentricity=sc.truth.eccentricity,
-                                          moon_true_anomaly_deg=sc.truth.moon_true_anomaly_deg))
     x0 = sc.x0
     y = None if linear else truth.initial_state(m.table.target_nd[0], x0)
     xl = x0.copy()
     nl = c.n_los
     # the linear model (no mismatch) advances on the STM grid dt / n_los
     n_sub = nl if linear else max(1, int(np.ceil(dt / sc.simulation.los_check_step_s)))
-    ts, xs = [0.0], [x0.copy()]
-    x_nodes = np.zeros((N + 1, 6))
     dv_cmd = np.zeros((N + 1, 3))
     dv_true = np.zeros((N + 1, 3))
-    est_mean = np.zeros((N, 6))
-    est_std = np.zeros((N, 6))
-    ok = np.zeros(N, bool)
-    status: list[str] = []
-    solve_s = np.zeros(N)
-    build_s = np.zeros(N)
     prev_plan: np.ndarray | None = None
     prev_k = 0
-    mean = np.zeros(6)
-    cov = np.zeros((6, 6))
     x_prev = None
     for k in range(N + 1):
         x_meas = xl if linear else truth.relative_lvlh(y)
-        x_nodes[k] = x_meas
+        L.x_nodes[k] = x_meas
         if k == N:
             # braking impulse of the last plan at t_N (Algorithm 2 step 17)
             dv = prev_plan[N - prev_k] if prev_plan is not None else np.zeros(3)
         else:
-            if robust and k >= 1:
-                dx = x_meas - mpc.predict_next_node(k - 1, x_prev, dv_cmd[k - 1])  # (4.48)
-                mean, cov = est.update(dx)
-            est_mean[k] = mean
-            est_std[k] = np.sqrt(np.maximum(np.diag(cov), 0.0))
-            plan = mpc.plan(k, x_meas, mean if robust else None, cov if robust else None)
-            ok[k] = plan.ok
-            status.append(plan.status)
-            solve_s[k], build_s[k] = plan.solve_s, plan.build_s
+            dx = (x_meas - mpc.predict_next_node(k - 1, x_prev, dv_cmd[k - 1])  # (4.48)
+                  if L.robust and k >= 1 else None)
+            mean, cov = L.estimate(k, dx)
+            plan = mpc.plan(k, x_meas, mean, cov)
+            L.solved(k, plan)
             if plan.ok:
                 prev_plan, prev_k = plan.dv, k
                 dv = plan.dv[0]
@@ -178,7 +245,7 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
             else:
                 dv = np.zeros(3)
         dv_cmd[k] = dv
-        dvt = apply_mishap(dv, theta[k], eps[k], add[k])
+        dvt = apply_mishap(dv, L.theta[k], L.eps[k], L.add[k])
         dv_true[k] = dvt
         x_prev = x_meas
         if linear:
@@ -187,9 +254,7 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
         else:
             y = truth.apply_impulse(y, dvt)
         if k == N:
-            x_after = xl if linear else truth.relative_lvlh(y)
-            ts.append(N * dt)
-            xs.append(x_after)
+            L.trace(N * dt, xl if linear else truth.relative_lvlh(y), True)
             break
         for i in range(n_sub):
             t_a = k * dt + i * dt / n_sub
@@ -200,16 +265,8 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
             else:
                 y = truth.propagate(t_a, y, t_b)
                 xnow = truth.relative_lvlh(y)
-            if record or i == n_sub - 1:
-                ts.append(t_b)
-                xs.append(xnow)
-    t = np.asarray(ts)
-    x = np.asarray(xs)
-    margin = np.min(sc.cone.margins(x[:-1]), axis=1)  # the last point is after braking
-    run = NrhoRun(controller, t, x, np.arange(N + 1) * dt, x_nodes, dv_cmd, dv_true, est_mean,
-                  est_std, ok, status, solve_s, build_s, x[-1], margin)
-    run.metrics = _metrics(sc, run, bias)
-    return run
+            L.trace(t_b, xnow, i == n_sub - 1)
+    return L.finish(record, dv_cmd, dv_true, drop_last=True)
 
 
 def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
@@ -217,34 +274,17 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     """The continuous-thrust loop: plan ``k`` drives ``[t_k, t_{k+1})`` (notes 11.5); the
     truth holds the acceleration constant over ``los_check_step_s`` sub-steps (its midpoint
     value) and draws the mishaps once per MPC interval (notes 9.4 [AMB])."""
-    m = model(sc)
     c = sc.controller
-    N, dt = c.n_intervals, c.dt_s
-    mpc: ContinuousChanceMpc = m.mpc  # type: ignore[assignment]
-    rng = np.random.default_rng(sc.simulation.seed if seed is None else seed)
-    theta, eps, add, bias = _mishap_draws(sc, rng, N)
-    robust = controller == "robust"
-    est = ExpWeightedDisturbanceEstimator(c.forgetting, 6, covariance=c.covariance_form)
-    linear = sc.simulation.linear_truth
-    truth = NrhoTruth(NrhoTruthParameters(elliptic=sc.truth.elliptic,
-                                          eccentricity=sc.truth.eccentricity,
-                                          moon_true_anomaly_deg=sc.truth.moon_true_anomaly_deg))
-    if linear:
+    if sc.simulation.linear_truth:
         raise InputError("simulation.linear_truth", True,
                          "the linear truth is only available for impulses")
-    x0 = sc.x0
-    y = truth.initial_state(m.table.target_nd[0], x0)
+    L = _Loop(sc, controller, seed, c.n_intervals)
+    m, N, dt, truth = L.m, L.N, L.dt, L.truth
+    mpc: ContinuousChanceMpc = m.mpc  # type: ignore[assignment]
+    y = truth.initial_state(m.table.target_nd[0], sc.x0)
     n_sub = max(1, int(np.ceil(dt / sc.simulation.los_check_step_s)))
-    ts, xs, us = [0.0], [x0.copy()], []
-    x_nodes = np.zeros((N + 1, 6))
-    est_mean = np.zeros((N, 6))
-    est_std = np.zeros((N, 6))
-    ok = np.zeros(N, bool)
-    status: list[str] = []
-    solve_s = np.zeros(N)
-    build_s = np.zeros(N)
+    us: list[np.ndarray] = []
     prev, prev_k = None, 0
-    mean, cov = np.zeros(6), np.zeros((6, 6))
     x_prev = None
     zeta_used = None
     off = 0.0
@@ -252,24 +292,21 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     effort = 0.0
     for k in range(N):
         x_meas = truth.relative_lvlh(y)
-        x_nodes[k] = x_meas
-        if robust and k >= 1:
+        L.x_nodes[k] = x_meas
+        dx = None
+        if L.robust and k >= 1:
             # (4.48) with the plan in force on [t_{k-1}, t_k) at its local time
             z_prev = np.zeros((mpc.n_c, 3)) if zeta_used is None else zeta_used
             dx = x_meas - mpc.predict_next_node(k - 1, x_prev, z_prev, off)
-            mean, cov = est.update(dx)
-        est_mean[k] = mean
-        est_std[k] = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        mean, cov = L.estimate(k, dx)
         # continuity with the plan applied on the previous interval, at its local time dt
         if zeta_used is None:
             u_state = np.zeros((3, 3))
         else:
             te = min(tau_prev_end, mpc.spline.tf)
             u_state = np.vstack([mpc.accel(zeta_used, te, nu)[0] for nu in range(3)])
-        plan = mpc.plan(k, x_meas, mean if robust else None, cov if robust else None, u_state)
-        ok[k] = plan.ok
-        status.append(plan.status)
-        solve_s[k], build_s[k] = plan.solve_s, plan.build_s
+        plan = mpc.plan(k, x_meas, mean, cov, u_state)
+        L.solved(k, plan)
         if plan.ok:
             prev, prev_k = plan.zeta, k
         # the plan in force and its local time offset on this interval
@@ -290,25 +327,19 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
                 tau = min(off + (i + 0.5) * dt / n_sub, mpc.spline.tf)
                 u = mpc.accel(zeta_used, tau)[0]
             effort += float(u @ u) * (t_b - t_a)
-            u_true = apply_mishap(u, theta[k], eps[k], add[k])
+            u_true = apply_mishap(u, L.theta[k], L.eps[k], L.add[k])
             y = truth.propagate(t_a, y, t_b, u_true)
-            if record or i == n_sub - 1:
-                ts.append(t_b)
-                xs.append(truth.relative_lvlh(y))
-                us.append(u)
-    x_nodes[N] = truth.relative_lvlh(y)
-    t = np.asarray(ts)
-    x = np.asarray(xs)
-    margin = np.min(sc.cone.margins(x), axis=1)
-    run = NrhoRun(controller, t, x, np.arange(N + 1) * dt, x_nodes, np.zeros((N + 1, 3)),
-                  np.zeros((N + 1, 3)), est_mean, est_std, ok, status, solve_s, build_s,
-                  x[-1], margin)
-    run.metrics = _metrics(sc, run, bias)
+            L.trace(t_b, truth.relative_lvlh(y), i == n_sub - 1)
+            us.append(u)
+    L.x_nodes[N] = truth.relative_lvlh(y)
+    z = np.zeros((N + 1, 3))
+    run = L.finish(record, z, z.copy(), drop_last=False)
     run.metrics["control_effort_m2_s4"] = effort / (N * dt)
     run.metrics["control_effort_um2_s4"] = effort / (N * dt) * 1e12
     # the continuous mishap bias is an acceleration
     run.metrics["additive_bias_l1_m_s2"] = run.metrics.pop("additive_bias_l1_m_s")
-    run.u = np.asarray(us) if us else np.zeros((0, 3))
+    u_all = np.asarray(us) if us else np.zeros((0, 3))
+    run.u = u_all if record else u_all[n_sub - 1::n_sub]
     return run
 
 

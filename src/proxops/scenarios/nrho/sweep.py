@@ -46,7 +46,9 @@ def mc_task(case: dict[str, Any]) -> dict[str, Any]:
     sc = scenario_from_dict(case["scenario"])
     out = {}
     for ctl in ("robust", "nominal"):
-        out[ctl] = simulate(sc, ctl, int(case["seed"]), record=False).metrics
+        run = simulate(sc, ctl, int(case["seed"]), record=False)
+        # the truth positions at the nodes, for the all-runs Figs. 4.6 / 4.9 / 4.12 / 4.15
+        out[ctl] = {**run.metrics, "x_nodes_m": np.round(run.x[:, :3], 4).tolist()}
     return out
 
 
@@ -93,7 +95,7 @@ def run_mc(scenario: NrhoScenario, out_dir: str | Path, runs: int = 100,
            workers: int | None = None, scheduler: Any = None, progress: bool = True,
            seed0: int = 1000) -> tuple[list[dict], dict[str, Any]]:
     """The Monte Carlo of both controllers (see the module docstring)."""
-    from proxops.scenarios.nrho.figures import mc_figure
+    from proxops.scenarios.nrho.figures import mc_figure, mc_trajectories_figure
 
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise InputError("runs", runs, "must be an integer >= 1")
@@ -110,8 +112,12 @@ def run_mc(scenario: NrhoScenario, out_dir: str | Path, runs: int = 100,
     if flat:
         if scenario.actuation == "continuous":
             mc_figure(flat, out / "figures" / "fig4_16_mc.png", continuous=True)
+            names = {"robust": "fig4_12_mc_robust_xz.png", "nominal": "fig4_15_mc_nominal_xz.png"}
         else:
             mc_figure(flat, out / "figures" / "fig4_10_mc.png")
+            names = {"robust": "fig4_06_mc_robust_xz.png", "nominal": "fig4_09_mc_nominal_xz.png"}
+        for ctl, name in names.items():
+            mc_trajectories_figure(flat, scenario.cone, ctl, out / "figures" / name)
     return records, summary
 
 
