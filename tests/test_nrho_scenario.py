@@ -209,3 +209,20 @@ def test_los_checked_on_the_fine_grid_without_recording(preset, seed):
     m = np.min(sc.cone.margins(full.x[:-1] if preset == "impulsive" else full.x), axis=1)
     assert full.metrics["los_min_margin_m"] == pytest.approx(float(m.min()), abs=0.0)
     assert np.all(np.isin(thin.x_nodes, full.x_nodes))
+
+
+def test_bench_in_loop_steps_times_every_plan(monkeypatch):
+    # the in-loop timing sees every plan call of the closed loop (N per run and controller)
+    # and leaves the controller's own method in place afterwards
+    import proxops.scenarios.nrho as pkg
+    from proxops.bench.nrho import in_loop_steps
+    from proxops.scenarios.nrho import mission
+
+    orig_load = pkg.load_scenario
+    monkeypatch.setattr(pkg, "load_scenario", lambda c, p: orig_load(
+        c, p, {"controller": {"n_intervals": 4}}))
+    out = in_loop_steps("impulsive", seeds=(1, 2))
+    assert out["robust"]["n"] == 2 * 4 and out["nominal"]["n"] == 2 * 4
+    assert 0.0 < out["robust"]["median_s"] <= out["robust"]["max_s"]
+    sc = orig_load(None, "impulsive", {"controller": {"n_intervals": 4}})
+    assert "plan" not in vars(mission.model(sc).mpc)

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["THESIS", "run", "run_continuous"]
+__all__ = ["THESIS", "in_loop_steps", "run", "run_continuous"]
 
 THESIS = {"impulsive_stm_mean_s": 1.3659, "impulsive_rmpc_mean_s": 0.2631,
           "impulsive_nrmpc_mean_s": 0.2467, "continuous_stm_mean_s": 3.2649,
@@ -61,6 +61,51 @@ def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
     except cp.error.SolverError:  # counted as a baseline failure by the caller
         return None
     return z.value
+
+
+def in_loop_steps(preset: str, seeds: tuple[int, ...] = (1, 1000, 1001)) -> dict[str, Any]:
+    """Per-step CPU time of the default (DAQP) program inside the closed loop.
+
+    The thread CPU time of every ``plan`` call of :func:`~proxops.scenarios.nrho.simulate`
+    for both controllers over ``seeds`` in one process (each step index's workspace cold in
+    the first run, warm after, as in a campaign). Unlike the replay of :func:`run`, the
+    programs are those the loop actually solves.
+
+    Parameters
+    ----------
+    preset : {"impulsive", "continuous"}
+        The scenario preset.
+    seeds : tuple of int
+        The realizations.
+
+    Returns
+    -------
+    dict with ``robust`` / ``nominal`` statistics (:func:`_stats` of the CPU seconds).
+    """
+    from proxops.scenarios.nrho import load_scenario, model, simulate
+
+    sc = load_scenario(None, preset)
+    mpc = model(sc).mpc
+    orig = mpc.plan  # the bound method; the wrapper shadows it on the instance
+    cpu: list[float] = []
+
+    def timed(*a, **kw):
+        c0 = time.thread_time()
+        p = orig(*a, **kw)
+        cpu.append(time.thread_time() - c0)
+        return p
+
+    out: dict[str, Any] = {"seeds": list(seeds)}
+    mpc.plan = timed
+    try:
+        for ctl in ("robust", "nominal"):
+            cpu.clear()
+            for s in seeds:
+                simulate(sc, ctl, s, record=False)
+            out[ctl] = _stats(cpu)
+    finally:
+        del mpc.plan  # back to the class's method
+    return out
 
 
 def run_continuous(seed: int = 1) -> dict[str, Any]:
@@ -263,4 +308,6 @@ def run(seed: int = 1) -> dict[str, Any]:
     }
     out["target_qp_step_s"] = 2.6e-3
     out.update(run_continuous(seed))
+    # the replay above re-plans recorded states; the closed loop's own programs can be harder
+    out["in_loop_cpu"] = {p: in_loop_steps(p) for p in ("impulsive", "continuous")}
     return out
