@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from proxops.astro.crtbp.relative import RelativeStmTable
-from proxops.control.chance.tightening import ChanceTarget, chi2_level, los_tightening
+from proxops.control.chance.tightening import ChanceTarget, CompactRows, chi2_level
 from proxops.control.qp_backends import make_backend
 from proxops.numerics.bspline import ClampedBSpline
 from proxops.sets.los_cone import LosCone
@@ -97,6 +97,8 @@ class _Data:
     mask: np.ndarray
     term_idx: np.ndarray
     backends: dict
+    compact: CompactRows | None = None  # the active rows of the tightening
+    term_G: np.ndarray | None = None    # Gz rows of the weighted terminal components
 
 
 class ContinuousChanceMpc:
@@ -167,7 +169,9 @@ class ContinuousChanceMpc:
         rows = np.matmul(self.A, Phi)
         node = np.arange(1, N + 1) * nl - 1
         term_idx = node[k + np.arange(1, N + 1) >= N] if k > 0 else np.array([nS - 1])
-        d = _Data(Ps, Gz, Phi.sum(axis=1), rows, mask, term_idx, {})
+        d = _Data(Ps, Gz, Phi.sum(axis=1), rows, mask, term_idx, {}, CompactRows(rows, mask))
+        comp, _w = self._terminal_weights()
+        d.term_G = Gz[(6 * term_idx[:, None] + comp[None, :]).ravel()]
         self._steps[k] = d
         return d
 
@@ -213,11 +217,41 @@ class ContinuousChanceMpc:
                 self._backend(0, "hard")
         return time.perf_counter() - w0
 
-    def predict_next_node(self, k: int, x: np.ndarray, zeta: np.ndarray) -> np.ndarray:
-        """Nominal state at ``t_{k+1}`` from ``x`` at ``t_k`` under plan ``zeta`` (4.48)."""
+    def predict_next_node(self, k: int, x: np.ndarray, zeta: np.ndarray,
+                          offset_s: float = 0.0) -> np.ndarray:
+        """Nominal state at ``t_{k+1}`` from ``x`` at ``t_k`` under plan ``zeta`` (4.48).
+
+        Parameters
+        ----------
+        k : int
+            MPC step (the interval ``[t_k, t_{k+1})``).
+        x : (6,) array
+            State at ``t_k`` [m, m/s].
+        zeta : (n_c, 3) array
+            Control points of the plan in force [m/s^2].
+        offset_s : float
+            Local time of that plan at ``t_k`` [s]: 0 for the plan solved at step ``k``,
+            ``(k - k') dt`` when the plan of an earlier step ``k'`` is replayed after an
+            infeasible QP (``infeasible_action = "previous-plan"``).
+
+        Returns
+        -------
+        (6,) array, the predicted pre-impulse state at ``t_{k+1}``.
+        """
         d = self.step_data(k)
         si = self.settings.n_los - 1
-        return d.F[si] @ x + d.Gz[6 * si:6 * si + 6] @ (np.ravel(zeta) / _SU)
+        if offset_s == 0.0:
+            return d.F[si] @ x + d.Gz[6 * si:6 * si + 6] @ (np.ravel(zeta) / _SU)
+        # (4.48) integral of the replayed plan over its local times [offset, offset + dt]:
+        # Phi(t_{k+1}, t_k) int Phi(tau, t_k)^-1 B u(offset + tau - t_k) dtau, by the same
+        # composite Simpson rule as (4.37)
+        s = self.settings
+        m = s.n_los * s.n_quad
+        P = self.table.cumulative(k * m, m)
+        Y = np.linalg.inv(P)[:, :, 3:6]
+        u = self.accel(zeta, np.minimum(offset_s + self._tau[:m + 1], self.spline.tf))
+        integral = np.einsum("q,qab,qb->a", self._W[si, :m + 1], Y, u)
+        return d.F[si] @ x + P[m] @ integral
 
     def accel(self, zeta: np.ndarray, tau: np.ndarray | float, nu: int = 0) -> np.ndarray:
         """``u`` (or its ``nu``-th derivative) of a plan at local times ``tau`` [m/s^2]."""
@@ -234,8 +268,8 @@ class ContinuousChanceMpc:
         c = d.F @ x + d.Gdx @ mean
         b = np.tile(self.b, self.n_samples)
         if cov is not None and np.any(cov):
-            b = b + los_tightening(d.rows, d.mask, np.asarray(cov, float), self.alpha,
-                                   s.tightening, s.p).ravel()
+            b = b + d.compact.tightening(np.asarray(cov, float), self.alpha, s.tightening,
+                                         s.p).ravel()
         up_los = b - (c @ self.A.T).ravel()
         umax = np.tile(np.asarray(s.u_max_m_s2) / _SU, self._Ku.shape[0] // 3)
         u0 = (np.zeros(9) if u_state is None else np.asarray(u_state, float).ravel()) / _SU
@@ -247,10 +281,9 @@ class ContinuousChanceMpc:
             lower.append(eq)
             upper.append(eq)
         else:
+            # gradient of the gated terminal penalty, one product (see _hessian)
             comp, w = self._terminal_weights()
-            for si in d.term_idx:
-                Gs = d.Gz[6 * si + comp]
-                f += 2.0 * Gs.T @ (w**2 * (c[si, comp] - s.x_f[comp]))
+            f += 2.0 * (d.term_G.T @ (w**2 * (c[d.term_idx][:, comp] - s.x_f[comp])).ravel())
         return f, np.concatenate(lower), np.concatenate(upper), c
 
     def qp_data(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
