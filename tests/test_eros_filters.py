@@ -6,10 +6,15 @@ import numpy as np
 import pytest
 
 from proxops.astro.mee import rtn_dcm, rv_from_mee
-from proxops.astro.mrp import dcm_from_mrp, mrp_from_dcm, mrp_shadow
+from proxops.astro.mrp import dcm_from_mrp, mrp_from_dcm, mrp_shadow, mrp_switch
 from proxops.astro.smallbody import ErosModel, PointMassSpacecraft, asteroid_dcm
-from proxops.estimation.eros_filters import AttitudeFilter, OrbitFilter, g_orb_batch
-from proxops.estimation.sensors import R_B_TO_C, Camera
+from proxops.estimation.eros_filters import (
+    AttitudeFilter,
+    FilterTuning,
+    OrbitFilter,
+    g_orb_batch,
+)
+from proxops.estimation.sensors import DEG_PER_H, R_B_TO_C, Camera, Gyro, StarTracker
 from proxops.scenarios.eros.config import NavigationConfig
 from proxops.scenarios.eros.navigation import simulate_navigation
 from proxops.validation import InputError
@@ -96,3 +101,45 @@ def test_short_closed_loop_navigation():
     assert 4.0 < run.orb_residuals["range"].std() < 8.0
     star = run.att_residuals[:, :3]
     assert 0.7 * 7.0e-6 < star.std() < 2.0 * 7.0e-6
+
+
+def _spin_bias_run(mode: str, steps: int = 6000):
+    """Attitude UKF on a torque-free spin about the body z axis (a principal axis, so the
+    rate is constant), far from any gravity, with the Table 6.2 star tracker and gyro; returns
+    the bias error and the filter's bias 1-sigma [deg/h] after ``steps`` x 3.6 s."""
+    sc = PointMassSpacecraft()
+    w = 1.06e-4
+
+    def sig(t):
+        return mrp_switch(np.array([0.0, 0.0, np.tan(w * t / 4)]))
+
+    rng = np.random.default_rng(5)
+    star, gyro = StarTracker(rng=np.random.default_rng(6)), Gyro(rng=np.random.default_rng(7))
+    f = AttitudeFilter(sig(0.0) + 1e-5, np.array([0, 0, w]) + 1e-6 * rng.standard_normal(3),
+                       sc.inertia, sc.offsets_B, sc.masses, MU, RE, WA, 0.0,
+                       FilterTuning(adapt_attitude=mode))
+    r_far = np.array([1e12, 0.0, 0.0])
+    for k in range(steps):
+        f.step(k * 3.6, 3.6, r_far, np.zeros(3), star.measure(sig((k + 1) * 3.6)),
+               gyro.measure(np.array([0.0, 0.0, w])))
+    err = (f.x[11:14] - gyro.bias) / DEG_PER_H
+    sd = np.sqrt(np.diag(f.P)[11:14]) / DEG_PER_H
+    return err, sd, f
+
+
+def test_attitude_filter_bias_reaches_the_gyro_averaging_bound():
+    """With a constant rate the star tracker fixes the rate to ~1e-5 deg/h in 6 h, so the
+    bias is the mean gyro reading minus the rate: its error bound is sigma_gyro / sqrt(N)
+    (N = 6000 samples: 6.5e-4 deg/h). The default filter (process noise adapted on MRP and
+    rate only) must reach it; the thesis's literal Algorithm 4 (``adapt_attitude='all'``)
+    learns a process noise on the constant bias from its own corrections and stays ~8x above
+    it (the random walk behind the 14-day run's bias error and divergence, docs/RESULTS.md)."""
+    n = 6000
+    bound = 0.05 / np.sqrt(n)                         # deg/h, independent of the filter
+    err, sd, f = _spin_bias_run("dynamics", n)
+    assert np.all(sd < 1.3 * bound) and np.all(sd > 0.8 * bound)
+    assert np.all(np.abs(err) < 4.0 * bound)
+    assert np.all(f.ukf.Q[11:14, :] == 0.0)           # the bias keeps its zero process noise
+    err_all, sd_all, _ = _spin_bias_run("all", n)
+    assert np.all(sd_all > 4.0 * bound)
+    assert np.linalg.norm(err_all) > 4.0 * np.linalg.norm(err)

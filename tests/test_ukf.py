@@ -105,3 +105,24 @@ def test_adaptive_process_noise_and_input_checks():
         UnscentedKalmanFilter(np.zeros(2), np.array([[1.0, 2.0], [2.0, 1.0]]), np.eye(2))
     with pytest.raises(InputError, match="finite"):
         f.update(np.array([1.0, np.nan, 3.0]), lambda X: X @ H.T, R)
+
+
+def test_adapted_block_only():
+    """``adapt`` restricts step 9 to the (i, j) entries of the flagged states; the rest keep
+    Q0 exactly (a constant state keeps zero process noise)."""
+    F, H, Q, R = _linear_model()
+    Q0 = Q.copy()
+    Q0[3, 3] = 0.0
+    adapt = np.array([True, True, True, False])
+    f = UnscentedKalmanFilter(np.zeros(4), np.eye(4), Q0, eta=0.9, adapt=adapt)
+    f.predict(lambda X: X @ F.T)
+    x_before = f.x.copy()
+    f.update(np.array([1.0, 2.0, 3.0]), lambda X: X @ H.T, R)
+    w = f.x - x_before
+    expect = Q0.copy()
+    expect[:3, :3] = 0.1 * np.outer(w[:3], w[:3]) + 0.9 * Q0[:3, :3]
+    assert abs(w[3]) > 0                                 # the constant state was corrected
+    np.testing.assert_allclose(f.Q, expect, rtol=1e-12, atol=0.0)
+    assert np.all(f.Q[3, :] == Q0[3, :])
+    with pytest.raises(InputError, match="boolean"):
+        UnscentedKalmanFilter(np.zeros(4), np.eye(4), Q0, adapt=np.ones(3, dtype=bool))

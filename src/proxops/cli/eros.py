@@ -32,9 +32,11 @@ def register(verbs) -> None:
                    help="orbit radius [m] (thesis 34 km; 20 to 200 km, outside the body)")
     p.add_argument("--seed", type=count("--seed", 0), default=1,
                    help="random seed (sensors, landmarks, initial errors)")
-    p.add_argument("--sync", default="none", choices=("none", "att_to_orb", "orb_to_att"),
+    p.add_argument("--sync", default="none",
+                   choices=("none", "att_to_orb", "orb_to_att", "orb_to_att_cov"),
                    help="degree-2 exchange: none (default, see docs/RESULTS.md), "
-                   "att_to_orb (thesis Algorithm 5 step 10), orb_to_att")
+                   "att_to_orb (thesis Algorithm 5 step 10), orb_to_att (means), "
+                   "orb_to_att_cov (means and covariance)")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 

@@ -42,6 +42,7 @@ from proxops.estimation.ukf import UnscentedKalmanFilter
 from proxops.validation import InputError, require_choice
 
 __all__ = [
+    "SYNC_MODES",
     "AttitudeFilter",
     "FilterTuning",
     "OrbitFilter",
@@ -62,6 +63,8 @@ def coefficient_layout(n_max: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 R_B_TO_C_NB = np.ascontiguousarray(R_B_TO_C)
+SYNC_MODES = ("att_to_orb", "orb_to_att", "orb_to_att_cov", "none")
+"""Degree-2 exchange modes of :func:`sync_gravity`."""
 
 
 @nb.njit(cache=True)
@@ -111,12 +114,18 @@ def g_orb_batch(X, t, lmk_A, sigma_BI, focal, pixel_width, mu, omega, phase, pix
 
 
 @nb.njit(cache=True)
-def f_att_batch(X, t, dt, r_I, T_u, J, J_inv, offsets, masses, mu, radius, omega, phase):
-    """Attitude-filter process (6.25)-(6.26) on every sigma-point row of ``X``."""
+def f_att_batch(X, t, dt, r_I, T_u, J, J_inv, offsets, masses, mu, radius, omega, phase,
+                C_known, S_known):
+    """Attitude-filter process (6.25)-(6.26) on every sigma-point row of ``X``.
+
+    The gravity-gradient torque (2.93) uses the point mass, the estimated degree 2 (states
+    6-10) and the known (not estimated) coefficients of degree 3..``C_known.shape[0] - 1``
+    (``C_known`` 3x3: degree 2 only, the thesis's model)."""
     Y = X.copy()
     R_IA = asteroid_dcm(t, omega, phase)
-    C = np.zeros((3, 3))
-    S = np.zeros((3, 3))
+    n_max = C_known.shape[0] - 1
+    C = C_known.copy()
+    S = S_known.copy()
     C[0, 0] = 1.0
     for k in range(X.shape[0]):
         s = X[k, 0:3]
@@ -124,7 +133,7 @@ def f_att_batch(X, t, dt, r_I, T_u, J, J_inv, offsets, masses, mu, radius, omega
         C[2, 0], C[2, 1], C[2, 2] = X[k, 6], X[k, 7], X[k, 8]
         S[2, 1], S[2, 2] = X[k, 9], X[k, 10]
         T = gravity_gradient_torque(r_I, dcm_from_mrp(s), R_IA, offsets, masses, mu, radius,
-                                    C, S, 2)
+                                    C, S, n_max)
         ds = mrp_kinematics_matrix(s) @ w
         dw = J_inv @ (T + T_u - np.cross(w, J @ w))
         for i in range(3):
@@ -188,7 +197,7 @@ def _moments(Y, wi, tail):
 
 
 @nb.njit(cache=True)
-def _update(x, P, Q, X, Z, z, Rm, wi, tail, eta):
+def _update(x, P, Q, X, Z, z, Rm, wi, tail, eta, adapt):
     _, _, DX, mX = _moments(X, wi, tail)
     zp, Pzz, DZ, mZ = _moments(Z, wi, tail)
     Pzz = Pzz + Rm
@@ -199,16 +208,24 @@ def _update(x, P, Q, X, Z, z, Rm, wi, tail, eta):
     x = x + corr
     P = P - Pxz @ K.T
     P = 0.5 * (P + P.T)
-    Q = (1.0 - eta) * np.outer(corr, corr) + eta * Q
-    return x, P, Q, nu
+    # Algorithm 4 step 9, Q = (1 - eta) w w^T + eta Q, on the entries (i, j) with
+    # adapt[i] and adapt[j] both set; the others keep their fixed value
+    Qn = (1.0 - eta) * np.outer(corr, corr) + eta * Q
+    n = x.shape[0]
+    for i in range(n):
+        for j in range(n):
+            if not (adapt[i] and adapt[j]):
+                Qn[i, j] = Q[i, j]
+    return x, P, Qn, nu
 
 
 @nb.njit(cache=True)
 def orbit_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, u_O, mu, radius, omega, phase,
                    cidx, sidx, n_max, z, lmk_A, sigma_BI, focal, pixel_width, pixel_offset,
-                   Rdiag):
+                   Rdiag, adapt):
     """One compiled orbit-UKF step (Algorithm 4): status 0 ok, 1/2 = covariance not PD before
-    the prediction / the update (the caller repairs and retries)."""
+    the prediction / the update (the caller repairs and retries). ``adapt`` (bool, n): the
+    states whose process noise step 9 adapts."""
     X, ok = _points(x, P, spread)
     if not ok:
         return x, P, Q, np.zeros(z.shape[0]), 1
@@ -222,20 +239,20 @@ def orbit_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, u_O, mu, radius, omeg
         return x1, P1, Q, np.zeros(z.shape[0]), 2
     Z = g_orb_batch(X2, t0 + dt, lmk_A, sigma_BI, focal, pixel_width, mu, omega, phase,
                     pixel_offset)
-    x2, P2, Q2, nu = _update(x1, P1, Q, X2, Z, z, np.diag(Rdiag), wi, tail, eta)
+    x2, P2, Q2, nu = _update(x1, P1, Q, X2, Z, z, np.diag(Rdiag), wi, tail, eta, adapt)
     return x2, P2, Q2, nu, 0
 
 
 @nb.njit(cache=True)
 def attitude_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, r_I, T_u, J, J_inv, offsets,
-                      masses, mu, radius, omega, phase, z, Rdiag):
+                      masses, mu, radius, omega, phase, z, Rdiag, adapt, C_known, S_known):
     """One compiled attitude-UKF step; the star-tracker MRP is taken in the set nearer the
     predicted one (notes P34). Status as :func:`orbit_ukf_step`."""
     X, ok = _points(x, P, spread)
     if not ok:
         return x, P, Q, np.zeros(6), 1
     Y = f_att_batch(X, t0, dt, r_I, T_u, J, J_inv, offsets, masses, mu, radius, omega,
-                    phase)
+                    phase, C_known, S_known)
     x1, P1, _, _ = _moments(Y, wi, tail)
     P1 = P1 + Q
     X2, ok = _points(x1, P1, spread)
@@ -253,7 +270,7 @@ def attitude_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, r_I, T_u, J, J_inv
             for i in range(3):
                 zz[i] = -z[i] / s2
     Z = g_att_batch(X2)
-    x2, P2, Q2, nu = _update(x1, P1, Q, X2, Z, zz, np.diag(Rdiag), wi, tail, eta)
+    x2, P2, Q2, nu = _update(x1, P1, Q, X2, Z, zz, np.diag(Rdiag), wi, tail, eta, adapt)
     return x2, P2, Q2, nu, 0
 
 
@@ -289,14 +306,30 @@ class FilterTuning:
     pixel_floor_variance: float = 1.0 / 12.0
     star_variance: float = float(np.tan(10.0 * np.pi / (180 * 3600) / 4) ** 2 / 3)
     gyro_sigma: float = 0.05 * np.pi / (180 * 3600)
+    adapt_orbit: str = "all"
+    """Which process-noise entries Algorithm 4 step 9 adapts in the orbit filter: ``all``
+    (the thesis) or ``dynamics`` (the MEE block only; the coefficients keep the fixed
+    ``q0_constant_scale`` noise)."""
+    adapt_attitude: str = "dynamics"
+    """The same for the attitude filter: ``dynamics`` (default: MRP and rate adapted; the
+    degree-2 coefficients and the gyro bias, constants of the process model (6.26), keep the
+    fixed ``q0_constant_scale`` noise) or ``all`` (the thesis's literal Algorithm 4, which
+    lets the rate / bias split random-walk and diverge; docs/RESULTS.md)."""
+    q0_constant_scale: float = 0.0
+    """Fixed process noise of the constant states of a ``dynamics``-adapted filter, as a
+    fraction of their prior variance (0: constants, as in (6.14) and (6.26))."""
 
     def __post_init__(self) -> None:
+        for name in ("adapt_orbit", "adapt_attitude"):
+            require_choice(name, getattr(self, name), ("all", "dynamics"))
         for f in fields(self):  # strict: a boolean or a string is not a number
+            if f.name in ("adapt_orbit", "adapt_attitude"):
+                continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
                 raise InputError(f.name, v, "must be a finite number")
             object.__setattr__(self, f.name, float(v))
-        for name in ("q0_scale", "pixel_floor_variance"):
+        for name in ("q0_scale", "pixel_floor_variance", "q0_constant_scale"):
             if getattr(self, name) < 0:
                 raise InputError(name, getattr(self, name), "must be >= 0")
         for name in ("theta", "sigma_position", "sigma_coefficient", "sigma_mrp", "sigma_rate",
@@ -306,6 +339,20 @@ class FilterTuning:
                 raise InputError(name, getattr(self, name), "must be > 0")
         if not 0 <= self.eta <= 1:
             raise InputError("eta", self.eta, "must be in [0, 1]")
+
+
+def _process_noise(var: np.ndarray, n_dynamic: int, mode: str, tu: FilterTuning
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Initial process noise (diagonal) and the adapted-state mask of a filter whose first
+    ``n_dynamic`` states have dynamics and the rest are constants of the process model."""
+    n = var.shape[0]
+    if mode == "all":
+        return np.diag(var * tu.q0_scale), np.ones(n, dtype=bool)
+    q = var * tu.q0_scale
+    q[n_dynamic:] = var[n_dynamic:] * tu.q0_constant_scale
+    adapt = np.zeros(n, dtype=bool)
+    adapt[:n_dynamic] = True
+    return np.diag(q), adapt
 
 
 class OrbitFilter:
@@ -344,8 +391,9 @@ class OrbitFilter:
         d = tu.sigma_position / p
         var = np.concatenate([[tu.sigma_position ** 2], np.full(5, d * d),
                               np.full(nc, tu.sigma_coefficient ** 2)])
-        self.ukf = UnscentedKalmanFilter(x0, np.diag(var), np.diag(var * tu.q0_scale),
-                                         theta=tu.theta, beta=tu.beta, eta=tu.eta)
+        Q0, adapt = _process_noise(var, 6, tu.adapt_orbit, tu)
+        self.ukf = UnscentedKalmanFilter(x0, np.diag(var), Q0, theta=tu.theta, beta=tu.beta,
+                                         eta=tu.eta, adapt=adapt)
         self.mu, self.radius, self.omega, self.phase = mu, radius, omega, phase
         self.focal, self.pixel_width = camera_focal, pixel_width
 
@@ -414,7 +462,8 @@ class OrbitFilter:
         nu = _fast_step(self.ukf, lambda x, P, Q: orbit_ukf_step(
             x, P, Q, w.spread, w.wi, w.tail, self.ukf.eta, float(t0), float(dt),
             np.asarray(u_O, float), self.mu, self.radius, self.omega, self.phase, self.cidx,
-            self.sidx, self.n_max, z, lmk, s, self.focal, self.pixel_width, 0.5, Rd))
+            self.sidx, self.n_max, z, lmk, s, self.focal, self.pixel_width, 0.5, Rd,
+            self.ukf.adapt))
         self.ukf.innovation = nu
         return nu
 
@@ -457,8 +506,9 @@ class AttitudeFilter:
         var = np.concatenate([np.full(3, tu.sigma_mrp ** 2), np.full(3, tu.sigma_rate ** 2),
                               np.full(5, tu.sigma_coefficient ** 2),
                               np.full(3, tu.sigma_bias ** 2)])
-        self.ukf = UnscentedKalmanFilter(x0, np.diag(var), np.diag(var * tu.q0_scale),
-                                         theta=tu.theta, beta=tu.beta, eta=tu.eta)
+        Q0, adapt = _process_noise(var, 6, tu.adapt_attitude, tu)
+        self.ukf = UnscentedKalmanFilter(x0, np.diag(var), Q0, theta=tu.theta, beta=tu.beta,
+                                         eta=tu.eta, adapt=adapt)
         self.J = np.ascontiguousarray(inertia, dtype=float)
         self.J_inv = np.linalg.inv(self.J)
         self.offsets = np.ascontiguousarray(offsets_B, dtype=float)
@@ -466,6 +516,26 @@ class AttitudeFilter:
         self.mu, self.radius, self.omega_A, self.phase = mu, radius, omega_A, phase
         self.R = np.diag(np.concatenate([np.full(3, tu.star_variance),
                                          np.full(3, tu.gyro_sigma ** 2)]))
+        self.C_known = np.zeros((3, 3))
+        self.S_known = np.zeros((3, 3))
+
+    def set_known_field(self, C: np.ndarray | None, S: np.ndarray | None) -> None:
+        """Known coefficients of degree 3..n added to the torque model (e.g. the orbit
+        filter's degree 3-4 means); their degree 0-2 entries are ignored (point mass fixed,
+        degree 2 estimated). None: degree 2 only (the thesis's (6.26))."""
+        if C is None or S is None:
+            self.C_known, self.S_known = np.zeros((3, 3)), np.zeros((3, 3))
+            return
+        C = np.array(C, dtype=float)
+        S = np.array(S, dtype=float)
+        if C.ndim != 2 or C.shape[0] != C.shape[1] or C.shape != S.shape or C.shape[0] < 3:
+            raise InputError("C, S", (C.shape, S.shape), "must be equal square (n+1, n+1), n >= 2")
+        if not (np.all(np.isfinite(C)) and np.all(np.isfinite(S))):
+            raise InputError("C, S", "non-finite", "must be finite")
+        C[:3, :] = 0.0
+        S[:3, :] = 0.0
+        self.C_known = np.ascontiguousarray(C)
+        self.S_known = np.ascontiguousarray(S)
 
     @property
     def x(self) -> np.ndarray:
@@ -493,7 +563,8 @@ class AttitudeFilter:
         self._switch()
         self.ukf.predict(f_att_batch, float(t), float(dt), np.asarray(r_I, float),
                          np.asarray(T_u, float), self.J, self.J_inv, self.offsets,
-                         self.masses, self.mu, self.radius, self.omega_A, self.phase)
+                         self.masses, self.mu, self.radius, self.omega_A, self.phase,
+                         self.C_known, self.S_known)
 
     def step(self, t0: float, dt: float, r_I: np.ndarray, T_u: np.ndarray,
              sigma_star: np.ndarray, omega_gyro: np.ndarray) -> np.ndarray:
@@ -507,7 +578,8 @@ class AttitudeFilter:
         nu = _fast_step(self.ukf, lambda x, P, Q: attitude_ukf_step(
             x, P, Q, w.spread, w.wi, w.tail, self.ukf.eta, float(t0), float(dt),
             np.asarray(r_I, float), np.asarray(T_u, float), self.J, self.J_inv, self.offsets,
-            self.masses, self.mu, self.radius, self.omega_A, self.phase, z, Rd))
+            self.masses, self.mu, self.radius, self.omega_A, self.phase, z, Rd,
+            self.ukf.adapt, self.C_known, self.S_known))
         self.ukf.innovation = nu
         self._switch()
         return nu
@@ -522,9 +594,15 @@ class AttitudeFilter:
 
 def sync_gravity(orbit: OrbitFilter, attitude: AttitudeFilter, mode: str = "att_to_orb"
                  ) -> None:
-    """Exchange the degree-2 means (Algorithm 5 step 10; notes P20): ``att_to_orb``,
-    ``orb_to_att`` or ``none``; covariances are left unchanged."""
-    require_choice("sync", mode, ("att_to_orb", "orb_to_att", "none"))
+    """Exchange the degree-2 estimates (Algorithm 5 step 10; notes P20).
+
+    ``att_to_orb`` (the thesis's literal step 10) and ``orb_to_att`` copy the means and leave
+    the covariances unchanged; ``orb_to_att_cov`` gives the attitude filter the orbit
+    filter's degree-2 means *and* covariance block, with the cross-covariances to its other
+    states set to zero (a reset of the parameter sub-state to the better, independent
+    estimate: the block-diagonal matrix of two positive-definite blocks stays positive
+    definite); ``none`` does nothing."""
+    require_choice("sync", mode, SYNC_MODES)
     if mode == "none":
         return
     # orbit layout: C20, C21, C22 at 6..8; S21, S22 after all C's
@@ -535,3 +613,8 @@ def sync_gravity(orbit: OrbitFilter, attitude: AttitudeFilter, mode: str = "att_
         orbit.ukf.x[oi] = attitude.ukf.x[ai]
     else:
         attitude.ukf.x[ai] = orbit.ukf.x[oi]
+        if mode == "orb_to_att_cov":
+            P = attitude.ukf.P
+            P[ai, :] = 0.0
+            P[:, ai] = 0.0
+            P[np.ix_(ai, ai)] = orbit.ukf.P[np.ix_(oi, oi)]

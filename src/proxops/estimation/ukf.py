@@ -61,10 +61,15 @@ class UnscentedKalmanFilter:
         Unscented weights (thesis: 1e-3, 2, 0).
     eta : float
         Fading factor of the process-noise adaptation (thesis 0.98); ``eta = 1`` keeps Q fixed.
+    adapt : ndarray of bool (n,) or None
+        States whose process noise step 9 adapts: entry ``Q[i, j]`` is adapted when both
+        ``adapt[i]`` and ``adapt[j]`` are set and keeps its ``Q0`` value otherwise. None
+        (default): all of them, the thesis's Algorithm 4.
     """
 
     def __init__(self, x0: np.ndarray, P0: np.ndarray, Q0: np.ndarray, theta: float = 1e-3,
-                 beta: float = 2.0, kappa: float = 0.0, eta: float = 0.98) -> None:
+                 beta: float = 2.0, kappa: float = 0.0, eta: float = 0.98,
+                 adapt: np.ndarray | None = None) -> None:
         x0 = np.asarray(x0, dtype=float)
         if x0.ndim != 1 or not np.all(np.isfinite(x0)):
             raise InputError("x0", x0, "must be a finite vector")
@@ -80,6 +85,12 @@ class UnscentedKalmanFilter:
         if not 0.0 <= eta <= 1.0:
             raise InputError("eta", eta, "must be in [0, 1]")
         self.eta = float(eta)
+        if adapt is None:
+            adapt = np.ones(n, dtype=bool)
+        adapt = np.asarray(adapt)
+        if adapt.shape != (n,) or adapt.dtype != bool:
+            raise InputError("adapt", adapt, f"must be a boolean vector of length {n}")
+        self.adapt = adapt.copy()
         self.weights = UnscentedWeights(n, theta, beta, kappa)
         self.n = n
         self.repairs = 0
@@ -119,6 +130,9 @@ class UnscentedKalmanFilter:
         self.x = self.x + corr                     # step 7
         P = self.P - Pxz @ K.T                     # step 7 [FIX] (notes P2)
         self.P = 0.5 * (P + P.T)
-        self.Q = (1.0 - self.eta) * np.outer(corr, corr) + self.eta * self.Q   # step 9
+        Qn = (1.0 - self.eta) * np.outer(corr, corr) + self.eta * self.Q      # step 9
+        keep = ~np.outer(self.adapt, self.adapt)   # entries outside the adapted block
+        Qn[keep] = self.Q[keep]
+        self.Q = Qn
         self.innovation = nu
         self.innovation_cov = Pzz

@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
-from proxops.estimation.eros_filters import FilterTuning
+from proxops.estimation.eros_filters import SYNC_MODES, FilterTuning
 from proxops.scenarios.scenario_file import check_field_type
 from proxops.validation import InputError, require_choice, require_positive
 
@@ -50,6 +50,14 @@ class NavigationConfig:
     initial_position_error_m: float = 20.0
     initial_attitude_error_deg: float = 0.01
     truth_rtol: float = 1e-10
+    position_extrapolation: bool = True
+    """Give the attitude filter the orbit filter's position carried to each 3.6 s step
+    (``r + v dt``) instead of holding it for the 36 s block (docs/RESULTS.md: the held
+    position is a one-signed torque error that biases the gyro-bias estimate)."""
+    attitude_torque_degree: int = 2
+    """Degree of the attitude filter's gravity-gradient torque model: 2 is the thesis's
+    (6.26) (point mass + the estimated degree 2); 3..n_orbit_filter adds the orbit filter's
+    degree 3..d means as known coefficients (docs/RESULTS.md)."""
     tuning: FilterTuning = field(default_factory=FilterTuning)
 
     # sync: the thesis's Algorithm 5 step 10 copies the attitude filter's degree-2 means into
@@ -99,7 +107,10 @@ class NavigationConfig:
         if not 1 <= self.max_landmarks <= self.landmarks:
             raise InputError("max_landmarks", self.max_landmarks,
                              f"must be an integer in [1, landmarks = {self.landmarks}]")
-        require_choice("sync", self.sync, ("att_to_orb", "orb_to_att", "none"))
+        if not 2 <= self.attitude_torque_degree <= self.n_orbit_filter:
+            raise InputError("attitude_torque_degree", self.attitude_torque_degree,
+                             f"must be an integer in [2, n_orbit_filter = {self.n_orbit_filter}]")
+        require_choice("sync", self.sync, SYNC_MODES)
         require_choice("attitude_control", self.attitude_control, ("pd", "none"))
         require_choice("orbit_control", self.orbit_control, ("feedforward", "none"))
         for name in ("pd_period_s", "torque_limit", "thrust_limit"):

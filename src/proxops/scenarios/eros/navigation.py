@@ -176,13 +176,19 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
     t = 0.0
     for i in range(n_orb):
         t0 = t
+        # the orbit filter's estimate at t0, carried to each attitude step's start: a position
+        # held for the 36 s block lags by up to 130 m (3.8 mrad of the radial direction), a
+        # one-signed gravity-gradient torque error about the orbit normal that the attitude
+        # filter's bias absorbs (docs/RESULTS.md); r + v dt errs by a dt^2 / 2 < 0.3 m
+        r_o, v_o = rv_from_mee(orb.x[:6], mu)
         for _ in range(K):
             y = truth.step(t, y, t + dta, u_cmd, T_cmd)
             t += dta
             z_s = star.measure(y[6:9])
             z_g = gyro.measure(y[9:12])
+            r_att = r_o + v_o * (t - dta - t0) if cfg.position_extrapolation else r_o
             c0 = time.perf_counter()
-            att.step(t - dta, dta, orb.position(), T_cmd, z_s, z_g)
+            att.step(t - dta, dta, r_att, T_cmd, z_s, z_g)
             t_att_ukf.append(time.perf_counter() - c0)
             res_att.append(att.ukf.innovation.copy())
             t_att.append(t)
@@ -207,6 +213,17 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
         orb.step(t0, cfg.dt_orbit, u_prev, obs.vector if nl else None, obs.position_A,
                  att.x[0:3])
         t_orb_ukf.append(time.perf_counter() - c0)
+        if cfg.attitude_torque_degree > 2:
+            # the orbit filter's degree 3..d means as the attitude filter's known torque field
+            d = cfg.attitude_torque_degree
+            Ck, Sk = np.zeros((d + 1, d + 1)), np.zeros((d + 1, d + 1))
+            for (n, m), val in zip(orb.cidx, orb.x[6:6 + len(orb.cidx)]):
+                if n <= d:
+                    Ck[n, m] = val
+            for (n, m), val in zip(orb.sidx, orb.x[6 + len(orb.cidx):]):
+                if n <= d:
+                    Sk[n, m] = val
+            att.set_known_field(Ck, Sk)
         if nl:
             nu = orb.ukf.innovation
             res_pix.append(nu[:2 * nl].reshape(nl, 2))
