@@ -8,11 +8,14 @@ import pytest
 from proxops.astro.mee import rtn_dcm, rv_from_mee
 from proxops.astro.mrp import dcm_from_mrp, mrp_from_dcm, mrp_shadow, mrp_switch
 from proxops.astro.smallbody import ErosModel, PointMassSpacecraft, asteroid_dcm
+from proxops.astro.smallbody.spacecraft import gravity_gradient_torque
 from proxops.estimation.eros_filters import (
     AttitudeFilter,
     FilterTuning,
     OrbitFilter,
+    f_att_batch,
     g_orb_batch,
+    sync_gravity,
 )
 from proxops.estimation.sensors import DEG_PER_H, R_B_TO_C, Camera, Gyro, StarTracker
 from proxops.scenarios.eros.config import NavigationConfig
@@ -143,3 +146,42 @@ def test_attitude_filter_bias_reaches_the_gyro_averaging_bound():
     err_all, sd_all, _ = _spin_bias_run("all", n)
     assert np.all(sd_all > 4.0 * bound)
     assert np.linalg.norm(err_all) > 4.0 * np.linalg.norm(err)
+
+
+def test_known_field_torque_and_orbit_to_attitude_covariance_sync():
+    """The attitude process with a known degree-3/4 field equals one forward-Euler step of
+    Euler's equation with the full 4x4 five-mass torque computed directly; orb_to_att_cov
+    hands over the degree-2 means and covariance block and keeps P positive definite."""
+    sc = PointMassSpacecraft()
+    r = rv_from_mee(MEE0, MU)[0]
+    s0, w0 = np.array([0.1, -0.2, 0.3]), np.array([1e-5, -2e-5, 1.1e-4])
+    att = AttitudeFilter(s0, w0, sc.inertia, sc.offsets_B, sc.masses, MU, RE, WA, 0.0)
+    g = EROS.gravity
+    att.ukf.x[6:11] = [g.C[2, 0], g.C[2, 1], g.C[2, 2], g.S[2, 1], g.S[2, 2]]
+    C4, S4 = g.C[:5, :5].copy(), g.S[:5, :5].copy()
+    att.set_known_field(C4, S4)
+    t, dt = 500.0, 3.6
+    y = f_att_batch(att.x[None, :], t, dt, r, np.zeros(3), att.J, att.J_inv, att.offsets,
+                    att.masses, MU, RE, WA, 0.0, att.C_known, att.S_known)[0]
+    C_full = C4.copy()
+    C_full[0, 0] = 1.0
+    T = gravity_gradient_torque(r, dcm_from_mrp(s0), asteroid_dcm(t, WA, 0.0), sc.offsets_B,
+                                sc.masses, MU, RE, C_full, S4, 4)
+    w1 = w0 + dt * np.linalg.solve(sc.inertia, T - np.cross(w0, sc.inertia @ w0))
+    np.testing.assert_allclose(y[3:6], w1, rtol=1e-12, atol=1e-20)
+    att.set_known_field(None, None)                 # back to degree 2: a different torque
+    y2 = f_att_batch(att.x[None, :], t, dt, r, np.zeros(3), att.J, att.J_inv, att.offsets,
+                     att.masses, MU, RE, WA, 0.0, att.C_known, att.S_known)[0]
+    assert np.abs(y2[3:6] - w1).max() > 1e-3 * np.abs(w1 - w0).max()
+    with pytest.raises(InputError, match="square"):
+        att.set_known_field(np.zeros((2, 2)), np.zeros((2, 2)))
+    orb = _orbit_filter()
+    sync_gravity(orb, att, "orb_to_att_cov")
+    nc = orb.cidx.shape[0]
+    oi, ai = [6, 7, 8, 6 + nc, 7 + nc], [6, 7, 8, 9, 10]
+    np.testing.assert_array_equal(att.x[ai], orb.x[oi])
+    np.testing.assert_array_equal(att.P[np.ix_(ai, ai)], orb.P[np.ix_(oi, oi)])
+    assert np.all(att.P[np.ix_(ai, [0, 1, 2, 3, 4, 5, 11, 12, 13])] == 0.0)
+    assert np.linalg.eigvalsh(att.P).min() > 0
+    with pytest.raises(InputError, match="sync"):
+        sync_gravity(orb, att, "both")

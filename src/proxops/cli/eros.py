@@ -37,6 +37,10 @@ def register(verbs) -> None:
                    help="degree-2 exchange: none (default, see docs/RESULTS.md), "
                    "att_to_orb (thesis Algorithm 5 step 10), orb_to_att (means), "
                    "orb_to_att_cov (means and covariance)")
+    p.add_argument("--attitude-torque-degree", type=count("--attitude-torque-degree", 2, 4),
+                   default=2,
+                   help="attitude filter's gravity-gradient torque degree: 2 (thesis (6.26)) "
+                   "or up to 4, adding the orbit filter's degree 3..d means as known")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 
@@ -52,7 +56,8 @@ def _run(args: argparse.Namespace) -> int:
     from proxops.scenarios.eros import NavigationConfig, run_eros_navigation
 
     cfg = NavigationConfig(inclination_deg=args.inclination, days=args.days,
-                           radius_m=args.radius, seed=args.seed, sync=args.sync)
+                           radius_m=args.radius, seed=args.seed, sync=args.sync,
+                           attitude_torque_degree=args.attitude_torque_degree)
     out = check_output_dir(args.out or f"results/eros-navigation-i{args.inclination:g}")
     claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_eros_navigation(cfg, out, quiet=args.quiet)
