@@ -157,10 +157,18 @@ def _fig_residuals(run: NavigationRun, path: Path) -> Path:
     axes[0, 0].set_xlabel("pixel residual [px]")
     axes[0, 1].hist(rng, bins=60)
     axes[0, 1].set_xlabel("range residual [m]")
-    axes[1, 0].hist(run.att_residuals[:, :3].ravel(), bins=60)
-    axes[1, 0].set_xlabel("star-tracker MRP residual [-]")
-    axes[1, 1].hist(run.att_residuals[:, 3:].ravel() / DEG_PER_H, bins=60)
-    axes[1, 1].set_xlabel("gyro residual [deg/h]")
+    # the attitude histograms span the central 99.9 % (the first minutes' transient would
+    # otherwise set the range); the count outside is named in the label
+    for ax, vals, label in ((axes[1, 0], run.att_residuals[:, :3].ravel() * 1e6,
+                             "star-tracker MRP residual [1e-6]"),
+                            (axes[1, 1], run.att_residuals[:, 3:].ravel() / DEG_PER_H,
+                             "gyro residual [deg/h]")):
+        if vals.size:
+            lo, hi = np.percentile(vals, [0.05, 99.95])
+            out = int(np.sum((vals < lo) | (vals > hi)))
+            ax.hist(vals, bins=60, range=(lo, hi))
+            label += f" ({out} outside)"
+        ax.set_xlabel(label)
     axes[0, 0].set_title("Filter innovations (thesis Figs. 6.15, 6.17)")
     return save_figure(fig, path)
 
