@@ -32,15 +32,15 @@ def register(verbs) -> None:
                    help="orbit radius [m] (thesis 34 km; 20 to 200 km, outside the body)")
     p.add_argument("--seed", type=count("--seed", 0), default=1,
                    help="random seed (sensors, landmarks, initial errors)")
-    p.add_argument("--sync", default="none",
+    p.add_argument("--sync", default="orb_to_att_cov",
                    choices=("none", "att_to_orb", "orb_to_att", "orb_to_att_cov"),
-                   help="degree-2 exchange: none (default, see docs/RESULTS.md), "
-                   "att_to_orb (thesis Algorithm 5 step 10), orb_to_att (means), "
-                   "orb_to_att_cov (means and covariance)")
+                   help="degree-2 exchange: orb_to_att_cov (default: the orbit filter's means "
+                   "and covariance to the attitude filter, see docs/RESULTS.md), att_to_orb "
+                   "(thesis Algorithm 5 step 10, means), orb_to_att (means), none")
     p.add_argument("--attitude-torque-degree", type=count("--attitude-torque-degree", 2, 4),
-                   default=2,
+                   default=4,
                    help="attitude filter's gravity-gradient torque degree: 2 (thesis (6.26)) "
-                   "or up to 4, adding the orbit filter's degree 3..d means as known")
+                   "or 3-4 (default 4), adding the orbit filter's degree 3..d means as known")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 

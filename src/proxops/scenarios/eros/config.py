@@ -40,7 +40,7 @@ class NavigationConfig:
     truth_degree: int = 15
     landmarks: int = 500
     max_landmarks: int = 3
-    sync: str = "none"
+    sync: str = "orb_to_att_cov"
     attitude_control: str = "pd"
     orbit_control: str = "feedforward"
     thrust_limit: float = 0.01
@@ -54,17 +54,21 @@ class NavigationConfig:
     """Give the attitude filter the orbit filter's position carried to each 3.6 s step
     (``r + v dt``) instead of holding it for the 36 s block (docs/RESULTS.md: the held
     position is a one-signed torque error that biases the gyro-bias estimate)."""
-    attitude_torque_degree: int = 2
+    attitude_torque_degree: int = 4
     """Degree of the attitude filter's gravity-gradient torque model: 2 is the thesis's
-    (6.26) (point mass + the estimated degree 2); 3..n_orbit_filter adds the orbit filter's
-    degree 3..d means as known coefficients (docs/RESULTS.md)."""
+    (6.26) (point mass + the estimated degree 2); 3..n_orbit_filter (default 4) adds the
+    orbit filter's degree 3..min(d, n_orbit_filter) means as known coefficients
+    (docs/RESULTS.md: the unmodelled
+    degree 3-15 torque is what biases the gyro-bias estimate)."""
     tuning: FilterTuning = field(default_factory=FilterTuning)
 
-    # sync: the thesis's Algorithm 5 step 10 copies the attitude filter's degree-2 means into
+    # sync default "orb_to_att_cov": the orbit filter's degree-2 means and covariance block
+    # replace the attitude filter's every 36 s (docs/RESULTS.md, 14 days at i0 = 90 deg).
+    # The thesis's Algorithm 5 step 10 copies the attitude filter's degree-2 means into
     # the orbit filter ("att_to_orb"). Measured (docs/RESULTS.md, 12 h at i0 = 90 deg): the
     # attitude filter's degree-2 estimates stay 35-50 % off (the gravity-gradient torque
     # observes them weakly), and copying them holds the orbit filter's at 12-43 % instead of
-    # the 0.7-1.0 % it reaches alone; so the default is "none".
+    # the 0.7-1.0 % it reaches alone.
 
     def __post_init__(self) -> None:
         # strict types first (a boolean or a string is not a number, an int field takes no
@@ -107,9 +111,9 @@ class NavigationConfig:
         if not 1 <= self.max_landmarks <= self.landmarks:
             raise InputError("max_landmarks", self.max_landmarks,
                              f"must be an integer in [1, landmarks = {self.landmarks}]")
-        if not 2 <= self.attitude_torque_degree <= self.n_orbit_filter:
+        if not 2 <= self.attitude_torque_degree <= 15:
             raise InputError("attitude_torque_degree", self.attitude_torque_degree,
-                             f"must be an integer in [2, n_orbit_filter = {self.n_orbit_filter}]")
+                             "must be an integer in [2, 15] (used up to n_orbit_filter)")
         require_choice("sync", self.sync, SYNC_MODES)
         require_choice("attitude_control", self.attitude_control, ("pd", "none"))
         require_choice("orbit_control", self.orbit_control, ("feedforward", "none"))

@@ -213,9 +213,9 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
         orb.step(t0, cfg.dt_orbit, u_prev, obs.vector if nl else None, obs.position_A,
                  att.x[0:3])
         t_orb_ukf.append(time.perf_counter() - c0)
-        if cfg.attitude_torque_degree > 2:
+        d = min(cfg.attitude_torque_degree, orb.n_max)
+        if d > 2:
             # the orbit filter's degree 3..d means as the attitude filter's known torque field
-            d = cfg.attitude_torque_degree
             Ck, Sk = np.zeros((d + 1, d + 1)), np.zeros((d + 1, d + 1))
             for (n, m), val in zip(orb.cidx, orb.x[6:6 + len(orb.cidx)]):
                 if n <= d:
