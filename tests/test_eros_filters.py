@@ -185,3 +185,33 @@ def test_known_field_torque_and_orbit_to_attitude_covariance_sync():
     assert np.linalg.eigvalsh(att.P).min() > 0
     with pytest.raises(InputError, match="sync"):
         sync_gravity(orb, att, "both")
+
+
+@pytest.mark.parametrize("extrapolate", [True, False])
+def test_attitude_filter_gets_the_position_at_its_step(monkeypatch, extrapolate):
+    """The attitude filter's torque model is evaluated at each 3.6 s step's start: with
+    ``position_extrapolation`` the position it gets is within the orbit filter's error of the
+    truth there; held for the 36 s block it lags by up to 9 x 3.6 s x 3.6 m/s ~ 117 m."""
+    import proxops.scenarios.eros.navigation as nav
+
+    truth_at, given = {}, []
+
+    class Truth(nav.ErosTruth):
+        def step(self, t0, y0, t1, u, T):
+            truth_at[round(t0, 6)] = np.array(y0[0:3])
+            return super().step(t0, y0, t1, u, T)
+
+    class Att(nav.AttitudeFilter):
+        def step(self, t0, dt, r_I, *a):
+            given.append((round(t0, 6), np.array(r_I)))
+            return super().step(t0, dt, r_I, *a)
+
+    monkeypatch.setattr(nav, "ErosTruth", Truth)
+    monkeypatch.setattr(nav, "AttitudeFilter", Att)
+    nav.simulate_navigation(NavigationConfig(days=0.01, seed=3, initial_position_error_m=5.0,
+                                             position_extrapolation=extrapolate))
+    err = np.array([np.linalg.norm(r - truth_at[t]) for t, r in given])
+    if extrapolate:
+        assert err.max() < 30.0
+    else:
+        assert err.max() > 80.0
