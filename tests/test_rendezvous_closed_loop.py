@@ -70,6 +70,9 @@ def test_qp_failure_keeps_the_shifted_plan_and_is_recorded(small, monkeypatch):
             return BackendResult(None, False, "forced failure", 0, 0.0)
 
     monkeypatch.setattr(mpc_mod, "make_backend", lambda *a, **k: Failing())
+    # the default DAQP route (warm-started, FlatnessMpc._solve_daqp) fails the same way
+    monkeypatch.setattr(mpc_mod.FlatnessMpc, "_solve_daqp",
+                        lambda self, *a: BackendResult(None, False, "forced failure", 0, 0.0))
     r = run_closed_loop(sc.problem, plan, FlatnessMpc(sc.problem, sc.mpc), Mishaps(), seed=0)
     assert r["qp_failures"] == sc.problem.N - 1
     assert set(r["qp_status"]) == {"forced failure->clarabel:forced failure"}  # + fallback
@@ -222,3 +225,76 @@ def test_plan_check_example_confirms_the_small_nlp_independently(small, tmp_path
     off = mod.check("lightweight", str(tmp_path / "plan_nlp.npz"),
                     str(tmp_path / "small.toml"), los_step=1.0, rw_step=1.0)
     assert off["terminal_position_error_m"] > 0.1
+
+
+def test_warm_started_daqp_gives_the_cold_and_clarabel_optimum_in_fewer_iterations(small):
+    """The shifted-dual warm start changes only the starting working set: every step's plan
+    equals the cold DAQP solve and an independent solver (Clarabel, interior point) on the
+    same QP to solver tolerance, and the loop needs fewer active-set iterations."""
+    from dataclasses import replace
+
+    sc, plan = small
+    p = sc.problem
+    runs = {}
+    for name, kw in (("warm", {}), ("cold", {"warm_start": False})):
+        log = []
+
+        class Logged(FlatnessMpc):
+            def step(self, *a, _log=log):
+                st = super().step(*a)
+                _log.append((a, st))
+                return st
+
+        r = run_closed_loop(p, plan, Logged(p, replace(sc.mpc, **kw)), sc.mishaps, seed=3)
+        runs[name] = (r, [x[1] for x in log], [x[0] for x in log])
+    (rw, lw, args), (rc, lc, _) = runs["warm"], runs["cold"]
+    indep = FlatnessMpc(p, replace(sc.mpc, backend="clarabel"))
+    lk = [indep.step(*a) for a in args]  # the warm loop's own QPs, interior point
+    assert all(s.ok for s in lw + lc + lk) and len(lw) == len(lc) == p.N - 1
+    for a, b in zip(lw, lc):
+        assert np.abs(a.plan.dv - b.plan.dv).max() < 1e-6
+        assert np.abs(a.plan.c - b.plan.c).max() < 1e-6
+    for a, sw, sk in zip(args, lw, lk):  # same QP: DAQP's optimum is Clarabel's (objective)
+        H, f, C, lo, up, _, _ = indep.build(*a)
+        obj = []
+        for st in (sw, sk):
+            z = np.concatenate([(st.plan.dv - a[3].dv).ravel("F"),
+                                (st.plan.c - a[3].c).ravel("F")])
+            assert np.all(C @ z <= up + 1e-6) and np.all(C @ z >= lo - 1e-6)
+            obj.append(f @ z + 0.5 * z @ H @ z)
+        assert abs(obj[0] - obj[1]) < 1e-6 * max(1.0, abs(obj[1]))
+    assert abs(rw["dv_mpc_m_s"] - rc["dv_mpc_m_s"]) < 1e-7
+    assert np.abs(rw["final_state"] - rc["final_state"]).max() < 1e-5
+    assert sum(s.iterations for s in lw[1:]) < sum(s.iterations for s in lc[1:])
+
+
+def test_qp_build_los_rows_are_the_dense_linearization(small):
+    """The block-wise (einsum) linearization of the build equals the dense chain
+    ``A Gamma [dd/ddV, dd/dc]`` with the Jacobians taken by central differences of the
+    independent impulse map ``RendezvousProblem.lvlh_impulses``."""
+    sc, plan = small
+    p = sc.problem
+    mpc = FlatnessMpc(p, sc.mpc)
+    k = 1
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    ref = mpc.shift(plan, att[1:], att[0])
+    C = mpc.build(k, x1, att, ref)[2]
+    z0 = np.concatenate([ref.dv.ravel("F"), ref.c.ravel("F")])
+    nxi = ref.dv.size
+
+    def d_of(z):
+        dv = z[:nxi].reshape(ref.dv.shape, order="F")
+        c = z[nxi:].reshape(ref.c.shape, order="F")
+        return p.lvlh_impulses(dv, p.basis["node"] @ c).ravel()
+
+    h = 1e-6
+    J = np.column_stack([(d_of(z0 + h * e) - d_of(z0 - h * e)) / (2 * h)
+                         for e in np.eye(z0.size)])
+    win = p.window(k)
+    dense = np.kron(np.eye(win.los_times.size), p.los.A) @ (win.Gamma @ J)
+    n_los = int(np.sum(mpc._row_keys[z0.size:] // 10**12 == 1))
+    assert n_los > 0
+    scale = np.abs(dense).max()
+    for row in C[:n_los]:
+        assert np.abs(dense - row[None, :]).max(axis=1).min() < 1e-6 * scale

@@ -112,22 +112,29 @@ class PlanModel:
         self._K = np.stack([B["node"]])  # (1, N+1, n_c)
         self._Krw = np.stack([B["rw0"], B["rw1"], B["rw2"]])  # (3, n, n_c)
 
-    def impulses(self, dv: np.ndarray, c: np.ndarray):
-        """``(d (3(N+1),), dd/dvec(dv), dd/dvec(c))`` as NumPy arrays."""
-        p = self.problem
-        nT, N1, nc = dv.shape[0], dv.shape[1], c.shape[0]
-        K = self._K[0]
-        sig = K @ c  # (N+1, 3)
+    def impulse_blocks(self, dv: np.ndarray, c: np.ndarray):
+        """``(d (3(N+1),), Ju (N+1, 3, n_T), Js (N+1, 3, 3))``: the impulses and their per-node
+        Jacobian blocks ``dd_i/ddv_i`` and ``dd_i/dsigma_i`` (thesis (3.41)); the full
+        Jacobians of :meth:`impulses` are ``Ju`` block-diagonal and ``Js`` chained with the
+        node basis, ``dd_i/dc[r, a] = Js[i, :, a] K[i, r]``."""
+        N1 = dv.shape[1]
+        sig = self._K[0] @ c  # (N+1, 3)
         d, Js, Ju = self._node(sig.T, dv)
         d = np.asarray(d).T.ravel()  # node-major
         Js = np.asarray(Js).reshape(3, N1, 3).transpose(1, 0, 2)  # (node, out, sigma_a)
-        Ju = np.asarray(Ju).reshape(3, N1, nT).transpose(1, 0, 2)  # (node, out, thruster)
+        Ju = np.asarray(Ju).reshape(3, N1, dv.shape[0]).transpose(1, 0, 2)  # (node, out, p)
+        return d, Ju, Js
+
+    def impulses(self, dv: np.ndarray, c: np.ndarray):
+        """``(d (3(N+1),), dd/dvec(dv), dd/dvec(c))`` as NumPy arrays."""
+        nT, N1, nc = dv.shape[0], dv.shape[1], c.shape[0]
+        K = self._K[0]
+        d, Ju, Js = self.impulse_blocks(dv, c)
         Jdv = np.zeros((3 * N1, nT * N1))
         for i in range(N1):
             Jdv[3 * i:3 * i + 3, nT * i:nT * (i + 1)] = Ju[i]
         # dd_i/dc[r, a] = Js[i, :, a] K[i, r]; columns ordered (a, r) (vec of (n_c, 3))
         Jc = np.einsum("ioa,ir->ioar", Js, K).reshape(3 * N1, 3 * nc)
-        del p
         return d, Jdv, Jc
 
     def wheels(self, c: np.ndarray, omega_li: np.ndarray, omega_li_dot: np.ndarray):

@@ -35,10 +35,13 @@ import numpy as np
 from proxops.control.flatness.model import PlanModel
 from proxops.control.flatness.problem import RendezvousProblem
 from proxops.control.flatness.warm_start import Plan
-from proxops.control.qp_backends import make_backend
+from proxops.control.qp_backends import BackendResult, DaqpBackend, make_backend
 from proxops.validation import InputError, require_positive
 
 __all__ = ["FlatnessMpc", "MpcSettings", "MpcStep"]
+
+_DAQP_INF = 1e30  # DAQP's infinity
+_KEY = 10**12  # row-key stride per row kind (bounds xi, LOS, wheels, pinning)
 
 
 @dataclass(frozen=True)
@@ -61,6 +64,11 @@ class MpcSettings:
     needs it positive definite, and fails to converge below ~1e-3 (measured) because the
     terminal weights put ~1e7 on the diagonal). A 0.1 m/s increment costs 1e-5 against its
     0.1 m/s of fuel."""
+    warm_start: bool = True
+    """With the DAQP backend: start each step's dual active-set solve from the previous
+    step's duals, shifted onto the new window (rows matched by their absolute sample time,
+    node and thruster); ``False``: cold start. The QP is strictly convex (``regularization``),
+    so both give the same optimum to the solver's tolerance."""
     fallback: str | None = "clarabel"
     """Backend tried when the first one fails (``None``: none)."""
     reference_start: str = "measured"
@@ -127,6 +135,8 @@ class FlatnessMpc:
                              f"must be < {side:g} m, the final position's distance to the "
                              "cone's side planes")
         self._b_s = np.tile(b, S)
+        self._warm: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._row_keys = np.zeros(0, np.int64)
 
     # --- plan shifting ------------------------------------------------------------------------
     def shift(self, plan: Plan, sigma_rates: tuple[np.ndarray, np.ndarray],
@@ -161,9 +171,12 @@ class FlatnessMpc:
         dsc = 1.0 / np.sqrt(np.diag(H))
         Hs = H * dsc[:, None] * dsc[None, :]
         Cs = C * dsc[None, :]
-        backend = make_backend(self.settings.backend, Hs, Cs, lb / dsc, ub / dsc)
         build_s = time.perf_counter() - t0
-        res = backend.solve(f * dsc, lo, up)
+        if self.settings.backend == "daqp":
+            res = self._solve_daqp(k, Hs, f * dsc, Cs, lo, up, lb / dsc, ub / dsc)
+        else:
+            res = make_backend(self.settings.backend, Hs, Cs, lb / dsc, ub / dsc).solve(
+                f * dsc, lo, up)
         if not res.ok and self.settings.fallback:
             first = res.status
             res = make_backend(self.settings.fallback, Hs, Cs, lb / dsc, ub / dsc).solve(
@@ -184,6 +197,47 @@ class FlatnessMpc:
         return MpcStep(Plan(dv, reference.c + dc), True, res.status, build_s, solve_s,
                        res.iterations)
 
+    def _solve_daqp(self, k: int, H: np.ndarray, f: np.ndarray, C: np.ndarray,
+                    lo: np.ndarray, up: np.ndarray, lb: np.ndarray, ub: np.ndarray
+                    ) -> BackendResult:
+        """One DAQP setup and solve (the QP changes every step, so no workspace is reused),
+        warm-started from the previous step's duals shifted onto this window (rows matched
+        by the keys :meth:`build` records); a failed warm solve is repeated cold."""
+        import daqp
+
+        bu = np.minimum(np.concatenate([ub, up]), _DAQP_INF)
+        bl = np.maximum(np.concatenate([lb, lo]), -_DAQP_INF)
+        sense = np.zeros(bu.size, dtype=np.int32)
+        keys = self._row_keys
+        lam0 = None
+        prev = self._warm
+        if self.settings.warm_start and prev is not None and prev[0] < k:
+            pk, pl = prev[1], prev[2]
+            i = np.minimum(np.searchsorted(pk, keys), pk.size - 1)
+            hit = (pk[i] == keys) & (keys >= 0)
+            lam0 = np.where(hit, pl[i], 0.0)
+        t0 = time.perf_counter()
+        for start in ((lam0, None) if lam0 is not None else (None,)):
+            model = daqp.Model()
+            model.settings = {"primal_tol": 1e-8, "iter_limit": 1000}
+            if start is None:
+                model.setup(H, f, C, bu, bl, sense)
+            else:
+                model.setup(H, f, C, bu, bl, sense, dual_start=start)
+            z, _, flag, info = model.solve()
+            if flag > 0:
+                break
+        dt = time.perf_counter() - t0
+        ok = flag > 0
+        if ok:
+            order = np.argsort(keys)
+            self._warm = (k, keys[order], np.asarray(info["lam"], float)[order])
+        else:
+            self._warm = None
+        return BackendResult(np.array(z) if ok else None, ok,
+                             DaqpBackend._FLAGS.get(flag, str(flag)),
+                             int(info.get("iterations", -1)), dt)
+
     def build(self, k: int, x_k: np.ndarray, attitude, reference: Plan):
         """QP data ``(H, f, C, lower, upper, lb, ub)`` in the backends' form, variables
         ``z = [vec(xi), vec(Dc)]`` (column-major, as the CasADi Jacobians)."""
@@ -191,11 +245,20 @@ class FlatnessMpc:
         nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
         win = p.window(k)
         nxi, ndc = nT * (N + 1), 3 * nc
-        d, Jdv, Jc = m.impulses(reference.dv, reference.c)
+        d, Ju, Js = m.impulse_blocks(reference.dv, reference.c)
         Hrw, Hd, LH, LHd = m.wheels(reference.c, win.omega_li, win.omega_li_dot)
         x_ref = win.F @ x_k + win.Gamma @ d
-        Gx = np.hstack([win.Gamma @ Jdv, win.Gamma @ Jc])  # (6S, nz)
+        # Gx = Gamma [dd/ddV, dd/dc] (thesis (3.42)) from the per-node blocks: dd/ddV is
+        # block diagonal and dd/dc = Js (x) K, so Gamma's (6S, N+1, 3) blocks contract with
+        # them node by node (no dense (3(N+1), nz) Jacobians, no multithreaded BLAS calls on
+        # small matrices: OpenBLAS's threads cost 10-20x the arithmetic here on a loaded
+        # machine, measured, docs/BENCHMARKS.md)
         nz = nxi + ndc
+        G3 = win.Gamma.reshape(-1, N + 1, 3)
+        Gx = np.empty((G3.shape[0], nz))
+        Gx[:, :nxi] = np.einsum("xio,iop->xip", G3, Ju).reshape(-1, nxi)
+        Gx[:, nxi:] = np.einsum("xia,ir->xar", np.einsum("xio,ioa->xia", G3, Js),
+                                self._K0).reshape(-1, ndc)
         S = win.los_times.size
         # terminal costs: Heaviside weights per LOS sample and per node (h(0) = 1)
         tN = p.N * p.dt
@@ -208,7 +271,7 @@ class FlatnessMpc:
         Gt = Gx[rows]
         e_x = x_ref[rows] - np.tile(p.xf, int(hs.sum()))
         Qg = Gt * q_x[:, None]
-        Hq = 2.0 * (Gt.T @ Qg)
+        Hq = 2.0 * np.einsum("rz,rw->zw", Gt, Qg)  # G' Q G over the few terminal samples
         f = 2.0 * (Qg.T @ e_x)
         f[:nxi] += 1.0
         # attitude costs on the node values sigma_i, sigma_dot_i (Dc enters linearly)
@@ -239,6 +302,12 @@ class FlatnessMpc:
         up_los = self._b_s - (x_ref.reshape(S, 6) @ A.T).ravel()
         keep = C_los @ mid + np.abs(C_los) @ rad > up_los
         C_los, up_los = C_los[keep], up_los[keep]
+        # row keys for the warm start: what each row constrains in absolute terms (node and
+        # thruster, sample time and plane, wheel instant and axis), so that the next window's
+        # rows find their duals; -1: no counterpart (the control points are re-fitted)
+        nodes_abs = (k + np.arange(N + 1))[:, None] * nT + np.arange(nT)[None, :]
+        key_los = _KEY + (np.rint(win.los_times * 1e3).astype(np.int64)[:, None] * 5
+                          + np.arange(5)[None, :]).ravel()[keep]
         n_inst = win.rw_times.size
         L = np.vstack([LH, LHd])
         val = np.concatenate([Hrw, Hd])
@@ -254,6 +323,10 @@ class FlatnessMpc:
         # beyond it (measured: -500.56 against 500 N m s), which made the QP infeasible
         keep[0:3] = False
         keep[3 * n_inst:3 * n_inst + 3] = False
+        inst_abs = k * p.n_rw + np.arange(n_inst)
+        key_rw = 2 * _KEY + np.concatenate([
+            (inst_abs[:, None] * 6 + kind * 3 + np.arange(3)[None, :]).ravel()
+            for kind in (0, 1)])[keep]
         C_rw = np.zeros((int(keep.sum()), nz))
         C_rw[:, nxi:] = L[keep]
         lo_rw, up_rw = -bound[keep] - val[keep], bound[keep] - val[keep]
@@ -266,6 +339,8 @@ class FlatnessMpc:
             for o in range(3):
                 C_eq[3 * o + a, sl] = self._start[o]
                 b_eq[3 * o + a] = s_meas[o, a] - self._start[o] @ reference.c[:, a]
+        self._row_keys = np.concatenate([nodes_abs.ravel(), np.full(ndc, -1, np.int64),
+                                         key_los, key_rw, 3 * _KEY + np.arange(9)])
         C = np.vstack([C_los, C_rw, C_eq])
         lo = np.concatenate([np.full(up_los.size, -np.inf), lo_rw, b_eq])
         up = np.concatenate([up_los, up_rw, b_eq])
