@@ -8,8 +8,9 @@ baseline (OSQP, which needs its full iteration budget on these QPs, is timed on 
 QP only). Every QP is Jacobi-scaled as in the controller. Reported: median and max per QP
 (wall time, and the CPU time of this process, ``*_cpu_*``, which a loaded machine inflates
 less),
-the controller's own step as flown in the loop (build + the warm-started DAQP solve of
-``FlatnessMpc``, ``controller_step_*``; the per-backend rows are cold solves), the ratios,
+the controller's own step (``FlatnessMpc.step``: build + DAQP) replayed on the same QPs,
+warm-started from the previous step's shifted duals (``controller_*``) and cold
+(``controller_cold_*``; the per-backend rows are cold solves too), the ratios,
 the thesis's MATLAB + Gurobi times
 (QP 1.647 s mean cargo / 1.116 s lightweight, including matrix building; NLP 118.28 s /
 68.93 s) and the objective agreement between our solve and cvxpy's.
@@ -75,15 +76,11 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
         out["plan_file"] = str(plan_file)
     out["dv_nlp_m_s"] = nlp_plan.dv_total
     captured: list[tuple] = []
-    ctrl: list[tuple[float, float, int]] = []  # the controller's own step (warm-started DAQP)
 
     class Capturing(FlatnessMpc):
         def step(self, k, x_k, attitude, reference):
             captured.append((k, x_k.copy(), tuple(a.copy() for a in attitude), reference))
-            t, tc = time.perf_counter(), time.process_time()
-            st = super().step(k, x_k, attitude, reference)
-            ctrl.append((time.perf_counter() - t, time.process_time() - tc, st.iterations))
-            return st
+            return super().step(k, x_k, attitude, reference)
 
     mpc = Capturing(sc.problem, sc.mpc)
     run_closed_loop(sc.problem, nlp_plan, mpc, sc.mishaps, seed)
@@ -112,14 +109,26 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
         cvx_cpu.append(tcpu)
         if obj is not None:
             agree.append(abs(obj - oc) / max(1.0, abs(oc)))
-    if ctrl:  # the closed loop's step as flown: build + warm-started solve
-        cw, cc, ci = (np.array(v, float) for v in zip(*ctrl))
-        out["controller_step_median_s"] = float(np.median(cw))
-        out["controller_step_max_s"] = float(cw.max())
-        out["controller_step_cpu_median_s"] = float(np.median(cc))
-        out["controller_step_cpu_max_s"] = float(cc.max())
-        out["controller_iterations_median"] = float(np.median(ci))
-        out["controller_warm_start"] = bool(sc.mpc.warm_start)
+    # the controller's own step (FlatnessMpc.step: build, scaling, DAQP) replayed in order on
+    # the captured QPs (windows cached, as for the per-backend rows), warm-started from the
+    # previous step's shifted duals and cold
+    from dataclasses import replace
+
+    for tag, warm in (("controller", True), ("controller_cold", False)):
+        ctl = FlatnessMpc(sc.problem, replace(sc.mpc, warm_start=warm))
+        cw, cc, ci = [], [], []
+        for k, x_k, att, ref in captured:
+            t, tc = time.perf_counter(), time.process_time()
+            st = ctl.step(k, x_k, att, ref)
+            cw.append(time.perf_counter() - t)
+            cc.append(time.process_time() - tc)
+            ci.append(st.iterations)
+        if captured:
+            out[f"{tag}_step_median_s"] = float(np.median(cw))
+            out[f"{tag}_step_max_s"] = float(np.max(cw))
+            out[f"{tag}_step_cpu_median_s"] = float(np.median(cc))
+            out[f"{tag}_step_cpu_max_s"] = float(np.max(cc))
+            out[f"{tag}_iterations_median"] = float(np.median(ci))
     b = np.asarray(build)
     out["qp_count"] = len(captured)
     out["qp_rows_median"] = int(np.median(sizes))
