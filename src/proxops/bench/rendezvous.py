@@ -8,7 +8,10 @@ baseline (OSQP, which needs its full iteration budget on these QPs, is timed on 
 QP only). Every QP is Jacobi-scaled as in the controller. Reported: median and max per QP
 (wall time, and the CPU time of this process, ``*_cpu_*``, which a loaded machine inflates
 less),
-the ratios, the thesis's MATLAB + Gurobi times
+the controller's own step (``FlatnessMpc.step``: build + DAQP) replayed on the same QPs,
+warm-started from the previous step's shifted duals (``controller_*``) and cold
+(``controller_cold_*``; the per-backend rows are cold solves too), the ratios,
+the thesis's MATLAB + Gurobi times
 (QP 1.647 s mean cargo / 1.116 s lightweight, including matrix building; NLP 118.28 s /
 68.93 s) and the objective agreement between our solve and cvxpy's.
 """
@@ -106,6 +109,26 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
         cvx_cpu.append(tcpu)
         if obj is not None:
             agree.append(abs(obj - oc) / max(1.0, abs(oc)))
+    # the controller's own step (FlatnessMpc.step: build, scaling, DAQP) replayed in order on
+    # the captured QPs (windows cached, as for the per-backend rows), warm-started from the
+    # previous step's shifted duals and cold
+    from dataclasses import replace
+
+    for tag, warm in (("controller", True), ("controller_cold", False)):
+        ctl = FlatnessMpc(sc.problem, replace(sc.mpc, warm_start=warm))
+        cw, cc, ci = [], [], []
+        for k, x_k, att, ref in captured:
+            t, tc = time.perf_counter(), time.process_time()
+            st = ctl.step(k, x_k, att, ref)
+            cw.append(time.perf_counter() - t)
+            cc.append(time.process_time() - tc)
+            ci.append(st.iterations)
+        if captured:
+            out[f"{tag}_step_median_s"] = float(np.median(cw))
+            out[f"{tag}_step_max_s"] = float(np.max(cw))
+            out[f"{tag}_step_cpu_median_s"] = float(np.median(cc))
+            out[f"{tag}_step_cpu_max_s"] = float(np.max(cc))
+            out[f"{tag}_iterations_median"] = float(np.median(ci))
     b = np.asarray(build)
     out["qp_count"] = len(captured)
     out["qp_rows_median"] = int(np.median(sizes))
