@@ -409,6 +409,23 @@ class OrbitFilter:
         """Estimated inertial position [m]."""
         return rv_from_mee(self.ukf.x[:6], self.mu)[0]
 
+    def field(self, degree: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Estimated coefficient means as ``(C, S)`` arrays of shape (d + 1, d + 1).
+
+        Entries up to ``degree`` (default: the filter's ``n_max``) that the filter estimates;
+        the others (the point mass C00 included) are zero.
+        """
+        d = self.n_max if degree is None else min(int(degree), self.n_max)
+        C, S = np.zeros((d + 1, d + 1)), np.zeros((d + 1, d + 1))
+        nc = len(self.cidx)
+        for (n, m), val in zip(self.cidx, self.ukf.x[6:6 + nc]):
+            if n <= d:
+                C[n, m] = val
+        for (n, m), val in zip(self.sidx, self.ukf.x[6 + nc:]):
+            if n <= d:
+                S[n, m] = val
+        return C, S
+
     def coefficients(self) -> dict[tuple[int, int], tuple[str, float, float]]:
         """``{(C|S, n, m): (mean, 1-sigma)}`` of the estimated field."""
         out = {}
@@ -590,6 +607,15 @@ class AttitudeFilter:
                             np.asarray(omega_gyro, float)])
         self.ukf.update(z, g_att_batch, self.R)
         self._switch()
+
+
+def share_torque_field(orbit: OrbitFilter, attitude: AttitudeFilter, degree: int) -> None:
+    """Give the attitude filter the orbit filter's degree 3..``degree`` means as its known
+    torque field (degree 2 stays estimated by the attitude filter; ``degree`` <= 2 does
+    nothing, the thesis's (6.26) model)."""
+    d = min(int(degree), orbit.n_max)
+    if d > 2:
+        attitude.set_known_field(*orbit.field(d))
 
 
 def sync_gravity(orbit: OrbitFilter, attitude: AttitudeFilter, mode: str = "att_to_orb"

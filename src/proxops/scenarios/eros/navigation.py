@@ -26,7 +26,12 @@ from proxops.astro.gravity_sh import sh_acceleration
 from proxops.astro.mee import mee_from_rv, orbital_frame_rate, rtn_dcm, rv_from_mee
 from proxops.astro.mrp import dcm_from_mrp, mrp_compose, mrp_from_dcm
 from proxops.astro.smallbody import ErosModel, PointMassSpacecraft, asteroid_dcm
-from proxops.estimation.eros_filters import AttitudeFilter, OrbitFilter, sync_gravity
+from proxops.estimation.eros_filters import (
+    AttitudeFilter,
+    OrbitFilter,
+    share_torque_field,
+    sync_gravity,
+)
 from proxops.estimation.sensors import (
     DEG_PER_H,
     Gyro,
@@ -198,11 +203,7 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
                                 cfg.pd_damping, cfg.torque_limit)
         sync_gravity(orb, att, cfg.sync)
         if cfg.orbit_control == "feedforward":
-            Ce, Se = np.zeros((orb.n_max + 1,) * 2), np.zeros((orb.n_max + 1,) * 2)
-            for (n, m), val in zip(orb.cidx, orb.x[6:6 + len(orb.cidx)]):
-                Ce[n, m] = val
-            for (n, m), val in zip(orb.sidx, orb.x[6 + len(orb.cidx):]):
-                Se[n, m] = val
+            Ce, Se = orb.field()
             u_cmd = gravity_feedforward(orb.x[:6], t, Ce, Se, mu, Re, wA, ph, cfg.thrust_limit)
         R_IA = asteroid_dcm(t, wA, ph)
         u_prev = u_hold
@@ -213,17 +214,7 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
         orb.step(t0, cfg.dt_orbit, u_prev, obs.vector if nl else None, obs.position_A,
                  att.x[0:3])
         t_orb_ukf.append(time.perf_counter() - c0)
-        d = min(cfg.attitude_torque_degree, orb.n_max)
-        if d > 2:
-            # the orbit filter's degree 3..d means as the attitude filter's known torque field
-            Ck, Sk = np.zeros((d + 1, d + 1)), np.zeros((d + 1, d + 1))
-            for (n, m), val in zip(orb.cidx, orb.x[6:6 + len(orb.cidx)]):
-                if n <= d:
-                    Ck[n, m] = val
-            for (n, m), val in zip(orb.sidx, orb.x[6 + len(orb.cidx):]):
-                if n <= d:
-                    Sk[n, m] = val
-            att.set_known_field(Ck, Sk)
+        share_torque_field(orb, att, cfg.attitude_torque_degree)
         if nl:
             nu = orb.ukf.innovation
             res_pix.append(nu[:2 * nl].reshape(nl, 2))

@@ -4,9 +4,11 @@ An adapter over issue 13's estimators and sensors (it adds no filtering of its o
 orbit UKF (27 states, camera + LIDAR landmarks, every 36 s) and the attitude UKF (14 states,
 star tracker + gyro, every 3.6 s) of :mod:`proxops.estimation.eros_filters`, the sensors of
 :mod:`proxops.estimation.sensors` and the gravity exchange of Algorithm 5 step 10
-(:func:`sync_gravity`, mode as in :class:`NavigationConfig`, default "none" as measured by
-issue 13). Set up exactly like :func:`proxops.scenarios.eros.navigation.simulate_navigation`
-(seeded streams, initial errors, landmarks).
+(:func:`sync_gravity`, mode as in :class:`NavigationConfig`), the position carried to each
+attitude step and the orbit filter's degree 3-4 torque field (:func:`share_torque_field`), as
+issue 13 measured them. Set up exactly like
+:func:`proxops.scenarios.eros.navigation.simulate_navigation` (seeded streams, initial errors,
+landmarks).
 """
 
 from __future__ import annotations
@@ -16,7 +18,12 @@ import numpy as np
 from proxops.astro.mee import rtn_dcm, rv_from_mee
 from proxops.astro.mrp import dcm_from_mrp, mrp_compose, mrp_from_dcm
 from proxops.astro.smallbody import asteroid_dcm
-from proxops.estimation.eros_filters import AttitudeFilter, OrbitFilter, sync_gravity
+from proxops.estimation.eros_filters import (
+    AttitudeFilter,
+    OrbitFilter,
+    share_torque_field,
+    sync_gravity,
+)
 from proxops.estimation.sensors import Gyro, LandmarkSensors, StarTracker, sensor_streams
 from proxops.scenarios.eros.config import NavigationConfig
 
@@ -68,6 +75,7 @@ class UkfNavigation:
                                   spacecraft.inertia, spacecraft.offsets_B, spacecraft.masses,
                                   self.mu, self.Re, self.wA, self.ph, cfg.tuning)
         self._t_orb = t0
+        self._r_block, self._v_block = rv_from_mee(self.orb.x[:6], self.mu)
         self.n_landmarks: list[int] = []
         # orbit-filter coefficient means / 1-sigma after every orbit update (notes 4.2 indexes)
         nc = len(self.orb.cidx)
@@ -83,7 +91,11 @@ class UkfNavigation:
                orbit: bool) -> None:
         """Attitude UKF for the period ending at t; with ``orbit``, the sync and orbit UKF."""
         dta = self.attitude_period
-        self.att.step(t - dta, dta, self.orb.position(), T_B, self.star.measure(y_truth[6:9]),
+        # the orbit filter's position at the block start carried to this attitude step (as
+        # simulate_navigation: a position held for the 36 s block biases the gyro bias)
+        r_att = (self._r_block + self._v_block * (t - dta - self._t_orb)
+                 if self.cfg.position_extrapolation else self._r_block)
+        self.att.step(t - dta, dta, r_att, T_B, self.star.measure(y_truth[6:9]),
                       self.gyro.measure(y_truth[9:12]))
         if orbit:
             sync_gravity(self.orb, self.att, self.cfg.sync)
@@ -96,7 +108,9 @@ class UkfNavigation:
             dt = round(t - self._t_orb, 9)
             self.orb.step(self._t_orb, dt, u_O, obs.vector if nl else None,
                           obs.position_A, self.att.x[0:3])
+            share_torque_field(self.orb, self.att, self.cfg.attitude_torque_degree)
             self._t_orb = t
+            self._r_block, self._v_block = rv_from_mee(self.orb.x[:6], self.mu)
             self.n_landmarks.append(nl)
             self.history_t.append(float(t))
             self.history_coef.append(self.coefficients()[0])
