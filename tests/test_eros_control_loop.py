@@ -128,6 +128,14 @@ def test_inclination_sweep_runs_every_variant_and_writes_the_study_summary(tmp_p
     # at 18 min: 1.31 g vs 2.42 g)
     assert m["keplerian"]["average"]["fuel_kg"] < m["learning"]["average"]["fuel_kg"]
     assert set(m) == {"learning", "keplerian", "free"}
+    # Tables 6.6-6.7 per component: the average of one inclination is that run's own vector
+    run = json.loads((tmp_path / "runs" / "keplerian-i120-a34" / "summary.json").read_text())
+    assert m["keplerian"]["average"]["attitude_error_mean_deg"] == pytest.approx(
+        run["attitude_error_mean_deg"], rel=1e-12)
+    # inclination-major order: a study cut short keeps complete learning / Keplerian pairs
+    assert [r["params"]["variant"] for r in records] == ["learning", "keplerian", "free"]
+    with pytest.raises(InputError, match="variants"):
+        run_eros_sweep("eros-inclination", tmp_path, variants=("lqr",))
     with pytest.raises(InputError, match="study"):
         run_eros_sweep("eros-moons", tmp_path)
     with pytest.raises(InputError, match="navigation"):  # the fusion needs the filters

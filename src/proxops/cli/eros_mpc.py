@@ -62,6 +62,12 @@ def register(verbs) -> None:
         if study == "eros-constellation":
             p.add_argument("--satellites", default="3,6,9",
                            help="comma-separated subset of 3,6,9")
+        else:
+            p.add_argument("--variants", default=None,
+                           help="comma-separated subset of the study's variants (default all: "
+                           + ", ".join(("learning", "keplerian", "free")
+                                       if study == "eros-inclination"
+                                       else ("learning", "keplerian")) + ")")
         add_output_options(p, campaign=True, default_out=f"results/{study}")
         p.set_defaults(func=_sweep, study=study)
 
@@ -116,13 +122,23 @@ def _sweep(args: argparse.Namespace) -> int:
 
             raise InputError("--satellites", args.satellites,
                              "must be comma-separated integers") from None
+    variants = None
+    if getattr(args, "variants", None):
+        variants = tuple(v.strip() for v in args.variants.split(",") if v.strip())
+        from proxops.scenarios.eros.sweep import STUDIES
+        from proxops.validation import InputError
+
+        bad = [v for v in variants if v not in STUDIES[args.study]["variants"]]
+        if bad or not variants:  # before the output folder is claimed
+            raise InputError("--variants", args.variants, "must be a comma-separated subset of "
+                             + ", ".join(STUDIES[args.study]["variants"]))
     out = check_output_dir(args.out or f"results/{args.study}")
     check_scheduler(args.scheduler)
     claim_output_dir(out, overwrite=args.overwrite)
     records, _ = run_eros_sweep(args.study, out, days=args.days, workers=args.workers,
                                 scheduler=args.scheduler, inclinations=incs,
                                 progress=not args.quiet, navigation=args.navigation,
-                                satellites=sats)
+                                satellites=sats, variants=variants)
     failed = sum(r["error"] is not None for r in records)
     print(f"{len(records)} runs, {failed} failed; study_summary.json in {out}")
     return 0 if failed == 0 else 1

@@ -87,6 +87,8 @@ THESIS_GRAVITY = {row: {"final_error_pct": dict(zip(_T14_NAMES, v[0::2])),
                   for row, v in _T14.items()}
 METRICS = ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm", "pitch_mean_signed_deg",
            "cpu_s_per_day")
+VECTOR_METRICS = ("attitude_error_mean_deg", "attitude_error_max_deg")
+"""Per-component [pitch, roll, yaw] metrics (Tables 6.6-6.7), averaged component-wise."""
 
 
 def eros_case(case: dict[str, Any]) -> dict[str, Any]:
@@ -104,6 +106,7 @@ def eros_case(case: dict[str, Any]) -> dict[str, Any]:
     if s.get("error"):
         raise RuntimeError(s["error"])
     out = {k: s[k] for k in METRICS}
+    out.update({k: s[k] for k in VECTOR_METRICS if k in s})  # single satellites only
     if s.get("gravity"):
         out["gravity"] = s["gravity"]
     return out
@@ -112,9 +115,14 @@ def eros_case(case: dict[str, Any]) -> dict[str, Any]:
 def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
                    workers: int | None = None, scheduler: Any = None,
                    inclinations: tuple[float, ...] = INCLINATIONS, progress: bool = True,
-                   navigation: str = "perfect", satellites: tuple[int, ...] = (3, 6, 9)
-                   ) -> tuple[list[dict], dict]:
-    """Run a study; writes ``campaign.json``/``.parquet`` and ``study_summary.json``."""
+                   navigation: str = "perfect", satellites: tuple[int, ...] = (3, 6, 9),
+                   variants: tuple[str, ...] | None = None) -> tuple[list[dict], dict]:
+    """Run a study; writes ``campaign.json``/``.parquet`` and ``study_summary.json``.
+
+    ``variants`` selects a subset of the study's controller variants (default all; e.g.
+    ("learning", "keplerian") is Table 6.5 without the u_n-free column). The cases run
+    inclination by inclination (all variants of one i0, then the next), so that a study cut
+    short has complete learning / Keplerian pairs."""
     if study not in STUDIES:
         raise InputError("study", study, f"must be one of {', '.join(STUDIES)}")
     if not 0 < days <= 60:
@@ -131,10 +139,16 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
         if n not in (3, 6, 9):
             raise InputError("satellites", n, "must be among 3, 6, 9")
     out = Path(out_dir)
-    spec = STUDIES[study]
+    spec = dict(STUDIES[study])
+    if variants is not None:
+        bad = [v for v in variants if v not in spec["variants"]]
+        if bad or not variants:
+            raise InputError("variants", variants,
+                             f"must be a non-empty subset of {', '.join(spec['variants'])}")
+        spec["variants"] = tuple(v for v in spec["variants"] if v in variants)
     cases = [{"variant": v, "inclination_deg": float(i), "a0_km": float(a), "days": days,
               "navigation": navigation, "out": str(out / "runs" / f"{v}-i{i:g}-a{a:g}")}
-             for v in spec["variants"] for i in inclinations for a in spec["a0"]]
+             for i in inclinations for a in spec["a0"] for v in spec["variants"]]
     if study == "eros-constellation":
         cases += [{"variant": "learning", "inclination_deg": 90.0, "a0_km": 34.0,
                    "days": days, "navigation": "ukf", "satellites": n,
@@ -156,8 +170,13 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
             sel = [r["result"] for r in rows if r["params"]["inclination_deg"] == i]
             if sel:
                 per_inc[f"{i:g}"] = {k: float(np.mean([s[k] for s in sel])) for k in METRICS}
+                per_inc[f"{i:g}"].update({k: np.mean([s[k] for s in sel], axis=0).tolist()
+                                          for k in VECTOR_METRICS if k in sel[0]})
         avg = ({k: float(np.mean([p[k] for p in per_inc.values()])) for k in METRICS}
                if per_inc else {})
+        if per_inc:
+            avg.update({k: np.mean([p[k] for p in per_inc.values()], axis=0).tolist()
+                        for k in VECTOR_METRICS if all(k in p for p in per_inc.values())})
         summary["measured"][v] = {"per_inclination": per_inc, "average": avg}
     if study == "eros-constellation":
         summary["measured"]["constellations"] = {
