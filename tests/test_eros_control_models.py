@@ -143,3 +143,49 @@ def test_feedforward_fuel_of_the_guidance_reference():
     assert got[30] > got[60] and got[150] > got[120]  # the thesis's pattern (Table 6.5)
     # the Keplerian (non-learning) guidance has no feed-forward
     assert feedforward_fuel(AST, 34e3, 1.0, F4.C, F4.S, 0, days=1.0)["fuel_kg"] == 0.0
+
+
+def test_attitude_jacobian_matches_complex_step_of_the_model():
+    # the attitude MPC's Jacobian (central differences in σ, closed-form ω columns) against
+    # an independent complex-step derivative of the same dynamics written here in numpy
+    from proxops.astro.mrp import dcm_from_mrp
+    from proxops.scenarios.eros.control import AttitudeMpc, MpcTuning
+    from proxops.scenarios.eros.gnc_models import AttitudeNodes
+
+    am = AttitudeMpc(AST, MpcTuning(), F4.C, F4.S, 2)
+    rng = np.random.default_rng(3)
+    K = 5
+    t = np.linspace(0.0, 360.0, K)
+    r = np.tile([34e3, 0.0, 0.0], (K, 1)) + rng.normal(0, 100.0, (K, 3))
+    R_IO = np.array([dcm_from_mrp(rng.normal(0, 0.3, 3)) for _ in range(K)])
+    w_O = np.tile([1e-6, 0.0, 1.0656e-4], (K, 1))
+    am.set_nodes(AttitudeNodes(t, r, R_IO, w_O))
+    x = np.concatenate([rng.normal(0, 0.05, (K, 3)), w_O + rng.normal(0, 1e-4, (K, 3))], 1)
+    u = rng.normal(0, 1e-3, (K, 3))
+    A, B, f = am._jac(t, x, u)
+    J = am.J
+
+    def omega_part(w):  # d/dω of [C(σ)(ω - R ω_O); J⁻¹(-ω x Jω + T + u)], complex-safe
+        return np.linalg.solve(J, -np.cross(w, J @ w))
+
+    for k in range(K):
+        s = x[k, :3]
+        s2 = s @ s
+        Cs = ((1 - s2) * np.eye(3) + 2 * np.array([[0, -s[2], s[1]], [s[2], 0, -s[0]],
+                                                   [-s[1], s[0], 0]]) + 2 * np.outer(s, s)) / 4
+        np.testing.assert_allclose(A[k, :3, 3:], Cs, rtol=1e-12, atol=1e-15)
+        for j in range(3):
+            w = x[k, 3:].astype(complex)
+            w[j] += 1e-30j
+            np.testing.assert_allclose(A[k, 3:, 3 + j], omega_part(w).imag / 1e-30,
+                                       rtol=1e-9, atol=1e-15)
+        # σ columns against a central difference of the model with a different step
+        for j in range(3):
+            xp, xm = x[k].copy(), x[k].copy()
+            xp[j] += 1e-5
+            xm[j] -= 1e-5
+            d = (am._f(t[k:k + 1], xp[None], u[k:k + 1])
+                 - am._f(t[k:k + 1], xm[None], u[k:k + 1]))[0] / 2e-5
+            np.testing.assert_allclose(A[k, :, j], d, rtol=1e-5, atol=1e-8 * np.abs(d).max())
+    np.testing.assert_allclose(B[0, 3:], np.linalg.inv(J))
+    np.testing.assert_array_equal(f, am._f(t, x, u))

@@ -90,6 +90,14 @@ class OrbitMpc:
                            self.n_max, a.omega, a.theta0)
 
 
+def _skew(v: np.ndarray) -> np.ndarray:
+    # batched cross-product matrices [v x] (K, 3, 3)
+    S = np.zeros((*v.shape[:-1], 3, 3))
+    S[..., 0, 1], S[..., 0, 2], S[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    S[..., 1, 0], S[..., 2, 0], S[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    return S
+
+
 class AttitudeMpc:
     """Attitude tracking MPC (6.55): σ_B/O and ω_B/I, torque in B, gravity model (C, S, n_max)
     in the gravity-gradient torque (learning: n_max = 2; baseline: point mass, n_max = 0)."""
@@ -106,10 +114,11 @@ class AttitudeMpc:
         self.mpc = LtvMpc(self._f, 6, 3, tuning.attitude_horizon, tuning.attitude_dt, Q, R,
                           u_min=-tuning.torque_max * np.ones(3),
                           u_max=tuning.torque_max * np.ones(3),
-                          substeps=tuning.substeps_attitude, jacobian="central",
+                          substeps=tuning.substeps_attitude, jacobian=self._jac,
                           solver=tuning.solver, input_scale=1e-3,
                           input_matrix=self._B)
         self._Bbody = np.vstack([np.zeros((3, 3)), np.linalg.inv(self.J)])
+        self._Jinv = np.linalg.inv(self.J)
 
     def set_gravity(self, C: np.ndarray, S: np.ndarray, n_max: int) -> None:
         self.C = np.ascontiguousarray(C, float)
@@ -118,6 +127,37 @@ class AttitudeMpc:
 
     def _B(self, t, x):
         return np.broadcast_to(self._Bbody, (x.shape[0], 6, 3))
+
+    def _jac(self, t, x, u):
+        """(A, B, f) at the nodes: central differences (the rule of
+        :func:`proxops.control.ltv_mpc.jacobians`, h = 1e-6 max(1, |σ_i|)) in the three σ
+        directions only; the ω columns in closed form, since ω enters the model only through
+        the kinematics (2.90) and the gyroscopic term of (2.91) (the gravity torque depends on
+        the attitude, not the rate): d σ'/dω = C(σ) (2.89), d ω'/dω = J⁻¹([Jω x] - [ω x] J).
+        Half the model evaluations of the six-direction central differences, and the same A
+        (the ω part of the model is quadratic, so central differences are exact there up to
+        rounding)."""
+        t = np.asarray(t, float)
+        x = np.ascontiguousarray(x, float)
+        u = np.ascontiguousarray(u, float)
+        K = x.shape[0]
+        h = 1e-6 * np.maximum(1.0, np.abs(x[:, :3]))  # (K, 3)
+        X = np.broadcast_to(x, (2, 3, K, 6)).copy()
+        idx = np.arange(3)
+        X[0, idx, :, idx] += h.T
+        X[1, idx, :, idx] -= h.T
+        fz = self._f(np.broadcast_to(t, (2, 3, K)).reshape(-1), X.reshape(-1, 6),
+                     np.broadcast_to(u, (2, 3, K, 3)).reshape(-1, 3)).reshape(2, 3, K, 6)
+        A = np.empty((K, 6, 6))
+        A[:, :, :3] = ((fz[0] - fz[1]) / (2.0 * h.T[:, :, None])).transpose(1, 2, 0)
+        s, w = x[:, :3], x[:, 3:]
+        s2 = np.einsum("ki,ki->k", s, s)
+        eye = np.eye(3)
+        A[:, :3, 3:] = ((1.0 - s2)[:, None, None] * eye + 2.0 * _skew(s)
+                        + 2.0 * s[:, :, None] * s[:, None, :]) / 4.0  # C(σ), (2.89)
+        Jw = w @ self.J.T
+        A[:, 3:, 3:] = self._Jinv @ (_skew(Jw) - _skew(w) @ self.J)
+        return A, self._B(t, x), self._f(t, x, u)
 
     def set_nodes(self, nodes: AttitudeNodes) -> None:
         """The reference orbit at this step's nodes (from :class:`AttitudeGuidance`)."""

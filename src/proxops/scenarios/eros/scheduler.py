@@ -87,10 +87,13 @@ def euler_angles_deg(sigma_BO: np.ndarray) -> np.ndarray:
     """[pitch θ1, roll θ2, yaw θ3] [deg] of B relative to O, R_O^B = R_z(θ2) R_y(θ1) R_x(θ3)
     (passive elementary rotations; the literal reading of the thesis's sequence, notes P28):
     pitch about the in-track axis, roll about the orbit normal, yaw about the radial axis."""
-    from scipy.spatial.transform import Rotation
-
-    R = dcm_from_mrp(np.asarray(sigma_BO, float))
-    yaw, pitch, roll = Rotation.from_matrix(R.T).as_euler("XYZ")  # active = R^T = Ax Ay Az
+    # closed form of the intrinsic x-y-z sequence: the active M = R^T = Rx(yaw) Ry(pitch)
+    # Rz(roll) has M[0,2] = sin(pitch), M[1,2] = -sin(yaw) cos(pitch), M[2,2] = cos(yaw)
+    # cos(pitch), M[0,1] = -cos(pitch) sin(roll), M[0,0] = cos(pitch) cos(roll)
+    M = dcm_from_mrp(np.asarray(sigma_BO, float)).T
+    pitch = np.arcsin(min(1.0, max(-1.0, M[0, 2])))
+    yaw = np.arctan2(-M[1, 2], M[2, 2])
+    roll = np.arctan2(-M[0, 1], M[0, 0])
     return np.degrees([pitch, roll, yaw])
 
 
