@@ -147,10 +147,19 @@ def test_linearization_source(dset):
 
 
 def test_filter_source(dset):
+    dset = dist.disturbance_set(P.replace(out_of_plane_dead_band_s=1.0))
     s = dset.source("filter")
     fb = dset.filter_bound
-    np.testing.assert_allclose(s.dr, fb.dx_max[:3])
-    np.testing.assert_allclose(s.dv * 60, fb.dx_max[3:])
+    hw = np.r_[s.dr, s.dv * 60]
+    # in plane (no radial dead band, derived threshold): eq. (55) itself
+    np.testing.assert_allclose(hw[[0, 1, 3, 4]], fb.dx_max[[0, 1, 3, 4]])
+    # out of plane: the 1-s dead band's skipped command B u, u = u_max * 1 s / T_c (issue 10)
+    B = dset.design.model.B
+    skip = np.abs(B[[2, 5], 2]) * dset.design.u_max_cg * 1.0 / P.t_c
+    np.testing.assert_allclose(hw[[2, 5]], np.maximum(fb.dx_max[[2, 5]], skip))
+    assert np.all(skip > fb.dx_max[[2, 5]])
+    no_db = dist.disturbance_set(P.replace(out_of_plane_dead_band_s=0.0)).source("filter")
+    np.testing.assert_allclose(np.r_[no_db.dr, no_db.dv * 60], fb.dx_max)
     print(f"\nfilter no-fire on-time [s]: {dset.no_fire.on_time_s} (paper ~0.15 s)")
 
 

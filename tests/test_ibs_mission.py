@@ -139,6 +139,9 @@ def test_run_folder_and_resume(quick, tmp_path):
     ({"simulation": {"qp_backend": "gurobi"}}, "simulation.qp_backend"),
     ({"simulation": {"seed": 1.5}}, "simulation.seed"),
     ({"orbit": {}}, "orbit"),
+    ({"parameters": {"out_of_plane_dead_band_s": -1.0}}, "parameters.out_of_plane_dead_band_s"),
+    ({"parameters": {"radial_dead_band_s": 120.0}}, "parameters.radial_dead_band_s"),
+    ({"parameters": {"w_drag_axes": "diagonal"}}, "parameters.w_drag_axes"),
 ])
 def test_scenario_errors(overrides, field):
     with pytest.raises(InputError) as err:
@@ -211,3 +214,25 @@ def test_one_step_mismatch_inside_W_and_navigation_error_bounded(mission):
     assert raw[3:].max() <= 0.05 + 1e-12
     s = mission.summary(0.0)
     assert s["w_margin_min"] == pytest.approx(1.0 - usage.max())
+
+
+def test_thrusters_respect_their_dead_bands():
+    """No pulse shorter than the thruster's threshold is fired (the no-fire threshold, or the
+    dead band when larger, issue 10), and the skipped commands stay inside W."""
+    m = IbsMission(load_scenario(preset="quick", overrides={"parameters": {
+        "radial_dead_band_s": 0.5, "out_of_plane_dead_band_s": 1.0}}))
+    for _ in range(120):
+        m.step()
+    tun = m.tuning
+    t_x, t_z = (max(tun.no_fire_s, t) for t in tun.disturbances.thruster_on_times_s)
+    assert (t_x, t_z) == (0.5, 1.0)
+    ts = m.recorder
+    for on, thr in ((ts["on_time_x"], t_x), (ts["on_time_z"], t_z)):
+        on = np.asarray(on)
+        assert np.all((on == 0.0) | (on >= thr - 1e-12))
+    assert np.count_nonzero(ts["on_time_x"]) == m.counters.firings[0] > 0
+    assert np.count_nonzero(ts["on_time_z"]) == m.counters.firings[1]
+    # commands the dead bands skipped: below the threshold but above the no-fire one
+    u_thr = np.abs(np.asarray(ts["u"])) / (tun.u_max_cg * 3600.0) * m.params.t_c
+    assert np.any((u_thr[:, 0] > tun.no_fire_s) & (u_thr[:, 0] < t_x))
+    assert np.all(m.counters.w_usage_max <= 1.0) and m.counters.outside_x == 0

@@ -100,7 +100,16 @@ def test_drag_source_covers_the_truth(setup):
     for u in np.linspace(0.0, 2.0 * math.pi, 6, endpoint=False):
         y = _state(340.0, u, np.zeros(6), 335.0)  # densest air, lightest chaser
         worst = np.maximum(worst, np.abs(_x(_step(on, y)) - _x(_step(off, y))))
-    print(f"drag: {_assert_tight(worst, ds.source('drag').half_widths()):.3f} of its bound")
+    bound = ds.source("drag").half_widths()
+    print(f"drag: {_assert_tight(worst, bound):.3f} of its bound, per component "
+          f"{np.round(worst / bound, 3)}")
+    # per LVLH axis (w_drag_axes = "lvlh"): every component is tight, so halving the small
+    # out-of-plane or radial part alone also fails the first assert of _assert_tight
+    assert P.w_drag_axes == "lvlh"
+    assert np.all(worst / bound > 0.5), worst / bound
+    norm = disturbance_set(design=build_design(IBSDeorbitParameters(
+        navigation="raw", w_drag_axes="norm"))).source("drag").half_widths()
+    assert np.all(norm >= bound) and bound[2] < 0.1 * norm[2]  # z: 6 % of the norm
 
 
 def test_beam_noise_source_covers_the_truth(setup):
@@ -166,3 +175,33 @@ def test_j2_source_covers_the_truth(setup):
     print(f"J2 truth / paper's bound (eqs. 57-58) per component: {np.round(worst / paper, 3)}")
     assert worst[2] > paper[2]  # the paper's term alone misses the frame's turn on z
     print(f"J2: {_assert_tight(worst, src.half_widths()):.3f} of its bound (with the frame term)")
+
+
+def test_dead_band_skipped_pulses_covered_by_the_truth(setup):
+    """A command skipped by a thruster's dead band (issue 10) is bounded by W's filter
+    source: the truth with the commanded ZOH acceleration just below the threshold against
+    the truth with nothing fired; tight (> 0.5) on the axes the thruster moves."""
+    _, _, grid = setup
+    p = P.replace(radial_dead_band_s=1.0, out_of_plane_dead_band_s=2.0)
+    design = build_design(p)
+    src = disturbance_set(design=design).source("filter").half_widths()
+    tr = _truth(grid, use_drag=False)
+    y = _state(840.0, 0.3, np.zeros(6), p.m_c0)
+    for axis, t_db, comps in ((0, 1.0, [0, 1, 3, 4]), (2, 2.0, [2, 5])):
+        zoh = np.zeros(3)
+        zoh[axis] = design.u_max_cg * t_db / T_C / 3600.0 * p.m_c0  # N, just at the threshold
+        d = np.abs(_x(_step(tr, y, thrust=zoh)) - _x(_step(tr, y)))
+        ratio = d[comps] / src[comps]
+        print(f"dead band {t_db} s on axis {axis}: {np.round(ratio, 3)} of the filter source")
+        assert np.all(ratio <= 1.02) and ratio.max() > 0.5
+    # the navigation filter's gain does not depend on the dead band (a skipped pulse is a
+    # known zero input to its time update), and W's filter part is max(skip, |L| dx_fil)
+    pk = p.replace(navigation="kalman")
+    dk = disturbance_set(design=build_design(pk))
+    d0 = disturbance_set(design=build_design(pk.replace(radial_dead_band_s=0.0,
+                                                        out_of_plane_dead_band_s=0.0)))
+    np.testing.assert_allclose(dk.navigation.L, d0.navigation.L, rtol=1e-12, atol=1e-15)
+    skip = np.asarray(dk.source("filter").details["skipped_pulse"])
+    fired = np.abs(dk.navigation.L) @ dk.filter_bound.dx_max
+    np.testing.assert_allclose(dk.contributions["filter"], np.maximum(skip, fired))
+    assert dk.contributions["filter"][5] > d0.contributions["filter"][5]

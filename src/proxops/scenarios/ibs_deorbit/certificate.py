@@ -134,7 +134,9 @@ def build_certificate(tuning: Tuning) -> dict[str, Any]:
                     "steps": d.omega_steps},
         "no_fire": {"on_time_derived_s": ds.no_fire.on_time_s,
                     "u_lim_m_per_min2": ds.no_fire.u_lim, "on_time_flown_s": tuning.no_fire_s,
-                    "threshold": ds.design.params.no_fire_threshold},
+                    "threshold": ds.design.params.no_fire_threshold,
+                    "thruster_on_times_s": [max(tuning.no_fire_s, t)
+                                            for t in ds.thruster_on_times_s]},
         "K_c": {"tightening_score_worst": score, "tightening_score_mean": mean,
                 "spectral_radius": float(np.max(np.abs(np.linalg.eigvals(d.A_Kc))))},
         "matrices": {"A": d.A.tolist(), "B": d.B.tolist(), "K_c": d.K_c.tolist(),

@@ -215,6 +215,7 @@ class DisturbanceSet:
     filter_bound: FilterBound
     no_fire: NoFireLimit
     no_fire_s: float = 0.0
+    thruster_on_times_s: tuple[float, float] = (0.0, 0.0)
     contributions: dict = field(default_factory=dict)
     navigation: ErrorBound | None = None
 
@@ -251,12 +252,27 @@ def no_fire_on_time(params: IBSDeorbitParameters, nf: NoFireLimit) -> float:
     return max(chosen, float(params.cg_min_on_time))
 
 
-def skipped_pulse_bound(design: IBSDesign, on_time_s: float) -> np.ndarray:
-    """(6,) largest ``|Gamma(T_c) e_i u|`` of a command skipped below ``on_time_s`` (eq. 56),
-    ``u < u_max on_time / T_c``; x thruster on the in-plane states, z on the out-of-plane."""
+def thruster_on_times(params: IBSDeorbitParameters, on_time_s: float) -> tuple[float, float]:
+    """(radial, out-of-plane) thresholds [s]: the larger of the no-fire threshold flown
+    ``on_time_s`` and the thruster's dead band (``radial_dead_band_s``,
+    ``out_of_plane_dead_band_s``)."""
+    return (max(float(on_time_s), float(params.radial_dead_band_s)),
+            max(float(on_time_s), float(params.out_of_plane_dead_band_s)))
+
+
+def skipped_pulse_bound(design: IBSDesign, on_time_s: float,
+                        on_times: tuple[float, float] | None = None) -> np.ndarray:
+    """(6,) largest ``|Gamma(T_c) e_i u|`` of a command skipped below its threshold (eq. 56),
+    ``u < u_max on_time / T_c``: the x thruster on the in-plane states, the z thruster on the
+    out-of-plane ones; ``on_times`` (radial, out-of-plane) default to
+    :func:`thruster_on_times` of ``on_time_s``."""
     m = design.model
-    u_skip = design.u_max_cg * min(on_time_s / design.params.t_c, 1.0)
-    return (np.abs(m.B[:, 0]) + np.abs(m.B[:, 2])) * u_skip
+    t_c = design.params.t_c
+    t_x, t_z = thruster_on_times(design.params, on_time_s) if on_times is None else on_times
+    u_skip_x = design.u_max_cg * min(t_x / t_c, 1.0)
+    u_skip_z = design.u_max_cg * min(t_z / t_c, 1.0)
+    # skipped command enters as Gamma(T_c) u = B u (the model's input matrix)
+    return np.abs(m.B[:, 0]) * u_skip_x + np.abs(m.B[:, 2]) * u_skip_z
 
 
 def filter_source(design: IBSDesign, n_grid: int = 401, on_time_s: float | None = None
@@ -277,10 +293,13 @@ def filter_source(design: IBSDesign, n_grid: int = 401, on_time_s: float | None 
     tu = design.model.time_unit
     src = _source("filter", hw[:3], hw[3:] / tu,
                   note="centred pulse vs ZOH over T_c, max over u in [0, u_max] per component,"
-                       f" and skipped pulses below {t_nf:.3g} s",
+                       f" and skipped pulses below {t_nf:.3g} s (radial, out of plane: "
+                       f"{thruster_on_times(design.params, t_nf)} s)",
                   details={"u_max_m_per_min2": u_max, "u_lim": nf.u_lim,
                            "on_time_s": nf.on_time_s, "binding_state": nf.binding,
-                           "no_fire_flown_s": t_nf, "dx_fil_max": fb.dx_max,
+                           "no_fire_flown_s": t_nf,
+                           "thruster_on_times_s": thruster_on_times(design.params, t_nf),
+                           "dx_fil_max": fb.dx_max,
                            "skipped_pulse": skip})
     return src, fb, nf
 
@@ -376,13 +395,24 @@ def j2_source(params: IBSDeorbitParameters, settings: DisturbanceSettings) -> Di
 # ---------------------------------------------------------------------------------------------
 def drag_source(params: IBSDeorbitParameters, settings: DisturbanceSettings
                 ) -> DisturbanceSource:
-    """Source (c): maximum ``|a_D,C - a_D,T|`` over the orbit at ``drag_altitude_km``."""
+    """Source (c): maximum ``|a_D,C - a_D,T|`` over the orbit at ``drag_altitude_km``.
+
+    ``settings.drag_per_axis`` (issue 10): the maximum of each LVLH component of the
+    differential acceleration over the orbit instead of its norm on every axis. The direction
+    of drag is known (along the air-relative velocity, eq. 5), so its out-of-plane component
+    is only the co-rotating air's cross-track part, a few per cent of the norm, and its radial
+    part that of the flight-path angle of an orbit of eccentricity ``lin_eccentricity``. The
+    per-axis acceleration box is mapped through the ZOH input matrix ``|Gamma(T_c)|`` of the
+    HCW model (largest of the mean motions at ``drag_altitude_km`` and at the initial
+    altitude), which carries the along-track drag into radial position and velocity.
+    """
     atm = get_atmosphere(params.atmosphere)
     a = R_EARTH + 1e3 * settings.drag_altitude_km
     vc = math.sqrt(MU_EARTH / a)
     inc = math.radians(params.inclination_deg)
     dr = np.asarray(settings.drag_offset, float)
     best, best_u, best_da = 0.0, 0.0, np.zeros(3)
+    per_axis = np.zeros(3)  # max |da| per LVLH axis (x radial, y along-track, z orbit normal)
     for u in np.linspace(0.0, 2.0 * math.pi, settings.drag_samples, endpoint=False):
         r_t = a * np.array([math.cos(u), math.sin(u) * math.cos(inc), math.sin(u) * math.sin(inc)])
         v_t = vc * np.array([-math.sin(u), math.cos(u) * math.cos(inc),
@@ -395,12 +425,36 @@ def drag_source(params: IBSDeorbitParameters, settings: DisturbanceSettings
             v_rel = air_relative_velocity(r, v_t, OMEGA_EARTH)
             acc.append(accel_drag(rho, v_rel, am, 1.0, cd))  # A/m given: area = A/m, mass = 1
         da = acc[0] - acc[1]
+        R, _ = _lvlh(r_t[None, :], v_t[None, :])
+        per_axis = np.maximum(per_axis, np.abs(R[0] @ da))
         if np.linalg.norm(da) > best:
             best, best_u, best_da = float(np.linalg.norm(da)), float(u), da
+    if settings.drag_per_axis:
+        # an orbit of eccentricity e tilts the air-relative velocity in the orbit plane by the
+        # flight-path angle, tan(gamma) <= e / sqrt(1 - e^2): rotate the in-plane bounds by it
+        e = settings.lin_eccentricity
+        s_g = e / math.sqrt(1.0 - e * e)
+        s_g = s_g / math.sqrt(1.0 + s_g * s_g)  # sin(gamma)
+        acc_axes = per_axis + s_g * np.array([per_axis[1], per_axis[0], 0.0])
+        # a constant LVLH acceleration a over T_c moves the relative state by Gamma(T_c) a
+        # (the HCW coupling turns along-track drag into radial motion, n a_y T_c^3 / 3):
+        # |B| of the ZOH model, element-wise max over the mission's mean motions
+        tu = params.time_unit
+        absB = np.maximum.reduce([
+            np.abs(discretize(mean_motion(h), 0.0, params.t_c, time_unit=tu).B)
+            for h in (settings.drag_altitude_km, params.initial_altitude_km)])
+        hw = absB @ (acc_axes * tu * tu)  # m, m/min
+        return _source("drag", hw[:3], hw[3:] / tu, accel=float(np.max(acc_axes)),
+                       note=f"{params.atmosphere} at {settings.drag_altitude_km:g} km, "
+                            "co-rotating air, per LVLH axis through Gamma(T_c)",
+                       details={"argument_of_latitude": best_u, "da": best_da,
+                                "da_lvlh_max": per_axis, "da_lvlh_bound": acc_axes,
+                                "density": float(atm.density(1e3 * settings.drag_altitude_km))})
     return _from_accel("drag", best, params.t_c,
                        note=f"{params.atmosphere} at {settings.drag_altitude_km:g} km, "
                             "co-rotating air, on every axis",
                        details={"argument_of_latitude": best_u, "da": best_da,
+                                "da_lvlh_max": per_axis,
                                 "density": float(atm.density(1e3 * settings.drag_altitude_km))})
 
 
@@ -617,7 +671,8 @@ def disturbance_set(params: IBSDeorbitParameters | None = None,
     elif params is not None and params is not design.params:
         raise InputError("params", params, "must be the design's parameters (or None)")
     params = design.params
-    settings = DisturbanceSettings() if settings is None else settings
+    if settings is None:  # the scenario's choice of the drag bound (w_drag_axes)
+        settings = DisturbanceSettings(drag_per_axis=params.w_drag_axes == "lvlh")
     names = tuple(SOURCE_NAMES if include is None else include)
     for name in names:
         if name not in SOURCE_NAMES:
@@ -636,13 +691,16 @@ def disturbance_set(params: IBSDeorbitParameters | None = None,
     contributions = {s.name: s.half_widths(tu) for s in sources}
     nav = None
     if params.navigation == "kalman":
-        nav, contributions = _kalman_contributions(design, sources, contributions)
+        nav, contributions = _kalman_contributions(design, sources, contributions, fb.dx_max)
     hw = np.zeros(6)
     for name in names:
         hw += contributions[name]  # Minkowski sum of centred boxes: summed half-widths
     return DisturbanceSet(sources=sources, included=names, W=Box.symmetric(hw), time_unit=tu,
                           design=design, filter_bound=fb, no_fire=nf,
-                          no_fire_s=no_fire_on_time(params, nf), contributions=contributions,
+                          no_fire_s=no_fire_on_time(params, nf),
+                          thruster_on_times_s=thruster_on_times(params,
+                                                                no_fire_on_time(params, nf)),
+                          contributions=contributions,
                           navigation=nav)
 
 
@@ -667,16 +725,23 @@ def navigation_filter(design: IBSDesign, process_half_widths: ArrayLike
 
 
 def _kalman_contributions(design: IBSDesign, sources: Sequence[DisturbanceSource],
-                          raw: dict[str, np.ndarray]) -> tuple[ErrorBound, dict]:
-    hw_proc = sum((raw[s.name] for s in sources if s.name != "sensors"), np.zeros(6))
+                          raw: dict[str, np.ndarray], dx_fil: np.ndarray
+                          ) -> tuple[ErrorBound, dict]:
+    """W's sources through the filter. The filter's time update uses the command actually
+    applied (a skipped pulse is a known zero input), so its process noise holds only the fired
+    pulse's mismatch ``dx_fil`` of source (a); the skipped-pulse error enters ``w_hat``
+    directly (``B (u_applied - u)``), exclusive per component with a fired pulse."""
+    hw_proc = sum((raw[s.name] for s in sources if s.name not in ("sensors", "filter")),
+                  np.zeros(6)) + dx_fil
     L, eb = navigation_filter(design, hw_proc)
     absL = np.abs(L)
     out = {}
     for s in sources:
         if s.name == "sensors":
             out[s.name] = np.abs(L @ design.model.A) @ eb.e_sup + absL @ eb.h_v
-        elif s.name == "filter":  # a skipped pulse enters w_hat directly, a fired one via L
-            out[s.name] = np.maximum(raw[s.name], absL @ raw[s.name])
+        elif s.name == "filter":  # skipped: B u directly; fired: its mismatch through L
+            skip = np.asarray(s.details["skipped_pulse"], float)
+            out[s.name] = np.maximum(skip, absL @ dx_fil)
         else:
             out[s.name] = absL @ raw[s.name]
     return eb, out

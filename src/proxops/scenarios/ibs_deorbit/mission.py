@@ -11,7 +11,8 @@ Every control instant (T_c = 120 s):
    or its recursive-feasibility candidate if a QP fails (counted);
 3. the ICT thrust follows eq. (14) with the mass at the sampling instant, clipped to
    [0, F_ICT,max]; the radial and out-of-plane cold-gas thrusters fire the centred equal-area
-   pulse of eq. (29), skipped below the no-fire threshold (Sec. 4.4.1);
+   pulse of eq. (29), skipped below the no-fire threshold (Sec. 4.4.1), or below the
+   thruster's dead band (``radial_dead_band_s``, ``out_of_plane_dead_band_s``) if larger;
 4. the truth plant (:class:`proxops.sim.truth.IbsTruth`: J2, drag, beam force and torque
    from the exact kernel, chaser mass) is integrated piece by piece between the thrusters'
    switching instants, so that the on-off instants are integrated exactly; the beam force on
@@ -181,6 +182,8 @@ class IbsMission:
             "mean_altitude_km": tuning.altitude_km, "chaser_mass_kg": tuning.m_c,
             "synthesis_s": tuning.synthesis_s if synthesis_s is None else synthesis_s,
             "no_fire_on_time_s": tuning.no_fire_s,
+            "thruster_on_times_s": [max(tuning.no_fire_s, t)
+                                    for t in tuning.disturbances.thruster_on_times_s],
             "omega_a_rows": int(tuning.mpc.design.omega_a.A.shape[0]),
             "w_half_widths": tuning.disturbances.W.radius.tolist(),
             "navigation": self.params.navigation,
@@ -276,10 +279,13 @@ class IbsMission:
         pulses = []
         u_applied = np.zeros(3)  # mean acceleration delivered over the interval [m/s^2]
         u_applied[1] = (p.f_itt * (1.0 + m_minus / p.m_t) - f_ict) / m_minus  # eq. (14) inverted
+        # each thruster may have a dead band above the no-fire threshold (both bounded in W's
+        # filter source); max(): checkpoints older than the option
+        thresholds = [max(tun.no_fire_s, t) for t in tun.disturbances.thruster_on_times_s]
         for axis, k in ((0, 0), (2, 1)):
             ratio = min(abs(u[axis]) / u_max, 1.0)
             width = t_c * ratio
-            if width >= tun.no_fire_s and width > 0.0:
+            if width >= thresholds[k] and width > 0.0:
                 pulses.append((axis, 0.5 * (t_c - width), 0.5 * (t_c + width),
                                np.sign(u[axis]) * p.f_cg))
                 c.firings[k] += 1

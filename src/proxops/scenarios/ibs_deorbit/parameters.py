@@ -49,6 +49,19 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
 * ``no_fire_threshold``: ``"derived"`` (default: eq. 56 evaluated on the design's model,
   0.029 s at 840 km) or ``"paper"`` (the paper's stated 0.15 s, ``no_fire_paper_s``); in
   both cases the filter source of W covers the error of a skipped pulse.
+* ``radial_dead_band_s``, ``out_of_plane_dead_band_s`` [s]: on-time below which the radial
+  (x) / out-of-plane (z) cold-gas thruster does not fire (0 = the no-fire threshold above).
+  A larger value is a dead band on that command: the skipped pulse is bounded in W's filter
+  source (:func:`~.disturbances.skipped_pulse_bound`), so the robust guarantees still hold
+  as long as the tuning is feasible (issue 10: the noise-driven firings). Default: 1 s out of
+  plane (measured: no out-of-plane firing in a day, against 646 at the no-fire threshold;
+  W's z half-widths grow by 6 mm and 6 mm/min), none radially.
+* ``w_drag_axes``: how W's drag source is bounded. ``"lvlh"`` (default, issue 10): each
+  LVLH component of the differential drag separately (``DisturbanceSettings.drag_per_axis``;
+  drag acts along the air-relative velocity, so its out-of-plane part is 6 % of the norm and
+  its radial part is that of the flight-path angle); ``"norm"``: the paper's norm on every
+  axis (Sec. 4.4.3). With the norm the out-of-plane process noise of the navigation filter is
+  16 times the physical one and its gain passes the lidar noise to the MPC (docs/RESULTS.md).
 * ``truth_j2``, ``truth_drag``: switch J2 or drag off in the truth plant only (studies of
   the deorbit time); the controller and W are unchanged.
 * ``r_c0_tlvlh``: Table 7 prints the chaser position in km; it is 12 **m** (unit slip).
@@ -84,6 +97,7 @@ _MIN_ORBIT_KM = 100.0  # lowest mean altitude accepted for a tuning (Karman line
 BEAM_NOISE_TARGETS = ("chaser", "target", "both")
 NAVIGATION_MODES = ("raw", "kalman")
 NO_FIRE_THRESHOLDS = ("derived", "paper")
+W_DRAG_AXES = ("lvlh", "norm")
 
 
 def _positive_fields(obj: Any, names: tuple[str, ...]) -> None:
@@ -202,9 +216,12 @@ class IBSDeorbitParameters:
     cg_min_on_time: float = 0.010
     # --- relative navigation and the no-fire threshold (issue 10)
     navigation: str = "kalman"
-    navigation_q_scale: float = 1.0
+    navigation_q_scale: float = 0.3
     no_fire_threshold: str = "derived"
     no_fire_paper_s: float = 0.15
+    radial_dead_band_s: float = 0.0
+    out_of_plane_dead_band_s: float = 0.0
+    w_drag_axes: str = "lvlh"
     # --- truth-model switches (for studies that isolate an effect; the controller keeps W)
     truth_j2: bool = True
     truth_drag: bool = True
@@ -309,8 +326,15 @@ class IBSDeorbitParameters:
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "must be true or false")
         require_choice("no_fire_threshold", self.no_fire_threshold, NO_FIRE_THRESHOLDS)
+        require_choice("w_drag_axes", self.w_drag_axes, W_DRAG_AXES)
         for name in ("navigation_q_scale", "no_fire_paper_s"):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
+        for name in ("radial_dead_band_s", "out_of_plane_dead_band_s"):
+            db = getattr(self, name)
+            if (isinstance(db, bool) or not isinstance(db, (int, float))
+                    or not math.isfinite(db) or not 0.0 <= db < self.t_c):
+                raise InputError(name, db, f"must be a number of seconds in [0, t_c = {self.t_c})")
+            object.__setattr__(self, name, float(db))
         require_choice("beam_gradient_model", self.beam_gradient_model, GRADIENT_MODELS)
         require_choice("beam_gradient_structure", self.beam_gradient_structure,
                        GRADIENT_STRUCTURES)
@@ -427,7 +451,8 @@ class DisturbanceSettings:
     Drag (Sec. 4.4.3): at ``drag_altitude_km``, area-to-mass ratios ``am_target`` and
     ``am_chaser`` [m^2/kg] (the most different of the ranges [1.4, 5.4]e-3 and [8, 11]e-3),
     offset ``drag_offset`` [m]; the orbit of the parameters' inclination is sampled at
-    ``drag_samples`` arguments of latitude.
+    ``drag_samples`` arguments of latitude; ``drag_per_axis`` bounds each LVLH component
+    separately instead of putting the norm on every axis (issue 10).
     Linearisation (Sec. 4.4.5): both orbits with eccentricity ``lin_eccentricity``,
     ``lin_anomalies`` true anomalies, ``lin_random_states`` random relative states of X on top of
     the vertices of X, random generator seed ``seed``; the model mean motion is that of
@@ -443,6 +468,7 @@ class DisturbanceSettings:
     am_chaser: float = 11e-3
     drag_offset: tuple[float, float, float] = (20.0, 20.0, 20.0)
     drag_samples: int = 72
+    drag_per_axis: bool = False
     lin_eccentricity: float = 0.01
     lin_anomalies: int = 12
     lin_random_states: int = 200
@@ -457,6 +483,8 @@ class DisturbanceSettings:
         if not isinstance(self.j2_frame, bool):
             raise InputError("j2_frame", self.j2_frame, "must be true or false")
         _vector_field(self, "drag_offset", 3)
+        if not isinstance(self.drag_per_axis, bool):
+            raise InputError("drag_per_axis", self.drag_per_axis, "must be true or false")
         e = float(require_finite("lin_eccentricity", self.lin_eccentricity))
         if not 0.0 <= e < 1.0:
             raise InputError("lin_eccentricity", e, "must lie in [0, 1)")
