@@ -1,5 +1,7 @@
 """IBS deorbit mission in closed loop: short runs asserting the mission's real properties."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -142,6 +144,7 @@ def test_run_folder_and_resume(quick, tmp_path):
     ({"parameters": {"out_of_plane_dead_band_s": -1.0}}, "parameters.out_of_plane_dead_band_s"),
     ({"parameters": {"radial_dead_band_s": 120.0}}, "parameters.radial_dead_band_s"),
     ({"parameters": {"w_drag_axes": "diagonal"}}, "parameters.w_drag_axes"),
+    ({"parameters": {"drag_feedforward_gain": 2.0}}, "parameters.drag_feedforward_gain"),
 ])
 def test_scenario_errors(overrides, field):
     with pytest.raises(InputError) as err:
@@ -236,3 +239,29 @@ def test_thrusters_respect_their_dead_bands():
     u_thr = np.abs(np.asarray(ts["u"])) / (tun.u_max_cg * 3600.0) * m.params.t_c
     assert np.any((u_thr[:, 0] > tun.no_fire_s) & (u_thr[:, 0] < t_x))
     assert np.all(m.counters.w_usage_max <= 1.0) and m.counters.outside_x == 0
+
+
+def test_drag_feedforward_removes_the_drag_offsets():
+    """Offset-free along-track control (issue 10): at 400 km the differential drag holds the
+    chaser off its station under the MPC's proportional action; the feed-forward of the
+    integrated along-track mismatch removes most of that offset, inside X and W."""
+    r = R_EARTH + 400e3
+    v = math.sqrt(MU_EARTH / r)
+    inc = math.radians(71.0)
+    orbit = {"r_t0_eci": [r, 0.0, 0.0], "v_t0_eci": [0.0, v * math.cos(inc), v * math.sin(inc)],
+             "sensor_model": "none", "beam_noise_fraction": 1e-6}
+    off = {}
+    for g in (0.0, 0.01):
+        m = IbsMission(load_scenario(preset="quick", overrides={"parameters": {
+            **orbit, "drag_feedforward_gain": g}}))
+        for _ in range(400):
+            m.step()
+        x = np.asarray(m.recorder["x"])[200:]
+        off[g] = np.abs(x[:, :2].mean(axis=0))
+        assert m.counters.outside_x == 0 and np.all(m.counters.w_usage_max <= 1.0)
+        if g > 0:
+            d = m.summary(0.0)["drag_feedforward_m_per_s2"]
+            assert 0.0 < abs(d) < m._drag_lim / 3600.0
+    print(f"mean |offset| (x, y) [cm], no feed-forward {100 * off[0.0]}, with {100 * off[0.01]}")
+    assert off[0.0][1] > 0.01  # the drag offset exists (> 1 cm along-track)
+    assert np.all(off[0.01] < 0.3 * off[0.0])

@@ -124,6 +124,7 @@ class IbsMission:
         self.tuning: Tuning | None = None
         self._next_retune = 0
         self._x_prior: np.ndarray | None = None  # navigation filter's prediction
+        self._d_hat = 0.0  # along-track disturbance estimate [m/min^2] (drag feed-forward)
         self._prev: tuple | None = None  # (x_c, x_true, u, A, B, W, W_proc) of the last step
         self.certificates: list[dict[str, Any]] = []  # one per synthesis (certificate.json)
         if tuning is None:
@@ -202,6 +203,9 @@ class IbsMission:
         self._x_rows = X.A
         self._x_rhs = X.b + 1e-9 * np.linalg.norm(X.A, axis=1)
         self._w_proc = self.tuning.disturbances.process_half_widths
+        drag = self.tuning.disturbances.source("drag").details
+        a_y = np.asarray(drag.get("da_lvlh_bound", [0.0, float(np.linalg.norm(drag["da"])), 0.0]))
+        self._drag_lim = float(a_y[1]) * _TU**2  # W's along-track drag bound [m/min^2]
 
     def measured_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(true, measured) virtual state in metres and m/min (paper Sec. 4.2)."""
@@ -263,6 +267,9 @@ class IbsMission:
         c.qp_time_max_s = max(c.qp_time_max_s, info.solve_time)
         c.qp_fallbacks += bool(info.fallback)
         u = u_model / _TU**2  # m/min^2 -> m/s^2
+        if p.drag_feedforward_gain > 0.0:  # cancel the estimated along-track disturbance
+            u = u.copy()
+            u[1] -= self._d_hat / _TU**2
         m_minus = float(self.y[19])
 
         # ICT, paper eq. (14), within its range [0, F_ICT,max]
@@ -351,6 +358,11 @@ class IbsMission:
         w_hat = x_ctrl - (A @ xc0 + B @ u0)
         w_true = x_true - (A @ xt0 + B @ u0)
         c.w_usage_max = np.maximum(c.w_usage_max, np.abs(w_hat) / W)
+        g = self.params.drag_feedforward_gain
+        if g > 0.0:  # integral of the velocity mismatch: w_hat_v = B_v d for a constant d
+            d_res = np.linalg.solve(B[3:6], w_hat[3:6])
+            lim = self._drag_lim
+            self._d_hat = float(np.clip(self._d_hat + g * d_res[1], -lim, lim))
         c.w_truth_usage_max = np.maximum(c.w_truth_usage_max, np.abs(w_true) / W_proc)
 
     # ------------------------------------------------------------------ checkpoints
@@ -364,6 +376,7 @@ class IbsMission:
             "mean_altitude_km": self.mean_altitude_km, "deorbit_days": self.deorbit_days,
             "status": self.status, "next_retune": self._next_retune,
             "x_prior": self._x_prior, "prev": self._prev, "certificates": self.certificates,
+            "d_hat": self._d_hat,
             "h_next": self.truth.h_next, "n_rhs": self.truth.n_rhs,
             "tuning": {"index": self.tuning.index, "altitude_km": self.tuning.altitude_km,
                        "m_c": self.tuning.m_c, "design": self.tuning.design,
@@ -422,6 +435,7 @@ class IbsMission:
         self.deorbit_days, self.status = st["deorbit_days"], st["status"]
         self._next_retune = st["next_retune"]
         self._x_prior, self._prev = st["x_prior"], st["prev"]
+        self._d_hat = st.get("d_hat", 0.0)
         self.certificates = st["certificates"]
         tu = st["tuning"]
         mpc = RobustMpcTracking.from_design(tu["tracking"], backend=sim.qp_backend, qp=tu["qp"])
@@ -466,6 +480,7 @@ class IbsMission:
             "wall_navigation_s": c.wall_navigation_s,
             "navigation": self.params.navigation,
             "no_fire_threshold": self.params.no_fire_threshold,
+            "drag_feedforward_m_per_s2": self._d_hat / _TU**2,
             "w_usage_max": c.w_usage_max.tolist(),
             "w_margin_min": float(1.0 - np.max(c.w_usage_max)),
             "w_truth_usage_max": c.w_truth_usage_max.tolist(),

@@ -39,6 +39,13 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   equilibrium target (eq. 63) to ``x_r = k (H_z, 0, -H_x)`` (clipped), with H the target's
   angular momentum in CLVLH, which makes ``dH/dt = -F k H`` in those axes and damps the
   tumbling instead of letting noise-driven offsets spin the target up.
+* ``drag_feedforward_gain`` [-]: offset-free along-track control (issue 10; 0 = off, the
+  paper's controller). The constant part of the along-track disturbance (differential drag)
+  is estimated by integrating the controller-visible one-step mismatch,
+  ``d <- d + g (B_v^-1 w_hat_v)_y`` every step (clipped to W's along-track drag bound), and
+  ``-d`` is added to the ICT command (eq. 14, continuous). Without it the MPC's proportional
+  action holds the chaser off its station by the drag: measured -16 cm radial and -38 cm
+  along-track in the last days of the mission, where the radial offset spins the target up.
 * ``navigation``: what the MPC is fed. ``"kalman"`` (default: what a real chaser flies) -- a
   steady-state Kalman filter on the controller's model with the applied commands as inputs
   and the simulated sensors as measurements (:mod:`proxops.estimation`); its process noise
@@ -228,6 +235,7 @@ class IBSDeorbitParameters:
     # --- beam-torque detumbling (not in the paper; 0 = the paper's controller)
     detumble_gain: float = 0.0
     detumble_max_offset: float = 0.03
+    drag_feedforward_gain: float = 0.0
     # --- beam discretization, Sec. 3.5
     n_alpha: int = 100
     n_beta: int = 20
@@ -281,6 +289,10 @@ class IBSDeorbitParameters:
             if v < 0.0:
                 raise InputError(name, v, "must be >= 0")
             object.__setattr__(self, name, v)
+        g = self.drag_feedforward_gain
+        if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g <= 1.0:
+            raise InputError("drag_feedforward_gain", g, "must be a number in [0, 1]")
+        object.__setattr__(self, "drag_feedforward_gain", float(g))
         if self.beam_noise_fraction >= 1.0:
             raise InputError("beam_noise_fraction", self.beam_noise_fraction, "must be < 1")
         if not isinstance(self.atmosphere, str):
