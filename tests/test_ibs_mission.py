@@ -265,3 +265,22 @@ def test_drag_feedforward_removes_the_drag_offsets():
     print(f"mean |offset| (x, y) [cm], no feed-forward {100 * off[0.0]}, with {100 * off[0.01]}")
     assert off[0.0][1] > 0.01  # the drag offset exists (> 1 cm along-track)
     assert np.all(off[0.01] < 0.3 * off[0.0])
+
+
+def test_pulse_edges_closer_than_a_microsecond_are_merged():
+    """Regression (ibs-mc case 2, day 108): two pulses whose edges fall 1.4e-8 s apart made a
+    piece the truth integrator cannot step at t ~ 9.3e6 s (step-size underflow)."""
+    m = IbsMission(load_scenario(preset="quick"))
+    m.t = 9344640.0
+    real = m.tuning.mpc.step
+    u_max = m.params.f_cg / float(m.y[19]) * 3600.0  # m/min^2
+    widths = (0.045, 0.045 + 2.8e-8)  # s, both above the no-fire threshold
+
+    def step(x):
+        _, info = real(x)
+        return np.array([widths[0], 0.0, widths[1]]) / m.params.t_c * u_max, info
+
+    m.tuning.mpc.step = step
+    m.step()  # raised TruthPropagationError before the merge
+    assert m.counters.firings.tolist() == [1, 1]
+    assert np.all(np.isfinite(m.y))

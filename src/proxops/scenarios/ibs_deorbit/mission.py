@@ -65,6 +65,7 @@ __all__ = ["CHECKPOINT_VERSION", "IbsMission", "MissionCounters"]
 
 CHECKPOINT_VERSION = 2  # 2: navigation filter state, W check, certificates (issue 10)
 _TU = 60.0  # controller time unit [s]: metres and minutes inside the controller
+_MIN_PIECE_S = 1e-6  # shortest integration piece between switching instants [s]
 
 
 @dataclass
@@ -293,8 +294,10 @@ class IbsMission:
             ratio = min(abs(u[axis]) / u_max, 1.0)
             width = t_c * ratio
             if width >= thresholds[k] and width > 0.0:
-                pulses.append((axis, 0.5 * (t_c - width), 0.5 * (t_c + width),
-                               np.sign(u[axis]) * p.f_cg))
+                t_on, t_off = 0.5 * (t_c - width), 0.5 * (t_c + width)
+                if t_on < _MIN_PIECE_S:  # a saturated pulse: no sub-microsecond piece, which
+                    t_on, t_off = 0.0, t_c  # the truth integrator cannot step (MC case 2)
+                pulses.append((axis, t_on, t_off, np.sign(u[axis]) * p.f_cg))
                 c.firings[k] += 1
                 c.fuel_cg_kg[k] += p.f_cg * width / (G0 * p.isp_cg)
                 u_applied[axis] = np.sign(u[axis]) * ratio * u_max
@@ -302,7 +305,14 @@ class IbsMission:
         c.fuel_ion_kg += mdot_ion * t_c
 
         # integrate piecewise between the switching instants
-        cuts = sorted({0.0, t_c, *[pt for pl in pulses for pt in pl[1:3]]})
+        cuts = [0.0]
+        for pt in sorted({t_c, *[pt for pl in pulses for pt in pl[1:3]]}):
+            # no piece shorter than 1 us (the truth integrator cannot step it: MC case 2);
+            # two edges that close are merged, the thrust then errs by < 1 us of one pulse
+            if pt - cuts[-1] >= _MIN_PIECE_S:
+                cuts.append(pt)
+            elif pt == t_c:
+                cuts[-1] = t_c
         w0 = time.perf_counter()
         for a, b in itertools.pairwise(cuts):
             if b - a <= 0.0:
