@@ -1,5 +1,7 @@
 """IBS deorbit mission in closed loop: short runs asserting the mission's real properties."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -139,6 +141,10 @@ def test_run_folder_and_resume(quick, tmp_path):
     ({"simulation": {"qp_backend": "gurobi"}}, "simulation.qp_backend"),
     ({"simulation": {"seed": 1.5}}, "simulation.seed"),
     ({"orbit": {}}, "orbit"),
+    ({"parameters": {"out_of_plane_dead_band_s": -1.0}}, "parameters.out_of_plane_dead_band_s"),
+    ({"parameters": {"radial_dead_band_s": 120.0}}, "parameters.radial_dead_band_s"),
+    ({"parameters": {"w_drag_axes": "diagonal"}}, "parameters.w_drag_axes"),
+    ({"parameters": {"drag_feedforward_gain": 2.0}}, "parameters.drag_feedforward_gain"),
 ])
 def test_scenario_errors(overrides, field):
     with pytest.raises(InputError) as err:
@@ -211,3 +217,70 @@ def test_one_step_mismatch_inside_W_and_navigation_error_bounded(mission):
     assert raw[3:].max() <= 0.05 + 1e-12
     s = mission.summary(0.0)
     assert s["w_margin_min"] == pytest.approx(1.0 - usage.max())
+
+
+def test_thrusters_respect_their_dead_bands():
+    """No pulse shorter than the thruster's threshold is fired (the no-fire threshold, or the
+    dead band when larger, issue 10), and the skipped commands stay inside W."""
+    m = IbsMission(load_scenario(preset="quick", overrides={"parameters": {
+        "radial_dead_band_s": 0.5, "out_of_plane_dead_band_s": 1.0}}))
+    for _ in range(120):
+        m.step()
+    tun = m.tuning
+    t_x, t_z = (max(tun.no_fire_s, t) for t in tun.disturbances.thruster_on_times_s)
+    assert (t_x, t_z) == (0.5, 1.0)
+    ts = m.recorder
+    for on, thr in ((ts["on_time_x"], t_x), (ts["on_time_z"], t_z)):
+        on = np.asarray(on)
+        assert np.all((on == 0.0) | (on >= thr - 1e-12))
+    assert np.count_nonzero(ts["on_time_x"]) == m.counters.firings[0] > 0
+    assert np.count_nonzero(ts["on_time_z"]) == m.counters.firings[1]
+    # commands the dead bands skipped: below the threshold but above the no-fire one
+    u_thr = np.abs(np.asarray(ts["u"])) / (tun.u_max_cg * 3600.0) * m.params.t_c
+    assert np.any((u_thr[:, 0] > tun.no_fire_s) & (u_thr[:, 0] < t_x))
+    assert np.all(m.counters.w_usage_max <= 1.0) and m.counters.outside_x == 0
+
+
+def test_drag_feedforward_removes_the_drag_offsets():
+    """Offset-free along-track control (issue 10): at 400 km the differential drag holds the
+    chaser off its station under the MPC's proportional action; the feed-forward of the
+    integrated along-track mismatch removes most of that offset, inside X and W."""
+    r = R_EARTH + 400e3
+    v = math.sqrt(MU_EARTH / r)
+    inc = math.radians(71.0)
+    orbit = {"r_t0_eci": [r, 0.0, 0.0], "v_t0_eci": [0.0, v * math.cos(inc), v * math.sin(inc)],
+             "sensor_model": "none", "beam_noise_fraction": 1e-6}
+    off = {}
+    for g in (0.0, 0.01):
+        m = IbsMission(load_scenario(preset="quick", overrides={"parameters": {
+            **orbit, "drag_feedforward_gain": g}}))
+        for _ in range(400):
+            m.step()
+        x = np.asarray(m.recorder["x"])[200:]
+        off[g] = np.abs(x[:, :2].mean(axis=0))
+        assert m.counters.outside_x == 0 and np.all(m.counters.w_usage_max <= 1.0)
+        if g > 0:
+            d = m.summary(0.0)["drag_feedforward_m_per_s2"]
+            assert 0.0 < abs(d) < m._drag_lim / 3600.0
+    print(f"mean |offset| (x, y) [cm], no feed-forward {100 * off[0.0]}, with {100 * off[0.01]}")
+    assert off[0.0][1] > 0.01  # the drag offset exists (> 1 cm along-track)
+    assert np.all(off[0.01] < 0.3 * off[0.0])
+
+
+def test_pulse_edges_closer_than_a_microsecond_are_merged():
+    """Regression (ibs-mc case 2, day 108): two pulses whose edges fall 1.4e-8 s apart made a
+    piece the truth integrator cannot step at t ~ 9.3e6 s (step-size underflow)."""
+    m = IbsMission(load_scenario(preset="quick"))
+    m.t = 9344640.0
+    real = m.tuning.mpc.step
+    u_max = m.params.f_cg / float(m.y[19]) * 3600.0  # m/min^2
+    widths = (0.045, 0.045 + 2.8e-8)  # s, both above the no-fire threshold
+
+    def step(x):
+        _, info = real(x)
+        return np.array([widths[0], 0.0, widths[1]]) / m.params.t_c * u_max, info
+
+    m.tuning.mpc.step = step
+    m.step()  # raised TruthPropagationError before the merge
+    assert m.counters.firings.tolist() == [1, 1]
+    assert np.all(np.isfinite(m.y))

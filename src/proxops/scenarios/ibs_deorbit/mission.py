@@ -11,7 +11,8 @@ Every control instant (T_c = 120 s):
    or its recursive-feasibility candidate if a QP fails (counted);
 3. the ICT thrust follows eq. (14) with the mass at the sampling instant, clipped to
    [0, F_ICT,max]; the radial and out-of-plane cold-gas thrusters fire the centred equal-area
-   pulse of eq. (29), skipped below the no-fire threshold (Sec. 4.4.1);
+   pulse of eq. (29), skipped below the no-fire threshold (Sec. 4.4.1), or below the
+   thruster's dead band (``radial_dead_band_s``, ``out_of_plane_dead_band_s``) if larger;
 4. the truth plant (:class:`proxops.sim.truth.IbsTruth`: J2, drag, beam force and torque
    from the exact kernel, chaser mass) is integrated piece by piece between the thrusters'
    switching instants, so that the on-off instants are integrated exactly; the beam force on
@@ -64,6 +65,7 @@ __all__ = ["CHECKPOINT_VERSION", "IbsMission", "MissionCounters"]
 
 CHECKPOINT_VERSION = 2  # 2: navigation filter state, W check, certificates (issue 10)
 _TU = 60.0  # controller time unit [s]: metres and minutes inside the controller
+_MIN_PIECE_S = 1e-6  # shortest integration piece between switching instants [s]
 
 
 @dataclass
@@ -123,6 +125,7 @@ class IbsMission:
         self.tuning: Tuning | None = None
         self._next_retune = 0
         self._x_prior: np.ndarray | None = None  # navigation filter's prediction
+        self._d_hat = 0.0  # along-track disturbance estimate [m/min^2] (drag feed-forward)
         self._prev: tuple | None = None  # (x_c, x_true, u, A, B, W, W_proc) of the last step
         self.certificates: list[dict[str, Any]] = []  # one per synthesis (certificate.json)
         if tuning is None:
@@ -181,6 +184,8 @@ class IbsMission:
             "mean_altitude_km": tuning.altitude_km, "chaser_mass_kg": tuning.m_c,
             "synthesis_s": tuning.synthesis_s if synthesis_s is None else synthesis_s,
             "no_fire_on_time_s": tuning.no_fire_s,
+            "thruster_on_times_s": [max(tuning.no_fire_s, t)
+                                    for t in tuning.disturbances.thruster_on_times_s],
             "omega_a_rows": int(tuning.mpc.design.omega_a.A.shape[0]),
             "w_half_widths": tuning.disturbances.W.radius.tolist(),
             "navigation": self.params.navigation,
@@ -199,6 +204,9 @@ class IbsMission:
         self._x_rows = X.A
         self._x_rhs = X.b + 1e-9 * np.linalg.norm(X.A, axis=1)
         self._w_proc = self.tuning.disturbances.process_half_widths
+        drag = self.tuning.disturbances.source("drag").details
+        a_y = np.asarray(drag.get("da_lvlh_bound", [0.0, float(np.linalg.norm(drag["da"])), 0.0]))
+        self._drag_lim = float(a_y[1]) * _TU**2  # W's along-track drag bound [m/min^2]
 
     def measured_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(true, measured) virtual state in metres and m/min (paper Sec. 4.2)."""
@@ -260,6 +268,9 @@ class IbsMission:
         c.qp_time_max_s = max(c.qp_time_max_s, info.solve_time)
         c.qp_fallbacks += bool(info.fallback)
         u = u_model / _TU**2  # m/min^2 -> m/s^2
+        if p.drag_feedforward_gain > 0.0:  # cancel the estimated along-track disturbance
+            u = u.copy()
+            u[1] -= self._d_hat / _TU**2
         m_minus = float(self.y[19])
 
         # ICT, paper eq. (14), within its range [0, F_ICT,max]
@@ -276,12 +287,17 @@ class IbsMission:
         pulses = []
         u_applied = np.zeros(3)  # mean acceleration delivered over the interval [m/s^2]
         u_applied[1] = (p.f_itt * (1.0 + m_minus / p.m_t) - f_ict) / m_minus  # eq. (14) inverted
+        # each thruster may have a dead band above the no-fire threshold (both bounded in W's
+        # filter source); max(): checkpoints older than the option
+        thresholds = [max(tun.no_fire_s, t) for t in tun.disturbances.thruster_on_times_s]
         for axis, k in ((0, 0), (2, 1)):
             ratio = min(abs(u[axis]) / u_max, 1.0)
             width = t_c * ratio
-            if width >= tun.no_fire_s and width > 0.0:
-                pulses.append((axis, 0.5 * (t_c - width), 0.5 * (t_c + width),
-                               np.sign(u[axis]) * p.f_cg))
+            if width >= thresholds[k] and width > 0.0:
+                t_on, t_off = 0.5 * (t_c - width), 0.5 * (t_c + width)
+                if t_on < _MIN_PIECE_S:  # a saturated pulse: no sub-microsecond piece, which
+                    t_on, t_off = 0.0, t_c  # the truth integrator cannot step (MC case 2)
+                pulses.append((axis, t_on, t_off, np.sign(u[axis]) * p.f_cg))
                 c.firings[k] += 1
                 c.fuel_cg_kg[k] += p.f_cg * width / (G0 * p.isp_cg)
                 u_applied[axis] = np.sign(u[axis]) * ratio * u_max
@@ -289,7 +305,14 @@ class IbsMission:
         c.fuel_ion_kg += mdot_ion * t_c
 
         # integrate piecewise between the switching instants
-        cuts = sorted({0.0, t_c, *[pt for pl in pulses for pt in pl[1:3]]})
+        cuts = [0.0]
+        for pt in sorted({t_c, *[pt for pl in pulses for pt in pl[1:3]]}):
+            # no piece shorter than 1 us (the truth integrator cannot step it: MC case 2);
+            # two edges that close are merged, the thrust then errs by < 1 us of one pulse
+            if pt - cuts[-1] >= _MIN_PIECE_S:
+                cuts.append(pt)
+            elif pt == t_c:
+                cuts[-1] = t_c
         w0 = time.perf_counter()
         for a, b in itertools.pairwise(cuts):
             if b - a <= 0.0:
@@ -345,6 +368,11 @@ class IbsMission:
         w_hat = x_ctrl - (A @ xc0 + B @ u0)
         w_true = x_true - (A @ xt0 + B @ u0)
         c.w_usage_max = np.maximum(c.w_usage_max, np.abs(w_hat) / W)
+        g = self.params.drag_feedforward_gain
+        if g > 0.0:  # integral of the velocity mismatch: w_hat_v = B_v d for a constant d
+            d_res = np.linalg.solve(B[3:6], w_hat[3:6])
+            lim = self._drag_lim
+            self._d_hat = float(np.clip(self._d_hat + g * d_res[1], -lim, lim))
         c.w_truth_usage_max = np.maximum(c.w_truth_usage_max, np.abs(w_true) / W_proc)
 
     # ------------------------------------------------------------------ checkpoints
@@ -358,6 +386,7 @@ class IbsMission:
             "mean_altitude_km": self.mean_altitude_km, "deorbit_days": self.deorbit_days,
             "status": self.status, "next_retune": self._next_retune,
             "x_prior": self._x_prior, "prev": self._prev, "certificates": self.certificates,
+            "d_hat": self._d_hat,
             "h_next": self.truth.h_next, "n_rhs": self.truth.n_rhs,
             "tuning": {"index": self.tuning.index, "altitude_km": self.tuning.altitude_km,
                        "m_c": self.tuning.m_c, "design": self.tuning.design,
@@ -416,6 +445,7 @@ class IbsMission:
         self.deorbit_days, self.status = st["deorbit_days"], st["status"]
         self._next_retune = st["next_retune"]
         self._x_prior, self._prev = st["x_prior"], st["prev"]
+        self._d_hat = st.get("d_hat", 0.0)
         self.certificates = st["certificates"]
         tu = st["tuning"]
         mpc = RobustMpcTracking.from_design(tu["tracking"], backend=sim.qp_backend, qp=tu["qp"])
@@ -460,6 +490,7 @@ class IbsMission:
             "wall_navigation_s": c.wall_navigation_s,
             "navigation": self.params.navigation,
             "no_fire_threshold": self.params.no_fire_threshold,
+            "drag_feedforward_m_per_s2": self._d_hat / _TU**2,
             "w_usage_max": c.w_usage_max.tolist(),
             "w_margin_min": float(1.0 - np.max(c.w_usage_max)),
             "w_truth_usage_max": c.w_truth_usage_max.tolist(),
