@@ -1,5 +1,6 @@
 """How much can constellation fusion speed up the degree-2 convergence? (thesis Sec. 6.5.4)
 
+What it shows: whether N-fold information explains the thesis's constellation speed-up.
 Reads a single satellite's ``gravity.parquet`` (from ``proxops run eros --navigation ukf``)
 and fits the decay of the relative error |δ(t)| of C20, C22 and S22 as a power law
 |δ| ~ t^-p over the window where |δ| falls through the thesis's 20% threshold (6.66)

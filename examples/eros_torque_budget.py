@@ -1,11 +1,11 @@
 """The attitude torque budget at Eros (thesis Tables 6.6-6.7, notes ch. 6 Sec. 4.5).
 
-What torque does holding σ_B/O = 0 need? The gravity-gradient torque (2.93) of the five
-point masses of Table 6.1 in the 15x15 NEAR15A field, evaluated with the truth's own routine
-along the circular 34 km reference orbits of the thesis (B = O, Keplerian phase), split into
-the point-mass part (zero to rounding: the principal axes lie along O) and the inhomogeneous
-part (the only part a learned gravity model can know in advance). Also printed: the
-gravity-gradient stiffness 3 n^2 (J_zz - J_xx) about the in-track axis, and the angle at
+What it shows: the torque that holding σ_B/O = 0 needs, the gravity-gradient torque (2.93) of
+the five point masses of Table 6.1 in the 15x15 NEAR15A field, evaluated with the truth's own
+routine along the circular 34 km reference orbits of the thesis (B = O, Keplerian phase), split
+into the point-mass part (zero to rounding: the principal axes lie along O) and the
+inhomogeneous part (the only part a learned gravity model can know in advance). Also printed:
+the gravity-gradient stiffness 3 n^2 (J_zz - J_xx) about the in-track axis, and the angle at
 which it would balance the mean inhomogeneous torque.
 
 With ``--days D`` it also flies the perfect-navigation closed loop at i0 = 90 deg for D days

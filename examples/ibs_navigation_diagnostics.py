@@ -59,7 +59,11 @@ def run(steps: int, **overrides: object) -> dict:
     return out
 
 
+def main(argv: list[str]) -> list[dict]:
+    """Run each variant of ``argv[1:]`` for ``argv[0]`` steps (default 720, one day)."""
+    n = int(argv[0]) if argv else 720
+    return [run(n, **json.loads(arg)) for arg in argv[1:] or ["{}"]]
+
+
 if __name__ == "__main__":
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 720
-    for arg in sys.argv[2:] or ["{}"]:
-        run(n, **json.loads(arg))
+    main(sys.argv[1:])

@@ -5,11 +5,11 @@ notes ch. 4 Sec. 9.7.
     python examples/nrho_effort_sensitivity.py --seeds 5
     python examples/nrho_effort_sensitivity.py --diagnose 1000
 
-The first form runs both controllers on seeds 1000.. for each variant (a scenario override)
-and prints a Markdown table; the second prints, for the robust run of one seed, the LOS
-tightening of the ``x >= 0`` row (the deepest row) at three places of each step's horizon:
-the first sample ``t_{k+1}``, the manoeuvre's end ``t_N`` and the horizon's end ``t_{k+N}``
-(the deepest of the five rows; in brackets the ``x >= 0`` row alone).
+What it shows: the first form runs both controllers on seeds 1000.. for each variant (a
+scenario override) and prints a Markdown table; the second prints, for the robust run of one
+seed, the LOS tightening of the ``x >= 0`` row (the deepest row) at three places of each step's
+horizon: the first sample ``t_{k+1}``, the manoeuvre's end ``t_N`` and the horizon's end
+``t_{k+N}`` (the deepest of the five rows; in brackets the ``x >= 0`` row alone).
 """
 
 from __future__ import annotations

@@ -84,13 +84,20 @@ def check(vehicle: str, plan_path: str, config: str | None = None, los_step: flo
     return out
 
 
-if __name__ == "__main__":
+def main(argv: list[str] | None = None) -> dict:
+    """Command line: check the plan file and print every figure."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--vehicle", default="cargo")
     ap.add_argument("--plan", required=True)
     ap.add_argument("--config", default=None)
     ap.add_argument("--los-step", type=float, default=0.5)
     ap.add_argument("--rw-step", type=float, default=0.25)
-    a = ap.parse_args()
-    for k, v in check(a.vehicle, a.plan, a.config, a.los_step, a.rw_step).items():
+    a = ap.parse_args(argv)
+    out = check(a.vehicle, a.plan, a.config, a.los_step, a.rw_step)
+    for k, v in out.items():
         print(f"{k:34s} {v:.6g}")
+    return out
+
+
+if __name__ == "__main__":
+    main()
