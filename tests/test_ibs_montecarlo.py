@@ -45,3 +45,23 @@ def test_sweep_runs_and_resumes(tmp_path):
     assert (out / "cases" / "case-0000" / "summary.json").read_text() == first
     with pytest.raises(SystemExit):  # argparse: --runs = 0: must be an integer >= 1
         main(["sweep", "ibs-mc", "--runs", "0", "--out", str(out)])
+
+
+def test_a_failed_mission_stays_out_of_the_distributions():
+    """A mission that stopped midway ("failed") keeps its partial summary; its values must
+    not enter the distributions (issue 10: one case stopped at day 108 and its fuel and
+    firings were counted as a whole deorbit's)."""
+    from proxops.scenarios.ibs_deorbit.montecarlo import METRICS, distribution
+
+    def rec(i, status, fuel, error=None):
+        result = None if error else {**{k: 1.0 for k in METRICS}, "status": status,
+                                     "fuel_total_kg": fuel, "outside_X": 0}
+        return {"params": {"index": i}, "result": result, "error": error}
+
+    records = [rec(0, "deorbited", 160.0), rec(1, "deorbited", 170.0),
+               rec(2, "failed", 90.0), rec(3, "time-limit", 150.0), rec(4, None, 0, "boom")]
+    d = distribution(records, "zenit2", 5)
+    assert d["failed"] == 2
+    assert [(f["case"], f["status"]) for f in d["failed_cases"]] == [(2, "failed"), (4, "error")]
+    assert d["fuel_total_kg"]["min"] == 150.0 and d["fuel_total_kg"]["max"] == 170.0
+    assert d["fuel_total_kg"]["mean"] == (160.0 + 170.0 + 150.0) / 3

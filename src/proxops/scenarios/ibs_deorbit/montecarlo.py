@@ -115,11 +115,41 @@ def mc_task(case: dict[str, Any]) -> dict[str, Any]:
     return _metrics(summary)
 
 
+COMPLETE = ("deorbited", "time-limit")
+"""Mission statuses whose metrics describe a whole case (a failed or interrupted mission's
+summary holds the partial values up to its stop, which must not enter the distributions)."""
+
+
+def completed_results(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The metrics of the cases that ran to their end (no worker error, status in COMPLETE)."""
+    return [r["result"] for r in records
+            if r["error"] is None and r["result"] and r["result"].get("status") in COMPLETE]
+
+
+def distribution(records: list[dict[str, Any]], scenario: str, runs: int) -> dict[str, Any]:
+    """Min / median / mean / max of every metric over the completed cases; the others are
+    counted in ``failed`` and listed in ``failed_cases`` with their status or error."""
+    ok = completed_results(records)
+    failed = [{"case": r["params"]["index"],
+               "status": (r["result"] or {}).get("status", "error"), "error": r["error"]}
+              for r in records if not (r["error"] is None and r["result"]
+                                       and r["result"].get("status") in COMPLETE)]
+    dist: dict[str, Any] = {"scenario": scenario, "runs": runs, "failed": len(failed),
+                            "failed_cases": failed}
+    for key in METRICS:
+        vals = np.array([r[key] for r in ok if r.get(key) is not None], float)
+        if vals.size:
+            dist[key] = {"min": float(vals.min()), "median": float(np.median(vals)),
+                         "mean": float(vals.mean()), "max": float(vals.max())}
+    dist["constraint_violations_total"] = int(sum(r["outside_X"] for r in ok))
+    return dist
+
+
 def _histograms(records: list[dict[str, Any]], figures_dir: Path) -> list[Path]:
     from proxops.report.figures import new_figure, save_figure
 
     figures_dir.mkdir(parents=True, exist_ok=True)
-    ok = [r["result"] for r in records if r["error"] is None and r["result"]]
+    ok = completed_results(records)
     paths = []
     for group, keys in (("time_fuel", ("deorbit_days", "fuel_total_kg", "cold_gas_share_pct")),
                         ("firings_rate", ("firings_radial", "firings_out_of_plane",
@@ -134,7 +164,7 @@ def _histograms(records: list[dict[str, Any]], figures_dir: Path) -> list[Path]:
                         ha="center", va="center", transform=ax.transAxes)
             ax.set_xlabel(key)
             ax.set_ylabel("cases")
-        fig.suptitle(f"IBS deorbit Monte Carlo: {len(ok)} cases")
+        fig.suptitle(f"IBS deorbit Monte Carlo: {len(ok)} completed cases")
         paths.append(save_figure(fig, figures_dir / f"mc_{group}.png"))
     return paths
 
@@ -159,15 +189,7 @@ def run_mc_sweep(scenario: IbsScenario, out_dir: str | Path, *, runs: int = 20, 
                        "m_t": rec["params"]["config"]["parameters"]["m_t"],
                        "seed": rec["params"]["config"]["simulation"]["seed"]}
         slim.append(r)
-    ok = [r["result"] for r in records if r["error"] is None and r["result"]]
-    dist: dict[str, Any] = {"scenario": scenario.name, "runs": runs,
-                            "failed": len(records) - len(ok)}
-    for key in METRICS:
-        vals = np.array([r[key] for r in ok if r.get(key) is not None], float)
-        if vals.size:
-            dist[key] = {"min": float(vals.min()), "median": float(np.median(vals)),
-                         "mean": float(vals.mean()), "max": float(vals.max())}
-    dist["constraint_violations_total"] = int(sum(r["outside_X"] for r in ok))
+    dist = distribution(records, scenario.name, runs)
     write_campaign(out, slim, info={"distribution": dist})
     figs = _histograms(records, out / "figures")
     flat = {"runs": runs, "failed": dist["failed"],
