@@ -121,11 +121,19 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"los_margin_m": -0.1}}, "mpc.los_margin_m"),
     # x_f = [2, 0, 0] lies 4.5 m inside the side planes: a 4.5 m back-off excludes it
     ({"mpc": {"los_margin_m": 4.5}}, "mpc.los_margin_m"),
+    ({"mpc": {"warm_start": 1}}, "mpc.warm_start"),
 ])
 def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:
         load_scenario(preset="lightweight", overrides=over)
     assert field in str(exc.value)
+
+
+def test_warm_start_is_a_scenario_key():
+    """``[mpc] warm_start`` reaches the controller settings (default on) and is archived."""
+    assert load_scenario(preset="lightweight").mpc.warm_start is True
+    sc = load_scenario(preset="lightweight", overrides={"mpc": {"warm_start": False}})
+    assert sc.mpc.warm_start is False and sc.to_dict()["mpc"]["warm_start"] is False
 
 
 def test_cli_reports_an_infeasible_lp_and_a_bad_option(tmp_path, capsys):

@@ -9,7 +9,8 @@ Tables (see ``presets/*.toml``)::
     [planner]    n_intervals, n_los, n_rw, nlp_tol, nlp_max_iter, nlp_mu_strategy
                  (IPOPT's barrier update: "monotone", its default, or "adaptive")
     [mpc]        gamma_rho, gamma_rho_dot, gamma_sigma, gamma_sigma_dot, dc_max,
-                 xi_max_fraction, backend, reference_start, los_margin_m
+                 xi_max_fraction, backend, reference_start, los_margin_m, warm_start
+                 (true: DAQP starts from the previous step's shifted duals)
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
                  level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
                  "per_run")
@@ -53,7 +54,8 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
                 "los_half_width_m": 2.5},
     "mpc": {"gamma_rho": 10.0, "gamma_rho_dot": 5.0, "gamma_sigma": 2.0,
             "gamma_sigma_dot": 1.0, "dc_max": 0.1, "xi_max_fraction": 1.0,
-            "backend": "daqp", "reference_start": "measured", "los_margin_m": 0.0},
+            "backend": "daqp", "reference_start": "measured", "los_margin_m": 0.0,
+            "warm_start": True},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
@@ -77,6 +79,7 @@ _INTS = {"planner.n_intervals", "planner.n_los", "planner.n_rw", "planner.nlp_ma
          "simulation.seed"}
 _STRINGS = {"planner.nlp_mu_strategy", "mpc.backend", "mpc.reference_start",
             "mishaps.level_spread_is", "mishaps.misalignment_draw"}
+_BOOLS = {"mpc.warm_start"}
 _R_MAX_M = 1e9
 """Bound of the leader's perigee radius (the Earth's sphere of influence is 0.93e9 m)."""
 
@@ -93,6 +96,8 @@ def _typed(field: str, v: Any) -> Any:
         return check_field_type(field, v, 0)
     if field in _STRINGS:
         return check_field_type(field, v, "")
+    if field in _BOOLS:
+        return check_field_type(field, v, True)
     return check_field_type(field, v, 0.0)
 
 
@@ -279,6 +284,7 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
     _check_attitude_reachable(problem)
     try:
         mpc = MpcSettings(**{k: (str(val) if k in ("backend", "reference_start")
+                                 else bool(val) if f"mpc.{k}" in _BOOLS
                                  else _num(f"mpc.{k}", val))
                              for k, val in m.items()})
     except InputError as exc:
