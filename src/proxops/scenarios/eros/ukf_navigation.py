@@ -137,14 +137,8 @@ class UkfNavigation:
 
     def orbit_gravity(self) -> tuple[np.ndarray, np.ndarray, int]:
         """(C, S, degree) of the orbit filter's estimate (the orbit guidance and MPC)."""
-        n = self.orb.n_max
-        C, S = np.zeros((n + 1, n + 1)), np.zeros((n + 1, n + 1))
-        nc = len(self.orb.cidx)
-        for (i, j), val in zip(self.orb.cidx, self.orb.x[6:6 + nc]):
-            C[i, j] = val
-        for (i, j), val in zip(self.orb.sidx, self.orb.x[6 + nc:]):
-            S[i, j] = val
-        return C, S, n
+        C, S = self.orb.field()
+        return C, S, self.orb.n_max
 
     def attitude_gravity(self) -> tuple[np.ndarray, np.ndarray, int]:
         """(C, S, 2) of the attitude filter's degree-2 estimate (the attitude MPC)."""

@@ -120,10 +120,15 @@ COMPLETE = ("deorbited", "time-limit")
 summary holds the partial values up to its stop, which must not enter the distributions)."""
 
 
+def _completed(record: dict[str, Any]) -> bool:
+    """The case ran to its end: no worker error and a status in COMPLETE."""
+    return bool(record["error"] is None and record["result"]
+                and record["result"].get("status") in COMPLETE)
+
+
 def completed_results(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The metrics of the cases that ran to their end (no worker error, status in COMPLETE)."""
-    return [r["result"] for r in records
-            if r["error"] is None and r["result"] and r["result"].get("status") in COMPLETE]
+    """The metrics of the cases that ran to their end."""
+    return [r["result"] for r in records if _completed(r)]
 
 
 def distribution(records: list[dict[str, Any]], scenario: str, runs: int) -> dict[str, Any]:
@@ -132,8 +137,7 @@ def distribution(records: list[dict[str, Any]], scenario: str, runs: int) -> dic
     ok = completed_results(records)
     failed = [{"case": r["params"]["index"],
                "status": (r["result"] or {}).get("status", "error"), "error": r["error"]}
-              for r in records if not (r["error"] is None and r["result"]
-                                       and r["result"].get("status") in COMPLETE)]
+              for r in records if not _completed(r)]
     dist: dict[str, Any] = {"scenario": scenario, "runs": runs, "failed": len(failed),
                             "failed_cases": failed}
     for key in METRICS:
