@@ -40,6 +40,24 @@ def _stats(v) -> dict[str, float]:
             "p90_s": float(np.percentile(a, 90)), "max_s": float(a.max()), "n": int(a.size)}
 
 
+def _replay(mpc: Any, steps: list[tuple], control: str) -> tuple[dict[str, Any], list]:
+    """Time ``mpc.plan`` on the recorded ``steps`` (after two warm-up calls for the solver
+    workspaces): wall / thread-CPU / solve-only statistics, the number solved, and each
+    plan's ``control`` field (``dv`` or ``zeta``) for the cross-solver comparison."""
+    for st in steps[:2]:
+        mpc.plan(*st)
+    total, cpu, solve, ok, sol = [], [], [], 0, []
+    for st in steps:
+        w0, c0 = time.perf_counter(), time.thread_time()
+        p = mpc.plan(*st)
+        total.append(time.perf_counter() - w0)
+        cpu.append(time.thread_time() - c0)
+        solve.append(p.solve_s)
+        ok += p.ok
+        sol.append(getattr(p, control))
+    return {**_stats(total), "cpu": _stats(cpu), "solve_only": _stats(solve), "solved": ok}, sol
+
+
 def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
     """The program ``min 1/2 z'Hz + f'z, lower <= C z <= upper`` built and solved by cvxpy."""
     import cvxpy as cp
@@ -162,20 +180,7 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
                                                               .shape[0])}}
     sols: dict[str, list] = {}
     for name, mpc in mpcs.items():
-        for st in steps[:2]:
-            mpc.plan(*st)
-        total, cpu, solve, ok = [], [], [], 0
-        sols[name] = []
-        for st in steps:
-            w0, c0 = time.perf_counter(), time.thread_time()
-            p = mpc.plan(*st)
-            total.append(time.perf_counter() - w0)
-            cpu.append(time.thread_time() - c0)
-            solve.append(p.solve_s)
-            ok += p.ok
-            sols[name].append(p.zeta)
-        out[f"continuous_qp_step_{name}"] = {**_stats(total), "cpu": _stats(cpu),
-                                             "solve_only": _stats(solve), "solved": ok}
+        out[f"continuous_qp_step_{name}"], sols[name] = _replay(mpc, steps, "zeta")
     for name in ("osqp", "clarabel"):
         diffs = [float(np.max(np.abs(a - b))) for a, b in zip(sols[name], sols["daqp"],
                                                               strict=True)
@@ -259,20 +264,7 @@ def run(seed: int = 1) -> dict[str, Any]:
                                        "los_rows": 5 * c.n_los * c.n_intervals}}
     sols: dict[str, list] = {}
     for name, mpc in mpcs.items():
-        for k, x, m, s in steps[:2]:  # warm the workspaces
-            mpc.plan(k, x, m, s)
-        total, cpu, solve, ok = [], [], [], 0
-        sols[name] = []
-        for k, x, m, s in steps:
-            w0, c0 = time.perf_counter(), time.thread_time()
-            p = mpc.plan(k, x, m, s)
-            total.append(time.perf_counter() - w0)
-            cpu.append(time.thread_time() - c0)
-            solve.append(p.solve_s)
-            ok += p.ok
-            sols[name].append(p.dv)
-        out[f"impulsive_qp_step_{name}"] = {**_stats(total), "cpu": _stats(cpu),
-                                            "solve_only": _stats(solve), "solved": ok}
+        out[f"impulsive_qp_step_{name}"], sols[name] = _replay(mpc, steps, "dv")
     # cvxpy baseline on the same arrays (soft program, k >= 1)
     total, cpu, dev, failed = [], [], [], 0
     for k, x, m, s in steps[1:]:
