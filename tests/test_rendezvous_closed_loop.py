@@ -266,6 +266,8 @@ def test_warm_started_daqp_gives_the_cold_and_clarabel_optimum_in_fewer_iteratio
     assert abs(rw["dv_mpc_m_s"] - rc["dv_mpc_m_s"]) < 1e-7
     assert np.abs(rw["final_state"] - rc["final_state"]).max() < 1e-5
     assert sum(s.iterations for s in lw[1:]) < sum(s.iterations for s in lc[1:])
+    # the first step has no previous duals: its guess is the off thrusters' lower bounds
+    assert lw[0].iterations < lc[0].iterations
 
 
 def test_qp_build_los_rows_are_the_dense_linearization(small):
@@ -298,3 +300,31 @@ def test_qp_build_los_rows_are_the_dense_linearization(small):
     scale = np.abs(dense).max()
     for row in C[:n_los]:
         assert np.abs(dense - row[None, :]).max(axis=1).min() < 1e-6 * scale
+
+
+def test_lifted_qp_is_the_dense_qp(small):
+    """``build_lifted`` (diagonal Hessian, ``y = L z`` as extra variables) is an exact
+    reformulation of ``build``: ``rho I + L' L`` is build's Hessian, the linear term and the
+    constraint rows are build's, at the first step and at the last (where the Heaviside terms
+    cover most of the window)."""
+    sc, plan = small
+    p = sc.problem
+    mpc = FlatnessMpc(p, sc.mpc)
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    ref = mpc.shift(plan, att[1:], att[0])
+    for k in (1, p.N - 1):
+        H, f, C, lo, up, lb, ub = mpc.build(k, x1, att, ref)
+        h, fl, Cl, lol, upl, lbl, ubl, ny = mpc.build_lifted(k, x1, att, ref)
+        nz = H.shape[0]
+        m = C.shape[0]
+        assert Cl.shape == (m + ny, nz + ny) and h.shape == (nz + ny,)
+        L = Cl[m:, :nz]
+        assert np.allclose(Cl[m:, nz:], -np.eye(ny)) and np.all(Cl[:m, nz:] == 0.0)
+        assert np.abs(np.diag(h[:nz]) + L.T @ L - H).max() < 1e-9 * np.abs(H).max()
+        assert np.all(h[nz:] == 1.0) and np.all(fl[nz:] == 0.0)
+        assert np.abs(fl[:nz] - f).max() < 1e-9 * np.abs(f).max()
+        assert np.array_equal(Cl[:m, :nz], C)
+        assert np.array_equal(lol[:m], lo) and np.array_equal(upl[:m], up)
+        assert np.all(lol[m:] == 0.0) and np.all(upl[m:] == 0.0)
+        assert np.array_equal(lbl, lb) and np.array_equal(ubl, ub)

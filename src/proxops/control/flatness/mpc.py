@@ -41,6 +41,7 @@ from proxops.validation import InputError, require_positive
 __all__ = ["FlatnessMpc", "MpcSettings", "MpcStep"]
 
 _DAQP_INF = 1e30  # DAQP's infinity
+_ACTIVE, _LOWER = 1, 2  # DAQP's sense bits (DAQP_ACTIVE, DAQP_LOWER)
 _KEY = 10**12  # row-key stride per row kind (bounds xi, LOS, wheels, pinning)
 
 
@@ -65,10 +66,12 @@ class MpcSettings:
     terminal weights put ~1e7 on the diagonal). A 0.1 m/s increment costs 1e-5 against its
     0.1 m/s of fuel."""
     warm_start: bool = True
-    """With the DAQP backend: start each step's dual active-set solve from the previous
-    step's duals, shifted onto the new window (rows matched by their absolute sample time,
-    node and thruster); ``False``: cold start. The QP is strictly convex (``regularization``),
-    so both give the same optimum to the solver's tolerance."""
+    """With the DAQP backend: start each step's dual active-set solve from a guessed working
+    set, the rows active in the previous step's solution, shifted onto the new window (rows
+    matched by their absolute sample time, node and thruster), and the lower bounds of the
+    thrusters the reference leaves off (:meth:`FlatnessMpc._solve_daqp`); ``False``: cold
+    start. The QP is strictly convex (``regularization``), so both give the same optimum to
+    the solver's tolerance."""
     fallback: str | None = "clarabel"
     """Backend tried when the first one fails (``None``: none)."""
     reference_start: str = "measured"
@@ -137,6 +140,7 @@ class FlatnessMpc:
         self._b_s = np.tile(b, S)
         self._warm: tuple[int, np.ndarray, np.ndarray] | None = None
         self._row_keys = np.zeros(0, np.int64)
+        self._factors: dict[int, tuple] = {}
 
     # --- plan shifting ------------------------------------------------------------------------
     def shift(self, plan: Plan, sigma_rates: tuple[np.ndarray, np.ndarray],
@@ -200,30 +204,41 @@ class FlatnessMpc:
     def _solve_daqp(self, k: int, H: np.ndarray, f: np.ndarray, C: np.ndarray,
                     lo: np.ndarray, up: np.ndarray, lb: np.ndarray, ub: np.ndarray
                     ) -> BackendResult:
-        """One DAQP setup and solve (the QP changes every step, so no workspace is reused),
-        warm-started from the previous step's duals shifted onto this window (rows matched
-        by the keys :meth:`build` records); a failed warm solve is repeated cold."""
+        """One DAQP setup and solve (the QP changes every step, so no workspace is reused).
+
+        With ``warm_start`` the dual active-set iteration starts from a guessed working set
+        (DAQP's ``sense`` bits, as its own ``dual_start`` sets them): the rows whose shifted
+        previous dual is nonzero (rows matched by the keys :meth:`build` records) and the lower
+        bound ``xi >= -dV_ref = 0`` of every thruster the reference leaves off (most of them:
+        the impulses are sparse, and the appended node has no previous dual). A wrong guess
+        costs iterations, never the optimum (the QP is strictly convex); a failed warm solve
+        is repeated cold."""
         import daqp
 
         bu = np.minimum(np.concatenate([ub, up]), _DAQP_INF)
         bl = np.maximum(np.concatenate([lb, lo]), -_DAQP_INF)
-        sense = np.zeros(bu.size, dtype=np.int32)
+        cold = np.zeros(bu.size, dtype=np.int32)
         keys = self._row_keys
-        lam0 = None
-        prev = self._warm
-        if self.settings.warm_start and prev is not None and prev[0] < k:
-            pk, pl = prev[1], prev[2]
-            i = np.minimum(np.searchsorted(pk, keys), pk.size - 1)
-            hit = (pk[i] == keys) & (keys >= 0)
-            lam0 = np.where(hit, pl[i], 0.0)
+        starts = [cold]
+        if self.settings.warm_start:
+            warm = cold.copy()
+            prev = self._warm
+            if prev is not None and prev[0] < k:
+                pk, pl = prev[1], prev[2]
+                i = np.minimum(np.searchsorted(pk, keys), pk.size - 1)
+                lam0 = np.where((pk[i] == keys) & (keys >= 0), pl[i], 0.0)
+                warm[lam0 > 1e-12] = _ACTIVE  # DAQP's daqp_dual_init_active
+                warm[lam0 < -1e-12] = _ACTIVE | _LOWER
+            nxi = self.problem.vehicle.thrusters.n * (self.problem.N + 1)
+            off = np.flatnonzero(lb[:nxi] == 0.0)  # scaled lb = -dV_ref / d = 0: thruster off
+            warm[off] = _ACTIVE | _LOWER
+            warm[bl == bu] = 0  # equalities: DAQP makes them active and immutable itself
+            starts = [warm, cold]
         t0 = time.perf_counter()
-        for start in ((lam0, None) if lam0 is not None else (None,)):
+        for sense in starts:
             model = daqp.Model()
             model.settings = {"primal_tol": 1e-8, "iter_limit": 1000}
-            if start is None:
-                model.setup(H, f, C, bu, bl, sense)
-            else:
-                model.setup(H, f, C, bu, bl, sense, dual_start=start)
+            model.setup(H, f, C, bu, bl, sense.copy())
             z, _, flag, info = model.solve()
             if flag > 0:
                 break
@@ -241,25 +256,11 @@ class FlatnessMpc:
     def build(self, k: int, x_k: np.ndarray, attitude, reference: Plan):
         """QP data ``(H, f, C, lower, upper, lb, ub)`` in the backends' form, variables
         ``z = [vec(xi), vec(Dc)]`` (column-major, as the CasADi Jacobians)."""
-        p, st, m = self.problem, self.settings, self.model
+        p, st = self.problem, self.settings
         nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
-        win = p.window(k)
-        nxi, ndc = nT * (N + 1), 3 * nc
-        d, Ju, Js = m.impulse_blocks(reference.dv, reference.c)
-        Hrw, Hd, LH, LHd = m.wheels(reference.c, win.omega_li, win.omega_li_dot)
-        x_ref = win.F @ x_k + win.Gamma @ d
-        # Gx = Gamma [dd/ddV, dd/dc] (thesis (3.42)) from the per-node blocks: dd/ddV is
-        # block diagonal and dd/dc = Js (x) K, so Gamma's (6S, N+1, 3) blocks contract with
-        # them node by node (no dense (3(N+1), nz) Jacobians, no multithreaded BLAS calls on
-        # small matrices: OpenBLAS's threads cost 10-20x the arithmetic here on a loaded
-        # machine, measured, docs/BENCHMARKS.md)
-        nz = nxi + ndc
-        G3 = win.Gamma.reshape(-1, N + 1, 3)
-        Gx = np.empty((G3.shape[0], nz))
-        Gx[:, :nxi] = np.einsum("xio,iop->xip", G3, Ju).reshape(-1, nxi)
-        Gx[:, nxi:] = np.einsum("xia,ir->xar", np.einsum("xio,ioa->xia", G3, Js),
-                                self._K0).reshape(-1, ndc)
-        S = win.los_times.size
+        nxi = nT * (N + 1)
+        lin = self._linearize(k, x_k, reference)
+        win, Gx, x_ref = lin["win"], lin["Gx"], lin["x_ref"]
         # terminal costs: Heaviside weights per LOS sample and per node (h(0) = 1)
         tN = p.N * p.dt
         tol = 1e-9 * p.dt
@@ -287,6 +288,126 @@ class FlatnessMpc:
                             + K1.T @ (st.gamma_sigma_dot * hn * sd_ref[:, a]))
         Hq = 0.5 * (Hq + Hq.T)
         Hq[np.diag_indices_from(Hq)] += st.regularization
+        C, lo, up, lb, ub = self._constraints(k, attitude, reference, lin)
+        return Hq, f, C, lo, up, lb, ub
+
+    def _cost_factors(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per-window constant factors of the terminal costs (cached): the terminal rows of
+        the LOS-sample states, ``V`` (r, 3(N+1)) with ``V' V = 2 Gamma_t' Q Gamma_t`` and ``U``
+        (r_a, n_c) with ``U' U = 2 (K0' W_s K0 + K1' W_sd K1)`` (the Heaviside weights of
+        step k, module docstring), both of full row rank (eigen-decompositions)."""
+        if k in self._factors:
+            return self._factors[k]
+        p, st = self.problem, self.settings
+        win = p.window(k)
+        tN, tol = p.N * p.dt, 1e-9 * p.dt
+        hs = win.los_times >= tN - tol
+        hn = (win.nodes >= tN - tol).astype(float)
+        rows = (np.flatnonzero(hs)[:, None] * 6 + np.arange(6)[None, :]).ravel()
+        q = np.tile(np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)],
+                    int(hs.sum()))
+        Gt = win.Gamma[rows]
+
+        def root(P: np.ndarray) -> np.ndarray:
+            # P = V' V, V = Lambda^(1/2) E' over the eigenvalues above the round-off level
+            lam, E = np.linalg.eigh(0.5 * (P + P.T))
+            keep = lam > 1e-13 * max(float(lam.max()), 1e-300)
+            return np.sqrt(lam[keep])[:, None] * E[:, keep].T
+
+        V = root(2.0 * Gt.T @ (Gt * q[:, None]))
+        K0, K1 = self._K0, self._K1
+        U = root(2.0 * (K0.T @ (K0 * (st.gamma_sigma * hn)[:, None])
+                        + K1.T @ (K1 * (st.gamma_sigma_dot * hn)[:, None])))
+        self._factors[k] = (rows, q, V, U)
+        return self._factors[k]
+
+    def build_lifted(self, k: int, x_k: np.ndarray, attitude, reference: Plan):
+        """The QP of :meth:`build` in the exact lifted form with a diagonal Hessian.
+
+        :meth:`build`'s Hessian is ``rho I + L' L`` with ``L = [V Jz; I_3 (x) U]`` (thesis
+        (3.45): the terminal costs are ``|L z|^2`` up to the linear term; ``Jz = [dd/ddV,
+        dd/dc]``, the factors of :meth:`_cost_factors`). With ``y = L z`` as extra variables
+        and ``L z - y = 0`` as extra equality rows, the Hessian is ``diag(rho I, I)``: the same
+        minimizer ``z``, but the dual active-set solver needs no Cholesky factorization and no
+        ``C R^-1`` product (DAQP's diagonal path), and ``L`` has at most ``3(N+1) + 3 n_c``
+        rows instead of ``H``'s dense ``nz x nz``. Returns ``(h_diag, f, C, lo, up, lb, ub,
+        n_y)``: variables ``[z, y]``, ``lb``/``ub`` bound ``z`` only, the last ``n_y`` rows of
+        ``C`` are the equalities."""
+        p, st = self.problem, self.settings
+        nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
+        nxi, ndc = nT * (N + 1), 3 * nc
+        nz = nxi + ndc
+        lin = self._linearize(k, x_k, reference)
+        x_ref, Ju, Js = lin["x_ref"], lin["Ju"], lin["Js"]
+        rows, q, V, U = self._cost_factors(k)
+        K0, K1 = self._K0, self._K1
+        # L_x = V Jz node by node (Jz's blocks as in _linearize)
+        V3 = V.reshape(-1, N + 1, 3)
+        r, ra = V.shape[0], U.shape[0]
+        ny = r + 3 * ra
+        L = np.zeros((ny, nz))
+        L[:r, :nxi] = np.einsum("xio,iop->xip", V3, Ju).reshape(r, nxi)
+        L[:r, nxi:] = np.einsum("xia,ir->xar", np.einsum("xio,ioa->xia", V3, Js),
+                                K0).reshape(r, ndc)
+        for a in range(3):
+            L[r + a * ra:r + (a + 1) * ra, nxi + a * nc:nxi + (a + 1) * nc] = U
+        # linear term 2 Jz' Gamma_t' Q e_x (as build's 2 Gx_t' Q e_x), fuel, attitude
+        e_x = x_ref[rows] - np.tile(p.xf, rows.size // 6)
+        g = (2.0 * (p.window(k).Gamma[rows].T @ (q * e_x))).reshape(N + 1, 3)
+        f = np.empty(nz)
+        f[:nxi] = np.einsum("io,iop->ip", g, Ju).ravel() + 1.0
+        f[nxi:] = (K0.T @ np.einsum("io,ioa->ia", g, Js)).T.ravel()
+        tN, tol = p.N * p.dt, 1e-9 * p.dt
+        hn = (p.window(k).nodes >= tN - tol).astype(float)
+        sig_err = K0 @ reference.c - p.sigmaf[None, :]
+        sd_ref = K1 @ reference.c
+        f[nxi:] += 2.0 * (K0.T @ (st.gamma_sigma * hn[:, None] * sig_err)
+                          + K1.T @ (st.gamma_sigma_dot * hn[:, None] * sd_ref)).T.ravel()
+        C, lo, up, lb, ub = self._constraints(k, attitude, reference, lin)
+        Cl = np.zeros((C.shape[0] + ny, nz + ny))
+        Cl[:C.shape[0], :nz] = C
+        Cl[C.shape[0]:, :nz] = L
+        Cl[C.shape[0]:, nz:] = -np.eye(ny)
+        zero = np.zeros(ny)
+        self._row_keys = np.concatenate([self._row_keys, np.full(ny, -1, np.int64)])
+        h = np.concatenate([np.full(nz, st.regularization), np.ones(ny)])
+        return (h, np.concatenate([f, zero]), Cl, np.concatenate([lo, zero]),
+                np.concatenate([up, zero]), lb, ub, ny)
+
+    def _linearize(self, k: int, x_k: np.ndarray, reference: Plan) -> dict:
+        """The plan's impulses, wheel profiles and their Jacobians, the reference states
+        ``x_ref = F x_k + Gamma d`` and ``Gx = Gamma [dd/ddV, dd/dc]`` (thesis (3.40)-(3.44))."""
+        p, m = self.problem, self.model
+        nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
+        nxi, ndc = nT * (N + 1), 3 * nc
+        win = p.window(k)
+        d, Ju, Js = m.impulse_blocks(reference.dv, reference.c)
+        Hrw, Hd, LH, LHd = m.wheels(reference.c, win.omega_li, win.omega_li_dot)
+        x_ref = win.F @ x_k + win.Gamma @ d
+        # Gx = Gamma [dd/ddV, dd/dc] (thesis (3.42)) from the per-node blocks: dd/ddV is
+        # block diagonal and dd/dc = Js (x) K, so Gamma's (6S, N+1, 3) blocks contract with
+        # them node by node (no dense (3(N+1), nz) Jacobians, no multithreaded BLAS calls on
+        # small matrices: OpenBLAS's threads cost 10-20x the arithmetic here on a loaded
+        # machine, measured, docs/BENCHMARKS.md)
+        nz = nxi + ndc
+        G3 = win.Gamma.reshape(-1, N + 1, 3)
+        Gx = np.empty((G3.shape[0], nz))
+        Gx[:, :nxi] = np.einsum("xio,iop->xip", G3, Ju).reshape(-1, nxi)
+        Gx[:, nxi:] = np.einsum("xia,ir->xar", np.einsum("xio,ioa->xia", G3, Js),
+                                self._K0).reshape(-1, ndc)
+        return {"win": win, "Ju": Ju, "Js": Js, "Gx": Gx, "x_ref": x_ref, "Hrw": Hrw,
+                "Hd": Hd, "LH": LH, "LHd": LHd}
+
+    def _constraints(self, k: int, attitude, reference: Plan, lin: dict):
+        """Constraint rows ``(C, lower, upper)`` and simple bounds ``(lb, ub)`` of the QP of
+        step k (thesis (3.46)-(3.50)); records the rows' warm-start keys."""
+        p, st = self.problem, self.settings
+        nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
+        nxi, ndc = nT * (N + 1), 3 * nc
+        nz = nxi + ndc
+        win, Gx, x_ref = lin["win"], lin["Gx"], lin["x_ref"]
+        Hrw, Hd, LH, LHd = lin["Hrw"], lin["Hd"], lin["LH"], lin["LHd"]
+        S = win.los_times.size
         # simple bounds: thruster limits within the trust region
         dvm = np.repeat(p.vehicle.thrusters.dv_max[:, None], N + 1, 1).ravel("F")
         dv_ref = reference.dv.ravel("F")
@@ -344,4 +465,4 @@ class FlatnessMpc:
         C = np.vstack([C_los, C_rw, C_eq])
         lo = np.concatenate([np.full(up_los.size, -np.inf), lo_rw, b_eq])
         up = np.concatenate([up_los, up_rw, b_eq])
-        return Hq, f, C, lo, up, lb, ub
+        return C, lo, up, lb, ub
