@@ -271,9 +271,12 @@ def test_warm_started_daqp_gives_the_cold_and_clarabel_optimum_in_fewer_iteratio
 
 
 def test_qp_build_los_rows_are_the_dense_linearization(small):
-    """The block-wise (einsum) linearization of the build equals the dense chain
-    ``A Gamma [dd/ddV, dd/dc]`` with the Jacobians taken by central differences of the
-    independent impulse map ``RendezvousProblem.lvlh_impulses``."""
+    """The block-wise linearization of the build equals the dense chain ``A Gamma [dd/ddV,
+    dd/dc]`` with the Jacobians taken by central differences of the independent impulse map
+    ``RendezvousProblem.lvlh_impulses``; so do the terminal cost's H and f (dense
+    ``2 G_t' Q G_t``, both ``terminal_state`` readings)."""
+    from dataclasses import replace
+
     sc, plan = small
     p = sc.problem
     mpc = FlatnessMpc(p, sc.mpc)
@@ -300,6 +303,42 @@ def test_qp_build_los_rows_are_the_dense_linearization(small):
     scale = np.abs(dense).max()
     for row in C[:n_los]:
         assert np.abs(dense - row[None, :]).max(axis=1).min() < 1e-6 * scale
+    # the cost: build's H and f (block-wise, Jz' P Jz) against the dense products of the
+    # same finite-difference Jacobian, for both readings of a sample on a node
+    st = sc.mpc
+    tN, tol = p.N * p.dt, 1e-9 * p.dt
+    idx = np.flatnonzero(win.los_times >= tN - tol)
+    rows = (idx[:, None] * 6 + np.arange(6)[None, :]).ravel()
+    q = np.tile(np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)], idx.size)
+    hn = (win.nodes >= tN - tol).astype(float)
+    K0, K1 = p.basis["node"], p.basis["node_d"]
+    KK = K0.T @ np.diag(st.gamma_sigma * hn) @ K0 + K1.T @ np.diag(st.gamma_sigma_dot * hn) @ K1
+    nc = ref.c.shape[0]
+    d0 = d_of(z0)
+    Hs = {}
+    for reading in ("post_impulse", "pre_impulse"):
+        G = win.Gamma[rows].copy()
+        if reading == "pre_impulse":  # the sample at t_N does not see node t_N's impulse
+            for j, s_ in enumerate(idx):
+                i = int(np.argmin(np.abs(win.nodes - win.los_times[s_])))
+                if abs(win.nodes[i] - win.los_times[s_]) < tol:
+                    G[6 * j:6 * j + 6, 3 * i:3 * i + 3] = 0.0
+        Gt = G @ J
+        e = win.F[rows] @ x1 + G @ d0 - np.tile(p.xf, idx.size)
+        H_ref = 2.0 * Gt.T @ np.diag(q) @ Gt + st.regularization * np.eye(z0.size)
+        f_ref = 2.0 * Gt.T @ (q * e)
+        f_ref[:nxi] += 1.0
+        for a in range(3):
+            sl = slice(nxi + a * nc, nxi + (a + 1) * nc)
+            H_ref[sl, sl] += 2.0 * KK
+            f_ref[sl] += 2.0 * (K0.T @ (st.gamma_sigma * hn * (K0 @ ref.c[:, a] - p.sigmaf[a]))
+                                + K1.T @ (st.gamma_sigma_dot * hn * (K1 @ ref.c[:, a])))
+        m = FlatnessMpc(p, replace(st, terminal_state=reading))
+        H, f = m.build(k, x1, att, ref)[:2]
+        assert np.abs(H - H_ref).max() < 1e-6 * np.abs(H_ref).max()
+        assert np.abs(f - f_ref).max() < 1e-6 * np.abs(f_ref).max()
+        Hs[reading] = H
+    assert np.abs(Hs["post_impulse"] - Hs["pre_impulse"]).max() > 1e-3
 
 
 def test_lifted_qp_is_the_dense_qp(small):

@@ -122,6 +122,8 @@ def test_small_nlp_satisfies_its_constraints():
     # x_f = [2, 0, 0] lies 4.5 m inside the side planes: a 4.5 m back-off excludes it
     ({"mpc": {"los_margin_m": 4.5}}, "mpc.los_margin_m"),
     ({"mpc": {"warm_start": 1}}, "mpc.warm_start"),
+    ({"mpc": {"terminal_state": "after"}}, "mpc.terminal_state"),
+    ({"mpc": {"terminal_state": 1}}, "mpc.terminal_state"),
 ])
 def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:

@@ -11,7 +11,10 @@ less),
 the controller's own step (``FlatnessMpc.step``: build + DAQP) replayed on the same QPs,
 warm-started from the previous step's shifted duals (``controller_*``) and cold
 (``controller_cold_*``; the per-backend rows are cold solves too), the ratios,
-the thesis's MATLAB + Gurobi times
+DAQP's setup / solve split (``daqp_setup_*``, ``daqp_solve_*``, cold), the exact lifted
+form of :meth:`~proxops.control.flatness.mpc.FlatnessMpc.build_lifted` on DAQP (``lifted_*``:
+build, setup, solve, failures, objective against the dense form), the thesis's MATLAB +
+Gurobi times
 (QP 1.647 s mean cargo / 1.116 s lightweight, including matrix building; NLP 118.28 s /
 68.93 s) and the objective agreement between our solve and cvxpy's.
 """
@@ -129,6 +132,58 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
             out[f"{tag}_step_cpu_median_s"] = float(np.median(cc))
             out[f"{tag}_step_cpu_max_s"] = float(np.max(cc))
             out[f"{tag}_iterations_median"] = float(np.median(ci))
+    # DAQP's own split on the controller's (scaled) QPs, cold: setup (Cholesky of H and
+    # M = C R^-1, in DAQP's C loops) and the active-set solve; and the exact lifted form
+    # (FlatnessMpc.build_lifted: diagonal Hessian, no factorization) on the same QPs, its
+    # failures counted and its optimum compared with the dense form's objective
+    import daqp
+
+    split: dict[str, list[float]] = {n: [] for n in ("setup", "solve", "lbuild", "lsetup",
+                                                     "lsolve", "lerr")}
+    lifted_fail = 0
+    for k, x_k, att, ref in captured:
+        H, f, C, lo, up, lb, ub = mpc.build(k, x_k, att, ref)
+        dsc = 1.0 / np.sqrt(np.diag(H))
+        Hs, Cs = H * dsc[:, None] * dsc[None, :], C * dsc[None, :]
+        bu = np.minimum(np.concatenate([ub / dsc, up]), 1e30)
+        bl = np.maximum(np.concatenate([lb / dsc, lo]), -1e30)
+        tc = time.process_time()
+        m = daqp.Model()
+        m.settings = {"primal_tol": 1e-8, "iter_limit": 1000}
+        m.setup(Hs, f * dsc, Cs, bu, bl, np.zeros(bu.size, np.int32))
+        t1 = time.process_time()
+        z, _, flag, _ = m.solve()
+        split["setup"].append(t1 - tc)
+        split["solve"].append(time.process_time() - t1)
+        tc = time.process_time()
+        h, fl, Cl, lol, upl, lbl, ubl, _ = mpc.build_lifted(k, x_k, att, ref)
+        t1 = time.process_time()
+        bu = np.minimum(np.concatenate([ubl, upl]), 1e30)
+        bl = np.maximum(np.concatenate([lbl, lol]), -1e30)
+        m = daqp.Model()
+        m.settings = {"primal_tol": 1e-8, "iter_limit": 1000}
+        m.setup(np.diag(h), fl, Cl, bu, bl, np.zeros(bu.size, np.int32))
+        t2 = time.process_time()
+        zl, _, flag_l, _ = m.solve()
+        split["lbuild"].append(t1 - tc)
+        split["lsetup"].append(t2 - t1)
+        split["lsolve"].append(time.process_time() - t2)
+        if flag_l <= 0 or flag <= 0:
+            lifted_fail += flag_l <= 0
+            continue
+        zd = np.asarray(z) * dsc
+        zz = np.asarray(zl)[:H.shape[0]]
+        od, ol = (float(f @ v + 0.5 * v @ H @ v) for v in (zd, zz))
+        split["lerr"].append(abs(ol - od) / max(1.0, abs(od)))
+    if captured:
+        out["daqp_setup_cpu_median_s"] = float(np.median(split["setup"]))
+        out["daqp_solve_cpu_median_s"] = float(np.median(split["solve"]))
+        out["lifted_build_cpu_median_s"] = float(np.median(split["lbuild"]))
+        out["lifted_daqp_setup_cpu_median_s"] = float(np.median(split["lsetup"]))
+        out["lifted_daqp_solve_cpu_median_s"] = float(np.median(split["lsolve"]))
+        out["lifted_daqp_failures"] = int(lifted_fail)
+        out["lifted_objective_rel_diff_max"] = (float(max(split["lerr"])) if split["lerr"]
+                                                else None)
     b = np.asarray(build)
     out["qp_count"] = len(captured)
     out["qp_rows_median"] = int(np.median(sizes))

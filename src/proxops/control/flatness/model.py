@@ -64,6 +64,32 @@ def wheel_expressions(problem: RendezvousProblem, c, nu_dot, nu_ddot):
     return ca.vec(ca.horzcat(*H).T), ca.vec(ca.horzcat(*Hd).T)
 
 
+class _Buffered:
+    """A CasADi function evaluated through its buffer API (``Function.buffer``): the inputs
+    are copied into, and the outputs read from, preallocated NumPy arrays, without the DM
+    conversions of a plain call (measured: 4.4 ms -> 2.6 ms for the 241 wheel instants of the
+    cargo window). Arguments are given transposed, as the C-ordered ``(columns, rows)``
+    arrays whose memory is CasADi's column-major layout; outputs are returned the same way
+    (transpose them for CasADi's shapes). All outputs must be dense."""
+
+    def __init__(self, f: ca.Function) -> None:
+        self._buf, self._trigger = f.buffer()
+        self._ins = [np.zeros(f.size_in(i)[::-1]) for i in range(f.n_in())]
+        self._outs = [np.zeros(f.size_out(i)[::-1]) for i in range(f.n_out())]
+        for i, a in enumerate(self._ins):
+            self._buf.set_arg(i, memoryview(a))
+        for i, o in enumerate(self._outs):
+            if f.nnz_out(i) != o.size:
+                raise ValueError(f"output {i} of {f.name()} is not dense")
+            self._buf.set_res(i, memoryview(o))
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        for dst, a in zip(self._ins, args):
+            dst[...] = np.reshape(a, dst.shape)
+        self._trigger()
+        return [o.T.copy() for o in self._outs]
+
+
 @dataclass
 class PlanModel:
     """Compiled CasADi functions of one problem (see the module docstring).
@@ -93,8 +119,10 @@ class PlanModel:
             for a in range(3):
                 acc[a] = acc[a] + r[a] * u[q]
         d = ca.vertcat(*acc)
-        node = ca.Function("node", [s, u], [d, ca.jacobian(d, s), ca.jacobian(d, u)])
+        node = ca.Function("node", [s, u], [d, ca.densify(ca.jacobian(d, s)),
+                                            ca.densify(ca.jacobian(d, u))])
         self._node = node.map(N + 1)
+        self._node_eval = _Buffered(self._node)
         # one wheel instant: H(s, sd), Hdot(s, sd, sdd) and the Jacobians in (s, sd, sdd)
         sd, sdd = ca.SX.sym("sd", 3), ca.SX.sym("sdd", 3)
         nd, ndd = ca.SX.sym("nd"), ca.SX.sym("ndd")
@@ -106,11 +134,13 @@ class PlanModel:
         Hd = ca.vertcat(*wheel_torque(trip(s), trip(sd), trip(sdd), w, wd, J, h))
         z = ca.vertcat(s, sd, sdd)
         inst = ca.Function("instant", [s, sd, sdd, nd, ndd],
-                           [H, Hd, ca.jacobian(H, z), ca.jacobian(Hd, z)])
+                           [H, Hd, ca.densify(ca.jacobian(H, z)), ca.densify(ca.jacobian(Hd, z))])
         self._inst = inst.map(n_inst)
+        self._inst_eval = _Buffered(self._inst)
         B = p.basis
         self._K = np.stack([B["node"]])  # (1, N+1, n_c)
         self._Krw = np.stack([B["rw0"], B["rw1"], B["rw2"]])  # (3, n, n_c)
+        self._Krw_t = np.ascontiguousarray(self._Krw.transpose(1, 0, 2))  # (n, 3, n_c)
 
     def impulse_blocks(self, dv: np.ndarray, c: np.ndarray):
         """``(d (3(N+1),), Ju (N+1, 3, n_T), Js (N+1, 3, 3))``: the impulses and their per-node
@@ -119,7 +149,7 @@ class PlanModel:
         node basis, ``dd_i/dc[r, a] = Js[i, :, a] K[i, r]``."""
         N1 = dv.shape[1]
         sig = self._K[0] @ c  # (N+1, 3)
-        d, Js, Ju = self._node(sig.T, dv)
+        d, Js, Ju = self._node_eval(sig, dv.T)
         d = np.asarray(d).T.ravel()  # node-major
         Js = np.asarray(Js).reshape(3, N1, 3).transpose(1, 0, 2)  # (node, out, sigma_a)
         Ju = np.asarray(Ju).reshape(3, N1, dv.shape[0]).transpose(1, 0, 2)  # (node, out, p)
@@ -142,11 +172,16 @@ class PlanModel:
         Values are ordered instant by instant (3 per instant)."""
         Kr = self._Krw
         s, sd, sdd = (Kr[o] @ c for o in range(3))
-        H, Hd, JH, JHd = self._inst(s.T, sd.T, sdd.T, -omega_li[:, 1], -omega_li_dot[:, 1])
+        H, Hd, JH, JHd = self._inst_eval(s, sd, sdd, -omega_li[:, 1], -omega_li_dot[:, 1])
         n = s.shape[0]
         nc = c.shape[0]
         JH = np.asarray(JH).reshape(3, n, 3, 3)  # (out, inst, order, comp)
         JHd = np.asarray(JHd).reshape(3, n, 3, 3)
-        LH = np.einsum("xnoa,onr->nxar", JH[:, :, :2], Kr[:2]).reshape(3 * n, 3 * nc)
-        LHd = np.einsum("xnoa,onr->nxar", JHd, Kr).reshape(3 * n, 3 * nc)
+        # L[n, x, a, r] = sum_o J[x, n, o, a] K_o[n, r]: one (9 x o) (o x n_c) product per
+        # instant (batched; measured faster than einsum)
+        Kn = self._Krw_t  # (n, 3 orders, n_c)
+        LH = np.matmul(JH[:, :, :2].transpose(1, 0, 3, 2).reshape(n, 9, 2), Kn[:, :2]
+                       ).reshape(n, 3, 3, nc).reshape(3 * n, 3 * nc)
+        LHd = np.matmul(JHd.transpose(1, 0, 3, 2).reshape(n, 9, 3), Kn
+                        ).reshape(n, 3, 3, nc).reshape(3 * n, 3 * nc)
         return (np.asarray(H).T.ravel(), np.asarray(Hd).T.ravel(), LH, LHd)

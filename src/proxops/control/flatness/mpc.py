@@ -31,6 +31,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import sparse
 
 from proxops.control.flatness.model import PlanModel
 from proxops.control.flatness.problem import RendezvousProblem
@@ -83,6 +84,14 @@ class MpcSettings:
     infeasible whenever the truth attitude has drifted from the plan by more than ``dc_max``
     (measured: 22 of the 24 cargo failures, docs/RESULTS.md)."""
 
+    terminal_state: str = "post_impulse"
+    """Which state the terminal cost sees at an LOS sample that falls on a node ([AMBIG] of
+    notes 9.2): ``post_impulse`` (default, the notes' recommendation: the state after that
+    node's impulse, as the LOS rows and the NLP's terminal condition) or ``pre_impulse``
+    (the state before it: the sample at t_N then penalizes the velocity left for the final
+    braking impulse, which pushes the braking earlier; the LOS rows are unchanged, position
+    being continuous across an impulse)."""
+
     los_margin_m: float = 0.0
     """Back-off [m] of the four side planes of the cone in the QP only (not in the thesis,
     which has none: default 0). The plan rides the cone face (an active constraint, zero
@@ -96,6 +105,9 @@ class MpcSettings:
         for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
                      "xi_max_fraction", "dc_max"):
             require_positive(name, getattr(self, name))
+        if self.terminal_state not in ("post_impulse", "pre_impulse"):
+            raise InputError("terminal_state", self.terminal_state,
+                             "must be 'post_impulse' or 'pre_impulse'")
         if self.reference_start not in ("measured", "plan"):
             raise InputError("reference_start", self.reference_start,
                              "must be 'measured' or 'plan'")
@@ -125,6 +137,7 @@ class FlatnessMpc:
         B = p.basis
         self._K0 = B["node"]
         self._K1 = B["node_d"]
+        self._K0_sparse_t = sparse.csr_matrix(self._K0.T)
         start = np.zeros(1)
         sp = p.spline
         self._start = np.vstack([sp.basis(start, 0), sp.basis(start, 1), sp.basis(start, 2)])
@@ -140,7 +153,7 @@ class FlatnessMpc:
         self._b_s = np.tile(b, S)
         self._warm: tuple[int, np.ndarray, np.ndarray] | None = None
         self._row_keys = np.zeros(0, np.int64)
-        self._factors: dict[int, tuple] = {}
+        self._factors: dict = {}
 
     # --- plan shifting ------------------------------------------------------------------------
     def shift(self, plan: Plan, sigma_rates: tuple[np.ndarray, np.ndarray],
@@ -260,20 +273,21 @@ class FlatnessMpc:
         nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
         nxi = nT * (N + 1)
         lin = self._linearize(k, x_k, reference)
-        win, Gx, x_ref = lin["win"], lin["Gx"], lin["x_ref"]
+        win = lin["win"]
         # terminal costs: Heaviside weights per LOS sample and per node (h(0) = 1)
         tN = p.N * p.dt
         tol = 1e-9 * p.dt
-        hs = win.los_times >= tN - tol
         hn = (win.nodes >= tN - tol).astype(float)
-        q6 = np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)]
-        rows = (np.flatnonzero(hs)[:, None] * 6 + np.arange(6)[None, :]).ravel()
-        q_x = np.tile(q6, int(hs.sum()))
-        Gt = Gx[rows]
-        e_x = x_ref[rows] - np.tile(p.xf, int(hs.sum()))
-        Qg = Gt * q_x[:, None]
-        Hq = 2.0 * np.einsum("rz,rw->zw", Gt, Qg)  # G' Q G over the few terminal samples
-        f = 2.0 * (Qg.T @ e_x)
+        rows, q_x, Gam_t = self._terminal_gamma(k)
+        Ju, Js = lin["Ju"], lin["Js"]
+        e_x = win.F[rows] @ x_k + Gam_t @ lin["d"] - np.tile(p.xf, rows.size // 6)
+        # G_t' Q G_t with G_t = Gamma_t Jz (thesis (3.42)-(3.45)) as Jz' P Jz, P = 2 Gamma_t' Q
+        # Gamma_t (3(N+1) square, constant per window, cached): two block-wise chains
+        # through Jz's per-node blocks instead of a dense (6 n_t, nz)' (6 n_t, nz) product
+        # (exact; tests/test_rendezvous_closed_loop.py checks it against the dense product)
+        P = self._terminal_gamma(k, with_p=True)[3]
+        Hq = self._chain(self._chain(P, Ju, Js).T, Ju, Js)
+        f = self._chain((2.0 * (Gam_t.T @ (q_x * e_x)))[None, :], Ju, Js)[0]
         f[:nxi] += 1.0
         # attitude costs on the node values sigma_i, sigma_dot_i (Dc enters linearly)
         K0, K1 = self._K0, self._K1
@@ -291,22 +305,19 @@ class FlatnessMpc:
         C, lo, up, lb, ub = self._constraints(k, attitude, reference, lin)
         return Hq, f, C, lo, up, lb, ub
 
-    def _cost_factors(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _cost_factors(self, k: int) -> tuple[np.ndarray, ...]:
         """Per-window constant factors of the terminal costs (cached): the terminal rows of
         the LOS-sample states, ``V`` (r, 3(N+1)) with ``V' V = 2 Gamma_t' Q Gamma_t`` and ``U``
         (r_a, n_c) with ``U' U = 2 (K0' W_s K0 + K1' W_sd K1)`` (the Heaviside weights of
         step k, module docstring), both of full row rank (eigen-decompositions)."""
-        if k in self._factors:
-            return self._factors[k]
-        p, st = self.problem, self.settings
-        win = p.window(k)
-        tN, tol = p.N * p.dt, 1e-9 * p.dt
-        hs = win.los_times >= tN - tol
-        hn = (win.nodes >= tN - tol).astype(float)
-        rows = (np.flatnonzero(hs)[:, None] * 6 + np.arange(6)[None, :]).ravel()
-        q = np.tile(np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)],
-                    int(hs.sum()))
-        Gt = win.Gamma[rows]
+        key = ("factors", k)
+        if key in self._factors:
+            return self._factors[key]
+        st = self.settings
+        win = self.problem.window(k)
+        tol = 1e-9 * self.problem.dt
+        hn = (win.nodes >= self.problem.N * self.problem.dt - tol).astype(float)
+        rows, q, Gt = self._terminal_gamma(k)
 
         def root(P: np.ndarray) -> np.ndarray:
             # P = V' V, V = Lambda^(1/2) E' over the eigenvalues above the round-off level
@@ -318,8 +329,8 @@ class FlatnessMpc:
         K0, K1 = self._K0, self._K1
         U = root(2.0 * (K0.T @ (K0 * (st.gamma_sigma * hn)[:, None])
                         + K1.T @ (K1 * (st.gamma_sigma_dot * hn)[:, None])))
-        self._factors[k] = (rows, q, V, U)
-        return self._factors[k]
+        self._factors[key] = (rows, q, V, U)
+        return self._factors[key]
 
     def build_lifted(self, k: int, x_k: np.ndarray, attitude, reference: Plan):
         """The QP of :meth:`build` in the exact lifted form with a diagonal Hessian.
@@ -338,7 +349,7 @@ class FlatnessMpc:
         nxi, ndc = nT * (N + 1), 3 * nc
         nz = nxi + ndc
         lin = self._linearize(k, x_k, reference)
-        x_ref, Ju, Js = lin["x_ref"], lin["Ju"], lin["Js"]
+        Ju, Js = lin["Ju"], lin["Js"]
         rows, q, V, U = self._cost_factors(k)
         K0, K1 = self._K0, self._K1
         # L_x = V Jz node by node (Jz's blocks as in _linearize)
@@ -352,8 +363,9 @@ class FlatnessMpc:
         for a in range(3):
             L[r + a * ra:r + (a + 1) * ra, nxi + a * nc:nxi + (a + 1) * nc] = U
         # linear term 2 Jz' Gamma_t' Q e_x (as build's 2 Gx_t' Q e_x), fuel, attitude
-        e_x = x_ref[rows] - np.tile(p.xf, rows.size // 6)
-        g = (2.0 * (p.window(k).Gamma[rows].T @ (q * e_x))).reshape(N + 1, 3)
+        Gam_t = self._terminal_gamma(k)[2]
+        e_x = p.window(k).F[rows] @ x_k + Gam_t @ lin["d"] - np.tile(p.xf, rows.size // 6)
+        g = (2.0 * (Gam_t.T @ (q * e_x))).reshape(N + 1, 3)
         f = np.empty(nz)
         f[:nxi] = np.einsum("io,iop->ip", g, Ju).ravel() + 1.0
         f[nxi:] = (K0.T @ np.einsum("io,ioa->ia", g, Js)).T.ravel()
@@ -375,28 +387,74 @@ class FlatnessMpc:
                 np.concatenate([up, zero]), lb, ub, ny)
 
     def _linearize(self, k: int, x_k: np.ndarray, reference: Plan) -> dict:
-        """The plan's impulses, wheel profiles and their Jacobians, the reference states
-        ``x_ref = F x_k + Gamma d`` and ``Gx = Gamma [dd/ddV, dd/dc]`` (thesis (3.40)-(3.44))."""
+        """The plan's impulses ``d`` with their per-node Jacobian blocks (thesis (3.41)), the
+        wheel profiles with ``L_H``, ``L_Hdot`` (3.44), and the LOS rows ``A x_S`` linearized
+        (3.42)-(3.43): ``A x_S = A F x_k + A Gamma (d + Jz z)``."""
         p, m = self.problem, self.model
-        nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
-        nxi, ndc = nT * (N + 1), 3 * nc
         win = p.window(k)
         d, Ju, Js = m.impulse_blocks(reference.dv, reference.c)
         Hrw, Hd, LH, LHd = m.wheels(reference.c, win.omega_li, win.omega_li_dot)
-        x_ref = win.F @ x_k + win.Gamma @ d
-        # Gx = Gamma [dd/ddV, dd/dc] (thesis (3.42)) from the per-node blocks: dd/ddV is
-        # block diagonal and dd/dc = Js (x) K, so Gamma's (6S, N+1, 3) blocks contract with
-        # them node by node (no dense (3(N+1), nz) Jacobians, no multithreaded BLAS calls on
-        # small matrices: OpenBLAS's threads cost 10-20x the arithmetic here on a loaded
-        # machine, measured, docs/BENCHMARKS.md)
-        nz = nxi + ndc
-        G3 = win.Gamma.reshape(-1, N + 1, 3)
-        Gx = np.empty((G3.shape[0], nz))
-        Gx[:, :nxi] = np.einsum("xio,iop->xip", G3, Ju).reshape(-1, nxi)
-        Gx[:, nxi:] = np.einsum("xia,ir->xar", np.einsum("xio,ioa->xia", G3, Js),
-                                self._K0).reshape(-1, ndc)
-        return {"win": win, "Ju": Ju, "Js": Js, "Gx": Gx, "x_ref": x_ref, "Hrw": Hrw,
-                "Hd": Hd, "LH": LH, "LHd": LHd}
+        AF, AG = self._los_maps(k)
+        # A Gamma Jz from the per-node blocks (_chain): dd/ddV is block diagonal and dd/dc =
+        # Js (x) K, so (A Gamma)'s (5S, N+1, 3) blocks contract with them node by node (no
+        # dense (3(N+1), nz) Jacobians, no multithreaded BLAS calls on small matrices:
+        # OpenBLAS's threads cost 10-20x the arithmetic here on a loaded machine, measured,
+        # docs/BENCHMARKS.md)
+        return {"win": win, "d": d, "Ju": Ju, "Js": Js, "C_los": self._chain(AG, Ju, Js),
+                "Ax_ref": AF @ x_k + AG @ d, "Hrw": Hrw, "Hd": Hd, "LH": LH, "LHd": LHd}
+
+    def _los_maps(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(A_S F, A_S Gamma)`` of window k with ``A_S = I_S (x) A`` (cached)."""
+        key = ("los", k)
+        if key not in self._factors:
+            win = self.problem.window(k)
+            S = win.los_times.size
+            A = self.problem.los.A
+            AF = np.einsum("ka,sab->skb", A, win.F.reshape(S, 6, 6)).reshape(5 * S, 6)
+            AG = np.einsum("ka,saj->skj", A, win.Gamma.reshape(S, 6, -1)).reshape(5 * S, -1)
+            self._factors[key] = (AF, AG)
+        return self._factors[key]
+
+    def _chain(self, G: np.ndarray, Ju: np.ndarray, Js: np.ndarray) -> np.ndarray:
+        """``G [dd/ddV, dd/dc]`` for rows ``G`` (r, 3(N+1)) acting on the impulses: node by node
+        (batched 3-column products), the spline's node basis applied as a sparse matrix
+        (each node sees ``degree`` control points; measured 15x faster than ``einsum``)."""
+        p = self.problem
+        N, nT, nc = p.N, p.vehicle.thrusters.n, p.n_coeffs
+        nxi = nT * (N + 1)
+        Gi = G.reshape(-1, N + 1, 3).transpose(1, 0, 2)  # (node, row, 3)
+        X = Gi.shape[1]
+        out = np.empty((X, nxi + 3 * nc))
+        out[:, :nxi] = np.matmul(Gi, Ju).transpose(1, 0, 2).reshape(X, nxi)
+        T = np.matmul(Gi, Js).reshape(N + 1, -1)  # (node, row * axis)
+        out[:, nxi:] = (self._K0_sparse_t @ T).reshape(nc, X, 3).transpose(1, 2, 0).reshape(
+            X, 3 * nc)
+        return out
+
+    def _terminal_gamma(self, k: int, with_p: bool = False) -> tuple[np.ndarray, ...]:
+        """``(rows, q, Gamma_t)`` of the terminal state cost of step k (cached): the state
+        rows of the LOS samples at or after t_N (Heaviside, h(0) = 1), their weights
+        ``gamma_rho``, ``gamma_rho_dot``, and Gamma's rows there; with ``terminal_state =
+        "pre_impulse"`` a sample on a node does not see that node's impulse; with ``with_p``
+        also ``P = 2 Gamma_t' Q Gamma_t``."""
+        key = ("terminal", k)
+        if key in self._factors:
+            out = self._factors[key]
+            return out if with_p else out[:3]
+        p, st = self.problem, self.settings
+        win = p.window(k)
+        tN, tol = p.N * p.dt, 1e-9 * p.dt
+        idx = np.flatnonzero(win.los_times >= tN - tol)
+        rows = (idx[:, None] * 6 + np.arange(6)[None, :]).ravel()
+        q = np.tile(np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)], idx.size)
+        Gt = win.Gamma[rows].copy()
+        if st.terminal_state == "pre_impulse":
+            for j, s in enumerate(idx):
+                for i in np.flatnonzero(np.abs(win.nodes - win.los_times[s]) < tol):
+                    Gt[6 * j:6 * j + 6, 3 * i:3 * i + 3] = 0.0
+        P = 2.0 * Gt.T @ (Gt * q[:, None])
+        self._factors[key] = (rows, q, Gt, 0.5 * (P + P.T))
+        return self._factors[key] if with_p else self._factors[key][:3]
 
     def _constraints(self, k: int, attitude, reference: Plan, lin: dict):
         """Constraint rows ``(C, lower, upper)`` and simple bounds ``(lb, ub)`` of the QP of
@@ -405,9 +463,8 @@ class FlatnessMpc:
         nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
         nxi, ndc = nT * (N + 1), 3 * nc
         nz = nxi + ndc
-        win, Gx, x_ref = lin["win"], lin["Gx"], lin["x_ref"]
+        win = lin["win"]
         Hrw, Hd, LH, LHd = lin["Hrw"], lin["Hd"], lin["LH"], lin["LHd"]
-        S = win.los_times.size
         # simple bounds: thruster limits within the trust region
         dvm = np.repeat(p.vehicle.thrusters.dv_max[:, None], N + 1, 1).ravel("F")
         dv_ref = reference.dv.ravel("F")
@@ -418,9 +475,8 @@ class FlatnessMpc:
         # LOS rows (thesis (3.4) on every sample); wheel rows (3.44). Rows that no point of
         # the trust-region box can activate are dropped (exact: the box bounds every
         # variable, so each row's range over it is known in closed form)
-        A = p.los.A
-        C_los = np.einsum("ka,saz->skz", A, Gx.reshape(S, 6, nz)).reshape(5 * S, nz)
-        up_los = self._b_s - (x_ref.reshape(S, 6) @ A.T).ravel()
+        C_los = lin["C_los"]
+        up_los = self._b_s - lin["Ax_ref"]
         keep = C_los @ mid + np.abs(C_los) @ rad > up_los
         C_los, up_los = C_los[keep], up_los[keep]
         # row keys for the warm start: what each row constrains in absolute terms (node and
