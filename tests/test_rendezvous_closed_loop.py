@@ -229,14 +229,16 @@ def test_plan_check_example_confirms_the_small_nlp_independently(small, tmp_path
 
 def test_warm_started_daqp_gives_the_cold_and_clarabel_optimum_in_fewer_iterations(small):
     """The shifted-dual warm start changes only the starting working set: every step's plan
-    equals the cold DAQP solve and an independent solver (Clarabel, interior point) on the
-    same QP to solver tolerance, and the loop needs fewer active-set iterations."""
+    equals the cold DAQP solve, DAQP's own setup (``daqp_form = "daqp"``) and an independent
+    solver (Clarabel, interior point) on the same QP to solver tolerance, and the loop needs
+    fewer active-set iterations."""
     from dataclasses import replace
 
     sc, plan = small
     p = sc.problem
     runs = {}
-    for name, kw in (("warm", {}), ("cold", {"warm_start": False})):
+    for name, kw in (("warm", {}), ("cold", {"warm_start": False}),
+                     ("own_setup", {"daqp_form": "daqp"})):
         log = []
 
         class Logged(FlatnessMpc):
@@ -248,6 +250,12 @@ def test_warm_started_daqp_gives_the_cold_and_clarabel_optimum_in_fewer_iteratio
         r = run_closed_loop(p, plan, Logged(p, replace(sc.mpc, **kw)), sc.mishaps, seed=3)
         runs[name] = (r, [x[1] for x in log], [x[0] for x in log])
     (rw, lw, args), (rc, lc, _) = runs["warm"], runs["cold"]
+    # DAQP's own setup (simple bounds, its Cholesky) against the default least-distance form
+    ro, lo_, _ = runs["own_setup"]
+    for a, b in zip(lw, lo_):
+        assert np.abs(a.plan.dv - b.plan.dv).max() < 1e-6
+        assert np.abs(a.plan.c - b.plan.c).max() < 1e-6
+    assert abs(rw["dv_mpc_m_s"] - ro["dv_mpc_m_s"]) < 1e-7
     indep = FlatnessMpc(p, replace(sc.mpc, backend="clarabel"))
     lk = [indep.step(*a) for a in args]  # the warm loop's own QPs, interior point
     assert all(s.ok for s in lw + lc + lk) and len(lw) == len(lc) == p.N - 1

@@ -124,6 +124,7 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"warm_start": 1}}, "mpc.warm_start"),
     ({"mpc": {"terminal_state": "after"}}, "mpc.terminal_state"),
     ({"mpc": {"terminal_state": 1}}, "mpc.terminal_state"),
+    ({"mpc": {"daqp_form": "sparse"}}, "mpc.daqp_form"),
 ])
 def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:

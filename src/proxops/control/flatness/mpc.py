@@ -27,11 +27,12 @@ the shifted plan unchanged (reported, never raised).
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import sparse
+from scipy import linalg, sparse
 
 from proxops.control.flatness.model import PlanModel
 from proxops.control.flatness.problem import RendezvousProblem
@@ -40,6 +41,22 @@ from proxops.control.qp_backends import BackendResult, DaqpBackend, make_backend
 from proxops.validation import InputError, require_positive
 
 __all__ = ["FlatnessMpc", "MpcSettings", "MpcStep"]
+
+try:  # optional: without it BLAS keeps its default threads (correct, slower under load)
+    from threadpoolctl import ThreadpoolController as _Pools
+except ImportError:  # pragma: no cover
+    _Pools = None
+_POOLS = None
+
+
+def _one_blas_thread():
+    """Context limiting BLAS to one thread (threadpoolctl), or a no-op without it."""
+    global _POOLS
+    if _Pools is None:
+        return contextlib.nullcontext()
+    if _POOLS is None:
+        _POOLS = _Pools()
+    return _POOLS.limit(limits=1, user_api="blas")
 
 _DAQP_INF = 1e30  # DAQP's infinity
 _ACTIVE, _LOWER = 1, 2  # DAQP's sense bits (DAQP_ACTIVE, DAQP_LOWER)
@@ -73,6 +90,13 @@ class MpcSettings:
     thrusters the reference leaves off (:meth:`FlatnessMpc._solve_daqp`); ``False``: cold
     start. The QP is strictly convex (``regularization``), so both give the same optimum to
     the solver's tolerance."""
+    daqp_form: str = "ldp"
+    """How the DAQP backend receives the QP (both exact): ``ldp`` (default): the Cholesky
+    factor ``H = R' R`` and ``C R^-1``, ``R^-1`` are formed here by LAPACK/BLAS (one thread)
+    and DAQP solves the least-distance problem in ``u = R z`` (identity Hessian, every row
+    general), which is what DAQP would otherwise build itself in its plain C loops;
+    ``daqp``: DAQP's own setup on ``(H, C)`` with simple bounds (measured slower, and more
+    active-set iterations from the same warm start, docs/BENCHMARKS.md)."""
     fallback: str | None = "clarabel"
     """Backend tried when the first one fails (``None``: none)."""
     reference_start: str = "measured"
@@ -108,6 +132,8 @@ class MpcSettings:
         if self.terminal_state not in ("post_impulse", "pre_impulse"):
             raise InputError("terminal_state", self.terminal_state,
                              "must be 'post_impulse' or 'pre_impulse'")
+        if self.daqp_form not in ("ldp", "daqp"):
+            raise InputError("daqp_form", self.daqp_form, "must be 'ldp' or 'daqp'")
         if self.reference_start not in ("measured", "plan"):
             raise InputError("reference_start", self.reference_start,
                              "must be 'measured' or 'plan'")
@@ -179,6 +205,13 @@ class FlatnessMpc:
         measured pre-impulse state ``x_k`` and attitude ``(sigma, sigma_dot, sigma_ddot)``."""
         if not 0 <= k < self.problem.N:
             raise InputError("k", k, f"must lie in [0, {self.problem.N - 1}]")
+        # one BLAS thread: OpenBLAS's threads on these small products cost 10-50x their
+        # arithmetic on a loaded machine (measured: a 285 x 285 Cholesky 0.8 ms CPU with one
+        # thread, 43 ms with two under load, docs/BENCHMARKS.md)
+        with _one_blas_thread():
+            return self._step(k, x_k, attitude, reference)
+
+    def _step(self, k: int, x_k: np.ndarray, attitude, reference: Plan) -> MpcStep:
         t0 = time.perf_counter()
         H, f, C, lo, up, lb, ub = self.build(k, x_k, attitude, reference)
         # diagonal (Jacobi) scaling z = D zs: the terminal weights put ~1e7 on some diagonal
@@ -248,13 +281,33 @@ class FlatnessMpc:
             warm[bl == bu] = 0  # equalities: DAQP makes them active and immutable itself
             starts = [warm, cold]
         t0 = time.perf_counter()
+        if self.settings.daqp_form == "ldp":
+            # least-distance form (Arnstrom et al. 2022, Sec. 2): u = R z + R^-T f with
+            # H = R' R turns min 1/2 z'Hz + f'z into min 1/2 |u|^2 - const; the bounds become
+            # the rows R^-1 u, the constraints C R^-1 u (DAQP's own transformation, done
+            # here by LAPACK/BLAS)
+            try:
+                R = linalg.cholesky(H, lower=False, check_finite=False)
+            except linalg.LinAlgError:
+                R = None
+        if self.settings.daqp_form == "ldp" and R is not None:
+            n = H.shape[0]
+            Ri = linalg.solve_triangular(R, np.eye(n), lower=False, check_finite=False)
+            A = np.empty((n + C.shape[0], n))
+            A[:n] = Ri
+            np.matmul(C, Ri, out=A[n:])
+            data = (np.eye(n), Ri.T @ f, A)
+        else:
+            Ri, data = None, (H, f, C)
         for sense in starts:
             model = daqp.Model()
             model.settings = {"primal_tol": 1e-8, "iter_limit": 1000}
-            model.setup(H, f, C, bu, bl, sense.copy())
+            model.setup(*data, bu, bl, sense.copy())
             z, _, flag, info = model.solve()
             if flag > 0:
                 break
+        if flag > 0 and Ri is not None:
+            z = Ri @ np.asarray(z)
         dt = time.perf_counter() - t0
         ok = flag > 0
         if ok:
