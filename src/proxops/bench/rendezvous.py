@@ -11,7 +11,9 @@ less),
 the controller's own step (``FlatnessMpc.step``: build + DAQP) replayed on the same QPs,
 warm-started from the previous step's shifted duals (``controller_*``) and cold
 (``controller_cold_*``; the per-backend rows are cold solves too), the ratios,
-DAQP's setup / solve split (``daqp_setup_*``, ``daqp_solve_*``, cold), the exact lifted
+DAQP's setup / solve split (``daqp_setup_*``, ``daqp_solve_*``, cold; ``ldp_setup_*``,
+``ldp_solve_*``: the controller's least-distance form, cold), the controller warm-started
+with DAQP's own setup (``controller_daqp_setup_*``), the exact lifted
 form of :meth:`~proxops.control.flatness.mpc.FlatnessMpc.build_lifted` on DAQP (``lifted_*``:
 build, setup, solve, failures, objective against the dense form), the thesis's MATLAB +
 Gurobi times
@@ -56,7 +58,7 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     """Run the benchmark (module docstring); returns the JSON-ready result. ``plan_file``: a
     ``plan_nlp.npz`` of a ``proxops run rendezvous`` folder, used instead of solving (and
     timing) the NLP."""
-    from proxops.control.flatness.mpc import FlatnessMpc
+    from proxops.control.flatness.mpc import FlatnessMpc, _one_blas_thread
     from proxops.control.qp_backends import make_backend
     from proxops.scenarios.rendezvous import load_scenario, plan_mission, run_closed_loop
 
@@ -90,7 +92,8 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     build, build_cpu, solves, cvx, cvx_cpu, agree, sizes = [], [], {}, [], [], [], []
     for i, (k, x_k, att, ref) in enumerate(captured):
         t, tc = time.perf_counter(), time.process_time()
-        H, f, C, lo, up, lb, ub = mpc.build(k, x_k, att, ref)
+        with _one_blas_thread():  # as in FlatnessMpc.step
+            H, f, C, lo, up, lb, ub = mpc.build(k, x_k, att, ref)
         dsc = 1.0 / np.sqrt(np.diag(H))  # the controller's Jacobi scaling (FlatnessMpc.step)
         H = H * dsc[:, None] * dsc[None, :]
         C, f, lb, ub = C * dsc[None, :], f * dsc, lb / dsc, ub / dsc
@@ -117,8 +120,9 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     # previous step's shifted duals and cold
     from dataclasses import replace
 
-    for tag, warm in (("controller", True), ("controller_cold", False)):
-        ctl = FlatnessMpc(sc.problem, replace(sc.mpc, warm_start=warm))
+    for tag, kw in (("controller", {}), ("controller_cold", {"warm_start": False}),
+                    ("controller_daqp_setup", {"daqp_form": "daqp"})):
+        ctl = FlatnessMpc(sc.problem, replace(sc.mpc, **kw))
         cw, cc, ci = [], [], []
         for k, x_k, att, ref in captured:
             t, tc = time.perf_counter(), time.process_time()
@@ -137,6 +141,7 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     # (FlatnessMpc.build_lifted: diagonal Hessian, no factorization) on the same QPs, its
     # failures counted and its optimum compared with the dense form's objective
     import daqp
+    from scipy import linalg
 
     split: dict[str, list[float]] = {n: [] for n in ("setup", "solve", "lbuild", "lsetup",
                                                      "lsolve", "lerr")}
@@ -155,6 +160,21 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
         z, _, flag, _ = m.solve()
         split["setup"].append(t1 - tc)
         split["solve"].append(time.process_time() - t1)
+        # the controller's least-distance form (FlatnessMpc._solve_daqp, daqp_form = "ldp"),
+        # cold, one BLAS thread as in the controller
+        with _one_blas_thread():
+            tc = time.process_time()
+            R = linalg.cholesky(Hs, lower=False, check_finite=False)
+            Ri = linalg.solve_triangular(R, np.eye(R.shape[0]), lower=False,
+                                         check_finite=False)
+            m = daqp.Model()
+            m.settings = {"primal_tol": 1e-8, "iter_limit": 1000}
+            m.setup(np.eye(R.shape[0]), Ri.T @ (f * dsc), np.vstack([Ri, Cs @ Ri]), bu, bl,
+                    np.zeros(bu.size, np.int32))
+            t1 = time.process_time()
+            m.solve()
+            split.setdefault("ldp_setup", []).append(t1 - tc)
+            split.setdefault("ldp_solve", []).append(time.process_time() - t1)
         tc = time.process_time()
         h, fl, Cl, lol, upl, lbl, ubl, _ = mpc.build_lifted(k, x_k, att, ref)
         t1 = time.process_time()
@@ -178,6 +198,8 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     if captured:
         out["daqp_setup_cpu_median_s"] = float(np.median(split["setup"]))
         out["daqp_solve_cpu_median_s"] = float(np.median(split["solve"]))
+        out["ldp_setup_cpu_median_s"] = float(np.median(split["ldp_setup"]))
+        out["ldp_solve_cpu_median_s"] = float(np.median(split["ldp_solve"]))
         out["lifted_build_cpu_median_s"] = float(np.median(split["lbuild"]))
         out["lifted_daqp_setup_cpu_median_s"] = float(np.median(split["lsetup"]))
         out["lifted_daqp_solve_cpu_median_s"] = float(np.median(split["lsolve"]))
