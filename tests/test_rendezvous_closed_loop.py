@@ -46,6 +46,12 @@ def test_closed_loop_reaches_target_inside_the_cone_without_mishaps(small):
     # (gamma_sigma = 2 per MRP^2 against 1 per m/s; docs/RESULTS.md)
     assert r["terminal_attitude_error_deg"] < 30.0
     assert r["dv_mpc_m_s"] < 1.1 * plan.dv_total
+    # the error's split (rotation angles obey the triangle inequality): truth-to-plan plus
+    # plan-to-sigma_f bounds truth-to-sigma_f, and the plan's share is recorded
+    a, b, c = (r[k] for k in ("terminal_attitude_error_deg", "terminal_attitude_vs_plan_deg",
+                              "terminal_plan_attitude_error_deg"))
+    assert abs(a - c) <= b + 1e-9 and a <= b + c + 1e-9
+    assert r["final_impulse_m_s"] == pytest.approx(float(np.sum(r["nodes"][-1]["dv"])))
 
 
 def test_closed_loop_with_mishaps_is_reproducible(small):

@@ -155,6 +155,9 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
                   "h_rw": y[18:21].copy()})
     ang, vec = attitude_error(y[12:15], p.sigmaf)
     ang_plan, _ = attitude_error(y[12:15], (p.basis["node"] @ plan.c)[1])
+    # the last plan's own attitude at t_N against sigma_f: what the QP chose (the truth
+    # follows the plan to ang_plan)
+    ang_plan_f, _ = attitude_error((p.basis["node"] @ plan.c)[1], p.sigmaf)
     w_bl = y[15:18] - dcm_from_mrp(y[12:15]) @ p.omega_li(t_N)[0][0]
     pos = np.array([s[1][:3] for s in samples])
     viol = int(p.los.violations(pos, tol=1e-6).sum())
@@ -173,6 +176,8 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
         "terminal_attitude_error_deg": ang,
         "terminal_attitude_error_vector_deg": vec.tolist(),
         "terminal_attitude_vs_plan_deg": ang_plan,
+        "terminal_plan_attitude_error_deg": ang_plan_f,
+        "final_impulse_m_s": float(dv.sum()),
         "terminal_rate_error_deg_s": float(np.degrees(np.linalg.norm(w_bl))),
         "los_violations": viol,
         "los_max_depth_m": float(depth.max()) if depth.size else 0.0,

@@ -69,7 +69,9 @@ def rendezvous_mc_task(case: dict[str, Any]) -> dict[str, Any]:
     keys = ("seed", "dv_mpc_m_s", "terminal_position_error_m", "terminal_velocity_error_m_s",
             "terminal_attitude_error_deg", "terminal_rate_error_deg_s", "los_violations",
             "los_max_depth_m", "los_violations_at_los_instants",
-            "los_max_depth_at_los_instants_m", "qp_failures", "qp_solve_median_s", "qp_solve_max_s")
+            "los_max_depth_at_los_instants_m", "qp_failures", "qp_solve_median_s", "qp_solve_max_s",
+            "terminal_attitude_vs_plan_deg", "terminal_plan_attitude_error_deg",
+            "final_impulse_m_s")
     out = {k: r[k] for k in keys}
     out["terminal_attitude_error_vector_deg"] = r["terminal_attitude_error_vector_deg"]
     out["qp_times_s"] = r["qp_times_s"]
