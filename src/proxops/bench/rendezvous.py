@@ -8,7 +8,8 @@ baseline (OSQP, which needs its full iteration budget on these QPs, is timed on 
 QP only). Every QP is Jacobi-scaled as in the controller. Reported: median and max per QP
 (wall time, and the CPU time of this process, ``*_cpu_*``, which a loaded machine inflates
 less),
-the controller's own step (``FlatnessMpc.step``: build + DAQP) replayed on the same QPs,
+the controller's own step (``FlatnessMpc.step``: build + DAQP) replayed on the same QPs
+(:data:`REPEATS` times, each QP's fastest repetition kept),
 warm-started from the previous step's shifted duals (``controller_*``) and cold
 (``controller_cold_*``; the per-backend rows are cold solves too), the ratios,
 DAQP's setup / solve split (``daqp_setup_*``, ``daqp_solve_*``, cold; ``ldp_setup_*``,
@@ -29,7 +30,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["THESIS", "run"]
+__all__ = ["REPEATS", "THESIS", "run"]
+
+REPEATS = 3
+"""Repetitions of the controller replays (the fastest of each QP's repetitions is kept)."""
 
 THESIS = {"cargo": {"qp_mean_s": 1.6470, "qp_max_s": 1.8806, "nlp_s": 118.28},
           "lightweight": {"qp_mean_s": 1.1158, "qp_max_s": 2.0403, "nlp_s": 68.930},
@@ -120,21 +124,31 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     # previous step's shifted duals and cold
     from dataclasses import replace
 
+    # each replay is repeated REPEATS times (a fresh controller each time: the same warm-start
+    # sequence) and every QP keeps its fastest repetition, which removes most of the shared
+    # machine's load noise; the first repetition's times are reported too (``*_first_*``)
     for tag, kw in (("controller", {}), ("controller_cold", {"warm_start": False}),
                     ("controller_daqp_setup", {"daqp_form": "daqp"})):
-        ctl = FlatnessMpc(sc.problem, replace(sc.mpc, **kw))
-        cw, cc, ci = [], [], []
-        for k, x_k, att, ref in captured:
-            t, tc = time.perf_counter(), time.process_time()
-            st = ctl.step(k, x_k, att, ref)
-            cw.append(time.perf_counter() - t)
-            cc.append(time.process_time() - tc)
-            ci.append(st.iterations)
+        cw = np.full((REPEATS, len(captured)), np.inf)
+        cc = np.full((REPEATS, len(captured)), np.inf)
+        ci = []
+        for rep in range(REPEATS):
+            ctl = FlatnessMpc(sc.problem, replace(sc.mpc, **kw))
+            for j, (k, x_k, att, ref) in enumerate(captured):
+                t, tc = time.perf_counter(), time.process_time()
+                st = ctl.step(k, x_k, att, ref)
+                cw[rep, j] = time.perf_counter() - t
+                cc[rep, j] = time.process_time() - tc
+                if rep == 0:
+                    ci.append(st.iterations)
         if captured:
-            out[f"{tag}_step_median_s"] = float(np.median(cw))
-            out[f"{tag}_step_max_s"] = float(np.max(cw))
-            out[f"{tag}_step_cpu_median_s"] = float(np.median(cc))
-            out[f"{tag}_step_cpu_max_s"] = float(np.max(cc))
+            w, c = cw.min(axis=0), cc.min(axis=0)
+            out[f"{tag}_step_median_s"] = float(np.median(w))
+            out[f"{tag}_step_max_s"] = float(np.max(w))
+            out[f"{tag}_step_cpu_median_s"] = float(np.median(c))
+            out[f"{tag}_step_cpu_max_s"] = float(np.max(c))
+            out[f"{tag}_first_step_cpu_median_s"] = float(np.median(cc[0]))
+            out[f"{tag}_first_step_cpu_max_s"] = float(np.max(cc[0]))
             out[f"{tag}_iterations_median"] = float(np.median(ci))
     # DAQP's own split on the controller's (scaled) QPs, cold: setup (Cholesky of H and
     # M = C R^-1, in DAQP's C loops) and the active-set solve; and the exact lifted form
