@@ -234,17 +234,18 @@ def test_plan_check_example_confirms_the_small_nlp_independently(small, tmp_path
 
 
 def test_warm_started_daqp_gives_the_cold_and_clarabel_optimum_in_fewer_iterations(small):
-    """The shifted-dual warm start changes only the starting working set: every step's plan
-    equals the cold DAQP solve, DAQP's own setup (``daqp_form = "daqp"``) and an independent
-    solver (Clarabel, interior point) on the same QP to solver tolerance, and the loop needs
-    fewer active-set iterations."""
+    """The shifted-dual warm start and the idle-thruster reduction change only how the optimum
+    is found: every step's plan equals the cold full DAQP solve, DAQP's own setup
+    (``daqp_form = "daqp"``) and an independent solver (Clarabel, interior point) on the same
+    QP to solver tolerance; the warm start needs fewer active-set iterations."""
     from dataclasses import replace
 
     sc, plan = small
     p = sc.problem
     runs = {}
-    for name, kw in (("warm", {}), ("cold", {"warm_start": False}),
-                     ("own_setup", {"daqp_form": "daqp"})):
+    full = {"fix_idle_thrusters": False}
+    for name, kw in (("default", {}), ("warm", full), ("cold", {**full, "warm_start": False}),
+                     ("own_setup", {**full, "daqp_form": "daqp"})):
         log = []
 
         class Logged(FlatnessMpc):
@@ -255,30 +256,29 @@ def test_warm_started_daqp_gives_the_cold_and_clarabel_optimum_in_fewer_iteratio
 
         r = run_closed_loop(p, plan, Logged(p, replace(sc.mpc, **kw)), sc.mishaps, seed=3)
         runs[name] = (r, [x[1] for x in log], [x[0] for x in log])
-    (rw, lw, args), (rc, lc, _) = runs["warm"], runs["cold"]
-    # DAQP's own setup (simple bounds, its Cholesky) against the default least-distance form
+    (rw, lw, _), (rc, lc, _) = runs["warm"], runs["cold"]
+    rd, ld, args = runs["default"]
     ro, lo_, _ = runs["own_setup"]
-    for a, b in zip(lw, lo_):
-        assert np.abs(a.plan.dv - b.plan.dv).max() < 1e-6
-        assert np.abs(a.plan.c - b.plan.c).max() < 1e-6
-    assert abs(rw["dv_mpc_m_s"] - ro["dv_mpc_m_s"]) < 1e-7
     indep = FlatnessMpc(p, replace(sc.mpc, backend="clarabel"))
-    lk = [indep.step(*a) for a in args]  # the warm loop's own QPs, interior point
-    assert all(s.ok for s in lw + lc + lk) and len(lw) == len(lc) == p.N - 1
-    for a, b in zip(lw, lc):
-        assert np.abs(a.plan.dv - b.plan.dv).max() < 1e-6
-        assert np.abs(a.plan.c - b.plan.c).max() < 1e-6
-    for a, sw, sk in zip(args, lw, lk):  # same QP: DAQP's optimum is Clarabel's (objective)
+    lk = [indep.step(*a) for a in args]  # the default loop's own QPs, interior point
+    assert all(s.ok for s in ld + lw + lc + lo_ + lk)
+    assert len(ld) == len(lw) == len(lc) == p.N - 1
+    for other in (lw, lc, lo_):  # the same plans, step by step
+        for a, b in zip(ld, other):
+            assert np.abs(a.plan.dv - b.plan.dv).max() < 1e-6
+            assert np.abs(a.plan.c - b.plan.c).max() < 1e-6
+    for r in (rw, rc, ro):
+        assert abs(rd["dv_mpc_m_s"] - r["dv_mpc_m_s"]) < 1e-7
+        assert np.abs(rd["final_state"] - r["final_state"]).max() < 1e-5
+    for a, sd, sk in zip(args, ld, lk):  # same QP: DAQP's optimum is Clarabel's (objective)
         H, f, C, lo, up, _, _ = indep.build(*a)
         obj = []
-        for st in (sw, sk):
+        for st in (sd, sk):
             z = np.concatenate([(st.plan.dv - a[3].dv).ravel("F"),
                                 (st.plan.c - a[3].c).ravel("F")])
             assert np.all(C @ z <= up + 1e-6) and np.all(C @ z >= lo - 1e-6)
             obj.append(f @ z + 0.5 * z @ H @ z)
         assert abs(obj[0] - obj[1]) < 1e-6 * max(1.0, abs(obj[1]))
-    assert abs(rw["dv_mpc_m_s"] - rc["dv_mpc_m_s"]) < 1e-7
-    assert np.abs(rw["final_state"] - rc["final_state"]).max() < 1e-5
     assert sum(s.iterations for s in lw[1:]) < sum(s.iterations for s in lc[1:])
     # the first step has no previous duals: its guess is the off thrusters' lower bounds
     assert lw[0].iterations < lc[0].iterations

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import linalg, sparse
+from scipy.linalg import blas, lapack
 
 from proxops.control.flatness.model import PlanModel
 from proxops.control.flatness.problem import RendezvousProblem
@@ -97,6 +98,11 @@ class MpcSettings:
     general), which is what DAQP would otherwise build itself in its plain C loops;
     ``daqp``: DAQP's own setup on ``(H, C)`` with simple bounds (measured slower, and more
     active-set iterations from the same warm start, docs/BENCHMARKS.md)."""
+    fix_idle_thrusters: bool = True
+    """With the DAQP backend: solve first with the increments of the thrusters the reference
+    leaves off fixed at their bound 0 (a smaller QP), and accept it only if the full QP's KKT
+    conditions hold (every fixed bound's multiplier has the right sign; exact, see
+    :meth:`FlatnessMpc._solve_daqp`); otherwise free the failing ones and re-solve."""
     fallback: str | None = "clarabel"
     """Backend tried when the first one fails (``None``: none)."""
     reference_start: str = "measured"
@@ -250,37 +256,108 @@ class FlatnessMpc:
     def _solve_daqp(self, k: int, H: np.ndarray, f: np.ndarray, C: np.ndarray,
                     lo: np.ndarray, up: np.ndarray, lb: np.ndarray, ub: np.ndarray
                     ) -> BackendResult:
-        """One DAQP setup and solve (the QP changes every step, so no workspace is reused).
+        """DAQP on the step's QP (one setup per solve: the QP changes every step).
 
         With ``warm_start`` the dual active-set iteration starts from a guessed working set
         (DAQP's ``sense`` bits, as its own ``dual_start`` sets them): the rows whose shifted
         previous dual is nonzero (rows matched by the keys :meth:`build` records) and the lower
         bound ``xi >= -dV_ref = 0`` of every thruster the reference leaves off (most of them:
         the impulses are sparse, and the appended node has no previous dual). A wrong guess
-        costs iterations, never the optimum (the QP is strictly convex); a failed warm solve
-        is repeated cold."""
+        costs iterations, never the optimum (the QP is strictly convex).
+
+        With ``fix_idle_thrusters`` the increments of the thrusters the reference leaves off
+        are first fixed at their bound 0 and the smaller QP is solved; the result is the full
+        QP's optimum exactly when every fixed variable's reduced gradient
+        ``(H z + f + C' lambda)_j`` is >= 0 (its bound multiplier has the right sign: the KKT
+        conditions of the full convex QP hold). Variables that fail the test are freed and the
+        QP re-solved (at most 3 rounds, then the full QP). A failed solve is repeated cold,
+        then on the full QP."""
+        n = H.shape[0]
+        nxi = self.problem.vehicle.thrusters.n * (self.problem.N + 1)
+        keys = self._row_keys
+        lam0 = None
+        prev = self._warm
+        if self.settings.warm_start and prev is not None and prev[0] < k:
+            pk, pl = prev[1], prev[2]
+            i = np.minimum(np.searchsorted(pk, keys), pk.size - 1)
+            lam0 = np.where((pk[i] == keys) & (keys >= 0), pl[i], 0.0)
+        idle = np.zeros(n, bool)
+        idle[:nxi] = lb[:nxi] == 0.0  # scaled lb = -dV_ref / d = 0: the thruster is off
+        t0 = time.perf_counter()
+        its = 0
+        out = None
+        if self.settings.fix_idle_thrusters and idle.any():
+            # all idle thrusters (measured: fixing only those whose shifted multiplier says
+            # "active" takes more iterations than the occasional second round)
+            fixed = idle.copy()
+            guess = lam0
+            for _ in range(3):
+                free = ~fixed
+                Cf = C[:, free]
+                live = np.abs(Cf).max(axis=1) > 0.0
+                if not np.all((lo[~live] <= 0.0) & (up[~live] >= 0.0)):
+                    break  # a row of fixed variables only, violated at 0: full QP
+                sub = np.concatenate([free, live])
+                r = self._daqp(H[np.ix_(free, free)], f[free], Cf[live], lo[live], up[live],
+                               lb[free], ub[free], None if guess is None else guess[sub],
+                               idle[free] & (guess is None))
+                its += r[3]
+                if r[2] <= 0:
+                    break
+                zf, lam_sub = r[0], r[1]
+                lam_rows = np.zeros(C.shape[0])
+                lam_rows[live] = lam_sub[int(free.sum()):]
+                g = H[np.ix_(fixed, free)] @ zf + f[fixed] + C[:, fixed].T @ lam_rows
+                bad = g < -1e-7 * (1.0 + np.abs(f).max())
+                lam = np.zeros(n + C.shape[0])
+                lam[:n][free] = lam_sub[:int(free.sum())]
+                lam[:n][fixed] = -g  # lower-bound multipliers (DAQP's sign)
+                lam[n:] = lam_rows
+                if not bad.any():
+                    z = np.zeros(n)
+                    z[free] = zf
+                    out = (z, lam, r[2])
+                    break
+                fixed[np.flatnonzero(fixed)[bad]] = False
+                lam[:n][~fixed & idle] = np.minimum(lam[:n][~fixed & idle], 0.0)
+                lam[np.flatnonzero(fixed)] = 0.0
+                guess = lam  # the next round starts from this round's working set
+        if out is None:
+            r = self._daqp(H, f, C, lo, up, lb, ub, lam0, idle)
+            its += r[3]
+            out = (r[0], r[1], r[2])
+        dt = time.perf_counter() - t0
+        z, lam, flag = out
+        ok = flag > 0
+        if ok:
+            order = np.argsort(keys)
+            self._warm = (k, keys[order], np.asarray(lam, float)[order])
+        else:
+            self._warm = None
+        return BackendResult(np.asarray(z) if ok else None, ok,
+                             DaqpBackend._FLAGS.get(flag, str(flag)), its, dt)
+
+    def _daqp(self, H: np.ndarray, f: np.ndarray, C: np.ndarray, lo: np.ndarray,
+              up: np.ndarray, lb: np.ndarray, ub: np.ndarray, lam0: np.ndarray | None,
+              idle: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None, int, int]:
+        """One DAQP setup and solve, warm (``lam0``: the guessed duals of the bounds and rows;
+        ``idle``: variables whose lower bound is guessed active) then, if that fails, cold.
+        Returns ``(z, lambda, exit flag, iterations)``."""
         import daqp
 
         bu = np.minimum(np.concatenate([ub, up]), _DAQP_INF)
         bl = np.maximum(np.concatenate([lb, lo]), -_DAQP_INF)
         cold = np.zeros(bu.size, dtype=np.int32)
-        keys = self._row_keys
         starts = [cold]
         if self.settings.warm_start:
             warm = cold.copy()
-            prev = self._warm
-            if prev is not None and prev[0] < k:
-                pk, pl = prev[1], prev[2]
-                i = np.minimum(np.searchsorted(pk, keys), pk.size - 1)
-                lam0 = np.where((pk[i] == keys) & (keys >= 0), pl[i], 0.0)
+            if lam0 is not None:
                 warm[lam0 > 1e-12] = _ACTIVE  # DAQP's daqp_dual_init_active
                 warm[lam0 < -1e-12] = _ACTIVE | _LOWER
-            nxi = self.problem.vehicle.thrusters.n * (self.problem.N + 1)
-            off = np.flatnonzero(lb[:nxi] == 0.0)  # scaled lb = -dV_ref / d = 0: thruster off
-            warm[off] = _ACTIVE | _LOWER
+            warm[np.flatnonzero(idle)] = _ACTIVE | _LOWER
             warm[bl == bu] = 0  # equalities: DAQP makes them active and immutable itself
             starts = [warm, cold]
-        t0 = time.perf_counter()
+        R = None
         if self.settings.daqp_form == "ldp":
             # least-distance form (Arnstrom et al. 2022, Sec. 2): u = R z + R^-T f with
             # H = R' R turns min 1/2 z'Hz + f'z into min 1/2 |u|^2 - const; the bounds become
@@ -290,34 +367,32 @@ class FlatnessMpc:
                 R = linalg.cholesky(H, lower=False, check_finite=False)
             except linalg.LinAlgError:
                 R = None
-        if self.settings.daqp_form == "ldp" and R is not None:
+            if R is not None:  # R^-1 by LAPACK's triangular inverse (n^3/3 flops)
+                Ri, info = lapack.dtrtri(R, lower=0)
+                R = R if info == 0 else None
+        if R is not None:
             n = H.shape[0]
-            Ri = linalg.solve_triangular(R, np.eye(n), lower=False, check_finite=False)
             A = np.empty((n + C.shape[0], n))
             A[:n] = Ri
-            np.matmul(C, Ri, out=A[n:])
+            A[n:] = blas.dtrmm(1.0, Ri, C, side=1, lower=0)  # C R^-1, triangular product
             data = (np.eye(n), Ri.T @ f, A)
         else:
             Ri, data = None, (H, f, C)
+        its = 0
         for sense in starts:
             model = daqp.Model()
             model.settings = {"primal_tol": 1e-8, "iter_limit": 1000}
             model.setup(*data, bu, bl, sense.copy())
             z, _, flag, info = model.solve()
+            its += int(info.get("iterations", 0))
             if flag > 0:
                 break
-        if flag > 0 and Ri is not None:
-            z = Ri @ np.asarray(z)
-        dt = time.perf_counter() - t0
-        ok = flag > 0
-        if ok:
-            order = np.argsort(keys)
-            self._warm = (k, keys[order], np.asarray(info["lam"], float)[order])
-        else:
-            self._warm = None
-        return BackendResult(np.array(z) if ok else None, ok,
-                             DaqpBackend._FLAGS.get(flag, str(flag)),
-                             int(info.get("iterations", -1)), dt)
+        if flag <= 0:
+            return None, None, flag, its
+        z = np.asarray(z, float)
+        if Ri is not None:
+            z = Ri @ z
+        return z, np.asarray(info["lam"], float), flag, its
 
     def build(self, k: int, x_k: np.ndarray, attitude, reference: Plan):
         """QP data ``(H, f, C, lower, upper, lb, ub)`` in the backends' form, variables
