@@ -10,8 +10,9 @@ QP only). Every QP is Jacobi-scaled as in the controller. Reported: median and m
 less),
 the controller's own step (``FlatnessMpc.step``: build + DAQP) replayed on the same QPs
 (:data:`REPEATS` times, each QP's fastest repetition kept),
-warm-started from the previous step's shifted duals (``controller_*``) and cold
-(``controller_cold_*``; the per-backend rows are cold solves too), the ratios,
+warm-started from the previous step's shifted duals (``controller_*``), cold
+(``controller_cold_*``; the per-backend rows are cold solves too), without the idle-thruster
+reduction (``controller_full_*``), the ratios,
 DAQP's setup / solve split (``daqp_setup_*``, ``daqp_solve_*``, cold; ``ldp_setup_*``,
 ``ldp_solve_*``: the controller's least-distance form, cold), the controller warm-started
 with DAQP's own setup (``controller_daqp_setup_*``), the exact lifted
@@ -128,6 +129,7 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     # sequence) and every QP keeps its fastest repetition, which removes most of the shared
     # machine's load noise; the first repetition's times are reported too (``*_first_*``)
     for tag, kw in (("controller", {}), ("controller_cold", {"warm_start": False}),
+                    ("controller_full", {"fix_idle_thrusters": False}),
                     ("controller_daqp_setup", {"daqp_form": "daqp"})):
         cw = np.full((REPEATS, len(captured)), np.inf)
         cc = np.full((REPEATS, len(captured)), np.inf)
