@@ -125,6 +125,7 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"terminal_state": "after"}}, "mpc.terminal_state"),
     ({"mpc": {"terminal_state": 1}}, "mpc.terminal_state"),
     ({"mpc": {"daqp_form": "sparse"}}, "mpc.daqp_form"),
+    ({"mpc": {"fix_idle_thrusters": "yes"}}, "mpc.fix_idle_thrusters"),
 ])
 def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:

@@ -12,7 +12,8 @@ Tables (see ``presets/*.toml``)::
                  xi_max_fraction, backend, reference_start, los_margin_m, warm_start
                  (true: DAQP starts from a guessed working set), terminal_state
                  ("post_impulse" | "pre_impulse": the state the terminal cost sees at a
-                 sample on a node), daqp_form ("ldp" | "daqp": who factorizes H)
+                 sample on a node), daqp_form ("ldp" | "daqp": who factorizes H),
+                 fix_idle_thrusters (true: idle thrusters fixed first, KKT-checked)
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
                  level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
                  "per_run")
@@ -57,7 +58,8 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
     "mpc": {"gamma_rho": 10.0, "gamma_rho_dot": 5.0, "gamma_sigma": 2.0,
             "gamma_sigma_dot": 1.0, "dc_max": 0.1, "xi_max_fraction": 1.0,
             "backend": "daqp", "reference_start": "measured", "los_margin_m": 0.0,
-            "warm_start": True, "terminal_state": "post_impulse", "daqp_form": "ldp"},
+            "warm_start": True, "terminal_state": "post_impulse", "daqp_form": "ldp",
+            "fix_idle_thrusters": True},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
@@ -82,7 +84,7 @@ _INTS = {"planner.n_intervals", "planner.n_los", "planner.n_rw", "planner.nlp_ma
 _STRINGS = {"planner.nlp_mu_strategy", "mpc.backend", "mpc.reference_start",
             "mpc.terminal_state", "mpc.daqp_form",
             "mishaps.level_spread_is", "mishaps.misalignment_draw"}
-_BOOLS = {"mpc.warm_start"}
+_BOOLS = {"mpc.warm_start", "mpc.fix_idle_thrusters"}
 _R_MAX_M = 1e9
 """Bound of the leader's perigee radius (the Earth's sphere of influence is 0.93e9 m)."""
 
