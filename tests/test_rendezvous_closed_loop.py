@@ -119,6 +119,9 @@ def test_run_folder_holds_summary_series_nodes_and_figures(small, tmp_path):
     assert len(nodes["t"]) == p.N + 1
     dv = np.asarray(nodes["dv"], float)
     assert np.isclose(dv.sum(), on_disk["dv_mpc_m_s"], rtol=1e-12)
+    # the final (braking) impulse is the last node's
+    assert on_disk["final_impulse_m_s"] == pytest.approx(float(dv[-1].sum()), rel=1e-12)
+    assert on_disk["terminal_plan_attitude_error_deg"] >= 0.0
     series = read_parquet(folder.path / "timeseries.parquet")
     assert series["t"][-1] == pytest.approx(p.duration)
     for name in ("trajectory", "states", "impulses", "attitude", "wheels"):
