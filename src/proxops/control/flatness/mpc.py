@@ -378,11 +378,14 @@ class FlatnessMpc:
             data = (np.eye(n), Ri.T @ f, A)
         else:
             Ri, data = None, (H, f, C)
-        its = 0
+        its, flag = 0, -1
         for sense in starts:
             model = daqp.Model()
             model.settings = {"primal_tol": 1e-8, "iter_limit": 1000}
-            model.setup(*data, bu, bl, sense.copy())
+            setup = model.setup(*data, bu, bl, sense.copy())
+            flag = int(setup[0] if isinstance(setup, tuple) else setup)
+            if flag < 0:  # rejected at setup (e.g. a guessed working set DAQP cannot use)
+                continue
             z, _, flag, info = model.solve()
             its += int(info.get("iterations", 0))
             if flag > 0:
