@@ -4,6 +4,7 @@ script, and the recorded (never raised) QP failure."""
 from __future__ import annotations
 
 import importlib.util
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -84,6 +85,38 @@ def test_qp_failure_keeps_the_shifted_plan_and_is_recorded(small, monkeypatch):
     assert set(r["qp_status"]) == {"forced failure->clarabel:forced failure"}  # + fallback
     # the NLP plan flown open loop still arrives (no mishaps)
     assert r["terminal_position_error_m"] < 1.0
+
+
+def test_daqp_rejecting_the_reduced_qp_at_setup_falls_back_to_the_full_qp(small, monkeypatch):
+    """A DAQP ``setup`` that rejects a problem (exit flag < 0, e.g. the idle-thruster reduction
+    infeasible at setup, seen on 2 of 20 cargo realizations) is a failed solve: the step goes
+    on to the full QP and returns its optimum, never calls ``solve`` on an unset model."""
+    import daqp
+
+    sc, plan = small
+    p = sc.problem
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    ref_mpc = FlatnessMpc(p, sc.mpc)
+    ref = ref_mpc.shift(plan, att[1:], att[0])
+    nz = ref.dv.size + ref.c.size
+    full = FlatnessMpc(p, replace(sc.mpc, fix_idle_thrusters=False)).step(1, x1, att, ref)
+    setup = daqp.Model.setup
+    sizes = []
+
+    class Rejecting(daqp.Model):
+        def setup(self, H, *a, **k):
+            sizes.append(H.shape[0])
+            if H.shape[0] < nz:  # every reduced problem
+                return (-1, 0.0)
+            return setup(self, H, *a, **k)
+
+    monkeypatch.setattr(daqp, "Model", Rejecting)
+    st = ref_mpc.step(1, x1, att, ref)
+    assert min(sizes) < nz and max(sizes) == nz  # the reduction was tried, then the full QP
+    assert st.ok and st.status == "optimal"
+    assert np.abs(st.plan.dv - full.plan.dv).max() < 1e-6
+    assert np.abs(st.plan.c - full.plan.c).max() < 1e-6
 
 
 def test_example_script_runs_short():
