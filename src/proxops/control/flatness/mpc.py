@@ -22,7 +22,11 @@ in the thesis ([AMBIG] 9.1): ``xi_max = dV_max`` and ``Dc_max = 0.1`` by default
 
 The QP matrices change at every step (the linearization point moves), so they are rebuilt
 each step and handed to a backend of :mod:`proxops.control.qp_backends`; a failed solve keeps
-the shifted plan unchanged (reported, never raised).
+the shifted plan unchanged (reported, never raised). The default DAQP route
+(:meth:`FlatnessMpc._solve_daqp`) solves the same QP faster, exactly: the idle thrusters'
+increments fixed first and the result accepted by the full QP's KKT test, DAQP given the
+least-distance form built by LAPACK/BLAS on one thread, and a warm-start working set guessed
+from the previous step (docs/BENCHMARKS.md).
 """
 
 from __future__ import annotations
