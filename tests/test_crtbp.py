@@ -102,29 +102,40 @@ def test_bad_periods_and_corrector():
     assert resonant_period_days("4:1") == 7.375
 
 
-def test_lvlh_state_matrix_equals_transformed_synodic_jacobian(orbit41):
-    # notes 2.2 [VER]: A_L (formulas with the jerk fix) = T' T^-1 + T A_S T^-1
+@pytest.mark.parametrize("j_axis", ["anti-momentum", "momentum"])
+def test_lvlh_state_matrix_equals_transformed_synodic_jacobian(orbit41, j_axis):
+    # notes 2.2 [VER]: A_L (formulas with the jerk fix) = T' T^-1 + T A_S T^-1, for both
+    # readings of (2.52) (formula: j_L = -h/|h|; prose: j_L = +h/|h|)
     s = orbit41.perilune_state
-    fr = lvlh_frame(s, MU)
+    fr = lvlh_frame(s, MU, j_axis)
     h = 1e-5
-    Tp = lvlh_frame(propagate(s, 0, h, MU, tol=1e-14), MU).T
+    Tp = lvlh_frame(propagate(s, 0, h, MU, tol=1e-14), MU, j_axis).T
     # backward: propagate the reversed-time trajectory via symmetry (B.2)
     Gs = np.array([1, -1, 1, -1, 1, -1.0])
-    Tm = lvlh_frame(Gs * propagate(Gs * s, 0, h, MU, tol=1e-14), MU).T
+    Tm = lvlh_frame(Gs * propagate(Gs * s, 0, h, MU, tol=1e-14), MU, j_axis).T
     Tdot = (Tp - Tm) / (2 * h)
     A_ref = Tdot @ np.linalg.inv(fr.T) + fr.T @ synodic_state_matrix(s, MU) @ np.linalg.inv(fr.T)
     A = fr.state_matrix()
     assert np.allclose(A, A_ref, rtol=1e-6, atol=1e-6 * np.max(np.abs(A_ref)))
-    # at perilune i_L is the velocity direction +j_S (notes 2.2)
-    assert fr.C[0] == pytest.approx([0, 1, 0], abs=1e-9)
+    # the axes straight from (2.52): k_L towards the Moon, j_L = -+ h/|h|, i_L = j_L x k_L
+    r = s[:3] - np.array([1 - MU, 0, 0])
+    hv = np.cross(r, s[3:])
+    sgn = -1.0 if j_axis == "anti-momentum" else 1.0
+    assert fr.C[2] == pytest.approx(-r / np.linalg.norm(r), abs=1e-12)
+    assert fr.C[1] == pytest.approx(sgn * hv / np.linalg.norm(hv), abs=1e-12)
+    assert fr.C[0] == pytest.approx(np.cross(fr.C[1], fr.C[2]), abs=1e-12)
+    # at perilune i_L is the velocity direction +j_S (notes 2.2); -j_S in the prose's axes
+    assert fr.C[0] == pytest.approx([0, -sgn, 0], abs=1e-9)
 
 
-def test_lvlh_stm_against_nonlinear_truth(orbit41):
+@pytest.mark.parametrize("j_axis", ["anti-momentum", "momentum"])
+def test_lvlh_stm_against_nonlinear_truth(orbit41, j_axis):
     # notes 11.12(c): STM vs finite differences of the nonlinear relative truth, 1 m, 9 min
-    from proxops.sim.truth.nrho import NrhoTruth
+    # (the truth's LVLH axes and the table's must be the same frame for either j_axis)
+    from proxops.sim.truth.nrho import NrhoTruth, NrhoTruthParameters
 
-    tab = relative_stm_table(orbit41, 0.5 * orbit41.period, 270.0, 2)
-    truth = NrhoTruth()
+    tab = relative_stm_table(orbit41, 0.5 * orbit41.period, 270.0, 2, j_axis=j_axis)
+    truth = NrhoTruth(NrhoTruthParameters(j_axis=j_axis))
     fd = np.empty((6, 6))
     for j in range(6):
         d = np.zeros(6)

@@ -97,13 +97,14 @@ def test_example_runs_short(monkeypatch):
     assert set(out) == {"robust", "nominal"}
 
 
-@pytest.mark.parametrize("bad", [{"orbit": {"resonance": "x"}},
-                                 {"controller": {"tightening": "nope"}},
-                                 {"truth": {"elliptic": 1}}])
-def test_bad_scenarios(bad):
+@pytest.mark.parametrize("bad,field", [({"orbit": {"resonance": "x"}}, "orbit.resonance"),
+                                       ({"controller": {"tightening": "nope"}}, "tightening"),
+                                       ({"truth": {"elliptic": 1}}, "elliptic"),
+                                       ({"orbit": {"lvlh_j_axis": "up"}}, "orbit.lvlh_j_axis")])
+def test_bad_scenarios(bad, field):
     from proxops.validation import InputError
 
-    with pytest.raises(InputError):
+    with pytest.raises(InputError, match=field):
         load_scenario(overrides=bad)
 
 

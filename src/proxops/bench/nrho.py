@@ -143,7 +143,8 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
     for _ in range(2):
         w0 = time.perf_counter()
         tab = relative_stm_table(orbit, 0.5 * orbit.period, c.dt_s / (c.n_los * c.n_quad),
-                                 2 * c.n_intervals * c.n_los * c.n_quad)
+                                 2 * c.n_intervals * c.n_los * c.n_quad,
+                                 j_axis=sc.orbit.lvlh_j_axis)
         mpc0 = ContinuousChanceMpc(tab, sc.controller.continuous_settings(), sc.cone)
         for k in range(c.n_intervals):
             mpc0.step_data(k)
@@ -233,7 +234,7 @@ def run(seed: int = 1) -> dict[str, Any]:
     for _ in range(nrep):
         w0 = time.perf_counter()
         tab = relative_stm_table(orbit, 0.5 * orbit.period, c.dt_s / c.n_los,
-                                 2 * c.n_intervals * c.n_los)
+                                 2 * c.n_intervals * c.n_los, j_axis=sc.orbit.lvlh_j_axis)
         stm.append(time.perf_counter() - w0)
     mpcs = {}
     prep = {}

@@ -6,7 +6,13 @@ With ``r = r_2t`` the target position relative to the Moon and its synodic-frame
     k_L = -r / |r|,   j_L = -h / |h|,   i_L = j_L x k_L
 
 (``k_L`` towards the Moon; ``j_L`` anti-parallel to the angular momentum: the thesis prose
-says "parallel", the formula has the minus sign, notes 2.2, and the formula is used).
+says "parallel", the formula has the minus sign, notes 2.2; the formula is the default,
+``j_axis = "anti-momentum"``). ``j_axis = "momentum"`` is the prose's reading, ``j_L = +h/|h|``,
+``i_L = j_L x k_L``: the same frame turned 180 deg about ``k_L`` (``x -> -x``, ``y -> -y``),
+``R = diag(-1, -1, 1)``. Every L quantity of it is ``R`` times the default's (``C' = R C``,
+``omega' = R omega``, ``omega'' = R omega'``: ``R`` is constant), and (2.57) as printed holds
+for the default only (its k component changes sign with ``j_L``), so the rotated frame is built
+from the default one.
 ``C`` (rows ``i_L, j_L, k_L`` in S) maps S components to L components. Frame rates, in L::
 
     omega_L/S = [0, -(r'.i_L)/r, (r/h) r''.j_L]
@@ -33,7 +39,10 @@ import numpy as np
 
 from proxops.astro.crtbp.dynamics import crtbp_jacobian, crtbp_rhs, gravity_gradient
 
-__all__ = ["LvlhFrame", "lvlh_frame", "skew"]
+__all__ = ["J_AXES", "LvlhFrame", "j_axis_rotation", "lvlh_frame", "skew"]
+
+J_AXES = ("anti-momentum", "momentum")
+"""Choices of ``j_L``: thesis (2.52) as printed, or its prose ("parallel to the momentum")."""
 
 
 def skew(a: np.ndarray) -> np.ndarray:
@@ -83,8 +92,34 @@ class LvlhFrame:
         return A
 
 
-def lvlh_frame(target_state: np.ndarray, mu: float) -> LvlhFrame:
-    """The LVLH frame of a target at the non-dimensional synodic state ``target_state``."""
+def j_axis_rotation(j_axis: str) -> np.ndarray:
+    """``R`` (3 x 3) from the default LVLH axes to those of ``j_axis`` (one of :data:`J_AXES`)."""
+    from proxops.validation import InputError
+
+    if j_axis not in J_AXES:
+        raise InputError("j_axis", j_axis, f"must be one of {', '.join(J_AXES)}")
+    return np.eye(3) if j_axis == "anti-momentum" else np.diag([-1.0, -1.0, 1.0])
+
+
+def lvlh_frame(target_state: np.ndarray, mu: float, j_axis: str = "anti-momentum"
+               ) -> LvlhFrame:
+    """The LVLH frame of a target at the non-dimensional synodic state ``target_state``.
+
+    Parameters
+    ----------
+    target_state : ndarray
+        Non-dimensional synodic state of the target (6).
+    mu : float
+        Mass parameter.
+    j_axis : str
+        ``"anti-momentum"`` (thesis (2.52), default) or ``"momentum"`` (its prose), see the
+        module docstring.
+
+    Returns
+    -------
+    LvlhFrame
+    """
+    R = j_axis_rotation(j_axis)
     s = np.asarray(target_state, float)
     moon = np.array([1.0 - mu, 0.0, 0.0])
     earth = np.array([-mu, 0.0, 0.0])
@@ -111,8 +146,9 @@ def lvlh_frame(target_state: np.ndarray, mu: float) -> LvlhFrame:
     w_s = C @ np.array([0.0, 0.0, 1.0])  # omega_S/I in L (w = 1 non-dimensional, w' = 0)
     omega_li = omega_ls + w_s
     domega_li = domega_ls - np.cross(omega_ls, w_s)
-    return LvlhFrame(C, omega_ls, domega_ls, omega_li, domega_li,
-                     (C @ (s[:3] - earth), C @ r), mu)
+    # a constant rotation R of the axes: every L component is R times the default's
+    return LvlhFrame(R @ C, R @ omega_ls, R @ domega_ls, R @ omega_li, R @ domega_li,
+                     (R @ C @ (s[:3] - earth), R @ C @ r), mu)
 
 
 def synodic_state_matrix(target_state: np.ndarray, mu: float) -> np.ndarray:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from proxops.astro.crtbp.dynamics import propagate_stm
-from proxops.astro.crtbp.lvlh import lvlh_frame
+from proxops.astro.crtbp.lvlh import j_axis_rotation, lvlh_frame
 from proxops.astro.crtbp.periodic import PeriodicOrbit
 from proxops.validation import InputError, require_positive
 
@@ -61,14 +61,16 @@ class RelativeStmTable:
         return self.cumulative(a, b - a)[-1]
 
 
-def relative_stm_table(orbit: PeriodicOrbit, t0_nd: float, h_s: float, n_steps: int
-                       ) -> RelativeStmTable:
+def relative_stm_table(orbit: PeriodicOrbit, t0_nd: float, h_s: float, n_steps: int,
+                       j_axis: str = "anti-momentum") -> RelativeStmTable:
     """Precompute the LVLH STM table from the orbit time ``t0_nd`` (non-dimensional, 0 =
-    apolune, ``T/2`` = perilune) with ``n_steps`` steps of ``h_s`` seconds."""
+    apolune, ``T/2`` = perilune) with ``n_steps`` steps of ``h_s`` seconds; ``j_axis`` picks
+    the LVLH axes (:func:`~proxops.astro.crtbp.lvlh.lvlh_frame`)."""
     import time
 
     w0 = time.perf_counter()
     h_s = require_positive("h_s", h_s)
+    j_axis_rotation(j_axis)
     if isinstance(n_steps, bool) or int(n_steps) != n_steps or n_steps < 1:
         raise InputError("n_steps", n_steps, "must be an integer >= 1")
     n_steps = int(n_steps)
@@ -85,7 +87,7 @@ def relative_stm_table(orbit: PeriodicOrbit, t0_nd: float, h_s: float, n_steps: 
     steps = np.empty((n_steps, 6, 6))
     s = orbit.state_at(t0_nd)
     for m in range(n_steps + 1):
-        fr = lvlh_frame(s, mu)
+        fr = lvlh_frame(s, mu, j_axis)
         states[m], Cs[m], wls[m], Ts[m] = s, fr.C, fr.omega_ls / tstar, fr.T
         if m < n_steps:
             s_next, Phi_s = propagate_stm(s, 0.0, h_nd, mu, tol=1e-13)

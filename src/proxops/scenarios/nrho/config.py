@@ -79,8 +79,14 @@ class OrbitSection:
     period_days: float | None = None
     start: str = "perilune"
     """"perilune", "apolune" or an orbit fraction "0.25" (0 = apolune, 0.5 = perilune)."""
+    lvlh_j_axis: str = "anti-momentum"
+    """[AMB] LVLH ``j_L``: thesis (2.52) as printed ("anti-momentum") or its prose, "parallel
+    to the target kinetic momentum" ("momentum": the axes turned 180 deg about ``k_L``)."""
 
     def __post_init__(self) -> None:
+        from proxops.astro.crtbp.lvlh import J_AXES
+
+        _choice("orbit.lvlh_j_axis", self.lvlh_j_axis, J_AXES)
         if self.period_days is not None:
             _num("period_days", self.period_days, 0.0, open_lo=True)
         self.start_fraction()

@@ -62,7 +62,8 @@ def model(sc: NrhoScenario) -> NrhoModel:
     w0 = time.perf_counter()
     nq = c.n_quad if sc.actuation == "continuous" else 1
     table = relative_stm_table(orbit, o.start_fraction() * orbit.period,
-                               c.dt_s / (c.n_los * nq), 2 * c.n_intervals * c.n_los * nq)
+                               c.dt_s / (c.n_los * nq), 2 * c.n_intervals * c.n_los * nq,
+                               j_axis=o.lvlh_j_axis)
     if sc.actuation == "continuous":
         mpc = ContinuousChanceMpc(table, sc.controller.continuous_settings(), sc.cone)
         for k in range(c.n_intervals):  # the (4.37) integrals belong to the precomputation
@@ -135,7 +136,8 @@ class _Loop:
                                                    covariance=c.covariance_form)
         self.truth = NrhoTruth(NrhoTruthParameters(
             elliptic=sc.truth.elliptic, eccentricity=sc.truth.eccentricity,
-            moon_true_anomaly_deg=sc.truth.moon_true_anomaly_deg))
+            moon_true_anomaly_deg=sc.truth.moon_true_anomaly_deg,
+            j_axis=sc.orbit.lvlh_j_axis))
         N = self.N
         self.mean, self.cov = np.zeros(6), np.zeros((6, 6))
         self.x_nodes = np.zeros((N + 1, 6))

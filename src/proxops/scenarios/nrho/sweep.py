@@ -130,7 +130,8 @@ def location_task(case: dict[str, Any]) -> dict[str, Any]:
     c = sc.controller
     orbit = nrho(sc.orbit.resonance, sc.orbit.period_days)
     tab = relative_stm_table(orbit, float(case["orbit_fraction"]) * orbit.period,
-                             c.dt_s / c.n_los, 2 * c.n_intervals * c.n_los)
+                             c.dt_s / c.n_los, 2 * c.n_intervals * c.n_los,
+                             j_axis=sc.orbit.lvlh_j_axis)
     mpc = ImpulsiveChanceMpc(tab, sc.controller.impulsive_settings(), sc.cone)
     x0 = np.array(case["x0"], float)
     plan = mpc.plan(0, x0)

@@ -43,7 +43,7 @@ from proxops.validation import InputError, require_in_range, require_shape
 
 __all__ = ["NrhoTruth", "NrhoTruthParameters", "apply_mishap", "nrho_rhs"]
 
-_MU1, _MU2, _A, _E, _BETA, _ELL = range(6)
+_MU1, _MU2, _A, _E, _BETA, _ELL, _JS = range(7)
 
 
 @nb.njit(cache=True)
@@ -61,15 +61,17 @@ def _primaries(p, f):
 
 
 @nb.njit(cache=True)
-def _lvlh_c(r2t, v2t):
-    """Rows ``i_L, j_L, k_L`` of the RTBP LVLH frame (thesis (2.52)) in S."""
+def _lvlh_c(r2t, v2t, js=1.0):
+    """Rows ``i_L, j_L, k_L`` of the RTBP LVLH frame (thesis (2.52)) in S; ``js = -1`` turns
+    the axes 180 deg about ``k_L`` (``j_L = +h/|h|``, the prose's reading,
+    :func:`proxops.astro.crtbp.lvlh.lvlh_frame`)."""
     rn = np.sqrt(r2t[0] ** 2 + r2t[1] ** 2 + r2t[2] ** 2)
     k = -r2t / rn
     h = np.cross(r2t, v2t)
     j = -h / np.sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2)
     i = np.cross(j, k)
     C = np.empty((3, 3))
-    C[0], C[1], C[2] = i, j, k
+    C[0], C[1], C[2] = js * i, js * j, k
     return C
 
 
@@ -105,7 +107,7 @@ def nrho_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
     dg = (-p[_MU1] * (q1 / m1**3 - r1t / n1**3) - p[_MU2] * (q2 / m2**3 - r2t / n2**3))
     v2t = vt.copy()
     v2t[0] -= (1.0 - beta) * dd
-    C = _lvlh_c(r2t, v2t)
+    C = _lvlh_c(r2t, v2t, p[_JS])
     u_s = C.T @ u_l
     a_r = np.empty(3)
     a_r[0] = w * w * dr[0] + dw * dr[1] + 2.0 * w * dv[1] + dg[0] + u_s[0]
@@ -126,24 +128,30 @@ _propagate = specialize(nrho_rhs, "dop853_nrho_truth")
 @dataclass(frozen=True)
 class NrhoTruthParameters:
     """Physics of the truth: the Earth-Moon constants, elliptic primaries on/off, the Earth-Moon
-    orbit's eccentricity and the Moon's true anomaly at ``t = 0`` [deg]."""
+    orbit's eccentricity, the Moon's true anomaly at ``t = 0`` [deg] and the LVLH axes
+    (``j_axis``, :data:`proxops.astro.crtbp.lvlh.J_AXES`)."""
 
     system: CrtbpSystem = EARTH_MOON
     elliptic: bool = False
     eccentricity: float = 0.0554006
     moon_true_anomaly_deg: float = 0.0
+    j_axis: str = "anti-momentum"
 
     def __post_init__(self) -> None:
+        from proxops.astro.crtbp.lvlh import j_axis_rotation
+
+        j_axis_rotation(self.j_axis)
         require_in_range("eccentricity", self.eccentricity, 0.0, 0.5)
         require_in_range("moon_true_anomaly_deg", self.moon_true_anomaly_deg, -360.0, 360.0)
 
     def vector(self) -> np.ndarray:
         s = self.system
-        p = np.zeros(6)
+        p = np.zeros(7)
         p[_MU1], p[_MU2], p[_A] = s.mu1_m3_s2, s.mu2_m3_s2, s.length_m
         p[_E] = self.eccentricity if self.elliptic else 0.0
         p[_BETA] = s.beta
         p[_ELL] = 1.0 if self.elliptic else 0.0
+        p[_JS] = 1.0 if self.j_axis == "anti-momentum" else -1.0
         return p
 
 
@@ -219,10 +227,14 @@ class NrhoTruth(TruthPlant):
             slr = p[_A] * (1 - p[_E] ** 2)
             ddd = np.sqrt((p[_MU1] + p[_MU2]) / slr) * p[_E] * np.cos(y[12]) * w
             a2t[0] -= (1.0 - beta) * ddd
-        C = _lvlh_c(r2t, v2t)
+        C = _lvlh_c(r2t, v2t)  # the default axes: (2.57) holds for them
         rn = float(np.linalg.norm(r2t))
         h = float(np.linalg.norm(np.cross(r2t, v2t)))
         wls = np.array([0.0, -float(v2t @ C[0]) / rn, rn / h * float(a2t @ C[1])])
+        js = p[_JS]  # constant rotation diag(js, js, 1) of the axes
+        C[0] *= js
+        C[1] *= js
+        wls[1] *= js
         return C, wls
 
     # --- propagation and outputs ---------------------------------------------------------------
