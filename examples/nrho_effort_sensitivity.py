@@ -6,7 +6,9 @@ notes ch. 4 Sec. 9.7.
     python examples/nrho_effort_sensitivity.py --diagnose 1000
 
 What it shows: the first form runs both controllers on seeds 1000.. for each variant (a
-scenario override) and prints a Markdown table; the second prints, for the robust run of one
+scenario override) and prints a Markdown table (the effort ratio of the commanded ``u``, the
+thesis's definition, and two other readings of "control effort": the same integral of the
+applied ``u*`` with the mishaps, and ``int |u|_1 dt``); the second prints, for the robust run of one
 seed, the LOS tightening of the ``x >= 0`` row (the deepest row) at three places of each step's
 horizon: the first sample ``t_{k+1}``, the manoeuvre's end ``t_N`` and the horizon's end
 ``t_{k+N}`` (the deepest of the five rows; in brackets the ``x >= 0`` row alone).
@@ -31,6 +33,9 @@ VARIANTS: dict[str, dict] = {
     "infeasible_action = zero": {"controller": {"infeasible_action": "zero"}},
     "bias x10 (1.7 um/s^2 half-width)": {"mishaps": {"additive_bias_halfwidth_m_s": 1.7e-6}},
     "mishaps drawn per run": {"mishaps": {"per_impulse": False}},
+    "tightening_end = t_f (no tightening after t_N)": {"controller": {"tightening_end": "t_f"}},
+    "horizon_end = t_f (horizon shrinking to t_N)": {"controller": {"horizon_end": "t_f"}},
+    "LVLH j_L = +h (the prose's axes)": {"orbit": {"lvlh_j_axis": "momentum"}},
 }
 
 
@@ -38,20 +43,23 @@ def _row(name: str, overrides: dict, seeds: range) -> str:
     sc = load_scenario(None, "continuous", overrides)
     out = {}
     for ctl in ("robust", "nominal"):
-        eff, los, err, inf, last = [], [], [], [], []
+        eff, los, err, inf, last, app, l1 = [], [], [], [], [], [], []
         for s in seeds:
             r = mission.simulate(sc, ctl, s)
             e = np.sum(r.u**2, axis=1)
             t = r.t[1:]
             eff.append(r.metrics["control_effort_um2_s4"])
+            app.append(r.metrics["control_effort_applied_um2_s4"])
+            l1.append(r.metrics["control_l1_m_s"])
             los.append(r.metrics["los_satisfied"])
             err.append(r.metrics["terminal_position_error_m"])
             inf.append(r.metrics["qp_infeasible"] > 0)
             last.append(e[t > t[-1] - 3600.0].sum() / max(e.sum(), 1e-300))
         out[ctl] = (np.mean(eff), 100 * np.mean(los), np.median(err), int(np.sum(inf)),
-                    100 * np.mean(last))
+                    100 * np.mean(last), np.mean(app), np.mean(l1))
     r_, n_ = out["robust"], out["nominal"]
-    return (f"| {name} | {r_[0]:.0f} | {n_[0]:.0f} | {r_[0] / n_[0]:.2f} | {r_[1]:.0f} / "
+    return (f"| {name} | {r_[0]:.0f} | {n_[0]:.0f} | {r_[0] / n_[0]:.2f} | "
+            f"{r_[5] / n_[5]:.2f} | {r_[6] / n_[6]:.2f} | {r_[1]:.0f} / "
             f"{n_[1]:.0f} | {r_[2]:.1f} / {n_[2]:.1f} | {r_[3]} / {n_[3]} | {r_[4]:.0f} / "
             f"{n_[4]:.0f} |")
 
@@ -101,10 +109,11 @@ def main() -> None:
         return
     if a.seeds < 1:
         raise SystemExit(f"--seeds = {a.seeds}: must be >= 1")
-    print("| variant | robust effort | non-robust effort | ratio | LOS % (R / NR) | "
+    print("| variant | robust effort | non-robust effort | ratio | ratio, applied u* | "
+          "ratio, int |u|_1 dt | LOS % (R / NR) | "
           "median final error m (R / NR) | runs with an infeasible QP (R / NR) | "
           "effort in the last hour % (R / NR) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name, ov in VARIANTS.items():
         print(_row(name, ov, range(1000, 1000 + a.seeds)), flush=True)
 

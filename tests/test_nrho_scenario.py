@@ -227,3 +227,42 @@ def test_bench_in_loop_steps_times_every_plan(monkeypatch):
     assert 0.0 < out["robust"]["median_s"] <= out["robust"]["max_s"]
     sc = orig_load(None, "impulsive", {"controller": {"n_intervals": 4}})
     assert "plan" not in vars(mission.model(sc).mpc)
+
+
+def test_continuous_tightening_and_horizon_end_options():
+    # tightening_end / horizon_end = "t_f" (notes 9.7 [AMB]): the LOS rows of the samples after
+    # t_N lose their tightening (or the rows altogether), the earlier rows are unchanged, and a
+    # shrinking horizon penalizes only the node t_N; checked against the default program's
+    # rows and the untightened bounds b - A c computed here
+    from proxops.scenarios.nrho.mission import model
+
+    N, k, nl = 4, 2, 2
+    base = {"controller": {"n_intervals": N}, "mishaps": {"enabled": False}}
+    qp, mp = {}, {}
+    cov = np.diag([1.0, 1.0, 1.0, 4e-5, 4e-5, 4e-5])
+    x = np.array([300.0, 50.0, -40.0, -0.05, 0.0, 0.01])
+    u_state = np.zeros((3, 3))
+    for name, ov in {"default": {}, "tight": {"tightening_end": "t_f"},
+                     "shrink": {"horizon_end": "t_f"}}.items():
+        sc = load_scenario(preset="continuous",
+                           overrides={**base, "controller": {"n_intervals": N, **ov}})
+        mp[name] = model(sc).mpc
+        qp[name] = mp[name].qp_data(k, x, None, cov, u_state)
+    m0 = mp["default"]
+    n_los_rows = 5 * N * nl
+    c = m0.step_data(k).F @ x
+    untight = (np.tile(m0.b, N * nl) - (c @ m0.A.T).ravel())
+    late = np.repeat(k * nl + np.arange(1, N * nl + 1) > N * nl, 5)
+    assert late.sum() == 5 * k * nl and np.any(qp["default"]["upper"][:n_los_rows][late]
+                                                < untight[late] - 1.0)  # it binds
+    up_t = qp["tight"]["upper"][:n_los_rows]
+    assert np.allclose(up_t[late], untight[late], rtol=0, atol=1e-9)
+    assert np.array_equal(up_t[~late], qp["default"]["upper"][:n_los_rows][~late])
+    up_s = qp["shrink"]["upper"][:n_los_rows]
+    assert np.all(np.isinf(up_s[late]))
+    assert np.array_equal(up_s[~late], qp["default"]["upper"][:n_los_rows][~late])
+    # terminal penalty: default on every node at or after t_N, shrinking on t_N only
+    node = np.arange(1, N + 1) * nl - 1
+    assert np.array_equal(m0.step_data(k).term_idx, node[k + np.arange(1, N + 1) >= N])
+    assert np.array_equal(mp["shrink"].step_data(k).term_idx, [node[N - k - 1]])
+    assert mp["shrink"].plan(k, x, None, cov, u_state).ok

@@ -56,8 +56,20 @@ class ContinuousMpcSettings(ChanceTarget):
     rho_f_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     backend: str = "daqp"
     tightening: str = "thesis"
+    tightening_end: str = "horizon"
+    """[AMB] ``"horizon"``: the LOS rows are tightened over the whole sliding horizon
+    ``[t_k, t_{k+N}]`` (notes 6.2); ``"t_f"``: only up to the manoeuvre's end ``t_N``."""
+    horizon_end: str = "sliding"
+    """[AMB] ``"sliding"``: the horizon slides past ``t_N`` with the gated terminal penalty on
+    every node at or after ``t_N`` (notes 6.2-6.3); ``"t_f"``: a horizon that shrinks to the
+    manoeuvre's end, emulated on the fixed-length program: the LOS rows after ``t_N`` are
+    dropped and only the node ``t_N`` carries the terminal penalty."""
 
     def __post_init__(self) -> None:
+        if self.tightening_end not in ("horizon", "t_f"):
+            raise InputError("tightening_end", self.tightening_end, "must be horizon or t_f")
+        if self.horizon_end not in ("sliding", "t_f"):
+            raise InputError("horizon_end", self.horizon_end, "must be sliding or t_f")
         for name in ("n_intervals", "n_los", "n_u", "degree", "n_quad"):
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < 1:
@@ -168,7 +180,10 @@ class ContinuousChanceMpc:
         Phi *= mask[:, :, None, None]
         rows = np.matmul(self.A, Phi)
         node = np.arange(1, N + 1) * nl - 1
-        term_idx = node[k + np.arange(1, N + 1) >= N] if k > 0 else np.array([nS - 1])
+        after = k + np.arange(1, N + 1) >= N  # nodes at or after t_N (gate h(k + j - N))
+        if s.horizon_end == "t_f":
+            after = k + np.arange(1, N + 1) == N  # shrinking horizon: only the node t_N
+        term_idx = node[after] if k > 0 else np.array([nS - 1])
         d = _Data(Ps, Gz, Phi.sum(axis=1), rows, mask, term_idx, {}, CompactRows(rows, mask))
         comp, _w = self._terminal_weights()
         d.term_G = Gz[(6 * term_idx[:, None] + comp[None, :]).ravel()]
@@ -267,10 +282,16 @@ class ContinuousChanceMpc:
         d = self.step_data(k)
         c = d.F @ x + d.Gdx @ mean
         b = np.tile(self.b, self.n_samples)
+        # samples after the manoeuvre's end t_N (absolute sample index > N n_los)
+        late = k * s.n_los + np.arange(1, self.n_samples + 1) > s.n_intervals * s.n_los
         if cov is not None and np.any(cov):
-            b = b + d.compact.tightening(np.asarray(cov, float), self.alpha, s.tightening,
-                                         s.p).ravel()
+            bt = d.compact.tightening(np.asarray(cov, float), self.alpha, s.tightening, s.p)
+            if s.tightening_end == "t_f":
+                bt[late] = 0.0
+            b = b + bt.ravel()
         up_los = b - (c @ self.A.T).ravel()
+        if s.horizon_end == "t_f":
+            up_los = np.where(np.repeat(late, self.A.shape[0]), np.inf, up_los)
         umax = np.tile(np.asarray(s.u_max_m_s2) / _SU, self._Ku.shape[0] // 3)
         u0 = (np.zeros(9) if u_state is None else np.asarray(u_state, float).ravel()) / _SU
         lower = [np.full(up_los.size, -np.inf), -umax, u0]

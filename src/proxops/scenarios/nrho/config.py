@@ -150,6 +150,8 @@ class ControllerSection:
     n_quad: int = 10
     u_max_m_s2: tuple[float, float, float] = (1e-4, 1e-4, 1e-4)
     gamma_zeta: float = 1.0
+    tightening_end: str = "horizon"   # [AMB] continuous: tighten up to t_{k+N} or to t_N only
+    horizon_end: str = "sliding"      # [AMB] continuous: sliding horizon or one ending at t_N
 
     def __post_init__(self) -> None:
         # the section's own rules, then the controllers' (their settings check themselves),
@@ -178,7 +180,7 @@ class ControllerSection:
                                      self.degree, self.n_quad, self.u_max_m_s2, self.gamma_rho,
                                      self.gamma_rhodot, self.gamma_zeta, self.p,
                                      self.alpha_thesis_rounding, self.rho_f_m, self.backend,
-                                     self.tightening)
+                                     self.tightening, self.tightening_end, self.horizon_end)
 
 
 @dataclass(frozen=True)

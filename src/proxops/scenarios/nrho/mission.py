@@ -291,7 +291,7 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     zeta_used = None
     off = 0.0
     tau_prev_end = dt
-    effort = 0.0
+    effort = effort_applied = l1 = 0.0
     for k in range(N):
         x_meas = truth.relative_lvlh(y)
         L.x_nodes[k] = x_meas
@@ -330,6 +330,8 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
                 u = mpc.accel(zeta_used, tau)[0]
             effort += float(u @ u) * (t_b - t_a)
             u_true = apply_mishap(u, L.theta[k], L.eps[k], L.add[k])
+            effort_applied += float(u_true @ u_true) * (t_b - t_a)
+            l1 += float(np.abs(u).sum()) * (t_b - t_a)
             y = truth.propagate(t_a, y, t_b, u_true)
             L.trace(t_b, truth.relative_lvlh(y), i == n_sub - 1)
             us.append(u)
@@ -338,6 +340,9 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     run = L.finish(record, z, z.copy(), drop_last=False)
     run.metrics["control_effort_m2_s4"] = effort / (N * dt)
     run.metrics["control_effort_um2_s4"] = effort / (N * dt) * 1e12
+    # the same integral of the applied u* (mishaps included), and int |u|_1 dt (commanded)
+    run.metrics["control_effort_applied_um2_s4"] = effort_applied / (N * dt) * 1e12
+    run.metrics["control_l1_m_s"] = l1
     # the continuous mishap bias is an acceleration
     run.metrics["additive_bias_l1_m_s2"] = run.metrics.pop("additive_bias_l1_m_s")
     u_all = np.asarray(us) if us else np.zeros((0, 3))
