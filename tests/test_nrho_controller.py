@@ -136,3 +136,53 @@ def test_scenario_input_errors():
         load_scenario(overrides={"controller": {"p": 1.2}})
     with pytest.raises(InputError, match=r"controller\.bogus"):
         load_scenario(overrides={"controller": {"bogus": 1}})
+
+
+def test_warm_starts_same_plans_fewer_iterations():
+    # warm_start "previous-step" / "shifted" (DAQP starts from step k-1's optimal working set,
+    # as it is or moved one interval) must give the plans of the workspace's own warm start
+    # (a strictly convex QP has one optimum), in fewer active-set iterations along a closed
+    # loop than the cold first run ("workspace"), and "previous-step" in fewer than
+    # "shifted" (measured on this sequence: 31 / 35 / 66)
+    from dataclasses import replace
+
+    o = nrho("4:1")
+    s = ImpulsiveMpcSettings(n_intervals=N)
+    tab = relative_stm_table(o, 0.5 * o.period, s.dt_s / s.n_los, 2 * N * s.n_los)
+    cone = LosCone.from_half_angle(30.0, 5.0)
+    mpcs = {w: ImpulsiveChanceMpc(tab, replace(s, warm_start=w), cone)
+            for w in ("previous-step", "shifted", "workspace")}
+    rng = np.random.default_rng(3)
+    cov = _random_cov(rng) * 0.05
+    x = np.array([400.0, 200.0, 200.0, 0.1, 0.0, 0.1])
+    iters = {w: 0 for w in mpcs}
+    for k in range(N):
+        plans = {w: m.plan(k, x, None if k == 0 else np.zeros(6), None if k == 0 else cov)
+                 for w, m in mpcs.items()}
+        assert all(p.ok for p in plans.values())
+        for w in ("previous-step", "shifted"):
+            assert np.max(np.abs(plans[w].dv - plans["workspace"].dv)) < 1e-8
+        for w, p in plans.items():
+            iters[w] += p.iterations
+        # the nominal one-step propagation plus a small disturbance (independent of the plans)
+        x = mpcs["workspace"].predict_next_node(k, x, plans["workspace"].dv[0])
+        x = x + np.concatenate([rng.normal(0, 0.05, 3), rng.normal(0, 2e-5, 3)])
+    assert iters["previous-step"] < iters["shifted"] < iters["workspace"]
+    with pytest.raises(InputError, match="warm_start"):
+        ImpulsiveMpcSettings(warm_start="hot")
+
+
+def test_controller_section_defaults_are_the_settings_defaults():
+    # one source of truth: the scenario's [controller] defaults are the settings classes'
+    from dataclasses import fields
+
+    from proxops.control.chance.continuous import ContinuousMpcSettings
+    from proxops.scenarios.nrho.config import ControllerSection
+
+    sec = ControllerSection()
+    for cls in (ImpulsiveMpcSettings, ContinuousMpcSettings):
+        ref = cls()
+        for f in fields(cls):
+            assert getattr(sec, f.name) == getattr(ref, f.name), f.name
+    assert sec.impulsive_settings() == ImpulsiveMpcSettings()
+    assert sec.continuous_settings() == ContinuousMpcSettings()

@@ -92,17 +92,35 @@ class DaqpBackend:
         if flag < 0:
             raise InputError("H", self._H, f"DAQP setup failed (exit flag {flag})")
 
-    def solve(self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> BackendResult:
+    ACTIVE, LOWER = 1, 2  # DAQP's constraint-state bits (daqp/include/constants.h)
+
+    def solve(self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+              sense: np.ndarray | None = None) -> BackendResult:
+        """Solve with the new vectors. ``sense`` (optional, one int per bound then row:
+        :attr:`ACTIVE`, ``ACTIVE | LOWER`` or 0) is the working set to start from; without
+        it the previous solve's working set is kept. After a successful solve
+        :attr:`last_sense` holds the optimal working set (from the multipliers' signs)."""
         nb = self._nb
         np.minimum(upper, _INF, out=self._bu[nb:])
         np.maximum(lower, -_INF, out=self._bl[nb:])
         t0 = time.perf_counter()
-        self._model.update(f=f, bupper=self._bu, blower=self._bl)
+        if sense is None:
+            self._model.update(f=f, bupper=self._bu, blower=self._bl)
+        else:
+            self._model.update(f=f, bupper=self._bu, blower=self._bl,
+                               sense=np.ascontiguousarray(sense, dtype=np.intc))
         z, _, flag, info = self._model.solve()
         dt = time.perf_counter() - t0
         ok = flag > 0
+        self.last_sense = None
         if not ok:  # start the next solve from a clean working set
             self._setup(f)
+        elif "lam" in info:
+            lam = np.asarray(info["lam"])
+            st = np.zeros(lam.size, dtype=np.intc)
+            st[lam > 0] = self.ACTIVE
+            st[lam < 0] = self.ACTIVE | self.LOWER
+            self.last_sense = st
         return BackendResult(np.array(z) if ok else None, ok, self._FLAGS.get(flag, str(flag)),
                              int(info.get("iterations", -1)), dt)
 

@@ -77,8 +77,19 @@ class ImpulsiveMpcSettings(ChanceTarget):
     tightening: str = "thesis"
     """``"thesis"`` (sum of per-disturbance worst cases, (4.26) corrected) or ``"gaussian"``
     (exact single-row quantile), see :func:`~proxops.control.chance.tightening.los_tightening`."""
+    warm_start: str = "previous-step"
+    """DAQP's starting working set at step ``k``: ``"previous-step"``, the optimal working set
+    of step ``k - 1`` as it is (the same constraint indices, i.e. the same places in the
+    horizon); ``"shifted"``, that set moved one interval forward (impulse ``i`` -> ``i - 1``,
+    sample ``s`` -> ``s - n_los``, i.e. the same absolute times); ``"workspace"``, whatever
+    step ``k``'s own workspace last held (the previous run's solve of the same step in a
+    campaign, empty in the first). Measured on a robust replay (40 steps): 52 / 74 / 121
+    active-set iterations per step (docs/BENCHMARKS.md)."""
 
     def __post_init__(self) -> None:
+        if self.warm_start not in ("previous-step", "shifted", "workspace"):
+            raise InputError("warm_start", self.warm_start,
+                             "must be previous-step, shifted or workspace")
         for name in ("n_intervals", "n_los"):
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < 1:
@@ -106,6 +117,8 @@ class MpcPlan:
     terminal: str = "soft"
     predicted: np.ndarray | None = field(default=None, repr=False)
     """Predicted mean states at the LOS samples (n_samples, 6)."""
+    iterations: int = -1
+    """The solver's iterations on the program that gave the plan (or the last one tried)."""
 
 
 @dataclass
@@ -142,6 +155,7 @@ class ImpulsiveChanceMpc:
             raise InputError("table.h", table.h, f"must equal dt/n_los = {s.dt_s / s.n_los}")
         self.alpha = s.alpha
         self._steps: dict[int, _StepData] = {}
+        self._ws: tuple[int, np.ndarray] | None = None  # (k, optimal working set of step k)
         self.A = cone.A
         self.b = cone.b
 
@@ -294,6 +308,23 @@ class ImpulsiveChanceMpc:
         f[:3 * (N + 1)] += 2.0 * _SV * (d.term_G.T @ r)
         return f, np.full(upper.size, -np.inf), upper
 
+    def _warm_working_set(self, k: int) -> np.ndarray | None:
+        """The working set step ``k`` starts from (``None``: the workspace's own; see
+        :attr:`ImpulsiveMpcSettings.warm_start`): step ``k - 1``'s optimal one, as it is or
+        moved one interval forward, if step ``k - 1`` was the last one solved (DAQP only)."""
+        s = self.settings
+        if s.warm_start == "workspace" or s.backend != "daqp" or self._ws is None \
+                or self._ws[0] != k - 1:
+            return None
+        old = self._ws[1]
+        if s.warm_start == "previous-step":
+            return old.copy()
+        nv, nr = 3 * (s.n_intervals + 1), 5 * s.n_los  # variables; LOS rows per interval
+        new = np.zeros_like(old)
+        new[:nv - 3] = old[3:nv]              # impulse i of step k = impulse i + 1 of k - 1
+        new[nv:old.size - nr] = old[nv + nr:]  # sample s of step k = sample s + n_los
+        return new
+
     def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
              cov: np.ndarray | None = None) -> MpcPlan:
         """Solve the program of step ``k`` from the measured state ``x`` (pre-impulse) with the
@@ -305,10 +336,15 @@ class ImpulsiveChanceMpc:
         kinds = ["hard", "soft"] if (k == 0 and s.hard_terminal_k0) else ["soft"]
         res = None
         kind = kinds[0]
+        warm = self._warm_working_set(k)
+        self._ws = None
         for kind in kinds:
             be, scale, extra = self._backend(k, kind)
             f, lower, up = self._vectors(k, x, mean, cov, kind, scale, extra)
-            res = be.solve(f, lower, up)
+            if warm is not None and kind == "soft":
+                res = be.solve(f, lower, up, sense=warm)
+            else:
+                res = be.solve(f, lower, up)
             if res.ok:
                 # the soft program's Hessian is ill conditioned (gamma_rho = 1e6):
                 # verify the returned point against the rows and reject it if it violates
@@ -317,10 +353,13 @@ class ImpulsiveChanceMpc:
                     res = type(res)(None, False, f"inaccurate (rows violated by {viol:.3g} m)",
                                     res.iterations, res.solve_time)
                     continue
+                last = getattr(be, "last_sense", None)
+                if last is not None:
+                    self._ws = (k, last[:3 * (N + 1) + 5 * self.n_samples])
                 break
         mean = np.zeros(6) if mean is None else np.asarray(mean, float)
         c = d.F @ x + d.Gdx @ mean
         dv = None if not res.ok else res.z[:3 * (N + 1)].reshape(N + 1, 3) * _SV
         pred = None if dv is None else c + (d.G @ dv.ravel()).reshape(-1, 6)
         return MpcPlan(k, dv, res.ok, res.status, res.solve_time,
-                       time.perf_counter() - w0 - res.solve_time, kind, pred)
+                       time.perf_counter() - w0 - res.solve_time, kind, pred, res.iterations)

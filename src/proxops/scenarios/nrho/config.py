@@ -10,7 +10,7 @@ rule; an unknown key is an error too.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -126,32 +126,40 @@ class TruthSection:
             raise InputError("eccentricity", e, "must lie in [0, 1) (the Moon's orbit)")
 
 
+_I, _C = ImpulsiveMpcSettings, ContinuousMpcSettings  # the defaults' one source
+
+
 @dataclass(frozen=True)
 class ControllerSection:
-    n_intervals: int = 40
-    dt_s: float = 540.0
-    n_los: int = 2
-    dv_max_m_s: tuple[float, float, float] = (0.1, 0.1, 0.1)
-    gamma_rho: float = 1e6
-    gamma_rhodot: float = 0.0
-    p: float = 0.95
-    alpha_thesis_rounding: bool = True
-    forgetting: float = 0.25
-    covariance_form: str = "thesis"
-    rho_f_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    backend: str = "daqp"
+    """``[controller]``: the loop's own keys (estimator, infeasible QP) and every field of
+    :class:`ImpulsiveMpcSettings` / :class:`ContinuousMpcSettings` under the same name, with
+    those classes' defaults (the fields both share have equal defaults, tested)."""
+
+    n_intervals: int = _I.n_intervals
+    dt_s: float = _I.dt_s
+    n_los: int = _I.n_los
+    dv_max_m_s: tuple[float, float, float] = _I.dv_max_m_s
+    gamma_rho: float = _I.gamma_rho
+    gamma_rhodot: float = _I.gamma_rhodot
+    p: float = _I.p
+    alpha_thesis_rounding: bool = _I.alpha_thesis_rounding
+    forgetting: float = 0.25          # lambda of (4.49), thesis Sec. 4.5
+    covariance_form: str = "thesis"   # (4.51) as printed; "exact" adds the mean-shift term
+    rho_f_m: tuple[float, float, float] = _I.rho_f_m
+    backend: str = _I.backend
     infeasible_action: str = "previous-plan"
-    hard_terminal_k0: bool = True
-    tightening: str = "thesis"
-    dv_cost_unit_m_s: float = 1e-3
+    hard_terminal_k0: bool = _I.hard_terminal_k0
+    tightening: str = _I.tightening
+    dv_cost_unit_m_s: float = _I.dv_cost_unit_m_s
+    warm_start: str = _I.warm_start
     # continuous thrust (thesis Sec. 4.5.3)
-    n_u: int = 4
-    degree: int = 4
-    n_quad: int = 10
-    u_max_m_s2: tuple[float, float, float] = (1e-4, 1e-4, 1e-4)
-    gamma_zeta: float = 1.0
-    tightening_end: str = "horizon"   # [AMB] continuous: tighten up to t_{k+N} or to t_N only
-    horizon_end: str = "sliding"      # [AMB] continuous: sliding horizon or one ending at t_N
+    n_u: int = _C.n_u
+    degree: int = _C.degree
+    n_quad: int = _C.n_quad
+    u_max_m_s2: tuple[float, float, float] = _C.u_max_m_s2
+    gamma_zeta: float = _C.gamma_zeta
+    tightening_end: str = _C.tightening_end
+    horizon_end: str = _C.horizon_end
 
     def __post_init__(self) -> None:
         # the section's own rules, then the controllers' (their settings check themselves),
@@ -166,21 +174,16 @@ class ControllerSection:
         self.impulsive_settings()
         self.continuous_settings()
 
+    def _settings(self, cls: type) -> Any:
+        return cls(**{f.name: getattr(self, f.name) for f in fields(cls)})
+
     def impulsive_settings(self) -> ImpulsiveMpcSettings:
         """The impulsive controller's settings (thesis Sec. 4.5.2)."""
-        return ImpulsiveMpcSettings(self.n_intervals, self.dt_s, self.n_los, self.dv_max_m_s,
-                                    self.gamma_rho, self.gamma_rhodot, self.p,
-                                    self.alpha_thesis_rounding, self.rho_f_m, self.backend,
-                                    self.hard_terminal_k0, self.dv_cost_unit_m_s,
-                                    self.tightening)
+        return self._settings(ImpulsiveMpcSettings)
 
     def continuous_settings(self) -> ContinuousMpcSettings:
         """The continuous-thrust controller's settings (thesis Sec. 4.5.3)."""
-        return ContinuousMpcSettings(self.n_intervals, self.dt_s, self.n_los, self.n_u,
-                                     self.degree, self.n_quad, self.u_max_m_s2, self.gamma_rho,
-                                     self.gamma_rhodot, self.gamma_zeta, self.p,
-                                     self.alpha_thesis_rounding, self.rho_f_m, self.backend,
-                                     self.tightening, self.tightening_end, self.horizon_end)
+        return self._settings(ContinuousMpcSettings)
 
 
 @dataclass(frozen=True)
