@@ -114,14 +114,14 @@ def test_open_loop_qp_meets_terminal_and_matches_cvxpy(mpc):
     x = x + cp.hstack([np.zeros(3), dv[N]])
     cons += [cone.A @ x <= cone.b, x == 0]
     cp.Problem(cp.Minimize(cp.sum_squares(dv)), cons).solve(solver="CLARABEL")
-    assert np.allclose(plan.dv, dv.value, atol=1e-6)
+    assert np.allclose(plan.control, dv.value, atol=1e-6)
 
 
 def test_nominal_equals_zero_estimate_and_robust_is_tighter(mpc):
     x0 = np.array([400, 200, 200, 0.1, 0, 0.1])
     nom = mpc.plan(2, x0)
     same = mpc.plan(2, x0, np.zeros(6), np.zeros((6, 6)))
-    assert np.allclose(nom.dv, same.dv)
+    assert np.allclose(nom.control, same.control)
     rob = mpc.plan(2, x0, np.zeros(6), 1e-8 * np.eye(6))
     margins = mpc.cone.margins(rob.predicted)
     assert rob.ok and np.min(margins) > 0.01  # strictly inside by the tightening
@@ -161,11 +161,11 @@ def test_warm_starts_same_plans_fewer_iterations():
                  for w, m in mpcs.items()}
         assert all(p.ok for p in plans.values())
         for w in ("previous-step", "shifted"):
-            assert np.max(np.abs(plans[w].dv - plans["workspace"].dv)) < 1e-8
+            assert np.max(np.abs(plans[w].control - plans["workspace"].control)) < 1e-8
         for w, p in plans.items():
             iters[w] += p.iterations
         # the nominal one-step propagation plus a small disturbance (independent of the plans)
-        x = mpcs["workspace"].predict_next_node(k, x, plans["workspace"].dv[0])
+        x = mpcs["workspace"].predict_next_node(k, x, plans["workspace"].control[0])
         x = x + np.concatenate([rng.normal(0, 0.05, 3), rng.normal(0, 2e-5, 3)])
     assert iters["previous-step"] < iters["shifted"] < iters["workspace"]
     with pytest.raises(InputError, match="warm_start"):

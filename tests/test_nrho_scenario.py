@@ -74,6 +74,11 @@ def test_mc_and_location_campaigns(tmp_path):
     # the node trace kept per run is the truth at t_0..t_N plus the post-braking point
     xn = np.asarray(_records[0]["result"]["nominal"]["x_nodes_m"])
     assert xn.shape == (6 + 2, 3) and np.allclose(xn[0], sc.x0[:3])
+    # the 30 s trace: 6 x 18 + 1 samples and the post-braking one, through the same nodes
+    xt = np.asarray(_records[0]["result"]["nominal"]["x_trace_m"])
+    assert xt.shape == (6 * 18 + 2, 3)
+    assert np.allclose(xt[:-1:18], xn[:-1], atol=6e-3) and np.allclose(xt[-1], xn[-1],
+                                                                        atol=6e-3)
     cs = load_scenario(preset="continuous", overrides={"controller": {"n_intervals": 3}})
     recs, csum = run_mc(cs, tmp_path / "mcc", runs=2, workers=1, progress=False)
     eff = [np.mean([r["result"][c]["control_effort_um2_s4"] for r in recs])
@@ -123,21 +128,21 @@ def test_continuous_plan_matches_truth_and_keeps_continuity():
     y = truth.initial_state(m.table.target_nd[0], sc.x0)
     n = 540
     for i in range(n):  # 1 s piecewise-constant steps over the first interval
-        u = mpc.accel(plan.zeta, i + 0.5)[0]
+        u = mpc.accel(plan.control, i + 0.5)[0]
         y = truth.propagate(float(i), y, float(i + 1), u)
     x_truth = truth.relative_lvlh(y)
-    x_pred = mpc.predict_next_node(0, sc.x0, plan.zeta)
+    x_pred = mpc.predict_next_node(0, sc.x0, plan.control)
     assert np.allclose(x_truth[:3], x_pred[:3], atol=2e-3)  # mm over 9 min
-    assert np.all(np.abs(mpc.accel(plan.zeta, np.linspace(0, 540, 50))) <= 1e-4 * (1 + 1e-6))
+    assert np.all(np.abs(mpc.accel(plan.control, np.linspace(0, 540, 50))) <= 1e-4 * (1 + 1e-6))
     # u, u', u'' vanish at t0 (notes 5.4)
     for nu in range(3):
-        assert np.allclose(mpc.accel(plan.zeta, 0.0, nu), 0.0, atol=1e-15)
+        assert np.allclose(mpc.accel(plan.control, 0.0, nu), 0.0, atol=1e-15)
     # the next plan continues u, u', u'' of this one at t_1
-    u_state = np.vstack([mpc.accel(plan.zeta, 540.0, nu)[0] for nu in range(3)])
+    u_state = np.vstack([mpc.accel(plan.control, 540.0, nu)[0] for nu in range(3)])
     nxt = mpc.plan(1, x_pred, None, None, u_state)
     assert nxt.ok
     for nu in range(3):
-        assert np.allclose(mpc.accel(nxt.zeta, 0.0, nu)[0], u_state[nu],
+        assert np.allclose(mpc.accel(nxt.control, 0.0, nu)[0], u_state[nu],
                            atol=1e-9 * 10.0 ** (-2 * nu))
     # the same program (robust, with a tightening that binds: without the covariance the
     # solution moves by ~100 %) through cvxpy + Clarabel
@@ -148,9 +153,9 @@ def test_continuous_plan_matches_truth_and_keeps_continuity():
     rob = mpc.plan(1, x_pred, mean, cov, u_state)
     z = _cvxpy_step(mpc.qp_data(1, x_pred, mean, cov, u_state))
     assert rob.ok and z is not None
-    assert np.max(np.abs(z * 1e-6 - rob.zeta.ravel())) < 1e-3 * np.max(np.abs(rob.zeta))
+    assert np.max(np.abs(z * 1e-6 - rob.control.ravel())) < 1e-3 * np.max(np.abs(rob.control))
     loose = mpc.plan(1, x_pred, mean, None, u_state)
-    assert np.max(np.abs(loose.zeta - rob.zeta)) > 0.1 * np.max(np.abs(rob.zeta))
+    assert np.max(np.abs(loose.control - rob.control)) > 0.1 * np.max(np.abs(rob.control))
 
 
 def test_cli_run_continuous(tmp_path):
@@ -179,15 +184,15 @@ def test_continuous_replayed_plan_prediction():
     assert plan.ok
     nl, dt = sc.controller.n_los, sc.controller.dt_s
     d = mpc.step_data(0)
-    z = plan.zeta.ravel() * 1e6
+    z = plan.control.ravel() * 1e6
     for j in (1, 2, 3):
         a, b = j * nl - 1, (j + 1) * nl - 1
         x_j = d.F[a] @ sc.x0 + d.Gz[6 * a:6 * a + 6] @ z
         x_next = d.F[b] @ sc.x0 + d.Gz[6 * b:6 * b + 6] @ z
-        got = mpc.predict_next_node(j, x_j, plan.zeta, j * dt)
+        got = mpc.predict_next_node(j, x_j, plan.control, j * dt)
         assert np.allclose(got, x_next, rtol=1e-9, atol=1e-9 * np.max(np.abs(x_next)))
         # the plan read from its own start instead (the old behaviour) is far off
-        wrong = mpc.predict_next_node(j, x_j, plan.zeta)
+        wrong = mpc.predict_next_node(j, x_j, plan.control)
         assert np.max(np.abs(wrong[:3] - x_next[:3])) > 1e-3
 
 

@@ -40,10 +40,10 @@ def _stats(v) -> dict[str, float]:
             "p90_s": float(np.percentile(a, 90)), "max_s": float(a.max()), "n": int(a.size)}
 
 
-def _replay(mpc: Any, steps: list[tuple], control: str) -> tuple[dict[str, Any], list]:
+def _replay(mpc: Any, steps: list[tuple]) -> tuple[dict[str, Any], list]:
     """Time ``mpc.plan`` on the recorded ``steps`` (after two warm-up calls for the solver
     workspaces): wall / thread-CPU / solve-only statistics, the number solved, and each
-    plan's ``control`` field (``dv`` or ``zeta``) for the cross-solver comparison."""
+    plan's ``control`` (impulses or control points) for the cross-solver comparison."""
     for st in steps[:2]:
         mpc.plan(*st)
     total, cpu, solve, ok, sol = [], [], [], 0, []
@@ -54,7 +54,7 @@ def _replay(mpc: Any, steps: list[tuple], control: str) -> tuple[dict[str, Any],
         cpu.append(time.thread_time() - c0)
         solve.append(p.solve_s)
         ok += p.ok
-        sol.append(getattr(p, control))
+        sol.append(p.control)
     return {**_stats(total), "cpu": _stats(cpu), "solve_only": _stats(solve), "solved": ok}, sol
 
 
@@ -173,7 +173,7 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
                    np.vstack([ref.accel(zeta, c.dt_s, nu)[0] for nu in range(3)]))
         steps.append((k, run1.x_nodes[k].copy(), mean.copy(), cov.copy(), u_state))
         p = ref.plan(k, run1.x_nodes[k], mean, cov, u_state)
-        zeta = p.zeta if p.ok else zeta
+        zeta = p.control if p.ok else zeta
     out: dict[str, Any] = {"continuous_stm_precompute": _stats(stm),
                            "continuous_qp_prepare_s": prep,
                            "continuous_qp_size": {"variables": 3 * ref.n_c,
@@ -181,7 +181,7 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
                                                               .shape[0])}}
     sols: dict[str, list] = {}
     for name, mpc in mpcs.items():
-        out[f"continuous_qp_step_{name}"], sols[name] = _replay(mpc, steps, "zeta")
+        out[f"continuous_qp_step_{name}"], sols[name] = _replay(mpc, steps)
     for name in ("osqp", "clarabel"):
         diffs = [float(np.max(np.abs(a - b))) for a, b in zip(sols[name], sols["daqp"],
                                                               strict=True)
@@ -265,7 +265,7 @@ def run(seed: int = 1) -> dict[str, Any]:
                                        "los_rows": 5 * c.n_los * c.n_intervals}}
     sols: dict[str, list] = {}
     for name, mpc in mpcs.items():
-        out[f"impulsive_qp_step_{name}"], sols[name] = _replay(mpc, steps, "dv")
+        out[f"impulsive_qp_step_{name}"], sols[name] = _replay(mpc, steps)
     # cvxpy baseline on the same arrays (soft program, k >= 1)
     total, cpu, dev, failed = [], [], [], 0
     for k, x, m, s in steps[1:]:

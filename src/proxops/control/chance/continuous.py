@@ -21,18 +21,19 @@ does not give ``gamma_zeta`` or its units, notes 9.7 [AMB]) plus the terminal pe
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from proxops.astro.crtbp.relative import RelativeStmTable
+from proxops.control.chance.plan import ChancePlan
 from proxops.control.chance.tightening import ChanceTarget, CompactRows, chi2_level
 from proxops.control.qp_backends import make_backend
 from proxops.numerics.bspline import ClampedBSpline
 from proxops.sets.los_cone import LosCone
 from proxops.validation import InputError, require_positive
 
-__all__ = ["ContinuousChanceMpc", "ContinuousMpcSettings", "SplinePlan"]
+__all__ = ["ContinuousChanceMpc", "ContinuousMpcSettings"]
 
 _SU = 1e-6  # solver unit of the control points: um/s^2
 
@@ -84,20 +85,6 @@ class ContinuousMpcSettings(ChanceTarget):
         if self.gamma_zeta <= 0:
             raise InputError("gamma_zeta", self.gamma_zeta, "must be > 0")
         chi2_level(self.p)
-
-
-@dataclass
-class SplinePlan:
-    """One solved (or failed) program: control points ``zeta`` (n_c, 3) [m/s^2]."""
-
-    k: int
-    zeta: np.ndarray | None
-    ok: bool
-    status: str
-    solve_s: float
-    build_s: float
-    terminal: str = "soft"
-    predicted: np.ndarray | None = field(default=None, repr=False)
 
 
 @dataclass
@@ -318,7 +305,7 @@ class ContinuousChanceMpc:
         return {"H": self._hessian(k, kind), "f": f, "C": C, "lower": lo, "upper": hi}
 
     def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
-             cov: np.ndarray | None = None, u_state: np.ndarray | None = None) -> SplinePlan:
+             cov: np.ndarray | None = None, u_state: np.ndarray | None = None) -> ChancePlan:
         """Solve step ``k`` from ``x``; ``u_state`` = rows ``(u, u', u'')`` at ``t_k`` of the
         previous plan (3 x 3, zero at ``k = 0``)."""
         w0 = time.perf_counter()
@@ -340,5 +327,5 @@ class ContinuousChanceMpc:
                 break
         zeta = None if not res.ok else res.z.reshape(self.n_c, 3) * _SU
         pred = None if zeta is None else c + (d.Gz @ (zeta.ravel() / _SU)).reshape(-1, 6)
-        return SplinePlan(k, zeta, res.ok, res.status, res.solve_time,
+        return ChancePlan(k, zeta, res.ok, res.status, res.solve_time,
                           time.perf_counter() - w0 - res.solve_time, kind, pred)

@@ -28,17 +28,18 @@ objective is the thesis's in SI.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from proxops.astro.crtbp.relative import RelativeStmTable
+from proxops.control.chance.plan import ChancePlan
 from proxops.control.chance.tightening import ChanceTarget, CompactRows, chi2_level
 from proxops.control.qp_backends import make_backend
 from proxops.sets.los_cone import LosCone
 from proxops.validation import InputError, require_positive
 
-__all__ = ["ImpulsiveChanceMpc", "ImpulsiveMpcSettings", "MpcPlan"]
+__all__ = ["ImpulsiveChanceMpc", "ImpulsiveMpcSettings"]
 
 
 def be_rows(be) -> np.ndarray:
@@ -102,23 +103,6 @@ class ImpulsiveMpcSettings(ChanceTarget):
         chi2_level(self.p)  # validates p in (0, 1)
         if self.tightening not in ("thesis", "gaussian"):
             raise InputError("tightening", self.tightening, "must be thesis or gaussian")
-
-
-@dataclass
-class MpcPlan:
-    """One solved (or failed) program: impulses ``dv`` (N+1, 3) [m/s] at ``t_k .. t_{k+N}``."""
-
-    k: int
-    dv: np.ndarray | None
-    ok: bool
-    status: str
-    solve_s: float
-    build_s: float
-    terminal: str = "soft"
-    predicted: np.ndarray | None = field(default=None, repr=False)
-    """Predicted mean states at the LOS samples (n_samples, 6)."""
-    iterations: int = -1
-    """The solver's iterations on the program that gave the plan (or the last one tried)."""
 
 
 @dataclass
@@ -326,7 +310,7 @@ class ImpulsiveChanceMpc:
         return new
 
     def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
-             cov: np.ndarray | None = None) -> MpcPlan:
+             cov: np.ndarray | None = None) -> ChancePlan:
         """Solve the program of step ``k`` from the measured state ``x`` (pre-impulse) with the
         disturbance estimate ``(mean, cov)`` (``None``: zero, the non-robust baseline)."""
         w0 = time.perf_counter()
@@ -361,5 +345,5 @@ class ImpulsiveChanceMpc:
         c = d.F @ x + d.Gdx @ mean
         dv = None if not res.ok else res.z[:3 * (N + 1)].reshape(N + 1, 3) * _SV
         pred = None if dv is None else c + (d.G @ dv.ravel()).reshape(-1, 6)
-        return MpcPlan(k, dv, res.ok, res.status, res.solve_time,
+        return ChancePlan(k, dv, res.ok, res.status, res.solve_time,
                        time.perf_counter() - w0 - res.solve_time, kind, pred, res.iterations)

@@ -122,14 +122,16 @@ def mc_figure(rows: list[dict], path: Path, continuous: bool = False) -> Path:
 def mc_trajectories_figure(rows: list[dict], cone, controller: str, path: Path) -> Path:
     """All Monte Carlo trajectories of one controller in the x-z and x-y planes with the LOS
     cone (thesis Figs. 4.6 / 4.9 impulsive, 4.12 / 4.15 continuous), and x-z near the target;
-    red: LOS violated (the minority class is drawn on top). The campaign keeps the truth
-    positions at the MPC nodes (9 min apart; ``x_nodes_m``), so the lines join the nodes (the
-    LOS check itself is on the 10 s truth grid)."""
-    sel = [r for r in rows if r["controller"] == controller and "x_nodes_m" in r]
+    red: LOS violated (the minority class is drawn on top). The lines follow the truth trace
+    the campaign keeps (``x_trace_m``, 30 s apart; the LOS check itself is on the 10 s
+    grid), or the MPC nodes (9 min apart, ``x_nodes_m``) for rows without it."""
+    sel = [r for r in rows if r["controller"] == controller
+           and ("x_trace_m" in r or "x_nodes_m" in r)]
     fig, axes = new_figure(1, 3, size=(14, 4.2))
     if not sel:
         return save_figure(fig, path)
-    xs = [np.asarray(r["x_nodes_m"], float) for r in sel]
+    traced = all("x_trace_m" in r for r in sel)
+    xs = [np.asarray(r["x_trace_m"] if traced else r["x_nodes_m"], float) for r in sel]
     xmax = max(float(np.max(x[:, 0])) for x in xs) * 1.05
     ok = np.array([bool(r["los_satisfied"]) for r in sel])
     order = sorted(range(len(sel)), key=lambda i: ok[i] == (ok.mean() < 0.5))
@@ -143,7 +145,7 @@ def mc_trajectories_figure(rows: list[dict], cone, controller: str, path: Path) 
         ax.set_ylabel(f"{plane} (LVLH) [m]")
     axes[2].set_xlim(-5.0, 50.0)
     axes[2].set_ylim(-35.0, 35.0)
-    axes[2].set_title("near the target (nodes)")
+    axes[2].set_title("near the target (30 s trace)" if traced else "near the target (nodes)")
     axes[0].set_title(f"{controller}: {len(sel)} runs, {100 * ok.mean():.0f} % LOS satisfied "
                       "(red: violated)")
     return save_figure(fig, path)

@@ -240,8 +240,8 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
             plan = mpc.plan(k, x_meas, mean, cov)
             L.solved(k, plan)
             if plan.ok:
-                prev_plan, prev_k = plan.dv, k
-                dv = plan.dv[0]
+                prev_plan, prev_k = plan.control, k
+                dv = plan.control[0]
             elif c.infeasible_action == "previous-plan" and prev_plan is not None:
                 dv = prev_plan[k - prev_k]
             else:
@@ -310,10 +310,10 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
         plan = mpc.plan(k, x_meas, mean, cov, u_state)
         L.solved(k, plan)
         if plan.ok:
-            prev, prev_k = plan.zeta, k
+            prev, prev_k = plan.control, k
         # the plan in force and its local time offset on this interval
         if plan.ok:
-            zeta_used, off = plan.zeta, 0.0
+            zeta_used, off = plan.control, 0.0
         elif prev is not None and c.infeasible_action == "previous-plan":
             zeta_used, off = prev, (k - prev_k) * dt
         else:

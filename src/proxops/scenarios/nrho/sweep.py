@@ -25,7 +25,13 @@ from proxops.scenarios.nrho.config import NrhoScenario, scenario_from_dict
 from proxops.sim.results import to_jsonable
 from proxops.validation import InputError
 
-__all__ = ["location_task", "mc_task", "run_location_study", "run_mc", "wilson_interval"]
+__all__ = ["MC_TRACE_STEP_S", "location_task", "mc_task", "run_location_study", "run_mc",
+           "wilson_interval"]
+
+MC_TRACE_STEP_S = 30.0
+"""Spacing of the truth trace a Monte Carlo run keeps for the all-runs figures [s] (the LOS
+check itself is on every ``los_check_step_s`` sample; the full 10 s trace of 200 runs would
+make ``campaign.json`` ~10 MB)."""
 
 
 def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -39,6 +45,12 @@ def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return (float(c - h), float(c + h))
 
 
+def _multiples(t: np.ndarray, step: float) -> np.ndarray:
+    """Indices of the samples at multiples of ``step`` and of the last sample."""
+    q = t / step
+    return np.unique(np.append(np.flatnonzero(np.abs(q - np.round(q)) < 1e-6), t.size - 1))
+
+
 def mc_task(case: dict[str, Any]) -> dict[str, Any]:
     """Both controllers on one mishap realization (top-level: picklable for the workers)."""
     from proxops.scenarios.nrho.mission import simulate
@@ -46,9 +58,13 @@ def mc_task(case: dict[str, Any]) -> dict[str, Any]:
     sc = scenario_from_dict(case["scenario"])
     out = {}
     for ctl in ("robust", "nominal"):
-        run = simulate(sc, ctl, int(case["seed"]), record=False)
-        # the truth positions at the nodes, for the all-runs Figs. 4.6 / 4.9 / 4.12 / 4.15
-        out[ctl] = {**run.metrics, "x_nodes_m": np.round(run.x[:, :3], 4).tolist()}
+        run = simulate(sc, ctl, int(case["seed"]), record=True)
+        # the truth positions at the nodes and on the truth trace thinned to MC_TRACE_STEP_S
+        # (and its last sample), for the all-runs Figs. 4.6 / 4.9 / 4.12 / 4.15
+        nodes, trace = (_multiples(run.t, step) for step in (sc.controller.dt_s,
+                                                              MC_TRACE_STEP_S))
+        out[ctl] = {**run.metrics, "x_nodes_m": np.round(run.x[nodes, :3], 4).tolist(),
+                    "x_trace_m": np.round(run.x[trace, :3], 2).tolist()}
     return out
 
 
@@ -138,8 +154,8 @@ def location_task(case: dict[str, Any]) -> dict[str, Any]:
     if not plan.ok:
         return {"ok": False, "status": plan.status}
     return {"ok": True, "orbit_fraction": float(case["orbit_fraction"]),
-            "dv_l1_m_s": float(np.abs(plan.dv).sum()),
-            "dv_l2_m_s": float(np.linalg.norm(plan.dv, axis=1).sum()),
+            "dv_l1_m_s": float(np.abs(plan.control).sum()),
+            "dv_l2_m_s": float(np.linalg.norm(plan.control, axis=1).sum()),
             "terminal": plan.terminal,
             "x_samples": plan.predicted[:, :3].tolist()}
 
