@@ -186,3 +186,32 @@ def test_controller_section_defaults_are_the_settings_defaults():
             assert getattr(sec, f.name) == getattr(ref, f.name), f.name
     assert sec.impulsive_settings() == ImpulsiveMpcSettings()
     assert sec.continuous_settings() == ContinuousMpcSettings()
+
+
+def test_bench_replay_and_cvxpy_baseline(mpc):
+    # proxops bench nrho: the replay times the same plans a direct call gives, and the cvxpy
+    # baseline built from qp_data (with the impulsive box) solves the program DAQP solves
+    from proxops.bench.nrho import _cvxpy_step, _replay
+
+    x0 = np.array([400.0, 200.0, 200.0, 0.1, 0.0, 0.1])
+    rng = np.random.default_rng(5)
+    cov = _random_cov(rng) * 0.05
+    steps = [(0, x0, None, None)] + [(k, x0 + np.r_[rng.normal(0, 1.0, 3), np.zeros(3)],
+                                      np.zeros(6), cov) for k in (1, 2, 3)]
+    stats, sols = _replay(mpc, steps)
+    assert stats["n"] == 4 and stats["solved"] == 4 and stats["cpu"]["n"] == 4
+    assert stats["solve_only"]["max_s"] <= stats["max_s"]
+    for st, sol in zip(steps, sols, strict=True):
+        assert np.allclose(sol, mpc.plan(*st).control, atol=1e-9)
+    d = mpc.qp_data(*steps[2])
+    z = _cvxpy_step(d)
+    assert z is not None and np.all(np.abs(z) <= d["ub"] + 1e-6)
+    # the soft program is flat along the terminal directions: compare the optimal costs
+    cost = [0.5 * v @ d["H"] @ v + d["f"] @ v for v in (z, sols[2].ravel() / 1e-3)]
+    assert cost[0] == pytest.approx(cost[1], rel=1e-5, abs=1e-6 * abs(cost[1]))
+    # the box is part of the baseline's program: a 1 mm/s box binds (the optimum above
+    # needs more) and is kept
+    tight = {**d, "lb": -np.ones_like(d["lb"]), "ub": np.ones_like(d["ub"])}
+    assert np.max(np.abs(z)) > 1.5
+    z2 = _cvxpy_step(tight)
+    assert z2 is not None and np.max(np.abs(z2)) <= 1.0 + 1e-6

@@ -59,7 +59,9 @@ def _replay(mpc: Any, steps: list[tuple]) -> tuple[dict[str, Any], list]:
 
 
 def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
-    """The program ``min 1/2 z'Hz + f'z, lower <= C z <= upper`` built and solved by cvxpy."""
+    """The program ``min 1/2 z'Hz + f'z, lower <= C z <= upper`` (and ``lb <= z <= ub`` if
+    ``d`` has them: the impulsive box) built and solved by cvxpy + Clarabel; ``None`` if the
+    solver fails."""
     import cvxpy as cp
 
     z = cp.Variable(d["H"].shape[0])
@@ -68,6 +70,8 @@ def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
     up = np.isfinite(hi) & ~eq
     dn = np.isfinite(lo) & ~eq
     cons = [d["C"][up] @ z <= hi[up]]
+    if "lb" in d:
+        cons += [z >= d["lb"], z <= d["ub"]]
     if dn.any():
         cons.append(d["C"][dn] @ z >= lo[dn])
     if eq.any():
@@ -218,8 +222,6 @@ def run(seed: int = 1) -> dict[str, Any]:
     """Time the precomputation and the per-step QP; returns the JSON-ready result."""
     import os
 
-    import cvxpy as cp
-
     from proxops.astro.crtbp import nrho, relative_stm_table
     from proxops.control.chance import ImpulsiveChanceMpc
     from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator
@@ -270,18 +272,12 @@ def run(seed: int = 1) -> dict[str, Any]:
     total, cpu, dev, failed = [], [], [], 0
     for k, x, m, s in steps[1:]:
         w0, c0 = time.perf_counter(), time.thread_time()
-        d = ref.qp_data(k, x, m, s)
-        z = cp.Variable(d["H"].shape[0])
-        prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(d["H"])) + d["f"] @ z),
-                          [z >= d["lb"], z <= d["ub"], d["C"] @ z <= d["upper"]])
-        try:
-            prob.solve(solver="CLARABEL")
-        except cp.error.SolverError:
-            failed += 1
+        z = _cvxpy_step(ref.qp_data(k, x, m, s))
         total.append(time.perf_counter() - w0)
         cpu.append(time.thread_time() - c0)
-        if z.value is not None and sols["daqp"][k] is not None:
-            dev.append(float(np.max(np.abs(z.value * 1e-3 - sols["daqp"][k].ravel()))))
+        failed += z is None
+        if z is not None and sols["daqp"][k] is not None:
+            dev.append(float(np.max(np.abs(z * 1e-3 - sols["daqp"][k].ravel()))))
     out["impulsive_qp_step_cvxpy_clarabel"] = {**_stats(total), "cpu": _stats(cpu),
                                                "solver_failures": failed,
                                                "max_dv_diff_vs_daqp_m_s": max(dev, default=None)}
