@@ -217,21 +217,21 @@ def test_los_checked_on_the_fine_grid_without_recording(preset, seed):
     assert np.all(np.isin(thin.x_nodes, full.x_nodes))
 
 
-def test_bench_in_loop_steps_times_every_plan(monkeypatch):
-    # the in-loop timing sees every plan call of the closed loop (N per run and controller)
-    # and leaves the controller's own method in place afterwards
-    import proxops.scenarios.nrho as pkg
+def test_bench_in_loop_steps_times_every_plan():
+    # the in-loop timing sees every plan call of the closed loop (N per run and controller),
+    # does not change the runs, and leaves the controller's own method in place afterwards
     from proxops.bench.nrho import in_loop_steps
     from proxops.scenarios.nrho import mission
 
-    orig_load = pkg.load_scenario
-    monkeypatch.setattr(pkg, "load_scenario", lambda c, p: orig_load(
-        c, p, {"controller": {"n_intervals": 4}}))
-    out = in_loop_steps("impulsive", seeds=(1, 2))
+    ov = {"controller": {"n_intervals": 4}}
+    out = in_loop_steps("impulsive", seeds=(1, 2), overrides=ov)
     assert out["robust"]["n"] == 2 * 4 and out["nominal"]["n"] == 2 * 4
     assert 0.0 < out["robust"]["median_s"] <= out["robust"]["max_s"]
-    sc = orig_load(None, "impulsive", {"controller": {"n_intervals": 4}})
+    assert out["robust"]["iterations_mean"] >= 1.0
+    sc = load_scenario(None, "impulsive", ov)
     assert "plan" not in vars(mission.model(sc).mpc)
+    assert out["nominal"]["dv_l1_m_s"] == [mission.simulate(sc, "nominal", s, record=False)
+                                           .metrics["dv_l1_m_s"] for s in (1, 2)]
 
 
 def test_continuous_tightening_and_horizon_end_options():

@@ -85,7 +85,8 @@ def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
     return z.value
 
 
-def in_loop_steps(preset: str, seeds: tuple[int, ...] = (1, 1000, 1001)) -> dict[str, Any]:
+def in_loop_steps(preset: str, seeds: tuple[int, ...] = (1, 1000, 1001),
+                  overrides: dict[str, Any] | None = None) -> dict[str, Any]:
     """Per-step CPU time of the default (DAQP) program inside the closed loop.
 
     The thread CPU time of every ``plan`` call of :func:`~proxops.scenarios.nrho.simulate`
@@ -99,32 +100,39 @@ def in_loop_steps(preset: str, seeds: tuple[int, ...] = (1, 1000, 1001)) -> dict
         The scenario preset.
     seeds : tuple of int
         The realizations.
+    overrides : dict, optional
+        Scenario overrides (e.g. ``{"controller": {"warm_start": "workspace"}}``).
 
     Returns
     -------
-    dict with ``robust`` / ``nominal`` statistics (:func:`_stats` of the CPU seconds).
+    dict with ``robust`` / ``nominal`` statistics (:func:`_stats` of the CPU seconds, plus
+    ``iterations_mean``, the solver's mean iterations per plan) and ``dv_l1_m_s`` / ``effort``
+    per seed (the metric of the runs, to compare settings that must not change the plans).
     """
     from proxops.scenarios.nrho import load_scenario, model, simulate
 
-    sc = load_scenario(None, preset)
+    sc = load_scenario(None, preset, overrides)
     mpc = model(sc).mpc
     orig = mpc.plan  # the bound method; the wrapper shadows it on the instance
     cpu: list[float] = []
+    its: list[int] = []
 
     def timed(*a, **kw):
         c0 = time.thread_time()
         p = orig(*a, **kw)
         cpu.append(time.thread_time() - c0)
+        its.append(p.iterations)
         return p
 
     out: dict[str, Any] = {"seeds": list(seeds)}
+    key = "dv_l1_m_s" if preset == "impulsive" else "control_effort_um2_s4"
     mpc.plan = timed
     try:
         for ctl in ("robust", "nominal"):
             cpu.clear()
-            for s in seeds:
-                simulate(sc, ctl, s, record=False)
-            out[ctl] = _stats(cpu)
+            its.clear()
+            metric = [simulate(sc, ctl, s, record=False).metrics[key] for s in seeds]
+            out[ctl] = {**_stats(cpu), "iterations_mean": float(np.mean(its)), key: metric}
     finally:
         del mpc.plan  # back to the class's method
     return out
