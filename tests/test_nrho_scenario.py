@@ -105,7 +105,10 @@ def test_example_runs_short(monkeypatch):
 @pytest.mark.parametrize("bad,field", [({"orbit": {"resonance": "x"}}, "orbit.resonance"),
                                        ({"controller": {"tightening": "nope"}}, "tightening"),
                                        ({"truth": {"elliptic": 1}}, "elliptic"),
-                                       ({"orbit": {"lvlh_j_axis": "up"}}, "orbit.lvlh_j_axis")])
+                                       ({"orbit": {"lvlh_j_axis": "up"}}, "orbit.lvlh_j_axis"),
+                                       ({"controller": {"horizon_end": "x"}}, "horizon_end"),
+                                       ({"controller": {"tightening_end": 1}}, "tightening_end"),
+                                       ({"controller": {"warm_start": "hot"}}, "warm_start")])
 def test_bad_scenarios(bad, field):
     from proxops.validation import InputError
 
