@@ -84,8 +84,8 @@ class ImpulsiveMpcSettings(ChanceTarget):
     horizon); ``"shifted"``, that set moved one interval forward (impulse ``i`` -> ``i - 1``,
     sample ``s`` -> ``s - n_los``, i.e. the same absolute times); ``"workspace"``, whatever
     step ``k``'s own workspace last held (the previous run's solve of the same step in a
-    campaign, empty in the first). Measured on a robust replay (40 steps): 52 / 74 / 121
-    active-set iterations per step (docs/BENCHMARKS.md)."""
+    campaign, empty in the first). Measured in the closed loop (robust, 120 plans): 47.6 /
+    70.5 / 98.4 active-set iterations per plan (docs/BENCHMARKS.md)."""
 
     def __post_init__(self) -> None:
         if self.warm_start not in ("previous-step", "shifted", "workspace"):
