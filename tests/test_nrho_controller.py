@@ -114,14 +114,14 @@ def test_open_loop_qp_meets_terminal_and_matches_cvxpy(mpc):
     x = x + cp.hstack([np.zeros(3), dv[N]])
     cons += [cone.A @ x <= cone.b, x == 0]
     cp.Problem(cp.Minimize(cp.sum_squares(dv)), cons).solve(solver="CLARABEL")
-    assert np.allclose(plan.dv, dv.value, atol=1e-6)
+    assert np.allclose(plan.control, dv.value, atol=1e-6)
 
 
 def test_nominal_equals_zero_estimate_and_robust_is_tighter(mpc):
     x0 = np.array([400, 200, 200, 0.1, 0, 0.1])
     nom = mpc.plan(2, x0)
     same = mpc.plan(2, x0, np.zeros(6), np.zeros((6, 6)))
-    assert np.allclose(nom.dv, same.dv)
+    assert np.allclose(nom.control, same.control)
     rob = mpc.plan(2, x0, np.zeros(6), 1e-8 * np.eye(6))
     margins = mpc.cone.margins(rob.predicted)
     assert rob.ok and np.min(margins) > 0.01  # strictly inside by the tightening
@@ -136,3 +136,82 @@ def test_scenario_input_errors():
         load_scenario(overrides={"controller": {"p": 1.2}})
     with pytest.raises(InputError, match=r"controller\.bogus"):
         load_scenario(overrides={"controller": {"bogus": 1}})
+
+
+def test_warm_starts_same_plans_fewer_iterations():
+    # warm_start "previous-step" / "shifted" (DAQP starts from step k-1's optimal working set,
+    # as it is or moved one interval) must give the plans of the workspace's own warm start
+    # (a strictly convex QP has one optimum), in fewer active-set iterations along a closed
+    # loop than the cold first run ("workspace"), and "previous-step" in fewer than
+    # "shifted" (measured on this sequence: 31 / 35 / 66)
+    from dataclasses import replace
+
+    o = nrho("4:1")
+    s = ImpulsiveMpcSettings(n_intervals=N)
+    tab = relative_stm_table(o, 0.5 * o.period, s.dt_s / s.n_los, 2 * N * s.n_los)
+    cone = LosCone.from_half_angle(30.0, 5.0)
+    mpcs = {w: ImpulsiveChanceMpc(tab, replace(s, warm_start=w), cone)
+            for w in ("previous-step", "shifted", "workspace")}
+    rng = np.random.default_rng(3)
+    cov = _random_cov(rng) * 0.05
+    x = np.array([400.0, 200.0, 200.0, 0.1, 0.0, 0.1])
+    iters = {w: 0 for w in mpcs}
+    for k in range(N):
+        plans = {w: m.plan(k, x, None if k == 0 else np.zeros(6), None if k == 0 else cov)
+                 for w, m in mpcs.items()}
+        assert all(p.ok for p in plans.values())
+        for w in ("previous-step", "shifted"):
+            assert np.max(np.abs(plans[w].control - plans["workspace"].control)) < 1e-8
+        for w, p in plans.items():
+            iters[w] += p.iterations
+        # the nominal one-step propagation plus a small disturbance (independent of the plans)
+        x = mpcs["workspace"].predict_next_node(k, x, plans["workspace"].control[0])
+        x = x + np.concatenate([rng.normal(0, 0.05, 3), rng.normal(0, 2e-5, 3)])
+    assert iters["previous-step"] < iters["shifted"] < iters["workspace"]
+    with pytest.raises(InputError, match="warm_start"):
+        ImpulsiveMpcSettings(warm_start="hot")
+
+
+def test_controller_section_defaults_are_the_settings_defaults():
+    # one source of truth: the scenario's [controller] defaults are the settings classes'
+    from dataclasses import fields
+
+    from proxops.control.chance.continuous import ContinuousMpcSettings
+    from proxops.scenarios.nrho.config import ControllerSection
+
+    sec = ControllerSection()
+    for cls in (ImpulsiveMpcSettings, ContinuousMpcSettings):
+        ref = cls()
+        for f in fields(cls):
+            assert getattr(sec, f.name) == getattr(ref, f.name), f.name
+    assert sec.impulsive_settings() == ImpulsiveMpcSettings()
+    assert sec.continuous_settings() == ContinuousMpcSettings()
+
+
+def test_bench_replay_and_cvxpy_baseline(mpc):
+    # proxops bench nrho: the replay times the same plans a direct call gives, and the cvxpy
+    # baseline built from qp_data (with the impulsive box) solves the program DAQP solves
+    from proxops.bench.nrho import _cvxpy_step, _replay
+
+    x0 = np.array([400.0, 200.0, 200.0, 0.1, 0.0, 0.1])
+    rng = np.random.default_rng(5)
+    cov = _random_cov(rng) * 0.05
+    steps = [(0, x0, None, None)] + [(k, x0 + np.r_[rng.normal(0, 1.0, 3), np.zeros(3)],
+                                      np.zeros(6), cov) for k in (1, 2, 3)]
+    stats, sols = _replay(mpc, steps)
+    assert stats["n"] == 4 and stats["solved"] == 4 and stats["cpu"]["n"] == 4
+    assert stats["solve_only"]["max_s"] <= stats["max_s"]
+    for st, sol in zip(steps, sols, strict=True):
+        assert np.allclose(sol, mpc.plan(*st).control, atol=1e-9)
+    d = mpc.qp_data(*steps[2])
+    z = _cvxpy_step(d)
+    assert z is not None and np.all(np.abs(z) <= d["ub"] + 1e-6)
+    # the soft program is flat along the terminal directions: compare the optimal costs
+    cost = [0.5 * v @ d["H"] @ v + d["f"] @ v for v in (z, sols[2].ravel() / 1e-3)]
+    assert cost[0] == pytest.approx(cost[1], rel=1e-5, abs=1e-6 * abs(cost[1]))
+    # the box is part of the baseline's program: a 1 mm/s box binds (the optimum above
+    # needs more) and is kept
+    tight = {**d, "lb": -np.ones_like(d["lb"]), "ub": np.ones_like(d["ub"])}
+    assert np.max(np.abs(z)) > 1.5
+    z2 = _cvxpy_step(tight)
+    assert z2 is not None and np.max(np.abs(z2)) <= 1.0 + 1e-6

@@ -74,6 +74,11 @@ def test_mc_and_location_campaigns(tmp_path):
     # the node trace kept per run is the truth at t_0..t_N plus the post-braking point
     xn = np.asarray(_records[0]["result"]["nominal"]["x_nodes_m"])
     assert xn.shape == (6 + 2, 3) and np.allclose(xn[0], sc.x0[:3])
+    # the 30 s trace: 6 x 18 + 1 samples and the post-braking one, through the same nodes
+    xt = np.asarray(_records[0]["result"]["nominal"]["x_trace_m"])
+    assert xt.shape == (6 * 18 + 2, 3)
+    assert np.allclose(xt[:-1:18], xn[:-1], atol=6e-3) and np.allclose(xt[-1], xn[-1],
+                                                                        atol=6e-3)
     cs = load_scenario(preset="continuous", overrides={"controller": {"n_intervals": 3}})
     recs, csum = run_mc(cs, tmp_path / "mcc", runs=2, workers=1, progress=False)
     eff = [np.mean([r["result"][c]["control_effort_um2_s4"] for r in recs])
@@ -97,13 +102,17 @@ def test_example_runs_short(monkeypatch):
     assert set(out) == {"robust", "nominal"}
 
 
-@pytest.mark.parametrize("bad", [{"orbit": {"resonance": "x"}},
-                                 {"controller": {"tightening": "nope"}},
-                                 {"truth": {"elliptic": 1}}])
-def test_bad_scenarios(bad):
+@pytest.mark.parametrize("bad,field", [({"orbit": {"resonance": "x"}}, "orbit.resonance"),
+                                       ({"controller": {"tightening": "nope"}}, "tightening"),
+                                       ({"truth": {"elliptic": 1}}, "elliptic"),
+                                       ({"orbit": {"lvlh_j_axis": "up"}}, "orbit.lvlh_j_axis"),
+                                       ({"controller": {"horizon_end": "x"}}, "horizon_end"),
+                                       ({"controller": {"tightening_end": 1}}, "tightening_end"),
+                                       ({"controller": {"warm_start": "hot"}}, "warm_start")])
+def test_bad_scenarios(bad, field):
     from proxops.validation import InputError
 
-    with pytest.raises(InputError):
+    with pytest.raises(InputError, match=field):
         load_scenario(overrides=bad)
 
 
@@ -122,21 +131,21 @@ def test_continuous_plan_matches_truth_and_keeps_continuity():
     y = truth.initial_state(m.table.target_nd[0], sc.x0)
     n = 540
     for i in range(n):  # 1 s piecewise-constant steps over the first interval
-        u = mpc.accel(plan.zeta, i + 0.5)[0]
+        u = mpc.accel(plan.control, i + 0.5)[0]
         y = truth.propagate(float(i), y, float(i + 1), u)
     x_truth = truth.relative_lvlh(y)
-    x_pred = mpc.predict_next_node(0, sc.x0, plan.zeta)
+    x_pred = mpc.predict_next_node(0, sc.x0, plan.control)
     assert np.allclose(x_truth[:3], x_pred[:3], atol=2e-3)  # mm over 9 min
-    assert np.all(np.abs(mpc.accel(plan.zeta, np.linspace(0, 540, 50))) <= 1e-4 * (1 + 1e-6))
+    assert np.all(np.abs(mpc.accel(plan.control, np.linspace(0, 540, 50))) <= 1e-4 * (1 + 1e-6))
     # u, u', u'' vanish at t0 (notes 5.4)
     for nu in range(3):
-        assert np.allclose(mpc.accel(plan.zeta, 0.0, nu), 0.0, atol=1e-15)
+        assert np.allclose(mpc.accel(plan.control, 0.0, nu), 0.0, atol=1e-15)
     # the next plan continues u, u', u'' of this one at t_1
-    u_state = np.vstack([mpc.accel(plan.zeta, 540.0, nu)[0] for nu in range(3)])
+    u_state = np.vstack([mpc.accel(plan.control, 540.0, nu)[0] for nu in range(3)])
     nxt = mpc.plan(1, x_pred, None, None, u_state)
     assert nxt.ok
     for nu in range(3):
-        assert np.allclose(mpc.accel(nxt.zeta, 0.0, nu)[0], u_state[nu],
+        assert np.allclose(mpc.accel(nxt.control, 0.0, nu)[0], u_state[nu],
                            atol=1e-9 * 10.0 ** (-2 * nu))
     # the same program (robust, with a tightening that binds: without the covariance the
     # solution moves by ~100 %) through cvxpy + Clarabel
@@ -147,9 +156,9 @@ def test_continuous_plan_matches_truth_and_keeps_continuity():
     rob = mpc.plan(1, x_pred, mean, cov, u_state)
     z = _cvxpy_step(mpc.qp_data(1, x_pred, mean, cov, u_state))
     assert rob.ok and z is not None
-    assert np.max(np.abs(z * 1e-6 - rob.zeta.ravel())) < 1e-3 * np.max(np.abs(rob.zeta))
+    assert np.max(np.abs(z * 1e-6 - rob.control.ravel())) < 1e-3 * np.max(np.abs(rob.control))
     loose = mpc.plan(1, x_pred, mean, None, u_state)
-    assert np.max(np.abs(loose.zeta - rob.zeta)) > 0.1 * np.max(np.abs(rob.zeta))
+    assert np.max(np.abs(loose.control - rob.control)) > 0.1 * np.max(np.abs(rob.control))
 
 
 def test_cli_run_continuous(tmp_path):
@@ -178,15 +187,15 @@ def test_continuous_replayed_plan_prediction():
     assert plan.ok
     nl, dt = sc.controller.n_los, sc.controller.dt_s
     d = mpc.step_data(0)
-    z = plan.zeta.ravel() * 1e6
+    z = plan.control.ravel() * 1e6
     for j in (1, 2, 3):
         a, b = j * nl - 1, (j + 1) * nl - 1
         x_j = d.F[a] @ sc.x0 + d.Gz[6 * a:6 * a + 6] @ z
         x_next = d.F[b] @ sc.x0 + d.Gz[6 * b:6 * b + 6] @ z
-        got = mpc.predict_next_node(j, x_j, plan.zeta, j * dt)
+        got = mpc.predict_next_node(j, x_j, plan.control, j * dt)
         assert np.allclose(got, x_next, rtol=1e-9, atol=1e-9 * np.max(np.abs(x_next)))
         # the plan read from its own start instead (the old behaviour) is far off
-        wrong = mpc.predict_next_node(j, x_j, plan.zeta)
+        wrong = mpc.predict_next_node(j, x_j, plan.control)
         assert np.max(np.abs(wrong[:3] - x_next[:3])) > 1e-3
 
 
@@ -211,18 +220,57 @@ def test_los_checked_on_the_fine_grid_without_recording(preset, seed):
     assert np.all(np.isin(thin.x_nodes, full.x_nodes))
 
 
-def test_bench_in_loop_steps_times_every_plan(monkeypatch):
-    # the in-loop timing sees every plan call of the closed loop (N per run and controller)
-    # and leaves the controller's own method in place afterwards
-    import proxops.scenarios.nrho as pkg
+def test_bench_in_loop_steps_times_every_plan():
+    # the in-loop timing sees every plan call of the closed loop (N per run and controller),
+    # does not change the runs, and leaves the controller's own method in place afterwards
     from proxops.bench.nrho import in_loop_steps
     from proxops.scenarios.nrho import mission
 
-    orig_load = pkg.load_scenario
-    monkeypatch.setattr(pkg, "load_scenario", lambda c, p: orig_load(
-        c, p, {"controller": {"n_intervals": 4}}))
-    out = in_loop_steps("impulsive", seeds=(1, 2))
+    ov = {"controller": {"n_intervals": 4}}
+    out = in_loop_steps("impulsive", seeds=(1, 2), overrides=ov)
     assert out["robust"]["n"] == 2 * 4 and out["nominal"]["n"] == 2 * 4
     assert 0.0 < out["robust"]["median_s"] <= out["robust"]["max_s"]
-    sc = orig_load(None, "impulsive", {"controller": {"n_intervals": 4}})
+    assert out["robust"]["iterations_mean"] >= 1.0
+    sc = load_scenario(None, "impulsive", ov)
     assert "plan" not in vars(mission.model(sc).mpc)
+    assert out["nominal"]["dv_l1_m_s"] == [mission.simulate(sc, "nominal", s, record=False)
+                                           .metrics["dv_l1_m_s"] for s in (1, 2)]
+
+
+def test_continuous_tightening_and_horizon_end_options():
+    # tightening_end / horizon_end = "t_f" (notes 9.7 [AMB]): the LOS rows of the samples after
+    # t_N lose their tightening (or the rows altogether), the earlier rows are unchanged, and a
+    # shrinking horizon penalizes only the node t_N; checked against the default program's
+    # rows and the untightened bounds b - A c computed here
+    from proxops.scenarios.nrho.mission import model
+
+    N, k, nl = 4, 2, 2
+    base = {"controller": {"n_intervals": N}, "mishaps": {"enabled": False}}
+    qp, mp = {}, {}
+    cov = np.diag([1.0, 1.0, 1.0, 4e-5, 4e-5, 4e-5])
+    x = np.array([300.0, 50.0, -40.0, -0.05, 0.0, 0.01])
+    u_state = np.zeros((3, 3))
+    for name, ov in {"default": {}, "tight": {"tightening_end": "t_f"},
+                     "shrink": {"horizon_end": "t_f"}}.items():
+        sc = load_scenario(preset="continuous",
+                           overrides={**base, "controller": {"n_intervals": N, **ov}})
+        mp[name] = model(sc).mpc
+        qp[name] = mp[name].qp_data(k, x, None, cov, u_state)
+    m0 = mp["default"]
+    n_los_rows = 5 * N * nl
+    c = m0.step_data(k).F @ x
+    untight = (np.tile(m0.b, N * nl) - (c @ m0.A.T).ravel())
+    late = np.repeat(k * nl + np.arange(1, N * nl + 1) > N * nl, 5)
+    assert late.sum() == 5 * k * nl and np.any(qp["default"]["upper"][:n_los_rows][late]
+                                                < untight[late] - 1.0)  # it binds
+    up_t = qp["tight"]["upper"][:n_los_rows]
+    assert np.allclose(up_t[late], untight[late], rtol=0, atol=1e-9)
+    assert np.array_equal(up_t[~late], qp["default"]["upper"][:n_los_rows][~late])
+    up_s = qp["shrink"]["upper"][:n_los_rows]
+    assert np.all(np.isinf(up_s[late]))
+    assert np.array_equal(up_s[~late], qp["default"]["upper"][:n_los_rows][~late])
+    # terminal penalty: default on every node at or after t_N, shrinking on t_N only
+    node = np.arange(1, N + 1) * nl - 1
+    assert np.array_equal(m0.step_data(k).term_idx, node[k + np.arange(1, N + 1) >= N])
+    assert np.array_equal(mp["shrink"].step_data(k).term_idx, [node[N - k - 1]])
+    assert mp["shrink"].plan(k, x, None, cov, u_state).ok

@@ -40,10 +40,10 @@ def _stats(v) -> dict[str, float]:
             "p90_s": float(np.percentile(a, 90)), "max_s": float(a.max()), "n": int(a.size)}
 
 
-def _replay(mpc: Any, steps: list[tuple], control: str) -> tuple[dict[str, Any], list]:
+def _replay(mpc: Any, steps: list[tuple]) -> tuple[dict[str, Any], list]:
     """Time ``mpc.plan`` on the recorded ``steps`` (after two warm-up calls for the solver
     workspaces): wall / thread-CPU / solve-only statistics, the number solved, and each
-    plan's ``control`` field (``dv`` or ``zeta``) for the cross-solver comparison."""
+    plan's ``control`` (impulses or control points) for the cross-solver comparison."""
     for st in steps[:2]:
         mpc.plan(*st)
     total, cpu, solve, ok, sol = [], [], [], 0, []
@@ -54,12 +54,14 @@ def _replay(mpc: Any, steps: list[tuple], control: str) -> tuple[dict[str, Any],
         cpu.append(time.thread_time() - c0)
         solve.append(p.solve_s)
         ok += p.ok
-        sol.append(getattr(p, control))
+        sol.append(p.control)
     return {**_stats(total), "cpu": _stats(cpu), "solve_only": _stats(solve), "solved": ok}, sol
 
 
 def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
-    """The program ``min 1/2 z'Hz + f'z, lower <= C z <= upper`` built and solved by cvxpy."""
+    """The program ``min 1/2 z'Hz + f'z, lower <= C z <= upper`` (and ``lb <= z <= ub`` if
+    ``d`` has them: the impulsive box) built and solved by cvxpy + Clarabel; ``None`` if the
+    solver fails."""
     import cvxpy as cp
 
     z = cp.Variable(d["H"].shape[0])
@@ -68,6 +70,8 @@ def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
     up = np.isfinite(hi) & ~eq
     dn = np.isfinite(lo) & ~eq
     cons = [d["C"][up] @ z <= hi[up]]
+    if "lb" in d:
+        cons += [z >= d["lb"], z <= d["ub"]]
     if dn.any():
         cons.append(d["C"][dn] @ z >= lo[dn])
     if eq.any():
@@ -81,7 +85,8 @@ def _cvxpy_step(d: dict[str, np.ndarray]) -> np.ndarray | None:
     return z.value
 
 
-def in_loop_steps(preset: str, seeds: tuple[int, ...] = (1, 1000, 1001)) -> dict[str, Any]:
+def in_loop_steps(preset: str, seeds: tuple[int, ...] = (1, 1000, 1001),
+                  overrides: dict[str, Any] | None = None) -> dict[str, Any]:
     """Per-step CPU time of the default (DAQP) program inside the closed loop.
 
     The thread CPU time of every ``plan`` call of :func:`~proxops.scenarios.nrho.simulate`
@@ -95,32 +100,39 @@ def in_loop_steps(preset: str, seeds: tuple[int, ...] = (1, 1000, 1001)) -> dict
         The scenario preset.
     seeds : tuple of int
         The realizations.
+    overrides : dict, optional
+        Scenario overrides (e.g. ``{"controller": {"warm_start": "workspace"}}``).
 
     Returns
     -------
-    dict with ``robust`` / ``nominal`` statistics (:func:`_stats` of the CPU seconds).
+    dict with ``robust`` / ``nominal`` statistics (:func:`_stats` of the CPU seconds, plus
+    ``iterations_mean``, the solver's mean iterations per plan) and ``dv_l1_m_s`` / ``effort``
+    per seed (the metric of the runs, to compare settings that must not change the plans).
     """
     from proxops.scenarios.nrho import load_scenario, model, simulate
 
-    sc = load_scenario(None, preset)
+    sc = load_scenario(None, preset, overrides)
     mpc = model(sc).mpc
     orig = mpc.plan  # the bound method; the wrapper shadows it on the instance
     cpu: list[float] = []
+    its: list[int] = []
 
     def timed(*a, **kw):
         c0 = time.thread_time()
         p = orig(*a, **kw)
         cpu.append(time.thread_time() - c0)
+        its.append(p.iterations)
         return p
 
     out: dict[str, Any] = {"seeds": list(seeds)}
+    key = "dv_l1_m_s" if preset == "impulsive" else "control_effort_um2_s4"
     mpc.plan = timed
     try:
         for ctl in ("robust", "nominal"):
             cpu.clear()
-            for s in seeds:
-                simulate(sc, ctl, s, record=False)
-            out[ctl] = _stats(cpu)
+            its.clear()
+            metric = [simulate(sc, ctl, s, record=False).metrics[key] for s in seeds]
+            out[ctl] = {**_stats(cpu), "iterations_mean": float(np.mean(its)), key: metric}
     finally:
         del mpc.plan  # back to the class's method
     return out
@@ -143,7 +155,8 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
     for _ in range(2):
         w0 = time.perf_counter()
         tab = relative_stm_table(orbit, 0.5 * orbit.period, c.dt_s / (c.n_los * c.n_quad),
-                                 2 * c.n_intervals * c.n_los * c.n_quad)
+                                 2 * c.n_intervals * c.n_los * c.n_quad,
+                                 j_axis=sc.orbit.lvlh_j_axis)
         mpc0 = ContinuousChanceMpc(tab, sc.controller.continuous_settings(), sc.cone)
         for k in range(c.n_intervals):
             mpc0.step_data(k)
@@ -172,7 +185,7 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
                    np.vstack([ref.accel(zeta, c.dt_s, nu)[0] for nu in range(3)]))
         steps.append((k, run1.x_nodes[k].copy(), mean.copy(), cov.copy(), u_state))
         p = ref.plan(k, run1.x_nodes[k], mean, cov, u_state)
-        zeta = p.zeta if p.ok else zeta
+        zeta = p.control if p.ok else zeta
     out: dict[str, Any] = {"continuous_stm_precompute": _stats(stm),
                            "continuous_qp_prepare_s": prep,
                            "continuous_qp_size": {"variables": 3 * ref.n_c,
@@ -180,7 +193,7 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
                                                               .shape[0])}}
     sols: dict[str, list] = {}
     for name, mpc in mpcs.items():
-        out[f"continuous_qp_step_{name}"], sols[name] = _replay(mpc, steps, "zeta")
+        out[f"continuous_qp_step_{name}"], sols[name] = _replay(mpc, steps)
     for name in ("osqp", "clarabel"):
         diffs = [float(np.max(np.abs(a - b))) for a, b in zip(sols[name], sols["daqp"],
                                                               strict=True)
@@ -217,8 +230,6 @@ def run(seed: int = 1) -> dict[str, Any]:
     """Time the precomputation and the per-step QP; returns the JSON-ready result."""
     import os
 
-    import cvxpy as cp
-
     from proxops.astro.crtbp import nrho, relative_stm_table
     from proxops.control.chance import ImpulsiveChanceMpc
     from proxops.estimation.disturbance import ExpWeightedDisturbanceEstimator
@@ -233,7 +244,7 @@ def run(seed: int = 1) -> dict[str, Any]:
     for _ in range(nrep):
         w0 = time.perf_counter()
         tab = relative_stm_table(orbit, 0.5 * orbit.period, c.dt_s / c.n_los,
-                                 2 * c.n_intervals * c.n_los)
+                                 2 * c.n_intervals * c.n_los, j_axis=sc.orbit.lvlh_j_axis)
         stm.append(time.perf_counter() - w0)
     mpcs = {}
     prep = {}
@@ -264,23 +275,17 @@ def run(seed: int = 1) -> dict[str, Any]:
                                        "los_rows": 5 * c.n_los * c.n_intervals}}
     sols: dict[str, list] = {}
     for name, mpc in mpcs.items():
-        out[f"impulsive_qp_step_{name}"], sols[name] = _replay(mpc, steps, "dv")
+        out[f"impulsive_qp_step_{name}"], sols[name] = _replay(mpc, steps)
     # cvxpy baseline on the same arrays (soft program, k >= 1)
     total, cpu, dev, failed = [], [], [], 0
     for k, x, m, s in steps[1:]:
         w0, c0 = time.perf_counter(), time.thread_time()
-        d = ref.qp_data(k, x, m, s)
-        z = cp.Variable(d["H"].shape[0])
-        prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(d["H"])) + d["f"] @ z),
-                          [z >= d["lb"], z <= d["ub"], d["C"] @ z <= d["upper"]])
-        try:
-            prob.solve(solver="CLARABEL")
-        except cp.error.SolverError:
-            failed += 1
+        z = _cvxpy_step(ref.qp_data(k, x, m, s))
         total.append(time.perf_counter() - w0)
         cpu.append(time.thread_time() - c0)
-        if z.value is not None and sols["daqp"][k] is not None:
-            dev.append(float(np.max(np.abs(z.value * 1e-3 - sols["daqp"][k].ravel()))))
+        failed += z is None
+        if z is not None and sols["daqp"][k] is not None:
+            dev.append(float(np.max(np.abs(z * 1e-3 - sols["daqp"][k].ravel()))))
     out["impulsive_qp_step_cvxpy_clarabel"] = {**_stats(total), "cpu": _stats(cpu),
                                                "solver_failures": failed,
                                                "max_dv_diff_vs_daqp_m_s": max(dev, default=None)}

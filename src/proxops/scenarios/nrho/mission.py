@@ -62,7 +62,8 @@ def model(sc: NrhoScenario) -> NrhoModel:
     w0 = time.perf_counter()
     nq = c.n_quad if sc.actuation == "continuous" else 1
     table = relative_stm_table(orbit, o.start_fraction() * orbit.period,
-                               c.dt_s / (c.n_los * nq), 2 * c.n_intervals * c.n_los * nq)
+                               c.dt_s / (c.n_los * nq), 2 * c.n_intervals * c.n_los * nq,
+                               j_axis=o.lvlh_j_axis)
     if sc.actuation == "continuous":
         mpc = ContinuousChanceMpc(table, sc.controller.continuous_settings(), sc.cone)
         for k in range(c.n_intervals):  # the (4.37) integrals belong to the precomputation
@@ -135,7 +136,8 @@ class _Loop:
                                                    covariance=c.covariance_form)
         self.truth = NrhoTruth(NrhoTruthParameters(
             elliptic=sc.truth.elliptic, eccentricity=sc.truth.eccentricity,
-            moon_true_anomaly_deg=sc.truth.moon_true_anomaly_deg))
+            moon_true_anomaly_deg=sc.truth.moon_true_anomaly_deg,
+            j_axis=sc.orbit.lvlh_j_axis))
         N = self.N
         self.mean, self.cov = np.zeros(6), np.zeros((6, 6))
         self.x_nodes = np.zeros((N + 1, 6))
@@ -238,8 +240,8 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
             plan = mpc.plan(k, x_meas, mean, cov)
             L.solved(k, plan)
             if plan.ok:
-                prev_plan, prev_k = plan.dv, k
-                dv = plan.dv[0]
+                prev_plan, prev_k = plan.control, k
+                dv = plan.control[0]
             elif c.infeasible_action == "previous-plan" and prev_plan is not None:
                 dv = prev_plan[k - prev_k]
             else:
@@ -289,7 +291,7 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     zeta_used = None
     off = 0.0
     tau_prev_end = dt
-    effort = 0.0
+    effort = effort_applied = l1 = 0.0
     for k in range(N):
         x_meas = truth.relative_lvlh(y)
         L.x_nodes[k] = x_meas
@@ -308,10 +310,10 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
         plan = mpc.plan(k, x_meas, mean, cov, u_state)
         L.solved(k, plan)
         if plan.ok:
-            prev, prev_k = plan.zeta, k
+            prev, prev_k = plan.control, k
         # the plan in force and its local time offset on this interval
         if plan.ok:
-            zeta_used, off = plan.zeta, 0.0
+            zeta_used, off = plan.control, 0.0
         elif prev is not None and c.infeasible_action == "previous-plan":
             zeta_used, off = prev, (k - prev_k) * dt
         else:
@@ -328,6 +330,8 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
                 u = mpc.accel(zeta_used, tau)[0]
             effort += float(u @ u) * (t_b - t_a)
             u_true = apply_mishap(u, L.theta[k], L.eps[k], L.add[k])
+            effort_applied += float(u_true @ u_true) * (t_b - t_a)
+            l1 += float(np.abs(u).sum()) * (t_b - t_a)
             y = truth.propagate(t_a, y, t_b, u_true)
             L.trace(t_b, truth.relative_lvlh(y), i == n_sub - 1)
             us.append(u)
@@ -336,6 +340,9 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     run = L.finish(record, z, z.copy(), drop_last=False)
     run.metrics["control_effort_m2_s4"] = effort / (N * dt)
     run.metrics["control_effort_um2_s4"] = effort / (N * dt) * 1e12
+    # the same integral of the applied u* (mishaps included), and int |u|_1 dt (commanded)
+    run.metrics["control_effort_applied_um2_s4"] = effort_applied / (N * dt) * 1e12
+    run.metrics["control_l1_m_s"] = l1
     # the continuous mishap bias is an acceleration
     run.metrics["additive_bias_l1_m_s2"] = run.metrics.pop("additive_bias_l1_m_s")
     u_all = np.asarray(us) if us else np.zeros((0, 3))
