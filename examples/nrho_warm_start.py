@@ -2,11 +2,11 @@
 
     python examples/nrho_warm_start.py
 
-For each ``controller.warm_start`` (``workspace``: the step's own workspace, i.e. the previous
-run's solve of the same step; ``shifted``: the previous step's optimal working set moved one
-interval forward; ``previous-step``: that set as it is, the preset), the mean active-set
-iterations and the thread CPU per ``plan`` call over seeds 1, 1000, 1001 in one process, both
-controllers (:func:`proxops.bench.nrho.in_loop_steps`), and the runs' sums of L1 impulses,
+What it shows: for each ``controller.warm_start`` (``workspace``: the step's own workspace, i.e.
+the previous run's solve of the same step; ``shifted``: the previous step's optimal working set
+moved one interval forward; ``previous-step``: that set as it is, the preset), the mean active-
+set iterations and the thread CPU per ``plan`` call over seeds 1, 1000, 1001 in one process,
+both controllers (:func:`proxops.bench.nrho.in_loop_steps`), and the runs' sums of L1 impulses,
 which a warm start must not change (a strictly convex QP has one optimum; the soft program's
 conditioning moves the 5th digit at most). Prints a Markdown table.
 """
