@@ -25,9 +25,13 @@ from proxops.scenarios.eros.mission_config import ErosRunConfig
 PERIODS = 12  # orbit-MPC periods of 360 s (1.2 h: 120 attitude MPC steps)
 
 
-def _run(controller: str, torque_unit: float = 1.0):
+def _run(controller: str, torque_unit: float = 1.0, lag: bool = False):
+    # the thesis's attitude loop: σ_B/O about the (here: true) estimated orbital frame, and
+    # the torque acting at once in the MPC model (ErosRunConfig's defaults differ since the
+    # attitude-effort fix, docs/RESULTS.md; the lag model is tested below)
     cfg = ErosRunConfig(inclination_deg=90.0, controller=controller, days=PERIODS * 360 / 86400,
-                        navigation="perfect", torque_unit=torque_unit)
+                        navigation="perfect", torque_unit=torque_unit,
+                        attitude_frame="estimate", attitude_mpc_lag=lag)
     loop, y = build_loop(cfg)
     t = 0.0
     for _ in range(PERIODS):
@@ -90,3 +94,17 @@ def test_learning_cannot_save_torque_that_the_physics_does_not_need(runs):
     Tk = 1e3 * np.asarray(runs["keplerian"][1].torque)[:, 1:]
     diff = np.linalg.norm(Tl - Tk, axis=1).mean()
     assert diff < 0.1 * np.linalg.norm(Tk, axis=1).mean()
+
+
+def test_the_actuator_lag_model_removes_the_minor_axis_ringing(runs):
+    # the same loop with the truth's 0.1 1/s transient in the attitude MPC model
+    # (MpcTuning.actuator_lag): the x_B torque of the thesis's model (a ringing that decays
+    # over hours, above) is gone, and the torque about y_B, z_B is the same physics
+    cfg, log = _run("learning", lag=True)
+    T = 1e3 * np.asarray(log.torque)
+    T0 = 1e3 * np.asarray(runs["learning"][1].torque)
+    assert np.abs(T[:, 0]).mean() < 0.3 * np.abs(T0[:, 0]).mean()
+    Tgg = _gravity_gradient_mNm(log)
+    ratio = np.linalg.norm(T[:, 1:], axis=1).mean() / np.linalg.norm(Tgg[:, 1:], axis=1).mean()
+    assert 0.9 < ratio < 1.4
+    assert max(summarize(cfg, log)["attitude_error_max_deg"]) < 0.05

@@ -156,5 +156,27 @@ def run(steps: int = 30, inclination_deg: float = 90.0, seed: int = 0) -> dict[s
             "attitude_qp_median_s"]
         out[solver] = res
         del other
+    # the attitude step with the actuator-lag model (9 states, 4 RK4 substeps; DAQP), the
+    # loop's ErosRunConfig(attitude_mpc_lag=True) instance
+    og = OrbitGuidance(ast, a_ref, F4.C, F4.S, 4)
+    om = OrbitMpc(ast, a_ref, MpcTuning(), F4.C, F4.S, 4)
+    ag = AttitudeGuidance(ast, og)
+    am = AttitudeMpc(ast, MpcTuning(actuator_lag=0.1), F2.C, F2.S, 2)
+    t_lag, c_lag = [], []
+    for k in range(steps + 1):
+        tk = 360.0 * k
+        xk = x.copy()
+        xk[5] = np.sqrt(ast.mu / a_ref**3) * tk
+        ag.set_orbit_reference(og.reference(om.mpc.nodes(tk), xk))
+        t0, c0 = time.perf_counter(), time.process_time()
+        aref, nodes = ag.reference(am.mpc.nodes(tk))
+        am.set_nodes(nodes)
+        am.step(aref.x[0] + np.concatenate([rng.normal(0, 0.01, 3), rng.normal(0, 2e-5, 3)]),
+                aref)
+        if k:  # the first step compiles / sets the solver up
+            t_lag.append(time.perf_counter() - t0)
+            c_lag.append(time.process_time() - c0)
+    out["daqp"].update({**_stats("attitude_lag_step", t_lag),
+                        **_stats("attitude_lag_step_cpu", c_lag)})
     out["load_average_end"] = list(os.getloadavg())
     return out

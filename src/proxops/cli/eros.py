@@ -41,6 +41,9 @@ def register(verbs) -> None:
                    default=4,
                    help="attitude filter's gravity-gradient torque degree: 2 (thesis (6.26)) "
                    "or 3-4 (default 4), adding the orbit filter's degree 3..d means as known")
+    p.add_argument("--truth-degree", type=count("--truth-degree", 0, 15), default=15,
+                   help="degree of the truth's NEAR15A field (default 15; e.g. 4 = no "
+                   "unmodelled degree 5-15 for the filters)")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 
@@ -57,7 +60,8 @@ def _run(args: argparse.Namespace) -> int:
 
     cfg = NavigationConfig(inclination_deg=args.inclination, days=args.days,
                            radius_m=args.radius, seed=args.seed, sync=args.sync,
-                           attitude_torque_degree=args.attitude_torque_degree)
+                           attitude_torque_degree=args.attitude_torque_degree,
+                           truth_degree=args.truth_degree)
     out = check_output_dir(args.out or f"results/eros-navigation-i{args.inclination:g}")
     claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_eros_navigation(cfg, out, quiet=args.quiet)

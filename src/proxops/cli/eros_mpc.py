@@ -43,6 +43,15 @@ def register(verbs) -> None:
     p.add_argument("--solver", default="daqp", choices=("daqp", "osqp"),
                    help="daqp (default) | osqp")
     p.add_argument("--seed", type=count("--seed", 0), default=0, help="random seed")
+    p.add_argument("--attitude-frame", default=None, choices=("estimate", "reference"),
+                   help="orbital frame of the attitude MPC's state: the orbit filter's or the "
+                   "orbit guidance's reference (default: ErosRunConfig's)")
+    p.add_argument("--attitude-mpc-lag", default=None, choices=("on", "off"),
+                   help="model the 0.1 1/s torque transient in the attitude MPC (default: "
+                   "ErosRunConfig's)")
+    p.add_argument("--attitude-filter-lag", default=None, choices=("on", "off"),
+                   help="give the attitude UKF the commanded torque through the same "
+                   "transient (default: ErosRunConfig's)")
     add_output_options(p, default_out="results/eros-<controller>-i<deg>-a<km>-<out-of-plane>")
     p.set_defaults(func=_run)
 
@@ -86,7 +95,8 @@ def _run(args: argparse.Namespace) -> int:
                         controller=args.controller, out_of_plane=args.out_of_plane,
                         days=args.days, satellites=args.satellites,
                         navigation=args.navigation, torque_unit=args.torque_unit,
-                        solver=args.solver, seed=args.seed)
+                        solver=args.solver, seed=args.seed,
+                        **_attitude_options(args))
     out = check_output_dir(args.out or (f"results/eros-{cfg.controller}-i"
                                         f"{cfg.inclination_deg:g}-a{cfg.a0_km:g}-"
                                         f"{cfg.out_of_plane}"))
@@ -142,6 +152,18 @@ def _sweep(args: argparse.Namespace) -> int:
     failed = sum(r["error"] is not None for r in records)
     print(f"{len(records)} runs, {failed} failed; study_summary.json in {out}")
     return 0 if failed == 0 else 1
+
+
+def _attitude_options(args: argparse.Namespace) -> dict:
+    """ErosRunConfig fields of --attitude-frame / --attitude-*-lag (only those given)."""
+    out = {}
+    if args.attitude_frame is not None:
+        out["attitude_frame"] = args.attitude_frame
+    if args.attitude_mpc_lag is not None:
+        out["attitude_mpc_lag"] = args.attitude_mpc_lag == "on"
+    if args.attitude_filter_lag is not None:
+        out["attitude_filter_lag"] = args.attitude_filter_lag == "on"
+    return out
 
 
 def _bench(args: argparse.Namespace) -> int:

@@ -60,6 +60,11 @@ class NavigationConfig:
     orbit filter's degree 3..min(d, n_orbit_filter) means as known coefficients
     (docs/RESULTS.md: the unmodelled
     degree 3-15 torque is what biases the gyro-bias estimate)."""
+    actuator_lag: float = 0.0
+    """Rate tau [1/s] of the torque transient (2.63) through which the attitude filter's
+    process model takes the commanded torque (its mean over each 3.6-s step, from the
+    filter's own record of the commands); 0 (default): the command itself, as the thesis's
+    (6.26). The truth's rate is 0.1 1/s (docs/RESULTS.md, attitude torque effort)."""
     tuning: FilterTuning = field(default_factory=FilterTuning)
 
     # sync default "orb_to_att_cov": the orbit filter's degree-2 means and covariance block
@@ -119,7 +124,8 @@ class NavigationConfig:
         require_choice("orbit_control", self.orbit_control, ("feedforward", "none"))
         for name in ("pd_period_s", "torque_limit", "thrust_limit"):
             require_positive(name, getattr(self, name))
-        for name in ("pd_damping", "initial_position_error_m", "initial_attitude_error_deg"):
+        for name in ("pd_damping", "initial_position_error_m", "initial_attitude_error_deg",
+                     "actuator_lag"):
             if getattr(self, name) < 0.0:
                 raise InputError(name, getattr(self, name), "must be >= 0")
         if not 0.0 < self.truth_rtol <= 1e-6:

@@ -14,6 +14,14 @@ are options (``length_unit``, ``torque_unit``), since the thesis does not state 
 (``proxops run eros --days 2``, i0 = 90 deg, perfect navigation): with the torque in mN m the
 6-min attitude horizon sees too little of the 10-h libration about the orbit normal to pay for
 the torque, and that libration grows to 22 deg in two days; in N m it stays below 0.01 deg.
+
+Actuator lag (``MpcTuning.actuator_lag``): the truth passes the torque command through the
+first-order transient (2.63) (tau = 0.1 1/s, a 10-s lag in a 36-s interval); the thesis's
+model (6.55) applies it at once. The attitude QP is nearly dead-beat in SI units, so the
+unmodelled lag makes it overshoot and ring about the minor axis x_B; with the lag in the model
+(state [σ, ω, T_act], T_act the controller's own record of its commands through (2.63)) its
+one-step rate prediction matches the truth (tests/test_eros_attitude_lag.py) and the ringing
+goes (docs/RESULTS.md, "The attitude torque effort after the navigation merge").
 """
 
 from __future__ import annotations
@@ -22,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from proxops.control.ltv_mpc import LtvMpc
+from proxops.control.ltv_mpc import LtvMpc, MpcStep, ReferenceSamples
 from proxops.scenarios.eros.gnc_models import (
     TABLE_6_1_MASSES,
     Asteroid,
@@ -32,6 +40,7 @@ from proxops.scenarios.eros.gnc_models import (
     orbit_rates,
     point_mass_inertia,
 )
+from proxops.validation import InputError
 
 __all__ = ["AttitudeMpc", "MpcTuning", "OrbitMpc"]
 
@@ -54,6 +63,14 @@ class MpcTuning:
     substeps_orbit: int = 2
     substeps_attitude: int = 2
     solver: str = "daqp"
+    actuator_lag: float | None = None
+    """Rate tau [1/s] of the first-order torque transient dT/dt = tau (T_cmd - T) (thesis
+    (2.63), the truth's 0.1 1/s) in the attitude MPC's model, or None: the thesis's model,
+    in which the commanded torque acts at once (docs/RESULTS.md: the unmodelled 10-s lag
+    makes the 36-s dead-beat attitude loop ring)."""
+    substeps_attitude_lag: int = 4
+    """RK4 steps per 36-s interval when the lag is modelled (tau h = 0.9: Φ_TT within 4 %
+    of exp(-3.6), against 3x with 2 steps)."""
 
 
 class OrbitMpc:
@@ -100,7 +117,13 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 class AttitudeMpc:
     """Attitude tracking MPC (6.55): σ_B/O and ω_B/I, torque in B, gravity model (C, S, n_max)
-    in the gravity-gradient torque (learning: n_max = 2; baseline: point mass, n_max = 0)."""
+    in the gravity-gradient torque (learning: n_max = 2; baseline: point mass, n_max = 0).
+
+    With ``tuning.actuator_lag = tau`` the model's state is [σ_B/O, ω_B/I, T_act] (9) with
+    the torque transient dT_act/dt = tau (T_cmd - T_act) of (2.63); T_act at each step is
+    the controller's own record of its commands through that transient (:meth:`step`), not
+    a measurement. Call :meth:`step` (it keeps that record); ``mpc`` is the generic LTV MPC.
+    """
 
     def __init__(self, asteroid: Asteroid, tuning: MpcTuning, C: np.ndarray, S: np.ndarray,
                  n_max: int, masses: np.ndarray = TABLE_6_1_MASSES) -> None:
@@ -109,16 +132,68 @@ class AttitudeMpc:
         self.J = point_mass_inertia(self.masses)
         self.set_gravity(C, S, n_max)
         self.nodes: AttitudeNodes | None = None
-        Q = tuning.attitude_gamma * np.diag([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+        lag = tuning.actuator_lag
+        if lag is not None and (isinstance(lag, bool) or not np.isfinite(lag) or lag <= 0):
+            raise InputError("actuator_lag", lag, "must be None or a finite rate > 0 [1/s]")
+        self.lag = None if lag is None else float(lag)
+        n = 6 if self.lag is None else 9
+        Q = np.zeros((n, n))
+        Q[:3, :3] = tuning.attitude_gamma * np.eye(3)  # Q_x on σ_B/O only (Table 6.3)
         R = np.eye(3) / tuning.torque_unit**2
-        self.mpc = LtvMpc(self._f, 6, 3, tuning.attitude_horizon, tuning.attitude_dt, Q, R,
-                          u_min=-tuning.torque_max * np.ones(3),
-                          u_max=tuning.torque_max * np.ones(3),
-                          substeps=tuning.substeps_attitude, jacobian=self._jac,
-                          solver=tuning.solver, input_scale=1e-3,
-                          input_matrix=self._B)
         self._Bbody = np.vstack([np.zeros((3, 3)), np.linalg.inv(self.J)])
         self._Jinv = np.linalg.inv(self.J)
+        self.T_act = np.zeros(3)  # the lagged torque at the next step's start (model record)
+        if self.lag is None:
+            f, jac, B, sub = self._f, self._jac, self._B, tuning.substeps_attitude
+        else:
+            f, jac, B, sub = self._f_lag, self._jac_lag, self._B_lag, tuning.substeps_attitude_lag
+            self._B9 = np.zeros((9, 3))
+            self._B9[6:, :] = self.lag * np.eye(3)
+        self.mpc = LtvMpc(f, n, 3, tuning.attitude_horizon, tuning.attitude_dt, Q, R,
+                          u_min=-tuning.torque_max * np.ones(3),
+                          u_max=tuning.torque_max * np.ones(3),
+                          substeps=sub, jacobian=jac,
+                          solver=tuning.solver, input_scale=1e-3,
+                          input_matrix=B)
+
+    def step(self, state: np.ndarray, ref: ReferenceSamples) -> MpcStep:
+        """One attitude QP from ``state`` = [σ_B/O, ω_B/I] (6) and the guidance's reference
+        (6 states at ``mpc.nodes(t_k)``); returns the :class:`MpcStep` whose ``u`` is applied
+        for one interval. With the lag model the state and reference are extended by T_act
+        (reference T̆_act = T̆_u = 0) and the record T_act is advanced through the command
+        (exact solution of (2.63) over the interval)."""
+        if self.lag is None:
+            return self.mpc.step(state, ref)
+        K = ref.t.shape[0]
+        z = np.zeros((K, 3))
+        ref9 = ReferenceSamples(ref.t, np.concatenate([ref.x, z], axis=1),
+                                np.concatenate([ref.xdot, z], axis=1), ref.u)
+        st = self.mpc.step(np.concatenate([np.asarray(state, float), self.T_act]), ref9)
+        e = np.exp(-self.lag * self.mpc.dt)
+        self.T_act = st.u + (self.T_act - st.u) * e
+        return st
+
+    def _f_lag(self, t, x, u):
+        # [σ', ω'] of the 6-state model with the lagged torque; T_act' = tau (u - T_act), (2.63)
+        x = np.ascontiguousarray(x, float)
+        Ta = np.ascontiguousarray(x[:, 6:9])
+        f6 = self._f(t, np.ascontiguousarray(x[:, :6]), Ta)
+        return np.concatenate([f6, self.lag * (np.asarray(u, float) - Ta)], axis=1)
+
+    def _B_lag(self, t, x):
+        return np.broadcast_to(self._B9, (x.shape[0], 9, 3))
+
+    def _jac_lag(self, t, x, u):
+        x = np.ascontiguousarray(x, float)
+        Ta = np.ascontiguousarray(x[:, 6:9])
+        A6, B6, f6 = self._jac(t, np.ascontiguousarray(x[:, :6]), Ta)
+        K = x.shape[0]
+        A = np.zeros((K, 9, 9))
+        A[:, :6, :6] = A6
+        A[:, :6, 6:] = B6  # the lagged torque drives ω' as the command did in (6.55)
+        A[:, 6:, 6:] = -self.lag * np.eye(3)
+        f = np.concatenate([f6, self.lag * (np.asarray(u, float) - Ta)], axis=1)
+        return A, self._B_lag(t, x), f
 
     def set_gravity(self, C: np.ndarray, S: np.ndarray, n_max: int) -> None:
         self.C = np.ascontiguousarray(C, float)

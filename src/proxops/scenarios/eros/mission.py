@@ -59,15 +59,17 @@ def build_loop(cfg: ErosRunConfig):
         from proxops.scenarios.eros.config import NavigationConfig
         from proxops.scenarios.eros.ukf_navigation import UkfNavigation
 
-        nav = UkfNavigation(eros, PointMassSpacecraft(), y0, NavigationConfig(seed=cfg.seed))
+        nav = UkfNavigation(eros, PointMassSpacecraft(), y0, NavigationConfig(
+            seed=cfg.seed, actuator_lag=truth.tau if cfg.attitude_filter_lag else 0.0))
     tun = MpcTuning(out_of_plane=cfg.out_of_plane, torque_unit=cfg.torque_unit,
-                    solver=cfg.solver)
+                    solver=cfg.solver,
+                    actuator_lag=truth.tau if cfg.attitude_mpc_lag else None)
     a_ref = cfg.a_ref_km * 1e3
     og = OrbitGuidance(ast, a_ref, F4.C, F4.S, no)
     ag = AttitudeGuidance(ast, og)
     om = OrbitMpc(ast, a_ref, tun, F4.C, F4.S, no)
     am = AttitudeMpc(ast, tun, F4.C, F4.S, na)
-    loop = GncLoop(truth, nav, og, ag, om, am, learning)
+    loop = GncLoop(truth, nav, og, ag, om, am, learning, attitude_frame=cfg.attitude_frame)
     return loop, y0
 
 
@@ -192,11 +194,30 @@ def _gravity_summary(navs, fused_t, fused_c) -> tuple[dict | None, dict | None]:
                "names": nav.coefficient_names}
 
 
+def _bias_summary(nav) -> dict[str, Any]:
+    """Gyro-bias error of the attitude filter (issue 13's ``gyro_bias_error_deg_h``: mean norm
+    over the last 2 days, the thesis's days 13-14, or the whole run if shorter; its max
+    there; daily means)."""
+    b = getattr(nav, "history_bias_error", None)
+    if not b:
+        return {}
+    t = np.array(nav.history_t[1:1 + len(b)])
+    e = np.linalg.norm(np.array(b), axis=1) * (180.0 / np.pi * 3600.0)
+    tail = t > t[-1] - 2 * 86400.0
+    day = np.minimum((t // 86400.0).astype(int), max(int(np.ceil(t[-1] / 86400.0)) - 1, 0))
+    return {"gyro_bias_error_deg_h": float(e[tail].mean()),
+            "gyro_bias_error_max_deg_h": float(e[tail].max()),
+            "gyro_bias_error_daily_deg_h": [float(e[day == d].mean())
+                                            for d in range(day.max() + 1) if np.any(day == d)]}
+
+
 def _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0):
     """(summary, gravity series, ok) of the run so far."""
     ok = all(lp.log.t for lp in loops)
     if len(loops) == 1:
         summary = summarize(cfg, loops[0].log) if ok else {}
+        if ok:
+            summary.update(_bias_summary(navs[0]))
     else:
         per = [dict(summarize(c, lp.log), a0_km=c.a0_km, inclination_deg=c.inclination_deg)
                for c, lp in zip(cfgs, loops)] if ok else []

@@ -26,6 +26,15 @@ class ErosRunConfig:
     torque_unit : attitude-QP torque unit [N m] (notes P21; default 1 = SI, see control.py)
     solver : "daqp" | "osqp"
     seed : random seed (the perfect-navigation run is deterministic; kept for the filters)
+    attitude_frame : orbital frame of the attitude MPC's state σ_B/O: "reference" (default:
+        the orbit guidance's, which the MPC model propagates) or "estimate" (the orbit
+        filter's, the previous default); see :class:`proxops.scenarios.eros.scheduler.GncLoop`
+    attitude_mpc_lag : model the truth's first-order torque transient (thesis (2.63),
+        tau = 0.1 1/s) in the attitude MPC (default True; False: the thesis's model, the
+        torque acts at once). The two defaults cut the 14-day T_U at i0 = 90 deg from 0.921
+        to 0.275 mN m, fuel and dR unchanged (docs/RESULTS.md)
+    attitude_filter_lag : give the attitude UKF's process model the commanded torque through
+        the same transient (``NavigationConfig.actuator_lag``; False: the command, the thesis)
     """
 
     inclination_deg: float = 90.0
@@ -39,6 +48,9 @@ class ErosRunConfig:
     torque_unit: float = 1.0
     solver: str = "daqp"
     seed: int = 0
+    attitude_frame: str = "reference"
+    attitude_mpc_lag: bool = True
+    attitude_filter_lag: bool = False
 
     def __post_init__(self) -> None:
         # strict types first (a boolean or a string is not a number, satellites takes no
@@ -60,6 +72,7 @@ class ErosRunConfig:
                              "weights the orbit filters' estimates by their covariances)")
         require_positive("torque_unit", self.torque_unit)
         require_choice("solver", self.solver, ("daqp", "osqp"))
+        require_choice("attitude_frame", self.attitude_frame, ("estimate", "reference"))
         if self.seed < 0:
             raise InputError("seed", self.seed, "must be an integer >= 0")
 

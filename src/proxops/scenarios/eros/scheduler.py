@@ -20,12 +20,14 @@ from typing import Protocol
 
 import numpy as np
 
-from proxops.astro.mee import mee_from_rv, rtn_dcm
+from proxops.astro.mee import mee_from_rv, rtn_dcm, rv_from_mee
 from proxops.astro.mrp import dcm_from_mrp, mrp_from_dcm
 from proxops.scenarios.eros.control import AttitudeMpc, OrbitMpc
 from proxops.scenarios.eros.guidance import AttitudeGuidance, OrbitGuidance
+from proxops.validation import require_choice
 
-__all__ = ["GncLoop", "LoopLog", "Navigation", "PerfectNavigation", "euler_angles_deg"]
+__all__ = ["ATTITUDE_FRAMES", "GncLoop", "LoopLog", "Navigation", "PerfectNavigation",
+           "euler_angles_deg"]
 
 
 class Navigation(Protocol):
@@ -115,12 +117,28 @@ class LoopLog:
     truth_s: float = 0.0
 
 
+ATTITUDE_FRAMES = ("estimate", "reference")
+"""Orbital frame O of the attitude state given to the attitude MPC (:class:`GncLoop`)."""
+
+
 class GncLoop:
-    """One satellite's Algorithm 5 (without the constellation step, done by the caller)."""
+    """One satellite's Algorithm 5 (without the constellation step, done by the caller).
+
+    ``attitude_frame`` is the orbital frame O in which the attitude MPC gets σ_B/O:
+    ``estimate`` (the frame of the orbit filter's current position and velocity) or
+    ``reference`` (the frame of the orbit guidance's reference at t_k, the frame the MPC's
+    model (6.55) propagates, nodes ``R_IO``). The orbit filter's velocity noise (a few
+    mm/s) tilts the estimated frame by ~0.05 deg about the radial (minor) axis at every
+    orbit update, which the dead-beat attitude QP chases (docs/RESULTS.md); the reference
+    frame moves smoothly and is re-anchored to the estimate only at each orbit-MPC step.
+    """
 
     def __init__(self, truth, nav: Navigation, orbit_guidance: OrbitGuidance,
                  attitude_guidance: AttitudeGuidance, orbit_mpc: OrbitMpc,
-                 attitude_mpc: AttitudeMpc, learning: bool) -> None:
+                 attitude_mpc: AttitudeMpc, learning: bool,
+                 attitude_frame: str = "estimate") -> None:
+        self.attitude_frame = require_choice("attitude_frame", attitude_frame,
+                                             ATTITUDE_FRAMES)
         self.truth, self.nav = truth, nav
         self.og, self.ag = orbit_guidance, attitude_guidance
         self.om, self.am = orbit_mpc, attitude_mpc
@@ -156,7 +174,7 @@ class GncLoop:
             w0 = time.perf_counter()
             aref, nodes = self.ag.reference(self.am.mpc.nodes(ta))
             self.am.set_nodes(nodes)
-            sa = self.am.mpc.step(nav.attitude_state(), aref)
+            sa = self.am.step(self._attitude_state(nodes.R_IO[0]), aref)
             log.attitude_step_s.append(time.perf_counter() - w0)
             log.attitude_qp_fail += not sa.ok
             self.T = sa.u
@@ -168,6 +186,17 @@ class GncLoop:
             log.truth_s += time.perf_counter() - w0
             self._record(ta + dt_att, y)
         return y
+
+    def _attitude_state(self, R_IO_ref: np.ndarray) -> np.ndarray:
+        """[σ_B/O, ω_B/I] for the attitude MPC, O as ``attitude_frame`` says."""
+        x = self.nav.attitude_state()
+        if self.attitude_frame == "estimate":
+            return x
+        r, v = rv_from_mee(self.nav.mee(), self.og.asteroid.mu)
+        # R_B^I = R_B^O(estimate) R_O^I(estimate); σ_B/Ō from R_B^I R_I^Ō (reference frame)
+        R_BI = dcm_from_mrp(x[:3]) @ rtn_dcm(r, v)
+        x[:3] = mrp_from_dcm(R_BI @ R_IO_ref.T)
+        return x
 
     def _record(self, t, y):
         log = self.log

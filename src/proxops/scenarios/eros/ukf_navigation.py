@@ -86,6 +86,10 @@ class UkfNavigation:
         self._nc = nc
         self.history_t: list[float] = [t0]
         self.history_coef: list[np.ndarray] = [self.coefficients()[0]]
+        # attitude-filter gyro-bias error [rad/s] after every orbit update (a diagnostic: the
+        # simulated gyro's bias is known here, as the truth coefficients are)
+        self.history_bias_error: list[np.ndarray] = []
+        self._T_act = np.zeros(3)  # the commanded torque through (2.63), cfg.actuator_lag
 
     def update(self, t: float, y_truth: np.ndarray, u_O: np.ndarray, T_B: np.ndarray,
                orbit: bool) -> None:
@@ -95,8 +99,8 @@ class UkfNavigation:
         # simulate_navigation: a position held for the 36 s block biases the gyro bias)
         r_att = (self._r_block + self._v_block * (t - dta - self._t_orb)
                  if self.cfg.position_extrapolation else self._r_block)
-        self.att.step(t - dta, dta, r_att, T_B, self.star.measure(y_truth[6:9]),
-                      self.gyro.measure(y_truth[9:12]))
+        self.att.step(t - dta, dta, r_att, self._filter_torque(T_B, dta),
+                      self.star.measure(y_truth[6:9]), self.gyro.measure(y_truth[9:12]))
         if orbit:
             sync_gravity(self.orb, self.att, self.cfg.sync)
             obs = self.lms.measure(y_truth[0:3], y_truth[6:9],
@@ -114,6 +118,20 @@ class UkfNavigation:
             self.n_landmarks.append(nl)
             self.history_t.append(float(t))
             self.history_coef.append(self.coefficients()[0])
+            self.history_bias_error.append(np.array(self.att.x[11:14]) - self.gyro.bias)
+
+    def _filter_torque(self, T_cmd: np.ndarray, dt: float) -> np.ndarray:
+        """The torque of the attitude filter's process step: the command, or with
+        ``cfg.actuator_lag = tau`` its mean over the step through (2.63),
+        T_cmd + (T_act - T_cmd) (1 - e^(-tau dt)) / (tau dt), T_act advanced exactly."""
+        tau = self.cfg.actuator_lag
+        T_cmd = np.asarray(T_cmd, float)
+        if tau <= 0.0:
+            return T_cmd
+        e = np.exp(-tau * dt)
+        T_mean = T_cmd + (self._T_act - T_cmd) * (1.0 - e) / (tau * dt)
+        self._T_act = T_cmd + (self._T_act - T_cmd) * e
+        return T_mean
 
     def coefficients(self) -> tuple[np.ndarray, np.ndarray]:
         """Orbit-filter coefficient means and 1-sigma (order of ``coefficient_names``)."""

@@ -121,6 +121,7 @@ class ErosTruth(TruthPlant):
         field = self.eros.gravity.truncated(degree)
         if not tau > 0:
             raise InputError("tau", tau, "must be > 0 (actuator transient rate, 1/s)")
+        self.tau = float(tau)
         par = np.zeros(_NPAR)
         par[_MU], par[_RE], par[_W], par[_PH] = field.mu, field.radius, self.eros.omega, \
             self.eros.phase
