@@ -7,7 +7,7 @@ import numpy as np
 import pyarrow.parquet as pq
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
 fig, ax = plt.subplots(figsize=(9, 4))
 for p, lab in (("results/nav-i90-t4sync", "truth 15x15 (default run)"),
