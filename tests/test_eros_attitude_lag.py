@@ -185,3 +185,14 @@ def test_filter_torque_record_is_the_truths_actuator_state():
     np.testing.assert_array_equal(off._filter_torque(T, 3.6), T)  # default: the command
     with pytest.raises(InputError, match="actuator_lag"):
         NavigationConfig(actuator_lag=-0.1)
+
+
+def test_run_config_wires_the_lag_options():
+    loop, _ = build_loop(ErosRunConfig(days=0.01, navigation="ukf", attitude_filter_lag=True))
+    assert loop.nav.cfg.actuator_lag == pytest.approx(loop.truth.tau) == pytest.approx(0.1)
+    assert loop.am.lag == pytest.approx(0.1) and loop.attitude_frame == "reference"
+    assert loop.am.mpc.n == 9 and loop.am.mpc.M == 4  # the lag state and its substeps
+    loop, _ = build_loop(ErosRunConfig(days=0.01, navigation="ukf", attitude_mpc_lag=False,
+                                       attitude_frame="estimate"))
+    assert loop.nav.cfg.actuator_lag == 0.0 and loop.am.lag is None
+    assert loop.am.mpc.n == 6 and loop.attitude_frame == "estimate"
