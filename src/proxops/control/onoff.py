@@ -75,6 +75,7 @@ __all__ = [
     "mismatch_bound",
     "no_fire_limit",
     "pulse_times",
+    "sigma_delta_command",
     "transitions",
 ]
 
@@ -132,6 +133,41 @@ def filter_command(u: ArrayLike, u_max: float, t_c: float, dt_min: float = 0.0) 
     return OnOffCommand(t_on=t_on, t_off=t_off, level=level, fires=fires,
                         on_time=np.where(fires, width, 0.0),
                         u_applied=np.where(fires, u_sat, 0.0))
+
+
+def sigma_delta_command(u: ArrayLike, acc: ArrayLike, u_max: float, t_c: float,
+                        dt_min: float = 0.0) -> tuple[OnOffCommand, np.ndarray]:
+    """Impulse-accumulating (sigma-delta) pulse modulation of commands ``u``.
+
+    ``acc`` is the impulse commanded but not yet delivered (units of ``u`` times time, same
+    shape as ``u``). The filter fires the centred equal-area pulse of eq. (29) for the
+    accumulated command ``u_eff = u + acc / T_c`` when its width reaches ``dt_min``, else
+    nothing, and carries what it did not deliver::
+
+        u_eff = u + acc_k / T_c,      u_applied = filter_command(u_eff).u_applied,
+        acc_{k+1} = (u_eff - u_applied) T_c.
+
+    So the delivered impulse follows the commanded one with a bounded lag: with
+    ``I_th = u_max dt_min`` (the impulse of the threshold pulse) and ``|u| <= u_max``,
+    ``|acc_k| <= I_th`` at every step (a skipped ``u_eff`` is below ``I_th / T_c``; a saturated
+    pulse leaves ``|u_eff| - u_max <= |acc_k| / T_c``), hence the per-step error
+    ``u_applied - u = (acc_k - acc_{k+1}) / T_c`` is bounded by ``2 I_th / T_c``, and by
+    ``I_th / T_c`` when the thruster fires. Unlike the plain threshold (whose skipped commands
+    are lost), the sum of the delivered impulses never differs from the sum of the commanded
+    ones by more than ``I_th``. A command beyond ``u_max`` (solver tolerance) is saturated
+    as in :func:`filter_command`: ``acc_{k+1}`` is clipped to ``[-I_th, I_th]``, so the
+    excess is dropped, not carried. Returns the command (as :func:`filter_command`) and
+    ``acc_{k+1}``.
+    """
+    u = require_finite("u", u)
+    acc = require_finite("acc", acc)
+    if np.shape(acc) != np.shape(u):
+        raise InputError("acc", acc, f"must have the shape of u {np.shape(u)}")
+    t_c = require_positive("t_c", t_c)
+    u_eff = u + acc / t_c
+    cmd = filter_command(u_eff, u_max, t_c, dt_min)
+    i_th = float(u_max) * float(dt_min)
+    return cmd, np.clip((u_eff - cmd.u_applied) * t_c, -i_th, i_th)
 
 
 def filtered_profile(t: ArrayLike, u: float, u_max: float, t_c: float,

@@ -289,17 +289,22 @@ def filter_source(design: IBSDesign, n_grid: int = 401, on_time_s: float | None 
     nf = no_fire_limit(design.model, u_max, fb.dx_max)
     t_nf = no_fire_on_time(design.params, nf) if on_time_s is None else float(on_time_s)
     skip = skipped_pulse_bound(design, t_nf)
-    hw = np.maximum(fb.dx_max, skip)
+    sigma_delta = design.params.pulse_modulation == "sigma-delta"
+    # threshold: a command is fired (error dx_fil) or skipped (error B u, |u| < u_th);
+    # sigma-delta: fired, dx_fil + B acc with |acc| <= u_th T_c, or skipped, |u| < 2 u_th
+    hw = skip + np.maximum(fb.dx_max, skip) if sigma_delta else np.maximum(fb.dx_max, skip)
     tu = design.model.time_unit
     src = _source("filter", hw[:3], hw[3:] / tu,
                   note="centred pulse vs ZOH over T_c, max over u in [0, u_max] per component,"
                        f" and skipped pulses below {t_nf:.3g} s (radial, out of plane: "
-                       f"{thruster_on_times(design.params, t_nf)} s)",
+                       f"{thruster_on_times(design.params, t_nf)} s"
+                       + (", accumulated: sigma-delta)" if sigma_delta else ")"),
                   details={"u_max_m_per_min2": u_max, "u_lim": nf.u_lim,
                            "on_time_s": nf.on_time_s, "binding_state": nf.binding,
                            "no_fire_flown_s": t_nf,
                            "thruster_on_times_s": thruster_on_times(design.params, t_nf),
                            "dx_fil_max": fb.dx_max,
+                           "pulse_modulation": design.params.pulse_modulation,
                            "skipped_pulse": skip})
     return src, fb, nf
 
@@ -742,6 +747,8 @@ def _kalman_contributions(design: IBSDesign, sources: Sequence[DisturbanceSource
         elif s.name == "filter":  # skipped: B u directly; fired: its mismatch through L
             skip = np.asarray(s.details["skipped_pulse"], float)
             out[s.name] = np.maximum(skip, absL @ dx_fil)
+            if s.details.get("pulse_modulation") == "sigma-delta":  # + B acc (source (a))
+                out[s.name] = out[s.name] + skip
         else:
             out[s.name] = absL @ raw[s.name]
     return eb, out

@@ -13,6 +13,8 @@ Every control instant (T_c = 120 s):
    [0, F_ICT,max]; the radial and out-of-plane cold-gas thrusters fire the centred equal-area
    pulse of eq. (29), skipped below the no-fire threshold (Sec. 4.4.1), or below the
    thruster's dead band (``radial_dead_band_s``, ``out_of_plane_dead_band_s``) if larger;
+   with ``pulse_modulation = "sigma-delta"`` a skipped command is carried to the next
+   interval and the pulse delivers the accumulated command (no impulse is lost);
 4. the truth plant (:class:`proxops.sim.truth.IbsTruth`: J2, drag, beam force and torque
    from the exact kernel, chaser mass) is integrated piece by piece between the thrusters'
    switching instants, so that the on-off instants are integrated exactly; the beam force on
@@ -126,6 +128,7 @@ class IbsMission:
         self._next_retune = 0
         self._x_prior: np.ndarray | None = None  # navigation filter's prediction
         self._d_hat = 0.0  # along-track disturbance estimate [m/min^2] (drag feed-forward)
+        self._sd_acc = [0.0, 0.0]  # sigma-delta: undelivered impulse, radial / z [m/s]
         self._prev: tuple | None = None  # (x_c, x_true, u, A, B, W, W_proc) of the last step
         self.certificates: list[dict[str, Any]] = []  # one per synthesis (certificate.json)
         if tuning is None:
@@ -290,17 +293,26 @@ class IbsMission:
         # each thruster may have a dead band above the no-fire threshold (both bounded in W's
         # filter source); max(): checkpoints older than the option
         thresholds = [max(tun.no_fire_s, t) for t in tun.disturbances.thruster_on_times_s]
+        sigma_delta = p.pulse_modulation == "sigma-delta"
         for axis, k in ((0, 0), (2, 1)):
-            ratio = min(abs(u[axis]) / u_max, 1.0)
+            u_k = u[axis]
+            if sigma_delta:  # the command plus the impulse not yet delivered [m/s^2]; the
+                i_th = u_max * thresholds[k]  # carry stays within this tuning's threshold
+                self._sd_acc[k] = min(max(self._sd_acc[k], -i_th), i_th)
+                u_k += self._sd_acc[k] / t_c
+            ratio = min(abs(u_k) / u_max, 1.0)
             width = t_c * ratio
-            if width >= thresholds[k] and width > 0.0:
+            fired = width >= thresholds[k] and width > 0.0
+            if fired:
                 t_on, t_off = 0.5 * (t_c - width), 0.5 * (t_c + width)
                 if t_on < _MIN_PIECE_S:  # a saturated pulse: no sub-microsecond piece, which
                     t_on, t_off = 0.0, t_c  # the truth integrator cannot step (MC case 2)
-                pulses.append((axis, t_on, t_off, np.sign(u[axis]) * p.f_cg))
+                pulses.append((axis, t_on, t_off, np.sign(u_k) * p.f_cg))
                 c.firings[k] += 1
                 c.fuel_cg_kg[k] += p.f_cg * width / (G0 * p.isp_cg)
-                u_applied[axis] = np.sign(u[axis]) * ratio * u_max
+                u_applied[axis] = np.sign(u_k) * ratio * u_max
+            if sigma_delta:  # carry the undelivered impulse (onoff.sigma_delta_command)
+                self._sd_acc[k] = min(max((u_k - u_applied[axis]) * t_c, -i_th), i_th)
         mdot_ion = (p.f_itt + f_ict_actual) / (G0 * p.isp_ib)  # eq. (15), ion part
         c.fuel_ion_kg += mdot_ion * t_c
 
@@ -337,7 +349,8 @@ class IbsMission:
             self.recorder.append(
                 t_days=self.t / DAY, mean_altitude_km=self.mean_altitude_km,
                 altitude_km=(float(np.linalg.norm(self.y[6:9])) - R_EARTH) / 1e3,
-                x=x_true, x_meas=x_meas, x_ctrl=x_ctrl, u=u_model, f_ict=f_ict_actual,
+                x=x_true, x_meas=x_meas, x_ctrl=x_ctrl, u=u_model, u_applied=u_applied.copy(),
+                f_ict=f_ict_actual,
                 on_time_x=next((pl[2] - pl[1] for pl in pulses if pl[0] == 0), 0.0),
                 on_time_z=next((pl[2] - pl[1] for pl in pulses if pl[0] == 2), 0.0),
                 in_x=in_x, qp_s=info.solve_time, fallback=bool(info.fallback),
@@ -386,7 +399,7 @@ class IbsMission:
             "mean_altitude_km": self.mean_altitude_km, "deorbit_days": self.deorbit_days,
             "status": self.status, "next_retune": self._next_retune,
             "x_prior": self._x_prior, "prev": self._prev, "certificates": self.certificates,
-            "d_hat": self._d_hat,
+            "d_hat": self._d_hat, "sd_acc": list(self._sd_acc),
             "h_next": self.truth.h_next, "n_rhs": self.truth.n_rhs,
             "tuning": {"index": self.tuning.index, "altitude_km": self.tuning.altitude_km,
                        "m_c": self.tuning.m_c, "design": self.tuning.design,
@@ -446,6 +459,7 @@ class IbsMission:
         self._next_retune = st["next_retune"]
         self._x_prior, self._prev = st["x_prior"], st["prev"]
         self._d_hat = st.get("d_hat", 0.0)
+        self._sd_acc = list(st.get("sd_acc", [0.0, 0.0]))
         self.certificates = st["certificates"]
         tu = st["tuning"]
         mpc = RobustMpcTracking.from_design(tu["tracking"], backend=sim.qp_backend, qp=tu["qp"])
@@ -490,6 +504,7 @@ class IbsMission:
             "wall_navigation_s": c.wall_navigation_s,
             "navigation": self.params.navigation,
             "no_fire_threshold": self.params.no_fire_threshold,
+            "pulse_modulation": self.params.pulse_modulation,
             "drag_feedforward_m_per_s2": self._d_hat / _TU**2,
             "w_usage_max": c.w_usage_max.tolist(),
             "w_margin_min": float(1.0 - np.max(c.w_usage_max)),

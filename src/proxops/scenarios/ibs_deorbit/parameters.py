@@ -60,9 +60,17 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   (x) / out-of-plane (z) cold-gas thruster does not fire (0 = the no-fire threshold above).
   A larger value is a dead band on that command: the skipped pulse is bounded in W's filter
   source (:func:`~.disturbances.skipped_pulse_bound`), so the robust guarantees still hold
-  as long as the tuning is feasible (issue 10: the noise-driven firings). Default: 1 s out of
-  plane (measured: no out-of-plane firing in a day, against 646 at the no-fire threshold;
-  W's z half-widths grow by 6 mm and 6 mm/min), none radially.
+  as long as the tuning is feasible (issue 10: the noise-driven firings). Default: none (0 s)
+  on both; measured with 1 s out of plane: no out-of-plane firing in a day, against 646 at
+  the no-fire threshold (W's z half-widths grow by 6 mm and 6 mm/min), but the target spun
+  up to 35.6 deg/s in 50 days (docs/RESULTS.md).
+* ``pulse_modulation``: what happens to a command below its threshold (the larger of the
+  no-fire threshold and the dead band). ``"threshold"`` (default, the paper's Sec. 4.4.1): it
+  is dropped. ``"sigma-delta"`` (issue 10): it is accumulated and delivered with a later
+  command once the accumulated pulse reaches the threshold
+  (:func:`proxops.control.onoff.sigma_delta_command`); the delivered impulse then never lags
+  the commanded one by more than the threshold pulse's impulse, and W's filter source holds
+  the per-step error ``B (u_applied - u)``, at most twice the skipped-pulse bound.
 * ``w_drag_axes``: how W's drag source is bounded. ``"lvlh"`` (default, issue 10): each
   LVLH component of the differential drag separately (``DisturbanceSettings.drag_per_axis``;
   drag acts along the air-relative velocity, so its out-of-plane part is 6 % of the norm and
@@ -104,6 +112,7 @@ _MIN_ORBIT_KM = 100.0  # lowest mean altitude accepted for a tuning (Karman line
 BEAM_NOISE_TARGETS = ("chaser", "target", "both")
 NAVIGATION_MODES = ("raw", "kalman")
 NO_FIRE_THRESHOLDS = ("derived", "paper")
+PULSE_MODULATIONS = ("threshold", "sigma-delta")
 W_DRAG_AXES = ("lvlh", "norm")
 
 
@@ -228,6 +237,7 @@ class IBSDeorbitParameters:
     no_fire_paper_s: float = 0.15
     radial_dead_band_s: float = 0.0
     out_of_plane_dead_band_s: float = 0.0
+    pulse_modulation: str = "threshold"
     w_drag_axes: str = "lvlh"
     # --- truth-model switches (for studies that isolate an effect; the controller keeps W)
     truth_j2: bool = True
@@ -339,6 +349,7 @@ class IBSDeorbitParameters:
                 raise InputError(name, getattr(self, name), "must be true or false")
         require_choice("no_fire_threshold", self.no_fire_threshold, NO_FIRE_THRESHOLDS)
         require_choice("w_drag_axes", self.w_drag_axes, W_DRAG_AXES)
+        require_choice("pulse_modulation", self.pulse_modulation, PULSE_MODULATIONS)
         for name in ("navigation_q_scale", "no_fire_paper_s"):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
         for name in ("radial_dead_band_s", "out_of_plane_dead_band_s"):
