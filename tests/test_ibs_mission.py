@@ -267,6 +267,36 @@ def test_drag_feedforward_removes_the_drag_offsets():
     assert np.all(off[0.01] < 0.3 * off[0.0])
 
 
+def test_feedforward_disturbance_in_the_navigation_filter():
+    """Session 4: with the lidar the navigation filter's gain is small; a filter whose
+    prediction has the feed-forward's -d but not the drag it cancels makes the state the MPC
+    sees carry -d as a constant disturbance, which the MPC's proportional action answers with
+    a station offset of the truth. With the estimated disturbance in the filter's time update
+    (the default) the truth's mean offsets shrink (400 km, lidar and beam noise, seed 1,
+    means over the second half of 500 steps)."""
+    r = R_EARTH + 400e3
+    v = math.sqrt(MU_EARTH / r)
+    inc = math.radians(71.0)
+    orbit = {"r_t0_eci": [r, 0.0, 0.0], "v_t0_eci": [0.0, v * math.cos(inc), v * math.sin(inc)],
+             "drag_feedforward_gain": 0.01}
+    res = {}
+    for in_nav in (False, True):
+        m = IbsMission(load_scenario(preset="quick", overrides={"parameters": {
+            **orbit, "drag_feedforward_in_navigation": in_nav}}))
+        for _ in range(500):
+            m.step()
+        x = np.asarray(m.recorder["x"])[250:]
+        xc = np.asarray(m.recorder["x_ctrl"])[250:]
+        res[in_nav] = (np.abs(x[:, :2].mean(axis=0)), np.abs((xc - x).mean(axis=0)))
+        assert m.counters.outside_x == 0 and np.all(m.counters.w_usage_max <= 1.0)
+        assert np.all(m.counters.nav_error_usage_max <= 1.0)
+    print(f"mean |offset| (x, y) [cm], mean |estimate error| [cm, cm/min]: without "
+          f"{100 * res[False][0]}, {100 * res[False][1]}; with {100 * res[True][0]}, "
+          f"{100 * res[True][1]}")
+    assert np.all(res[False][0] > 0.01)  # without: > 1 cm radial and along-track
+    assert np.all(res[True][0] < 0.3 * res[False][0])
+
+
 def test_pulse_edges_closer_than_a_microsecond_are_merged():
     """Regression (ibs-mc case 2, day 108): two pulses whose edges fall 1.4e-8 s apart made a
     piece the truth integrator cannot step at t ~ 9.3e6 s (step-size underflow)."""

@@ -6,7 +6,8 @@ Every control instant (T_c = 120 s):
    with bounded uniform noise (Sec. 2.4); the virtual state is ``x = (r_ref - r_T^C, -v_T^C)``
    in metres and minutes (Sec. 4.2); with ``navigation = "kalman"`` the steady-state Kalman
    filter of the tuning updates its estimate with the measurement (its prediction used the
-   commands applied over the previous interval), otherwise the measurement itself is used;
+   commands applied over the previous interval, plus the along-track disturbance that the
+   drag feed-forward estimates and cancels), otherwise the measurement itself is used;
 2. the robust MPC for tracking returns the acceleration command u (Sec. 4.5) for that state,
    or its recursive-feasibility candidate if a QP fails (counted);
 3. the ICT thrust follows eq. (14) with the mass at the sampling instant, clipped to
@@ -361,7 +362,10 @@ class IbsMission:
             )
         model = tun.design.model
         if nav is not None:  # Kalman time update with the applied commands
-            self._x_prior = model.A @ x_ctrl + model.B @ (u_applied * _TU**2)
+            u_filter = u_applied * _TU**2  # m/min^2
+            if p.drag_feedforward_gain > 0.0 and p.drag_feedforward_in_navigation:
+                u_filter[1] += self._d_hat  # + the disturbance the feed-forward cancels
+            self._x_prior = model.A @ x_ctrl + model.B @ u_filter
         self._prev = (x_ctrl, x_true, u_model, model.A, model.B, tun.disturbances.W.radius,
                       self._w_proc)
         self.t += t_c

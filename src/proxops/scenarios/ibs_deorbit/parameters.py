@@ -46,6 +46,15 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   ``-d`` is added to the ICT command (eq. 14, continuous). Without it the MPC's proportional
   action holds the chaser off its station by the drag: measured -16 cm radial and -38 cm
   along-track in the last days of the mission, where the radial offset spins the target up.
+* ``drag_feedforward_in_navigation`` (default true, issue 10 session 4): the navigation
+  filter's time update adds the estimated disturbance ``B e_y d`` to the applied commands.
+  Without it (false: session 3's loop) the filter's prediction has the feed-forward's ``-d``
+  in its input but not the drag it cancels, so the state the MPC sees carries ``-d`` as a
+  constant disturbance that the filter's small gain corrects only in part, and the MPC's
+  proportional action holds the truth off station: 2.6 cm radial / 2.9 cm along-track at
+  400 km against 0.2 / 0.08 cm with it (``tests/test_ibs_mission.py``); -16 cm along-track
+  at the end of the deorbit, the same with a 4 x faster feed-forward (docs/RESULTS.md).
+  Only with ``navigation = "kalman"``.
 * ``navigation``: what the MPC is fed. ``"kalman"`` (default: what a real chaser flies) -- a
   steady-state Kalman filter on the controller's model with the applied commands as inputs
   and the simulated sensors as measurements (:mod:`proxops.estimation`); its process noise
@@ -246,6 +255,7 @@ class IBSDeorbitParameters:
     detumble_gain: float = 0.0
     detumble_max_offset: float = 0.03
     drag_feedforward_gain: float = 0.0
+    drag_feedforward_in_navigation: bool = True
     # --- beam discretization, Sec. 3.5
     n_alpha: int = 100
     n_beta: int = 20
@@ -344,7 +354,7 @@ class IBSDeorbitParameters:
                              f"of sensor_model = {self.sensor_model!r} (robustness needs w in W)")
         require_choice("beam_noise_on", self.beam_noise_on, BEAM_NOISE_TARGETS)
         require_choice("navigation", self.navigation, NAVIGATION_MODES)
-        for name in ("truth_j2", "truth_drag"):
+        for name in ("truth_j2", "truth_drag", "drag_feedforward_in_navigation"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "must be true or false")
         require_choice("no_fire_threshold", self.no_fire_threshold, NO_FIRE_THRESHOLDS)
