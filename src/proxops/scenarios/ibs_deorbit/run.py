@@ -76,7 +76,9 @@ def _loop(mission: IbsMission, folder: RunFolder, *, quiet: bool, wall_start: fl
     # always checkpoint where the run stopped: a resume (e.g. with a longer --days) continues
     # from here, with this run's configuration (issue 9: a time-limited run left none)
     save()
-    summary = mission.summary(wall())
+    # the wall time the checkpoint carries, so that a resumed run's total (checkpoint + its own
+    # part) always exceeds this one's (the final save's own time is not counted)
+    summary = mission.summary(mission.counters.wall_s)
     summary["error"] = error
     # peak resident memory of this process (Linux reports ru_maxrss in KiB)
     summary["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
