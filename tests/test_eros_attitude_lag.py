@@ -139,14 +139,9 @@ def test_cli_options_are_checked_before_any_work(capsys, tmp_path):
 def test_effort_diagnostics_example_frame_tilt_is_the_normal_velocity_error():
     # the example's diagnostics: the estimated orbital frame is tilted about the radial axis
     # by the orbit filter's normal-velocity error over the orbital speed, dv_n / v
-    import importlib.util
-    from pathlib import Path
+    from example_module import load_example
 
-    path = Path(__file__).resolve().parents[1] / "examples" / "eros_attitude_effort_diagnostics.py"
-    spec = importlib.util.spec_from_file_location("eros_effort_diag", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    out = mod.main(days=0.01)
+    out = load_example("eros_attitude_effort_diagnostics").main(days=0.01)
     from proxops.astro.smallbody.eros import ErosModel
 
     v = np.sqrt(ErosModel().gravity.mu / 34e3)

@@ -1,11 +1,9 @@
 """Algorithm 5 loop, constellation fusion, the run eros results folder and the example."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from example_module import load_example
 from proxops.control.qp_backends import BackendResult
 from proxops.scenarios.eros.constellation import fuse_inverse_variance
 from proxops.scenarios.eros.mission import build_loop, run_eros
@@ -94,11 +92,7 @@ def test_a_failed_orbit_qp_applies_the_feedforward_and_is_recorded():
 
 
 def test_example_runs_at_a_short_horizon():
-    path = Path(__file__).resolve().parents[1] / "examples" / "eros_mpc_station_keeping.py"
-    spec = importlib.util.spec_from_file_location("eros_example", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    s = mod.main(hours=0.2)
+    s = load_example("eros_mpc_station_keeping").main(hours=0.2)
     assert s["dR_mean_m"] < 30.0 and s["orbit_qp_failures"] == 0
 
 

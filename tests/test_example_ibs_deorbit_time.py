@@ -1,20 +1,15 @@
 """The deorbit-time budget example: Table 7's osculating vs orbit-averaged altitude."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import pytest
 
+from example_module import load_example
 from proxops.astro.constants import DAY, MU_EARTH, R_EARTH
-
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "ibs_deorbit_time_budget.py"
 
 
 def test_example_budget():
-    spec = importlib.util.spec_from_file_location("ibs_deorbit_time_budget", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_example("ibs_deorbit_time_budget")
     out = mod.main()
     assert out["osculating_km"] == pytest.approx(843.39, abs=0.01)
     assert out["orbit_average_no_j2_km"] == pytest.approx(out["osculating_km"], abs=1e-3)

@@ -1,14 +1,10 @@
 """examples/ibs_navigation_diagnostics.py (issue 10): short runs of the variants it compares."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
-_PATH = Path(__file__).resolve().parents[1] / "examples" / "ibs_navigation_diagnostics.py"
-_spec = importlib.util.spec_from_file_location("ibs_navigation_diagnostics", _PATH)
-diag = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(diag)
+from example_module import load_example
+
+diag = load_example("ibs_navigation_diagnostics")
 
 
 def test_filter_smooths_the_lidar_and_perfect_sensors_have_no_error():

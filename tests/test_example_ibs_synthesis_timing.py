@@ -2,17 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
-SCRIPT = Path(__file__).resolve().parents[1] / "examples" / "ibs_synthesis_timing.py"
+from example_module import load_example
 
 
 def test_synthesis_timing_example(capsys):
-    spec = importlib.util.spec_from_file_location("example_ibs_synthesis_timing", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    out = mod.main([])
+    out = load_example("ibs_synthesis_timing").main([])
     rows = out["remove_redundant"]
     assert len(rows) >= 3  # the tightened sets, Omega_a's iterations, the joint set
     for r in rows:

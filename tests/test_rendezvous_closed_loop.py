@@ -3,13 +3,12 @@ script, and the recorded (never raised) QP failure."""
 
 from __future__ import annotations
 
-import importlib.util
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from example_module import load_example
 from proxops.control.flatness import mpc as mpc_mod
 from proxops.control.flatness.mpc import FlatnessMpc
 from proxops.control.flatness.nlp import solve_nlp
@@ -17,7 +16,6 @@ from proxops.control.flatness.warm_start import convert_to_thruster_plan, solve_
 from proxops.control.qp_backends import BackendResult
 from proxops.scenarios.rendezvous import Mishaps, load_scenario, run_closed_loop
 
-ROOT = Path(__file__).resolve().parents[1]
 SMALL = {"boundary": {"duration_s": 300.0, "position0_m": [120.0, 40.0, 40.0],
                       "velocity0_m_s": [-0.2, 0.0, 0.0]},
          "planner": {"n_intervals": 6, "n_rw": 4}}
@@ -120,10 +118,7 @@ def test_daqp_rejecting_the_reduced_qp_at_setup_falls_back_to_the_full_qp(small,
 
 
 def test_example_script_runs_short():
-    spec = importlib.util.spec_from_file_location("rv_example",
-                                                  ROOT / "examples" / "rendezvous_flatness.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_example("rendezvous_flatness")
     r = mod.main(short=True, seed=2)
     assert r["los_violations"] == 0 and r["qp_failures"] == 0
 
@@ -249,10 +244,7 @@ def test_plan_check_example_confirms_the_small_nlp_independently(small, tmp_path
         "[boundary]\nduration_s = 300.0\nposition0_m = [120.0, 40.0, 40.0]\n"
         "velocity0_m_s = [-0.2, 0.0, 0.0]\n[planner]\nn_intervals = 6\nn_rw = 4\n")
     np.savez(tmp_path / "plan_nlp.npz", dv=plan.dv, c=plan.c)
-    spec = importlib.util.spec_from_file_location(
-        "rv_check", ROOT / "examples" / "rendezvous_check_plan.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_example("rendezvous_check_plan")
     out = mod.check("lightweight", str(tmp_path / "plan_nlp.npz"), str(tmp_path / "small.toml"),
                     los_step=1.0, rw_step=1.0)
     assert out["dv_total_m_s"] == pytest.approx(plan.dv_total)
