@@ -117,6 +117,50 @@ def test_daqp_rejecting_the_reduced_qp_at_setup_falls_back_to_the_full_qp(small,
     assert np.abs(st.plan.c - full.plan.c).max() < 1e-6
 
 
+
+def test_infeasible_reduced_qp_frees_the_first_nodes_idle_thrusters_then_kkt(small, monkeypatch):
+    """When the reduced QP (idle thrusters fixed at 0) is infeasible, the idle thrusters of the
+    first ``_EARLY_NODES`` nodes are freed once and the QP re-solved (not at once the full QP);
+    the KKT test still decides, so the step returns the full QP's optimum."""
+    import daqp
+
+    sc, plan = small
+    p = sc.problem
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    ref_mpc = FlatnessMpc(p, sc.mpc)
+    ref = ref_mpc.shift(plan, att[1:], att[0])
+    nz = ref.dv.size + ref.c.size
+    nT = p.vehicle.thrusters.n
+    idle = int(np.sum(ref.dv == 0.0))
+    idle_early = int(np.sum(ref.dv[:, :mpc_mod._EARLY_NODES] == 0.0))
+    assert 0 < idle_early < idle
+    full = FlatnessMpc(p, replace(sc.mpc, fix_idle_thrusters=False)).step(1, x1, att, ref)
+    solve = daqp.Model.solve
+    sizes = []
+
+    class FirstInfeasible(daqp.Model):
+        def setup(self, H, *a, **k):
+            sizes.append(H.shape[0])
+            self._n = H.shape[0]
+            return super().setup(H, *a, **k)
+
+        def solve(self):
+            out = solve(self)
+            if self._n == sizes[0]:  # the first reduced QP: reported primal infeasible
+                return out[0], out[1], -1, out[3]
+            return out
+
+    monkeypatch.setattr(daqp, "Model", FirstInfeasible)
+    st = ref_mpc.step(1, x1, att, ref)
+    assert sizes[0] == nz - idle  # the reduction (warm, then cold), then the early freed
+    later = [n for n in sizes if n != sizes[0]]
+    assert later[0] == nz - idle + idle_early and nT * mpc_mod._EARLY_NODES >= idle_early
+    assert st.ok
+    assert np.abs(st.plan.dv - full.plan.dv).max() < 1e-6
+    assert np.abs(st.plan.c - full.plan.c).max() < 1e-6
+
+
 def test_example_script_runs_short():
     mod = load_example("rendezvous_flatness")
     r = mod.main(short=True, seed=2)
@@ -409,3 +453,57 @@ def test_lifted_qp_is_the_dense_qp(small):
         assert np.array_equal(lol[:m], lo) and np.array_equal(upl[:m], up)
         assert np.all(lol[m:] == 0.0) and np.all(upl[m:] == 0.0)
         assert np.array_equal(lbl, lb) and np.array_equal(ubl, ub)
+
+
+def test_qp_los_rows_at_extra_samples_are_the_propagated_rows(small):
+    """``los_samples_qp = 4``: the QP's cone rows are imposed at the thesis's two samples per
+    interval and at the midpoints between them. The rows at ``t_s + dt/4`` (``t_s`` a thesis
+    sample, no impulse between) are the rows at ``t_s`` carried by the Yamanaka-Ankersen STM
+    over dt/4 (an independent propagation, ``ya_propagate``): both the linear part and the
+    reference's constant part; the thesis's own rows are unchanged."""
+    from proxops.astro.relative.yamanaka import ya_propagate
+
+    sc, plan = small
+    p = sc.problem
+    k = 1
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    base = FlatnessMpc(p, sc.mpc)
+    ref = base.shift(plan, att[1:], att[0])
+    mid = FlatnessMpc(p, replace(sc.mpc, los_samples_qp=4))
+    lb, lm = base._linearize(k, x1, ref), mid._linearize(k, x1, ref)
+    A = p.los.A
+    S2 = p.N * p.n_los
+    Cb, Cm = lb["C_los"].reshape(S2, 5, -1), lm["C_los"].reshape(2 * S2, 5, -1)
+    xb, xm = lb["Ax_ref"].reshape(S2, 5), lm["Ax_ref"].reshape(2 * S2, 5)
+    # the thesis's instants are the n = 4 samples 2, 4 (1-based) of every interval
+    assert np.allclose(Cm[1::2], Cb, rtol=0, atol=1e-9 * np.abs(Cb).max())
+    assert np.allclose(xm[1::2], xb, rtol=0, atol=1e-9 * np.abs(xb).max())
+    # rows at t_s + dt/4 from the rows' state Jacobians at t_s (A is invertible on its first
+    # three planes' position part only, so carry the states instead): x(t_s) and dx/dz at the
+    # thesis samples come from the default window, then the STM over dt/4
+    win = p.window(k)
+    t_s = win.los_times[0::2]  # the first sample of each interval (t_{j-1} + dt/2)
+    nu = p.nu_at(np.concatenate([t_s, t_s + p.dt / 4]))
+    n_int = t_s.size
+    nu_a, nu_b = nu[:n_int], nu[n_int:]
+    d0, Ju, Js = base.model.impulse_blocks(ref.dv, ref.c)
+    Jz = base._chain(win.Gamma, Ju, Js)  # (6 S, nz): dx_s/dz at the thesis samples
+    x_ref = win.F @ x1 + win.Gamma @ d0
+    for j in range(n_int):
+        Phi = np.column_stack([ya_propagate(e, nu_a[j], nu_b[j], p.orbit) for e in np.eye(6)])
+        s = 2 * j  # index of t_s among the thesis samples
+        rows = A @ Phi @ Jz[6 * s:6 * s + 6]
+        const = A @ Phi @ x_ref[6 * s:6 * s + 6]
+        m = 4 * j + 2  # t_{j} + 3 dt / 4 among the n = 4 samples (0-based)
+        assert np.abs(Cm[m] - rows).max() < 1e-8 * np.abs(rows).max()
+        assert np.abs(xm[m] - const).max() < 1e-8 * (1.0 + np.abs(const).max())
+
+
+def test_los_samples_qp_must_be_a_non_negative_integer(small):
+    from proxops.validation import InputError
+
+    sc, _ = small
+    for bad in (-1, 2.5, True):
+        with pytest.raises(InputError, match="los_samples_qp"):
+            replace(sc.mpc, los_samples_qp=bad)

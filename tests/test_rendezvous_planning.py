@@ -126,6 +126,8 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"terminal_state": 1}}, "mpc.terminal_state"),
     ({"mpc": {"daqp_form": "sparse"}}, "mpc.daqp_form"),
     ({"mpc": {"fix_idle_thrusters": "yes"}}, "mpc.fix_idle_thrusters"),
+    ({"mpc": {"los_samples_qp": -1}}, "mpc.los_samples_qp"),
+    ({"mpc": {"los_samples_qp": 4.0}}, "mpc.los_samples_qp"),
 ])
 def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:

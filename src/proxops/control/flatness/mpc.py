@@ -32,6 +32,7 @@ from the previous step (docs/BENCHMARKS.md).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -66,6 +67,7 @@ def _one_blas_thread():
 _DAQP_INF = 1e30  # DAQP's infinity
 _ACTIVE, _LOWER = 1, 2  # DAQP's sense bits (DAQP_ACTIVE, DAQP_LOWER)
 _KEY = 10**12  # row-key stride per row kind (bounds xi, LOS, wheels, pinning)
+_EARLY_NODES = 3  # nodes whose idle thrusters are freed when the reduced QP is infeasible
 
 
 @dataclass(frozen=True)
@@ -133,7 +135,18 @@ class MpcSettings:
     the next node; a back-off of the order of ``|dV error| * dt`` keeps it inside
     (docs/RESULTS.md). Must stay below the tail's margin at ``x_f``."""
 
+    los_samples_qp: int = 0
+    """LOS samples per interval in the QP's cone rows only (0, default: the planner's
+    ``n_los``, the thesis's (3.18)). The cone is imposed at ``t_{j-1} + l dt / n`` (l = 1..n);
+    a multiple of ``n_los`` keeps the thesis's instants and adds the ones between them
+    (e.g. 4: the midpoints), against the truth's exits between the samples. The terminal
+    costs keep the planner's samples (the same cost); rows that the trust region cannot
+    activate are dropped, as for the others."""
+
     def __post_init__(self) -> None:
+        n = self.los_samples_qp
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+            raise InputError("los_samples_qp", n, "must be an integer >= 0 (0: planner.n_los)")
         if not (np.isfinite(self.los_margin_m) and self.los_margin_m >= 0.0):
             raise InputError("los_margin_m", self.los_margin_m, "must be finite and >= 0")
         for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
@@ -174,11 +187,15 @@ class FlatnessMpc:
         self._K0 = B["node"]
         self._K1 = B["node_d"]
         self._K0_sparse_t = sparse.csr_matrix(self._K0.T)
+        # the cone rows' own sampling (MpcSettings.los_samples_qp): a copy of the problem with
+        # that n_los, used for the LOS maps only (its windows are cached separately)
+        n_q = self.settings.los_samples_qp
+        self._los_problem = (p if n_q in (0, p.n_los)
+                             else dataclasses.replace(p, n_los=int(n_q)))
         start = np.zeros(1)
         sp = p.spline
         self._start = np.vstack([sp.basis(start, 0), sp.basis(start, 1), sp.basis(start, 2)])
-        S = p.N * p.n_los
-        self._A_s = np.kron(np.eye(S), p.los.A)
+        S = p.N * self._los_problem.n_los
         b = p.los.b.copy()
         b[:4] -= self.settings.los_margin_m  # side planes only; x >= 0 keeps its own value
         side = float(p.los.margins(p.xf[:3])[0, :4].min())
@@ -295,6 +312,13 @@ class FlatnessMpc:
             # "active" takes more iterations than the occasional second round)
             fixed = idle.copy()
             guess = lam0
+            # if the reduced QP is infeasible (a cone row needs a thruster the reference leaves
+            # off), the idle thrusters of the first _EARLY_NODES nodes are freed once before
+            # the full QP is tried: the QP's optimum used 3 idle thrusters, at nodes 0 and 2,
+            # in the measured case (cargo step 3: 30 -> 17 ms CPU, docs/BENCHMARKS.md); the
+            # KKT test then decides as for any round
+            early = idle & (np.arange(n) < _EARLY_NODES * self.problem.vehicle.thrusters.n)
+            rescued = False
             for _ in range(3):
                 free = ~fixed
                 Cf = C[:, free]
@@ -307,7 +331,11 @@ class FlatnessMpc:
                                idle[free] & (guess is None))
                 its += r[3]
                 if r[2] <= 0:
-                    break
+                    if rescued or not (early & fixed).any():
+                        break
+                    rescued = True
+                    fixed &= ~early
+                    continue
                 zf, lam_sub = r[0], r[1]
                 lam_rows = np.zeros(C.shape[0])
                 lam_rows[live] = lam_sub[int(free.sum()):]
@@ -322,8 +350,14 @@ class FlatnessMpc:
                     z[free] = zf
                     out = (z, lam, r[2])
                     break
-                fixed[np.flatnonzero(fixed)[bad]] = False
+                freed = np.flatnonzero(fixed)[bad]
+                fixed[freed] = False
                 lam[:n][~fixed & idle] = np.minimum(lam[:n][~fixed & idle], 0.0)
+                # the freed variables start on their lower bound too (a wrong-sign guess that
+                # the dual active-set iteration drops): most of them stay at 0, and each one
+                # left out of the guess would cost an iteration to add back (measured on the
+                # cargo's slowest steps: 221 -> 43 and 246 -> 148 iterations, docs/BENCHMARKS.md)
+                lam[freed] = -1.0
                 lam[np.flatnonzero(fixed)] = 0.0
                 guess = lam  # the next round starts from this round's working set
         if out is None:
@@ -542,7 +576,7 @@ class FlatnessMpc:
         """``(A_S F, A_S Gamma)`` of window k with ``A_S = I_S (x) A`` (cached)."""
         key = ("los", k)
         if key not in self._factors:
-            win = self.problem.window(k)
+            win = self._los_problem.window(k)
             S = win.los_times.size
             A = self.problem.los.A
             AF = np.einsum("ka,sab->skb", A, win.F.reshape(S, 6, 6)).reshape(5 * S, 6)
@@ -618,7 +652,8 @@ class FlatnessMpc:
         # thruster, sample time and plane, wheel instant and axis), so that the next window's
         # rows find their duals; -1: no counterpart (the control points are re-fitted)
         nodes_abs = (k + np.arange(N + 1))[:, None] * nT + np.arange(nT)[None, :]
-        key_los = _KEY + (np.rint(win.los_times * 1e3).astype(np.int64)[:, None] * 5
+        los_times = self._los_problem.window(k).los_times
+        key_los = _KEY + (np.rint(los_times * 1e3).astype(np.int64)[:, None] * 5
                           + np.arange(5)[None, :]).ravel()[keep]
         n_inst = win.rw_times.size
         L = np.vstack([LH, LHd])

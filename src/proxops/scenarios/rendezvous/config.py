@@ -13,7 +13,8 @@ Tables (see ``presets/*.toml``)::
                  (true: DAQP starts from a guessed working set), terminal_state
                  ("post_impulse" | "pre_impulse": the state the terminal cost sees at a
                  sample on a node), daqp_form ("ldp" | "daqp": who factorizes H),
-                 fix_idle_thrusters (true: idle thrusters fixed first, KKT-checked)
+                 fix_idle_thrusters (true: idle thrusters fixed first, KKT-checked),
+                 los_samples_qp (LOS samples per interval of the QP's cone rows; 0: n_los)
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
                  level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
                  "per_run")
@@ -59,7 +60,7 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
             "gamma_sigma_dot": 1.0, "dc_max": 0.1, "xi_max_fraction": 1.0,
             "backend": "daqp", "reference_start": "measured", "los_margin_m": 0.0,
             "warm_start": True, "terminal_state": "post_impulse", "daqp_form": "ldp",
-            "fix_idle_thrusters": True},
+            "fix_idle_thrusters": True, "los_samples_qp": 0},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
@@ -80,7 +81,7 @@ _VECTORS = {"vehicle.dv_max_m_s", "boundary.position0_m", "boundary.velocity0_m_
             "mishaps.misalignment_bias_deg", "mishaps.misalignment_std_deg"}
 _MATRICES = {"vehicle.thruster_directions", "vehicle.inertia_kg_m2"}
 _INTS = {"planner.n_intervals", "planner.n_los", "planner.n_rw", "planner.nlp_max_iter",
-         "simulation.seed"}
+         "simulation.seed", "mpc.los_samples_qp"}
 _STRINGS = {"planner.nlp_mu_strategy", "mpc.backend", "mpc.reference_start",
             "mpc.terminal_state", "mpc.daqp_form",
             "mishaps.level_spread_is", "mishaps.misalignment_draw"}
@@ -290,6 +291,7 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
     try:
         mpc = MpcSettings(**{k: (str(val) if f"mpc.{k}" in _STRINGS
                                  else bool(val) if f"mpc.{k}" in _BOOLS
+                                 else _int(f"mpc.{k}", val, 0) if f"mpc.{k}" in _INTS
                                  else _num(f"mpc.{k}", val))
                              for k, val in m.items()})
     except InputError as exc:
