@@ -79,10 +79,78 @@ def test_qp_failure_keeps_the_shifted_plan_and_is_recorded(small, monkeypatch):
     monkeypatch.setattr(mpc_mod.FlatnessMpc, "_solve_daqp",
                         lambda self, *a: BackendResult(None, False, "forced failure", 0, 0.0))
     r = run_closed_loop(sc.problem, plan, FlatnessMpc(sc.problem, sc.mpc), Mishaps(), seed=0)
-    assert r["qp_failures"] == sc.problem.N - 1
-    assert set(r["qp_status"]) == {"forced failure->clarabel:forced failure"}  # + fallback
+    assert r["qp_failures"] == sc.problem.N - 1 and r["qp_recoveries"] == 0
+    # the fallback backend, then the soft-cone recovery (default) were tried, and failed too
+    assert set(r["qp_status"]) == {
+        "forced failure->clarabel:forced failure->soft_los:forced failure"}
     # the NLP plan flown open loop still arrives (no mishaps)
     assert r["terminal_position_error_m"] < 1.0
+    # without the recovery: the issue's rule alone, the same failures recorded
+    r = run_closed_loop(sc.problem, plan,
+                        FlatnessMpc(sc.problem, replace(sc.mpc, infeasible_recovery="none")),
+                        Mishaps(), seed=0)
+    assert r["qp_failures"] == sc.problem.N - 1
+    assert set(r["qp_status"]) == {"forced failure->clarabel:forced failure"}
+
+
+def test_soft_cone_recovery_is_exact_on_a_feasible_qp_and_solves_an_infeasible_one(small):
+    """``infeasible_recovery = "soft_los"``: (a) on a feasible QP the softened QP (an exact L1
+    penalty) has the hard QP's optimum; (b) a QP made infeasible by moving one cone row beyond
+    reach of the trust-region box (its minimum over the box, computed in closed form, is
+    positive) is recovered: the step succeeds, records the recovery, meets every hard row, and
+    violates the moved row by no more than its closed-form minimum over the box plus the
+    other rows' trade (here: the row's minimum, to 1e-6 relative)."""
+    sc, plan = small
+    p = sc.problem
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    mpc = FlatnessMpc(p, sc.mpc)
+    ref = mpc.shift(plan, att[1:], att[0])
+    H, f, C, lo, up, lb, ub = mpc.build(1, x1, att, ref)
+    d = 1.0 / np.sqrt(np.diag(H))
+    Hs, fs, Cs, lbs, ubs = H * d[:, None] * d[None, :], f * d, C * d[None, :], lb / d, ub / d
+    hard = mpc._solve_daqp(1, Hs, fs, Cs, lo, up, lbs, ubs)
+    soft = mpc._solve_soft_los(Hs, fs, Cs, lo, up, lbs, ubs)
+    assert hard.ok and soft.ok
+    assert np.abs(hard.z - soft.z).max() < 1e-5 * (1.0 + np.abs(hard.z).max())
+    # (b) the first cone row pushed out of reach: 0.3 m below its least value over the hard
+    # set (bounds, wheel rows, pinning), found by an independent LP (HiGHS)
+    from scipy.optimize import linprog
+
+    n_los = mpc._n_los_rows
+    assert n_los > 0
+    Ch, loh, uph = Cs[n_los:], lo[n_los:], up[n_los:]
+    eq = loh == uph
+    A_ub = np.vstack([Ch[~eq], -Ch[~eq]])
+    b_ub = np.concatenate([uph[~eq], -loh[~eq]])
+    fin = np.isfinite(b_ub)
+    bounds = list(zip(lbs, ubs))
+    lp = linprog(Cs[0], A_ub=A_ub[fin], b_ub=b_ub[fin], A_eq=Ch[eq], b_eq=uph[eq],
+                 bounds=bounds, method="highs")
+    assert lp.status == 0
+    up2 = up.copy()
+    up2[0] = lp.fun - 0.3
+    assert not mpc._solve_daqp(1, Hs, fs, Cs, lo, up2, lbs, ubs).ok
+    rec = mpc._solve_soft_los(Hs, fs, Cs, lo, up2, lbs, ubs)
+    assert rec.ok
+    z = rec.z
+    tol = 1e-6 * (1.0 + np.abs(Cs).max() * np.abs(z).max())
+    assert np.all(z >= lbs - tol) and np.all(z <= ubs + tol)
+    other = Ch @ z  # wheel rows and pinning equalities: hard
+    assert np.all(other >= loh - tol) and np.all(other <= uph + tol)
+    # the least total cone violation over the hard set (LP in [z, s]) is what the recovery
+    # reaches: the L1 weight (1e3 per metre) dominates the fuel and terminal costs
+    nz = z.size
+    c_lp = np.concatenate([np.zeros(nz), np.ones(n_los)])
+    A_los = np.hstack([Cs[:n_los], -np.eye(n_los)])
+    pad = np.zeros((A_ub.shape[0], n_los))
+    lp2 = linprog(c_lp, A_ub=np.vstack([A_los, np.hstack([A_ub, pad])[fin]]),
+                  b_ub=np.concatenate([up2[:n_los], b_ub[fin]]),
+                  A_eq=np.hstack([Ch[eq], np.zeros((int(eq.sum()), n_los))]), b_eq=uph[eq],
+                  bounds=bounds + [(0, None)] * n_los, method="highs")
+    assert lp2.status == 0 and lp2.fun >= 0.3 - 1e-6
+    viol = np.maximum(Cs[:n_los] @ z - up2[:n_los], 0.0)
+    assert viol.sum() == pytest.approx(lp2.fun, rel=1e-2)
 
 
 def test_daqp_rejecting_the_reduced_qp_at_setup_falls_back_to_the_full_qp(small, monkeypatch):

@@ -3,6 +3,8 @@ scenario validation (thesis ch. 3, notes Secs. 7, 14-15)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -128,11 +130,23 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"fix_idle_thrusters": "yes"}}, "mpc.fix_idle_thrusters"),
     ({"mpc": {"los_samples_qp": -1}}, "mpc.los_samples_qp"),
     ({"mpc": {"los_samples_qp": 4.0}}, "mpc.los_samples_qp"),
+    ({"mpc": {"infeasible_recovery": "slack"}}, "mpc.infeasible_recovery"),
+    ({"mpc": {"infeasible_recovery": True}}, "mpc.infeasible_recovery"),
+    ({"mpc": {"los_slack_weight": 0.0}}, "mpc.los_slack_weight"),
 ])
 def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:
         load_scenario(preset="lightweight", overrides=over)
     assert field in str(exc.value)
+
+
+@pytest.mark.parametrize("path", sorted(
+    (Path(__file__).parents[1] / "examples").glob("rendezvous_*.toml")), ids=lambda p: p.stem)
+def test_rendezvous_example_scenarios_load(path):
+    """Every rendezvous example scenario file passes the validation (both vehicles)."""
+    for preset in ("cargo", "lightweight"):
+        sc = load_scenario(preset=preset, config=path)
+        assert sc.name
 
 
 def test_warm_start_is_a_scenario_key():

@@ -143,14 +143,31 @@ class MpcSettings:
     costs keep the planner's samples (the same cost); rows that the trust region cannot
     activate are dropped, as for the others."""
 
+    infeasible_recovery: str = "soft_los"
+    """What a step does when its QP fails (after ``fallback``): ``soft_los`` (default) re-solves
+    the same QP once with the cone rows softened, ``A x_s <= b + s``, ``s >= 0`` at the cost
+    ``los_slack_weight * sum s`` (an exact L1 penalty: a feasible QP gives the same optimum,
+    an infeasible one the plan of least weighted cone violation; recorded as a recovery,
+    ``qp_recoveries``); ``none``: the shifted plan is flown unchanged (the recorded failure of
+    the issue's rule, also what happens when the recovery fails). Not in the thesis
+    (measured: one lightweight realization whose step-7 cone row 517 s ahead was infeasible
+    inside the trust region flew 13 steps open loop and missed by 30 m; with the recovery one
+    softened step, then feasible QPs, 0.40 m; docs/RESULTS.md)."""
+    los_slack_weight: float = 1e3
+    """Cost per metre of cone violation in the ``soft_los`` recovery [(m/s) / m]: the fuel
+    cost is 1 per m/s, so 1e3 makes a millimetre of violation cost as much as 1 m/s."""
+
     def __post_init__(self) -> None:
+        if self.infeasible_recovery not in ("none", "soft_los"):
+            raise InputError("infeasible_recovery", self.infeasible_recovery,
+                             "must be 'none' or 'soft_los'")
         n = self.los_samples_qp
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
             raise InputError("los_samples_qp", n, "must be an integer >= 0 (0: planner.n_los)")
         if not (np.isfinite(self.los_margin_m) and self.los_margin_m >= 0.0):
             raise InputError("los_margin_m", self.los_margin_m, "must be finite and >= 0")
         for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
-                     "xi_max_fraction", "dc_max"):
+                     "xi_max_fraction", "dc_max", "los_slack_weight"):
             require_positive(name, getattr(self, name))
         if self.terminal_state not in ("post_impulse", "pre_impulse"):
             raise InputError("terminal_state", self.terminal_state,
@@ -260,6 +277,11 @@ class FlatnessMpc:
                 f * dsc, lo, up)
             res = type(res)(res.z, res.ok, f"{first}->{self.settings.fallback}:{res.status}",
                             res.iterations, res.solve_time)
+        if not res.ok and self.settings.infeasible_recovery == "soft_los":
+            first = res.status
+            res = self._solve_soft_los(Hs, f * dsc, Cs, lo, up, lb / dsc, ub / dsc)
+            res = type(res)(res.z, res.ok, f"{first}->soft_los:{res.status}", res.iterations,
+                            res.solve_time)
         if res.ok:
             res = type(res)(res.z * dsc, True, res.status, res.iterations, res.solve_time)
         solve_s = time.perf_counter() - t0 - build_s
@@ -374,6 +396,33 @@ class FlatnessMpc:
             self._warm = None
         return BackendResult(np.asarray(z) if ok else None, ok,
                              DaqpBackend._FLAGS.get(flag, str(flag)), its, dt)
+
+    def _solve_soft_los(self, H: np.ndarray, f: np.ndarray, C: np.ndarray, lo: np.ndarray,
+                        up: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> BackendResult:
+        """The step's QP with its cone rows softened (``infeasible_recovery = "soft_los"``):
+        variables ``[z, s]``, rows ``C_los z - s <= up_los`` (the first ``_n_los_rows`` rows),
+        ``s >= 0``, cost ``+ w sum s + rho/2 |s|^2`` (``rho`` the regularization, which DAQP
+        needs positive definite; ``w`` = ``los_slack_weight``); the other rows stay hard. The
+        wheel rows and the pinning are met at ``Dc = 0`` and the bounds contain 0, so this QP
+        is always feasible. Solved by the shared DAQP backend; returns ``z`` only."""
+        st = self.settings
+        n, m = H.shape[0], self._n_los_rows
+        Hs = np.zeros((n + m, n + m))
+        Hs[:n, :n] = H
+        Hs[n:, n:] = st.regularization * np.eye(m)
+        Cs = np.zeros((C.shape[0], n + m))
+        Cs[:, :n] = C
+        Cs[:m, n:] = -np.eye(m)
+        fs = np.concatenate([f, np.full(m, st.los_slack_weight)])
+        lbs = np.concatenate([lb, np.zeros(m)])
+        ubs = np.concatenate([ub, np.full(m, np.inf)])
+        self._warm = None
+        try:
+            res = make_backend("daqp", Hs, Cs, lbs, ubs).solve(fs, lo, up)
+        except InputError as exc:  # DAQP rejected the problem at setup
+            return BackendResult(None, False, f"setup:{exc.rule}", 0, 0.0)
+        return type(res)(res.z[:n] if res.ok else None, res.ok, res.status, res.iterations,
+                         res.solve_time)
 
     def _daqp(self, H: np.ndarray, f: np.ndarray, C: np.ndarray, lo: np.ndarray,
               up: np.ndarray, lb: np.ndarray, ub: np.ndarray, lam0: np.ndarray | None,
@@ -689,6 +738,7 @@ class FlatnessMpc:
         self._row_keys = np.concatenate([nodes_abs.ravel(), np.full(ndc, -1, np.int64),
                                          key_los, key_rw, 3 * _KEY + np.arange(9)])
         C = np.vstack([C_los, C_rw, C_eq])
+        self._n_los_rows = C_los.shape[0]
         lo = np.concatenate([np.full(up_los.size, -np.inf), lo_rw, b_eq])
         up = np.concatenate([up_los, up_rw, b_eq])
         return C, lo, up, lb, ub

@@ -14,7 +14,9 @@ Tables (see ``presets/*.toml``)::
                  ("post_impulse" | "pre_impulse": the state the terminal cost sees at a
                  sample on a node), daqp_form ("ldp" | "daqp": who factorizes H),
                  fix_idle_thrusters (true: idle thrusters fixed first, KKT-checked),
-                 los_samples_qp (LOS samples per interval of the QP's cone rows; 0: n_los)
+                 los_samples_qp (LOS samples per interval of the QP's cone rows; 0: n_los),
+                 infeasible_recovery ("soft_los" | "none": an infeasible QP re-solved with
+                 the cone rows softened, or the shifted plan flown), los_slack_weight
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
                  level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
                  "per_run")
@@ -60,7 +62,8 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
             "gamma_sigma_dot": 1.0, "dc_max": 0.1, "xi_max_fraction": 1.0,
             "backend": "daqp", "reference_start": "measured", "los_margin_m": 0.0,
             "warm_start": True, "terminal_state": "post_impulse", "daqp_form": "ldp",
-            "fix_idle_thrusters": True, "los_samples_qp": 0},
+            "fix_idle_thrusters": True, "los_samples_qp": 0, "infeasible_recovery": "soft_los",
+            "los_slack_weight": 1e3},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
@@ -83,7 +86,7 @@ _MATRICES = {"vehicle.thruster_directions", "vehicle.inertia_kg_m2"}
 _INTS = {"planner.n_intervals", "planner.n_los", "planner.n_rw", "planner.nlp_max_iter",
          "simulation.seed", "mpc.los_samples_qp"}
 _STRINGS = {"planner.nlp_mu_strategy", "mpc.backend", "mpc.reference_start",
-            "mpc.terminal_state", "mpc.daqp_form",
+            "mpc.terminal_state", "mpc.daqp_form", "mpc.infeasible_recovery",
             "mishaps.level_spread_is", "mishaps.misalignment_draw"}
 _BOOLS = {"mpc.warm_start", "mpc.fix_idle_thrusters"}
 _R_MAX_M = 1e9

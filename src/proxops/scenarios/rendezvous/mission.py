@@ -184,6 +184,9 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
         "los_violations_at_los_instants": int((depth[at_los] > 1e-6).sum()),
         "los_max_depth_at_los_instants_m": float(depth[at_los].max()) if at_los.any() else 0.0,
         "qp_failures": int(sum(not o for o in qp["ok"])),
+        # steps solved only by the soft-cone recovery (MpcSettings.infeasible_recovery)
+        "qp_recoveries": int(sum(o and "->soft_los:" in s_
+                                 for o, s_ in zip(qp["ok"], qp["status"]))),
         "qp_status": qp["status"],
         "qp_solve_median_s": float(np.median(solve)) if solve.size else float("nan"),
         "qp_solve_max_s": float(np.max(solve)) if solve.size else float("nan"),

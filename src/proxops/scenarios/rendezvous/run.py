@@ -149,8 +149,8 @@ def run_rendezvous(scenario: RendezvousScenario, out_dir: str | Path, quiet: boo
             "terminal_velocity_error_m_s", "terminal_attitude_error_deg",
             "terminal_attitude_error_vector_deg", "terminal_rate_error_deg_s",
             "los_violations", "los_max_depth_m", "los_violations_at_los_instants",
-            "los_max_depth_at_los_instants_m", "qp_failures", "qp_solve_median_s",
-            "qp_solve_max_s", "terminal_attitude_vs_plan_deg",
+            "los_max_depth_at_los_instants_m", "qp_failures", "qp_recoveries",
+            "qp_solve_median_s", "qp_solve_max_s", "terminal_attitude_vs_plan_deg",
             "terminal_plan_attitude_error_deg", "final_impulse_m_s")
     summary.update({k: cl[k] for k in keys})
     summary["mpc_vs_nlp_pct"] = 100.0 * (cl["dv_mpc_m_s"] / plan.nlp.plan.dv_total - 1.0)

@@ -69,7 +69,8 @@ def rendezvous_mc_task(case: dict[str, Any]) -> dict[str, Any]:
     keys = ("seed", "dv_mpc_m_s", "terminal_position_error_m", "terminal_velocity_error_m_s",
             "terminal_attitude_error_deg", "terminal_rate_error_deg_s", "los_violations",
             "los_max_depth_m", "los_violations_at_los_instants",
-            "los_max_depth_at_los_instants_m", "qp_failures", "qp_solve_median_s", "qp_solve_max_s",
+            "los_max_depth_at_los_instants_m", "qp_failures", "qp_recoveries", "qp_solve_median_s",
+            "qp_solve_max_s",
             "terminal_attitude_vs_plan_deg", "terminal_plan_attitude_error_deg",
             "final_impulse_m_s")
     out = {k: r[k] for k in keys}
@@ -115,6 +116,7 @@ def study_summary(scenario: RendezvousScenario, plan_summary: dict[str, Any],
             (col("los_violations_at_los_instants") > 0).sum()),
         "los_max_depth_at_los_instants_m": _stats(col("los_max_depth_at_los_instants_m")),
         "qp_failures_total": int(col("qp_failures").sum()),
+        "qp_recoveries_total": int(col("qp_recoveries").sum()),
         "nlp_solve_s": plan_summary["nlp_solve_s"],
         "qp_solve_s": _stats(qp),
         "rw_peak_momentum_nms": plan_summary["rw_peak_momentum_nms"],
