@@ -9,7 +9,8 @@ QP only). Every QP is Jacobi-scaled as in the controller. Reported: median and m
 (wall time, and the CPU time of this process, ``*_cpu_*``, which a loaded machine inflates
 less),
 the controller's own step (``FlatnessMpc.step``: build + DAQP) replayed on the same QPs
-(:data:`REPEATS` times, each QP's fastest repetition kept),
+(:data:`REPEATS` times, each QP's fastest repetition kept; median, p90, max and mean; per
+step the DAQP calls of the idle-thruster reduction rounds, ``controller_daqp_calls``),
 warm-started from the previous step's shifted duals (``controller_*``), cold
 (``controller_cold_*``; the per-backend rows are cold solves too), without the idle-thruster
 reduction (``controller_full_*``), the ratios,
@@ -134,21 +135,41 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
         cw = np.full((REPEATS, len(captured)), np.inf)
         cc = np.full((REPEATS, len(captured)), np.inf)
         ci = []
+        rounds: list[list] = []  # per step (first repetition): each DAQP call's size and work
         for rep in range(REPEATS):
             ctl = FlatnessMpc(sc.problem, replace(sc.mpc, **kw))
+            if rep == 0 and tag == "controller":
+                inner = ctl._daqp
+
+                def timed(H, *a, _inner=inner, _rounds=rounds, **k_):
+                    tc0 = time.process_time()
+                    r = _inner(H, *a, **k_)
+                    _rounds[-1].append({"variables": int(H.shape[0]), "iterations": int(r[3]),
+                                       "exit_flag": int(r[2]),
+                                       "cpu_s": time.process_time() - tc0})
+                    return r
+
+                ctl._daqp = timed
             for j, (k, x_k, att, ref) in enumerate(captured):
+                if rep == 0 and tag == "controller":
+                    rounds.append([])
                 t, tc = time.perf_counter(), time.process_time()
                 st = ctl.step(k, x_k, att, ref)
                 cw[rep, j] = time.perf_counter() - t
                 cc[rep, j] = time.process_time() - tc
                 if rep == 0:
                     ci.append(st.iterations)
+        if rounds:
+            out["controller_daqp_calls"] = rounds
         if captured:
             w, c = cw.min(axis=0), cc.min(axis=0)
             out[f"{tag}_step_median_s"] = float(np.median(w))
             out[f"{tag}_step_max_s"] = float(np.max(w))
             out[f"{tag}_step_cpu_median_s"] = float(np.median(c))
+            out[f"{tag}_step_cpu_p90_s"] = float(np.percentile(c, 90))
             out[f"{tag}_step_cpu_max_s"] = float(np.max(c))
+            out[f"{tag}_step_cpu_mean_s"] = float(np.mean(c))
+            out[f"{tag}_step_p90_s"] = float(np.percentile(w, 90))
             out[f"{tag}_first_step_cpu_median_s"] = float(np.median(cc[0]))
             out[f"{tag}_first_step_cpu_max_s"] = float(np.max(cc[0]))
             out[f"{tag}_iterations_median"] = float(np.median(ci))
