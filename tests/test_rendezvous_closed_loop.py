@@ -229,6 +229,52 @@ def test_infeasible_reduced_qp_frees_the_first_nodes_idle_thrusters_then_kkt(sma
     assert np.abs(st.plan.c - full.plan.c).max() < 1e-6
 
 
+
+def test_a_violated_row_of_fixed_thrusters_frees_them_not_the_whole_qp(small):
+    """A row that contains only fixed (idle) increments and is violated at 0 (here an added
+    row ``-xi_j <= -0.01``: thruster j must fire) frees exactly the variables it contains: the
+    first DAQP call is the reduced QP with that one variable free, and the step's optimum is
+    the full QP's (the same data without the reduction, and Clarabel)."""
+    from proxops.control.qp_backends import make_backend
+
+    sc, plan = small
+    p = sc.problem
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    mpc = FlatnessMpc(p, sc.mpc)
+    ref = mpc.shift(plan, att[1:], att[0])
+    H, f, C, lo, up, lb, ub = mpc.build(1, x1, att, ref)
+    d = 1.0 / np.sqrt(np.diag(H))
+    Hs, fs, Cs, lbs, ubs = H * d[:, None] * d[None, :], f * d, C * d[None, :], lb / d, ub / d
+    idle = np.flatnonzero(ref.dv.ravel("F") == 0.0)
+    j = int(idle[0])
+    row = np.zeros(Hs.shape[0])
+    row[j] = -1.0
+    C2 = np.vstack([Cs, row])
+    lo2, up2 = np.append(lo, -np.inf), np.append(up, -0.01)
+    mpc._row_keys = np.append(mpc._row_keys, -1)
+    sizes = []
+    inner = mpc._daqp
+
+    def spy(Hh, *a, **k):
+        sizes.append(Hh.shape[0])
+        return inner(Hh, *a, **k)
+
+    mpc._daqp = spy
+    res = mpc._solve_daqp(1, Hs, fs, C2, lo2, up2, lbs, ubs)
+    assert res.ok
+    assert sizes[0] == Hs.shape[0] - idle.size + 1  # only x_j freed, not the full QP
+    assert res.z[j] >= 0.01 - 1e-9
+    full = FlatnessMpc(p, replace(sc.mpc, fix_idle_thrusters=False))
+    full._row_keys = mpc._row_keys
+    ref_z = full._solve_daqp(1, Hs, fs, C2, lo2, up2, lbs, ubs).z
+    cl = make_backend("clarabel", Hs, C2, lbs, ubs).solve(fs, lo2, up2)
+    assert cl.ok
+    obj = lambda z: float(fs @ z + 0.5 * z @ Hs @ z)  # noqa: E731
+    assert np.abs(res.z - ref_z).max() < 1e-6 * (1.0 + np.abs(ref_z).max())
+    assert abs(obj(res.z) - obj(cl.z)) < 1e-6 * (1.0 + abs(obj(cl.z)))
+
+
 def test_example_script_runs_short():
     mod = load_example("rendezvous_flatness")
     r = mod.main(short=True, seed=2)

@@ -345,8 +345,19 @@ class FlatnessMpc:
                 free = ~fixed
                 Cf = C[:, free]
                 live = np.abs(Cf).max(axis=1) > 0.0
-                if not np.all((lo[~live] <= 0.0) & (up[~live] >= 0.0)):
-                    break  # a row of fixed variables only, violated at 0: full QP
+                dead = ~live & ~((lo <= 0.0) & (up >= 0.0))
+                if dead.any():
+                    # rows of fixed variables only, violated at 0 (e.g. the cone row half an
+                    # interval ahead when the reference fires nothing at node 0: it sees only
+                    # node 0's idle thrusters, and the truth has drifted across the plane):
+                    # free the fixed variables those rows contain (measured: cargo step 7 of
+                    # the bench's loop went to the full QP, 28 ms CPU, docs/BENCHMARKS.md)
+                    fixed &= ~(np.abs(C[dead]).max(axis=0) > 0.0)
+                    free = ~fixed
+                    Cf = C[:, free]
+                    live = np.abs(Cf).max(axis=1) > 0.0
+                    if not np.all((lo[~live] <= 0.0) & (up[~live] >= 0.0)):
+                        break  # still violated at 0 with every variable in them free: full QP
                 sub = np.concatenate([free, live])
                 r = self._daqp(H[np.ix_(free, free)], f[free], Cf[live], lo[live], up[live],
                                lb[free], ub[free], None if guess is None else guess[sub],
