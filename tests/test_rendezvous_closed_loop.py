@@ -275,6 +275,42 @@ def test_a_violated_row_of_fixed_thrusters_frees_them_not_the_whole_qp(small):
     assert abs(obj(res.z) - obj(cl.z)) < 1e-6 * (1.0 + abs(obj(cl.z)))
 
 
+
+def test_wheel_rows_at_the_pinned_instant_are_dropped_so_a_saturated_measurement_is_feasible(
+        small):
+    """The wheel rows at t_k are fixed by the measured sigma, sigma_dot, sigma_ddot (the
+    pinning), not by a decision: the QP drops them. A measured rate whose wheel momentum at t_k
+    is 1% beyond the limit (the truth saturates on the limit, the linearization can sit just
+    past it) then still gives a feasible QP, and no wheel row of the QP belongs to t_k."""
+    sc, plan = small
+    p = sc.problem
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    mpc = FlatnessMpc(p, sc.mpc)
+    h_max = float(np.max(p.vehicle.wheels.h_max))
+
+    def h_at_tk(scale):
+        a = (att[0], scale * att[1], att[2])
+        ref = mpc.shift(plan, a[1:], a[0])
+        return float(np.abs(mpc._linearize(1, x1, ref)["Hrw"][:3]).max()), a, ref
+
+    lo_s, hi_s = 1.0, 2.0
+    while h_at_tk(hi_s)[0] < 1.01 * h_max:
+        hi_s *= 2.0
+        assert hi_s < 1e6
+    for _ in range(40):  # bisection on the rate scale: |H(t_k)| = 1.01 h_max
+        mid = 0.5 * (lo_s + hi_s)
+        lo_s, hi_s = (mid, hi_s) if h_at_tk(mid)[0] < 1.01 * h_max else (lo_s, mid)
+    h, a, ref = h_at_tk(hi_s)
+    assert 1.0 * h_max < h < 1.02 * h_max
+    st = mpc.step(1, x1, a, ref)
+    keys = mpc._row_keys[ref.dv.size + ref.c.size:]
+    rw = keys[(keys >= 2 * 10**12) & (keys < 3 * 10**12)] - 2 * 10**12
+    inst = rw // 6  # absolute wheel instant of each kept wheel row
+    assert rw.size > 0 and not np.any(inst == 1 * p.n_rw)  # none at t_k = t_1
+    assert st.ok, st.status
+
+
 def test_example_script_runs_short():
     mod = load_example("rendezvous_flatness")
     r = mod.main(short=True, seed=2)
