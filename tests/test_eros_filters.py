@@ -104,6 +104,10 @@ def test_short_closed_loop_navigation():
     assert 4.0 < run.orb_residuals["range"].std() < 8.0
     star = run.att_residuals[:, :3]
     assert 0.7 * 7.0e-6 < star.std() < 2.0 * 7.0e-6
+    # in the noise MRP's units (divided by 1 + |sigma|^2, tests/test_eros_star_noise.py):
+    # the sensor's 7.0e-6 plus the prior's spread
+    scaled = star / run.star_scale[:, None]
+    assert 0.95 * 7.0e-6 < scaled.std() < 1.15 * 7.0e-6
 
 
 def _spin_bias_run(mode: str, steps: int = 6000):

@@ -44,6 +44,13 @@ def register(verbs) -> None:
     p.add_argument("--truth-degree", type=count("--truth-degree", 0, 15), default=15,
                    help="degree of the truth's NEAR15A field (default 15; e.g. 4 = no "
                    "unmodelled degree 5-15 for the filters)")
+    p.add_argument("--adapt-orbit", default=None, choices=("all", "dynamics"),
+                   help="which process noise the orbit filter's Algorithm 4 adapts: all (the "
+                   "thesis) or dynamics (MEE only; coefficients constant); default: "
+                   "FilterTuning's, see docs/RESULTS.md")
+    p.add_argument("--star-noise", default=None, choices=("mapped", "fixed"),
+                   help="attitude filter's star-tracker R: mapped (default: the noise carried "
+                   "to the measured MRP, (1 + |sigma|^2)^2) or fixed (unmapped, earlier code)")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 
@@ -56,12 +63,16 @@ def register(verbs) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from proxops.estimation.eros_filters import FilterTuning
     from proxops.scenarios.eros import NavigationConfig, run_eros_navigation
 
     cfg = NavigationConfig(inclination_deg=args.inclination, days=args.days,
                            radius_m=args.radius, seed=args.seed, sync=args.sync,
                            attitude_torque_degree=args.attitude_torque_degree,
-                           truth_degree=args.truth_degree)
+                           truth_degree=args.truth_degree,
+                           tuning=FilterTuning(**{k: v for k, v in (
+                               ("adapt_orbit", args.adapt_orbit),
+                               ("star_noise", args.star_noise)) if v is not None}))
     out = check_output_dir(args.out or f"results/eros-navigation-i{args.inclination:g}")
     claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_eros_navigation(cfg, out, quiet=args.quiet)

@@ -42,6 +42,7 @@ from proxops.estimation.ukf import UnscentedKalmanFilter
 from proxops.validation import InputError, require_choice
 
 __all__ = [
+    "STAR_NOISE_MODES",
     "SYNC_MODES",
     "AttitudeFilter",
     "FilterTuning",
@@ -51,6 +52,7 @@ __all__ = [
     "f_orb_batch",
     "g_att_batch",
     "g_orb_batch",
+    "star_noise_scale",
     "sync_gravity",
 ]
 
@@ -64,6 +66,7 @@ def coefficient_layout(n_max: int) -> tuple[np.ndarray, np.ndarray]:
 
 R_B_TO_C_NB = np.ascontiguousarray(R_B_TO_C)
 SYNC_MODES = ("att_to_orb", "orb_to_att", "orb_to_att_cov", "none")
+STAR_NOISE_MODES = ("mapped", "fixed")
 """Degree-2 exchange modes of :func:`sync_gravity`."""
 
 
@@ -245,9 +248,13 @@ def orbit_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, u_O, mu, radius, omeg
 
 @nb.njit(cache=True)
 def attitude_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, r_I, T_u, J, J_inv, offsets,
-                      masses, mu, radius, omega, phase, z, Rdiag, adapt, C_known, S_known):
+                      masses, mu, radius, omega, phase, z, Rdiag, adapt, C_known, S_known,
+                      star_map=True):
     """One compiled attitude-UKF step; the star-tracker MRP is taken in the set nearer the
-    predicted one (notes P34). Status as :func:`orbit_ukf_step`."""
+    predicted one (notes P34). ``star_map``: the star-tracker variance ``Rdiag[0:3]`` (of
+    the noise MRP ``d``) is mapped to the measured MRP at the predicted attitude,
+    ``(1 + |sigma|^2)^2 Rdiag[0:3]`` (:func:`star_noise_scale`). Status as
+    :func:`orbit_ukf_step`."""
     X, ok = _points(x, P, spread)
     if not ok:
         return x, P, Q, np.zeros(6), 1
@@ -270,8 +277,28 @@ def attitude_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, r_I, T_u, J, J_inv
             for i in range(3):
                 zz[i] = -z[i] / s2
     Z = g_att_batch(X2)
-    x2, P2, Q2, nu = _update(x1, P1, Q, X2, Z, zz, np.diag(Rdiag), wi, tail, eta, adapt)
+    Rm = np.diag(Rdiag)
+    if star_map:
+        f = star_noise_scale(x1[0:3])
+        for i in range(3):
+            Rm[i, i] *= f
+    x2, P2, Q2, nu = _update(x1, P1, Q, X2, Z, zz, Rm, wi, tail, eta, adapt)
     return x2, P2, Q2, nu, 0
+
+
+@nb.njit(cache=True)
+def star_noise_scale(sigma):
+    """Variance factor ``(1 + |sigma|^2)^2`` of a small MRP composed onto ``sigma``.
+
+    The star tracker returns ``sigma (+) d`` with ``d = e tan(dtheta / 4)`` (2.86), (2.88).
+    To first order in ``d``, ``sigma (+) d = sigma + B(sigma) d`` with the MRP kinematics
+    matrix ``B = (1 - |s|^2) I + 2 [s x] + 2 s s^T`` (2.89, ``sigma_dot = B omega / 4`` and
+    ``d = dtheta / 4``), and ``B B^T = (1 + |s|^2)^2 I``: an isotropic noise of variance
+    ``v`` per component in ``d`` is an isotropic noise of variance ``(1 + |s|^2)^2 v`` in the
+    measured MRP (1 at ``sigma = 0``, 4 on the shadow-switching sphere ``|sigma| = 1``).
+    """
+    s2 = sigma[0] ** 2 + sigma[1] ** 2 + sigma[2] ** 2
+    return (1.0 + s2) ** 2
 
 
 def _repair(P: np.ndarray) -> np.ndarray:
@@ -306,6 +333,12 @@ class FilterTuning:
     pixel_floor_variance: float = 1.0 / 12.0
     star_variance: float = float(np.tan(10.0 * np.pi / (180 * 3600) / 4) ** 2 / 3)
     gyro_sigma: float = 0.05 * np.pi / (180 * 3600)
+    star_noise: str = "mapped"
+    """The attitude filter's star-tracker variance: ``mapped`` (default) is ``star_variance``
+    (of the noise MRP ``d`` of (2.86)) carried to the measured MRP at the predicted attitude,
+    ``(1 + |sigma|^2)^2 star_variance`` (:func:`star_noise_scale`); ``fixed`` uses
+    ``star_variance`` itself at every attitude (up to 4x too small a variance near
+    ``|sigma| = 1``; the earlier code; docs/RESULTS.md)."""
     adapt_orbit: str = "all"
     """Which process-noise entries Algorithm 4 step 9 adapts in the orbit filter: ``all``
     (the thesis) or ``dynamics`` (the MEE block only; the coefficients keep the fixed
@@ -322,8 +355,9 @@ class FilterTuning:
     def __post_init__(self) -> None:
         for name in ("adapt_orbit", "adapt_attitude"):
             require_choice(name, getattr(self, name), ("all", "dynamics"))
+        require_choice("star_noise", self.star_noise, STAR_NOISE_MODES)
         for f in fields(self):  # strict: a boolean or a string is not a number
-            if f.name in ("adapt_orbit", "adapt_attitude"):
+            if f.name in ("adapt_orbit", "adapt_attitude", "star_noise"):
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
@@ -536,6 +570,16 @@ class AttitudeFilter:
         self.C_known = np.zeros((3, 3))
         self.S_known = np.zeros((3, 3))
 
+    def measurement_noise(self, sigma: np.ndarray | None = None) -> np.ndarray:
+        """The measurement covariance ``R`` (6 x 6) at the attitude ``sigma`` (default: the
+        current mean): the star-tracker block mapped by :func:`star_noise_scale` when
+        ``tuning.star_noise == "mapped"``, the gyro block ``gyro_sigma^2 I``."""
+        R = self.R.copy()
+        if self.tuning.star_noise == "mapped":
+            s = self.ukf.x[0:3] if sigma is None else np.asarray(sigma, float)
+            R[0:3, 0:3] *= star_noise_scale(np.ascontiguousarray(s))
+        return R
+
     def set_known_field(self, C: np.ndarray | None, S: np.ndarray | None) -> None:
         """Known coefficients of degree 3..n added to the torque model (e.g. the orbit
         filter's degree 3-4 means); their degree 0-2 entries are ignored (point mass fixed,
@@ -596,7 +640,8 @@ class AttitudeFilter:
             x, P, Q, w.spread, w.wi, w.tail, self.ukf.eta, float(t0), float(dt),
             np.asarray(r_I, float), np.asarray(T_u, float), self.J, self.J_inv, self.offsets,
             self.masses, self.mu, self.radius, self.omega_A, self.phase, z, Rd,
-            self.ukf.adapt, self.C_known, self.S_known))
+            self.ukf.adapt, self.C_known, self.S_known,
+            self.tuning.star_noise == "mapped"))
         self.ukf.innovation = nu
         self._switch()
         return nu
@@ -605,7 +650,7 @@ class AttitudeFilter:
         """Measurement step with the star tracker MRP and the gyro rate [rad/s]."""
         z = np.concatenate([_mrp_near(np.asarray(sigma_star, float), self.ukf.x[0:3]),
                             np.asarray(omega_gyro, float)])
-        self.ukf.update(z, g_att_batch, self.R)
+        self.ukf.update(z, g_att_batch, self.measurement_noise())
         self._switch()
 
 

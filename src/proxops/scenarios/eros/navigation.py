@@ -107,6 +107,11 @@ class NavigationRun:
     repairs_series: np.ndarray | None = None
     """Cumulative covariance repairs ``[orbit, attitude]`` up to each row (where a filter
     lost positive definiteness)."""
+    star_scale: np.ndarray | None = None
+    """``1 + |sigma_hat|^2`` per attitude step (the attitude filter's MRP after the update):
+    the star-tracker innovation divided by it is in the units of the noise MRP ``d`` of
+    (2.86), whose per-component sd is ``sqrt(FilterTuning.star_variance)``
+    (:func:`proxops.estimation.eros_filters.star_noise_scale`)."""
 
 
 def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: Any = None,
@@ -153,7 +158,7 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
     dta = cfg.dt_attitude
     rec = {k: [] for k in ("t", "pos", "att", "bias", "co", "cos", "ca", "cas", "nl", "rad",
                            "tq", "u", "werr", "rep")}
-    res_pix, res_rng, res_att, t_att = [], [], [], []
+    res_pix, res_rng, res_att, t_att, star_scale = [], [], [], [], []
     t_orb_ukf, t_att_ukf = [], []
     def collect() -> NavigationRun:
         pix = np.concatenate(res_pix) if res_pix else np.zeros((0, 2))
@@ -173,7 +178,8 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
             repairs={"orbit": orb.ukf.repairs, "attitude": att.ukf.repairs},
             truth_bias=np.asarray(gyro.bias) / DEG_PER_H,
             rate_err=np.array(rec["werr"]).reshape(-1, 3),
-            repairs_series=np.array(rec["rep"], dtype=np.int64).reshape(-1, 2))
+            repairs_series=np.array(rec["rep"], dtype=np.int64).reshape(-1, 2),
+            star_scale=np.array(star_scale))
 
     T_cmd = np.zeros(3)
     u_cmd = np.zeros(3)
@@ -196,6 +202,7 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
             att.step(t - dta, dta, r_att, T_cmd, z_s, z_g)
             t_att_ukf.append(time.perf_counter() - c0)
             res_att.append(att.ukf.innovation.copy())
+            star_scale.append(1.0 + float(att.x[0:3] @ att.x[0:3]))
             t_att.append(t)
         if cfg.attitude_control == "pd":
             r_e, v_e = rv_from_mee(orb.x[:6], mu)

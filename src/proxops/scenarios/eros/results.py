@@ -88,6 +88,11 @@ def navigation_metrics(run: NavigationRun, days: float) -> dict[str, Any]:
                                 float(s[at].std()))
         out[f"gyro_{i + 1}"] = (float(g[af].mean()), float(g[af].std()), float(g[at].mean()),
                                 float(g[at].std()))
+        if run.star_scale is not None and len(run.star_scale) == len(s):
+            # in the noise MRP's units: divided by 1 + |sigma|^2 (star_noise_scale)
+            sn = s / run.star_scale
+            out[f"star_scaled_{i + 1}"] = (float(sn[af].mean()), float(sn[af].std()),
+                                           float(sn[at].mean()), float(sn[at].std()))
     names = run.coefficient_names
     final = run.coef_orb[-1]
     out["gravity_error_pct"] = {n: float(100 * abs(final[i] - run.truth_coefficients[i])
@@ -159,8 +164,13 @@ def _fig_residuals(run: NavigationRun, path: Path) -> Path:
     axes[0, 1].set_xlabel("range residual [m]")
     # the attitude histograms span the central 99.9 % (the first minutes' transient would
     # otherwise set the range); the count outside is named in the label
-    for ax, vals, label in ((axes[1, 0], run.att_residuals[:, :3].ravel() * 1e6,
-                             "star-tracker MRP residual [1e-6]"),
+    star, star_label = run.att_residuals[:, :3], "star-tracker MRP residual [1e-6]"
+    if run.star_scale is not None and len(run.star_scale) == len(star):
+        # in the noise MRP's units (sd 7.0e-6 for Table 6.2): the raw residual's spread
+        # varies with the attitude by (1 + |sigma|^2), which makes its histogram heavy-tailed
+        star = star / run.star_scale[:, None]
+        star_label = "star-tracker residual / (1 + |sigma|^2) [1e-6]"
+    for ax, vals, label in ((axes[1, 0], star.ravel() * 1e6, star_label),
                             (axes[1, 1], run.att_residuals[:, 3:].ravel() / DEG_PER_H,
                              "gyro residual [deg/h]")):
         if vals.size:
@@ -212,6 +222,9 @@ def write_navigation_results(cfg: NavigationConfig, run: NavigationRun, out_dir:
         "gravity_error_pct_attitude_filter": m["gravity_error_pct_attitude_filter"],
         "residuals": {k: m[k] for k in ("pixel_row", "pixel_col", "range", "star_1", "star_2",
                                         "star_3", "gyro_1", "gyro_2", "gyro_3")},
+        "star_residuals_noise_units": {k: m[k] for k in ("star_scaled_1", "star_scaled_2",
+                                                         "star_scaled_3") if k in m},
+        "star_noise_sd": float(np.sqrt(cfg.tuning.star_variance)),
         "metrics_vs_thesis": {k: {"run": m[k], "thesis": THESIS[k]} for k in THESIS
                               if k != "final_pct"},
         "landmarks_per_update_mean": float(run.n_landmarks.mean()),
