@@ -215,3 +215,40 @@ def test_bench_replay_and_cvxpy_baseline(mpc):
     assert np.max(np.abs(z)) > 1.5
     z2 = _cvxpy_step(tight)
     assert z2 is not None and np.max(np.abs(z2)) <= 1.0 + 1e-6
+
+
+def test_daqp_flag_4_is_optimal_inexact_with_its_violation_measured():
+    """DAQP exit flag 4 (DAQP_EXIT_OPTIMAL_INEXACT: optimal after cycling, a hard constraint
+    still violated by more than primal_tol) is reported by name, counted as solved, and the
+    returned point's violation is measured (against the bounds and rows, computed here)."""
+    from proxops.control.qp_backends import DaqpBackend
+
+    rng = np.random.default_rng(3)
+    H = np.eye(4) * 2.0
+    C = rng.normal(size=(5, 4))
+    lb, ub = -np.ones(4), np.ones(4)
+    be = DaqpBackend(H, C, lb, ub)
+    f = rng.normal(size=4)
+    lower, upper = np.full(5, -np.inf), np.full(5, 0.5)
+    res = be.solve(f, lower, upper)  # a real solve: flag 1, nothing measured
+    assert res.ok and res.status == "optimal" and be.last_violation == 0.0
+    # the point DAQP would return with flag 4: slightly outside one bound and one row
+    z = res.z.copy()
+    z[0] = 1.0 + 3e-6
+    r = C @ z
+    expect = max(z[0] - 1.0, float(np.max(r - upper)), 0.0)
+    class _Flag4Model:  # stands in for daqp.Model (its methods are read-only)
+        def update(self, **_kw):
+            return 0
+
+        def solve(self):
+            return z, 0.0, 4, {"iterations": 900}
+
+    be._model = _Flag4Model()
+    res4 = be.solve(f, lower, upper)
+    assert res4.ok and res4.status == "optimal_inexact" and res4.iterations == 900
+    assert be.last_violation == pytest.approx(expect, rel=1e-12)
+    assert be.last_violation >= 3e-6
+    # every flag DAQP documents (and the undocumented 4) has a name, none falls back to digits
+    for flag in (1, 2, 4, -1, -2, -3, -4, -5, -6, -7, -8):
+        assert not DaqpBackend._FLAGS[flag].lstrip("-").isdigit()

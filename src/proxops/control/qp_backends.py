@@ -61,10 +61,17 @@ class DaqpBackend:
 
     name = "daqp"
     _FLAGS: ClassVar[dict[int, str]] = {  # DAQP exit flags (https://darnstrom.github.io/daqp/parameters)
-        1: "optimal", 2: "soft_optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
-        -4: "iteration_limit", -5: "nonconvex", -6: "overdetermined_initial_set",
-        -7: "time_limit",
+        1: "optimal", 2: "soft_optimal", 4: "optimal_inexact", -1: "infeasible", -2: "cycling",
+        -3: "unbounded", -4: "iteration_limit", -5: "nonconvex",
+        -6: "overdetermined_initial_set", -7: "time_limit", -8: "unsupported",
     }
+    """Flag 4 (``DAQP_EXIT_OPTIMAL_INEXACT``, DAQP >= 0.10; not in the documentation's table):
+    the active-set iteration cycled, DAQP then only added constraints violated above the
+    rounding level of its iterate (its "noise floor"), and the optimal point it returns still
+    violates a hard constraint by more than ``primal_tol``. DAQP counts it as a success
+    (``> 0``), and so does :meth:`solve` (``ok``), but it records the point's largest
+    violation of the bounds and rows in :attr:`last_violation` so that a caller can judge it
+    (the NRHO programs reject a point violating their rows by more than 1e-6 relative)."""
 
     def __init__(self, H: np.ndarray, C: np.ndarray, lb: np.ndarray, ub: np.ndarray, *,
                  primal_tol: float = 1e-8, iter_limit: int = 1000) -> None:
@@ -83,6 +90,8 @@ class DaqpBackend:
         self._bl[nb:] = -_INF
         self._settings = {"primal_tol": primal_tol, "iter_limit": iter_limit}
         self._daqp = daqp
+        self.last_sense: np.ndarray | None = None
+        self.last_violation = 0.0
         self._setup(np.zeros(self._H.shape[0]))
 
     def _setup(self, f):
@@ -99,7 +108,9 @@ class DaqpBackend:
         """Solve with the new vectors. ``sense`` (optional, one int per bound then row:
         :attr:`ACTIVE`, ``ACTIVE | LOWER`` or 0) is the working set to start from; without
         it the previous solve's working set is kept. After a successful solve
-        :attr:`last_sense` holds the optimal working set (from the multipliers' signs)."""
+        :attr:`last_sense` holds the optimal working set (from the multipliers' signs), and
+        :attr:`last_violation` the point's largest constraint violation if DAQP returned flag
+        4 (``optimal_inexact``; 0 otherwise)."""
         nb = self._nb
         np.minimum(upper, _INF, out=self._bu[nb:])
         np.maximum(lower, -_INF, out=self._bl[nb:])
@@ -113,6 +124,15 @@ class DaqpBackend:
         dt = time.perf_counter() - t0
         ok = flag > 0
         self.last_sense = None
+        self.last_violation = 0.0
+        if flag == 4:  # optimal_inexact: measure how far the point is outside the constraints
+            zz = np.asarray(z, dtype=float)
+            r = self._C @ zz
+            self.last_violation = float(max(
+                np.max(zz[:nb] - self._bu[:nb], initial=0.0),
+                np.max(self._bl[:nb] - zz[:nb], initial=0.0),
+                np.max(r - self._bu[nb:], initial=0.0),
+                np.max(self._bl[nb:] - r, initial=0.0)))
         if not ok:  # start the next solve from a clean working set
             self._setup(f)
         elif "lam" in info:
