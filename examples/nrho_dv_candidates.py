@@ -1,8 +1,10 @@
 """Where the impulsive dV level comes from (thesis Sec. 4.5.2; docs/RESULTS.md, ch. 4).
 
 The thesis's mean sums of L1 impulses are 0.4745 (robust) / 0.4312 m/s (non-robust) with
-mishaps; the preset's open-loop plan (4.44) alone, without mishaps, needs 0.444 m/s. One
-targeted computation per candidate reading of the scenario (notes 9.5-9.7), each reporting
+mishaps; the preset's open-loop plan (4.44) alone, without mishaps, needs 0.444 m/s.
+
+What it shows: one targeted computation per candidate reading of the scenario (notes
+9.5-9.7), each reporting
 
 * ``open_loop_l1`` / ``open_loop_l2``: sum of the L1 / L2 norms of the k = 0 plan (the
   thesis's energy cost ``sum dV'dV`` with the LOS rows and ``x(t_N) = x_f``);

@@ -1,7 +1,9 @@
 """Exact LOS-row screening for the impulsive robust QP (docs/BENCHMARKS.md, NRHO section).
 
-The soft program (4.47) has 123 impulse variables and 400 LOS rows. DAQP adds violated rows
-one at a time; a row that is marked immutable and inactive (DAQP sense bit 4) is never added.
+What it shows: whether setting LOS rows aside makes the robust impulsive step faster while
+keeping its plan. The soft program (4.47) has 123 impulse variables and 400 LOS rows.
+DAQP adds violated rows one at a time; a row that is marked immutable and inactive (DAQP
+sense bit 4) is never added.
 Screening: at step ``k`` the rows whose slack under the previous plan shifted by one interval
 exceeds ``threshold`` metres are set aside, the program is solved on the others, and the
 returned point is checked against every row (one product ``C z``); if a set-aside row is
