@@ -274,3 +274,17 @@ def test_continuous_tightening_and_horizon_end_options():
     assert np.array_equal(m0.step_data(k).term_idx, node[k + np.arange(1, N + 1) >= N])
     assert np.array_equal(mp["shrink"].step_data(k).term_idx, [node[N - k - 1]])
     assert mp["shrink"].plan(k, x, None, cov, u_state).ok
+
+
+def test_dv_candidates_example_bounds():
+    """examples/nrho_dv_candidates.py: the LP's L1 minimum is a lower bound of the energy
+    plan's L1 sum (that plan is feasible for the LP), dropping the cone can only lower it, the
+    terminal equality keeps it away from 0, and the preset's level is the documented one."""
+    from example_module import load_example
+
+    m = load_example("nrho_dv_candidates")
+    r = m.open_loop({})
+    assert 0.2 < r["lp_l1_min_no_los"] <= r["lp_l1_min"] + 1e-9
+    assert r["lp_l1_min"] <= r["open_loop_l1"] + 1e-9
+    assert r["open_loop_l1"] == pytest.approx(0.4443, abs=5e-4)  # docs/RESULTS.md
+    assert r["open_loop_l2"] <= r["open_loop_l1"] + 1e-12
