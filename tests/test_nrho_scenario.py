@@ -288,3 +288,39 @@ def test_dv_candidates_example_bounds():
     assert r["lp_l1_min"] <= r["open_loop_l1"] + 1e-9
     assert r["open_loop_l1"] == pytest.approx(0.4443, abs=5e-4)  # docs/RESULTS.md
     assert r["open_loop_l2"] <= r["open_loop_l1"] + 1e-12
+
+
+def test_misalignment_draw_per_run_keeps_noise_per_impulse():
+    """``mishaps.misalignment_draw``: ``"same"`` is the old stream (per impulse with the
+    noise); ``"per-run"`` holds one misalignment while the additive noise stays per impulse;
+    the draws are re-done here from the generator's documented order."""
+    from proxops.scenarios.nrho.mission import _mishap_draws
+    from proxops.validation import InputError
+
+    n = 41
+    sc = load_scenario(None, "impulsive")
+    m = sc.mishaps
+
+    def expected(km, k):
+        rng = np.random.default_rng(7)
+        bias = rng.uniform(-m.additive_bias_halfwidth_m_s, m.additive_bias_halfwidth_m_s, 3)
+        th = np.radians(np.asarray(m.misalignment_bias_deg)
+                        + m.misalignment_sigma_deg * rng.standard_normal((km, 3)))
+        rng.standard_normal(k)  # the scale error
+        add = bias + m.additive_sigma_m_s * rng.standard_normal((k, 3))
+        return np.broadcast_to(th, (n, 3)), np.broadcast_to(add, (n, 3))
+
+    th, _, add, _ = _mishap_draws(sc, np.random.default_rng(7), n)
+    e_th, e_add = expected(n, n)
+    assert np.array_equal(th, e_th) and np.array_equal(add, e_add)
+    sc_run = load_scenario(None, "impulsive", {"mishaps": {"misalignment_draw": "per-run"}})
+    th, _, add, _ = _mishap_draws(sc_run, np.random.default_rng(7), n)
+    e_th, e_add = expected(1, n)
+    assert np.array_equal(th, e_th) and np.array_equal(add, e_add)
+    assert np.ptp(th, axis=0).max() == 0.0 and np.ptp(add, axis=0).min() > 0.0
+    sc_all = load_scenario(None, "impulsive", {"mishaps": {"per_impulse": False,
+                                                           "misalignment_draw": "per-impulse"}})
+    th, _, add, _ = _mishap_draws(sc_all, np.random.default_rng(7), n)
+    assert np.ptp(th, axis=0).min() > 0.0 and np.ptp(add, axis=0).max() == 0.0
+    with pytest.raises(InputError, match="misalignment_draw"):
+        load_scenario(None, "impulsive", {"mishaps": {"misalignment_draw": "sometimes"}})

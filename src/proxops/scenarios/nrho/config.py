@@ -197,9 +197,17 @@ class MishapSection:
     additive_bias_halfwidth_m_s: float = 0.17e-3
     additive_sigma_m_s: float = 0.5e-3
     per_impulse: bool = True
+    misalignment_draw: str = "same"
+    """[AMB] notes 9.4: ``"same"`` (the misalignment drawn as ``per_impulse`` says, with the
+    additive noise), ``"per-run"`` (one misalignment for the whole run, a fixed installation
+    error of the array, while the additive noise follows ``per_impulse``) or
+    ``"per-impulse"``."""
     enabled: bool = True
 
     def __post_init__(self) -> None:
+        if self.misalignment_draw not in ("same", "per-run", "per-impulse"):
+            raise InputError("misalignment_draw", self.misalignment_draw,
+                             "must be same, per-run or per-impulse")
         _len("misalignment_bias_deg", self.misalignment_bias_deg)
         _nonneg(self, ("misalignment_sigma_deg", "scale_error_sigma",
                        "additive_bias_halfwidth_m_s", "additive_sigma_m_s"))

@@ -105,13 +105,15 @@ def _mishap_draws(sc: NrhoScenario, rng: np.random.Generator, n: int) -> tuple:
         z = np.zeros((n, 3))
         return z, np.zeros(n), z, np.zeros(3)
     bias = rng.uniform(-m.additive_bias_halfwidth_m_s, m.additive_bias_halfwidth_m_s, 3)
-    k = n if m.per_impulse else 1
+    k = n if m.per_impulse else 1  # draws of the additive noise (and scale error)
+    km = {"same": k, "per-run": 1, "per-impulse": n}[m.misalignment_draw]
+    # (2.68)-(2.70) mishaps, Tables 4.2 / 4.3: misalignment ~ N(bias, sigma^2 I) per axis
     theta = np.radians(np.asarray(m.misalignment_bias_deg)
-                       + m.misalignment_sigma_deg * rng.standard_normal((k, 3)))
+                       + m.misalignment_sigma_deg * rng.standard_normal((km, 3)))
     eps = m.scale_error_sigma * rng.standard_normal(k)
     add = bias + m.additive_sigma_m_s * rng.standard_normal((k, 3))
-    if k == 1:
-        theta, eps, add = (np.repeat(a, n, axis=0) for a in (theta, eps, add))
+    theta, eps, add = (np.repeat(a, n, axis=0) if a.shape[0] == 1 else a
+                       for a in (theta, eps, add))
     return theta, eps, add, bias
 
 
