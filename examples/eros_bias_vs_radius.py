@@ -1,6 +1,6 @@
 """Why the navigation-only scenario's gyro-bias error rises late in the run (issue 13).
 
-Two measurements, both against the truth model:
+What it shows: two measurements, both against the truth model:
 
 1. The gravity-gradient torque that the attitude filter does not model (degrees 5-15 of
    NEAR15A; its torque model has the point mass, the estimated degree 2 and the orbit

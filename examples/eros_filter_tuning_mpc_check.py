@@ -1,10 +1,10 @@
 """The closed loop of issue 14 (``proxops run eros --navigation ukf``) with a chosen
 ``FilterTuning`` for the two UKFs (issue 13's filter options in the thesis's experiment).
 
-``run eros`` builds the navigation with the default :class:`FilterTuning`; this script runs
-the same ``run_eros`` with ``FilterTuning(star_noise=..., adapt_orbit=...)`` instead and
-writes the usual results folder (plus ``summary_script.json``). docs/RESULTS.md (issue 13
-section) has the 2-day comparison at i0 = 90 deg made with it.
+What it shows: ``run eros`` builds the navigation with the default :class:`FilterTuning`;
+this script runs the same ``run_eros`` with ``FilterTuning(star_noise=..., adapt_orbit=...)``
+instead and writes the usual results folder (plus ``summary_script.json``). docs/RESULTS.md
+(issue 13 section) has the 2-day comparison at i0 = 90 deg made with it.
 
     python examples/eros_filter_tuning_mpc_check.py OUT [--star-noise mapped|fixed]
         [--adapt-orbit all|dynamics] [--days 2] [--inclination 90] [--seed 0]
