@@ -25,6 +25,22 @@ def test_cases_are_reproducible_and_inside_x(tmp_path):
         off = np.asarray(p["r_c0_tlvlh"]) - np.asarray(sc.parameters.r_c0_tlvlh)
         assert X.contains(np.r_[off, 0, 0, 0])
     assert len({c["config"]["simulation"]["seed"] for c in a}) == 5
+    # COM offset (structural ball of 1 m + fuel along the axis up to 1 m): inside the bounds,
+    # spread over them, and drawn last so that the other fields do not depend on it
+    d = np.array([c["config"]["parameters"]["target_com_offset"] for c in
+                  mc_cases(sc, 40, tmp_path, seed=3)])
+    assert np.all(np.hypot(d[:, 0], d[:, 1]) <= 1.0) and np.all(np.abs(d[:, 2]) <= 2.0)
+    assert np.linalg.norm(d, axis=1).max() > 1.0 and np.abs(d[:, 2]).max() > 1.2
+    none = mc_cases(sc, 5, tmp_path, seed=3, com_scale=0.0)
+    for x, y in zip(a, none, strict=True):
+        px, py = dict(x["config"]["parameters"]), dict(y["config"]["parameters"])
+        assert py.pop("target_com_offset") == [0.0, 0.0, 0.0]
+        px.pop("target_com_offset")
+        assert px == py
+    from proxops import InputError
+
+    with pytest.raises(InputError, match="com_scale"):
+        mc_cases(sc, 1, tmp_path, com_scale=2.5)
 
 
 def test_sweep_runs_and_resumes(tmp_path):

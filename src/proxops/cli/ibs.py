@@ -119,6 +119,9 @@ def _register_mc(verbs) -> None:
                    help="simulated-time limit per case [days]")
     p.add_argument("--resume", default=None, metavar="DIR",
                    help="continue the campaign in DIR (unfinished cases from their checkpoints)")
+    p.add_argument("--com-scale", type=number("--com-scale", ge=0.0, le=1.9), default=1.0,
+                   help="scale of the sampled target COM offset (1: the paper's ~2-m bound, "
+                        "0: none; default 1)")
     add_output_options(p, campaign=True, default_out="results/ibs-mc-<scenario>")
     p.set_defaults(func=_sweep_mc)
 
@@ -141,7 +144,8 @@ def _sweep_mc(args: argparse.Namespace) -> int:
         claim_output_dir(out, overwrite=args.overwrite, resume=True)
     _, dist = run_mc_sweep(scenario, out, runs=args.runs, seed=args.seed,
                            max_days=args.days, workers=args.workers,
-                           scheduler=args.scheduler, progress=not args.quiet)
+                           scheduler=args.scheduler, progress=not args.quiet,
+                           com_scale=args.com_scale)
     print(json.dumps(dist, indent=1))
     print(f"results: {out}")
     return 0 if dist["failed"] == 0 and dist["constraint_violations_total"] == 0 else 1

@@ -724,7 +724,11 @@ def navigation_filter(design: IBSDesign, process_half_widths: ArrayLike
     dr, dv = p.sensor_bounds
     hv = np.array([dr] * 3 + [dv] * 3)
     A = design.model.A
-    L, _ = steady_state_gain(A, np.eye(6), uniform_covariance(hw * p.navigation_q_scale),
+    # out-of-plane channel (z, v_z; decoupled from the in-plane one in the HCW model) may
+    # have its own scale, navigation_q_scale_z (0: the in-plane one)
+    q_z = p.navigation_q_scale_z or p.navigation_q_scale
+    scale = np.array([p.navigation_q_scale] * 2 + [q_z] + [p.navigation_q_scale] * 2 + [q_z])
+    L, _ = steady_state_gain(A, np.eye(6), uniform_covariance(hw * scale),
                              uniform_covariance(np.maximum(hv, 1e-6)))
     return L, estimation_error_bound(A, np.eye(6), L, hw, hv)
 

@@ -151,7 +151,8 @@ class IbsMission:
             IbsTruthParameters(target_mass=p.m_t, target_radius=p.r_c, target_height=p.h_c,
                                target_cd=p.cd_t, chaser_area=p.area_c, chaser_cd=p.cd_c,
                                vertex_offset=p.d_v, atmosphere=p.atmosphere,
-                               use_j2=p.truth_j2, use_drag=p.truth_drag),
+                               use_j2=p.truth_j2, use_drag=p.truth_drag,
+                               com_offset=p.target_com_offset),
             self.grid, rtol=sim.truth_rtol)
         self.sensor_r, sensor_v = p.sensor_bounds
         self.sensor_v = sensor_v / _TU  # m/min -> m/s

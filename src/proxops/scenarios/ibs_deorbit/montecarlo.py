@@ -15,10 +15,14 @@ campaign):
   0.2 deg/s);
 * chaser's initial offset from its station: uniform in the box +-0.5 m per axis, kept when the
   virtual state lies inside X;
-* target mass: uniform in [8700, 9300] kg (Zenit-2 second stage ~9 t, +-3.3 %).
-
-The target's COM offset of the issue's list is **not** sampled: the truth plant has no COM
-offset (the target is a uniform cylinder).
+* target mass: uniform in [8700, 9300] kg (Zenit-2 second stage ~9 t, +-3.3 %);
+* target centre of mass (``target_com_offset``, body axes, drawn after the fields above so
+  that they equal those of the campaigns archived before it existed): the paper's estimate of
+  up to ~2 m (Sec. 5: structural asymmetries up to 1 m, remaining fuel pushed to one end
+  another 1 m) read as a structural part uniform in the ball of radius 1 m plus a fuel part
+  along the cylinder's axis uniform in [-1, 1] m, both times ``com_scale`` (default 1; 0: the
+  paper's uniform cylinder). The truth takes the beam torque about it
+  (:mod:`proxops.sim.truth.ibs`).
 
 Output in ``--out``: ``campaign.json`` / ``campaign.parquet`` (one row per case, every metric),
 ``figures/mc_*.png`` histograms and ``report.html``. On a Dask cluster: start ``dask scheduler``
@@ -47,12 +51,16 @@ METRICS = ("deorbit_days", "fuel_total_kg", "fuel_ion_kg", "fuel_cg_radial_kg",
 
 
 def mc_cases(scenario: IbsScenario, runs: int, out_dir: str | Path, *, seed: int = 1,
-             max_days: float | None = None) -> list[dict[str, Any]]:
+             max_days: float | None = None, com_scale: float = 1.0) -> list[dict[str, Any]]:
     """The ``runs`` random cases (module docstring), as picklable dicts."""
     from proxops.scenarios.ibs_deorbit.design import state_set
 
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise InputError("runs", runs, "must be an integer >= 1")
+    if (isinstance(com_scale, bool) or not isinstance(com_scale, (int, float))
+            or not 0.0 <= com_scale <= 1.9):
+        raise InputError("com_scale", com_scale, "must be a number in [0, 1.9] (1: the paper's "
+                         "~2-m COM offset bound; the offset must stay inside the 2-m radius)")
     cfg = scenario.to_dict()
     X = state_set(scenario.parameters)
     cases = []
@@ -71,6 +79,11 @@ def mc_cases(scenario: IbsScenario, runs: int, out_dir: str | Path, *, seed: int
                   "q_ib0": q.tolist(), "omega_t0_deg": rate.tolist(),
                   "r_c0_tlvlh": (np.asarray(scenario.parameters.r_c0_tlvlh) + off).tolist(),
                   "m_t": float(rng.uniform(8700.0, 9300.0))}
+        # COM offset: structural part uniform in the unit ball + fuel part along the axis
+        u = rng.normal(size=3)
+        structural = u / np.linalg.norm(u) * rng.uniform() ** (1.0 / 3.0)
+        fuel = np.array([0.0, 0.0, rng.uniform(-1.0, 1.0)])
+        params["target_com_offset"] = (com_scale * (structural + fuel)).tolist()
         sim = {**cfg["simulation"], "seed": int(seed + i)}
         if max_days is not None:
             sim["max_days"] = float(max_days)
@@ -175,7 +188,7 @@ def _histograms(records: list[dict[str, Any]], figures_dir: Path) -> list[Path]:
 
 def run_mc_sweep(scenario: IbsScenario, out_dir: str | Path, *, runs: int = 20, seed: int = 1,
                  max_days: float | None = None, workers: int | None = None,
-                 scheduler: Any = None, progress: bool = True
+                 scheduler: Any = None, progress: bool = True, com_scale: float = 1.0
                  ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """Run the campaign into ``out_dir``; returns (records, distribution summary)."""
     from proxops.campaign import write_campaign
@@ -183,7 +196,7 @@ def run_mc_sweep(scenario: IbsScenario, out_dir: str | Path, *, runs: int = 20, 
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    cases = mc_cases(scenario, runs, out, seed=seed, max_days=max_days)
+    cases = mc_cases(scenario, runs, out, seed=seed, max_days=max_days, com_scale=com_scale)
     records = run_campaign(mc_task, cases, workers=workers, scheduler=scheduler, out_dir=None,
                            progress=progress, description="ibs-mc")
     slim = []
@@ -191,6 +204,8 @@ def run_mc_sweep(scenario: IbsScenario, out_dir: str | Path, *, runs: int = 20, 
         r = dict(rec)
         r["params"] = {"index": rec["params"]["index"], "folder": rec["params"]["folder"],
                        "m_t": rec["params"]["config"]["parameters"]["m_t"],
+                       "com_offset_m": float(np.linalg.norm(
+                           rec["params"]["config"]["parameters"]["target_com_offset"])),
                        "seed": rec["params"]["config"]["simulation"]["seed"]}
         slim.append(r)
     dist = distribution(records, scenario.name, runs)

@@ -62,6 +62,10 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   ``navigation_q_scale``), and W then holds the guaranteed one-step mismatch of the
   *estimate* (``disturbances``, source ``sensors``). ``"raw"``: the paper-literal loop, the
   noisy measurement itself, with ``w_sensor_model``'s bounds in W.
+* ``navigation_q_scale_z`` (issue 10 session 5): the scale of the out-of-plane channel's
+  (z, v_z) process noise in the navigation filter; 0 (default) = ``navigation_q_scale``.
+  The z channel is decoupled from the in-plane one in the HCW model, so only its gain changes.
+  The guaranteed error bound E always uses the unscaled W sources.
 * ``no_fire_threshold``: ``"derived"`` (default: eq. 56 evaluated on the design's model,
   0.029 s at 840 km) or ``"paper"`` (the paper's stated 0.15 s, ``no_fire_paper_s``); in
   both cases the filter source of W covers the error of a skipped pulse.
@@ -164,7 +168,10 @@ class IBSDeorbitParameters:
         vertex, f_itt [N], ict_max_ratio [-] (F_ICT,max = ict_max_ratio F_ITT), f_cg [N],
         isp_ib [s], isp_cg [s], d_ct [m] chaser-target COM distance
     Target (Zenit-2 second stage), Table 6 and Sec. 5:
-        m_t [kg], r_c [m] radius, h_c [m] height, cd_t [-]
+        m_t [kg], r_c [m] radius, h_c [m] height, cd_t [-], target_com_offset [m] the
+        centre of mass from the cylinder's centre in body axes (truth only: the beam torque
+        is taken about it; default 0, the paper's uniform cylinder; Sec. 5 estimates up to
+        ~2 m, :mod:`proxops.sim.truth.ibs`)
     Orbit, Sec. 5: inclination_deg (used by the J2 term of W; the orbit itself is the Table 7
     state below, whose 839 x 849 km perigee x apogee the paper quotes)
     Initial state, Table 7 (ECI for the target, TLVLH for the chaser):
@@ -206,6 +213,7 @@ class IBSDeorbitParameters:
     r_c: float = 2.0
     h_c: float = 12.0
     cd_t: float = 2.2
+    target_com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     # --- orbit, Sec. 5
     inclination_deg: float = 71.0
     # --- initial state, Table 7
@@ -242,6 +250,7 @@ class IBSDeorbitParameters:
     # --- relative navigation and the no-fire threshold (issue 10)
     navigation: str = "kalman"
     navigation_q_scale: float = 0.3
+    navigation_q_scale_z: float = 0.0
     no_fire_threshold: str = "derived"
     no_fire_paper_s: float = 0.15
     radial_dead_band_s: float = 0.0
@@ -283,8 +292,14 @@ class IBSDeorbitParameters:
         for name, size in (("r_t0_eci", 3), ("v_t0_eci", 3), ("r_c0_tlvlh", 3),
                            ("v_c0_tlvlh", 3), ("q_ib0", 4), ("omega_t0_deg", 3),
                            ("q_diag", 6), ("r_diag", 3), ("t_diag", 6),
-                           ("sensor_lidar", 2), ("sensor_paper_w", 2)):
+                           ("sensor_lidar", 2), ("sensor_paper_w", 2),
+                           ("target_com_offset", 3)):
             _vector_field(self, name, size)
+        d = self.target_com_offset
+        if math.hypot(d[0], d[1]) >= self.r_c or abs(d[2]) >= 0.5 * self.h_c:
+            raise InputError("target_com_offset", list(d),
+                             "must lie inside the target cylinder (|(x, y)| < r_c, "
+                             "|z| < h_c / 2, body axes, z the cylinder's axis) [m]")
         if abs(np.linalg.norm(self.q_ib0) - 1.0) > 1e-6:
             raise InputError("q_ib0", self.q_ib0, "must be a unit quaternion (|q| = 1)")
         for name in ("q_diag", "t_diag"):
@@ -362,6 +377,12 @@ class IBSDeorbitParameters:
         require_choice("pulse_modulation", self.pulse_modulation, PULSE_MODULATIONS)
         for name in ("navigation_q_scale", "no_fire_paper_s"):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
+        qz = self.navigation_q_scale_z
+        if (isinstance(qz, bool) or not isinstance(qz, (int, float)) or not math.isfinite(qz)
+                or qz < 0.0):
+            raise InputError("navigation_q_scale_z", qz,
+                             "must be a number >= 0 (0: the same as navigation_q_scale)")
+        object.__setattr__(self, "navigation_q_scale_z", float(qz))
         for name in ("radial_dead_band_s", "out_of_plane_dead_band_s"):
             db = getattr(self, name)
             if (isinstance(db, bool) or not isinstance(db, (int, float))

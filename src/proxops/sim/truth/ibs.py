@@ -29,6 +29,14 @@ piece of it between on-off switching instants):
 * ``beam_scale``: multiplies the beam force and torque (the +-5% beam noise of Sec. 2.4);
 * ``beam``: "kernel" (computed from the geometry), "given" (``beam_force_clvlh`` and
   ``beam_torque_body`` held constant) or "off".
+
+Target centre of mass (``IbsTruthParameters.com_offset``, body axes, issue 10): the paper
+assumes it at the cylinder's centre and estimates a real offset of up to ~2 m (Sec. 5). With
+an offset ``d`` the kernel's torque about the centre becomes ``M_C + F x d`` (the torque about
+the COM, which drives the attitude), while the force, the geometry (the translational state is
+the cylinder's centre) and the inertia (the uniform cylinder's, about its axes) are unchanged:
+the centre's motion about the COM (``omega x d``, 7 mm/s at 0.2 deg/s and 2 m) and the
+inertia's shift are left out.
 """
 
 from __future__ import annotations
@@ -64,8 +72,8 @@ __all__ = [
 
 # indices into the parameter vector
 (_MU, _J2, _RE, _WE, _MT, _CDC, _AC, _CDT, _RC, _HC, _IXX, _IYY, _IZZ, _DV, _J2ON,
- _DRAGON) = range(16)
-_NPHYS = 16
+ _DRAGON, _COMX, _COMY, _COMZ) = range(19)
+_NPHYS = 19
 # indices into the input vector
 _FX, _FY, _FZ, _MDOT, _BMODE, _BSCALE = range(6)
 _FB = 6  # 6:9 given beam force (CLVLH)
@@ -111,6 +119,20 @@ def relative_state_clvlh(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     vel[0] += wz * rho[1]
     vel[1] -= wz * rho[0]
     return rho, vel
+
+
+@nb.njit(cache=True)
+def com_torque(m_centre: np.ndarray, f_body: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Beam torque about the target's COM at ``d`` from the cylinder's centre (body axes).
+
+    Every ray's force acts at its impact point ``r_i``, so about ``P = C + d``:
+    ``M_P = sum (r_i - C - d) x f_i = M_C - d x F = M_C + F x d``.
+    """
+    out = np.empty(3)
+    out[0] = m_centre[0] + f_body[1] * d[2] - f_body[2] * d[1]
+    out[1] = m_centre[1] + f_body[2] * d[0] - f_body[0] * d[2]
+    out[2] = m_centre[2] + f_body[0] * d[1] - f_body[1] * d[0]
+    return out
 
 
 @nb.njit(cache=True)
@@ -162,6 +184,8 @@ def ibs_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
             m_b = inp[_MB:_MB + 3].copy()
         s = inp[_BSCALE]
         a_t += mat3t_vec(R_ic, f_b) * (s / m_t)  # paper eq. (3)
+        if mode == 1.0:  # kernel torque is about the centre: M_COM = M_C + F x d (body)
+            m_b = com_torque(m_b, mat3_vec(R_cb, f_b), phys[_COMX:_COMZ + 1])
         torque = s * m_b
 
     dy[0:3] = v_c
@@ -197,11 +221,17 @@ class IbsTruthParameters:
     use_j2: bool = True
     use_drag: bool = True
     atmosphere: str = "us76"
+    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         for name in ("target_mass", "target_radius", "target_height", "target_cd",
                      "chaser_area", "chaser_cd", "vertex_offset", "mu", "r_earth"):
             require_positive(name, getattr(self, name))
+        d = require_shape("com_offset", self.com_offset, (3,))
+        if (math.hypot(d[0], d[1]) >= self.target_radius
+                or abs(d[2]) >= 0.5 * self.target_height):
+            raise InputError("com_offset", d.tolist(), "must lie inside the target cylinder "
+                             "(|(d_x, d_y)| < target_radius, |d_z| < target_height / 2)")
 
     def vector(self) -> np.ndarray:
         inertia = cylinder_inertia(self.target_mass, self.target_radius, self.target_height)
@@ -214,6 +244,7 @@ class IbsTruthParameters:
         p[_DV] = self.vertex_offset
         p[_J2ON] = 1.0 if self.use_j2 else 0.0
         p[_DRAGON] = 1.0 if self.use_drag else 0.0
+        p[_COMX:_COMZ + 1] = self.com_offset
         return p
 
 
@@ -333,8 +364,9 @@ class IbsTruth(TruthPlant):
         as the right-hand side computes them (before the beam-noise scale)."""
         _, r_ocyl, R_cb = beam_geometry(y)
         p = self._phys
-        return force_torque_exact_hull(r_ocyl, R_cb, p[_DV], p[_RC], p[_HC], self.grid.dirs,
-                                       self.grid.weights, self._hull, self._f_full)
+        f_b, m_c = force_torque_exact_hull(r_ocyl, R_cb, p[_DV], p[_RC], p[_HC], self.grid.dirs,
+                                           self.grid.weights, self._hull, self._f_full)
+        return f_b, com_torque(m_c, R_cb @ f_b, p[_COMX:_COMZ + 1])
 
     def rhs(self, t: float, y: np.ndarray, inputs: TruthInputs) -> np.ndarray:
         """Evaluate the right-hand side (for cross-checks with other integrators)."""
