@@ -65,7 +65,10 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
 * ``navigation_q_scale_z`` (issue 10 session 5): the scale of the out-of-plane channel's
   (z, v_z) process noise in the navigation filter; 0 (default) = ``navigation_q_scale``.
   The z channel is decoupled from the in-plane one in the HCW model, so only its gain changes.
-  The guaranteed error bound E always uses the unscaled W sources.
+  The guaranteed error bound E always uses the unscaled W sources. Measured (seed 1, whole
+  zenit2 mission, 0.01): 24654 out-of-plane firings against 55809, but the slow z estimate
+  lags the out-of-plane disturbance below ~500 km and the target spins up to 12 deg/s
+  (docs/RESULTS.md, issue 10 session 5): an option, not a default.
 * ``no_fire_threshold``: ``"derived"`` (default: eq. 56 evaluated on the design's model,
   0.029 s at 840 km) or ``"paper"`` (the paper's stated 0.15 s, ``no_fire_paper_s``); in
   both cases the filter source of W covers the error of a skipped pulse.
