@@ -262,7 +262,9 @@ def test_linear_map_support(case, seed):
     D = rng.normal(size=(6, M.shape[0]))
     L = LinearMap(M, S)
     assert L.dim == M.shape[0]
-    np.testing.assert_allclose(L.support_many(D), (D @ V.T).max(axis=1), atol=1e-7)
+    # a polytope's support is an LP (HiGHS, primal/dual tolerance 1e-7 relative): hypothesis found
+    # a 1.2e-7 relative miss on a 7.8 support, so the bound is relative as well as absolute
+    np.testing.assert_allclose(L.support_many(D), (D @ V.T).max(axis=1), rtol=1e-6, atol=1e-7)
     if isinstance(S, Box | Zonotope):  # exact zonotope image
         np.testing.assert_allclose(S.linear_map(M).support_many(D), L.support_many(D), atol=1e-9)
 
