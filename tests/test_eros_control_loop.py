@@ -134,3 +134,32 @@ def test_inclination_sweep_runs_every_variant_and_writes_the_study_summary(tmp_p
         run_eros_sweep("eros-moons", tmp_path)
     with pytest.raises(InputError, match="navigation"):  # the fusion needs the filters
         run_eros_sweep("eros-constellation", tmp_path, navigation="perfect")
+
+
+def test_insertion_sweep_runs_only_the_requested_radii(tmp_path, capsys):
+    import json
+
+    from proxops.cli import main
+    from proxops.scenarios.eros.sweep import run_eros_sweep
+
+    records, summary = run_eros_sweep("eros-insertion", tmp_path, days=0.003, workers=1,
+                                      inclinations=(90.0,), progress=False,
+                                      variants=("keplerian",), a0_km=(35.0, 33.0))
+    assert [r["error"] for r in records] == [None, None]
+    # the study's own order (33 before 35), one run per radius, nothing else
+    assert [r["params"]["a0_km"] for r in records] == [33.0, 35.0]
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == [
+        "keplerian-i90-a33", "keplerian-i90-a35"]
+    assert summary["a0_km"] == [33.0, 35.0]
+    # the row is the mean over those two runs, read back from each run's own summary
+    runs = [json.loads((tmp_path / "runs" / f"keplerian-i90-a{a}" / "summary.json").read_text())
+            for a in (33, 35)]
+    assert summary["measured"]["keplerian"]["per_inclination"]["90"]["dR_mean_m"] == \
+        pytest.approx(np.mean([r["dR_mean_m"] for r in runs]), rel=1e-12)
+    # a 1-km insertion error starts 1 km off the 34 km reference
+    assert min(r["dR_max_m"] for r in runs) > 900.0
+    with pytest.raises(InputError, match="a0_km"):
+        run_eros_sweep("eros-insertion", tmp_path, a0_km=(36.0,))
+    out = tmp_path / "cli"
+    assert main(["sweep", "eros-insertion", "--a0-km", "33,36", "--out", str(out)]) == 2
+    assert "--a0-km" in capsys.readouterr().err and not out.exists()  # before any work

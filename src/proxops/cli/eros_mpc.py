@@ -72,6 +72,10 @@ def register(verbs) -> None:
             p.add_argument("--satellites", default="3,6,9",
                            help="comma-separated subset of 3,6,9")
         else:
+            if study == "eros-insertion":
+                p.add_argument("--a0-km", default=None, dest="a0_km",
+                               help="comma-separated subset of 33,33.5,34,34.5,35 [km] "
+                               "(default all)")
             p.add_argument("--variants", default=None,
                            help="comma-separated subset of the study's variants (default all: "
                            + ", ".join(("learning", "keplerian", "free")
@@ -142,13 +146,27 @@ def _sweep(args: argparse.Namespace) -> int:
         if bad or not variants:  # before the output folder is claimed
             raise InputError("--variants", args.variants, "must be a comma-separated subset of "
                              + ", ".join(STUDIES[args.study]["variants"]))
+    radii = None
+    if getattr(args, "a0_km", None):
+        from proxops.scenarios.eros.sweep import STUDIES
+        from proxops.validation import InputError
+
+        try:
+            radii = tuple(float(v) for v in args.a0_km.split(",") if v.strip())
+        except ValueError:
+            raise InputError("--a0-km", args.a0_km,
+                             "must be comma-separated numbers [km]") from None
+        allowed = STUDIES[args.study]["a0"]
+        if not radii or any(a not in allowed for a in radii):  # before the folder is claimed
+            raise InputError("--a0-km", args.a0_km, "must be a comma-separated subset of "
+                             + ",".join(f"{a:g}" for a in allowed))
     out = check_output_dir(args.out or f"results/{args.study}")
     check_scheduler(args.scheduler)
     claim_output_dir(out, overwrite=args.overwrite)
     records, _ = run_eros_sweep(args.study, out, days=args.days, workers=args.workers,
                                 scheduler=args.scheduler, inclinations=incs,
                                 progress=not args.quiet, navigation=args.navigation,
-                                satellites=sats, variants=variants)
+                                satellites=sats, variants=variants, a0_km=radii)
     failed = sum(r["error"] is not None for r in records)
     print(f"{len(records)} runs, {failed} failed; study_summary.json in {out}")
     return 0 if failed == 0 else 1

@@ -116,8 +116,12 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
                    workers: int | None = None, scheduler: Any = None,
                    inclinations: tuple[float, ...] = INCLINATIONS, progress: bool = True,
                    navigation: str = "perfect", satellites: tuple[int, ...] = (3, 6, 9),
-                   variants: tuple[str, ...] | None = None) -> tuple[list[dict], dict]:
+                   variants: tuple[str, ...] | None = None,
+                   a0_km: tuple[float, ...] | None = None) -> tuple[list[dict], dict]:
     """Run a study; writes ``campaign.json``/``.parquet`` and ``study_summary.json``.
+
+    ``a0_km`` selects a subset of the study's initial radii (eros-insertion: 33, 33.5, 34,
+    34.5, 35 km; default all); the per-inclination rows then average over that subset only.
 
     ``variants`` selects a subset of the study's controller variants (default all; e.g.
     ("learning", "keplerian") is Table 6.5 without the u_n-free column). The cases run
@@ -146,6 +150,12 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
             raise InputError("variants", variants,
                              f"must be a non-empty subset of {', '.join(spec['variants'])}")
         spec["variants"] = tuple(v for v in spec["variants"] if v in variants)
+    if a0_km is not None:
+        bad = [a for a in a0_km if float(a) not in spec["a0"]]
+        if bad or not a0_km:
+            raise InputError("a0_km", a0_km, "must be a non-empty subset of "
+                             + ", ".join(f"{a:g}" for a in spec["a0"]) + " [km]")
+        spec["a0"] = tuple(a for a in spec["a0"] if a in {float(v) for v in a0_km})
     cases = [{"variant": v, "inclination_deg": float(i), "a0_km": float(a), "days": days,
               "navigation": navigation, "out": str(out / "runs" / f"{v}-i{i:g}-a{a:g}")}
              for i in inclinations for a in spec["a0"] for v in spec["variants"]]
@@ -156,7 +166,8 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
     records = run_campaign(eros_case, cases, workers=workers, scheduler=scheduler,
                            out_dir=out, progress=progress, description=study)
     summary: dict[str, Any] = {"study": study, "days": days, "navigation": navigation,
-                               "inclinations_deg": list(inclinations), "measured": {},
+                               "inclinations_deg": list(inclinations),
+                               "a0_km": list(spec["a0"]), "measured": {},
                                "thesis": THESIS_TABLES,
                                "failed_cases": [r["params"] for r in records if r["error"]]}
     if study == "eros-constellation":
