@@ -1,0 +1,34 @@
+"""``examples/eros_out_of_plane_budget.py`` (thesis Table 6.4): the gravity budget's
+inequalities and the run statistics against hand-computed values."""
+
+import numpy as np
+import pytest
+
+from example_module import load_example
+from proxops.sim.results import RunFolder
+
+OOP = load_example("eros_out_of_plane_budget")
+
+
+def test_cancelling_the_normal_gravity_costs_between_zero_and_its_own_integral():
+    r = OOP.gravity_budget(90.0, days=0.5, step=300.0)
+    k = 1000.0 / (9.8066 * 2900.0)
+    # ||(a_r, a_t, a_n)|| - ||(a_r, a_t)|| lies in [0, |a_n|] pointwise (triangle inequality)
+    assert 0.0 < r["cancel_a_n_adds_kg"] <= k * r["mean_abs_a_n"] * 0.5 * 86400.0 * 1.05
+    assert r["thesis_free_minus_nullified_kg"] == pytest.approx(2.4366 - 1.3926)
+
+
+def test_run_controls_reads_the_loop_log(tmp_path):
+    t = 36.0 * np.arange(1, 101)
+    u = np.zeros((100, 3))
+    u[:, 0], u[:, 2] = 3e-6, 4e-6  # ||u|| = 5e-6, without u_n 3e-6
+    mee = np.zeros((100, 6))
+    mee[:, 0], mee[:, 3] = 34e3, np.tan(np.radians(45.0))  # i = 90 deg
+    mee[-1, 3] = np.tan(np.radians(44.0))  # i = 88 deg at the end
+    RunFolder(tmp_path).write_timeseries({"t": t, "mee": mee, "u_O": u})
+    r = OOP.run_controls(tmp_path)
+    k = 1000.0 / (9.8066 * 2900.0) * 36.0 * 100
+    assert r["fuel_kg"] == pytest.approx(k * 5e-6, rel=1e-12)
+    assert r["fuel_without_u_n_kg"] == pytest.approx(k * 3e-6, rel=1e-12)
+    assert r["mean_abs_u_rtn"] == pytest.approx([3e-6, 0.0, 4e-6])
+    assert r["inclination_start_end_deg"] == pytest.approx([90.0, 88.0])
