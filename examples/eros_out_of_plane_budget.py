@@ -11,8 +11,10 @@ out-of-plane control that rejects the normal gravity completely would add. Fuel
 m0 / (g0 Isp) ∫ ||u||_2 dt (notes P29).
 
 Part 2 (``--runs DIR ...``): for `proxops run eros` result folders (their timeseries.parquet),
-mean |u_r|, |u_t|, |u_n|, the fuel with and without the u_n component, and the inclination
-2 atan(sqrt(h^2 + k^2)) of the navigation estimate at the start and end.
+mean |u_r|, |u_t|, |u_n|, the fuel with and without the u_n component, the inclination
+2 atan(sqrt(h^2 + k^2)) of the navigation estimate at the start and end, the lever of u_n
+on the tracked f, g relative to u_t's (GVE (2.8): ~ e) beside the measured |u_n| / |u_t|,
+and the correlation of u_n with -a_n (the 4x4 normal gravity at the logged estimate).
 
     python examples/eros_out_of_plane_budget.py [--runs RUN_DIR ...]
 """
@@ -59,8 +61,9 @@ def gravity_budget(inclination_deg: float, days: float = 14.0, step: float = 120
             "thesis_free_minus_nullified_kg": round(free - nul, 4)}
 
 
-def run_controls(run_dir: str | Path) -> dict[str, float]:
-    """Control statistics of one `proxops run eros` folder (its timeseries.parquet)."""
+def run_controls(run_dir: str | Path, with_lever: bool = True) -> dict[str, float]:
+    """Control statistics of one `proxops run eros` folder (its timeseries.parquet); with
+    ``with_lever`` also the u_n lever on (f, g) and the correlation of u_n with -a_n."""
     from proxops.sim.recorder import read_parquet
 
     d = read_parquet(Path(run_dir) / "timeseries.parquet")
@@ -69,10 +72,39 @@ def run_controls(run_dir: str | Path) -> dict[str, float]:
     inc = np.degrees(2 * np.arctan(np.hypot(mee[:, 3], mee[:, 4])))
     # the loop log holds u every 36 s (piecewise constant): m_F = m0/(g0 Isp) Σ ||u|| Δt
     k = M0 / (G0 * ISP) * dt
-    return {"run": str(run_dir), "mean_abs_u_rtn": np.abs(u).mean(axis=0).tolist(),
-            "fuel_kg": k * float(np.linalg.norm(u, axis=1).sum()),
-            "fuel_without_u_n_kg": k * float(np.hypot(u[:, 0], u[:, 1]).sum()),
-            "inclination_start_end_deg": [float(inc[0]), float(inc[-1])]}
+    out = {"run": str(run_dir), "mean_abs_u_rtn": np.abs(u).mean(axis=0).tolist(),
+           "fuel_kg": k * float(np.linalg.norm(u, axis=1).sum()),
+           "fuel_without_u_n_kg": k * float(np.hypot(u[:, 0], u[:, 1]).sum()),
+           "inclination_start_end_deg": [float(inc[0]), float(inc[-1])]}
+    if with_lever:
+        out.update(_lever(t, mee, u))
+    return out
+
+
+def _lever(t: np.ndarray, mee: np.ndarray, u: np.ndarray, every: int = 10) -> dict:
+    # How much u_n can do for the tracked states: (6.46) weights p, f, g only, and in the GVE
+    # (2.8) u_n reaches f, g only through -g q / w and f q / w (q = h sin L - k cos L), i.e. in
+    # proportion to e, against ~2 for u_t. Also: does u_n follow -a_n (the 4x4 normal gravity
+    # at the logged estimate)?
+    from proxops.astro.mee import gve_matrix
+
+    field = load_near15a()
+    f4 = field.truncated(4)
+    omega = 2.0 * np.pi / (5.27 * 3600.0)
+    idx = np.arange(0, t.size, every)
+    lev_n, lev_t, a_n = [], [], []
+    for i in idx:
+        A = gve_matrix(np.ascontiguousarray(mee[i]), field.mu)
+        lev_n.append(np.hypot(A[1, 2], A[2, 2]))
+        lev_t.append(np.hypot(A[1, 1], A[2, 1]))
+        a_n.append(gravity_rtn(t[i], np.ascontiguousarray(mee[i]), field.mu, field.radius,
+                               f4.C, f4.S, 4, omega, 0.0)[2])
+    un, a_n = u[idx, 2], np.asarray(a_n)
+    corr = float(np.corrcoef(un, -a_n)[0, 1]) if np.std(un) > 0 else 0.0
+    return {"lever_fg_n_over_t": float(np.mean(lev_n) / np.mean(lev_t)),
+            "mean_abs_u_n_over_u_t": float(np.abs(u[:, 2]).mean() / np.abs(u[:, 1]).mean()),
+            "corr_u_n_minus_a_n": corr, "mean_abs_a_n": float(np.abs(a_n).mean()),
+            "mean_e": float(np.hypot(mee[:, 1], mee[:, 2]).mean())}
 
 
 def main(runs: tuple[str, ...] = ()) -> dict:

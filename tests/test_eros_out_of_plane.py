@@ -21,14 +21,20 @@ def test_cancelling_the_normal_gravity_costs_between_zero_and_its_own_integral()
 def test_run_controls_reads_the_loop_log(tmp_path):
     t = 36.0 * np.arange(1, 101)
     u = np.zeros((100, 3))
-    u[:, 0], u[:, 2] = 3e-6, 4e-6  # ||u|| = 5e-6, without u_n 3e-6
+    u[:, 0], u[:, 1], u[:, 2] = 3e-6, 1e-6, 4e-6
     mee = np.zeros((100, 6))
-    mee[:, 0], mee[:, 3] = 34e3, np.tan(np.radians(45.0))  # i = 90 deg
+    mee[:, 0], mee[:, 1], mee[:, 3] = 34e3, 0.01, np.tan(np.radians(45.0))  # e = 0.01, i = 90
+    mee[:, 5] = np.pi / 2  # L: q = h sin L - k cos L = 1
     mee[-1, 3] = np.tan(np.radians(44.0))  # i = 88 deg at the end
     RunFolder(tmp_path).write_timeseries({"t": t, "mee": mee, "u_O": u})
     r = OOP.run_controls(tmp_path)
     k = 1000.0 / (9.8066 * 2900.0) * 36.0 * 100
-    assert r["fuel_kg"] == pytest.approx(k * 5e-6, rel=1e-12)
-    assert r["fuel_without_u_n_kg"] == pytest.approx(k * 3e-6, rel=1e-12)
-    assert r["mean_abs_u_rtn"] == pytest.approx([3e-6, 0.0, 4e-6])
+    assert r["fuel_kg"] == pytest.approx(k * np.sqrt(26.0) * 1e-6, rel=1e-12)
+    assert r["fuel_without_u_n_kg"] == pytest.approx(k * np.sqrt(10.0) * 1e-6, rel=1e-12)
+    assert r["mean_abs_u_rtn"] == pytest.approx([3e-6, 1e-6, 4e-6])
     assert r["inclination_start_end_deg"] == pytest.approx([90.0, 88.0])
+    assert r["mean_abs_u_n_over_u_t"] == pytest.approx(4.0)
+    assert r["mean_e"] == pytest.approx(0.01)
+    # (2.8) at L = 90 deg, f = e, g = 0 (w = 1): u_n moves (f, g) by (0, f q / w) = (0, e),
+    # u_t by (((1 + w) cos L + f) / w, ((1 + w) sin L + g) / w) = (e, 2): the lever is ~e / 2
+    assert r["lever_fg_n_over_t"] == pytest.approx(0.01 / np.hypot(0.01, 2.0), rel=1e-9)
