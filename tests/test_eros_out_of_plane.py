@@ -38,3 +38,20 @@ def test_run_controls_reads_the_loop_log(tmp_path):
     # (2.8) at L = 90 deg, f = e, g = 0 (w = 1): u_n moves (f, g) by (0, f q / w) = (0, e),
     # u_t by (((1 + w) cos L + f) / w, ((1 + w) sin L + g) / w) = (e, 2): the lever is ~e / 2
     assert r["lever_fg_n_over_t"] == pytest.approx(0.01 / np.hypot(0.01, 2.0), rel=1e-9)
+
+
+def test_window_metrics_use_only_the_window(tmp_path):
+    win = load_example("eros_window_metrics")
+    t = 36.0 * np.arange(1, 4801)  # 2 days
+    r = np.where(t < 86400.0, 35e3, 34e3 + 10.0 * np.sin(t / 1e4))  # 1 km off on day 1
+    u = np.zeros((t.size, 3))
+    u[t >= 86400.0, 1] = 2e-6
+    RunFolder(tmp_path).write_timeseries({"t": t, "radius": r, "u_O": u})
+    m = win.window_metrics(tmp_path, from_days=1.0)
+    day2 = t >= 86400.0
+    assert m["dR_max_m"] == pytest.approx(np.abs(10.0 * np.sin(t[day2] / 1e4)).max())
+    assert m["dR_mean_m"] < 10.0
+    assert m["fuel_kg"] == pytest.approx(1000.0 / (9.8066 * 2900.0) * 36.0 * 2e-6 * day2.sum())
+    assert win.window_metrics(tmp_path, from_days=0.0)["dR_max_m"] == pytest.approx(1000.0)
+    with pytest.raises(ValueError, match="from_days"):
+        win.window_metrics(tmp_path, from_days=3.0)
