@@ -93,6 +93,19 @@ def test_qp_failure_keeps_the_shifted_plan_and_is_recorded(small, monkeypatch):
     assert set(r["qp_status"]) == {"forced failure->clarabel:forced failure"}
 
 
+def _first_step_scaled_qp(sc, plan):
+    """The MPC of ``sc`` at step 1 on the unperturbed plan: the controller, its shifted
+    reference and the step's QP scaled to a unit Hessian diagonal, as ``_solve_daqp`` takes it."""
+    p = sc.problem
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    mpc = FlatnessMpc(p, sc.mpc)
+    ref = mpc.shift(plan, att[1:], att[0])
+    H, f, C, lo, up, lb, ub = mpc.build(1, x1, att, ref)
+    d = 1.0 / np.sqrt(np.diag(H))
+    return mpc, ref, (H * d[:, None] * d[None, :], f * d, C * d[None, :], lo, up, lb / d, ub / d)
+
+
 def test_soft_cone_recovery_is_exact_on_a_feasible_qp_and_solves_an_infeasible_one(small):
     """``infeasible_recovery = "soft_los"``: (a) on a feasible QP the softened QP (an exact L1
     penalty) has the hard QP's optimum; (b) a QP made infeasible by moving one cone row beyond
@@ -101,14 +114,7 @@ def test_soft_cone_recovery_is_exact_on_a_feasible_qp_and_solves_an_infeasible_o
     violates the moved row by no more than its closed-form minimum over the box plus the
     other rows' trade (here: the row's minimum, to 1e-6 relative)."""
     sc, plan = small
-    p = sc.problem
-    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
-    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
-    mpc = FlatnessMpc(p, sc.mpc)
-    ref = mpc.shift(plan, att[1:], att[0])
-    H, f, C, lo, up, lb, ub = mpc.build(1, x1, att, ref)
-    d = 1.0 / np.sqrt(np.diag(H))
-    Hs, fs, Cs, lbs, ubs = H * d[:, None] * d[None, :], f * d, C * d[None, :], lb / d, ub / d
+    mpc, _, (Hs, fs, Cs, lo, up, lbs, ubs) = _first_step_scaled_qp(sc, plan)
     hard = mpc._solve_daqp(1, Hs, fs, Cs, lo, up, lbs, ubs)
     soft = mpc._solve_soft_los(Hs, fs, Cs, lo, up, lbs, ubs)
     assert hard.ok and soft.ok
@@ -239,13 +245,7 @@ def test_a_violated_row_of_fixed_thrusters_frees_them_not_the_whole_qp(small):
 
     sc, plan = small
     p = sc.problem
-    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
-    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
-    mpc = FlatnessMpc(p, sc.mpc)
-    ref = mpc.shift(plan, att[1:], att[0])
-    H, f, C, lo, up, lb, ub = mpc.build(1, x1, att, ref)
-    d = 1.0 / np.sqrt(np.diag(H))
-    Hs, fs, Cs, lbs, ubs = H * d[:, None] * d[None, :], f * d, C * d[None, :], lb / d, ub / d
+    mpc, ref, (Hs, fs, Cs, lo, up, lbs, ubs) = _first_step_scaled_qp(sc, plan)
     idle = np.flatnonzero(ref.dv.ravel("F") == 0.0)
     j = int(idle[0])
     row = np.zeros(Hs.shape[0])
