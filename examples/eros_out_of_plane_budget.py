@@ -4,11 +4,11 @@ Table 6.4: with Δu_n free the thesis's learning MPC spends 1.8458 / 2.4677 / 2.
 1.8441 kg at i0 = 30 / 60 / 90 / 120 / 150 deg against 1.7962 / 1.3505 / 1.3926 / 1.3392 /
 1.7338 kg with Δu_n = 0 (+0.05 / +1.12 / +1.04 / +0.08 / +0.11 kg).
 
-Part 1 (always; independent of the loop): along the frozen-plane circular 34 km orbit of notes
-6.4 (4x4 NEAR15A field, 14 days), the propellant of the in-plane feed-forward (6.29), of
-cancelling the whole inhomogeneous gravity [a_r, a_t, a_n], and the difference, i.e. what an
-out-of-plane control that rejects the normal gravity completely would add. Fuel
-m0 / (g0 Isp) ∫ ||u||_2 dt (notes P29).
+What it shows. Part 1 (always; independent of the loop): along the frozen-plane circular 34 km
+orbit of notes 6.4 (4x4 NEAR15A field, 14 days), the propellant of the in-plane feed-forward
+(6.29), of cancelling the whole inhomogeneous gravity [a_r, a_t, a_n], and the difference, i.e.
+what an out-of-plane control that rejects the normal gravity completely would add. Fuel m0 /
+(g0 Isp) ∫ ||u||_2 dt (notes P29).
 
 Part 2 (``--runs DIR ...``): for `proxops run eros` result folders (their timeseries.parquet),
 mean |u_r|, |u_t|, |u_n|, the fuel with and without the u_n component, the inclination

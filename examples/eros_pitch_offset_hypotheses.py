@@ -21,10 +21,10 @@ thesis's MPC) and two modified loops that the text leaves room for:
     so the attitude angles are left to the gravity gradient (the "gravity-gradient torque
     with a rate-only reference" reading).
 
-For each loop it prints T_U, the signed mean, mean |.| and max |.| of the three angles with
-their axes (pitch about the in-track axis y, roll about the orbit normal z, yaw about the
-radial axis x; notes P28), and the same numbers with the labels any other sequence would
-use: for small angles every Euler sequence gives the rotation-vector components to first
+What it shows: for each loop it prints T_U, the signed mean, mean |.| and max |.| of the three
+angles with their axes (pitch about the in-track axis y, roll about the orbit normal z, yaw
+about the radial axis x; notes P28), and the same numbers with the labels any other sequence
+would use: for small angles every Euler sequence gives the rotation-vector components to first
 order, so no sign or axis convention can turn an angle of a few millidegrees into 1.5 deg.
 
     python examples/eros_pitch_offset_hypotheses.py [--days D] [--loops baseline,held,...]

@@ -2,8 +2,10 @@
 
 With an orbit-insertion error (a0 != ă) the first hours are a transient common to both
 controllers; the thesis's separation (learning 207.52 m vs non-learning 798.87 m, Table 6.8)
-is a property of the days after it. This prints, per run folder and over t in
-[from_days, end]: ΔR mean and max (|r| - ă, as (6.61)) and the fuel m0 / (g0 Isp) Σ ||u|| Δt
+is a property of the days after it.
+
+What it shows: per run folder and over t in
+[from_days, end], ΔR mean and max (|r| - ă, as (6.61)) and the fuel m0 / (g0 Isp) Σ ||u|| Δt
 (6.60), read from ``timeseries.parquet`` (one sample per 36 s).
 
     python examples/eros_window_metrics.py RUN_DIR [RUN_DIR ...] [--from-days D] [--a-ref-km A]
@@ -37,12 +39,13 @@ def window_metrics(run_dir: str | Path, from_days: float = 0.5, a_ref_km: float 
             "fuel_kg": M0 / (G0 * ISP) * dt * float(np.linalg.norm(u[sel], axis=1).sum())}
 
 
-if __name__ == "__main__":
+def main(argv: list[str] | None = None) -> None:
+    """Parse the command line and print one JSON line of window metrics per run folder."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", help="proxops run eros result folders")
     p.add_argument("--from-days", type=float, default=0.5, help="window start [days] (0.5)")
     p.add_argument("--a-ref-km", type=float, default=34.0, help="reference radius ă [km] (34)")
-    a = p.parse_args()
+    a = p.parse_args(argv)
     bad = [r for r in a.runs if not (Path(r) / "timeseries.parquet").is_file()]
     if bad:
         p.error(f"runs = {bad[0]}: has no timeseries.parquet")
@@ -50,3 +53,7 @@ if __name__ == "__main__":
         p.error(f"--from-days = {a.from_days}: must be a finite number >= 0")
     for run in a.runs:
         print(json.dumps(window_metrics(run, a.from_days, a.a_ref_km)))
+
+
+if __name__ == "__main__":
+    main()
