@@ -93,12 +93,18 @@ def test_qp_failure_keeps_the_shifted_plan_and_is_recorded(small, monkeypatch):
     assert set(r["qp_status"]) == {"forced failure->clarabel:forced failure"}
 
 
+def _first_sample(p, plan):
+    """The state at the plan's first LOS sample (the MPC's step-1 measurement on the unperturbed
+    plan) and the plan's attitude, rate and acceleration at t = 0."""
+    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    return x1, tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+
+
 def _first_step_scaled_qp(sc, plan):
     """The MPC of ``sc`` at step 1 on the unperturbed plan: the controller, its shifted
     reference and the step's QP scaled to a unit Hessian diagonal, as ``_solve_daqp`` takes it."""
     p = sc.problem
-    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
-    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    x1, att = _first_sample(p, plan)
     mpc = FlatnessMpc(p, sc.mpc)
     ref = mpc.shift(plan, att[1:], att[0])
     H, f, C, lo, up, lb, ub = mpc.build(1, x1, att, ref)
@@ -167,8 +173,7 @@ def test_daqp_rejecting_the_reduced_qp_at_setup_falls_back_to_the_full_qp(small,
 
     sc, plan = small
     p = sc.problem
-    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
-    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    x1, att = _first_sample(p, plan)
     ref_mpc = FlatnessMpc(p, sc.mpc)
     ref = ref_mpc.shift(plan, att[1:], att[0])
     nz = ref.dv.size + ref.c.size
@@ -200,8 +205,7 @@ def test_infeasible_reduced_qp_frees_the_first_nodes_idle_thrusters_then_kkt(sma
 
     sc, plan = small
     p = sc.problem
-    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
-    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    x1, att = _first_sample(p, plan)
     ref_mpc = FlatnessMpc(p, sc.mpc)
     ref = ref_mpc.shift(plan, att[1:], att[0])
     nz = ref.dv.size + ref.c.size
@@ -284,8 +288,7 @@ def test_wheel_rows_at_the_pinned_instant_are_dropped_so_a_saturated_measurement
     past it) then still gives a feasible QP, and no wheel row of the QP belongs to t_k."""
     sc, plan = small
     p = sc.problem
-    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
-    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    x1, att = _first_sample(p, plan)
     mpc = FlatnessMpc(p, sc.mpc)
     h_max = float(np.max(p.vehicle.wheels.h_max))
 
@@ -392,7 +395,7 @@ def test_reference_starts_at_the_measured_attitude_so_a_drifted_attitude_stays_f
     p = sc.problem
     sig1 = p.spline.evaluate(plan.c, p.dt)[0]
     meas = (sig1 + np.array([0.15, 0.0, 0.0]), np.array([1e-4, 0.0, 0.0]), np.zeros(3))
-    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
+    x1, _ = _first_sample(p, plan)
     out = {}
     for start in ("plan", "measured"):
         mpc = FlatnessMpc(p, replace(sc.mpc, reference_start=start))
@@ -517,8 +520,7 @@ def test_qp_build_los_rows_are_the_dense_linearization(small):
     p = sc.problem
     mpc = FlatnessMpc(p, sc.mpc)
     k = 1
-    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
-    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    x1, att = _first_sample(p, plan)
     ref = mpc.shift(plan, att[1:], att[0])
     C = mpc.build(k, x1, att, ref)[2]
     z0 = np.concatenate([ref.dv.ravel("F"), ref.c.ravel("F")])
@@ -585,8 +587,7 @@ def test_lifted_qp_is_the_dense_qp(small):
     sc, plan = small
     p = sc.problem
     mpc = FlatnessMpc(p, sc.mpc)
-    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
-    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    x1, att = _first_sample(p, plan)
     ref = mpc.shift(plan, att[1:], att[0])
     for k in (1, p.N - 1):
         H, f, C, lo, up, lb, ub = mpc.build(k, x1, att, ref)
@@ -616,8 +617,7 @@ def test_qp_los_rows_at_extra_samples_are_the_propagated_rows(small):
     sc, plan = small
     p = sc.problem
     k = 1
-    x1 = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())[p.n_los - 1]
-    att = tuple(p.spline.evaluate(plan.c, p.dt, o)[0] for o in range(3))
+    x1, att = _first_sample(p, plan)
     base = FlatnessMpc(p, sc.mpc)
     ref = base.shift(plan, att[1:], att[0])
     mid = FlatnessMpc(p, replace(sc.mpc, los_samples_qp=4))
