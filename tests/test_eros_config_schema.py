@@ -1,7 +1,8 @@
 """Property-based test of the Eros run configurations (the analogue of test_scenario_schemas).
 
-``NavigationConfig`` (``run eros-navigation``), its ``FilterTuning`` and ``ErosRunConfig``
-(``run eros``) are flat frozen dataclasses built from CLI options, sweeps and Python: for every
+``NavigationConfig`` (``run eros-navigation``), its ``FilterTuning``, ``ErosRunConfig``
+(``run eros``) and its ``MpcTuning`` (a scenario file's ``[mpc]``) are frozen dataclasses
+built from CLI options, scenario files, sweeps and Python: for every
 field, a wrong type, NaN and +-inf are rejected with an :class:`InputError` naming the field;
 any other number (extremes, zero, negatives, boundary neighbours) is accepted -- and the config
 rebuilds equal from its own ``to_dict`` -- or rejected naming the field (or a rule that
@@ -18,6 +19,7 @@ from hypothesis import strategies as st
 
 from proxops.estimation.eros_filters import FilterTuning
 from proxops.scenarios.eros.config import NavigationConfig
+from proxops.scenarios.eros.control import MpcTuning
 from proxops.scenarios.eros.mission_config import ErosRunConfig
 from proxops.validation import InputError
 from test_scenario_schemas import _EXTREMES, WRONG_TYPE, _kind, _numbers
@@ -32,6 +34,7 @@ CONFIGS = {
     "navigation": (NavigationConfig, _navigation_rebuilt),
     "tuning": (FilterTuning, lambda c: FilterTuning(**dataclasses.asdict(c))),
     "eros": (ErosRunConfig, lambda c: ErosRunConfig(**c.to_dict())),
+    "mpc": (MpcTuning, lambda c: MpcTuning(**dataclasses.asdict(c))),
 }
 
 FIELDS = [(name, f.name, f.default) for name, (cls, _) in CONFIGS.items()
@@ -118,6 +121,10 @@ BOUNDARIES = [
     ("eros", "days", 60.0, 60.0 + 1e-9),
     ("eros", "satellites", 1, 2),
     ("eros", "seed", 0, -1),
+    ("mpc", "orbit_horizon", 1, 0),
+    ("mpc", "substeps_attitude_lag", 1, 0),
+    ("mpc", "u_max", 1e-300, 0.0),
+    ("mpc", "length_unit", 1e-300, 0.0),
 ]
 
 
@@ -131,6 +138,8 @@ def test_boundaries(config, name, ok, bad):
 
 
 def test_every_numeric_field_is_covered():
+    # every field but the nested tables (NavigationConfig.tuning, ErosRunConfig.mpc/filters)
     assert len(FIELDS) == len(dataclasses.fields(NavigationConfig)) - 1 + len(
-        dataclasses.fields(FilterTuning)) + len(dataclasses.fields(ErosRunConfig))
+        dataclasses.fields(FilterTuning)) + len(dataclasses.fields(ErosRunConfig)) - 2 + len(
+        dataclasses.fields(MpcTuning))
     assert len(_NUMERIC) > 30

@@ -24,24 +24,28 @@ __all__ = ["register"]
 def register(verbs) -> None:
     p = verbs.add("run", "eros-navigation",
                   "Eros truth + sensors + orbit/attitude UKFs (thesis ch. 6, Tables 6.9-6.12)")
-    p.add_argument("--inclination", type=number("--inclination", ge=0.0, lt=180.0), default=90.0,
-                   help="initial inclination i0 [deg] (thesis: 30, 60, 90, 120, 150)")
-    p.add_argument("--days", type=number("--days", gt=0.0), default=14.0,
+    # flags default to None ("not given") so that they override a --config file
+    p.add_argument("--config", default=None,
+                   help="scenario TOML: [navigation], [filters] tables (see "
+                   "proxops.scenarios.eros.scenario_file); flags given override it")
+    p.add_argument("--inclination", type=number("--inclination", ge=0.0, lt=180.0), default=None,
+                   help="initial inclination i0 [deg] (default 90; thesis: 30, 60, 90, 120, 150)")
+    p.add_argument("--days", type=number("--days", gt=0.0), default=None,
                    help="simulated days (thesis 14)")
-    p.add_argument("--radius", type=number("--radius", ge=20e3, le=200e3), default=34e3,
+    p.add_argument("--radius", type=number("--radius", ge=20e3, le=200e3), default=None,
                    help="orbit radius [m] (thesis 34 km; 20 to 200 km, outside the body)")
-    p.add_argument("--seed", type=count("--seed", 0), default=1,
-                   help="random seed (sensors, landmarks, initial errors)")
-    p.add_argument("--sync", default="orb_to_att_cov",
+    p.add_argument("--seed", type=count("--seed", 0), default=None,
+                   help="random seed (sensors, landmarks, initial errors; default 1)")
+    p.add_argument("--sync", default=None,
                    choices=("none", "att_to_orb", "orb_to_att", "orb_to_att_cov"),
                    help="degree-2 exchange: orb_to_att_cov (default: the orbit filter's means "
                    "and covariance to the attitude filter, see docs/RESULTS.md), att_to_orb "
                    "(thesis Algorithm 5 step 10, means), orb_to_att (means), none")
     p.add_argument("--attitude-torque-degree", type=count("--attitude-torque-degree", 2, 4),
-                   default=4,
+                   default=None,
                    help="attitude filter's gravity-gradient torque degree: 2 (thesis (6.26)) "
                    "or 3-4 (default 4), adding the orbit filter's degree 3..d means as known")
-    p.add_argument("--truth-degree", type=count("--truth-degree", 0, 15), default=15,
+    p.add_argument("--truth-degree", type=count("--truth-degree", 0, 15), default=None,
                    help="degree of the truth's NEAR15A field (default 15; e.g. 4 = no "
                    "unmodelled degree 5-15 for the filters)")
     p.add_argument("--adapt-orbit", default=None, choices=("all", "dynamics"),
@@ -63,17 +67,16 @@ def register(verbs) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from proxops.estimation.eros_filters import FilterTuning
-    from proxops.scenarios.eros import NavigationConfig, run_eros_navigation
+    from proxops.scenarios.eros import run_eros_navigation
+    from proxops.scenarios.eros.scenario_file import load_eros_navigation
 
-    cfg = NavigationConfig(inclination_deg=args.inclination, days=args.days,
-                           radius_m=args.radius, seed=args.seed, sync=args.sync,
-                           attitude_torque_degree=args.attitude_torque_degree,
-                           truth_degree=args.truth_degree,
-                           tuning=FilterTuning(**{k: v for k, v in (
-                               ("adapt_orbit", args.adapt_orbit),
-                               ("star_noise", args.star_noise)) if v is not None}))
-    out = check_output_dir(args.out or f"results/eros-navigation-i{args.inclination:g}")
+    name, cfg = load_eros_navigation(
+        args.config, inclination_deg=args.inclination, days=args.days, radius_m=args.radius,
+        seed=args.seed, sync=args.sync, attitude_torque_degree=args.attitude_torque_degree,
+        truth_degree=args.truth_degree,
+        filters={"adapt_orbit": args.adapt_orbit, "star_noise": args.star_noise})
+    out = check_output_dir(args.out or (f"results/eros-navigation-{name}" if name else
+                                        f"results/eros-navigation-i{cfg.inclination_deg:g}"))
     claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_eros_navigation(cfg, out, quiet=args.quiet)
     for k in ("position_error_mean_m", "position_error_max_m", "radial_error_mean_m",

@@ -24,25 +24,29 @@ __all__ = ["register"]
 
 def register(verbs) -> None:
     p = verbs.add("run", "eros", "Eros station keeping, orbit + attitude LTV MPC (thesis ch. 6)")
+    # flags default to None ("not given") so that they override a --config file's [run]
+    p.add_argument("--config", default=None,
+                   help="scenario TOML: [run], [mpc], [filters] tables (see "
+                   "proxops.scenarios.eros.scenario_file); flags given override it")
     p.add_argument("--inclination", type=number("--inclination", ge=0.0, lt=180.0),
-                   default=90.0, help="i0 [deg] (default 90)")
-    p.add_argument("--a0-km", type=number("--a0-km", gt=0.0), default=34.0,
+                   default=None, help="i0 [deg] (default 90)")
+    p.add_argument("--a0-km", type=number("--a0-km", gt=0.0), default=None,
                    help="initial radius [km] (34)")
-    p.add_argument("--controller", default="learning", choices=("learning", "keplerian"),
+    p.add_argument("--controller", default=None, choices=("learning", "keplerian"),
                    help="learning (default) | keplerian")
-    p.add_argument("--out-of-plane", default="nullified", choices=("nullified", "free"),
+    p.add_argument("--out-of-plane", default=None, choices=("nullified", "free"),
                    help="nullified (default) | free")
-    p.add_argument("--days", type=number("--days", gt=0.0), default=14.0,
+    p.add_argument("--days", type=number("--days", gt=0.0), default=None,
                    help="simulated days (14)")
-    p.add_argument("--satellites", type=int, default=1, choices=(1, 3, 6, 9),
+    p.add_argument("--satellites", type=int, default=None, choices=(1, 3, 6, 9),
                    help="1 | 3 | 6 | 9 (constellations of notes 4.9; need --navigation ukf)")
-    p.add_argument("--navigation", default="perfect", choices=("perfect", "ukf"),
+    p.add_argument("--navigation", default=None, choices=("perfect", "ukf"),
                    help="perfect (default) | ukf (the thesis's two UKFs)")
-    p.add_argument("--torque-unit", type=number("--torque-unit", gt=0.0), default=1.0,
+    p.add_argument("--torque-unit", type=number("--torque-unit", gt=0.0), default=None,
                    help="attitude QP torque unit [N m] (notes P21; default 1 = SI)")
-    p.add_argument("--solver", default="daqp", choices=("daqp", "osqp"),
+    p.add_argument("--solver", default=None, choices=("daqp", "osqp"),
                    help="daqp (default) | osqp")
-    p.add_argument("--seed", type=count("--seed", 0), default=0, help="random seed")
+    p.add_argument("--seed", type=count("--seed", 0), default=None, help="random seed (0)")
     p.add_argument("--attitude-frame", default=None, choices=("estimate", "reference"),
                    help="orbital frame of the attitude MPC's state: the orbit filter's or the "
                    "orbit guidance's reference (default: ErosRunConfig's)")
@@ -62,6 +66,9 @@ def register(verbs) -> None:
                         ("eros-constellation", "thesis Tables 6.14-6.16: single satellites "
                          "at 5 inclinations beside 3, 6, 9 satellites (UKF navigation)")):
         p = verbs.add("sweep", study, text)
+        p.add_argument("--config", default=None,
+                       help="scenario TOML whose [mpc], [filters] and non-study [run] settings "
+                       "(seed, torque_unit, solver, attitude_*) every run uses")
         p.add_argument("--days", type=number("--days", gt=0.0), default=14.0,
                        help="simulated days per run")
         p.add_argument("--inclinations", default=None,
@@ -93,15 +100,16 @@ def register(verbs) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from proxops.scenarios.eros.mission import run_eros
-    from proxops.scenarios.eros.mission_config import ErosRunConfig
+    from proxops.scenarios.eros.scenario_file import load_eros_run
 
-    cfg = ErosRunConfig(inclination_deg=args.inclination, a0_km=args.a0_km,
-                        controller=args.controller, out_of_plane=args.out_of_plane,
-                        days=args.days, satellites=args.satellites,
-                        navigation=args.navigation, torque_unit=args.torque_unit,
-                        solver=args.solver, seed=args.seed,
-                        **_attitude_options(args))
-    out = check_output_dir(args.out or (f"results/eros-{cfg.controller}-i"
+    name, cfg = load_eros_run(args.config, inclination_deg=args.inclination,
+                              a0_km=args.a0_km, controller=args.controller,
+                              out_of_plane=args.out_of_plane, days=args.days,
+                              satellites=args.satellites, navigation=args.navigation,
+                              torque_unit=args.torque_unit, solver=args.solver,
+                              seed=args.seed, **_attitude_options(args))
+    out = check_output_dir(args.out or (f"results/eros-{name}" if name else
+                                        f"results/eros-{cfg.controller}-i"
                                         f"{cfg.inclination_deg:g}-a{cfg.a0_km:g}-"
                                         f"{cfg.out_of_plane}"))
     claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
@@ -160,13 +168,20 @@ def _sweep(args: argparse.Namespace) -> int:
         if not radii or any(a not in allowed for a in radii):  # before the folder is claimed
             raise InputError("--a0-km", args.a0_km, "must be a comma-separated subset of "
                              + ",".join(f"{a:g}" for a in allowed))
+    from proxops.scenarios.eros.scenario_file import load_eros_sweep_base
+
+    base = load_eros_sweep_base(args.config)  # before the output folder is claimed
+    if base is not None and base.filters and args.navigation != "ukf":
+        from proxops.validation import InputError
+
+        raise InputError("filters", base.filters, "filter settings need --navigation ukf")
     out = check_output_dir(args.out or f"results/{args.study}")
     check_scheduler(args.scheduler)
     claim_output_dir(out, overwrite=args.overwrite)
     records, _ = run_eros_sweep(args.study, out, days=args.days, workers=args.workers,
                                 scheduler=args.scheduler, inclinations=incs,
                                 progress=not args.quiet, navigation=args.navigation,
-                                satellites=sats, variants=variants, a0_km=radii)
+                                satellites=sats, variants=variants, a0_km=radii, base=base)
     failed = sum(r["error"] is not None for r in records)
     print(f"{len(records)} runs, {failed} failed; study_summary.json in {out}")
     return 0 if failed == 0 else 1

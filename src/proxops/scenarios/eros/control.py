@@ -26,7 +26,7 @@ goes (docs/RESULTS.md, "The attitude torque effort after the navigation merge").
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -40,7 +40,8 @@ from proxops.scenarios.eros.gnc_models import (
     orbit_rates,
     point_mass_inertia,
 )
-from proxops.validation import InputError
+from proxops.scenarios.scenario_file import check_field_type
+from proxops.validation import InputError, require_choice, require_positive
 
 __all__ = ["AttitudeMpc", "MpcTuning", "OrbitMpc"]
 
@@ -71,6 +72,28 @@ class MpcTuning:
     substeps_attitude_lag: int = 4
     """RK4 steps per 36-s interval when the lag is modelled (tau h = 0.9: Φ_TT within 4 %
     of exp(-3.6), against 3x with 2 steps)."""
+
+    def __post_init__(self) -> None:
+        # strict types (a boolean is not a number, a horizon takes no float), then the rules;
+        # every error names the field (a scenario file's [mpc] table lands here)
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name in ("length_unit", "actuator_lag") and v is None:
+                continue
+            object.__setattr__(self, f.name, check_field_type(
+                f.name, v, 0.0 if f.name in ("length_unit", "actuator_lag") else f.default))
+        for name in ("orbit_horizon", "attitude_horizon", "substeps_orbit",
+                     "substeps_attitude", "substeps_attitude_lag"):
+            if getattr(self, name) < 1:
+                raise InputError(name, getattr(self, name), "must be an integer >= 1")
+        for name in ("orbit_dt", "attitude_dt", "orbit_gamma", "attitude_gamma", "u_max",
+                     "torque_max", "torque_unit"):
+            require_positive(name, getattr(self, name))
+        for name in ("length_unit", "actuator_lag"):
+            if getattr(self, name) is not None:
+                require_positive(name, getattr(self, name))
+        require_choice("out_of_plane", self.out_of_plane, ("nullified", "free"))
+        require_choice("solver", self.solver, ("daqp", "osqp"))
 
 
 class OrbitMpc:

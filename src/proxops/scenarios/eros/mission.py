@@ -25,6 +25,7 @@ import numpy as np
 from proxops.report.figures import new_figure, save_figure
 from proxops.report.html import build_report
 from proxops.scenarios.eros.mission_config import ErosRunConfig
+from proxops.scenarios.eros.scenario_file import run_tables
 from proxops.sim.progress import Progress
 from proxops.sim.results import RunFolder
 
@@ -36,7 +37,7 @@ G0, ISP, M0 = 9.8066, 2900.0, 1000.0  # thesis Sec. 6.5.1
 def build_loop(cfg: ErosRunConfig):
     """Truth, navigation, guidance and MPCs wired for ``cfg``; returns (loop, y0)."""
     from proxops.astro.smallbody.eros import ErosModel
-    from proxops.scenarios.eros.control import AttitudeMpc, MpcTuning, OrbitMpc
+    from proxops.scenarios.eros.control import AttitudeMpc, OrbitMpc
     from proxops.scenarios.eros.gnc_models import Asteroid
     from proxops.scenarios.eros.guidance import AttitudeGuidance, OrbitGuidance
     from proxops.scenarios.eros.scheduler import GncLoop, PerfectNavigation
@@ -60,10 +61,9 @@ def build_loop(cfg: ErosRunConfig):
         from proxops.scenarios.eros.ukf_navigation import UkfNavigation
 
         nav = UkfNavigation(eros, PointMassSpacecraft(), y0, NavigationConfig(
-            seed=cfg.seed, actuator_lag=truth.tau if cfg.attitude_filter_lag else 0.0))
-    tun = MpcTuning(out_of_plane=cfg.out_of_plane, torque_unit=cfg.torque_unit,
-                    solver=cfg.solver,
-                    actuator_lag=truth.tau if cfg.attitude_mpc_lag else None)
+            seed=cfg.seed, actuator_lag=truth.tau if cfg.attitude_filter_lag else 0.0,
+            tuning=cfg.filter_tuning()))
+    tun = cfg.mpc_tuning(actuator_lag=truth.tau if cfg.attitude_mpc_lag else None)
     a_ref = cfg.a_ref_km * 1e3
     og = OrbitGuidance(ast, a_ref, F4.C, F4.S, no)
     ag = AttitudeGuidance(ast, og)
@@ -246,7 +246,7 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
     w0 = time.perf_counter()
     c0 = time.process_time()
     folder = RunFolder(out_dir)
-    folder.write_config(cfg.to_dict())
+    folder.write_config(run_tables(cfg))  # re-runnable with --config
     cfgs = satellite_configs(cfg)
     built = [build_loop(c) for c in cfgs]
     loops, ys = [b[0] for b in built], [b[1] for b in built]

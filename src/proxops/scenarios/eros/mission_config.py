@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
 
 from proxops.scenarios.scenario_file import check_field_type
 from proxops.validation import InputError, require_choice, require_in_range, require_positive
@@ -35,6 +37,11 @@ class ErosRunConfig:
         to 0.275 mN m, fuel and dR unchanged (docs/RESULTS.md)
     attitude_filter_lag : give the attitude UKF's process model the commanded torque through
         the same transient (``NavigationConfig.actuator_lag``; False: the command, the thesis)
+    mpc : overrides of :class:`proxops.scenarios.eros.control.MpcTuning` (a scenario file's
+        ``[mpc]`` table: horizons, steps, weights, bounds, units, substeps; the fields this
+        config sets itself, out_of_plane / torque_unit / solver / actuator_lag, are refused)
+    filters : overrides of :class:`proxops.estimation.eros_filters.FilterTuning` for the two
+        UKFs (a scenario file's ``[filters]`` table; navigation "ukf" only)
     """
 
     inclination_deg: float = 90.0
@@ -51,11 +58,18 @@ class ErosRunConfig:
     attitude_frame: str = "reference"
     attitude_mpc_lag: bool = True
     attitude_filter_lag: bool = False
+    mpc: dict[str, Any] = field(default_factory=dict)
+    filters: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         # strict types first (a boolean or a string is not a number, satellites takes no
         # float, NaN/inf refused), then the rules; every error names the field
         for f in fields(self):
+            if f.name in ("mpc", "filters"):
+                if not isinstance(getattr(self, f.name), Mapping):
+                    raise InputError(f.name, getattr(self, f.name), "must be a table")
+                object.__setattr__(self, f.name, dict(getattr(self, f.name)))
+                continue
             object.__setattr__(self, f.name,
                                check_field_type(f.name, getattr(self, f.name), f.default))
         require_in_range("inclination_deg", self.inclination_deg, 0.0, 179.0, units="deg")
@@ -75,6 +89,33 @@ class ErosRunConfig:
         require_choice("attitude_frame", self.attitude_frame, ("estimate", "reference"))
         if self.seed < 0:
             raise InputError("seed", self.seed, "must be an integer >= 0")
+        self.mpc_tuning()  # the [mpc] and [filters] tables checked up front, fields named
+        self.filter_tuning()
+        if self.filters and self.navigation != "ukf":
+            raise InputError("filters", dict(self.filters),
+                             "filter settings need navigation = 'ukf'")
+
+    def mpc_tuning(self, actuator_lag: float | None = None) -> Any:
+        """The :class:`MpcTuning` of this run (``mpc`` on top of the thesis's Table 6.3)."""
+        from proxops.scenarios.eros.control import MpcTuning
+        from proxops.scenarios.scenario_file import build_table
+
+        own = {"out_of_plane": self.out_of_plane, "torque_unit": self.torque_unit,
+               "solver": self.solver, "actuator_lag": actuator_lag}
+        taken = sorted(set(self.mpc) & set(own))
+        if taken:
+            raise InputError(f"mpc.{taken[0]}", self.mpc[taken[0]],
+                             "is a run setting here (out_of_plane, torque_unit, solver, "
+                             "attitude_mpc_lag), not an [mpc] one")
+        return build_table(MpcTuning, {**self.mpc, **{k: v for k, v in own.items()
+                                                      if v is not None}}, "mpc")
+
+    def filter_tuning(self) -> Any:
+        """The :class:`FilterTuning` of the two UKFs (``filters`` on the defaults)."""
+        from proxops.estimation.eros_filters import FilterTuning
+        from proxops.scenarios.scenario_file import build_table
+
+        return build_table(FilterTuning, self.filters, "filters")
 
     def to_dict(self) -> dict:
         return asdict(self)

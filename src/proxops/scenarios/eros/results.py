@@ -12,6 +12,7 @@ from proxops.report.figures import new_figure, save_figure
 from proxops.report.html import build_report
 from proxops.scenarios.eros.config import NavigationConfig
 from proxops.scenarios.eros.navigation import NavigationRun
+from proxops.scenarios.eros.scenario_file import navigation_tables
 from proxops.sim.results import RunFolder
 
 __all__ = ["REQUIRED_SUMMARY_KEYS", "THESIS", "navigation_metrics", "run_eros_navigation",
@@ -203,7 +204,7 @@ def write_navigation_results(cfg: NavigationConfig, run: NavigationRun, out_dir:
     ``complete=False`` marks a snapshot of a run still going (``days_completed``);
     ``figures=False`` writes only config, summary and time series (the daily snapshots)."""
     folder = RunFolder(out_dir)
-    folder.write_config(cfg.to_dict())
+    folder.write_config(navigation_tables(cfg))  # re-runnable with --config
     done_days = float(run.t[-1] / 86400.0)
     m = navigation_metrics(run, done_days if not complete else cfg.days)
     to = run.timing

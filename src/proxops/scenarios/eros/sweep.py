@@ -14,12 +14,15 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from proxops.campaign.runner import run_campaign
 from proxops.validation import InputError
+
+if TYPE_CHECKING:
+    from proxops.scenarios.eros.mission_config import ErosRunConfig
 
 __all__ = ["STUDIES", "THESIS_TABLES", "eros_case", "run_eros_sweep"]
 
@@ -90,6 +93,10 @@ METRICS = ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm", "pitch_mean_si
 VECTOR_METRICS = ("attitude_error_mean_deg", "attitude_error_max_deg")
 """Per-component [pitch, roll, yaw] metrics (Tables 6.6-6.7), averaged component-wise."""
 
+STUDY_FIELDS = ("inclination_deg", "a0_km", "a_ref_km", "controller", "out_of_plane", "days",
+                "navigation", "satellites")
+"""ErosRunConfig fields every study sets per run (the rest may come from a scenario file)."""
+
 
 def eros_case(case: dict[str, Any]) -> dict[str, Any]:
     """Campaign task: one closed-loop run; returns its metrics (module level, picklable)."""
@@ -97,11 +104,12 @@ def eros_case(case: dict[str, Any]) -> dict[str, Any]:
     from proxops.scenarios.eros.mission_config import ErosRunConfig
 
     controller, oop = _VARIANTS[case["variant"]]
-    cfg = ErosRunConfig(inclination_deg=case["inclination_deg"], a0_km=case["a0_km"],
+    cfg = ErosRunConfig(**{"seed": case.get("seed", 0), **case.get("base", {})},
+                        inclination_deg=case["inclination_deg"], a0_km=case["a0_km"],
                         a_ref_km=case["a0_km"] if case.get("satellites", 1) > 1 else 34.0,
                         controller=controller, out_of_plane=oop, days=case["days"],
                         navigation=case.get("navigation", "perfect"),
-                        satellites=case.get("satellites", 1), seed=case.get("seed", 0))
+                        satellites=case.get("satellites", 1))
     _, s = run_eros(cfg, case["out"], quiet=True)
     if s.get("error"):
         raise RuntimeError(s["error"])
@@ -117,8 +125,13 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
                    inclinations: tuple[float, ...] = INCLINATIONS, progress: bool = True,
                    navigation: str = "perfect", satellites: tuple[int, ...] = (3, 6, 9),
                    variants: tuple[str, ...] | None = None,
-                   a0_km: tuple[float, ...] | None = None) -> tuple[list[dict], dict]:
+                   a0_km: tuple[float, ...] | None = None,
+                   base: ErosRunConfig | None = None) -> tuple[list[dict], dict]:
     """Run a study; writes ``campaign.json``/``.parquet`` and ``study_summary.json``.
+
+    ``base`` (e.g. a scenario file's, :func:`proxops.scenarios.eros.scenario_file.
+    load_eros_sweep_base`) gives every run the settings the study does not vary: the
+    ``[mpc]`` and ``[filters]`` tables, the seed, torque unit, solver and attitude options.
 
     ``a0_km`` selects a subset of the study's initial radii (eros-insertion: 33, 33.5, 34,
     34.5, 35 km; default all); the per-inclination rows then average over that subset only.
@@ -143,6 +156,10 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
         if n not in (3, 6, 9):
             raise InputError("satellites", n, "must be among 3, 6, 9")
     out = Path(out_dir)
+    shared = {} if base is None else {k: v for k, v in base.to_dict().items()
+                                      if k not in STUDY_FIELDS}
+    if shared.get("filters") and navigation != "ukf":
+        raise InputError("filters", shared["filters"], "filter settings need navigation = 'ukf'")
     spec = dict(STUDIES[study])
     if variants is not None:
         bad = [v for v in variants if v not in spec["variants"]]
@@ -163,9 +180,13 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
         cases += [{"variant": "learning", "inclination_deg": 90.0, "a0_km": 34.0,
                    "days": days, "navigation": "ukf", "satellites": n,
                    "out": str(out / "runs" / f"constellation-{n}")} for n in satellites]
+    if shared:
+        for c in cases:
+            c["base"] = shared
     records = run_campaign(eros_case, cases, workers=workers, scheduler=scheduler,
                            out_dir=out, progress=progress, description=study)
     summary: dict[str, Any] = {"study": study, "days": days, "navigation": navigation,
+                               "shared_settings": shared,
                                "inclinations_deg": list(inclinations),
                                "a0_km": list(spec["a0"]), "measured": {},
                                "thesis": THESIS_TABLES,
