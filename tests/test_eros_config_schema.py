@@ -111,6 +111,8 @@ BOUNDARIES = [
     ("navigation", "seed", 0, -1),
     ("navigation", "thrust_limit", 1e-300, 0.0),
     ("navigation", "pd_damping", 0.0, -1e-12),
+    ("navigation", "orbit_hold_period_s", 720.0, 720.0 - 1e-9),  # 20 x dt_orbit
+    ("navigation", "orbit_hold_damping", 0.0, -1e-12),
     ("tuning", "eta", 1.0, 1.0 + 1e-12),
     ("tuning", "q0_scale", 0.0, -1e-300),
     ("eros", "inclination_deg", 179.0, 179.0 + 1e-9),

@@ -51,6 +51,10 @@ def register(verbs) -> None:
     p.add_argument("--star-noise", default=None, choices=("mapped", "fixed"),
                    help="attitude filter's star-tracker R: mapped (default: the noise carried "
                    "to the measured MRP, (1 + |sigma|^2)^2) or fixed (unmapped, earlier code)")
+    p.add_argument("--orbit-control", default=None, choices=("feedforward", "hold", "none"),
+                   help="orbit control on the estimates: feedforward (thesis (6.29) on the "
+                   "estimated field), hold (that plus a PD hold of the radius and angular "
+                   "momentum), none; default: NavigationConfig's, see docs/RESULTS.md")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 
@@ -70,6 +74,8 @@ def _run(args: argparse.Namespace) -> int:
                            radius_m=args.radius, seed=args.seed, sync=args.sync,
                            attitude_torque_degree=args.attitude_torque_degree,
                            truth_degree=args.truth_degree,
+                           **({} if args.orbit_control is None
+                              else {"orbit_control": args.orbit_control}),
                            tuning=FilterTuning(**{k: v for k, v in (
                                ("adapt_orbit", args.adapt_orbit),
                                ("star_noise", args.star_noise)) if v is not None}))

@@ -27,7 +27,9 @@ class NavigationConfig:
     (2x2 field), 15x15 truth with Sun and SRP. The thesis's MPC is not part of this scenario
     (issue #14); the attitude is held on the orbital frame by a simple PD law on the filter
     estimates (``attitude_control = "pd"``) and the orbit by the thesis's feed-forward
-    guidance (6.29) on the estimated field (``orbit_control = "feedforward"``), no feedback.
+    guidance (6.29) on the estimated field (``orbit_control = "feedforward"``), no feedback;
+    ``"hold"`` adds a PD hold of the radius and angular momentum on the orbit filter's estimate
+    (:func:`proxops.scenarios.eros.navigation.orbit_hold_feedback`), ``"none"`` flies open loop.
     """
 
     inclination_deg: float = 90.0
@@ -44,6 +46,11 @@ class NavigationConfig:
     attitude_control: str = "pd"
     orbit_control: str = "feedforward"
     thrust_limit: float = 0.01
+    orbit_hold_period_s: float = 7200.0
+    """Period [s] of the radial loop of ``orbit_control = "hold"`` (the angular-momentum loop
+    has time constant period / 2 pi); at least 20 orbit-filter periods."""
+    orbit_hold_damping: float = 0.9
+    """Damping ratio of the radial loop of ``orbit_control = "hold"``."""
     pd_period_s: float = 600.0
     pd_damping: float = 0.9
     torque_limit: float = 10e-3
@@ -121,11 +128,16 @@ class NavigationConfig:
                              "must be an integer in [2, 15] (used up to n_orbit_filter)")
         require_choice("sync", self.sync, SYNC_MODES)
         require_choice("attitude_control", self.attitude_control, ("pd", "none"))
-        require_choice("orbit_control", self.orbit_control, ("feedforward", "none"))
-        for name in ("pd_period_s", "torque_limit", "thrust_limit"):
+        require_choice("orbit_control", self.orbit_control, ("feedforward", "hold", "none"))
+        for name in ("pd_period_s", "torque_limit", "thrust_limit", "orbit_hold_period_s"):
             require_positive(name, getattr(self, name))
-        for name in ("pd_damping", "initial_position_error_m", "initial_attitude_error_deg",
-                     "actuator_lag"):
+        if self.orbit_hold_period_s < 20.0 * self.dt_orbit:
+            raise InputError("orbit_hold_period_s", self.orbit_hold_period_s,
+                             f"must be >= 20 x dt_orbit = {20.0 * self.dt_orbit:g} s (the "
+                             "hold is sampled every orbit-filter step and held: 2 pi dt / "
+                             "period <= 0.31 keeps the sampled loop near its design)")
+        for name in ("pd_damping", "orbit_hold_damping", "initial_position_error_m",
+                     "initial_attitude_error_deg", "actuator_lag"):
             if getattr(self, name) < 0.0:
                 raise InputError(name, getattr(self, name), "must be >= 0")
         if not 0.0 < self.truth_rtol <= 1e-6:

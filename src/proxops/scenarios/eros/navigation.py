@@ -42,8 +42,8 @@ from proxops.estimation.sensors import (
 from proxops.scenarios.eros.config import NavigationConfig
 from proxops.sim.truth.eros import ErosTruth
 
-__all__ = ["NavigationRun", "attitude_pd", "gravity_feedforward", "simulate_navigation",
-           "small_angles"]
+__all__ = ["NavigationRun", "attitude_pd", "gravity_feedforward", "orbit_hold_feedback",
+           "simulate_navigation", "small_angles"]
 
 
 def small_angles(R_est: np.ndarray, R_true: np.ndarray) -> np.ndarray:
@@ -62,6 +62,39 @@ def gravity_feedforward(mee: np.ndarray, t: float, C: np.ndarray, S: np.ndarray,
     a_O = rtn_dcm(r, v) @ (R_IA.T @ sh_acceleration(R_IA @ r, mu, radius, C, S, 2,
                                                      C.shape[0] - 1))
     return np.clip(np.array([-a_O[0], -a_O[1], 0.0]), -limit, limit)
+
+
+def orbit_hold_feedback(r_I: np.ndarray, v_I: np.ndarray, mu: float, radius: float,
+                        period: float, damping: float) -> np.ndarray:
+    """PD feedback [m/s^2] (RTN) holding a circular orbit of ``radius`` on the *estimate*.
+
+    Parameters
+    ----------
+    r_I, v_I : ndarray (3,)
+        Estimated inertial position [m] and velocity [m/s] (the orbit filter's, not the truth).
+    mu : float
+        Gravitational parameter [m^3/s^2].
+    radius : float
+        Reference radius a [m] of the circular orbit.
+    period : float
+        Period [s] of the radial loop, ``w = 2 pi / period``.
+    damping : float
+        Damping ratio zeta of the radial loop.
+
+    Returns
+    -------
+    ndarray (3,)
+        ``[u_R, u_T, 0]``: ``u_R = -(w^2 (|r| - a) + 2 zeta w rdot)`` on the radius and its
+        rate (the Kepler term adds n^2 to the stiffness of r'' = h^2/r^3 - mu/r^2 + u_R), and
+        ``u_T = -w (h - sqrt(mu a)) / |r|`` on the angular momentum (dh/dt = |r| u_T, so h
+        relaxes to the circular value with time constant 1/w). Out of plane: no feedback.
+    """
+    rn = float(np.linalg.norm(r_I))
+    rdot = float(r_I @ v_I) / rn
+    h = float(np.linalg.norm(np.cross(r_I, v_I)))
+    w = 2.0 * np.pi / period
+    return np.array([-(w * w * (rn - radius) + 2.0 * damping * w * rdot),
+                     -w * (h - np.sqrt(mu * radius)) / rn, 0.0])
 
 
 def attitude_pd(sigma_BI: np.ndarray, omega_B: np.ndarray, r_I: np.ndarray, v_I: np.ndarray,
@@ -209,9 +242,18 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
             T_cmd = attitude_pd(att.x[0:3], att.x[3:6], r_e, v_e, sc.inertia, cfg.pd_period_s,
                                 cfg.pd_damping, cfg.torque_limit)
         sync_gravity(orb, att, cfg.sync)
-        if cfg.orbit_control == "feedforward":
+        if cfg.orbit_control in ("feedforward", "hold"):
             Ce, Se = orb.field()
             u_cmd = gravity_feedforward(orb.x[:6], t, Ce, Se, mu, Re, wA, ph, cfg.thrust_limit)
+            if cfg.orbit_control == "hold":
+                # plus the PD hold of the radius and angular momentum on the orbit filter's
+                # estimate (truth-free): the estimated field's feed-forward alone lets the
+                # unmodelled degrees 5-15 sink the orbit (docs/RESULTS.md)
+                r_e, v_e = rv_from_mee(orb.x[:6], mu)
+                u_cmd = np.clip(u_cmd + orbit_hold_feedback(r_e, v_e, mu, cfg.radius_m,
+                                                            cfg.orbit_hold_period_s,
+                                                            cfg.orbit_hold_damping),
+                                -cfg.thrust_limit, cfg.thrust_limit)
         R_IA = asteroid_dcm(t, wA, ph)
         u_prev = u_hold
         u_hold = u_cmd
