@@ -64,6 +64,9 @@ def test_ukf_adapter_reproduces_issue_13_navigation_loop():
     assert nav.coefficient_names == ref.coefficient_names
     np.testing.assert_allclose(nav.truth_coefficients, ref.truth_coefficients)
     np.testing.assert_array_equal(nav.n_landmarks, ref.n_landmarks)
+    # the position error the MPC loop logs is the navigation scenario's (thesis Table 6.9)
+    np.testing.assert_allclose(np.array(nav.history_pos_err_rtn), ref.pos_err_rtn, rtol=1e-9,
+                               atol=1e-9)
 
 
 def test_constellation_configs_follow_the_thesis_table():
@@ -126,6 +129,18 @@ def test_short_closed_loop_with_both_ukfs_writes_the_gravity_indexes(tmp_path):
     assert g["final_error_pct"]["C20"] < 60.0
     assert s["gravity"]["convergence_time_h"]["C20"] is None  # too early to converge
     assert s["dR_max_m"] < 100.0
+    # the navigation position error (issue 13's Table 6.9 metrics) in the series and summary,
+    # recomputed here from the series against the truth's own radius error
+    from proxops.sim.results import RunFolder
+
+    ts = RunFolder(tmp_path / "run").read_timeseries()
+    e = ts["nav_pos_err_rtn"]
+    assert e.shape == (len(ts["t"]), 3)
+    assert s["position_error_mean_m"] == pytest.approx(np.linalg.norm(e, axis=1).mean())
+    assert s["position_error_max_m"] == pytest.approx(np.linalg.norm(e, axis=1).max())
+    assert s["radial_error_mean_m"] == pytest.approx(np.abs(e[:, 0]).mean())
+    assert s["position_error_mean_last2d_m"] == s["position_error_mean_m"]  # < 2 days
+    assert 0.1 < s["position_error_mean_m"] < 40.0  # starts at a 20 m (1-sigma/axis) error
     on_disk = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert on_disk["gravity"]["final_error_pct"]["C20"] == pytest.approx(
         g["final_error_pct"]["C20"])

@@ -7,9 +7,12 @@ torque + actuator transients (:class:`proxops.sim.truth.eros.ErosTruth`); GNC = 
 
 Outputs (results folder): ``config.toml``, ``summary.json`` with the metrics of notes 4.2
 (``fuel_kg``, ``dR_mean_m``, ``dR_max_m``, ``torque_mean_mNm``, ``attitude_error_mean_deg``,
-``attitude_error_max_deg`` as [pitch, roll, yaw], QP failures, step timings),
-``timeseries.parquet`` (every 36 s), figures (radius vs time as Fig. 6.7, a/e as Fig. 6.9,
-u_r/u_t as Fig. 6.10, Euler angles as Fig. 6.11, torque as Fig. 6.12) and ``report.html``.
+``attitude_error_max_deg`` as [pitch, roll, yaw], QP failures, step timings; with
+``--navigation ukf`` also the filters' ``gyro_bias_error_*`` and ``position_error_*`` /
+``radial_error_*``, issue 13's Table 6.9 metrics), ``timeseries.parquet`` (every 36 s; with
+the UKFs ``nav_pos_err_rtn``, the orbit filter's position error in the truth's RTN frame),
+figures (radius vs time as Fig. 6.7, a/e as Fig. 6.9, u_r/u_t as Fig. 6.10, Euler angles
+as Fig. 6.11, torque as Fig. 6.12) and ``report.html``.
 A run that fails or is interrupted still writes what it computed, with the reason.
 """
 
@@ -211,6 +214,28 @@ def _bias_summary(nav) -> dict[str, Any]:
                                             for d in range(day.max() + 1) if np.any(day == d)]}
 
 
+def _position_summary(nav) -> dict[str, Any]:
+    """Orbit-filter position error (issue 13's Table 6.9 metrics, as ``run eros-navigation``):
+    mean / max of the RTN error norm and mean |radial| over the run and over the last 2 days
+    (the thesis's days 13-14, or the whole run if shorter); daily means of the norm."""
+    p = getattr(nav, "history_pos_err_rtn", None)
+    if not p:
+        return {}
+    t = np.array(nav.history_t[1:1 + len(p)])
+    e = np.array(p)
+    tot = np.linalg.norm(e, axis=1)
+    rad = np.abs(e[:, 0])
+    tail = t > t[-1] - 2 * 86400.0
+    day = np.minimum((t // 86400.0).astype(int), max(int(np.ceil(t[-1] / 86400.0)) - 1, 0))
+    return {"position_error_mean_m": float(tot.mean()), "position_error_max_m": float(tot.max()),
+            "radial_error_mean_m": float(rad.mean()),
+            "position_error_mean_last2d_m": float(tot[tail].mean()),
+            "position_error_max_last2d_m": float(tot[tail].max()),
+            "radial_error_mean_last2d_m": float(rad[tail].mean()),
+            "position_error_daily_m": [float(tot[day == d].mean())
+                                       for d in range(day.max() + 1) if np.any(day == d)]}
+
+
 def _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0):
     """(summary, gravity series, ok) of the run so far."""
     ok = all(lp.log.t for lp in loops)
@@ -218,6 +243,7 @@ def _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0):
         summary = summarize(cfg, loops[0].log) if ok else {}
         if ok:
             summary.update(_bias_summary(navs[0]))
+            summary.update(_position_summary(navs[0]))
     else:
         per = [dict(summarize(c, lp.log), a0_km=c.a0_km, inclination_deg=c.inclination_deg)
                for c, lp in zip(cfgs, loops)] if ok else []
@@ -297,12 +323,15 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
             figs.append(_fig_gravity(folder, series, len(loops)))
         if len(loops) == 1:
             log = loops[0].log
-            folder.write_timeseries({"t": np.asarray(log.t), "radius": np.asarray(log.radius),
-                                     "mee": np.asarray(log.mee), "u_O": np.asarray(log.u),
-                                     "T_B": np.asarray(log.torque),
-                                     "euler_deg": np.asarray(log.euler)},
-                                    units={"t": "s", "radius": "m", "u_O": "m/s^2",
-                                           "T_B": "N m", "euler_deg": "deg"})
+            cols = {"t": np.asarray(log.t), "radius": np.asarray(log.radius),
+                    "mee": np.asarray(log.mee), "u_O": np.asarray(log.u),
+                    "T_B": np.asarray(log.torque), "euler_deg": np.asarray(log.euler)}
+            pe = getattr(navs[0], "history_pos_err_rtn", None)
+            if pe and len(pe) == len(log.t):  # one orbit-filter update per 36-s sample
+                cols["nav_pos_err_rtn"] = np.asarray(pe)
+            folder.write_timeseries(cols, units={"t": "s", "radius": "m", "u_O": "m/s^2",
+                                                 "T_B": "N m", "euler_deg": "deg",
+                                                 "nav_pos_err_rtn": "m"})
             figs = _figures(folder, cfg, log) + figs
             title = (f"Eros station keeping: {cfg.controller} MPC, i0 = {cfg.inclination_deg:g} "
                      f"deg, {cfg.days:g} days, navigation {cfg.navigation}")

@@ -89,6 +89,9 @@ class UkfNavigation:
         # attitude-filter gyro-bias error [rad/s] after every orbit update (a diagnostic: the
         # simulated gyro's bias is known here, as the truth coefficients are)
         self.history_bias_error: list[np.ndarray] = []
+        # orbit-filter position error r_hat - r [m] in the truth's RTN frame after every orbit
+        # update (a diagnostic, as simulate_navigation's pos_err_rtn: thesis Table 6.9)
+        self.history_pos_err_rtn: list[np.ndarray] = []
         self._T_act = np.zeros(3)  # the commanded torque through (2.63), cfg.actuator_lag
 
     def update(self, t: float, y_truth: np.ndarray, u_O: np.ndarray, T_B: np.ndarray,
@@ -119,6 +122,8 @@ class UkfNavigation:
             self.history_t.append(float(t))
             self.history_coef.append(self.coefficients()[0])
             self.history_bias_error.append(np.array(self.att.x[11:14]) - self.gyro.bias)
+            self.history_pos_err_rtn.append(rtn_dcm(y_truth[0:3], y_truth[3:6])
+                                            @ (self.orb.position() - y_truth[0:3]))
 
     def _filter_torque(self, T_cmd: np.ndarray, dt: float) -> np.ndarray:
         """The torque of the attitude filter's process step: the command, or with
