@@ -12,10 +12,12 @@ What it shows: two measurements, both against the truth model:
    radius and the daily mean gyro-bias error norm (from ``timeseries.parquet``), and their
    correlation over days 3-14.
 
-The navigation-only scenario flies the orbit open loop (feed-forward (6.29) on the estimated
-degree 2-4 field): the degrees 5-15, the Sun and SRP let the radius drift (at i0 = 90 deg
-down to ~33.1 km mean on day 14), while the MPC loop of issue 14 holds it within ~0.1 km of
-34 km. docs/RESULTS.md (issue 13 section) has the numbers.
+With ``orbit_control = "feedforward"`` (the navigation-only default until 2026-12-21) the
+scenario flies the orbit with the feed-forward (6.29) on the estimated degree 2-4 field and no
+feedback: the unmodelled field lets the radius drift (at i0 = 90 deg down to ~33.1 km mean on
+day 14), while the MPC loop of issue 14 holds it within ~0.1 km of 34 km, and so does the
+present default ``"hold"`` (within 0.04 km). docs/RESULTS.md (issue 13 section) has the
+numbers.
 
     python examples/eros_bias_vs_radius.py [--radii 34,33,32] [--json FILE] [RESULTS_DIR ...]
 """

@@ -75,3 +75,20 @@ def test_hold_option_and_bad_input(tmp_path, capsys):
     assert exc.value.code == 2
     assert "--orbit-control" in capsys.readouterr().err
     assert not (tmp_path / "bad").exists()
+
+
+def test_scenario_hold_damps_the_initial_orbit_error_on_the_estimate():
+    """Wiring of the hold in simulate_navigation (law on the filter's estimate, RTN command
+    through the truth). In the first hours the feed-forward acts on a still-wrong field (the
+    filter starts with zero coefficients) and the 20-m initial estimate error: with
+    orbit_control = "feedforward" the true radius is 835 m from 34 km at most in hours 4.8-7.2
+    (measured, seed 2), with the hold 10.3 m."""
+    from proxops.scenarios.eros import simulate_navigation
+
+    run = simulate_navigation(NavigationConfig(days=0.3, seed=2, orbit_control="hold"))
+    late = run.t > 0.2 * 86400.0  # the last 2.4 h
+    assert np.max(np.abs(run.radius[late] - 34e3)) < 30.0
+    # the command is the feed-forward plus the feedback, within the thrust limit, in-plane
+    # feedback only (no normal component beyond the feed-forward's zero)
+    assert np.all(np.abs(run.thrust) <= 0.01)
+    assert np.all(run.thrust[:, 2] == 0.0)

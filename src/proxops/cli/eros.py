@@ -52,9 +52,9 @@ def register(verbs) -> None:
                    help="attitude filter's star-tracker R: mapped (default: the noise carried "
                    "to the measured MRP, (1 + |sigma|^2)^2) or fixed (unmapped, earlier code)")
     p.add_argument("--orbit-control", default=None, choices=("feedforward", "hold", "none"),
-                   help="orbit control on the estimates: feedforward (thesis (6.29) on the "
-                   "estimated field), hold (that plus a PD hold of the radius and angular "
-                   "momentum), none; default: NavigationConfig's, see docs/RESULTS.md")
+                   help="orbit control on the estimates: hold (default: thesis (6.29) on "
+                   "the estimated field plus a PD hold of the radius and angular momentum), "
+                   "feedforward ((6.29) alone, the earlier default), none; docs/RESULTS.md")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 

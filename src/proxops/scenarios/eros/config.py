@@ -27,9 +27,11 @@ class NavigationConfig:
     (2x2 field), 15x15 truth with Sun and SRP. The thesis's MPC is not part of this scenario
     (issue #14); the attitude is held on the orbital frame by a simple PD law on the filter
     estimates (``attitude_control = "pd"``) and the orbit by the thesis's feed-forward
-    guidance (6.29) on the estimated field (``orbit_control = "feedforward"``), no feedback;
-    ``"hold"`` adds a PD hold of the radius and angular momentum on the orbit filter's estimate
-    (:func:`proxops.scenarios.eros.navigation.orbit_hold_feedback`), ``"none"`` flies open loop.
+    guidance (6.29) on the estimated field plus a PD hold of the radius and angular momentum
+    on the orbit filter's estimate (``orbit_control = "hold"``, default;
+    :func:`proxops.scenarios.eros.navigation.orbit_hold_feedback`; truth-free).
+    ``"feedforward"`` is the feed-forward alone (the default until 2026-12-21: the orbit then
+    sinks through the unmodelled degrees 5-15, docs/RESULTS.md), ``"none"`` flies open loop.
     """
 
     inclination_deg: float = 90.0
@@ -44,7 +46,7 @@ class NavigationConfig:
     max_landmarks: int = 3
     sync: str = "orb_to_att_cov"
     attitude_control: str = "pd"
-    orbit_control: str = "feedforward"
+    orbit_control: str = "hold"
     thrust_limit: float = 0.01
     orbit_hold_period_s: float = 7200.0
     """Period [s] of the radial loop of ``orbit_control = "hold"`` (the angular-momentum loop
@@ -131,11 +133,13 @@ class NavigationConfig:
         require_choice("orbit_control", self.orbit_control, ("feedforward", "hold", "none"))
         for name in ("pd_period_s", "torque_limit", "thrust_limit", "orbit_hold_period_s"):
             require_positive(name, getattr(self, name))
-        if self.orbit_hold_period_s < 20.0 * self.dt_orbit:
+        if self.orbit_control == "hold" and self.orbit_hold_period_s < 20.0 * self.dt_orbit:
             raise InputError("orbit_hold_period_s", self.orbit_hold_period_s,
-                             f"must be >= 20 x dt_orbit = {20.0 * self.dt_orbit:g} s (the "
-                             "hold is sampled every orbit-filter step and held: 2 pi dt / "
-                             "period <= 0.31 keeps the sampled loop near its design)")
+                             f"must be >= 20 x dt_orbit = {20.0 * self.dt_orbit:g} s with "
+                             "orbit_control = hold (dt_orbit = dt_attitude x "
+                             "attitude_steps_per_orbit_step; the hold is sampled every "
+                             "orbit-filter step and held: 2 pi dt / period <= 0.31 keeps the "
+                             "sampled loop near its design)")
         for name in ("pd_damping", "orbit_hold_damping", "initial_position_error_m",
                      "initial_attitude_error_deg", "actuator_lag"):
             if getattr(self, name) < 0.0:

@@ -3,12 +3,13 @@
 The objects are wired like a do-mpc / Basilisk scenario: the model (:class:`ErosModel`,
 :class:`PointMassSpacecraft`), the simulator (:class:`ErosTruth`), the sensors
 (:mod:`proxops.estimation.sensors`), the estimators (:class:`OrbitFilter`,
-:class:`AttitudeFilter`) and a nominal controller (a PD law holding ``sigma_B/O = 0`` on the
-*estimates*; the thesis's MPC is issue #14). Scheduling follows Algorithm 5 (notes 3.6)
-without the MPC: per orbit-filter period (36 s) ten attitude periods (3.6 s) of truth
-propagation, star tracker + gyro and attitude UKF; then the attitude command (PAM, held 36 s,
-first-order transient in the truth), the gravity sync (step 10) and the orbit UKF with the
-camera + LIDAR landmarks.
+:class:`AttitudeFilter`) and nominal controllers on the *estimates* (a PD law holding
+``sigma_B/O = 0``; the feed-forward (6.29) on the estimated field plus a PD hold of the orbit
+radius and angular momentum, :func:`orbit_hold_feedback`; the thesis's MPC is issue #14).
+Scheduling follows Algorithm 5 (notes 3.6) without the MPC: per orbit-filter period (36 s)
+ten attitude periods (3.6 s) of truth propagation, star tracker + gyro and attitude UKF; then
+the attitude command (PAM, held 36 s, first-order transient in the truth), the gravity sync
+(step 10), the orbit command and the orbit UKF with the camera + LIDAR landmarks.
 
 :func:`simulate_navigation` returns the time series; :func:`run_eros_navigation` writes the
 results folder (config.toml, summary.json, timeseries.parquet, figures, report.html).
