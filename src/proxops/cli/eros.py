@@ -55,6 +55,10 @@ def register(verbs) -> None:
     p.add_argument("--star-noise", default=None, choices=("mapped", "fixed"),
                    help="attitude filter's star-tracker R: mapped (default: the noise carried "
                    "to the measured MRP, (1 + |sigma|^2)^2) or fixed (unmapped, earlier code)")
+    p.add_argument("--orbit-control", default=None, choices=("feedforward", "hold", "none"),
+                   help="orbit control on the estimates: hold (default: thesis (6.29) on "
+                   "the estimated field plus a PD hold of the radius and angular momentum), "
+                   "feedforward ((6.29) alone, the earlier default), none; docs/RESULTS.md")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 
@@ -73,7 +77,7 @@ def _run(args: argparse.Namespace) -> int:
     name, cfg = load_eros_navigation(
         args.config, inclination_deg=args.inclination, days=args.days, radius_m=args.radius,
         seed=args.seed, sync=args.sync, attitude_torque_degree=args.attitude_torque_degree,
-        truth_degree=args.truth_degree,
+        truth_degree=args.truth_degree, orbit_control=args.orbit_control,
         filters={"adapt_orbit": args.adapt_orbit, "star_noise": args.star_noise})
     out = check_output_dir(args.out or (f"results/eros-navigation-{name}" if name else
                                         f"results/eros-navigation-i{cfg.inclination_deg:g}"))
