@@ -3,6 +3,7 @@ script, and the recorded (never raised) QP failure."""
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 
 import numpy as np
@@ -657,3 +658,86 @@ def test_los_samples_qp_must_be_a_non_negative_integer(small):
     for bad in (-1, 2.5, True):
         with pytest.raises(InputError, match="los_samples_qp"):
             replace(sc.mpc, los_samples_qp=bad)
+
+
+def test_ldp_factor_extension_is_the_fresh_factor():
+    """The bordered Cholesky update of ``FlatnessMpc._ldp_factor`` (a round that frees
+    variables appends their block) gives the factor of the enlarged matrix: ``R^-T H R^-1 =
+    I`` on the variables in order, ``C R^-1`` by a plain product, and the fresh
+    factorization's values."""
+    rng = np.random.default_rng(5)
+    n, m = 40, 25
+    A = rng.standard_normal((n, n))
+    H = A @ A.T + 0.1 * np.eye(n)
+    C = rng.standard_normal((m, n))
+    first = rng.permutation(n)[:23]
+    rest = np.setdiff1d(np.arange(n), first)
+    fac = FlatnessMpc._ldp_factor(H, C, first, None)
+    for add in (rest[:5], rest[5:6], rest[6:]):  # three rounds, one of a single variable
+        order = np.concatenate([fac[0], add])
+        fac = FlatnessMpc._ldp_factor(H, C, order, fac)
+        o, Ri, X = fac
+        assert np.array_equal(o, order)
+        assert np.allclose(np.tril(Ri, -1), 0.0)
+        assert np.abs(Ri.T @ H[np.ix_(o, o)] @ Ri - np.eye(o.size)).max() < 1e-9
+        assert np.abs(X - C[:, o] @ Ri).max() < 1e-9 * (1.0 + np.abs(X).max())
+        fresh = FlatnessMpc._ldp_factor(H, C, order, None)
+        assert np.abs(fresh[1] - Ri).max() < 1e-9 * (1.0 + np.abs(Ri).max())
+    # an order that does not extend the previous one is factorized afresh
+    o2 = np.arange(n)[::-1]
+    assert np.abs(FlatnessMpc._ldp_factor(H, C, o2, fac)[1]
+                  - FlatnessMpc._ldp_factor(H, C, o2, None)[1]).max() == 0.0
+
+
+def test_partial_pricing_and_factor_updates_give_the_free_all_optimum(small):
+    """Freeing at most ``free_per_round`` failing variables per round (here 1, so that every
+    step takes several rounds) with the least-distance factor extended between rounds gives,
+    on every step of a recorded closed loop with mishaps, the plan of the previous rule
+    (every failing variable freed at once, refactored each round) and Clarabel's objective
+    on the same QP."""
+    from proxops.control.qp_backends import make_backend
+
+    sc, plan = small
+    p = sc.problem
+    args = []
+
+    class Recorded(FlatnessMpc):
+        def step(self, *a):
+            args.append(a)
+            return super().step(*a)
+
+    run_closed_loop(p, plan, Recorded(p, sc.mpc), sc.mishaps, seed=3)
+    assert len(args) == p.N - 1
+    capped = FlatnessMpc(p, replace(sc.mpc, free_per_round=1, ldp_update=True))
+    old = FlatnessMpc(p, replace(sc.mpc, free_per_round=0, ldp_update=False))
+    sizes: list[list[int]] = []
+    extended = []
+    inner, factor = capped._daqp, capped._ldp_factor
+
+    def spy(Hh, *a, **k):
+        sizes[-1].append(Hh.shape[0])
+        return inner(Hh, *a, **k)
+
+    def spy_factor(H, C, order, prev):
+        extended.append(prev is not None and order.size > prev[0].size)
+        return factor(H, C, order, prev)
+
+    capped._daqp, capped._ldp_factor = spy, spy_factor
+    for a in args:
+        sizes.append([])
+        s_new, s_old = capped.step(*a), old.step(*a)
+        assert s_new.ok and s_old.ok
+        assert np.abs(s_new.plan.dv - s_old.plan.dv).max() < 1e-6
+        assert np.abs(s_new.plan.c - s_old.plan.c).max() < 1e-6
+        H, f, C, lo, up, lb, ub = capped.build(*a)
+        cl = make_backend("clarabel", H, C, lb, ub).solve(f, lo, up)
+        assert cl.ok
+        z = np.concatenate([(s_new.plan.dv - a[3].dv).ravel("F"),
+                            (s_new.plan.c - a[3].c).ravel("F")])
+        assert np.all(C @ z <= up + 1e-6) and np.all(C @ z >= lo - 1e-6)
+        o_new, o_cl = (float(f @ x + 0.5 * x @ H @ x) for x in (z, cl.z))
+        assert abs(o_new - o_cl) < 1e-6 * max(1.0, abs(o_cl))
+    # the cap acted: some round grew the reduced QP by exactly one variable, and that round
+    # extended the previous factor instead of refactoring
+    assert any(b - a_ == 1 for s in sizes for a_, b in itertools.pairwise(s))
+    assert any(extended)

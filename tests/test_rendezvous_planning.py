@@ -133,6 +133,10 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"infeasible_recovery": "slack"}}, "mpc.infeasible_recovery"),
     ({"mpc": {"infeasible_recovery": True}}, "mpc.infeasible_recovery"),
     ({"mpc": {"los_slack_weight": 0.0}}, "mpc.los_slack_weight"),
+    ({"mpc": {"free_per_round": -1}}, "mpc.free_per_round"),
+    ({"mpc": {"free_per_round": 2.5}}, "mpc.free_per_round"),
+    ({"mpc": {"free_per_round": True}}, "mpc.free_per_round"),
+    ({"mpc": {"ldp_update": "yes"}}, "mpc.ldp_update"),
 ])
 def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:

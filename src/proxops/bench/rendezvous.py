@@ -13,7 +13,10 @@ the controller's own step (``FlatnessMpc.step``: build + DAQP) replayed on the s
 step the DAQP calls of the idle-thruster reduction rounds, ``controller_daqp_calls``),
 warm-started from the previous step's shifted duals (``controller_*``), cold
 (``controller_cold_*``; the per-backend rows are cold solves too), without the idle-thruster
-reduction (``controller_full_*``), the ratios,
+reduction (``controller_full_*``), freeing every variable that fails the KKT test at once
+(``controller_free_all_*``: ``free_per_round = 0``, the fifth session's rule), refactoring
+the least-distance form every round (``controller_refactor_*``: ``ldp_update = False``),
+the ratios,
 DAQP's setup / solve split (``daqp_setup_*``, ``daqp_solve_*``, cold; ``ldp_setup_*``,
 ``ldp_solve_*``: the controller's least-distance form, cold), the controller warm-started
 with DAQP's own setup (``controller_daqp_setup_*``), the exact lifted
@@ -131,6 +134,8 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     # machine's load noise; the first repetition's times are reported too (``*_first_*``)
     for tag, kw in (("controller", {}), ("controller_cold", {"warm_start": False}),
                     ("controller_full", {"fix_idle_thrusters": False}),
+                    ("controller_free_all", {"free_per_round": 0}),
+                    ("controller_refactor", {"ldp_update": False}),
                     ("controller_daqp_setup", {"daqp_form": "daqp"})):
         cw = np.full((REPEATS, len(captured)), np.inf)
         cc = np.full((REPEATS, len(captured)), np.inf)

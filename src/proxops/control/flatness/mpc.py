@@ -68,6 +68,7 @@ _DAQP_INF = 1e30  # DAQP's infinity
 _ACTIVE, _LOWER = 1, 2  # DAQP's sense bits (DAQP_ACTIVE, DAQP_LOWER)
 _KEY = 10**12  # row-key stride per row kind (bounds xi, LOS, wheels, pinning)
 _EARLY_NODES = 3  # nodes whose idle thrusters are freed when the reduced QP is infeasible
+_ROUNDS_CAPPED = 6  # reduction rounds with free_per_round > 0 (3 without), then the full QP
 
 
 @dataclass(frozen=True)
@@ -109,6 +110,19 @@ class MpcSettings:
     leaves off fixed at their bound 0 (a smaller QP), and accept it only if the full QP's KKT
     conditions hold (every fixed bound's multiplier has the right sign; exact, see
     :meth:`FlatnessMpc._solve_daqp`); otherwise free the failing ones and re-solve."""
+    free_per_round: int = 15
+    """With ``fix_idle_thrusters``: at most this many of the fixed variables that fail the KKT
+    test are freed per round, those with the most negative reduced gradient (partial
+    pricing, as in an active-set method); 0: all of them at once (the fifth session's rule).
+    Exact either way (the KKT test decides). Measured on the cargo's recorded steps: the
+    first KKT test fails on up to 90 idle thrusters of which the optimum fires 5, so freeing
+    them all doubles the reduced QP (98 -> 188 variables) for nothing; with 15 the slowest
+    step went from 15.8 to 9.9 ms CPU (docs/BENCHMARKS.md)."""
+    ldp_update: bool = True
+    """With ``daqp_form = "ldp"`` and the reduction: a round that frees variables extends the
+    previous round's factor ``R``, ``R^-1``, ``C R^-1`` by the new variables' block
+    (a bordered Cholesky update, ``O(n^2 a)`` for ``a`` new variables) instead of refactoring
+    the reduced QP from scratch (``O(n^3 + m n^2)``); ``False``: refactor every round."""
     fallback: str | None = "clarabel"
     """Backend tried when the first one fails (``None``: none)."""
     reference_start: str = "measured"
@@ -172,6 +186,9 @@ class MpcSettings:
         if self.terminal_state not in ("post_impulse", "pre_impulse"):
             raise InputError("terminal_state", self.terminal_state,
                              "must be 'post_impulse' or 'pre_impulse'")
+        q = self.free_per_round
+        if isinstance(q, bool) or not isinstance(q, int | np.integer) or q < 0:
+            raise InputError("free_per_round", q, "must be an integer >= 0 (0: all at once)")
         if self.daqp_form not in ("ldp", "daqp"):
             raise InputError("daqp_form", self.daqp_form, "must be 'ldp' or 'daqp'")
         if self.reference_start not in ("measured", "plan"):
@@ -312,9 +329,11 @@ class FlatnessMpc:
         are first fixed at their bound 0 and the smaller QP is solved; the result is the full
         QP's optimum exactly when every fixed variable's reduced gradient
         ``(H z + f + C' lambda)_j`` is >= 0 (its bound multiplier has the right sign: the KKT
-        conditions of the full convex QP hold). Variables that fail the test are freed and the
-        QP re-solved (at most 3 rounds, then the full QP). A failed solve is repeated cold,
-        then on the full QP."""
+        conditions of the full convex QP hold). Variables that fail the test are freed (at most
+        ``free_per_round`` of them per round, the most negative first) and the QP re-solved
+        (at most ``_ROUNDS_CAPPED`` rounds, 3 with ``free_per_round = 0``, then the full QP);
+        with ``ldp_update`` each round extends the previous round's least-distance factor
+        (:meth:`_ldp_factor`). A failed solve is repeated cold, then on the full QP."""
         n = H.shape[0]
         nxi = self.problem.vehicle.thrusters.n * (self.problem.N + 1)
         keys = self._row_keys
@@ -341,10 +360,15 @@ class FlatnessMpc:
             # KKT test then decides as for any round
             early = idle & (np.arange(n) < _EARLY_NODES * self.problem.vehicle.thrusters.n)
             rescued = False
-            for _ in range(3):
+            q = self.settings.free_per_round
+            rounds = _ROUNDS_CAPPED if q else 3
+            # the reduced QP's variables in factor order: each round appends the ones it
+            # frees, so that the previous round's factor extends (_ldp_factor)
+            order = np.zeros(0, np.intp)
+            fac = None
+            for rnd in range(rounds):
                 free = ~fixed
-                Cf = C[:, free]
-                live = np.abs(Cf).max(axis=1) > 0.0
+                live = np.abs(C[:, free]).max(axis=1) > 0.0
                 dead = ~live & ~((lo <= 0.0) & (up >= 0.0))
                 if dead.any():
                     # rows of fixed variables only, violated at 0 (e.g. the cone row half an
@@ -354,14 +378,24 @@ class FlatnessMpc:
                     # the bench's loop went to the full QP, 28 ms CPU, docs/BENCHMARKS.md)
                     fixed &= ~(np.abs(C[dead]).max(axis=0) > 0.0)
                     free = ~fixed
-                    Cf = C[:, free]
-                    live = np.abs(Cf).max(axis=1) > 0.0
+                    live = np.abs(C[:, free]).max(axis=1) > 0.0
                     if not np.all((lo[~live] <= 0.0) & (up[~live] >= 0.0)):
                         break  # still violated at 0 with every variable in them free: full QP
-                sub = np.concatenate([free, live])
-                r = self._daqp(H[np.ix_(free, free)], f[free], Cf[live], lo[live], up[live],
-                               lb[free], ub[free], None if guess is None else guess[sub],
-                               idle[free] & (guess is None))
+                new = free.copy()
+                new[order] = False
+                order = np.concatenate([order, np.flatnonzero(new)])
+                nf = order.size
+                ldp = None
+                if self.settings.daqp_form == "ldp":
+                    fac = self._ldp_factor(H, C, order, fac if self.settings.ldp_update
+                                           else None)
+                    if fac is not None:
+                        ldp = (fac[1], fac[2][live])
+                sub_guess = None if guess is None else np.concatenate(
+                    [guess[:n][order], guess[n:][live]])
+                r = self._daqp(H[np.ix_(order, order)], f[order], C[np.ix_(live, order)],
+                               lo[live], up[live], lb[order], ub[order], sub_guess,
+                               idle[order] & (guess is None), ldp)
                 its += r[3]
                 if r[2] <= 0:
                     if rescued or not (early & fixed).any():
@@ -371,19 +405,25 @@ class FlatnessMpc:
                     continue
                 zf, lam_sub = r[0], r[1]
                 lam_rows = np.zeros(C.shape[0])
-                lam_rows[live] = lam_sub[int(free.sum()):]
-                g = H[np.ix_(fixed, free)] @ zf + f[fixed] + C[:, fixed].T @ lam_rows
+                lam_rows[live] = lam_sub[nf:]
+                # KKT test of the full QP: the fixed variables' reduced gradients
+                g = H[np.ix_(fixed, order)] @ zf + f[fixed] + C[:, fixed].T @ lam_rows
                 bad = g < -1e-7 * (1.0 + np.abs(f).max())
                 lam = np.zeros(n + C.shape[0])
-                lam[:n][free] = lam_sub[:int(free.sum())]
+                lam[order] = lam_sub[:nf]
                 lam[:n][fixed] = -g  # lower-bound multipliers (DAQP's sign)
                 lam[n:] = lam_rows
                 if not bad.any():
                     z = np.zeros(n)
-                    z[free] = zf
+                    z[order] = zf
                     out = (z, lam, r[2])
                     break
                 freed = np.flatnonzero(fixed)[bad]
+                if q and freed.size > q and rnd < rounds - 2:
+                    # partial pricing: the q most negative reduced gradients (the variables
+                    # scaled to a unit Hessian diagonal, so the gradients compare); the last
+                    # round before the final solve frees every failing one
+                    freed = freed[np.argsort(g[bad], kind="stable")[:q]]
                 fixed[freed] = False
                 lam[:n][~fixed & idle] = np.minimum(lam[:n][~fixed & idle], 0.0)
                 # the freed variables start on their lower bound too (a wrong-sign guess that
@@ -437,10 +477,12 @@ class FlatnessMpc:
 
     def _daqp(self, H: np.ndarray, f: np.ndarray, C: np.ndarray, lo: np.ndarray,
               up: np.ndarray, lb: np.ndarray, ub: np.ndarray, lam0: np.ndarray | None,
-              idle: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None, int, int]:
+              idle: np.ndarray, ldp: tuple[np.ndarray, np.ndarray] | None = None
+              ) -> tuple[np.ndarray | None, np.ndarray | None, int, int]:
         """One DAQP setup and solve, warm (``lam0``: the guessed duals of the bounds and rows;
         ``idle``: variables whose lower bound is guessed active) then, if that fails, cold.
-        Returns ``(z, lambda, exit flag, iterations)``."""
+        ``ldp``: ``(R^-1, C R^-1)`` of this ``H`` and ``C`` already formed (least-distance
+        form, :meth:`_ldp_factor`). Returns ``(z, lambda, exit flag, iterations)``."""
         import daqp
 
         bu = np.minimum(np.concatenate([ub, up]), _DAQP_INF)
@@ -456,7 +498,14 @@ class FlatnessMpc:
             warm[bl == bu] = 0  # equalities: DAQP makes them active and immutable itself
             starts = [warm, cold]
         R = None
-        if self.settings.daqp_form == "ldp":
+        if ldp is not None:
+            Ri, X = ldp
+            n = H.shape[0]
+            A = np.empty((n + X.shape[0], n))
+            A[:n] = Ri
+            A[n:] = X
+            data = (np.eye(n), Ri.T @ f, A)
+        elif self.settings.daqp_form == "ldp":
             # least-distance form (Arnstrom et al. 2022, Sec. 2): u = R z + R^-T f with
             # H = R' R turns min 1/2 z'Hz + f'z into min 1/2 |u|^2 - const; the bounds become
             # the rows R^-1 u, the constraints C R^-1 u (DAQP's own transformation, done
@@ -468,13 +517,13 @@ class FlatnessMpc:
             if R is not None:  # R^-1 by LAPACK's triangular inverse (n^3/3 flops)
                 Ri, info = lapack.dtrtri(R, lower=0)
                 R = R if info == 0 else None
-        if R is not None:
+        if ldp is None and R is not None:
             n = H.shape[0]
             A = np.empty((n + C.shape[0], n))
             A[:n] = Ri
             A[n:] = blas.dtrmm(1.0, Ri, C, side=1, lower=0)  # C R^-1, triangular product
             data = (np.eye(n), Ri.T @ f, A)
-        else:
+        elif ldp is None:
             Ri, data = None, (H, f, C)
         its, flag = 0, -1
         for sense in starts:
@@ -494,6 +543,55 @@ class FlatnessMpc:
         if Ri is not None:
             z = Ri @ z
         return z, np.asarray(info["lam"], float), flag, its
+
+    @staticmethod
+    def _ldp_factor(H: np.ndarray, C: np.ndarray, order: np.ndarray,
+                    prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(order, R^-1, C[:, order] R^-1)`` with ``R' R = H[order, order]`` (``R`` upper
+        triangular; every row of ``C``), or ``None`` if ``H`` is not numerically positive
+        definite there. With ``prev`` the factor of a leading part of ``order``, only the new
+        variables' block is computed (bordered Cholesky): with ``H = [[H11, H12], [H21,
+        H22]]``, ``R12 = R1^-T H12``, ``R22' R22 = H22 - R12' R12`` and
+
+            R^-1 = [[R1^-1, -R1^-1 R12 R22^-1], [0, R22^-1]],
+            C R^-1 = [C1 R1^-1, (C2 - (C1 R1^-1) R12) R22^-1],
+
+        ``O(n^2 a + m n a)`` flops for ``a`` new variables against ``O(n^3 + m n^2)``."""
+        n1 = 0 if prev is None else prev[0].size
+        if prev is not None and not (order.size >= n1 and np.array_equal(order[:n1], prev[0])):
+            prev, n1 = None, 0
+        if prev is not None and order.size == n1:
+            return prev
+        if prev is None:
+            try:
+                R = linalg.cholesky(H[np.ix_(order, order)], lower=False, check_finite=False)
+            except linalg.LinAlgError:
+                return None
+            Ri, info = lapack.dtrtri(R, lower=0)
+            if info != 0:
+                return None
+            return order, Ri, blas.dtrmm(1.0, Ri, C[:, order], side=1, lower=0)
+        _, Ri1, X1 = prev
+        a = order[n1:]
+        R12 = Ri1.T @ H[np.ix_(prev[0], a)]  # R1^-T H12
+        try:
+            R22 = linalg.cholesky(H[np.ix_(a, a)] - R12.T @ R12, lower=False,
+                                  check_finite=False)
+        except linalg.LinAlgError:
+            return FlatnessMpc._ldp_factor(H, C, order, None)
+        Ri22, info = lapack.dtrtri(R22, lower=0)
+        if info != 0:
+            return FlatnessMpc._ldp_factor(H, C, order, None)
+        n = order.size
+        Ri = np.zeros((n, n))
+        Ri[:n1, :n1] = Ri1
+        Ri[:n1, n1:] = -(Ri1 @ R12) @ Ri22
+        Ri[n1:, n1:] = Ri22
+        X = np.empty((C.shape[0], n))
+        X[:, :n1] = X1
+        X[:, n1:] = (C[:, a] - X1 @ R12) @ Ri22
+        return order, Ri, X
 
     def build(self, k: int, x_k: np.ndarray, attitude, reference: Plan):
         """QP data ``(H, f, C, lower, upper, lb, ub)`` in the backends' form, variables

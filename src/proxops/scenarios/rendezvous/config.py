@@ -16,7 +16,9 @@ Tables (see ``presets/*.toml``)::
                  fix_idle_thrusters (true: idle thrusters fixed first, KKT-checked),
                  los_samples_qp (LOS samples per interval of the QP's cone rows; 0: n_los),
                  infeasible_recovery ("soft_los" | "none": an infeasible QP re-solved with
-                 the cone rows softened, or the shifted plan flown), los_slack_weight
+                 the cone rows softened, or the shifted plan flown), los_slack_weight,
+                 free_per_round (int >= 0: variables freed per reduction round, 0: all),
+                 ldp_update (true: each round extends the previous round's factor)
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
                  level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
                  "per_run")
@@ -63,7 +65,7 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
             "backend": "daqp", "reference_start": "measured", "los_margin_m": 0.0,
             "warm_start": True, "terminal_state": "post_impulse", "daqp_form": "ldp",
             "fix_idle_thrusters": True, "los_samples_qp": 0, "infeasible_recovery": "soft_los",
-            "los_slack_weight": 1e3},
+            "los_slack_weight": 1e3, "free_per_round": 15, "ldp_update": True},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
@@ -84,11 +86,11 @@ _VECTORS = {"vehicle.dv_max_m_s", "boundary.position0_m", "boundary.velocity0_m_
             "mishaps.misalignment_bias_deg", "mishaps.misalignment_std_deg"}
 _MATRICES = {"vehicle.thruster_directions", "vehicle.inertia_kg_m2"}
 _INTS = {"planner.n_intervals", "planner.n_los", "planner.n_rw", "planner.nlp_max_iter",
-         "simulation.seed", "mpc.los_samples_qp"}
+         "simulation.seed", "mpc.los_samples_qp", "mpc.free_per_round"}
 _STRINGS = {"planner.nlp_mu_strategy", "mpc.backend", "mpc.reference_start",
             "mpc.terminal_state", "mpc.daqp_form", "mpc.infeasible_recovery",
             "mishaps.level_spread_is", "mishaps.misalignment_draw"}
-_BOOLS = {"mpc.warm_start", "mpc.fix_idle_thrusters"}
+_BOOLS = {"mpc.warm_start", "mpc.fix_idle_thrusters", "mpc.ldp_update"}
 _R_MAX_M = 1e9
 """Bound of the leader's perigee radius (the Earth's sphere of influence is 0.93e9 m)."""
 
