@@ -13,10 +13,11 @@ the controller's own step (``FlatnessMpc.step``: build + DAQP) replayed on the s
 step the DAQP calls of the idle-thruster reduction rounds, ``controller_daqp_calls``),
 warm-started from the previous step's shifted duals (``controller_*``), cold
 (``controller_cold_*``; the per-backend rows are cold solves too), without the idle-thruster
-reduction (``controller_full_*``), freeing every variable that fails the KKT test at once
-(``controller_free_all_*``: ``free_per_round = 0``, the fifth session's rule), refactoring
-the least-distance form every round (``controller_refactor_*``: ``ldp_update = False``),
-the ratios,
+reduction (``controller_full_*``; every controller variant's per-step objective against
+Clarabel's on the same QP, ``*_objective_gap_vs_clarabel``), freeing every variable that
+fails the KKT test at once (``controller_free_all_*``: ``free_per_round = 0``, the fifth
+session's rule), refactoring the least-distance form every round (``controller_refactor_*``:
+``ldp_update = False``), the ratios,
 DAQP's setup / solve split (``daqp_setup_*``, ``daqp_solve_*``, cold; ``ldp_setup_*``,
 ``ldp_solve_*``: the controller's least-distance form, cold), the controller warm-started
 with DAQP's own setup (``controller_daqp_setup_*``), the exact lifted
@@ -37,7 +38,7 @@ import numpy as np
 
 __all__ = ["REPEATS", "THESIS", "run"]
 
-REPEATS = 3
+REPEATS = 7
 """Repetitions of the controller replays (the fastest of each QP's repetitions is kept)."""
 
 THESIS = {"cargo": {"qp_mean_s": 1.6470, "qp_max_s": 1.8806, "nlp_s": 118.28},
@@ -99,6 +100,7 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     mpc = Capturing(sc.problem, sc.mpc)
     run_closed_loop(sc.problem, nlp_plan, mpc, sc.mishaps, seed)
     build, build_cpu, solves, cvx, cvx_cpu, agree, sizes = [], [], {}, [], [], [], []
+    qp_ref: list[tuple] = []  # per captured QP: scaled (H, f), the scaling, Clarabel's optimum
     for i, (k, x_k, att, ref) in enumerate(captured):
         t, tc = time.perf_counter(), time.process_time()
         with _one_blas_thread():  # as in FlatnessMpc.step
@@ -119,6 +121,9 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
                                                 time.process_time() - tc + build_cpu[-1]))
             if name == sc.mpc.backend and res.ok:
                 obj = float(f @ res.z + 0.5 * res.z @ H @ res.z)
+            if name == "clarabel":  # the independent optimum the controller is judged by
+                qp_ref.append((H, f, dsc, float(f @ res.z + 0.5 * res.z @ H @ res.z)
+                               if res.ok else None))
         tw, tcpu, oc = _cvxpy_solve(H, f, C, lo, up, lb, ub)
         cvx.append(tw)
         cvx_cpu.append(tcpu)
@@ -140,6 +145,7 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
         cw = np.full((REPEATS, len(captured)), np.inf)
         cc = np.full((REPEATS, len(captured)), np.inf)
         ci = []
+        gaps: list[float] = []
         rounds: list[list] = []  # per step (first repetition): each DAQP call's size and work
         for rep in range(REPEATS):
             ctl = FlatnessMpc(sc.problem, replace(sc.mpc, **kw))
@@ -164,6 +170,12 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
                 cc[rep, j] = time.process_time() - tc
                 if rep == 0:
                     ci.append(st.iterations)
+                    Hs, fs, dsc, oc = qp_ref[j]
+                    if st.ok and oc is not None:  # objective of the step's plan vs Clarabel
+                        zs = np.concatenate([(st.plan.dv - ref.dv).ravel("F"),
+                                             (st.plan.c - ref.c).ravel("F")]) / dsc
+                        gaps.append((float(fs @ zs + 0.5 * zs @ Hs @ zs) - oc)
+                                    / max(1.0, abs(oc)))
         if rounds:
             out["controller_daqp_calls"] = rounds
         if captured:
@@ -178,6 +190,9 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
             out[f"{tag}_first_step_cpu_median_s"] = float(np.median(cc[0]))
             out[f"{tag}_first_step_cpu_max_s"] = float(np.max(cc[0]))
             out[f"{tag}_iterations_median"] = float(np.median(ci))
+            if gaps:  # (objective - Clarabel's) / max(1, |Clarabel's|), per step
+                out[f"{tag}_objective_gap_vs_clarabel"] = gaps
+                out[f"{tag}_objective_gap_vs_clarabel_max"] = float(max(gaps))
     # DAQP's own split on the controller's (scaled) QPs, cold: setup (Cholesky of H and
     # M = C R^-1, in DAQP's C loops) and the active-set solve; and the exact lifted form
     # (FlatnessMpc.build_lifted: diagonal Hessian, no factorization) on the same QPs, its

@@ -366,20 +366,22 @@ class FlatnessMpc:
             # frees, so that the previous round's factor extends (_ldp_factor)
             order = np.zeros(0, np.intp)
             fac = None
+            nonzero = C != 0.0  # the rows' sparsity (one pass; the rounds index it)
+            zero_ok = (lo <= 0.0) & (up >= 0.0)
             for rnd in range(rounds):
                 free = ~fixed
-                live = np.abs(C[:, free]).max(axis=1) > 0.0
-                dead = ~live & ~((lo <= 0.0) & (up >= 0.0))
+                live = nonzero[:, free].any(axis=1)
+                dead = ~live & ~zero_ok
                 if dead.any():
                     # rows of fixed variables only, violated at 0 (e.g. the cone row half an
                     # interval ahead when the reference fires nothing at node 0: it sees only
                     # node 0's idle thrusters, and the truth has drifted across the plane):
                     # free the fixed variables those rows contain (measured: cargo step 7 of
                     # the bench's loop went to the full QP, 28 ms CPU, docs/BENCHMARKS.md)
-                    fixed &= ~(np.abs(C[dead]).max(axis=0) > 0.0)
+                    fixed &= ~nonzero[dead].any(axis=0)
                     free = ~fixed
-                    live = np.abs(C[:, free]).max(axis=1) > 0.0
-                    if not np.all((lo[~live] <= 0.0) & (up[~live] >= 0.0)):
+                    live = nonzero[:, free].any(axis=1)
+                    if not np.all(zero_ok[~live]):
                         break  # still violated at 0 with every variable in them free: full QP
                 new = free.copy()
                 new[order] = False
@@ -393,9 +395,11 @@ class FlatnessMpc:
                         ldp = (fac[1], fac[2][live])
                 sub_guess = None if guess is None else np.concatenate(
                     [guess[:n][order], guess[n:][live]])
-                r = self._daqp(H[np.ix_(order, order)], f[order], C[np.ix_(live, order)],
-                               lo[live], up[live], lb[order], ub[order], sub_guess,
-                               idle[order] & (guess is None), ldp)
+                # with the factor formed, DAQP needs neither the reduced H nor C (sizes only)
+                Hr = H[np.ix_(order, order)] if ldp is None else np.empty((nf, 0))
+                Cr = C[np.ix_(live, order)] if ldp is None else np.empty((0, nf))
+                r = self._daqp(Hr, f[order], Cr, lo[live], up[live], lb[order], ub[order],
+                               sub_guess, idle[order] & (guess is None), ldp)
                 its += r[3]
                 if r[2] <= 0:
                     if rescued or not (early & fixed).any():
@@ -407,7 +411,7 @@ class FlatnessMpc:
                 lam_rows = np.zeros(C.shape[0])
                 lam_rows[live] = lam_sub[nf:]
                 # KKT test of the full QP: the fixed variables' reduced gradients
-                g = H[np.ix_(fixed, order)] @ zf + f[fixed] + C[:, fixed].T @ lam_rows
+                g = H[np.ix_(fixed, order)] @ zf + f[fixed] + (lam_rows @ C)[fixed]
                 bad = g < -1e-7 * (1.0 + np.abs(f).max())
                 lam = np.zeros(n + C.shape[0])
                 lam[order] = lam_sub[:nf]
