@@ -16,6 +16,7 @@ from proxops.control.flatness.nlp import solve_nlp
 from proxops.control.flatness.warm_start import convert_to_thruster_plan, solve_lp
 from proxops.control.qp_backends import BackendResult
 from proxops.scenarios.rendezvous import Mishaps, load_scenario, run_closed_loop
+from proxops.validation import InputError
 
 SMALL = {"boundary": {"duration_s": 300.0, "position0_m": [120.0, 40.0, 40.0],
                       "velocity0_m_s": [-0.2, 0.0, 0.0]},
@@ -341,6 +342,8 @@ def test_run_folder_holds_summary_series_nodes_and_figures(small, tmp_path):
     folder, _ = run_rendezvous(sc, tmp_path / "run", quiet=True, plan=mp)
     on_disk = json.loads((folder.path / "summary.json").read_text())
     assert set(REQUIRED_SUMMARY_KEYS) <= set(on_disk)
+    # the lightweight vehicle's two thrusters do not span space (it turns to point them)
+    assert on_disk["thrusters_span_space"] is False
     nodes = read_parquet(folder.path / "nodes.parquet")
     assert len(nodes["t"]) == p.N + 1
     dv = np.asarray(nodes["dv"], float)
@@ -741,3 +744,28 @@ def test_partial_pricing_and_factor_updates_give_the_free_all_optimum(small):
     # extended the previous factor instead of refactoring
     assert any(b - a_ == 1 for s in sizes for a_, b in itertools.pairwise(s))
     assert any(extended)
+
+
+def test_qp_replay_example_judges_the_variants_against_clarabel(small):
+    """``examples/rendezvous_qp_replay.py``: every variant's step objective is Clarabel's on
+    the same QP; a KKT tolerance that accepts any reduced QP shows up as a positive gap (so
+    the measure can see a wrong answer), and the module's tolerance is restored after."""
+    sc, plan = small
+    mod = load_example("rendezvous_qp_replay")
+    variants = ["default:", "free_all:free_per_round=0", "full:fix_idle_thrusters=false"]
+    out = mod.main(scenario=sc, nlp_plan=plan, repeats=1, variants=variants)
+    assert out["steps"] == sc.problem.N - 1
+    for v in out["variants"].values():
+        assert v["failures"] == 0
+        assert max(abs(g) for g in v["objective_gap_vs_clarabel"]) < 1e-6
+        assert len(v["daqp_calls"]) == out["steps"]
+    assert out["variants"]["free_all"]["settings"] == {"free_per_round": 0}
+    assert all(len(c) == 1 for c in out["variants"]["full"]["daqp_calls"])  # no rounds
+    loose = mod.main(scenario=sc, nlp_plan=plan, repeats=1, variants=["default:"],
+                     kkt_tol=1e6)
+    assert loose["variants"]["default"]["objective_gap_vs_clarabel_max"] > 1e-4
+    assert mpc_mod._KKT_TOL == 1e-7
+    with pytest.raises(InputError, match="--variant"):
+        mod.main(scenario=sc, nlp_plan=plan, variants=["nocolon"])
+    with pytest.raises(InputError, match="--variant"):
+        mod.main(scenario=sc, nlp_plan=plan, variants=["x:bogus_setting=1"])

@@ -154,6 +154,17 @@ def test_thruster_array_validation_and_misalignment():
                                     [0, 0, -1]], float), np.ones(6))
     assert cargo.spans_space()
     assert not ThrusterArray(np.array([[0, 0, -1.0], [-1.0, 0, 0]]), [0.5, 0.5]).spans_space()
+    # the fewest that can: 4 directions with the origin strictly inside their hull (the
+    # three axes and the opposite diagonal); 5 directions in the half-space x >= 0 cannot
+    d = -np.ones(3) / np.sqrt(3.0)
+    assert ThrusterArray(np.vstack([np.eye(3), d]), np.ones(4)).spans_space()
+    half = np.array([[1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
+    assert not ThrusterArray(half, np.ones(5)).spans_space()
+    # the presets: the cargo pushes every way at a fixed attitude, the lightweight does not
+    from proxops.scenarios.rendezvous import load_scenario
+
+    assert load_scenario(preset="cargo").problem.vehicle.thrusters.spans_space()
+    assert not load_scenario(preset="lightweight").problem.vehicle.thrusters.spans_space()
     R = misalignment_dcm(np.radians([1.0, -2.0, 0.5]))
     assert np.allclose(R @ R.T, np.eye(3), atol=1e-14) and abs(np.linalg.det(R) - 1) < 1e-14
     # small-angle agreement with the 3-2-1 product (notes 11.3)

@@ -69,6 +69,7 @@ _ACTIVE, _LOWER = 1, 2  # DAQP's sense bits (DAQP_ACTIVE, DAQP_LOWER)
 _KEY = 10**12  # row-key stride per row kind (bounds xi, LOS, wheels, pinning)
 _EARLY_NODES = 3  # nodes whose idle thrusters are freed when the reduced QP is infeasible
 _ROUNDS_CAPPED = 6  # reduction rounds with free_per_round > 0 (3 without), then the full QP
+_KKT_TOL = 1e-7  # reduced-gradient tolerance of the reduction's KKT test, x (1 + |f|_inf)
 
 
 @dataclass(frozen=True)
@@ -412,7 +413,7 @@ class FlatnessMpc:
                 lam_rows[live] = lam_sub[nf:]
                 # KKT test of the full QP: the fixed variables' reduced gradients
                 g = H[np.ix_(fixed, order)] @ zf + f[fixed] + (lam_rows @ C)[fixed]
-                bad = g < -1e-7 * (1.0 + np.abs(f).max())
+                bad = g < -_KKT_TOL * (1.0 + np.abs(f).max())
                 lam = np.zeros(n + C.shape[0])
                 lam[order] = lam_sub[:nf]
                 lam[:n][fixed] = -g  # lower-bound multipliers (DAQP's sign)

@@ -68,6 +68,9 @@ class MissionPlan:
             "nlp_status": self.nlp.status, "nlp_iterations": self.nlp.iterations,
             "nlp_solve_s": self.nlp.solve_s, "nlp_max_violation": self.nlp.max_violation,
             "lp_solve_s": self.lp.solve_s,
+            # whether the thrusters push every way at a fixed attitude (the cargo: yes); if
+            # not (the lightweight vehicle's two), the plan turns the body to point them
+            "thrusters_span_space": problem.vehicle.thrusters.spans_space(),
         }
 
 
@@ -138,6 +141,10 @@ def run_rendezvous(scenario: RendezvousScenario, out_dir: str | Path, quiet: boo
     summary: dict[str, Any] = {"scenario": scenario.name, "seed": scenario.seed,
                                **plan.summary(p)}
     mpc = FlatnessMpc(p, scenario.mpc)
+    if not quiet and not summary["thrusters_span_space"]:
+        print("rendezvous: the thrusters (vehicle.thruster_directions) do not span space: "
+              "impulses along other directions need the body turned (the planner steers "
+              "thruster 1, as for the lightweight vehicle)", flush=True)
 
     def prog(k: int, n: int) -> None:
         if not quiet:
