@@ -43,6 +43,10 @@ def test_closed_loop_reaches_target_inside_the_cone_without_mishaps(small):
     assert r["terminal_velocity_error_m_s"] < 0.03
     # the truth attitude follows the last plan (flatness torque, no saturation reached) ...
     assert r["terminal_attitude_vs_plan_deg"] < 0.5
+    # one interval later the truth, on the last plan's tail, is on that tail's node attitude
+    # too (the diagnostic reading of "terminal" of docs/RESULTS.md)
+    assert r["attitude_after_tail_vs_plan_deg"] < 0.5
+    assert np.isfinite(r["rate_error_after_tail_deg_s"])
     # ... and that plan trades attitude accuracy for fuel through the soft terminal cost
     # (gamma_sigma = 2 per MRP^2 against 1 per m/s; docs/RESULTS.md)
     assert r["terminal_attitude_error_deg"] < 30.0

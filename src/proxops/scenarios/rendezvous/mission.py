@@ -159,6 +159,16 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
     # follows the plan to ang_plan)
     ang_plan_f, _ = attitude_error((p.basis["node"] @ plan.c)[1], p.sigmaf)
     w_bl = y[15:18] - dcm_from_mrp(y[12:15]) @ p.omega_li(t_N)[0][0]
+    # diagnostic of the instant the terminal attitude is read at (docs/RESULTS.md): one more
+    # interval after t_N, the wheels following the last plan's tail (its reference shifted to
+    # t_N from the measured attitude, as the controller would fly with a zero increment; that
+    # window ends at sigma_f at rest one node later), no impulse
+    att_N = truth.attitude(t_N, y, cmd)
+    tail = mpc.shift(plan, (att_N[1], att_N[2]), att_N[0])
+    y_tail = truth.propagate(t_N, y, t_N + p.dt, truth.command(t_N, T @ tail.c))
+    ang_tail, _ = attitude_error(y_tail[12:15], p.sigmaf)
+    ang_tail_plan, _ = attitude_error(y_tail[12:15], (p.basis["node"] @ tail.c)[1])
+    w_tail = y_tail[15:18] - dcm_from_mrp(y_tail[12:15]) @ p.omega_li(t_N + p.dt)[0][0]
     pos = np.array([s[1][:3] for s in samples])
     viol = int(p.los.violations(pos, tol=1e-6).sum())
     # cone exit depth [m] over the dense samples and at the planner's own LOS instants
@@ -179,6 +189,9 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
         "terminal_plan_attitude_error_deg": ang_plan_f,
         "final_impulse_m_s": float(dv.sum()),
         "terminal_rate_error_deg_s": float(np.degrees(np.linalg.norm(w_bl))),
+        "attitude_error_after_tail_deg": ang_tail,
+        "attitude_after_tail_vs_plan_deg": ang_tail_plan,
+        "rate_error_after_tail_deg_s": float(np.degrees(np.linalg.norm(w_tail))),
         "los_violations": viol,
         "los_max_depth_m": float(depth.max()) if depth.size else 0.0,
         "los_violations_at_los_instants": int((depth[at_los] > 1e-6).sum()),

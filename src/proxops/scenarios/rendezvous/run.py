@@ -158,7 +158,8 @@ def run_rendezvous(scenario: RendezvousScenario, out_dir: str | Path, quiet: boo
             "los_violations", "los_max_depth_m", "los_violations_at_los_instants",
             "los_max_depth_at_los_instants_m", "qp_failures", "qp_recoveries",
             "qp_solve_median_s", "qp_solve_max_s", "terminal_attitude_vs_plan_deg",
-            "terminal_plan_attitude_error_deg", "final_impulse_m_s")
+            "terminal_plan_attitude_error_deg", "final_impulse_m_s",
+            "attitude_error_after_tail_deg", "rate_error_after_tail_deg_s")
     summary.update({k: cl[k] for k in keys})
     summary["mpc_vs_nlp_pct"] = 100.0 * (cl["dv_mpc_m_s"] / plan.nlp.plan.dv_total - 1.0)
     summary["qp_status"] = cl["qp_status"]

@@ -72,7 +72,7 @@ def rendezvous_mc_task(case: dict[str, Any]) -> dict[str, Any]:
             "los_max_depth_at_los_instants_m", "qp_failures", "qp_recoveries", "qp_solve_median_s",
             "qp_solve_max_s",
             "terminal_attitude_vs_plan_deg", "terminal_plan_attitude_error_deg",
-            "final_impulse_m_s")
+            "final_impulse_m_s", "attitude_error_after_tail_deg", "rate_error_after_tail_deg_s")
     out = {k: r[k] for k in keys}
     out["terminal_attitude_error_vector_deg"] = r["terminal_attitude_error_vector_deg"]
     out["qp_times_s"] = r["qp_times_s"]
@@ -109,6 +109,9 @@ def study_summary(scenario: RendezvousScenario, plan_summary: dict[str, Any],
         "terminal_velocity_error_m_s": _stats(col("terminal_velocity_error_m_s")),
         "terminal_attitude_error_deg": _stats(col("terminal_attitude_error_deg")),
         "terminal_rate_error_deg_s": _stats(col("terminal_rate_error_deg_s")),
+        # one interval after t_N on the last plan's tail (a reading of "terminal")
+        "attitude_error_after_tail_deg": _stats(col("attitude_error_after_tail_deg")),
+        "rate_error_after_tail_deg_s": _stats(col("rate_error_after_tail_deg_s")),
         "los_violations_total": int(col("los_violations").sum()),
         "los_runs_with_exit": int((col("los_violations") > 0).sum()),
         "los_max_depth_m": _stats(col("los_max_depth_m")),
