@@ -166,7 +166,7 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
     att_N = truth.attitude(t_N, y, cmd)
     tail = mpc.shift(plan, (att_N[1], att_N[2]), att_N[0])
     y_tail = truth.propagate(t_N, y, t_N + p.dt, truth.command(t_N, T @ tail.c))
-    ang_tail, _ = attitude_error(y_tail[12:15], p.sigmaf)
+    ang_tail, vec_tail = attitude_error(y_tail[12:15], p.sigmaf)
     ang_tail_plan, _ = attitude_error(y_tail[12:15], (p.basis["node"] @ tail.c)[1])
     w_tail = y_tail[15:18] - dcm_from_mrp(y_tail[12:15]) @ p.omega_li(t_N + p.dt)[0][0]
     pos = np.array([s[1][:3] for s in samples])
@@ -190,6 +190,7 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
         "final_impulse_m_s": float(dv.sum()),
         "terminal_rate_error_deg_s": float(np.degrees(np.linalg.norm(w_bl))),
         "attitude_error_after_tail_deg": ang_tail,
+        "attitude_error_after_tail_vector_deg": vec_tail.tolist(),
         "attitude_after_tail_vs_plan_deg": ang_tail_plan,
         "rate_error_after_tail_deg_s": float(np.degrees(np.linalg.norm(w_tail))),
         "los_violations": viol,

@@ -75,6 +75,7 @@ def rendezvous_mc_task(case: dict[str, Any]) -> dict[str, Any]:
             "final_impulse_m_s", "attitude_error_after_tail_deg", "rate_error_after_tail_deg_s")
     out = {k: r[k] for k in keys}
     out["terminal_attitude_error_vector_deg"] = r["terminal_attitude_error_vector_deg"]
+    out["attitude_error_after_tail_vector_deg"] = r["attitude_error_after_tail_vector_deg"]
     out["qp_times_s"] = r["qp_times_s"]
     out["dv_per_thruster_m_s"] = r["dv_per_thruster_m_s"]
     return out
