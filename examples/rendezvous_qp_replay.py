@@ -7,8 +7,9 @@ fastest of ``--repeats`` repetitions kept (CPU time of this process, one BLAS th
 controller): per variant the median / p90 / max / mean step CPU, the DAQP calls of every step
 (reduced-QP sizes and iterations), and every step's objective against Clarabel's optimum of
 the same QP (relative, ``(J - J_clarabel) / max(1, |J_clarabel|)``). ``--kkt-tol`` sets the
-reduction's KKT tolerance (``mpc._KKT_TOL``, default 1e-7) for every variant. This is the
-committed form of the fifth and sixth sessions' replays (docs/BENCHMARKS.md).
+reduction's KKT tolerance (``mpc._KKT_TOL``, default 1e-9; 1e-7 before the sixth session)
+for every variant. This is the committed form of the fifth and sixth sessions' replays
+(docs/BENCHMARKS.md).
 
     python examples/rendezvous_qp_replay.py --vehicle cargo \
         --plan results/rendezvous-cargo/plan_nlp.npz --repeats 7 \

@@ -756,6 +756,7 @@ def test_qp_replay_example_judges_the_variants_against_clarabel(small):
     the measure can see a wrong answer), and the module's tolerance is restored after."""
     sc, plan = small
     mod = load_example("rendezvous_qp_replay")
+    tol = mpc_mod._KKT_TOL
     variants = ["default:", "free_all:free_per_round=0", "full:fix_idle_thrusters=false"]
     out = mod.main(scenario=sc, nlp_plan=plan, repeats=1, variants=variants)
     assert out["steps"] == sc.problem.N - 1
@@ -768,7 +769,7 @@ def test_qp_replay_example_judges_the_variants_against_clarabel(small):
     loose = mod.main(scenario=sc, nlp_plan=plan, repeats=1, variants=["default:"],
                      kkt_tol=1e6)
     assert loose["variants"]["default"]["objective_gap_vs_clarabel_max"] > 1e-4
-    assert mpc_mod._KKT_TOL == 1e-7
+    assert mpc_mod._KKT_TOL == tol
     with pytest.raises(InputError, match="--variant"):
         mod.main(scenario=sc, nlp_plan=plan, variants=["nocolon"])
     with pytest.raises(InputError, match="--variant"):

@@ -69,7 +69,12 @@ _ACTIVE, _LOWER = 1, 2  # DAQP's sense bits (DAQP_ACTIVE, DAQP_LOWER)
 _KEY = 10**12  # row-key stride per row kind (bounds xi, LOS, wheels, pinning)
 _EARLY_NODES = 3  # nodes whose idle thrusters are freed when the reduced QP is infeasible
 _ROUNDS_CAPPED = 6  # reduction rounds with free_per_round > 0 (3 without), then the full QP
-_KKT_TOL = 1e-7  # reduced-gradient tolerance of the reduction's KKT test, x (1 + |f|_inf)
+# reduced-gradient tolerance of the reduction's KKT test, x (1 + |f|_inf). Measured on the 19
+# recorded cargo QPs (examples/rendezvous_qp_replay.py --kkt-tol, docs/BENCHMARKS.md): 1e-7
+# accepted points up to 2.3e-5 (relative) above the full QP's optimum on this flat objective;
+# 1e-9 returns the full QP's optimum on every step, and with free_per_round = 15 at no extra
+# CPU (with all failing variables freed at once it cost two full-QP fallbacks, 34 ms)
+_KKT_TOL = 1e-9
 
 
 @dataclass(frozen=True)
