@@ -137,17 +137,20 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     # each replay is repeated REPEATS times (a fresh controller each time: the same warm-start
     # sequence) and every QP keeps its fastest repetition, which removes most of the shared
     # machine's load noise; the first repetition's times are reported too (``*_first_*``)
-    for tag, kw in (("controller", {}), ("controller_cold", {"warm_start": False}),
-                    ("controller_full", {"fix_idle_thrusters": False}),
-                    ("controller_free_all", {"free_per_round": 0}),
-                    ("controller_refactor", {"ldp_update": False}),
-                    ("controller_daqp_setup", {"daqp_form": "daqp"})):
-        cw = np.full((REPEATS, len(captured)), np.inf)
-        cc = np.full((REPEATS, len(captured)), np.inf)
-        ci = []
-        gaps: list[float] = []
-        rounds: list[list] = []  # per step (first repetition): each DAQP call's size and work
-        for rep in range(REPEATS):
+    variants = (("controller", {}), ("controller_cold", {"warm_start": False}),
+                ("controller_full", {"fix_idle_thrusters": False}),
+                ("controller_free_all", {"free_per_round": 0}),
+                ("controller_refactor", {"ldp_update": False}),
+                ("controller_daqp_setup", {"daqp_form": "daqp"}))
+    # the variants interleaved within each repetition (so that a load change on the shared
+    # machine hits them alike), each QP's fastest repetition kept per variant
+    cw = {tag: np.full((REPEATS, len(captured)), np.inf) for tag, _ in variants}
+    cc = {tag: np.full((REPEATS, len(captured)), np.inf) for tag, _ in variants}
+    ci: dict[str, list[int]] = {tag: [] for tag, _ in variants}
+    gaps: dict[str, list[float]] = {tag: [] for tag, _ in variants}
+    rounds: list[list] = []  # per step (first repetition): each DAQP call's size and work
+    for rep in range(REPEATS):
+        for tag, kw in variants:
             ctl = FlatnessMpc(sc.problem, replace(sc.mpc, **kw))
             if rep == 0 and tag == "controller":
                 inner = ctl._daqp
@@ -166,20 +169,21 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
                     rounds.append([])
                 t, tc = time.perf_counter(), time.process_time()
                 st = ctl.step(k, x_k, att, ref)
-                cw[rep, j] = time.perf_counter() - t
-                cc[rep, j] = time.process_time() - tc
+                cw[tag][rep, j] = time.perf_counter() - t
+                cc[tag][rep, j] = time.process_time() - tc
                 if rep == 0:
-                    ci.append(st.iterations)
+                    ci[tag].append(st.iterations)
                     Hs, fs, dsc, oc = qp_ref[j]
                     if st.ok and oc is not None:  # objective of the step's plan vs Clarabel
                         zs = np.concatenate([(st.plan.dv - ref.dv).ravel("F"),
                                              (st.plan.c - ref.c).ravel("F")]) / dsc
-                        gaps.append((float(fs @ zs + 0.5 * zs @ Hs @ zs) - oc)
-                                    / max(1.0, abs(oc)))
-        if rounds:
-            out["controller_daqp_calls"] = rounds
+                        gaps[tag].append((float(fs @ zs + 0.5 * zs @ Hs @ zs) - oc)
+                                         / max(1.0, abs(oc)))
+    if rounds:
+        out["controller_daqp_calls"] = rounds
+    for tag, _ in variants:
         if captured:
-            w, c = cw.min(axis=0), cc.min(axis=0)
+            w, c = cw[tag].min(axis=0), cc[tag].min(axis=0)
             out[f"{tag}_step_median_s"] = float(np.median(w))
             out[f"{tag}_step_max_s"] = float(np.max(w))
             out[f"{tag}_step_cpu_median_s"] = float(np.median(c))
@@ -187,12 +191,12 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
             out[f"{tag}_step_cpu_max_s"] = float(np.max(c))
             out[f"{tag}_step_cpu_mean_s"] = float(np.mean(c))
             out[f"{tag}_step_p90_s"] = float(np.percentile(w, 90))
-            out[f"{tag}_first_step_cpu_median_s"] = float(np.median(cc[0]))
-            out[f"{tag}_first_step_cpu_max_s"] = float(np.max(cc[0]))
-            out[f"{tag}_iterations_median"] = float(np.median(ci))
-            if gaps:  # (objective - Clarabel's) / max(1, |Clarabel's|), per step
-                out[f"{tag}_objective_gap_vs_clarabel"] = gaps
-                out[f"{tag}_objective_gap_vs_clarabel_max"] = float(max(gaps))
+            out[f"{tag}_first_step_cpu_median_s"] = float(np.median(cc[tag][0]))
+            out[f"{tag}_first_step_cpu_max_s"] = float(np.max(cc[tag][0]))
+            out[f"{tag}_iterations_median"] = float(np.median(ci[tag]))
+            if gaps[tag]:  # (objective - Clarabel's) / max(1, |Clarabel's|), per step
+                out[f"{tag}_objective_gap_vs_clarabel"] = gaps[tag]
+                out[f"{tag}_objective_gap_vs_clarabel_max"] = float(max(gaps[tag]))
     # DAQP's own split on the controller's (scaled) QPs, cold: setup (Cholesky of H and
     # M = C R^-1, in DAQP's C loops) and the active-set solve; and the exact lifted form
     # (FlatnessMpc.build_lifted: diagonal Hessian, no factorization) on the same QPs, its
