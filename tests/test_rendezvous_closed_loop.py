@@ -86,9 +86,11 @@ def test_qp_failure_keeps_the_shifted_plan_and_is_recorded(small, monkeypatch):
                         lambda self, *a: BackendResult(None, False, "forced failure", 0, 0.0))
     r = run_closed_loop(sc.problem, plan, FlatnessMpc(sc.problem, sc.mpc), Mishaps(), seed=0)
     assert r["qp_failures"] == sc.problem.N - 1 and r["qp_recoveries"] == 0
-    # the fallback backend, then the soft-cone recovery (default) were tried, and failed too
+    # the fallback backend, then the soft-cone and the soft-wheel recoveries (default) were
+    # tried, and failed too
     assert set(r["qp_status"]) == {
-        "forced failure->clarabel:forced failure->soft_los:forced failure"}
+        "forced failure->clarabel:forced failure->soft_los:forced failure"
+        "->soft_wheels:forced failure"}
     # the NLP plan flown open loop still arrives (no mishaps)
     assert r["terminal_position_error_m"] < 1.0
     # without the recovery: the issue's rule alone, the same failures recorded
@@ -774,3 +776,64 @@ def test_qp_replay_example_judges_the_variants_against_clarabel(small):
         mod.main(scenario=sc, nlp_plan=plan, variants=["nocolon"])
     with pytest.raises(InputError, match="--variant"):
         mod.main(scenario=sc, nlp_plan=plan, variants=["x:bogus_setting=1"])
+
+
+def test_softened_wheel_rows_recover_a_qp_the_cone_softening_cannot(small, monkeypatch):
+    """The recovery's second stage (``_solve_soft_los(wheels=True)``): a QP made infeasible by
+    one wheel row (its lower bound moved 0.3 above the row's largest value over the bounds and
+    the pinning, an independent HiGHS LP) is not recovered by softening the cone rows, and is
+    by softening the wheel rows too, at the least total row violation of an independent LP;
+    and a step whose QP fails everywhere else records that stage."""
+    from scipy.optimize import linprog
+
+    sc, plan = small
+    mpc, _, (Hs, fs, Cs, lo, up, lbs, ubs) = _first_step_scaled_qp(sc, plan)
+    m, r = mpc._n_los_rows, mpc._n_rw_rows
+    assert r > 0
+    i = m  # the first wheel row
+    pin = slice(m + r, Cs.shape[0])
+    bounds = list(zip(lbs, ubs))
+    lp = linprog(-Cs[i], A_eq=Cs[pin], b_eq=up[pin], bounds=bounds, method="highs")
+    assert lp.status == 0
+    lo2 = lo.copy()
+    lo2[i] = -lp.fun + 0.3
+    assert not mpc._solve_daqp(1, Hs, fs, Cs, lo2, up, lbs, ubs).ok
+    assert not mpc._solve_soft_los(Hs, fs, Cs, lo2, up, lbs, ubs).ok
+    rec = mpc._solve_soft_los(Hs, fs, Cs, lo2, up, lbs, ubs, wheels=True)
+    assert rec.ok
+    z = rec.z
+    tol = 1e-6 * (1.0 + np.abs(Cs).max() * np.abs(z).max())
+    assert np.all(z >= lbs - tol) and np.all(z <= ubs + tol)
+    assert np.abs(Cs[pin] @ z - up[pin]).max() < tol  # the pinning stays hard
+    # least total violation of the cone and wheel rows over bounds + pinning (LP in [z, s, t])
+    nz, Cl, Cw = z.size, Cs[:m], Cs[m:m + r]
+    A = np.vstack([np.hstack([Cl, -np.eye(m), np.zeros((m, r))]),
+                   np.hstack([Cw, np.zeros((r, m)), -np.eye(r)]),
+                   np.hstack([-Cw, np.zeros((r, m)), -np.eye(r)])])
+    b = np.concatenate([up[:m], up[m:m + r], -lo2[m:m + r]])
+    ok = np.isfinite(b)
+    lp2 = linprog(np.concatenate([np.zeros(nz), np.ones(m + r)]), A_ub=A[ok], b_ub=b[ok],
+                  A_eq=np.hstack([Cs[pin], np.zeros((pin.stop - pin.start, m + r))]),
+                  b_eq=up[pin], bounds=bounds + [(0, None)] * (m + r), method="highs")
+    assert lp2.status == 0 and lp2.fun >= 0.3 - 1e-6
+    rw = Cw @ z
+    viol = (np.maximum(Cl @ z - up[:m], 0.0).sum() + np.maximum(rw - up[m:m + r], 0.0).sum()
+            + np.maximum(lo2[m:m + r] - rw, 0.0).sum())
+    assert viol == pytest.approx(lp2.fun, rel=1e-2)
+    # wiring: every solver and the cone-only stage fail, the wheel stage solves the step
+    p = sc.problem
+    x1, att = _first_sample(p, plan)
+    step_mpc = FlatnessMpc(p, replace(sc.mpc, fallback=None))  # no Clarabel stage here
+    ref = step_mpc.shift(plan, att[1:], att[0])
+    real = FlatnessMpc._solve_soft_los
+
+    def first_stage_fails(self, *a, wheels=False):
+        if not wheels:
+            return BackendResult(None, False, "forced", 0, 0.0)
+        return real(self, *a, wheels=True)
+
+    monkeypatch.setattr(mpc_mod.FlatnessMpc, "_solve_daqp",
+                        lambda self, *a: BackendResult(None, False, "forced", 0, 0.0))
+    monkeypatch.setattr(mpc_mod.FlatnessMpc, "_solve_soft_los", first_stage_fails)
+    st = step_mpc.step(1, x1, att, ref)
+    assert st.ok and st.status == "forced->soft_los:forced->soft_wheels:optimal", st.status

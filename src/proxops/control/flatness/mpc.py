@@ -305,6 +305,16 @@ class FlatnessMpc:
             res = self._solve_soft_los(Hs, f * dsc, Cs, lo, up, lb / dsc, ub / dsc)
             res = type(res)(res.z, res.ok, f"{first}->soft_los:{res.status}", res.iterations,
                             res.solve_time)
+            if not res.ok:
+                # second stage: the wheel rows softened too (the measured attitude, pinned, can
+                # already imply a wheel momentum or torque past its limit one or two wheel
+                # instants after t_k: measured on a non-spanning cargo variant, docs/RESULTS.md;
+                # the truth then saturates the wheels, as it would anyway)
+                first = res.status
+                res = self._solve_soft_los(Hs, f * dsc, Cs, lo, up, lb / dsc, ub / dsc,
+                                           wheels=True)
+                res = type(res)(res.z, res.ok, f"{first}->soft_wheels:{res.status}",
+                                res.iterations, res.solve_time)
         if res.ok:
             res = type(res)(res.z * dsc, True, res.status, res.iterations, res.solve_time)
         solve_s = time.perf_counter() - t0 - build_s
@@ -459,29 +469,59 @@ class FlatnessMpc:
                              DaqpBackend._FLAGS.get(flag, str(flag)), its, dt)
 
     def _solve_soft_los(self, H: np.ndarray, f: np.ndarray, C: np.ndarray, lo: np.ndarray,
-                        up: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> BackendResult:
+                        up: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+                        wheels: bool = False) -> BackendResult:
         """The step's QP with its cone rows softened (``infeasible_recovery = "soft_los"``):
         variables ``[z, s]``, rows ``C_los z - s <= up_los`` (the first ``_n_los_rows`` rows),
         ``s >= 0``, cost ``+ w sum s + rho/2 |s|^2`` (``rho`` the regularization, which DAQP
         needs positive definite; ``w`` = ``los_slack_weight``); the other rows stay hard. The
-        wheel rows and the pinning are met at ``Dc = 0`` and the bounds contain 0, so this QP
-        is always feasible. Solved by the shared DAQP backend; returns ``z`` only."""
+        bounds contain 0 and the pinning is met at ``Dc = 0``. With ``wheels`` the wheel rows
+        (the next ``_n_rw_rows``) are softened the same way, one slack ``t >= 0`` per row on
+        both sides (``lo - t <= C_rw z <= up + t``, the same weight per N m s or N m), and
+        only the pinning and the bounds stay hard, so that QP is always feasible. Solved by
+        the shared DAQP backend; returns ``z`` only."""
         st = self.settings
         n, m = H.shape[0], self._n_los_rows
-        Hs = np.zeros((n + m, n + m))
+        r = self._n_rw_rows if wheels else 0
+        ns = m + r
+        Hs = np.zeros((n + ns, n + ns))
         Hs[:n, :n] = H
-        Hs[n:, n:] = st.regularization * np.eye(m)
-        Cs = np.zeros((C.shape[0], n + m))
-        Cs[:, :n] = C
-        Cs[:m, n:] = -np.eye(m)
-        fs = np.concatenate([f, np.full(m, st.los_slack_weight)])
-        lbs = np.concatenate([lb, np.zeros(m)])
-        ubs = np.concatenate([ub, np.full(m, np.inf)])
+        Hs[n:, n:] = st.regularization * np.eye(ns)
+        # rows: the cone rows (minus their slack), the wheel rows twice when softened (upper
+        # side minus, lower side plus the same slack), the rest unchanged
+        rest = np.arange(m + r, C.shape[0])
+        Cs = np.zeros((m + 2 * r + rest.size, n + ns))
+        Cs[:m, :n] = C[:m]
+        Cs[:m, n:n + m] = -np.eye(m)
+        los = np.full(m, -np.inf)
+        lo_s, up_s = [los], [up[:m]]
+        if r:
+            rw = slice(m, m + r)
+            Cs[m:m + r, :n] = C[rw]
+            Cs[m:m + r, n + m:] = -np.eye(r)
+            Cs[m + r:m + 2 * r, :n] = C[rw]
+            Cs[m + r:m + 2 * r, n + m:] = np.eye(r)
+            lo_s += [np.full(r, -np.inf), lo[rw]]
+            up_s += [up[rw], np.full(r, np.inf)]
+        Cs[m + 2 * r:, :n] = C[rest]
+        lo_s.append(lo[rest])
+        up_s.append(up[rest])
+        fs = np.concatenate([f, np.full(ns, st.los_slack_weight)])
+        lbs = np.concatenate([lb, np.zeros(ns)])
+        ubs = np.concatenate([ub, np.full(ns, np.inf)])
         self._warm = None
         try:
-            res = make_backend("daqp", Hs, Cs, lbs, ubs).solve(fs, lo, up)
+            backend = make_backend("daqp", Hs, Cs, lbs, ubs)
+            res = backend.solve(fs, np.concatenate(lo_s), np.concatenate(up_s))
         except InputError as exc:  # DAQP rejected the problem at setup
             return BackendResult(None, False, f"setup:{exc.rule}", 0, 0.0)
+        # DAQP's "optimal_inexact" (flag 4) may return a point outside the hard rows: only a
+        # point within 1e-6 (relative to the rows' scale) of them is a recovery (measured: an
+        # infeasible wheel row gave such a point with the cone rows alone softened)
+        viol = float(getattr(backend, "last_violation", 0.0) or 0.0)
+        if res.ok and viol > 1e-6 * (1.0 + float(np.abs(Cs).max())):
+            return BackendResult(None, False, f"{res.status}(violation {viol:.2g})",
+                                 res.iterations, res.solve_time)
         return type(res)(res.z[:n] if res.ok else None, res.ok, res.status, res.iterations,
                          res.solve_time)
 
@@ -858,6 +898,7 @@ class FlatnessMpc:
                                          key_los, key_rw, 3 * _KEY + np.arange(9)])
         C = np.vstack([C_los, C_rw, C_eq])
         self._n_los_rows = C_los.shape[0]
+        self._n_rw_rows = C_rw.shape[0]
         lo = np.concatenate([np.full(up_los.size, -np.inf), lo_rw, b_eq])
         up = np.concatenate([up_los, up_rw, b_eq])
         return C, lo, up, lb, ub
