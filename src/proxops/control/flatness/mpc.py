@@ -168,8 +168,10 @@ class MpcSettings:
     the same QP once with the cone rows softened, ``A x_s <= b + s``, ``s >= 0`` at the cost
     ``los_slack_weight * sum s`` (an exact L1 penalty: a feasible QP gives the same optimum,
     an infeasible one the plan of least weighted cone violation; recorded as a recovery,
-    ``qp_recoveries``); ``none``: the shifted plan is flown unchanged (the recorded failure of
-    the issue's rule, also what happens when the recovery fails). Not in the thesis
+    ``qp_recoveries``), and if that fails too, once more with the wheel rows softened as well
+    (``soft_wheels``: the pinning and the bounds stay hard); ``none``: the shifted plan is
+    flown unchanged (the recorded failure of the issue's rule, also what happens when the
+    recovery fails). Not in the thesis
     (measured: one lightweight realization whose step-7 cone row 517 s ahead was infeasible
     inside the trust region flew 13 steps open loop and missed by 30 m; with the recovery one
     softened step, then feasible QPs, 0.40 m; docs/RESULTS.md)."""

@@ -16,7 +16,8 @@ Tables (see ``presets/*.toml``)::
                  fix_idle_thrusters (true: idle thrusters fixed first, KKT-checked),
                  los_samples_qp (LOS samples per interval of the QP's cone rows; 0: n_los),
                  infeasible_recovery ("soft_los" | "none": an infeasible QP re-solved with
-                 the cone rows softened, or the shifted plan flown), los_slack_weight,
+                 the cone rows softened, then the wheel rows too, or the shifted plan
+                 flown), los_slack_weight,
                  free_per_round (int >= 0: variables freed per reduction round, 0: all),
                  ldp_update (true: each round extends the previous round's factor)
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
