@@ -121,9 +121,10 @@ class MpcSettings:
     test are freed per round, those with the most negative reduced gradient (partial
     pricing, as in an active-set method); 0: all of them at once (the fifth session's rule).
     Exact either way (the KKT test decides). Measured on the cargo's recorded steps: the
-    first KKT test fails on up to 90 idle thrusters of which the optimum fires 5, so freeing
-    them all doubles the reduced QP (98 -> 188 variables) for nothing; with 15 the slowest
-    step went from 15.8 to 9.9 ms CPU (docs/BENCHMARKS.md)."""
+    first KKT test fails on up to ~90 idle thrusters of which the optimum fires a handful, so
+    freeing them all doubles the reduced QP (98 -> 188 variables) for nothing; with 15 the
+    slowest step went from 20.4 to 14.3 ms CPU (examples/rendezvous_qp_replay.py) and the
+    bench's from 14.5 to 11.9 ms (docs/BENCHMARKS.md, sixth session)."""
     ldp_update: bool = True
     """With ``daqp_form = "ldp"`` and the reduction: a round that frees variables extends the
     previous round's factor ``R``, ``R^-1``, ``C R^-1`` by the new variables' block
