@@ -3,6 +3,7 @@ script, and the recorded (never raised) QP failure."""
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 
 import numpy as np
@@ -15,6 +16,7 @@ from proxops.control.flatness.nlp import solve_nlp
 from proxops.control.flatness.warm_start import convert_to_thruster_plan, solve_lp
 from proxops.control.qp_backends import BackendResult
 from proxops.scenarios.rendezvous import Mishaps, load_scenario, run_closed_loop
+from proxops.validation import InputError
 
 SMALL = {"boundary": {"duration_s": 300.0, "position0_m": [120.0, 40.0, 40.0],
                       "velocity0_m_s": [-0.2, 0.0, 0.0]},
@@ -41,6 +43,10 @@ def test_closed_loop_reaches_target_inside_the_cone_without_mishaps(small):
     assert r["terminal_velocity_error_m_s"] < 0.03
     # the truth attitude follows the last plan (flatness torque, no saturation reached) ...
     assert r["terminal_attitude_vs_plan_deg"] < 0.5
+    # one interval later the truth, on the last plan's tail, is on that tail's node attitude
+    # too (the diagnostic reading of "terminal" of docs/RESULTS.md)
+    assert r["attitude_after_tail_vs_plan_deg"] < 0.5
+    assert np.isfinite(r["rate_error_after_tail_deg_s"])
     # ... and that plan trades attitude accuracy for fuel through the soft terminal cost
     # (gamma_sigma = 2 per MRP^2 against 1 per m/s; docs/RESULTS.md)
     assert r["terminal_attitude_error_deg"] < 30.0
@@ -80,9 +86,11 @@ def test_qp_failure_keeps_the_shifted_plan_and_is_recorded(small, monkeypatch):
                         lambda self, *a: BackendResult(None, False, "forced failure", 0, 0.0))
     r = run_closed_loop(sc.problem, plan, FlatnessMpc(sc.problem, sc.mpc), Mishaps(), seed=0)
     assert r["qp_failures"] == sc.problem.N - 1 and r["qp_recoveries"] == 0
-    # the fallback backend, then the soft-cone recovery (default) were tried, and failed too
+    # the fallback backend, then the soft-cone and the soft-wheel recoveries (default) were
+    # tried, and failed too
     assert set(r["qp_status"]) == {
-        "forced failure->clarabel:forced failure->soft_los:forced failure"}
+        "forced failure->clarabel:forced failure->soft_los:forced failure"
+        "->soft_wheels:forced failure"}
     # the NLP plan flown open loop still arrives (no mishaps)
     assert r["terminal_position_error_m"] < 1.0
     # without the recovery: the issue's rule alone, the same failures recorded
@@ -340,6 +348,8 @@ def test_run_folder_holds_summary_series_nodes_and_figures(small, tmp_path):
     folder, _ = run_rendezvous(sc, tmp_path / "run", quiet=True, plan=mp)
     on_disk = json.loads((folder.path / "summary.json").read_text())
     assert set(REQUIRED_SUMMARY_KEYS) <= set(on_disk)
+    # the lightweight vehicle's two thrusters do not span space (it turns to point them)
+    assert on_disk["thrusters_span_space"] is False
     nodes = read_parquet(folder.path / "nodes.parquet")
     assert len(nodes["t"]) == p.N + 1
     dv = np.asarray(nodes["dv"], float)
@@ -657,3 +667,173 @@ def test_los_samples_qp_must_be_a_non_negative_integer(small):
     for bad in (-1, 2.5, True):
         with pytest.raises(InputError, match="los_samples_qp"):
             replace(sc.mpc, los_samples_qp=bad)
+
+
+def test_ldp_factor_extension_is_the_fresh_factor():
+    """The bordered Cholesky update of ``FlatnessMpc._ldp_factor`` (a round that frees
+    variables appends their block) gives the factor of the enlarged matrix: ``R^-T H R^-1 =
+    I`` on the variables in order, ``C R^-1`` by a plain product, and the fresh
+    factorization's values."""
+    rng = np.random.default_rng(5)
+    n, m = 40, 25
+    A = rng.standard_normal((n, n))
+    H = A @ A.T + 0.1 * np.eye(n)
+    C = rng.standard_normal((m, n))
+    first = rng.permutation(n)[:23]
+    rest = np.setdiff1d(np.arange(n), first)
+    fac = FlatnessMpc._ldp_factor(H, C, first, None)
+    for add in (rest[:5], rest[5:6], rest[6:]):  # three rounds, one of a single variable
+        order = np.concatenate([fac[0], add])
+        fac = FlatnessMpc._ldp_factor(H, C, order, fac)
+        o, Ri, X = fac
+        assert np.array_equal(o, order)
+        assert np.allclose(np.tril(Ri, -1), 0.0)
+        assert np.abs(Ri.T @ H[np.ix_(o, o)] @ Ri - np.eye(o.size)).max() < 1e-9
+        assert np.abs(X - C[:, o] @ Ri).max() < 1e-9 * (1.0 + np.abs(X).max())
+        fresh = FlatnessMpc._ldp_factor(H, C, order, None)
+        assert np.abs(fresh[1] - Ri).max() < 1e-9 * (1.0 + np.abs(Ri).max())
+    # an order that does not extend the previous one is factorized afresh
+    o2 = np.arange(n)[::-1]
+    assert np.abs(FlatnessMpc._ldp_factor(H, C, o2, fac)[1]
+                  - FlatnessMpc._ldp_factor(H, C, o2, None)[1]).max() == 0.0
+
+
+def test_partial_pricing_and_factor_updates_give_the_free_all_optimum(small):
+    """Freeing at most ``free_per_round`` failing variables per round (here 1, so that every
+    step takes several rounds) with the least-distance factor extended between rounds gives,
+    on every step of a recorded closed loop with mishaps, the plan of the previous rule
+    (every failing variable freed at once, refactored each round) and Clarabel's objective
+    on the same QP."""
+    from proxops.control.qp_backends import make_backend
+
+    sc, plan = small
+    p = sc.problem
+    args = []
+
+    class Recorded(FlatnessMpc):
+        def step(self, *a):
+            args.append(a)
+            return super().step(*a)
+
+    run_closed_loop(p, plan, Recorded(p, sc.mpc), sc.mishaps, seed=3)
+    assert len(args) == p.N - 1
+    capped = FlatnessMpc(p, replace(sc.mpc, free_per_round=1, ldp_update=True))
+    old = FlatnessMpc(p, replace(sc.mpc, free_per_round=0, ldp_update=False))
+    sizes: list[list[int]] = []
+    extended = []
+    inner, factor = capped._daqp, capped._ldp_factor
+
+    def spy(Hh, *a, **k):
+        sizes[-1].append(Hh.shape[0])
+        return inner(Hh, *a, **k)
+
+    def spy_factor(H, C, order, prev):
+        extended.append(prev is not None and order.size > prev[0].size)
+        return factor(H, C, order, prev)
+
+    capped._daqp, capped._ldp_factor = spy, spy_factor
+    for a in args:
+        sizes.append([])
+        s_new, s_old = capped.step(*a), old.step(*a)
+        assert s_new.ok and s_old.ok
+        assert np.abs(s_new.plan.dv - s_old.plan.dv).max() < 1e-6
+        assert np.abs(s_new.plan.c - s_old.plan.c).max() < 1e-6
+        H, f, C, lo, up, lb, ub = capped.build(*a)
+        cl = make_backend("clarabel", H, C, lb, ub).solve(f, lo, up)
+        assert cl.ok
+        z = np.concatenate([(s_new.plan.dv - a[3].dv).ravel("F"),
+                            (s_new.plan.c - a[3].c).ravel("F")])
+        assert np.all(C @ z <= up + 1e-6) and np.all(C @ z >= lo - 1e-6)
+        o_new, o_cl = (float(f @ x + 0.5 * x @ H @ x) for x in (z, cl.z))
+        assert abs(o_new - o_cl) < 1e-6 * max(1.0, abs(o_cl))
+    # the cap acted: some round grew the reduced QP by exactly one variable, and that round
+    # extended the previous factor instead of refactoring
+    assert any(b - a_ == 1 for s in sizes for a_, b in itertools.pairwise(s))
+    assert any(extended)
+
+
+def test_qp_replay_example_judges_the_variants_against_clarabel(small):
+    """``examples/rendezvous_qp_replay.py``: every variant's step objective is Clarabel's on
+    the same QP; a KKT tolerance that accepts any reduced QP shows up as a positive gap (so
+    the measure can see a wrong answer), and the module's tolerance is restored after."""
+    sc, plan = small
+    mod = load_example("rendezvous_qp_replay")
+    tol = mpc_mod._KKT_TOL
+    variants = ["default:", "free_all:free_per_round=0", "full:fix_idle_thrusters=false"]
+    out = mod.main(scenario=sc, nlp_plan=plan, repeats=1, variants=variants)
+    assert out["steps"] == sc.problem.N - 1
+    for v in out["variants"].values():
+        assert v["failures"] == 0
+        assert max(abs(g) for g in v["objective_gap_vs_clarabel"]) < 1e-6
+        assert len(v["daqp_calls"]) == out["steps"]
+    assert out["variants"]["free_all"]["settings"] == {"free_per_round": 0}
+    assert all(len(c) == 1 for c in out["variants"]["full"]["daqp_calls"])  # no rounds
+    loose = mod.main(scenario=sc, nlp_plan=plan, repeats=1, variants=["default:"],
+                     kkt_tol=1e6)
+    assert loose["variants"]["default"]["objective_gap_vs_clarabel_max"] > 1e-4
+    assert mpc_mod._KKT_TOL == tol
+    with pytest.raises(InputError, match="--variant"):
+        mod.main(scenario=sc, nlp_plan=plan, variants=["nocolon"])
+    with pytest.raises(InputError, match="--variant"):
+        mod.main(scenario=sc, nlp_plan=plan, variants=["x:bogus_setting=1"])
+
+
+def test_softened_wheel_rows_recover_a_qp_the_cone_softening_cannot(small, monkeypatch):
+    """The recovery's second stage (``_solve_soft_los(wheels=True)``): a QP made infeasible by
+    one wheel row (its lower bound moved 0.3 above the row's largest value over the bounds and
+    the pinning, an independent HiGHS LP) is not recovered by softening the cone rows, and is
+    by softening the wheel rows too, at the least total row violation of an independent LP;
+    and a step whose QP fails everywhere else records that stage."""
+    from scipy.optimize import linprog
+
+    sc, plan = small
+    mpc, _, (Hs, fs, Cs, lo, up, lbs, ubs) = _first_step_scaled_qp(sc, plan)
+    m, r = mpc._n_los_rows, mpc._n_rw_rows
+    assert r > 0
+    i = m  # the first wheel row
+    pin = slice(m + r, Cs.shape[0])
+    bounds = list(zip(lbs, ubs))
+    lp = linprog(-Cs[i], A_eq=Cs[pin], b_eq=up[pin], bounds=bounds, method="highs")
+    assert lp.status == 0
+    lo2 = lo.copy()
+    lo2[i] = -lp.fun + 0.3
+    assert not mpc._solve_daqp(1, Hs, fs, Cs, lo2, up, lbs, ubs).ok
+    assert not mpc._solve_soft_los(Hs, fs, Cs, lo2, up, lbs, ubs).ok
+    rec = mpc._solve_soft_los(Hs, fs, Cs, lo2, up, lbs, ubs, wheels=True)
+    assert rec.ok
+    z = rec.z
+    tol = 1e-6 * (1.0 + np.abs(Cs).max() * np.abs(z).max())
+    assert np.all(z >= lbs - tol) and np.all(z <= ubs + tol)
+    assert np.abs(Cs[pin] @ z - up[pin]).max() < tol  # the pinning stays hard
+    # least total violation of the cone and wheel rows over bounds + pinning (LP in [z, s, t])
+    nz, Cl, Cw = z.size, Cs[:m], Cs[m:m + r]
+    A = np.vstack([np.hstack([Cl, -np.eye(m), np.zeros((m, r))]),
+                   np.hstack([Cw, np.zeros((r, m)), -np.eye(r)]),
+                   np.hstack([-Cw, np.zeros((r, m)), -np.eye(r)])])
+    b = np.concatenate([up[:m], up[m:m + r], -lo2[m:m + r]])
+    ok = np.isfinite(b)
+    lp2 = linprog(np.concatenate([np.zeros(nz), np.ones(m + r)]), A_ub=A[ok], b_ub=b[ok],
+                  A_eq=np.hstack([Cs[pin], np.zeros((pin.stop - pin.start, m + r))]),
+                  b_eq=up[pin], bounds=bounds + [(0, None)] * (m + r), method="highs")
+    assert lp2.status == 0 and lp2.fun >= 0.3 - 1e-6
+    rw = Cw @ z
+    viol = (np.maximum(Cl @ z - up[:m], 0.0).sum() + np.maximum(rw - up[m:m + r], 0.0).sum()
+            + np.maximum(lo2[m:m + r] - rw, 0.0).sum())
+    assert viol == pytest.approx(lp2.fun, rel=1e-2)
+    # wiring: every solver and the cone-only stage fail, the wheel stage solves the step
+    p = sc.problem
+    x1, att = _first_sample(p, plan)
+    step_mpc = FlatnessMpc(p, replace(sc.mpc, fallback=None))  # no Clarabel stage here
+    ref = step_mpc.shift(plan, att[1:], att[0])
+    real = FlatnessMpc._solve_soft_los
+
+    def first_stage_fails(self, *a, wheels=False):
+        if not wheels:
+            return BackendResult(None, False, "forced", 0, 0.0)
+        return real(self, *a, wheels=True)
+
+    monkeypatch.setattr(mpc_mod.FlatnessMpc, "_solve_daqp",
+                        lambda self, *a: BackendResult(None, False, "forced", 0, 0.0))
+    monkeypatch.setattr(mpc_mod.FlatnessMpc, "_solve_soft_los", first_stage_fails)
+    st = step_mpc.step(1, x1, att, ref)
+    assert st.ok and st.status == "forced->soft_los:forced->soft_wheels:optimal", st.status

@@ -68,6 +68,13 @@ _DAQP_INF = 1e30  # DAQP's infinity
 _ACTIVE, _LOWER = 1, 2  # DAQP's sense bits (DAQP_ACTIVE, DAQP_LOWER)
 _KEY = 10**12  # row-key stride per row kind (bounds xi, LOS, wheels, pinning)
 _EARLY_NODES = 3  # nodes whose idle thrusters are freed when the reduced QP is infeasible
+_ROUNDS_CAPPED = 6  # reduction rounds with free_per_round > 0 (3 without), then the full QP
+# reduced-gradient tolerance of the reduction's KKT test, x (1 + |f|_inf). Measured on the 19
+# recorded cargo QPs (examples/rendezvous_qp_replay.py --kkt-tol, docs/BENCHMARKS.md): 1e-7
+# accepted points up to 2.3e-5 (relative) above the full QP's optimum on this flat objective;
+# 1e-9 returns the full QP's optimum on every step, and with free_per_round = 15 at no extra
+# CPU (with all failing variables freed at once it cost two full-QP fallbacks, 34 ms)
+_KKT_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -109,6 +116,20 @@ class MpcSettings:
     leaves off fixed at their bound 0 (a smaller QP), and accept it only if the full QP's KKT
     conditions hold (every fixed bound's multiplier has the right sign; exact, see
     :meth:`FlatnessMpc._solve_daqp`); otherwise free the failing ones and re-solve."""
+    free_per_round: int = 15
+    """With ``fix_idle_thrusters``: at most this many of the fixed variables that fail the KKT
+    test are freed per round, those with the most negative reduced gradient (partial
+    pricing, as in an active-set method); 0: all of them at once (the fifth session's rule).
+    Exact either way (the KKT test decides). Measured on the cargo's recorded steps: the
+    first KKT test fails on up to ~90 idle thrusters of which the optimum fires a handful, so
+    freeing them all doubles the reduced QP (98 -> 188 variables) for nothing; with 15 the
+    slowest step went from 20.4 to 14.3 ms CPU (examples/rendezvous_qp_replay.py) and the
+    bench's from 14.5 to 11.9 ms (docs/BENCHMARKS.md, sixth session)."""
+    ldp_update: bool = True
+    """With ``daqp_form = "ldp"`` and the reduction: a round that frees variables extends the
+    previous round's factor ``R``, ``R^-1``, ``C R^-1`` by the new variables' block
+    (a bordered Cholesky update, ``O(n^2 a)`` for ``a`` new variables) instead of refactoring
+    the reduced QP from scratch (``O(n^3 + m n^2)``); ``False``: refactor every round."""
     fallback: str | None = "clarabel"
     """Backend tried when the first one fails (``None``: none)."""
     reference_start: str = "measured"
@@ -148,8 +169,10 @@ class MpcSettings:
     the same QP once with the cone rows softened, ``A x_s <= b + s``, ``s >= 0`` at the cost
     ``los_slack_weight * sum s`` (an exact L1 penalty: a feasible QP gives the same optimum,
     an infeasible one the plan of least weighted cone violation; recorded as a recovery,
-    ``qp_recoveries``); ``none``: the shifted plan is flown unchanged (the recorded failure of
-    the issue's rule, also what happens when the recovery fails). Not in the thesis
+    ``qp_recoveries``), and if that fails too, once more with the wheel rows softened as well
+    (``soft_wheels``: the pinning and the bounds stay hard); ``none``: the shifted plan is
+    flown unchanged (the recorded failure of the issue's rule, also what happens when the
+    recovery fails). Not in the thesis
     (measured: one lightweight realization whose step-7 cone row 517 s ahead was infeasible
     inside the trust region flew 13 steps open loop and missed by 30 m; with the recovery one
     softened step, then feasible QPs, 0.40 m; docs/RESULTS.md)."""
@@ -172,6 +195,9 @@ class MpcSettings:
         if self.terminal_state not in ("post_impulse", "pre_impulse"):
             raise InputError("terminal_state", self.terminal_state,
                              "must be 'post_impulse' or 'pre_impulse'")
+        q = self.free_per_round
+        if isinstance(q, bool) or not isinstance(q, int | np.integer) or q < 0:
+            raise InputError("free_per_round", q, "must be an integer >= 0 (0: all at once)")
         if self.daqp_form not in ("ldp", "daqp"):
             raise InputError("daqp_form", self.daqp_form, "must be 'ldp' or 'daqp'")
         if self.reference_start not in ("measured", "plan"):
@@ -282,6 +308,16 @@ class FlatnessMpc:
             res = self._solve_soft_los(Hs, f * dsc, Cs, lo, up, lb / dsc, ub / dsc)
             res = type(res)(res.z, res.ok, f"{first}->soft_los:{res.status}", res.iterations,
                             res.solve_time)
+            if not res.ok:
+                # second stage: the wheel rows softened too (the measured attitude, pinned, can
+                # already imply a wheel momentum or torque past its limit one or two wheel
+                # instants after t_k: measured on a non-spanning cargo variant, docs/RESULTS.md;
+                # the truth then saturates the wheels, as it would anyway)
+                first = res.status
+                res = self._solve_soft_los(Hs, f * dsc, Cs, lo, up, lb / dsc, ub / dsc,
+                                           wheels=True)
+                res = type(res)(res.z, res.ok, f"{first}->soft_wheels:{res.status}",
+                                res.iterations, res.solve_time)
         if res.ok:
             res = type(res)(res.z * dsc, True, res.status, res.iterations, res.solve_time)
         solve_s = time.perf_counter() - t0 - build_s
@@ -312,9 +348,11 @@ class FlatnessMpc:
         are first fixed at their bound 0 and the smaller QP is solved; the result is the full
         QP's optimum exactly when every fixed variable's reduced gradient
         ``(H z + f + C' lambda)_j`` is >= 0 (its bound multiplier has the right sign: the KKT
-        conditions of the full convex QP hold). Variables that fail the test are freed and the
-        QP re-solved (at most 3 rounds, then the full QP). A failed solve is repeated cold,
-        then on the full QP."""
+        conditions of the full convex QP hold). Variables that fail the test are freed (at most
+        ``free_per_round`` of them per round, the most negative first) and the QP re-solved
+        (at most ``_ROUNDS_CAPPED`` rounds, 3 with ``free_per_round = 0``, then the full QP);
+        with ``ldp_update`` each round extends the previous round's least-distance factor
+        (:meth:`_ldp_factor`). A failed solve is repeated cold, then on the full QP."""
         n = H.shape[0]
         nxi = self.problem.vehicle.thrusters.n * (self.problem.N + 1)
         keys = self._row_keys
@@ -341,27 +379,46 @@ class FlatnessMpc:
             # KKT test then decides as for any round
             early = idle & (np.arange(n) < _EARLY_NODES * self.problem.vehicle.thrusters.n)
             rescued = False
-            for _ in range(3):
+            q = self.settings.free_per_round
+            rounds = _ROUNDS_CAPPED if q else 3
+            # the reduced QP's variables in factor order: each round appends the ones it
+            # frees, so that the previous round's factor extends (_ldp_factor)
+            order = np.zeros(0, np.intp)
+            fac = None
+            nonzero = C != 0.0  # the rows' sparsity (one pass; the rounds index it)
+            zero_ok = (lo <= 0.0) & (up >= 0.0)
+            for rnd in range(rounds):
                 free = ~fixed
-                Cf = C[:, free]
-                live = np.abs(Cf).max(axis=1) > 0.0
-                dead = ~live & ~((lo <= 0.0) & (up >= 0.0))
+                live = nonzero[:, free].any(axis=1)
+                dead = ~live & ~zero_ok
                 if dead.any():
                     # rows of fixed variables only, violated at 0 (e.g. the cone row half an
                     # interval ahead when the reference fires nothing at node 0: it sees only
                     # node 0's idle thrusters, and the truth has drifted across the plane):
                     # free the fixed variables those rows contain (measured: cargo step 7 of
                     # the bench's loop went to the full QP, 28 ms CPU, docs/BENCHMARKS.md)
-                    fixed &= ~(np.abs(C[dead]).max(axis=0) > 0.0)
+                    fixed &= ~nonzero[dead].any(axis=0)
                     free = ~fixed
-                    Cf = C[:, free]
-                    live = np.abs(Cf).max(axis=1) > 0.0
-                    if not np.all((lo[~live] <= 0.0) & (up[~live] >= 0.0)):
+                    live = nonzero[:, free].any(axis=1)
+                    if not np.all(zero_ok[~live]):
                         break  # still violated at 0 with every variable in them free: full QP
-                sub = np.concatenate([free, live])
-                r = self._daqp(H[np.ix_(free, free)], f[free], Cf[live], lo[live], up[live],
-                               lb[free], ub[free], None if guess is None else guess[sub],
-                               idle[free] & (guess is None))
+                new = free.copy()
+                new[order] = False
+                order = np.concatenate([order, np.flatnonzero(new)])
+                nf = order.size
+                ldp = None
+                if self.settings.daqp_form == "ldp":
+                    fac = self._ldp_factor(H, C, order, fac if self.settings.ldp_update
+                                           else None)
+                    if fac is not None:
+                        ldp = (fac[1], fac[2][live])
+                sub_guess = None if guess is None else np.concatenate(
+                    [guess[:n][order], guess[n:][live]])
+                # with the factor formed, DAQP needs neither the reduced H nor C (sizes only)
+                Hr = H[np.ix_(order, order)] if ldp is None else np.empty((nf, 0))
+                Cr = C[np.ix_(live, order)] if ldp is None else np.empty((0, nf))
+                r = self._daqp(Hr, f[order], Cr, lo[live], up[live], lb[order], ub[order],
+                               sub_guess, idle[order] & (guess is None), ldp)
                 its += r[3]
                 if r[2] <= 0:
                     if rescued or not (early & fixed).any():
@@ -371,19 +428,25 @@ class FlatnessMpc:
                     continue
                 zf, lam_sub = r[0], r[1]
                 lam_rows = np.zeros(C.shape[0])
-                lam_rows[live] = lam_sub[int(free.sum()):]
-                g = H[np.ix_(fixed, free)] @ zf + f[fixed] + C[:, fixed].T @ lam_rows
-                bad = g < -1e-7 * (1.0 + np.abs(f).max())
+                lam_rows[live] = lam_sub[nf:]
+                # KKT test of the full QP: the fixed variables' reduced gradients
+                g = H[np.ix_(fixed, order)] @ zf + f[fixed] + (lam_rows @ C)[fixed]
+                bad = g < -_KKT_TOL * (1.0 + np.abs(f).max())
                 lam = np.zeros(n + C.shape[0])
-                lam[:n][free] = lam_sub[:int(free.sum())]
+                lam[order] = lam_sub[:nf]
                 lam[:n][fixed] = -g  # lower-bound multipliers (DAQP's sign)
                 lam[n:] = lam_rows
                 if not bad.any():
                     z = np.zeros(n)
-                    z[free] = zf
+                    z[order] = zf
                     out = (z, lam, r[2])
                     break
                 freed = np.flatnonzero(fixed)[bad]
+                if q and freed.size > q and rnd < rounds - 2:
+                    # partial pricing: the q most negative reduced gradients (the variables
+                    # scaled to a unit Hessian diagonal, so the gradients compare); the last
+                    # round before the final solve frees every failing one
+                    freed = freed[np.argsort(g[bad], kind="stable")[:q]]
                 fixed[freed] = False
                 lam[:n][~fixed & idle] = np.minimum(lam[:n][~fixed & idle], 0.0)
                 # the freed variables start on their lower bound too (a wrong-sign guess that
@@ -409,38 +472,70 @@ class FlatnessMpc:
                              DaqpBackend._FLAGS.get(flag, str(flag)), its, dt)
 
     def _solve_soft_los(self, H: np.ndarray, f: np.ndarray, C: np.ndarray, lo: np.ndarray,
-                        up: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> BackendResult:
+                        up: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+                        wheels: bool = False) -> BackendResult:
         """The step's QP with its cone rows softened (``infeasible_recovery = "soft_los"``):
         variables ``[z, s]``, rows ``C_los z - s <= up_los`` (the first ``_n_los_rows`` rows),
         ``s >= 0``, cost ``+ w sum s + rho/2 |s|^2`` (``rho`` the regularization, which DAQP
         needs positive definite; ``w`` = ``los_slack_weight``); the other rows stay hard. The
-        wheel rows and the pinning are met at ``Dc = 0`` and the bounds contain 0, so this QP
-        is always feasible. Solved by the shared DAQP backend; returns ``z`` only."""
+        bounds contain 0 and the pinning is met at ``Dc = 0``. With ``wheels`` the wheel rows
+        (the next ``_n_rw_rows``) are softened the same way, one slack ``t >= 0`` per row on
+        both sides (``lo - t <= C_rw z <= up + t``, the same weight per N m s or N m), and
+        only the pinning and the bounds stay hard, so that QP is always feasible. Solved by
+        the shared DAQP backend; returns ``z`` only."""
         st = self.settings
         n, m = H.shape[0], self._n_los_rows
-        Hs = np.zeros((n + m, n + m))
+        r = self._n_rw_rows if wheels else 0
+        ns = m + r
+        Hs = np.zeros((n + ns, n + ns))
         Hs[:n, :n] = H
-        Hs[n:, n:] = st.regularization * np.eye(m)
-        Cs = np.zeros((C.shape[0], n + m))
-        Cs[:, :n] = C
-        Cs[:m, n:] = -np.eye(m)
-        fs = np.concatenate([f, np.full(m, st.los_slack_weight)])
-        lbs = np.concatenate([lb, np.zeros(m)])
-        ubs = np.concatenate([ub, np.full(m, np.inf)])
+        Hs[n:, n:] = st.regularization * np.eye(ns)
+        # rows: the cone rows (minus their slack), the wheel rows twice when softened (upper
+        # side minus, lower side plus the same slack), the rest unchanged
+        rest = np.arange(m + r, C.shape[0])
+        Cs = np.zeros((m + 2 * r + rest.size, n + ns))
+        Cs[:m, :n] = C[:m]
+        Cs[:m, n:n + m] = -np.eye(m)
+        los = np.full(m, -np.inf)
+        lo_s, up_s = [los], [up[:m]]
+        if r:
+            rw = slice(m, m + r)
+            Cs[m:m + r, :n] = C[rw]
+            Cs[m:m + r, n + m:] = -np.eye(r)
+            Cs[m + r:m + 2 * r, :n] = C[rw]
+            Cs[m + r:m + 2 * r, n + m:] = np.eye(r)
+            lo_s += [np.full(r, -np.inf), lo[rw]]
+            up_s += [up[rw], np.full(r, np.inf)]
+        Cs[m + 2 * r:, :n] = C[rest]
+        lo_s.append(lo[rest])
+        up_s.append(up[rest])
+        fs = np.concatenate([f, np.full(ns, st.los_slack_weight)])
+        lbs = np.concatenate([lb, np.zeros(ns)])
+        ubs = np.concatenate([ub, np.full(ns, np.inf)])
         self._warm = None
         try:
-            res = make_backend("daqp", Hs, Cs, lbs, ubs).solve(fs, lo, up)
+            backend = make_backend("daqp", Hs, Cs, lbs, ubs)
+            res = backend.solve(fs, np.concatenate(lo_s), np.concatenate(up_s))
         except InputError as exc:  # DAQP rejected the problem at setup
             return BackendResult(None, False, f"setup:{exc.rule}", 0, 0.0)
+        # DAQP's "optimal_inexact" (flag 4) may return a point outside the hard rows: only a
+        # point within 1e-6 (relative to the rows' scale) of them is a recovery (measured: an
+        # infeasible wheel row gave such a point with the cone rows alone softened)
+        viol = float(getattr(backend, "last_violation", 0.0) or 0.0)
+        if res.ok and viol > 1e-6 * (1.0 + float(np.abs(Cs).max())):
+            return BackendResult(None, False, f"{res.status}(violation {viol:.2g})",
+                                 res.iterations, res.solve_time)
         return type(res)(res.z[:n] if res.ok else None, res.ok, res.status, res.iterations,
                          res.solve_time)
 
     def _daqp(self, H: np.ndarray, f: np.ndarray, C: np.ndarray, lo: np.ndarray,
               up: np.ndarray, lb: np.ndarray, ub: np.ndarray, lam0: np.ndarray | None,
-              idle: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None, int, int]:
+              idle: np.ndarray, ldp: tuple[np.ndarray, np.ndarray] | None = None
+              ) -> tuple[np.ndarray | None, np.ndarray | None, int, int]:
         """One DAQP setup and solve, warm (``lam0``: the guessed duals of the bounds and rows;
         ``idle``: variables whose lower bound is guessed active) then, if that fails, cold.
-        Returns ``(z, lambda, exit flag, iterations)``."""
+        ``ldp``: ``(R^-1, C R^-1)`` of this ``H`` and ``C`` already formed (least-distance
+        form, :meth:`_ldp_factor`). Returns ``(z, lambda, exit flag, iterations)``."""
         import daqp
 
         bu = np.minimum(np.concatenate([ub, up]), _DAQP_INF)
@@ -456,7 +551,14 @@ class FlatnessMpc:
             warm[bl == bu] = 0  # equalities: DAQP makes them active and immutable itself
             starts = [warm, cold]
         R = None
-        if self.settings.daqp_form == "ldp":
+        if ldp is not None:
+            Ri, X = ldp
+            n = H.shape[0]
+            A = np.empty((n + X.shape[0], n))
+            A[:n] = Ri
+            A[n:] = X
+            data = (np.eye(n), Ri.T @ f, A)
+        elif self.settings.daqp_form == "ldp":
             # least-distance form (Arnstrom et al. 2022, Sec. 2): u = R z + R^-T f with
             # H = R' R turns min 1/2 z'Hz + f'z into min 1/2 |u|^2 - const; the bounds become
             # the rows R^-1 u, the constraints C R^-1 u (DAQP's own transformation, done
@@ -468,13 +570,13 @@ class FlatnessMpc:
             if R is not None:  # R^-1 by LAPACK's triangular inverse (n^3/3 flops)
                 Ri, info = lapack.dtrtri(R, lower=0)
                 R = R if info == 0 else None
-        if R is not None:
+        if ldp is None and R is not None:
             n = H.shape[0]
             A = np.empty((n + C.shape[0], n))
             A[:n] = Ri
             A[n:] = blas.dtrmm(1.0, Ri, C, side=1, lower=0)  # C R^-1, triangular product
             data = (np.eye(n), Ri.T @ f, A)
-        else:
+        elif ldp is None:
             Ri, data = None, (H, f, C)
         its, flag = 0, -1
         for sense in starts:
@@ -494,6 +596,55 @@ class FlatnessMpc:
         if Ri is not None:
             z = Ri @ z
         return z, np.asarray(info["lam"], float), flag, its
+
+    @staticmethod
+    def _ldp_factor(H: np.ndarray, C: np.ndarray, order: np.ndarray,
+                    prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(order, R^-1, C[:, order] R^-1)`` with ``R' R = H[order, order]`` (``R`` upper
+        triangular; every row of ``C``), or ``None`` if ``H`` is not numerically positive
+        definite there. With ``prev`` the factor of a leading part of ``order``, only the new
+        variables' block is computed (bordered Cholesky): with ``H = [[H11, H12], [H21,
+        H22]]``, ``R12 = R1^-T H12``, ``R22' R22 = H22 - R12' R12`` and
+
+            R^-1 = [[R1^-1, -R1^-1 R12 R22^-1], [0, R22^-1]],
+            C R^-1 = [C1 R1^-1, (C2 - (C1 R1^-1) R12) R22^-1],
+
+        ``O(n^2 a + m n a)`` flops for ``a`` new variables against ``O(n^3 + m n^2)``."""
+        n1 = 0 if prev is None else prev[0].size
+        if prev is not None and not (order.size >= n1 and np.array_equal(order[:n1], prev[0])):
+            prev, n1 = None, 0
+        if prev is not None and order.size == n1:
+            return prev
+        if prev is None:
+            try:
+                R = linalg.cholesky(H[np.ix_(order, order)], lower=False, check_finite=False)
+            except linalg.LinAlgError:
+                return None
+            Ri, info = lapack.dtrtri(R, lower=0)
+            if info != 0:
+                return None
+            return order, Ri, blas.dtrmm(1.0, Ri, C[:, order], side=1, lower=0)
+        _, Ri1, X1 = prev
+        a = order[n1:]
+        R12 = Ri1.T @ H[np.ix_(prev[0], a)]  # R1^-T H12
+        try:
+            R22 = linalg.cholesky(H[np.ix_(a, a)] - R12.T @ R12, lower=False,
+                                  check_finite=False)
+        except linalg.LinAlgError:
+            return FlatnessMpc._ldp_factor(H, C, order, None)
+        Ri22, info = lapack.dtrtri(R22, lower=0)
+        if info != 0:
+            return FlatnessMpc._ldp_factor(H, C, order, None)
+        n = order.size
+        Ri = np.zeros((n, n))
+        Ri[:n1, :n1] = Ri1
+        Ri[:n1, n1:] = -(Ri1 @ R12) @ Ri22
+        Ri[n1:, n1:] = Ri22
+        X = np.empty((C.shape[0], n))
+        X[:, :n1] = X1
+        X[:, n1:] = (C[:, a] - X1 @ R12) @ Ri22
+        return order, Ri, X
 
     def build(self, k: int, x_k: np.ndarray, attitude, reference: Plan):
         """QP data ``(H, f, C, lower, upper, lb, ub)`` in the backends' form, variables
@@ -750,6 +901,7 @@ class FlatnessMpc:
                                          key_los, key_rw, 3 * _KEY + np.arange(9)])
         C = np.vstack([C_los, C_rw, C_eq])
         self._n_los_rows = C_los.shape[0]
+        self._n_rw_rows = C_rw.shape[0]
         lo = np.concatenate([np.full(up_los.size, -np.inf), lo_rw, b_eq])
         up = np.concatenate([up_los, up_rw, b_eq])
         return C, lo, up, lb, ub
