@@ -324,3 +324,66 @@ def test_misalignment_draw_per_run_keeps_noise_per_impulse():
     assert np.ptp(th, axis=0).min() > 0.0 and np.ptp(add, axis=0).max() == 0.0
     with pytest.raises(InputError, match="misalignment_draw"):
         load_scenario(None, "impulsive", {"mishaps": {"misalignment_draw": "sometimes"}})
+
+
+def test_per_step_qp_statuses_counted_in_run_and_campaign(monkeypatch):
+    """Every program's outcome is recorded per step: a DAQP flag-4 point that passes the row
+    check counts as ``optimal_inexact``, one that fails it as ``rejected_optimal_inexact``
+    (and the step as infeasible), a failed hard program at k = 0 before the soft one; the
+    counts and the campaign totals are compared with a tally of the injected outcomes."""
+    from proxops.control.qp_backends import BackendResult, DaqpBackend
+    from proxops.scenarios.nrho.sweep import _mc_summary
+
+    orig = DaqpBackend.solve
+    calls: list[str] = []
+
+    def solve(self, f, lower, upper, sense=None):
+        res = orig(self, f, lower, upper, sense)
+        i = len(calls)
+        if i == 0:  # k = 0, hard program: reported infeasible -> the soft one is solved
+            res = BackendResult(None, False, "infeasible", res.iterations, res.solve_time)
+        elif i == 3:  # a genuine optimum relabelled as DAQP flag 4: passes the row check
+            res = BackendResult(res.z, True, "optimal_inexact", res.iterations, res.solve_time)
+        elif i == 5:  # flag 4 with a point far outside the rows: rejected by the row check
+            res = BackendResult(res.z + 1e4, True, "optimal_inexact", res.iterations,
+                                res.solve_time)
+        calls.append(res.status)
+        return res
+
+    monkeypatch.setattr(DaqpBackend, "solve", solve)
+    sc = load_scenario(overrides={"controller": {"n_intervals": 6}})
+    r = simulate(sc, "robust", 7, record=False)
+    m = r.metrics
+    # the tally of the injected schedule: 7 solves for 6 steps (k = 0: hard then soft)
+    assert calls[:6] == ["infeasible", "optimal", "optimal", "optimal_inexact", "optimal",
+                         "optimal_inexact"] and len(calls) == 7
+    assert m["qp_attempt_status_counts"] == {"infeasible": 1, "optimal": 4,
+                                             "optimal_inexact": 1,
+                                             "rejected_optimal_inexact": 1}
+    assert m["qp_status_counts"] == {"optimal": 4, "optimal_inexact": 1,
+                                     "rejected_optimal_inexact": 1}
+    assert m["qp_infeasible"] == 1 and m["qp_first_infeasible_step"] == 4
+    assert sum(m["qp_status_counts"].values()) == 6
+    # campaign summary: totals over runs and the number of runs with each outcome
+    rec = {"error": None, "result": {"robust": m, "nominal": m}}
+    other = {**m, "qp_status_counts": {"optimal": 6},
+             "qp_attempt_status_counts": {"optimal": 7}}
+    s = _mc_summary([rec, {"error": None, "result": {"robust": other, "nominal": other}}])
+    assert s["robust"]["qp_status_steps"] == {"optimal": 10, "optimal_inexact": 1,
+                                              "rejected_optimal_inexact": 1}
+    assert s["robust"]["qp_status_runs"] == {"optimal": 2, "optimal_inexact": 1,
+                                             "rejected_optimal_inexact": 1}
+    assert s["robust"]["qp_attempt_status_steps"]["optimal"] == 11
+    assert s["robust"]["qp_attempt_status_runs"]["infeasible"] == 1
+
+
+def test_continuous_per_step_qp_statuses():
+    """The continuous loop records one outcome per step, agreeing with the plans' own
+    statuses (a solved step's outcome is its solver status, a failed one's the last tried)."""
+    sc = load_scenario(preset="continuous", overrides={"controller": {"n_intervals": 3}})
+    r = simulate(sc, "robust", 3, record=False)
+    assert len(r.qp_attempts) == 3
+    assert sum(r.metrics["qp_status_counts"].values()) == 3
+    for ok, st, att in zip(r.qp_ok, r.qp_status, r.qp_attempts, strict=True):
+        assert (att[-1] == st) if ok else (att[-1] != "optimal")
+    assert sum(r.metrics["qp_attempt_status_counts"].values()) == sum(map(len, r.qp_attempts))

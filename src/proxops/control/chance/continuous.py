@@ -313,6 +313,7 @@ class ContinuousChanceMpc:
         kinds = ["hard", "soft"] if k == 0 else ["soft"]
         res, kind = None, kinds[0]
         c = None
+        attempts: list[str] = []
         for kind in kinds:
             be, C = self._backend(k, kind)
             f, lo, hi, c = self._vectors(k, x, mean, cov, u_state, kind)
@@ -321,11 +322,15 @@ class ContinuousChanceMpc:
                 r = C @ res.z
                 viol = float(max(np.max(r - hi), np.max(lo - r)))
                 if viol > 1e-6 * (1.0 + float(np.max(np.abs(hi[np.isfinite(hi)])))):
+                    attempts.append(f"rejected_{res.status}")
                     res = type(res)(None, False, f"inaccurate (rows violated by {viol:.3g})",
                                     res.iterations, res.solve_time)
                     continue
+                attempts.append(res.status)
                 break
+            attempts.append(res.status)
         zeta = None if not res.ok else res.z.reshape(self.n_c, 3) * _SU
         pred = None if zeta is None else c + (d.Gz @ (zeta.ravel() / _SU)).reshape(-1, 6)
         return ChancePlan(k, zeta, res.ok, res.status, res.solve_time,
-                          time.perf_counter() - w0 - res.solve_time, kind, pred)
+                          time.perf_counter() - w0 - res.solve_time, kind, pred,
+                          res.iterations, tuple(attempts))

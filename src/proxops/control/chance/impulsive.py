@@ -322,6 +322,7 @@ class ImpulsiveChanceMpc:
         kind = kinds[0]
         warm = self._warm_working_set(k)
         self._ws = None
+        attempts: list[str] = []
         for kind in kinds:
             be, scale, extra = self._backend(k, kind)
             f, lower, up = self._vectors(k, x, mean, cov, kind, scale, extra)
@@ -334,16 +335,20 @@ class ImpulsiveChanceMpc:
                 # verify the returned point against the rows and reject it if it violates
                 viol = float(np.max(be_rows(be) @ res.z - up)) if kind == "soft" else 0.0
                 if viol > 1e-6 * (1.0 + float(np.max(np.abs(up)))):
+                    attempts.append(f"rejected_{res.status}")
                     res = type(res)(None, False, f"inaccurate (rows violated by {viol:.3g} m)",
                                     res.iterations, res.solve_time)
                     continue
+                attempts.append(res.status)
                 last = getattr(be, "last_sense", None)
                 if last is not None:
                     self._ws = (k, last[:3 * (N + 1) + 5 * self.n_samples])
                 break
+            attempts.append(res.status)
         mean = np.zeros(6) if mean is None else np.asarray(mean, float)
         c = d.F @ x + d.Gdx @ mean
         dv = None if not res.ok else res.z[:3 * (N + 1)].reshape(N + 1, 3) * _SV
         pred = None if dv is None else c + (d.G @ dv.ravel()).reshape(-1, 6)
         return ChancePlan(k, dv, res.ok, res.status, res.solve_time,
-                       time.perf_counter() - w0 - res.solve_time, kind, pred, res.iterations)
+                       time.perf_counter() - w0 - res.solve_time, kind, pred, res.iterations,
+                       tuple(attempts))

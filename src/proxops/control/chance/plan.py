@@ -20,6 +20,11 @@ class ChancePlan:
     equality at ``k = 0``; ``"soft"``: the gated penalty); ``predicted`` holds the predicted
     mean states at the LOS samples ``(n_samples, 6)``; ``iterations`` the solver's iterations
     on the program that gave the plan (or the last one tried; -1 if not reported).
+    ``attempts`` names the outcome of every program tried at this step, in order (at ``k = 0``
+    the hard program, then the soft one if the first failed): the solver's status
+    (``"optimal"``, DAQP's ``"optimal_inexact"`` (flag 4), ``"infeasible"``,
+    ``"iteration_limit"``, ...), or ``"rejected_<status>"`` when the solver reported success
+    but the point failed the post-solve row check; the last entry is the step's outcome.
     """
 
     k: int
@@ -31,3 +36,4 @@ class ChancePlan:
     terminal: str = "soft"
     predicted: np.ndarray | None = field(default=None, repr=False)
     iterations: int = -1
+    attempts: tuple[str, ...] = ()

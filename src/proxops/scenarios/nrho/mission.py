@@ -20,6 +20,7 @@ applied (``infeasible_action = "previous-plan"``) or none (``"zero"``), notes 11
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -97,6 +98,8 @@ class NrhoRun:
     x_final: np.ndarray
     los_margin: np.ndarray         # min margin over the 5 rows on the fine grid
     metrics: dict[str, Any] = field(default_factory=dict)
+    qp_attempts: list[tuple[str, ...]] = field(default_factory=list)
+    """Per MPC step, the outcome of every program tried (:attr:`ChancePlan.attempts`)."""
 
 
 def _mishap_draws(sc: NrhoScenario, rng: np.random.Generator, n: int) -> tuple:
@@ -147,6 +150,7 @@ class _Loop:
         self.est_std = np.zeros((N, 6))
         self.ok = np.zeros(N, bool)
         self.status: list[str] = []
+        self.attempts: list[tuple[str, ...]] = []
         self.solve_s = np.zeros(N)
         self.build_s = np.zeros(N)
         self.ts, self.xs, self.keep = [0.0], [sc.x0.copy()], [True]
@@ -164,6 +168,7 @@ class _Loop:
     def solved(self, k: int, plan: Any) -> None:
         self.ok[k] = plan.ok
         self.status.append(plan.status)
+        self.attempts.append(tuple(plan.attempts) or (plan.status,))
         self.solve_s[k], self.build_s[k] = plan.solve_s, plan.build_s
 
     def trace(self, t: float, x: np.ndarray, node: bool) -> None:
@@ -182,7 +187,8 @@ class _Loop:
         keep = np.ones(t.size, bool) if record else np.asarray(self.keep)
         run = NrhoRun(self.controller, t[keep], x[keep], np.arange(self.N + 1) * self.dt,
                       self.x_nodes, dv_cmd, dv_true, self.est_mean, self.est_std, self.ok,
-                      self.status, self.solve_s, self.build_s, x[-1], margin)
+                      self.status, self.solve_s, self.build_s, x[-1], margin,
+                      qp_attempts=self.attempts)
         run.metrics = _metrics(self.sc, run, self.bias)
         if not record:  # the trace returned is thinned; the margins stay those checked
             run.los_margin = margin[keep[:margin.size]]
@@ -352,6 +358,14 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     return run
 
 
+def _counts(statuses: Iterable[str]) -> dict[str, int]:
+    """``{status: count}``, sorted by status."""
+    out: dict[str, int] = {}
+    for st in statuses:
+        out[st] = out.get(st, 0) + 1
+    return dict(sorted(out.items()))
+
+
 def _metrics(sc: NrhoScenario, run: NrhoRun, bias: np.ndarray) -> dict[str, Any]:
     viol = run.los_margin < -1e-9
     n_bad = int(np.sum(viol))
@@ -369,6 +383,10 @@ def _metrics(sc: NrhoScenario, run: NrhoRun, bias: np.ndarray) -> dict[str, Any]
         "qp_infeasible": int(np.sum(~run.qp_ok)),
         "qp_first_infeasible_step": (int(np.argmin(run.qp_ok)) if not run.qp_ok.all()
                                      else None),
+        # the outcome of each step's program (the last one tried) and of every program tried
+        # (solver status, e.g. DAQP flag 4 "optimal_inexact"; "rejected_*": failed row check)
+        "qp_status_counts": _counts(a[-1] for a in run.qp_attempts),
+        "qp_attempt_status_counts": _counts(s for a in run.qp_attempts for s in a),
         "qp_solve_median_s": float(np.median(run.qp_solve_s)),
         "qp_solve_max_s": float(np.max(run.qp_solve_s)),
         "qp_step_median_s": float(np.median(run.qp_solve_s + run.qp_build_s)),

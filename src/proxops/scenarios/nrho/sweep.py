@@ -15,6 +15,7 @@ Both go through :func:`proxops.campaign.run_campaign` (local processes or Dask).
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +69,15 @@ def mc_task(case: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _sum_counts(counts: Iterable[dict[str, int]]) -> dict[str, int]:
+    """The sum of ``{status: count}`` dicts, sorted by status."""
+    out: dict[str, int] = {}
+    for c in counts:
+        for k, v in c.items():
+            out[k] = out.get(k, 0) + int(v)
+    return dict(sorted(out.items()))
+
+
 def _mc_summary(records: list[dict]) -> dict[str, Any]:
     rows = {c: [r["result"][c] for r in records if r["error"] is None] for c in
             ("robust", "nominal")}
@@ -94,6 +104,14 @@ def _mc_summary(records: list[dict]) -> dict[str, Any]:
             if n else None,
             "qp_step_median_s": float(np.median([r["qp_step_median_s"] for r in rs]))
             if n else None,
+            # per-step QP outcomes summed over the runs (steps) and runs with >= 1 of each
+            "qp_status_steps": _sum_counts(r.get("qp_status_counts", {}) for r in rs),
+            "qp_status_runs": _sum_counts({k: 1 for k in r.get("qp_status_counts", {})}
+                                          for r in rs),
+            "qp_attempt_status_steps": _sum_counts(r.get("qp_attempt_status_counts", {})
+                                                   for r in rs),
+            "qp_attempt_status_runs": _sum_counts(
+                {k: 1 for k in r.get("qp_attempt_status_counts", {})} for r in rs),
         }
     if rows["robust"] and rows["nominal"]:
         if out["nominal"]["dv_l1_mean_m_s"] > 0:
