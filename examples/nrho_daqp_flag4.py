@@ -41,7 +41,10 @@ def _logged_solve(self, f, lower, upper, sense=None):
 def main() -> None:
     qp_backends.DaqpBackend.solve = _logged_solve
     seeds = [int(a) for a in sys.argv[1:]] or [1000]
-    sc = load_scenario(None, "continuous", {"controller": {"tightening_end": "t_f"}})
+    # the program and start this measurement was made on (before eliminate_fixed and the
+    # continuous warm start existed): the full program, each workspace's own last state
+    sc = load_scenario(None, "continuous", {"controller": {
+        "tightening_end": "t_f", "eliminate_fixed": False, "warm_start": "workspace"}})
     for seed in seeds:
         for ctrl in ("robust", "nominal"):
             _LOG.clear()

@@ -89,7 +89,8 @@ def replay(mpc, steps, mode, reference: dict | None = None) -> dict:
 
 
 def main() -> None:
-    sc = load_scenario()
+    # the full 123-variable program this measurement was made on (before eliminate_fixed)
+    sc = load_scenario(overrides={"controller": {"eliminate_fixed": False}})
     mpc = model(sc).mpc
     for seed in (1, 1000, 1001):
         steps = recorded_steps(sc, mpc, seed)

@@ -252,3 +252,58 @@ def test_daqp_flag_4_is_optimal_inexact_with_its_violation_measured():
     # every flag DAQP documents (and the undocumented 4) has a name, none falls back to digits
     for flag in (1, 2, 4, -1, -2, -3, -4, -5, -6, -7, -8):
         assert not DaqpBackend._FLAGS[flag].lstrip("-").isdigit()
+
+
+def _solve_full(d):
+    """The full program of ``qp_data`` (``min 1/2 z'Hz + f'z``, ``lb <= z <= ub`` if given,
+    ``lower <= C z <= upper``) solved here in a fresh DAQP model (its first ``len(bupper) -
+    rows`` constraints are bounds on the first variables): the point and the objective."""
+    import daqp
+
+    bu = np.minimum(np.concatenate([d.get("ub", np.zeros(0)), d["upper"]]), 1e30)
+    bl = np.maximum(np.concatenate([d.get("lb", np.zeros(0)), d["lower"]]), -1e30)
+    m = daqp.Model()
+    m.settings = {"primal_tol": 1e-8, "iter_limit": 5000}
+    m.setup(np.ascontiguousarray(d["H"]), np.asarray(d["f"], float),
+            np.ascontiguousarray(d["C"]), bu, bl)
+    z, _fval, flag, _info = m.solve()
+    assert flag > 0
+    z = np.asarray(z)
+    return z, 0.5 * z @ d["H"] @ z + d["f"] @ z
+
+
+def test_eliminated_braking_impulse_gives_the_full_programs_plans():
+    """``eliminate_fixed`` (default) solves the soft program without dV_{k+N} (120 of 123
+    variables); the plans and objective values equal those of the full program, built by
+    ``qp_data`` and solved here, along a robust closed loop."""
+    from dataclasses import replace
+
+    o = nrho("4:1")
+    s = ImpulsiveMpcSettings(n_intervals=N)
+    tab = relative_stm_table(o, 0.5 * o.period, s.dt_s / s.n_los, 2 * N * s.n_los)
+    cone = LosCone.from_half_angle(30.0, 5.0)
+    red = ImpulsiveChanceMpc(tab, s, cone)
+    full = ImpulsiveChanceMpc(tab, replace(s, eliminate_fixed=False), cone)
+    rng = np.random.default_rng(5)
+    cov = _random_cov(rng) * 0.05
+    mean = np.array([0.0, 0.0, 0.0, 2e-5, -1e-5, 1e-5])
+    x = np.array([400.0, 200.0, 200.0, 0.1, 0.0, 0.1])
+    for k in range(N):
+        m_k, c_k = (None, None) if k == 0 else (mean, cov)
+        p = red.plan(k, x, m_k, c_k)
+        q = full.plan(k, x, m_k, c_k)
+        assert p.ok and q.ok
+        if k >= 1:
+            be = red._backend(k, "soft")[0]
+            assert be.keep.size == 3 * N and np.array_equal(be.keep, np.arange(3 * N))
+            assert np.all(p.control[N] == 0.0)
+            d = red.qp_data(k, x, m_k, c_k)
+            assert d["H"].shape == (3 * (N + 1),) * 2  # the full program
+            z, fval = _solve_full(d)
+            zp = p.control.ravel() * 1e3  # mm/s, the solver unit
+            assert np.max(np.abs(zp - z)) < 1e-5  # mm/s (impulses ~50 mm/s)
+            assert 0.5 * zp @ d["H"] @ zp + d["f"] @ zp == pytest.approx(fval, rel=1e-9,
+                                                                         abs=1e-9)
+        assert np.max(np.abs(p.control - q.control)) < 1e-9  # m/s
+        x = full.predict_next_node(k, x, q.control[0])
+        x = x + np.concatenate([rng.normal(0, 0.05, 3), rng.normal(0, 2e-5, 3)])

@@ -387,3 +387,59 @@ def test_continuous_per_step_qp_statuses():
     for ok, st, att in zip(r.qp_ok, r.qp_status, r.qp_attempts, strict=True):
         assert (att[-1] == st) if ok else (att[-1] != "optimal")
     assert sum(r.metrics["qp_attempt_status_counts"].values()) == sum(map(len, r.qp_attempts))
+
+
+def test_continuous_fixed_points_eliminated_and_warm_started_same_plans():
+    """``eliminate_fixed`` (the continuity rows fix the first 3 control points: 123 of 132
+    variables, no equality rows) and the warm starts give the plans of the full program with
+    its equalities, built by ``qp_data`` and solved here, along a robust loop whose
+    continuity rows are non-zero; the continuity of the reduced plans holds exactly."""
+    from dataclasses import replace
+
+    import daqp
+
+    from proxops.control.chance.continuous import ContinuousChanceMpc
+    from proxops.scenarios.nrho.mission import model
+
+    sc = load_scenario(preset="continuous", overrides={"controller": {"n_intervals": 5}})
+    m = model(sc)
+    base = sc.controller.continuous_settings()
+    assert base.eliminate_fixed
+    mpcs = {(e, w): ContinuousChanceMpc(m.table, replace(base, eliminate_fixed=e,
+                                                         warm_start=w), sc.cone)
+            for e in (True, False) for w in ("previous-step", "shifted", "workspace")}
+    mean = np.array([0.0, 0.0, 0.0, 1e-5, -1e-5, 5e-6])
+    cov = np.diag([0.05, 0.05, 0.05, 2e-6, 2e-6, 2e-6])
+    rng = np.random.default_rng(11)
+    x, u_state = sc.x0.copy(), None
+    ref = mpcs[(False, "workspace")]
+    for k in range(5):
+        mk, ck = (None, None) if k == 0 else (mean, cov)
+        plans = {key: mp.plan(k, x, mk, ck, u_state) for key, mp in mpcs.items()}
+        assert all(p.ok for p in plans.values())
+        d = ref.qp_data(k, x, mk, ck, u_state, kind=plans[(False, "workspace")].terminal)
+        md = daqp.Model()
+        md.settings = {"primal_tol": 1e-8, "iter_limit": 5000}
+        md.setup(np.ascontiguousarray(d["H"]), d["f"], np.ascontiguousarray(d["C"]),
+                 np.minimum(d["upper"], 1e30), np.maximum(d["lower"], -1e30))
+        z, _f, flag, _i = md.solve()
+        assert flag > 0
+        z = np.asarray(z)
+        obj = 0.5 * z @ d["H"] @ z + d["f"] @ z
+        for key, p in plans.items():
+            zp = p.control.ravel() * 1e6  # um/s^2, the solver unit
+            assert np.max(np.abs(zp - z)) < 1e-6 * (1 + np.max(np.abs(z))), key
+            assert 0.5 * zp @ d["H"] @ zp + d["f"] @ zp == pytest.approx(obj, rel=1e-9,
+                                                                         abs=1e-9)
+            if u_state is not None:  # (u, u', u'')(t_k) continue the previous plan
+                red = mpcs[(True, "previous-step")]
+                for nu in range(3):
+                    assert np.allclose(red.accel(p.control, 0.0, nu)[0], u_state[nu],
+                                       rtol=1e-9, atol=1e-12 * 10.0 ** (-2 * nu))
+        zeta = plans[(False, "workspace")].control
+        u_state = np.vstack([ref.accel(zeta, 540.0, nu)[0] for nu in range(3)])
+        assert np.abs(u_state).max() > 1e-7  # the continuity rows are not trivial
+        x = ref.predict_next_node(k, x, zeta)
+        x = x + np.concatenate([rng.normal(0, 0.05, 3), rng.normal(0, 2e-5, 3)])
+    red = mpcs[(True, "previous-step")]._backend(1, "soft")[0]
+    assert red.reduction["free"].size == 3 * (mpcs[(True, "workspace")].n_c - 3)

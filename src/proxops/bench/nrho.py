@@ -186,11 +186,18 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
         steps.append((k, run1.x_nodes[k].copy(), mean.copy(), cov.copy(), u_state))
         p = ref.plan(k, run1.x_nodes[k], mean, cov, u_state)
         zeta = p.control if p.ok else zeta
+    be1 = ref._backend(1, "soft")[0]
+    red = getattr(be1, "reduction", None)
     out: dict[str, Any] = {"continuous_stm_precompute": _stats(stm),
                            "continuous_qp_prepare_s": prep,
-                           "continuous_qp_size": {"variables": 3 * ref.n_c,
-                                                  "rows": int(ref._backend(1, "soft")[1]
-                                                              .shape[0])}}
+                           "continuous_qp_size": {
+                               "variables": 3 * ref.n_c,
+                               "rows": int(ref._backend(1, "soft")[1].shape[0]),
+                               # after eliminate_fixed: the program DAQP solves
+                               "variables_solved": (3 * ref.n_c if red is None
+                                                    else int(red["free"].size)),
+                               "rows_solved": int(be1._C.shape[0]) if hasattr(be1, "_C")
+                               else None}}
     sols: dict[str, list] = {}
     for name, mpc in mpcs.items():
         out[f"continuous_qp_step_{name}"], sols[name] = _replay(mpc, steps)
@@ -224,6 +231,12 @@ def run_continuous(seed: int = 1) -> dict[str, Any]:
     }
     out["continuous_target_qp_step_s"] = 12e-3
     return out
+
+
+def _n_solved(mpc: Any, n: int) -> int:
+    """Variables of the impulsive soft program DAQP solves (``eliminate_fixed``)."""
+    keep = getattr(mpc._backend(1, "soft")[0], "keep", None)
+    return n if keep is None else int(keep.size)
 
 
 def run(seed: int = 1) -> dict[str, Any]:
@@ -272,7 +285,9 @@ def run(seed: int = 1) -> dict[str, Any]:
                            "load_avg_1min": os.getloadavg()[0],
                            "stm_precompute": _stats(stm), "qp_prepare_s": prep,
                            "qp_size": {"variables": 3 * (c.n_intervals + 1),
-                                       "los_rows": 5 * c.n_los * c.n_intervals}}
+                                       "los_rows": 5 * c.n_los * c.n_intervals,
+                                       "variables_solved": _n_solved(ref, 3 * (c.n_intervals
+                                                                               + 1))}}
     sols: dict[str, list] = {}
     for name, mpc in mpcs.items():
         out[f"impulsive_qp_step_{name}"], sols[name] = _replay(mpc, steps)

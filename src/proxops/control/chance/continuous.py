@@ -60,6 +60,19 @@ class ContinuousMpcSettings(ChanceTarget):
     tightening_end: str = "horizon"
     """[AMB] ``"horizon"``: the LOS rows are tightened over the whole sliding horizon
     ``[t_k, t_{k+N}]`` (notes 6.2); ``"t_f"``: only up to the manoeuvre's end ``t_N``."""
+    eliminate_fixed: bool = True
+    """Solve for the free control points only: the continuity rows ``(u, u', u'')(t_k)`` =
+    the previous plan's (zero at ``k = 0``) fix the first ``3`` control points (clamped knots,
+    notes 11.7), which are computed from them (a 9 x 9 triangular system) and substituted
+    into the cost and the other rows: 123 instead of 132 variables and no equality rows, the
+    same minimizer (docs/BENCHMARKS.md). ``False``: the full program with the equalities."""
+    warm_start: str = "previous-step"
+    """DAQP's starting working set at step ``k``: ``"previous-step"``, step ``k - 1``'s
+    optimal working set at the same constraint indices; ``"shifted"``, that set moved one
+    interval forward (LOS sample ``s`` -> ``s - n_los``, acceleration sample ``m`` ->
+    ``m - n_u``); ``"workspace"``, whatever step ``k``'s own workspace last held (the
+    previous run's solve of the same step in a campaign, empty in the first; the behaviour
+    before this option existed). Measured in docs/BENCHMARKS.md."""
     horizon_end: str = "sliding"
     """[AMB] ``"sliding"``: the horizon slides past ``t_N`` with the gated terminal penalty on
     every node at or after ``t_N`` (notes 6.2-6.3); ``"t_f"``: a horizon that shrinks to the
@@ -67,6 +80,9 @@ class ContinuousMpcSettings(ChanceTarget):
     dropped and only the node ``t_N`` carries the terminal penalty."""
 
     def __post_init__(self) -> None:
+        if self.warm_start not in ("previous-step", "shifted", "workspace"):
+            raise InputError("warm_start", self.warm_start,
+                             "must be previous-step, shifted or workspace")
         if self.tightening_end not in ("horizon", "t_f"):
             raise InputError("tightening_end", self.tightening_end, "must be horizon or t_f")
         if self.horizon_end not in ("sliding", "t_f"):
@@ -127,6 +143,10 @@ class ContinuousChanceMpc:
         self._Ku = np.kron(self.spline.basis(tu), np.eye(3))  # (3 N n_u, 3 n_c)
         self._K0 = np.vstack([np.kron(self.spline.basis([0.0], nu), np.eye(3))
                               for nu in range(3)])  # (9, 3 n_c)
+        # the control points the continuity rows fix (clamped knots: the first 3, notes 11.7)
+        fix = np.flatnonzero((self._K0 != 0).any(axis=0))
+        self._fix = fix if fix.size == self._K0.shape[0] else None
+        self._ws: tuple[int, np.ndarray] | None = None  # (k, optimal working set of step k)
         # composite Simpson weights from 0 to every sample (samples at multiples of n_quad)
         nS = N * s.n_los
         W = np.zeros((nS, M + 1))
@@ -196,6 +216,9 @@ class ContinuousChanceMpc:
         return 2.0 * H
 
     def _backend(self, k: int, kind: str):
+        """Solver workspace of step ``k`` and the full rows ``[LOS; |u| samples; continuity
+        (9); terminal equality (hard only)]``. With :attr:`ContinuousMpcSettings.
+        eliminate_fixed` the workspace holds the reduced program of :meth:`_reduction`."""
         d = self.step_data(k)
         if kind in d.backends:
             return d.backends[kind]
@@ -205,10 +228,47 @@ class ContinuousChanceMpc:
         rows = [C_los, self._Ku, self._K0]
         if kind == "hard":
             rows.append(d.Gz[-6:])
-        be = make_backend(s.backend, self._hessian(k, kind), np.vstack(rows), np.zeros(0),
-                          np.zeros(0))
-        d.backends[kind] = (be, np.vstack(rows))
+        C = np.vstack(rows)
+        H = self._hessian(k, kind)
+        red = self._reduction(H, C) if s.eliminate_fixed and self._fix is not None else None
+        if red is None:
+            be = make_backend(s.backend, H, C, np.zeros(0), np.zeros(0))
+        else:
+            fr, rk = red["free"], red["rows"]
+            be = make_backend(s.backend, H[np.ix_(fr, fr)], np.ascontiguousarray(C[rk][:, fr]),
+                              np.zeros(0), np.zeros(0))
+        be.reduction = red
+        d.backends[kind] = (be, C)
         return d.backends[kind]
+
+    def _shift(self, old: np.ndarray) -> np.ndarray:
+        """A working set of step ``k - 1`` moved one interval forward (``"shifted"``): the
+        LOS rows by ``5 n_los``, the acceleration rows by ``3 n_u``; other rows as they are."""
+        s = self.settings
+        new = old.copy()
+        n_los = self.n_samples * self.A.shape[0]
+        n_u = self._Ku.shape[0]
+        for a, n, d in ((0, n_los, self.A.shape[0] * s.n_los), (n_los, n_u, 3 * s.n_u)):
+            new[a:a + n - d] = old[a + d:a + n]
+            new[a + n - d:a + n] = 0
+        return new
+
+    def _reduction(self, H: np.ndarray, C: np.ndarray) -> dict[str, np.ndarray]:
+        """The program without the control points fixed by the continuity rows.
+
+        With ``z = [z_x; z_r]`` (``z_x`` the fixed coordinates), ``K0_x z_x = u0`` gives
+        ``z_x``; substituted: ``min 1/2 z_r' H_rr z_r + (f_r + H_rx z_x)' z_r`` subject to the
+        other rows ``lower - C_x z_x <= C_r z_r <= upper - C_x z_x`` (the constant dropped):
+        the same minimizer as the full program, whose continuity rows then hold exactly.
+        """
+        fx = self._fix
+        fr = np.setdiff1d(np.arange(H.shape[0]), fx)
+        n0 = self.n_samples * self.A.shape[0] + self._Ku.shape[0]  # first continuity row
+        cont = np.arange(n0, n0 + self._K0.shape[0])
+        rk = np.setdiff1d(np.arange(C.shape[0]), cont)
+        return {"fixed": fx, "free": fr, "rows": rk, "cont": cont,
+                "K0x": self._K0[:, fx], "Cx": C[rk][:, fx], "Hrx": H[np.ix_(fr, fx)]}
+
 
     def prepare(self, steps: range | None = None) -> float:
         """Build the data and workspaces of the given steps (all by default) [s]."""
@@ -314,10 +374,34 @@ class ContinuousChanceMpc:
         res, kind = None, kinds[0]
         c = None
         attempts: list[str] = []
+        s = self.settings
+        warm = (self._ws[1] if s.warm_start != "workspace" and s.backend == "daqp"
+                and self._ws is not None and self._ws[0] == k - 1 else None)
+        if warm is not None and s.warm_start == "shifted":
+            warm = self._shift(warm)
+        self._ws = None
         for kind in kinds:
             be, C = self._backend(k, kind)
             f, lo, hi, c = self._vectors(k, x, mean, cov, u_state, kind)
-            res = be.solve(f, lo, hi)
+            red = be.reduction
+            if red is None:
+                ff, ll, hh = f, lo, hi
+            else:
+                # (u, u', u'')(t_k) = K0 z fixes z_x: substitute it (see _reduction)
+                zx = np.linalg.solve(red["K0x"], lo[red["cont"]])
+                sh = red["Cx"] @ zx
+                ff = f[red["free"]] + red["Hrx"] @ zx
+                ll, hh = lo[red["rows"]] - sh, hi[red["rows"]] - sh
+            sense = None
+            if warm is not None and kind == "soft" and warm.size == ll.size:
+                sense = warm.copy()
+                eq = ll == hh  # equality rows stay in the working set (DAQP: active, fixed)
+                sense[eq] = 5
+            res = be.solve(ff, ll, hh) if sense is None else be.solve(ff, ll, hh, sense=sense)
+            if res.ok and red is not None:
+                z = np.empty(C.shape[1])
+                z[red["fixed"]], z[red["free"]] = zx, res.z
+                res = type(res)(z, res.ok, res.status, res.iterations, res.solve_time)
             if res.ok:
                 r = C @ res.z
                 viol = float(max(np.max(r - hi), np.max(lo - r)))
@@ -327,6 +411,11 @@ class ContinuousChanceMpc:
                                     res.iterations, res.solve_time)
                     continue
                 attempts.append(res.status)
+                last = getattr(be, "last_sense", None)
+                if last is not None:  # the soft program's part (hard: terminal rows last)
+                    m_soft = (C.shape[0] - (6 if kind == "hard" else 0)
+                              - (0 if red is None else red["cont"].size))
+                    self._ws = (k, last[:m_soft])
                 break
             attempts.append(res.status)
         zeta = None if not res.ok else res.z.reshape(self.n_c, 3) * _SU

@@ -78,6 +78,13 @@ class ImpulsiveMpcSettings(ChanceTarget):
     tightening: str = "thesis"
     """``"thesis"`` (sum of per-disturbance worst cases, (4.26) corrected) or ``"gaussian"``
     (exact single-row quantile), see :func:`~proxops.control.chance.tightening.los_tightening`."""
+    eliminate_fixed: bool = True
+    """Solve the soft program without the variables that are zero at its optimum whatever
+    the state and estimate: those with no LOS row, no Hessian coupling and no gradient term
+    (cost ``r z_i^2``, 0 inside the box). With ``gamma_rhodot = 0`` that is the braking impulse
+    at the horizon's end ``dV_{k+N}``, which moves only the final sample's velocity (the LOS
+    rows act on positions): 120 instead of 123 variables, the same minimizer
+    (docs/BENCHMARKS.md). ``False``: the full program."""
     warm_start: str = "previous-step"
     """DAQP's starting working set at step ``k``: ``"previous-step"``, the optimal working set
     of step ``k - 1`` as it is (the same constraint indices, i.e. the same places in the
@@ -162,6 +169,7 @@ class ImpulsiveChanceMpc:
         mask = np.arange(N + 1)[None, :] <= (j[:, None] - 1)
         mask[-1, N] = True  # the final sample is after the braking impulse
         Phi *= mask[:, :, None, None]
+        Phi[-1, N] = np.eye(6)  # Phi(t_{k+N}, t_{k+N}), exactly (not P P^-1 in rounding)
         G = np.ascontiguousarray(Phi[:, :, :, 3:6].transpose(0, 2, 1, 3).reshape(nS * 6,
                                                                               3 * (N + 1)))
         Gdx = Phi.sum(axis=1)
@@ -208,18 +216,36 @@ class ImpulsiveChanceMpc:
             H = 2.0 * np.eye(nv)
             extra = 0
         else:
-            comp, w = self._terminal_weights()
-            r = (_SV / s.dv_cost_unit_m_s) ** 2
-            H = r * np.eye(nv)
-            for si in d.term_idx:
-                Gs = _SV * d.G[6 * si + comp]  # [m or m/s per mm/s]
-                H += (w[:, None] * Gs).T @ (w[:, None] * Gs)
-            H *= 2.0
+            H = self._soft_hessian(k)
             C, scale, extra = C_los, None, 0
-        be = make_backend(s.backend, H, C, -ub, ub)
+        keep = None
+        if kind == "soft" and s.eliminate_fixed:
+            keep = self._free_variables(H, C, d.term_G)
+            if keep.size == nv:
+                keep = None
+        C_full = C
+        if keep is not None:
+            H, C, ub = H[np.ix_(keep, keep)], C[:, keep], ub[keep]
+        be = make_backend(s.backend, H, np.ascontiguousarray(C), -ub, ub)
         be.rows_matrix = C
+        be.rows_full = C_full
+        be.keep = keep
         d.backends[kind] = (be, scale, extra)
         return d.backends[kind]
+
+    @staticmethod
+    def _free_variables(H: np.ndarray, C: np.ndarray, term_G: np.ndarray) -> np.ndarray:
+        """Indices of the variables kept by :attr:`ImpulsiveMpcSettings.eliminate_fixed`.
+
+        A variable ``i`` whose column of the rows ``C`` and of the terminal-gradient map
+        ``term_G`` is zero and whose Hessian row is zero off the diagonal enters the program
+        only as ``H_ii z_i^2 / 2`` with the box ``|z_i| <= ub_i``: its optimal value is 0 for
+        every state and estimate, so dropping it leaves the other variables' minimizer
+        unchanged (the objective separates).
+        """
+        off = H - np.diag(np.diag(H))
+        fixed = ~(C != 0).any(axis=0) & ~(off != 0).any(axis=0) & ~(term_G != 0).any(axis=0)
+        return np.flatnonzero(~fixed)
 
     def prepare(self, steps: range | None = None) -> float:
         """Build the data and solver workspaces of the given steps (all by default); returns
@@ -249,13 +275,14 @@ class ImpulsiveChanceMpc:
                 cov: np.ndarray | None = None, kind: str = "soft") -> dict[str, np.ndarray]:
         """The QP of step ``k`` as arrays (for cross-checks and the cvxpy baseline):
         ``min 1/2 z'Hz + f'z, lb <= z[:nb] <= ub, lower <= C z <= upper`` with ``z`` the
-        impulses in mm/s."""
+        impulses in mm/s (the full program, before :attr:`ImpulsiveMpcSettings.
+        eliminate_fixed`)."""
         be, scale, extra = self._backend(k, kind)
         f, lower, upper = self._vectors(k, x, mean, cov, kind, scale, extra)
         s = self.settings
         ub = np.tile(np.asarray(s.dv_max_m_s, float) / _SV, s.n_intervals + 1)
         H = 2.0 * np.eye(ub.size) if kind == "hard" else self._soft_hessian(k)
-        return {"H": H, "f": f, "C": be_rows(be), "lower": lower, "upper": upper,
+        return {"H": H, "f": f, "C": be.rows_full, "lower": lower, "upper": upper,
                 "lb": -ub, "ub": ub}
 
     def _soft_hessian(self, k: int) -> np.ndarray:
@@ -303,7 +330,7 @@ class ImpulsiveChanceMpc:
         old = self._ws[1]
         if s.warm_start == "previous-step":
             return old.copy()
-        nv, nr = 3 * (s.n_intervals + 1), 5 * s.n_los  # variables; LOS rows per interval
+        nv, nr = old.size - 5 * self.n_samples, 5 * s.n_los  # variables; LOS rows/interval
         new = np.zeros_like(old)
         new[:nv - 3] = old[3:nv]              # impulse i of step k = impulse i + 1 of k - 1
         new[nv:old.size - nr] = old[nv + nr:]  # sample s of step k = sample s + n_los
@@ -326,6 +353,9 @@ class ImpulsiveChanceMpc:
         for kind in kinds:
             be, scale, extra = self._backend(k, kind)
             f, lower, up = self._vectors(k, x, mean, cov, kind, scale, extra)
+            keep = getattr(be, "keep", None)
+            if keep is not None:
+                f = f[keep]
             if warm is not None and kind == "soft":
                 res = be.solve(f, lower, up, sense=warm)
             else:
@@ -342,7 +372,11 @@ class ImpulsiveChanceMpc:
                 attempts.append(res.status)
                 last = getattr(be, "last_sense", None)
                 if last is not None:
-                    self._ws = (k, last[:3 * (N + 1) + 5 * self.n_samples])
+                    self._ws = (k, last[:f.size + 5 * self.n_samples])
+                if keep is not None:  # the eliminated variables are zero (_free_variables)
+                    z = np.zeros(3 * (N + 1))
+                    z[keep] = res.z
+                    res = type(res)(z, res.ok, res.status, res.iterations, res.solve_time)
                 break
             attempts.append(res.status)
         mean = np.zeros(6) if mean is None else np.asarray(mean, float)

@@ -152,6 +152,7 @@ class ControllerSection:
     tightening: str = _I.tightening
     dv_cost_unit_m_s: float = _I.dv_cost_unit_m_s
     warm_start: str = _I.warm_start
+    eliminate_fixed: bool = _I.eliminate_fixed
     # continuous thrust (thesis Sec. 4.5.3)
     n_u: int = _C.n_u
     degree: int = _C.degree
