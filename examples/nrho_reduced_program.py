@@ -3,6 +3,7 @@
     python examples/nrho_reduced_program.py            # both actuations, ~1 CPU-minute
     python examples/nrho_reduced_program.py impulsive  # or continuous
     python examples/nrho_reduced_program.py --replay   # same programs, ~80 s CPU
+    python examples/nrho_reduced_program.py --divergence  # its last part alone, ~10 s
 
 What it shows: the per-step CPU time and the active-set iterations of the DAQP programs the
 closed loop solves (:func:`proxops.bench.nrho.in_loop_steps`: seeds 1, 1000, 1001 in one
@@ -19,8 +20,9 @@ both controllers) are recorded once and every continuous setting re-plans exactl
 (twice, each time from fresh workspaces), so the settings are compared on the same programs;
 it also prints the impulsive steps of seed 1 that need > 100 active-set iterations, and, for
 seed 1000 run alone with each continuous setting, the closed loop's effort beside the largest
-difference of the re-planned programs from the full program's plans (the sensitivity).
-Prints Markdown tables.
+difference of the re-planned programs from the full program's plans (the sensitivity), and
+the step-by-step divergence of seed 1000's robust loop between two starts of the full program
+(``workspace`` vs ``previous-step``). Prints Markdown tables.
 """
 
 from __future__ import annotations
@@ -209,10 +211,48 @@ def sensitivity(seed: int = 1000) -> list[dict]:
     return rows
 
 
+def divergence(seed: int = 1000) -> list[tuple[int, float, float]]:
+    """(k, largest position difference [m], largest relative plan difference) between the
+    robust loops of ``seed`` on the full program started from ``workspace`` and from
+    ``previous-step`` (each run alone)."""
+    from proxops.scenarios.nrho import load_scenario, mission, simulate
+
+    recs = {}
+    for ws in ("workspace", "previous-step"):
+        mission._CACHE.clear()
+        sc = load_scenario(None, "continuous", {"controller": {"eliminate_fixed": False,
+                                                               "warm_start": ws}})
+        mpc = mission.model(sc).mpc
+        orig, rows = mpc.plan, []
+
+        def rec(*a, _rows=rows, _orig=orig, **kw):
+            p = _orig(*a, **kw)
+            _rows.append((a[1].copy(), p.control if p.ok else None))
+            return p
+
+        mpc.plan = rec
+        try:
+            simulate(sc, "robust", seed, record=False)
+        finally:
+            del mpc.plan
+        recs[ws] = rows
+    out = []
+    for k, (ra, rb) in enumerate(zip(recs["workspace"], recs["previous-step"], strict=True)):
+        dz = (float(np.max(np.abs(ra[1] - rb[1])) / np.max(np.abs(ra[1])))
+              if ra[1] is not None and rb[1] is not None else float("nan"))
+        out.append((k, float(np.max(np.abs(ra[0][:3] - rb[0][:3]))), dz))
+    print("divergence, seed", seed, "(k, position difference [m], plan difference):",
+          [(k, f"{d:.1e}", f"{z:.1e}") for k, d, z in out])
+    return out
+
+
 if __name__ == "__main__":
     if sys.argv[1:] == ["--replay"]:
         impulsive_steps()
         replay()
         sensitivity()
+        divergence()
+    elif sys.argv[1:] == ["--divergence"]:
+        divergence()
     else:
         main(tuple(sys.argv[1:]) or ("impulsive", "continuous"))
