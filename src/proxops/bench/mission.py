@@ -29,7 +29,7 @@ from proxops.astro.constants import DAY
 from proxops.ibs import force_torque_exact_hull
 from proxops.scenarios.ibs_deorbit.config import load_scenario
 from proxops.scenarios.ibs_deorbit.mission import IbsMission
-from proxops.sim.truth.ibs import ibs_rhs
+from proxops.sim.truth.ibs import ibs_rhs, propagate_interval_reference
 
 __all__ = ["run"]
 
@@ -75,6 +75,11 @@ class _ScipyTruth:
         y = sol.y[:, -1].copy()
         y[12:16] /= np.linalg.norm(y[12:16])
         return y
+
+    def propagate_interval(self, t0, y0, t_c, thrust_y, mass_flow, pulses, pulse_mass_flow,
+                           beam_scale=1.0):
+        return propagate_interval_reference(self, t0, y0, t_c, thrust_y, mass_flow, pulses,
+                                            pulse_mass_flow, beam_scale)
 
 
 def run(days: float = 2.0, baseline_days: float = 0.05,

@@ -560,6 +560,9 @@ class RobustMpcTracking:
         self._Mx = np.ascontiguousarray(np.vstack([q.F, q.Eu, q.El]))
         self._c = np.concatenate([np.zeros(q.n_z), q.wu, q.wl])
         self._ref_const = 0.0
+        # -2 M_x' T of set_reference, formed once: (-2 M_x') T is the same product, so the
+        # linear term (-2 M_x' T) x_r is the same to the last bit as forming it per call
+        self._ref_gain = -2.0 * design.M_x.T @ design.T
         self.x_ref = np.zeros(design.n)
         self._nu = q.C.shape[0]
         self.backend_name = backend
@@ -600,7 +603,7 @@ class RobustMpcTracking:
             return
         xr = require_shape("x_ref", x_ref, (d.n,))
         self.x_ref = xr.copy()
-        self._c[nz - d.n_theta : nz] = -2.0 * d.M_x.T @ d.T @ xr
+        self._c[nz - d.n_theta : nz] = self._ref_gain @ xr  # -2 M_x' T x_r
         self._ref_const = float(xr @ d.T @ xr)
 
     def qp_vectors(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -618,7 +621,9 @@ class RobustMpcTracking:
 
     def solve(self, x: ArrayLike) -> BackendResult:
         """Solve P_N(x) with the configured backend (no fallback, no state change)."""
-        x = self._check_x(x)
+        return self._solve(self._check_x(x))
+
+    def _solve(self, x: np.ndarray) -> BackendResult:
         f, lo, up = self.qp_vectors(x)
         return self.backend.solve(f, lo, up)
 
@@ -670,7 +675,7 @@ class RobustMpcTracking:
         x = self._check_x(x)
         d = self.design
         try:
-            res = self.solve(x)
+            res = self._solve(x)
         except Exception as exc:  # a backend must not take the control law down
             res = BackendResult(None, False, f"error: {type(exc).__name__}: {exc}", 0, 0.0)
         k = self.n_steps

@@ -38,7 +38,6 @@ averaged over the last orbital period (a moving mean over the control instants).
 
 from __future__ import annotations
 
-import itertools
 import math
 import pickle
 import time
@@ -54,12 +53,12 @@ from proxops.astro.frames import lvlh_to_eci
 from proxops.ibs import BeamGrid
 from proxops.scenarios.ibs_deorbit.config import IbsScenario
 from proxops.scenarios.ibs_deorbit.controller import Tuning, tune
+from proxops.scenarios.ibs_deorbit.step_kernels import mismatch, navigate, sense
 from proxops.sim.recorder import Recorder
 from proxops.sim.truth.ibs import (
     IbsTruth,
     IbsTruthParameters,
     beam_geometry,
-    input_vector,
     pack_state,
     relative_state_clvlh,
 )
@@ -94,6 +93,11 @@ class MissionCounters:
     w_truth_usage_max: np.ndarray = field(default_factory=lambda: np.zeros(6))
     nav_error_usage_max: np.ndarray = field(default_factory=lambda: np.zeros(6))
     nav_error_max: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+
+def _norm(v: np.ndarray) -> float:
+    """``np.linalg.norm`` of a real vector (its own formula, sqrt(v.v)), without the dispatch."""
+    return math.sqrt(float(v.dot(v)))
 
 
 def _trajectory_config(config: dict[str, Any]) -> dict[str, Any]:
@@ -212,6 +216,13 @@ class IbsMission:
         drag = self.tuning.disturbances.source("drag").details
         a_y = np.asarray(drag.get("da_lvlh_bound", [0.0, float(np.linalg.norm(drag["da"])), 0.0]))
         self._drag_lim = float(a_y[1]) * _TU**2  # W's along-track drag bound [m/min^2]
+        p = self.params
+        self._mdot_cg = p.f_cg / (G0 * p.isp_cg)  # one firing cold-gas thruster [kg/s]
+        self._r_ref = np.ascontiguousarray(p.r_ref, dtype=float)
+        # contiguous copies of the model (views into the discretization) for the kernels
+        model = self.tuning.design.model
+        self._A = np.ascontiguousarray(model.A)
+        self._B = np.ascontiguousarray(model.B)
 
     def measured_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(true, measured) virtual state in metres and m/min (paper Sec. 4.2)."""
@@ -239,8 +250,9 @@ class IbsMission:
         h = self.target_momentum_clvlh()
         lim = p.detumble_max_offset
         x_r = np.zeros(6)
-        x_r[0] = np.clip(p.detumble_gain * h[2], -lim, lim)  # dH_z/dt = -F x_x
-        x_r[2] = np.clip(-p.detumble_gain * h[0], -lim, lim)  # dH_x/dt = +F x_z
+        # min/max: np.clip's value for a scalar, without its dispatch
+        x_r[0] = min(max(p.detumble_gain * h[2], -lim), lim)  # dH_z/dt = -F x_x
+        x_r[2] = min(max(-p.detumble_gain * h[0], -lim), lim)  # dH_x/dt = +F x_z
         return x_r
 
     # ------------------------------------------------------------------ one control interval
@@ -248,19 +260,21 @@ class IbsMission:
         """Advance one control interval T_c."""
         p, c, tun = self.params, self.counters, self.tuning
         t_c = p.t_c
-        x_true, x_meas = self.measured_state()
-        in_x = bool(np.all(self._x_rows @ x_true <= self._x_rhs))  # X.contains(x, tol=1e-9)
+        # the six sensor draws, as measured_state's two uniform(-s, s, 3) calls take them
+        x_true, x_meas, in_x = sense(self.y, self._r_ref, self.sensor_r, self.sensor_v,
+                                     self.rng.random(6), _TU, self._x_rows, self._x_rhs)
         c.outside_x += not in_x
         w0 = time.perf_counter()
         nav = tun.disturbances.navigation
         if nav is None:
             x_ctrl = x_meas
+        elif self._x_prior is None:
+            x_ctrl = x_meas.copy()
+            navigate(x_meas, x_true, x_meas, nav.L, nav.e_sup, c.nav_error_max,
+                     c.nav_error_usage_max)  # the error maxima (x_prior = x_meas: x_hat = y)
         else:  # Kalman measurement update (C = I)
-            x_ctrl = (x_meas.copy() if self._x_prior is None
-                      else self._x_prior + nav.L @ (x_meas - self._x_prior))
-            err = np.abs(x_ctrl - x_true)
-            c.nav_error_max = np.maximum(c.nav_error_max, err)
-            c.nav_error_usage_max = np.maximum(c.nav_error_usage_max, err / nav.e_sup)
+            x_ctrl = navigate(x_meas, x_true, self._x_prior, nav.L, nav.e_sup,
+                              c.nav_error_max, c.nav_error_usage_max)
         if self._prev is not None:
             self._book_mismatch(x_ctrl, x_true)
         c.wall_navigation_s += time.perf_counter() - w0
@@ -272,9 +286,8 @@ class IbsMission:
         c.qp_time_s += info.solve_time
         c.qp_time_max_s = max(c.qp_time_max_s, info.solve_time)
         c.qp_fallbacks += bool(info.fallback)
-        u = u_model / _TU**2  # m/min^2 -> m/s^2
+        u = (u_model / _TU**2).tolist()  # m/min^2 -> m/s^2 (Python floats: the same values)
         if p.drag_feedforward_gain > 0.0:  # cancel the estimated along-track disturbance
-            u = u.copy()
             u[1] -= self._d_hat / _TU**2
         m_minus = float(self.y[19])
 
@@ -309,37 +322,21 @@ class IbsMission:
                 t_on, t_off = 0.5 * (t_c - width), 0.5 * (t_c + width)
                 if t_on < _MIN_PIECE_S:  # a saturated pulse: no sub-microsecond piece, which
                     t_on, t_off = 0.0, t_c  # the truth integrator cannot step (MC case 2)
-                pulses.append((axis, t_on, t_off, np.sign(u_k) * p.f_cg))
+                sign = math.copysign(1.0, u_k)  # np.sign(u_k): u_k != 0 when it fires
+                pulses.append((axis, t_on, t_off, sign * p.f_cg))
                 c.firings[k] += 1
                 c.fuel_cg_kg[k] += p.f_cg * width / (G0 * p.isp_cg)
-                u_applied[axis] = np.sign(u_k) * ratio * u_max
+                u_applied[axis] = sign * ratio * u_max
             if sigma_delta:  # carry the undelivered impulse (onoff.sigma_delta_command)
                 self._sd_acc[k] = min(max((u_k - u_applied[axis]) * t_c, -i_th), i_th)
         mdot_ion = (p.f_itt + f_ict_actual) / (G0 * p.isp_ib)  # eq. (15), ion part
         c.fuel_ion_kg += mdot_ion * t_c
 
-        # integrate piecewise between the switching instants
-        cuts = [0.0]
-        for pt in sorted({t_c, *[pt for pl in pulses for pt in pl[1:3]]}):
-            # no piece shorter than 1 us (the truth integrator cannot step it: MC case 2);
-            # two edges that close are merged, the thrust then errs by < 1 us of one pulse
-            if pt - cuts[-1] >= _MIN_PIECE_S:
-                cuts.append(pt)
-            elif pt == t_c:
-                cuts[-1] = t_c
+        # integrate piecewise between the switching instants (one compiled call)
         w0 = time.perf_counter()
-        for a, b in itertools.pairwise(cuts):
-            if b - a <= 0.0:
-                continue
-            mid = 0.5 * (a + b)
-            thrust = np.array([0.0, p.f_itt - f_ict_actual, 0.0])
-            mdot = mdot_ion
-            for axis, t_on, t_off, level in pulses:
-                if t_on <= mid <= t_off:
-                    thrust[axis] += level
-                    mdot += p.f_cg / (G0 * p.isp_cg)
-            self.y = self.truth.propagate_vector(self.t + a, self.y, self.t + b,
-                                                 input_vector(thrust, mdot, beam_scale))
+        self.y = self.truth.propagate_interval(
+            self.t, self.y, t_c, p.f_itt - f_ict_actual, mdot_ion,
+            np.array(pulses, dtype=float).reshape(len(pulses), 4), self._mdot_cg, beam_scale)
         c.wall_propagation_s += time.perf_counter() - w0
 
         # bookkeeping at the sampling instant that started this interval
@@ -350,24 +347,23 @@ class IbsMission:
             f_b, _ = self.truth.beam_force_torque(self.y)
             self.recorder.append(
                 t_days=self.t / DAY, mean_altitude_km=self.mean_altitude_km,
-                altitude_km=(float(np.linalg.norm(self.y[6:9])) - R_EARTH) / 1e3,
+                altitude_km=(_norm(self.y[6:9]) - R_EARTH) / 1e3,
                 x=x_true, x_meas=x_meas, x_ctrl=x_ctrl, u=u_model, u_applied=u_applied.copy(),
                 f_ict=f_ict_actual,
                 on_time_x=next((pl[2] - pl[1] for pl in pulses if pl[0] == 0), 0.0),
                 on_time_z=next((pl[2] - pl[1] for pl in pulses if pl[0] == 2), 0.0),
                 in_x=in_x, qp_s=info.solve_time, fallback=bool(info.fallback),
-                cost=info.cost, beam_force=float(np.linalg.norm(f_b)), target_rate_deg_s=rate,
+                cost=info.cost, beam_force=_norm(f_b), target_rate_deg_s=rate,
                 chaser_mass=float(self.y[19]), tuning=tun.index, beam_scale=beam_scale,
                 fuel_ion_kg=c.fuel_ion_kg, fuel_cg_radial_kg=float(c.fuel_cg_kg[0]),
                 fuel_cg_out_of_plane_kg=float(c.fuel_cg_kg[1]),
             )
-        model = tun.design.model
         if nav is not None:  # Kalman time update with the applied commands
             u_filter = u_applied * _TU**2  # m/min^2
             if p.drag_feedforward_gain > 0.0 and p.drag_feedforward_in_navigation:
                 u_filter[1] += self._d_hat  # + the disturbance the feed-forward cancels
-            self._x_prior = model.A @ x_ctrl + model.B @ u_filter
-        self._prev = (x_ctrl, x_true, u_model, model.A, model.B, tun.disturbances.W.radius,
+            self._x_prior = self._A @ x_ctrl + self._B @ u_filter  # model.A, model.B
+        self._prev = (x_ctrl, x_true, u_model, self._A, self._B, tun.disturbances.W.radius,
                       self._w_proc)
         self.t += t_c
         c.steps += 1
@@ -383,15 +379,10 @@ class IbsMission:
         """One-step mismatch of the last interval against W (module docstring)."""
         xc0, xt0, u0, A, B, W, W_proc = self._prev
         c = self.counters
-        w_hat = x_ctrl - (A @ xc0 + B @ u0)
-        w_true = x_true - (A @ xt0 + B @ u0)
-        c.w_usage_max = np.maximum(c.w_usage_max, np.abs(w_hat) / W)
-        g = self.params.drag_feedforward_gain
-        if g > 0.0:  # integral of the velocity mismatch: w_hat_v = B_v d for a constant d
-            d_res = np.linalg.solve(B[3:6], w_hat[3:6])
-            lim = self._drag_lim
-            self._d_hat = float(np.clip(self._d_hat + g * d_res[1], -lim, lim))
-        c.w_truth_usage_max = np.maximum(c.w_truth_usage_max, np.abs(w_true) / W_proc)
+        A, B = np.ascontiguousarray(A), np.ascontiguousarray(B)  # no copy of this run's own
+        self._d_hat = mismatch(x_ctrl, x_true, xc0, xt0, u0, A, B, W, W_proc, c.w_usage_max,
+                               c.w_truth_usage_max, self.params.drag_feedforward_gain,
+                               self._d_hat, self._drag_lim)
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, Any]:

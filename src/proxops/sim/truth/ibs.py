@@ -41,6 +41,7 @@ inertia's shift are left out.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -56,8 +57,8 @@ from proxops.astro.frames import lvlh_dcm_nb
 from proxops.astro.gravity import accel_j2
 from proxops.astro.rotations import dcm_from_quat, mat3_mat3t, mat3_vec, mat3t_vec
 from proxops.ibs.kernels import force_torque_exact_hull
-from proxops.numerics.integrators import specialize
-from proxops.sim.truth.base import TruthPlant
+from proxops.numerics.integrators import TABLEAU, specialize
+from proxops.sim.truth.base import TruthPlant, TruthPropagationError
 from proxops.validation import InputError, require_choice, require_positive, require_shape
 
 __all__ = [
@@ -65,7 +66,9 @@ __all__ = [
     "IbsTruthParameters",
     "TruthInputs",
     "input_vector",
+    "interval_pieces",
     "pack_state",
+    "propagate_interval_reference",
     "relative_state_clvlh",
     "unpack_state",
 ]
@@ -201,6 +204,94 @@ def ibs_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
 
 propagate_ibs = specialize(ibs_rhs, "dop853_ibs_truth")
 """The cached DOP853 of the IBS truth (its own cache index; see :mod:`~.integrators`)."""
+
+_MIN_PIECE_S = 1e-6  # shortest integration piece between switching instants [s]
+
+
+def interval_pieces(t_c: float, pulses: np.ndarray) -> list[float]:
+    """Cut instants ``[0, ..., t_c]`` of one control interval at the pulses' edges.
+
+    ``pulses`` is ``(k, 4)``: ``(axis, t_on, t_off, thrust)`` per pulse. No piece is shorter
+    than 1 us (the truth integrator cannot step it: MC case 2); two edges that close are
+    merged, the thrust then errs by < 1 us of one pulse.
+    """
+    cuts = [0.0]
+    for pt in sorted({t_c, *[float(v) for pl in pulses for v in pl[1:3]]}):
+        if pt - cuts[-1] >= _MIN_PIECE_S:
+            cuts.append(pt)
+        elif pt == t_c:
+            cuts[-1] = t_c
+    return cuts
+
+
+@nb.njit(cache=True)
+def _interval_cuts(t_c: float, pulses: np.ndarray) -> np.ndarray:
+    """:func:`interval_pieces`, compiled: the distinct instants {t_c, edges} sorted, then the
+    same 1-us merge rule."""
+    k = pulses.shape[0]
+    pts = np.empty(1 + 2 * k)
+    pts[0] = t_c
+    for i in range(k):
+        pts[1 + 2 * i] = pulses[i, 1]
+        pts[2 + 2 * i] = pulses[i, 2]
+    pts = np.sort(pts)
+    cuts = np.empty(pts.shape[0] + 1)
+    cuts[0] = 0.0
+    n = 1
+    for i in range(pts.shape[0]):
+        pt = pts[i]
+        if i > 0 and pt == pts[i - 1]:  # a set: exact duplicates once
+            continue
+        if pt - cuts[n - 1] >= _MIN_PIECE_S:
+            cuts[n] = pt
+            n += 1
+        elif pt == t_c:
+            cuts[n - 1] = t_c
+    return cuts[:n]
+
+
+@nb.njit(cache=True)
+def _propagate_interval(t0, y0, t_c, thrust_y, mdot_base, pulses, mdot_pulse, beam_scale,
+                        phys, dirs, weights, hull, f_full, h_nodes, log_rho, rtol, atol,
+                        h_init, tableau):
+    """One control interval, piece by piece between the pulses' switching instants (the loop
+    of :meth:`IbsTruth.propagate_interval`, compiled). Returns ``(y, h_next, n_rhs, status,
+    t_a, t_b)`` with the failed piece ``[t_a, t_b]`` when ``status != 0``."""
+    cuts = _interval_cuts(t_c, pulses)
+    y = y0.copy()
+    h = h_init
+    nfev = 0
+    inp = np.zeros(_NIN)
+    inp[_BMODE] = 1.0  # the beam from the kernel
+    inp[_BSCALE] = beam_scale
+    q = np.empty(4)
+    for i in range(cuts.shape[0] - 1):
+        a = cuts[i]
+        b = cuts[i + 1]
+        if b - a <= 0.0:
+            continue
+        mid = 0.5 * (a + b)
+        inp[_FX] = 0.0
+        inp[_FY] = thrust_y
+        inp[_FZ] = 0.0
+        mdot = mdot_base
+        for k in range(pulses.shape[0]):
+            if pulses[k, 1] <= mid <= pulses[k, 2]:
+                inp[_FX + int(pulses[k, 0])] += pulses[k, 3]
+                mdot += mdot_pulse
+        inp[_MDOT] = mdot
+        args = (phys, inp, dirs, weights, hull, f_full, h_nodes, log_rho)
+        y1, h1, n1, status = propagate_ibs(t0 + a, y, t0 + b, args, rtol, atol, h, np.inf,
+                                           tableau)
+        nfev += n1
+        if status != 0:
+            return y, h, nfev, status, t0 + a, t0 + b
+        h = h1
+        # renormalise the quaternion (np.dot: the same BLAS sum as IbsTruth.propagate_vector)
+        q[:] = y1[12:16]
+        y1[12:16] = q / math.sqrt(np.dot(q, q))
+        y = y1
+    return y, h, nfev, 0, 0.0, 0.0
 
 
 @dataclass(frozen=True)
@@ -385,3 +476,68 @@ class IbsTruth(TruthPlant):
         q = y[12:16]
         q /= math.sqrt(float(q @ q))
         return y
+
+    def propagate_interval(self, t0: float, y0: np.ndarray, t_c: float, thrust_y: float,
+                           mass_flow: float, pulses: np.ndarray, pulse_mass_flow: float,
+                           beam_scale: float = 1.0) -> np.ndarray:
+        """State at ``t0 + t_c`` over one control interval of on-off pulses, the beam from the
+        kernel (the closed loop's fast path, one compiled call; no input checks).
+
+        Parameters
+        ----------
+        t0, y0
+            Start time [s] and state.
+        t_c
+            Interval length [s].
+        thrust_y
+            Along-track thrust held over the interval (ITT - ICT) [N], CLVLH.
+        mass_flow
+            Mass flow held over the interval (the ion engines) [kg/s].
+        pulses
+            ``(k, 4)`` float array, one row ``(axis, t_on, t_off, thrust)`` per cold-gas
+            pulse: CLVLH axis index (0 or 2), on and off instants from ``t0`` [s], thrust [N].
+        pulse_mass_flow
+            Mass flow of one firing thruster [kg/s].
+        beam_scale
+            Beam-noise scale of the force and torque.
+
+        Returns
+        -------
+        numpy.ndarray
+            The state at ``t0 + t_c``. The same result as :func:`propagate_interval_reference`
+            (a loop of :meth:`propagate_vector` over :func:`interval_pieces`): the same
+            integrator calls with the same inputs, bit for bit.
+        """
+        y, h, nfev, status, t_a, t_b = _propagate_interval(
+            float(t0), y0, float(t_c), float(thrust_y), float(mass_flow), pulses,
+            float(pulse_mass_flow), float(beam_scale), self._phys, self.grid.dirs,
+            self.grid.weights, self._hull, self._f_full, self._h_nodes, self._log_rho,
+            self.rtol, self.atol, self.h_next, TABLEAU)
+        self.n_rhs += nfev
+        if status != 0:
+            why = "step-size underflow" if status == 1 else "non-finite state"
+            raise TruthPropagationError(
+                f"{self.name} propagation failed in t = [{t_a}, {t_b}] s: {why}")
+        self.h_next = h
+        return y
+
+
+def propagate_interval_reference(truth: IbsTruth, t0: float, y0: np.ndarray, t_c: float,
+                                 thrust_y: float, mass_flow: float, pulses: np.ndarray,
+                                 pulse_mass_flow: float, beam_scale: float = 1.0) -> np.ndarray:
+    """:meth:`IbsTruth.propagate_interval` as a Python loop of
+    :meth:`IbsTruth.propagate_vector` calls (the reference of its test, and the path of a
+    truth without the compiled interval, e.g. the benchmark's SciPy baseline)."""
+    y = y0
+    for a, b in itertools.pairwise(interval_pieces(t_c, pulses)):
+        if b - a <= 0.0:
+            continue
+        mid = 0.5 * (a + b)
+        thrust = np.array([0.0, thrust_y, 0.0])
+        mdot = mass_flow
+        for axis, t_on, t_off, level in pulses:
+            if t_on <= mid <= t_off:
+                thrust[int(axis)] += level
+                mdot += pulse_mass_flow
+        y = truth.propagate_vector(t0 + a, y, t0 + b, input_vector(thrust, mdot, beam_scale))
+    return y

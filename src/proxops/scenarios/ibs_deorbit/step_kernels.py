@@ -1,0 +1,90 @@
+"""Compiled pieces of one IBS control step (:meth:`IbsMission.step`, issue 10 performance).
+
+The closed loop spends most of a step outside the truth and the QP, in numpy calls on
+6-vectors (each ~1 us of dispatch). These kernels do the same arithmetic in one compiled call
+each, in the same order: ``A @ x`` and ``np.linalg.solve`` call the same BLAS / LAPACK
+routines as numpy, so the mission's trajectory is unchanged to the last bit (checked by
+``tests/test_ibs_step_kernels.py`` against the previous numpy code, step by step).
+
+* :func:`sense` -- the virtual state and its measurement (paper Sec. 4.2, bounded uniform
+  sensor noise of Sec. 2.4), and the membership of the true state in X;
+* :func:`navigate` -- the Kalman measurement update ``x_hat = x_prior + L (y - x_prior)``
+  (C = I) and the running maxima of the estimation error;
+* :func:`mismatch` -- the one-step mismatch ``w = x+ - (A x + B u)`` against W (the
+  controller's and the truth's) and the drag feed-forward's integral update.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from proxops.sim.truth.ibs import relative_state_clvlh
+
+__all__ = ["mismatch", "navigate", "sense"]
+
+
+@nb.njit(cache=True)
+def sense(y: np.ndarray, r_ref: np.ndarray, sensor_r: float, sensor_v: float,
+          uniforms: np.ndarray, tu: float, x_rows: np.ndarray,
+          x_rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """True and measured virtual state ``x = (r_ref - r_T^C, -v_T^C)`` [m, m/min] and whether
+    the true one lies in X.
+
+    ``uniforms``: 6 draws in [0, 1) from the mission's generator; the noise is
+    ``low + (high - low) U`` with ``(low, high) = (-s, s)``, numpy's ``Generator.uniform``
+    formula. ``x_rows``, ``x_rhs``: X's rows and right-hand sides (tolerance included).
+    """
+    rho, vel = relative_state_clvlh(y)
+    x = np.empty(6)
+    xm = np.empty(6)
+    for i in range(3):
+        x[i] = r_ref[i] - rho[i]
+        x[3 + i] = -vel[i]
+    for i in range(3):
+        xm[i] = x[i] + (-sensor_r + (sensor_r - -sensor_r) * uniforms[i])
+        xm[3 + i] = x[3 + i] + (-sensor_v + (sensor_v - -sensor_v) * uniforms[3 + i])
+    for i in range(3, 6):  # m/s -> m/min
+        x[i] *= tu
+        xm[i] *= tu
+    return x, xm, bool(np.all(x_rows @ x <= x_rhs))
+
+
+@nb.njit(cache=True)
+def navigate(x_meas: np.ndarray, x_true: np.ndarray, x_prior: np.ndarray, L: np.ndarray,
+             e_sup: np.ndarray, err_max: np.ndarray, usage_max: np.ndarray) -> np.ndarray:
+    """Kalman measurement update (C = I): ``x_hat = x_prior + L (x_meas - x_prior)``.
+
+    Updates ``err_max`` (max ``|x_hat - x_true|``) and ``usage_max`` (max of that error over
+    its guaranteed bound ``e_sup``) in place; returns ``x_hat``.
+    """
+    x_hat = x_prior + L @ (x_meas - x_prior)
+    for i in range(6):
+        e = abs(x_hat[i] - x_true[i])
+        err_max[i] = max(err_max[i], e)
+        usage_max[i] = max(usage_max[i], e / e_sup[i])
+    return x_hat
+
+
+@nb.njit(cache=True)
+def mismatch(x_ctrl: np.ndarray, x_true: np.ndarray, xc0: np.ndarray, xt0: np.ndarray,
+             u0: np.ndarray, A: np.ndarray, B: np.ndarray, W: np.ndarray, W_proc: np.ndarray,
+             w_usage_max: np.ndarray, w_truth_usage_max: np.ndarray, gain: float,
+             d_hat: float, d_lim: float) -> float:
+    """One-step mismatch of the last interval against W; returns the new drag estimate.
+
+    ``w_hat = x_ctrl - (A xc0 + B u0)`` (what the controller sees) over W's half-widths and
+    ``w = x_true - (A xt0 + B u0)`` (the truth's) over the process part of W update
+    ``w_usage_max`` and ``w_truth_usage_max`` in place. With ``gain > 0`` the velocity part
+    of ``w_hat`` is ``B_v d`` for a constant along-track disturbance ``d``:
+    ``d_hat <- clip(d_hat + gain (B_v^-1 w_hat_v)_y, -d_lim, d_lim)``.
+    """
+    w_hat = x_ctrl - (A @ xc0 + B @ u0)  # A, B contiguous: BLAS, as numpy (a copy for a view)
+    w_true = x_true - (A @ xt0 + B @ u0)
+    for i in range(6):
+        w_usage_max[i] = max(w_usage_max[i], abs(w_hat[i]) / W[i])
+        w_truth_usage_max[i] = max(w_truth_usage_max[i], abs(w_true[i]) / W_proc[i])
+    if gain > 0.0:
+        d_res = np.linalg.solve(B[3:6], w_hat[3:6])
+        d_hat = min(max(d_hat + gain * d_res[1], -d_lim), d_lim)
+    return d_hat
