@@ -116,7 +116,66 @@ def tightening_score(
     return float(np.max(f)), float(np.mean(f))
 
 
+def _sdp_family(A, B, G, Ax, bx, Au, bu, objective, solver):
+    """The SDP of the module docstring with lambda as a cvxpy Parameter: compiled once (DPP),
+    then solved per lambda by the returned ``solve(lam) -> (K, S) | None``.
+
+    lambda enters as ``lambda S`` in (i) and ``S (1 - sqrt(lambda))^2`` in (ii) (= S / sigma),
+    both a parameter times a variable. The solver receives the same problem data as when the
+    problem was built per lambda with constants (the gains agree to the last bit, checked in
+    tests/test_lmi_sdp_family.py); only cvxpy's canonicalization is no longer repeated.
+    """
+    import cvxpy as cp
+
+    n, m = B.shape
+    S = cp.Variable((n, n), symmetric=True)
+    Y = cp.Variable((m, n))
+    tau = cp.Variable(G.shape[1], nonneg=True)
+    lam_p = cp.Parameter(nonneg=True)
+    inv_sigma = cp.Parameter(nonneg=True)  # 1 / sigma, sigma = 1 / (1 - sqrt(lambda))^2
+    AS = A @ S + B @ Y
+    cons = [
+        cp.bmat([[lam_p * S, AS.T], [AS, S]]) >> 0,  # (i) lambda-contractive ellipsoid
+        cp.bmat([[S * inv_sigma, G], [G.T, cp.diag(tau)]]) >> 0,  # (ii) W in (1-sqrt(lam)) E(S)
+        cp.sum(tau) <= 1.0,
+        S >> 1e-9 * np.eye(n),
+    ]
+    wx = 1.0 / np.where(bx > 0, bx, 1.0) ** 2
+    wu = 1.0 / np.where(bu > 0, bu, 1.0) ** 2
+    gx = cp.hstack([Ax[r] @ S @ Ax[r] for r in range(Ax.shape[0])])  # (iii)
+    gu = cp.Variable(Au.shape[0])
+    for j in range(Au.shape[0]):
+        cj = Au[j][:, None]
+        g11 = cp.reshape(gu[j], (1, 1), order="C")
+        cons.append(cp.bmat([[g11, cj.T @ Y], [Y.T @ cj, S]]) >> 0)  # (iv)
+    if objective == "sum":
+        obj = cp.Minimize(wx @ gx + wu @ gu)
+    else:
+        t = cp.Variable()
+        cons += [cp.multiply(wx, gx) <= t, cp.multiply(wu, gu) <= t]
+        obj = cp.Minimize(t)
+    prob = cp.Problem(obj, cons)
+
+    def solve(lam: float):
+        lam_p.value = lam
+        inv_sigma.value = 1.0 / (1.0 / (1.0 - np.sqrt(lam)) ** 2)
+        try:
+            prob.solve(solver=solver)
+        except cp.error.SolverError:
+            return None
+        if prob.status not in ("optimal", "optimal_inaccurate") or S.value is None:
+            return None
+        Sv = 0.5 * (S.value + S.value.T)
+        if np.linalg.eigvalsh(Sv)[0] <= 0:
+            return None
+        return Y.value @ np.linalg.inv(Sv), Sv
+
+    return solve
+
+
 def _solve_sdp(A, B, G, Ax, bx, Au, bu, lam, objective, solver):
+    """One SDP of the module docstring built with constants for one lambda (the reference of
+    :func:`_sdp_family`; the gain design uses the compiled family)."""
     import cvxpy as cp
 
     n, m = B.shape
@@ -196,8 +255,9 @@ def lmi_tightening_gain(
     G = disturbance_generators(W)
     Xn, Un = X.normalize(), U.normalize()
     cands: list[tuple[str, np.ndarray, float | None, np.ndarray | None]] = []
+    solve_sdp = _sdp_family(A, B, G, Xn.A, Xn.b, Un.A, Un.b, objective, solver)
     for lam in lams:
-        res = _solve_sdp(A, B, G, Xn.A, Xn.b, Un.A, Un.b, float(lam), objective, solver)
+        res = solve_sdp(float(lam))
         if res is not None:
             cands.append((f"lmi(lambda={lam:g})", res[0], float(lam), res[1]))
     for label, K in (extra_candidates or {}).items():
