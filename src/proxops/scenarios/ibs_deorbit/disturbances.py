@@ -57,7 +57,9 @@ by ``E`` computed from the boxes of w and v). So in W each source (a)-(c), (e)-(
 as ``|L| h_s`` (``contributions``), the skipped-pulse part of (a) directly (so (a) counts as
 ``max(h_a, |L| h_a)``), and the sensing source (d) becomes ``|L A| E + |L| h_v`` with ``h_v``
 the simulated sensor bounds. ``sources`` keep the physical (unfiltered) bounds.
-With the raw measurement (``navigation = "raw"``) W is the paper's sum of the sources.
+With the raw measurement (``navigation = "raw"``) W is the paper's sum of the sources, or,
+with ``w_raw_sensor_term = "difference"``, that sum with the sensing term ``h_v + |A| h_v``
+(the bound of ``v+ - A v`` in the controller-visible mismatch ``w + v+ - A v``).
 
 Measured with the defaults (initial tuning at 840 km, m_C = 500 kg; dr [m], dv [m/s], paper in
 brackets): filter 5.7e-3 / 1.8e-6 (-), J2 2.3e-3 / 3.9e-5 (2e-3 / 4e-5; z with the frame
@@ -697,6 +699,9 @@ def disturbance_set(params: IBSDeorbitParameters | None = None,
     nav = None
     if params.navigation == "kalman":
         nav, contributions = _kalman_contributions(design, sources, contributions, fb.dx_max)
+    elif params.w_raw_sensor_term == "difference":  # raw sample fed: w_hat = w + v+ - A v
+        h_v = contributions["sensors"]
+        contributions["sensors"] = h_v + np.abs(design.model.A) @ h_v
     hw = np.zeros(6)
     for name in names:
         hw += contributions[name]  # Minkowski sum of centred boxes: summed half-widths

@@ -93,6 +93,14 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   its radial part is that of the flight-path angle); ``"norm"``: the paper's norm on every
   axis (Sec. 4.4.3). With the norm the out-of-plane process noise of the navigation filter is
   16 times the physical one and its gain passes the lidar noise to the MPC (docs/RESULTS.md).
+* ``w_raw_sensor_term`` (issue 10, session 6; only with ``navigation = "raw"``): the sensing
+  term of W. ``"paper"`` (default, Sec. 4.4.4): the sensor bound ``h_v`` once.
+  ``"difference"``: ``h_v + |A| h_v``, the bound of ``v+ - A v``, which is what the sensor
+  error puts into the one-step mismatch the MPC sees when it is fed the raw sample
+  (``w_hat = w + v+ - A v``). Measured: the paper's term lets the mismatch reach 2.0 x W out
+  of plane (1.25 x with the norm drag bound) from the first steps; with ``"difference"`` it
+  stays inside W (``examples/ibs_raw_w_usage.py``, docs/RESULTS.md). With the norm drag bound
+  no robust MPC exists for that W (the tightened sets are empty).
 * ``truth_j2``, ``truth_drag``: switch J2 or drag off in the truth plant only (studies of
   the deorbit time); the controller and W are unchanged.
 * ``r_c0_tlvlh``: Table 7 prints the chaser position in km; it is 12 **m** (unit slip).
@@ -130,6 +138,7 @@ NAVIGATION_MODES = ("raw", "kalman")
 NO_FIRE_THRESHOLDS = ("derived", "paper")
 PULSE_MODULATIONS = ("threshold", "sigma-delta")
 W_DRAG_AXES = ("lvlh", "norm")
+W_RAW_SENSOR_TERMS = ("paper", "difference")
 
 
 def _positive_fields(obj: Any, names: tuple[str, ...]) -> None:
@@ -260,6 +269,7 @@ class IBSDeorbitParameters:
     out_of_plane_dead_band_s: float = 0.0
     pulse_modulation: str = "threshold"
     w_drag_axes: str = "lvlh"
+    w_raw_sensor_term: str = "paper"
     # --- truth-model switches (for studies that isolate an effect; the controller keeps W)
     truth_j2: bool = True
     truth_drag: bool = True
@@ -377,6 +387,7 @@ class IBSDeorbitParameters:
                 raise InputError(name, getattr(self, name), "must be true or false")
         require_choice("no_fire_threshold", self.no_fire_threshold, NO_FIRE_THRESHOLDS)
         require_choice("w_drag_axes", self.w_drag_axes, W_DRAG_AXES)
+        require_choice("w_raw_sensor_term", self.w_raw_sensor_term, W_RAW_SENSOR_TERMS)
         require_choice("pulse_modulation", self.pulse_modulation, PULSE_MODULATIONS)
         for name in ("navigation_q_scale", "no_fire_paper_s"):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
