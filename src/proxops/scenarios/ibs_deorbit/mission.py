@@ -134,6 +134,7 @@ class IbsMission:
         self._x_prior: np.ndarray | None = None  # navigation filter's prediction
         self._d_hat = 0.0  # along-track disturbance estimate [m/min^2] (drag feed-forward)
         self._sd_acc = [0.0, 0.0]  # sigma-delta: undelivered impulse, radial / z [m/s]
+        self._detumble_hist: deque[tuple[float, float]] = deque()  # detumble_filter_steps
         self._prev: tuple | None = None  # (x_c, x_true, u, A, B, W, W_proc) of the last step
         self.certificates: list[dict[str, Any]] = []  # one per synthesis (certificate.json)
         if tuning is None:
@@ -253,6 +254,14 @@ class IbsMission:
         # min/max: np.clip's value for a scalar, without its dispatch
         x_r[0] = min(max(p.detumble_gain * h[2], -lim), lim)  # dH_z/dt = -F x_x
         x_r[2] = min(max(-p.detumble_gain * h[0], -lim), lim)  # dH_x/dt = +F x_z
+        n = p.detumble_filter_steps
+        if n > 1:  # mean of the last n references (the oscillation at the rotation period out)
+            hist = self._detumble_hist
+            hist.append((float(x_r[0]), float(x_r[2])))
+            while len(hist) > n:
+                hist.popleft()
+            x_r[0] = math.fsum(v[0] for v in hist) / len(hist)
+            x_r[2] = math.fsum(v[1] for v in hist) / len(hist)
         return x_r
 
     # ------------------------------------------------------------------ one control interval
@@ -396,6 +405,7 @@ class IbsMission:
             "status": self.status, "next_retune": self._next_retune,
             "x_prior": self._x_prior, "prev": self._prev, "certificates": self.certificates,
             "d_hat": self._d_hat, "sd_acc": list(self._sd_acc),
+            "detumble_hist": list(self._detumble_hist),
             "h_next": self.truth.h_next, "n_rhs": self.truth.n_rhs,
             "tuning": {"index": self.tuning.index, "altitude_km": self.tuning.altitude_km,
                        "m_c": self.tuning.m_c, "design": self.tuning.design,
@@ -456,6 +466,7 @@ class IbsMission:
         self._x_prior, self._prev = st["x_prior"], st["prev"]
         self._d_hat = st.get("d_hat", 0.0)
         self._sd_acc = list(st.get("sd_acc", [0.0, 0.0]))
+        self._detumble_hist = deque(st.get("detumble_hist", []))
         self.certificates = st["certificates"]
         tu = st["tuning"]
         mpc = RobustMpcTracking.from_design(tu["tracking"], backend=sim.qp_backend, qp=tu["qp"])

@@ -39,6 +39,13 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   equilibrium target (eq. 63) to ``x_r = k (H_z, 0, -H_x)`` (clipped), with H the target's
   angular momentum in CLVLH, which makes ``dH/dt = -F k H`` in those axes and damps the
   tumbling instead of letting noise-driven offsets spin the target up.
+* ``detumble_filter_steps`` (issue 10, session 6; default 1 = no filter): the detumbling
+  reference is the mean of the last ``detumble_filter_steps`` references ``k (H_z, -H_x)``
+  (each clipped). With the target's COM off its centre the beam torque ``F x d`` turns with
+  the target, so H and the reference oscillate at the rotation period (26 mm rms with a
+  1-m offset against 4-7 mm without) and the MPC spends cold gas following them; the
+  secular part, which sets the rate, is kept by a mean over a fraction of the loop's time
+  constant ``1 / (F k)`` (~5 h).
 * ``drag_feedforward_gain`` [-]: offset-free along-track control (issue 10; 0 = off, the
   paper's controller). The constant part of the along-track disturbance (differential drag)
   is estimated by integrating the controller-visible one-step mismatch,
@@ -276,6 +283,7 @@ class IBSDeorbitParameters:
     # --- beam-torque detumbling (not in the paper; 0 = the paper's controller)
     detumble_gain: float = 0.0
     detumble_max_offset: float = 0.03
+    detumble_filter_steps: int = 1
     drag_feedforward_gain: float = 0.0
     drag_feedforward_in_navigation: bool = True
     # --- beam discretization, Sec. 3.5
@@ -337,6 +345,9 @@ class IBSDeorbitParameters:
             if v < 0.0:
                 raise InputError(name, v, "must be >= 0")
             object.__setattr__(self, name, v)
+        object.__setattr__(self, "detumble_filter_steps", _count(
+            "detumble_filter_steps", self.detumble_filter_steps, 1, 10000,
+            "control steps averaged; one orbit is ~50"))
         g = self.drag_feedforward_gain
         if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g <= 1.0:
             raise InputError("drag_feedforward_gain", g, "must be a number in [0, 1]")
