@@ -36,16 +36,47 @@ def centred_orbit_average(t_days: np.ndarray, trailing_mean_km: np.ndarray,
     return t[start:] - 0.5 * (k - 1) * dt / DAY, h[start:]
 
 
+_ENVELOPE_BINS = 1500  # a long series is drawn as its min-max band per bin (finer than pixels)
+
+
+def envelope(t: np.ndarray, y: np.ndarray, bins: int = _ENVELOPE_BINS
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t_edges, lo, hi)``: the min and max of ``y`` over ``bins`` consecutive runs of
+    samples, each run drawn from its first to its last time (``t_edges`` repeats them, so a
+    ``fill_between`` of the result covers every sample's value at its time to within a bin).
+
+    What a 0.3-pt line through 120k noisy samples draws at screen resolution, at a small
+    fraction of the drawing cost (issue 10, session 6: Fig. 11 took 1.9 s per mission).
+    """
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    n = t.size
+    idx = np.linspace(0, n, min(bins, n) + 1).astype(int)
+    lo = np.minimum.reduceat(y, idx[:-1])
+    hi = np.maximum.reduceat(y, idx[:-1])
+    t0, t1 = t[idx[:-1]], t[idx[1:] - 1]
+    return (np.column_stack([t0, t1]).ravel(), np.repeat(lo, 2), np.repeat(hi, 2))
+
+
+def _band_or_line(ax: Any, t: np.ndarray, y: np.ndarray, *, lw: float, **kw: Any) -> None:
+    """A line for a short series, its min-max band (:func:`envelope`) for a long one."""
+    if t.size <= 4 * _ENVELOPE_BINS:
+        ax.plot(t, y, lw=lw, **kw)
+        return
+    te, lo, hi = envelope(t, y)
+    ax.fill_between(te, lo, hi, lw=lw, edgecolor=kw.get("color"), **kw)
+
+
 def _fig11(ts: dict[str, np.ndarray], path: Path) -> Path:
     fig, (a1, a2) = new_figure(2, 1, size=(9, 6), sharex=True)
     t = ts["t_days"]
-    a1.plot(t, ts["altitude_km"], lw=0.4, color="0.6", label="osculating")
+    _band_or_line(a1, t, ts["altitude_km"], lw=0.4, color="0.6", label="osculating")
     tc, avg = centred_orbit_average(t, ts["mean_altitude_km"])
     a1.plot(tc, avg, lw=1.2, label="mean (centred full-orbit average of a)")
     a1.set_ylabel("target altitude [km]")
     a1.legend()
     force = ts["beam_force"] * ts.get("beam_scale", 1.0)  # with the +-5 % beam noise
-    a2.plot(t, 1e3 * force, lw=0.3)
+    _band_or_line(a2, t, 1e3 * force, lw=0.3, color="tab:blue")
     a2.set_ylabel("beam force on target [mN]")
     a2.set_xlabel("time [days]")
     a1.set_title("Fig. 11: target altitude and beam force")
