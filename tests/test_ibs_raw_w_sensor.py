@@ -51,3 +51,26 @@ def test_raw_loop_mismatch_leaves_the_paper_W_and_stays_in_the_derived_one():
     assert max(pap["w_hat_over_W_max"]) > 1.3  # the paper's sensing term: out of W
     assert max(pap["sensing_over_h_v_max"]) > 1.5  # v+ - A v exceeds h_v itself
     assert max(dif["w_hat_over_W_max"]) < 1.0  # the derived term: inside W
+
+
+def test_certificate_rechecks_the_raw_sensing_term(tmp_path):
+    import copy
+
+    from proxops.scenarios.ibs_deorbit.certificate import (
+        build_certificate,
+        check_certificate,
+        write_certificate,
+    )
+    from proxops.scenarios.ibs_deorbit.controller import tune
+
+    p = IBSDeorbitParameters(navigation="raw", w_raw_sensor_term="difference")
+    c = build_certificate(tune(p, 840.0, 500.0))
+    ok, lines = check_certificate(write_certificate(tmp_path / "a.json", [c]))
+    line = [s for s in lines if "V + |A| V" in s]
+    assert ok and len(line) == 1 and "FAIL" not in line[0], "\n".join(lines)
+    bad = copy.deepcopy(c)  # the sensing term back to h_v once (W kept): the line fails
+    sens = next(s for s in bad["W"]["sources"] if s["name"] == "sensors")
+    sens["contribution"] = sens["physical_half_widths"]
+    ok, lines = check_certificate(write_certificate(tmp_path / "b.json", [bad]))
+    line = [s for s in lines if "V + |A| V" in s]
+    assert not ok and "FAIL" in line[0], "\n".join(lines)

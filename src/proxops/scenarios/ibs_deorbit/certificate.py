@@ -117,6 +117,7 @@ def build_certificate(tuning: Tuning) -> dict[str, Any]:
         "tuning": {"index": tuning.index, "altitude_km": tuning.altitude_km,
                    "chaser_mass_kg": tuning.m_c, "horizon": d.N,
                    "navigation": ds.design.params.navigation,
+                   "w_raw_sensor_term": ds.design.params.w_raw_sensor_term,
                    "units": f"metres and minutes (time_unit = {tu:g} s)"},
         "W": {"half_widths": w.tolist(), "sources": sources, "included": list(ds.included)},
         "navigation": None if nav is None else {
@@ -183,6 +184,12 @@ def _check_one(c: dict[str, Any]) -> list[tuple[str, bool, str]]:
         ok = bool(np.all(np.abs(L @ m["A"]) @ e_sup + np.abs(L) @ h_v
                          <= np.asarray(sens["contribution"]) * (1 + 1e-9)))
         out.append(("sensing term |L A| E + |L| V in W", ok, ""))
+    elif c["tuning"].get("w_raw_sensor_term") == "difference":  # raw sample: v+ - A v
+        sens = next(x for x in c["W"]["sources"] if x["name"] == "sensors")
+        h_v = np.asarray(sens["physical_half_widths"])
+        ok = bool(np.all(h_v + np.abs(m["A"]) @ h_v
+                         <= np.asarray(sens["contribution"]) * (1 + 1e-9)))
+        out.append(("sensing term V + |A| V in W (raw measurement)", ok, ""))
     A_Kc = m["A"] + m["B"] @ m["K_c"]
     rho = float(np.max(np.abs(np.linalg.eigvals(A_Kc))))
     rho_t = float(np.max(np.abs(np.linalg.eigvals(m["A"] + m["B"] @ m["K_t"]))))
