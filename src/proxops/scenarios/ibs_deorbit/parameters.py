@@ -39,6 +39,13 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   equilibrium target (eq. 63) to ``x_r = k (H_z, 0, -H_x)`` (clipped), with H the target's
   angular momentum in CLVLH, which makes ``dH/dt = -F k H`` in those axes and damps the
   tumbling instead of letting noise-driven offsets spin the target up.
+* ``detumble_filter_steps`` (issue 10, session 6; default 1 = no filter): the detumbling
+  reference is the mean of the last ``detumble_filter_steps`` references ``k (H_z, -H_x)``
+  (each clipped). With the target's COM off its centre the beam torque ``F x d`` turns with
+  the target, so H and the reference oscillate at the rotation period (26 mm rms with a
+  1-m offset against 4-7 mm without) and the MPC spends cold gas following them; the
+  secular part, which sets the rate, is kept by a mean over a fraction of the loop's time
+  constant ``1 / (F k)`` (~5 h).
 * ``drag_feedforward_gain`` [-]: offset-free along-track control (issue 10; 0 = off, the
   paper's controller). The constant part of the along-track disturbance (differential drag)
   is estimated by integrating the controller-visible one-step mismatch,
@@ -93,6 +100,14 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   its radial part is that of the flight-path angle); ``"norm"``: the paper's norm on every
   axis (Sec. 4.4.3). With the norm the out-of-plane process noise of the navigation filter is
   16 times the physical one and its gain passes the lidar noise to the MPC (docs/RESULTS.md).
+* ``w_raw_sensor_term`` (issue 10, session 6; only with ``navigation = "raw"``): the sensing
+  term of W. ``"paper"`` (default, Sec. 4.4.4): the sensor bound ``h_v`` once.
+  ``"difference"``: ``h_v + |A| h_v``, the bound of ``v+ - A v``, which is what the sensor
+  error puts into the one-step mismatch the MPC sees when it is fed the raw sample
+  (``w_hat = w + v+ - A v``). Measured: the paper's term lets the mismatch reach 2.0 x W out
+  of plane (1.25 x with the norm drag bound) from the first steps; with ``"difference"`` it
+  stays inside W (``examples/ibs_raw_w_usage.py``, docs/RESULTS.md). With the norm drag bound
+  no robust MPC exists for that W (the tightened sets are empty).
 * ``truth_j2``, ``truth_drag``: switch J2 or drag off in the truth plant only (studies of
   the deorbit time); the controller and W are unchanged.
 * ``r_c0_tlvlh``: Table 7 prints the chaser position in km; it is 12 **m** (unit slip).
@@ -130,6 +145,7 @@ NAVIGATION_MODES = ("raw", "kalman")
 NO_FIRE_THRESHOLDS = ("derived", "paper")
 PULSE_MODULATIONS = ("threshold", "sigma-delta")
 W_DRAG_AXES = ("lvlh", "norm")
+W_RAW_SENSOR_TERMS = ("paper", "difference")
 
 
 def _positive_fields(obj: Any, names: tuple[str, ...]) -> None:
@@ -260,12 +276,14 @@ class IBSDeorbitParameters:
     out_of_plane_dead_band_s: float = 0.0
     pulse_modulation: str = "threshold"
     w_drag_axes: str = "lvlh"
+    w_raw_sensor_term: str = "paper"
     # --- truth-model switches (for studies that isolate an effect; the controller keeps W)
     truth_j2: bool = True
     truth_drag: bool = True
     # --- beam-torque detumbling (not in the paper; 0 = the paper's controller)
     detumble_gain: float = 0.0
     detumble_max_offset: float = 0.03
+    detumble_filter_steps: int = 1
     drag_feedforward_gain: float = 0.0
     drag_feedforward_in_navigation: bool = True
     # --- beam discretization, Sec. 3.5
@@ -327,6 +345,9 @@ class IBSDeorbitParameters:
             if v < 0.0:
                 raise InputError(name, v, "must be >= 0")
             object.__setattr__(self, name, v)
+        object.__setattr__(self, "detumble_filter_steps", _count(
+            "detumble_filter_steps", self.detumble_filter_steps, 1, 10000,
+            "control steps averaged; one orbit is ~50"))
         g = self.drag_feedforward_gain
         if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g <= 1.0:
             raise InputError("drag_feedforward_gain", g, "must be a number in [0, 1]")
@@ -377,6 +398,7 @@ class IBSDeorbitParameters:
                 raise InputError(name, getattr(self, name), "must be true or false")
         require_choice("no_fire_threshold", self.no_fire_threshold, NO_FIRE_THRESHOLDS)
         require_choice("w_drag_axes", self.w_drag_axes, W_DRAG_AXES)
+        require_choice("w_raw_sensor_term", self.w_raw_sensor_term, W_RAW_SENSOR_TERMS)
         require_choice("pulse_modulation", self.pulse_modulation, PULSE_MODULATIONS)
         for name in ("navigation_q_scale", "no_fire_paper_s"):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
