@@ -128,6 +128,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _quiet_library_warnings()
+    from proxops.report.html import set_invocation
+
+    set_invocation(argv)  # the reports written by this command name it
     try:
         return int(args.func(args) or 0)
     except InputError as exc:

@@ -28,7 +28,14 @@ import numpy as np
 
 from proxops.validation import InputError
 
-__all__ = ["UNIT_SUFFIXES", "build_report", "format_value", "render_report", "unit_for_key"]
+__all__ = ["UNIT_SUFFIXES", "build_report", "format_value", "invocation", "render_report",
+           "set_invocation", "unit_for_key"]
+
+#: the command line of this process's ``proxops`` command (set by :func:`proxops.cli.main`)
+_INVOCATION: list[str] | None = None
+
+#: largest resolved configuration embedded verbatim in a report [characters]
+CONFIG_EMBED_MAX_CHARS = 200_000
 
 #: key suffix -> unit shown in the summary table (the longest matching suffix wins)
 UNIT_SUFFIXES: dict[str, str] = {
@@ -61,6 +68,27 @@ figcaption{color:#4a5262;font-size:.85rem;text-align:center}
 code,pre{font-family:ui-monospace,SFMono-Regular,Menlo,Consolas,monospace;font-size:.85rem}
 pre{background:#f6f8fa;padding:.6rem;overflow-x:auto}.note{color:#6a7282;font-size:.8rem}
 """
+
+
+def set_invocation(argv: Sequence[str] | None) -> None:
+    """Record the command line that the reports of this process name (``None`` forgets it).
+
+    Parameters
+    ----------
+    argv : sequence of str or None
+        The arguments after the program name, e.g. ``["run", "hovering", "--quiet"]``.
+    """
+    global _INVOCATION
+    _INVOCATION = None if argv is None else [str(a) for a in argv]
+
+
+def invocation() -> str | None:
+    """The recorded command line as one shell-quoted string (``proxops ...``), or ``None``."""
+    import shlex
+
+    if _INVOCATION is None:
+        return None
+    return "proxops " + " ".join(shlex.quote(a) for a in _INVOCATION)
 
 
 def unit_for_key(key: str, units: Mapping[str, str] | None = None) -> str:
@@ -244,14 +272,35 @@ def _table(caption: str, data: Any, max_rows: int) -> str:
             f"<tbody>{''.join(body)}</tbody></table>{note}")
 
 
-def _figure(path: Path, caption: str) -> str:
+def _figure(path: Path, caption: str, folder: Path | None = None) -> str:
     mime = _MIME.get(path.suffix.lower())
     if mime is None:
         raise InputError("figure", str(path), f"must be one of {sorted(_MIME)}")
     data = base64.b64encode(path.read_bytes()).decode("ascii")
     cap = html.escape(caption)
+    # the file the image was read from (relative to the results folder when inside it), so a
+    # reader can find the PNG beside the report
+    try:
+        name = path.resolve().relative_to(folder.resolve()).as_posix() if folder else path.name
+    except ValueError:
+        name = str(path)
     return (f'<figure><img src="data:{mime};base64,{data}" alt="{cap}">'
-            f"<figcaption>{cap}</figcaption></figure>")
+            f'<figcaption>{cap} <span class="note">(<code class="figfile">'
+            f"{html.escape(name)}</code>)</span></figcaption></figure>")
+
+
+def _provenance(command: str | None, config: Path | None) -> str:
+    """What produced the report: the command line and the resolved configuration file."""
+    rows = [f"<p>command: <code class=\"command\">{html.escape(command)}</code></p>"
+            if command else "<p>command: not recorded (built through the Python API)</p>"]
+    if config is not None and config.is_file():
+        text = config.read_text(encoding="utf-8", errors="replace")
+        if len(text) > CONFIG_EMBED_MAX_CHARS:
+            text = text[:CONFIG_EMBED_MAX_CHARS] + "\n# ... (truncated; see the file)\n"
+        rows.append(f"<details><summary>resolved configuration (<code>{html.escape(config.name)}"
+                    f"</code> in this folder)</summary><pre class=\"config\">"
+                    f"{html.escape(text)}</pre></details>")
+    return "\n".join(rows)
 
 
 def _resolve_figures(
@@ -284,8 +333,16 @@ def render_report(
     *,
     units: Mapping[str, str] | None = None,
     max_table_rows: int = 200,
+    command: str | None = None,
+    config: Path | None = None,
+    folder: Path | None = None,
 ) -> str:
-    """The report as an HTML string (figures given as ``(path, caption)`` pairs)."""
+    """The report as an HTML string (figures given as ``(path, caption)`` pairs).
+
+    ``command`` (the command line) and ``config`` (the resolved configuration file) make the
+    closing "Provenance" section; ``folder`` is the results folder figure names are given
+    relative to.
+    """
     from proxops import __version__
 
     if not isinstance(summary, Mapping):
@@ -297,7 +354,8 @@ def render_report(
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
         f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
         f"<h1>{html.escape(title)}</h1>",
-        f'<p class="meta">proxops {html.escape(__version__)} &middot; generated {stamp}</p>',
+        f'<p class="meta">proxops {html.escape(__version__)} &middot; generated {stamp}'
+        + (f' &middot; <code>{html.escape(command)}</code>' if command else "") + "</p>",
         "<h2>Summary</h2>",
         _summary_table(summary, units),
     ]
@@ -309,7 +367,9 @@ def render_report(
         parts.extend(_table(caption, data, max_table_rows) for caption, data in tables)
     if figures:
         parts.append("<h2>Figures</h2>")
-        parts.extend(_figure(p, c) for p, c in figures)
+        parts.extend(_figure(p, c, folder) for p, c in figures)
+    parts.append("<h2>Provenance</h2>")
+    parts.append(_provenance(command, config))
     parts.append("</body></html>\n")
     return "\n".join(parts)
 
@@ -325,6 +385,7 @@ def build_report(
     units: Mapping[str, str] | None = None,
     filename: str = "report.html",
     max_table_rows: int = 200,
+    command: str | None = None,
 ) -> Path:
     """Write a self-contained ``report.html`` into ``folder`` (a path or a ``RunFolder``).
 
@@ -332,12 +393,17 @@ def build_report(
     ``folder``; ``None`` means every PNG in ``folder/figures``. ``sections``: ``(heading,
     text)`` pairs (HTML or markdown-ish). ``tables``: ``(caption, data)`` pairs, data being a
     list of dicts, a dict of columns or a ``pyarrow.Table``. ``units`` overrides the units
-    inferred from summary key suffixes. Returns the report path.
+    inferred from summary key suffixes. ``command``: the command line named in the report
+    (default: the one recorded by :func:`set_invocation`, i.e. the running ``proxops``
+    command); the folder's ``config.toml``, when there, is embedded with it. Returns the
+    report path.
     """
     from proxops.sim.results import atomic_write_text
 
     folder = Path(os.fspath(folder))
     folder.mkdir(parents=True, exist_ok=True)
     text = render_report(title, summary, _resolve_figures(folder, figures), sections, tables,
-                         units=units, max_table_rows=max_table_rows)
+                         units=units, max_table_rows=max_table_rows,
+                         command=command if command is not None else invocation(),
+                         config=folder / "config.toml", folder=folder)
     return atomic_write_text(folder / filename, text)

@@ -41,7 +41,11 @@ def _fig11(ts: dict[str, np.ndarray], path: Path) -> Path:
     t = ts["t_days"]
     a1.plot(t, ts["altitude_km"], lw=0.4, color="0.6", label="osculating")
     tc, avg = centred_orbit_average(t, ts["mean_altitude_km"])
-    a1.plot(tc, avg, lw=1.2, label="mean (centred full-orbit average of a)")
+    if tc.size:
+        a1.plot(tc, avg, lw=1.2, label="mean (centred full-orbit average of a)")
+    else:  # a run shorter than one orbit has no complete averaging window
+        a1.text(0.5, 0.05, "no full-orbit mean: the run is shorter than one orbit",
+                transform=a1.transAxes, ha="center", fontsize=8, color="0.3")
     a1.set_ylabel("target altitude [km]")
     a1.legend()
     force = ts["beam_force"] * ts.get("beam_scale", 1.0)  # with the +-5 % beam noise
@@ -101,7 +105,11 @@ def _fig13(ts: dict[str, np.ndarray], path: Path) -> Path:
     axes[2].step(tt, ts["on_time_z"][sel], where="post")
     axes[2].set_ylabel("out-of-plane CGT on [s]")
     axes[2].set_xlabel("time from the centre of the window [min]")
-    axes[0].set_title("Fig. 13: control over 500 min (centred on an out-of-plane firing)")
+    # the paper's window is 500 min; a shorter run shows what it has
+    span = float(tt.max() - tt.min()) if tt.size else 0.0
+    where = "an out-of-plane firing" if fired.size else "the run's middle (no out-of-plane firing)"
+    axes[0].set_title(f"Fig. 13: control over {span:.0f} min around {where} "
+                      "(paper: 500 min)")
     return save_figure(fig, path)
 
 

@@ -1,0 +1,165 @@
+"""What a first-time user reads in a report: which command and configuration produced it,
+which figure files it embeds, labelled axes and honest figure titles (QA round).
+
+The checks compare the report against the files on disk and the figures against the data
+handed to them, never against the functions' own output.
+"""
+
+from __future__ import annotations
+
+import base64
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from proxops.report import html as report_html
+from proxops.report.figures import figure_context
+from proxops.report.html import build_report, invocation, set_invocation
+
+_IMG = re.compile(r'<img src="data:image/png;base64,([A-Za-z0-9+/=]+)"')
+_FIGFILE = re.compile(r'<code class="figfile">([^<]+)</code>')
+
+
+@pytest.fixture()
+def folder(tmp_path: Path) -> Path:
+    d = tmp_path / "run"
+    for name in ("a_first", "b_second"):
+        with figure_context(d / "figures" / f"{name}.png") as (_, ax):
+            ax.plot([0, 1], [1, 0] if name == "a_first" else [0, 1])
+            ax.set(xlabel="time [s]", ylabel="x [m]")
+    (d / "config.toml").write_text('name = "a <b> & c"\n[run]\ndays = 0.05\n')
+    return d
+
+
+@pytest.fixture(autouse=True)
+def _no_recorded_command():
+    set_invocation(None)
+    yield
+    set_invocation(None)
+
+
+def test_report_names_each_embedded_figure_file_and_it_is_that_file(folder: Path) -> None:
+    path = build_report(folder, "t", {"a_s": 1.0})
+    text = path.read_text()
+    images = _IMG.findall(text)
+    names = _FIGFILE.findall(text)
+    assert names == ["figures/a_first.png", "figures/b_second.png"]
+    assert len(images) == len(names)
+    for name, data in zip(names, images, strict=True):
+        # the named file exists beside the report and holds exactly the embedded bytes
+        assert (folder / name).is_file()
+        assert base64.b64decode(data) == (folder / name).read_bytes()
+
+
+def test_report_states_the_command_and_embeds_the_config(folder: Path) -> None:
+    set_invocation(["run", "ibs-deorbit", "--days", "0.05", "--out", "my dir"])
+    text = build_report(folder, "t", {"a_s": 1.0}).read_text()
+    # shell-quoted, so the line can be pasted back into a shell
+    assert invocation() == "proxops run ibs-deorbit --days 0.05 --out 'my dir'"
+    assert text.count("proxops run ibs-deorbit --days 0.05 --out &#x27;my dir&#x27;") == 2
+    assert "<h2>Provenance</h2>" in text
+    cfg = re.search(r'<pre class="config">(.*?)</pre>', text, re.S)
+    assert cfg is not None
+    import html
+
+    # the embedded text is the file's, escaped, and parses back to the same table
+    embedded = html.unescape(cfg.group(1))
+    assert embedded == (folder / "config.toml").read_text()
+    assert tomllib.loads(embedded) == {"name": "a <b> & c", "run": {"days": 0.05}}
+    assert "a <b>" not in text  # escaped, not markup
+
+
+def test_report_without_a_command_says_so(folder: Path, monkeypatch) -> None:
+    (folder / "config.toml").unlink()
+    monkeypatch.setattr(report_html, "CONFIG_EMBED_MAX_CHARS", 10)
+    text = build_report(folder, "t", {}).read_text()
+    assert "command: not recorded" in text and 'class="config"' not in text
+    # an explicit command wins over the recorded one; a long config is cut, and says so
+    set_invocation(["run", "x"])
+    (folder / "config.toml").write_text("k = 1\n" * 10)
+    text = build_report(folder, "t", {}, command="proxops run y").read_text()
+    assert "proxops run y" in text and "proxops run x" not in text
+    assert "truncated" in text
+
+
+def test_cli_main_records_its_command_line(tmp_path: Path, capsys) -> None:
+    from proxops.cli import main
+
+    argv = ["run", "hovering", "--config", str(tmp_path / "missing.toml"), "--out",
+            str(tmp_path / "o")]
+    code = main(argv)
+    assert code == 2  # the missing file is a user error, but the command was recorded first
+    assert invocation() == "proxops " + " ".join(argv)
+    capsys.readouterr()
+
+
+def _ibs_series(minutes: float, fire_at_min: float | None) -> dict[str, np.ndarray]:
+    """A synthetic IBS record at 2-min control instants (only its shape matters here)."""
+    t_min = np.arange(0.0, minutes, 2.0)
+    n = t_min.size
+    on_z = np.zeros(n)
+    if fire_at_min is not None:
+        on_z[np.argmin(np.abs(t_min - fire_at_min))] = 0.5
+    return {
+        "t_days": t_min / 1440.0, "altitude_km": 840.0 + np.sin(t_min / 16.0),
+        "mean_altitude_km": np.full(n, 840.0), "beam_force": np.full(n, 0.16),
+        "x": np.zeros((n, 6)), "on_time_x": np.ones(n), "on_time_z": on_z,
+        "u": np.zeros((n, 3)), "target_rate_deg_s": np.full(n, 0.2),
+        "fuel_ion_kg": np.linspace(0, 1, n), "fuel_cg_radial_kg": np.zeros(n),
+        "fuel_cg_out_of_plane_kg": np.zeros(n),
+    }
+
+
+def _capture_ibs_figures(monkeypatch, ts, tmp_path: Path) -> list:
+    """The five figures as drawn (the PNG rendering itself is skipped: it is not checked)."""
+    from proxops.scenarios.ibs_deorbit import figures as ibs_figures
+
+    figs = []
+
+    def keep(fig, path, **kw):
+        figs.append(fig)
+        return Path(path)
+
+    monkeypatch.setattr(ibs_figures, "save_figure", keep)
+    paths = ibs_figures.mission_figures(ts, tmp_path / "figs")
+    assert len(paths) == len(figs) == 5
+    return figs
+
+
+@pytest.mark.parametrize(("minutes", "fire_at"), [(72.0, 30.0), (2000.0, 1000.0),
+                                                  (72.0, None)])
+def test_ibs_fig13_title_states_the_window_it_shows(minutes, fire_at, monkeypatch,
+                                                    tmp_path) -> None:
+    ts = _ibs_series(minutes, fire_at)
+    figs = _capture_ibs_figures(monkeypatch, ts, tmp_path)
+    fig13 = figs[2]
+    ax0 = fig13.axes[0]
+    x = ax0.lines[0].get_xdata()
+    shown = float(np.max(x) - np.min(x))  # the span actually plotted [min]
+    title = ax0.get_title()
+    assert f"over {shown:.0f} min" in title and "paper: 500 min" in title
+    assert ("around an out-of-plane firing" in title) == (fire_at is not None)
+    if minutes > 600:  # a long run shows the paper's 500-min window
+        assert shown == pytest.approx(500.0, abs=2.0)
+
+
+def test_ibs_figures_label_every_axis_with_a_unit_and_no_empty_legend_entry(
+        monkeypatch, tmp_path) -> None:
+    figs = _capture_ibs_figures(monkeypatch, _ibs_series(72.0, 30.0), tmp_path)
+    for fig in figs:
+        for ax in fig.axes:
+            assert re.search(r"\[.+\]", ax.get_ylabel()), (ax.get_title(), ax.get_ylabel())
+            if ax.get_legend() is not None:  # every legend entry has something drawn
+                labelled = [a.get_label() for a in (*ax.lines, *ax.collections)
+                            if not a.get_label().startswith("_")]
+                entries = [t.get_text() for t in ax.get_legend().get_texts()]
+                assert entries == labelled
+                for artist in ax.lines:
+                    if not artist.get_label().startswith("_"):
+                        assert len(artist.get_xdata()) > 0, artist.get_label()
+        bottom = fig.axes[-1] if len(fig.axes) > 1 and fig.axes[0].get_xlabel() == "" \
+            else fig.axes[0]
+        assert re.search(r"\[.+\]", bottom.get_xlabel())
