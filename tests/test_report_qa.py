@@ -163,3 +163,56 @@ def test_ibs_figures_label_every_axis_with_a_unit_and_no_empty_legend_entry(
         bottom = fig.axes[-1] if len(fig.axes) > 1 and fig.axes[0].get_xlabel() == "" \
             else fig.axes[0]
         assert re.search(r"\[.+\]", bottom.get_xlabel())
+
+
+# keys the systems' summaries write, with the unit a GNC engineer reads them in (by hand,
+# from the code that computes them); the shorter suffix must not win (``_deg_h`` is not hours)
+_KEY_UNITS = [
+    ("gyro_bias_error_deg_h", "deg/h"), ("gyro_bias_error_daily_deg_h", "deg/h"),
+    ("cpu_s_per_day", "s/day"), ("drag_feedforward_m_per_s2", "m/s²"),
+    ("nlp_peak_torque_nm", "N·m"), ("rw_peak_momentum_nms", "N·m·s"),
+    ("control_effort_um2_s4", "µm²/s⁴"), ("torque_mean_mNm", "mN·m"), ("dv_l1_m_s", "m/s"),
+    ("max_target_rate_deg_s", "deg/s"), ("convergence_time_h", "h"), ("wall_s", "s"),
+    ("simulated_days", "days"), ("peak_rss_mib", "MiB"),
+]
+
+
+@pytest.mark.parametrize(("key", "unit"), _KEY_UNITS)
+def test_summary_keys_get_their_physical_unit(key: str, unit: str) -> None:
+    from proxops.report.html import unit_for_key
+
+    assert unit_for_key(key) == unit
+
+
+def test_console_summary_lines_match_the_report_table(tmp_path: Path, capsys) -> None:
+    from proxops.cli.common import print_summary
+
+    summary = {"dv_l1_m_s": 0.4790286886050319, "gyro_bias_error_deg_h": 0.26244,
+               "los_satisfied": True, "error": None, "qp_infeasible": 0}
+    print_summary(summary, ["dv_l1_m_s", "gyro_bias_error_deg_h", "absent_key",
+                            "los_satisfied", "error", "qp_infeasible"], 24)
+    lines = capsys.readouterr().out.splitlines()
+    assert lines == [f"{'dv_l1_m_s':24s} 0.479029 m/s",
+                     f"{'gyro_bias_error_deg_h':24s} 0.26244 deg/h",
+                     f"{'los_satisfied':24s} true", f"{'error':24s} n/a",
+                     f"{'qp_infeasible':24s} 0"]
+    text = build_report(tmp_path, "t", summary).read_text()
+    # the same value and unit in the report's summary table
+    assert ('<td>dv_l1_m_s</td><td class="num">0.479029</td><td class="unit">m/s</td>'
+            in text)
+    assert ('<td>gyro_bias_error_deg_h</td><td class="num">0.26244</td>'
+            '<td class="unit">deg/h</td>' in text)
+
+
+def test_ibs_report_captions_name_the_papers_figure(tmp_path: Path) -> None:
+    from proxops.scenarios.ibs_deorbit import figures as ibs_figures
+
+    names = [tmp_path / f"{stem}.png" for stem in
+             ("fig11_altitude_force", "fig12_relative", "fig13_controls", "fig14_rate",
+              "fig15_fuel", "extra_plot")]
+    pairs = ibs_figures.captioned(names)
+    assert [p for p, _ in pairs] == names
+    for path, caption in pairs[:5]:
+        number = re.match(r"fig(\d+)_", path.stem).group(1)
+        assert f"paper Fig. {number}" in caption
+    assert pairs[5][1] == "extra plot"

@@ -30,6 +30,7 @@ __all__ = [
     "count",
     "number",
     "print_bench",
+    "print_summary",
     "status_line",
 ]
 
@@ -147,6 +148,21 @@ def status_line(message: str) -> Callable[[str], None]:
               flush=True)
 
     return note
+
+
+def print_summary(summary: dict[str, Any], keys: tuple[str, ...] | list[str],
+                  width: int = 28) -> None:
+    """Print ``key value unit`` lines for the ``keys`` present in ``summary``.
+
+    The value is formatted and the unit inferred from the key's suffix exactly as in the
+    report's summary table (:func:`proxops.report.html.format_value`, ``unit_for_key``), so
+    the console and the report agree (``dv_l1_m_s  0.479029 m/s``).
+    """
+    from proxops.report.html import format_value, unit_for_key
+
+    for k in keys:
+        if k in summary:
+            print(f"{k:{width}s} {format_value(summary[k])} {unit_for_key(k)}".rstrip())
 
 
 def print_bench(result: dict[str, Any], output: str | None) -> int:

@@ -15,6 +15,7 @@ from proxops.cli.common import (
     count,
     number,
     print_bench,
+    print_summary,
 )
 from proxops.sim.results import claim_output_dir
 
@@ -83,9 +84,9 @@ def _run(args: argparse.Namespace) -> int:
                                         f"results/eros-navigation-i{cfg.inclination_deg:g}"))
     claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_eros_navigation(cfg, out, quiet=args.quiet)
-    for k in ("position_error_mean_m", "position_error_max_m", "radial_error_mean_m",
-              "attitude_error_max_deg", "gyro_bias_error_deg_h"):
-        print(f"{k:26s} {summary[k]:.6g}")
+    keys = ("position_error_mean_m", "position_error_max_m", "radial_error_mean_m",
+            "attitude_error_max_deg", "gyro_bias_error_deg_h")
+    print_summary(summary, keys, 26)
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
     return 0

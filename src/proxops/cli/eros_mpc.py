@@ -16,6 +16,7 @@ from proxops.cli.common import (
     count,
     number,
     print_bench,
+    print_summary,
 )
 from proxops.sim.results import claim_output_dir
 
@@ -114,10 +115,10 @@ def _run(args: argparse.Namespace) -> int:
                                         f"{cfg.out_of_plane}"))
     claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_eros(cfg, out, quiet=args.quiet)
-    for k in ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm",
-              "attitude_error_mean_deg", "attitude_error_max_deg", "orbit_qp_failures",
-              "attitude_qp_failures", "wall_s", "error"):
-        print(f"{k:26s} {summary.get(k)}")
+    keys = ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm", "attitude_error_mean_deg",
+            "attitude_error_max_deg", "orbit_qp_failures", "attitude_qp_failures", "wall_s",
+            "error")
+    print_summary(summary, keys, 26)
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
     return 0 if summary.get("error") is None else 1

@@ -17,6 +17,7 @@ from proxops.cli.common import (
     count,
     number,
     print_bench,
+    print_summary,
     status_line,
 )
 
@@ -63,10 +64,7 @@ def _run(args: argparse.Namespace) -> int:
     folder, summary = run_hovering(scenario, out, quiet=args.quiet, overwrite=args.overwrite)
     keys = ("time_in_box_pct", "impulses_executed", "impulses_computed", "fuel_m_s",
             "global_calls", "controller_cpu_s")
-    from proxops.report.html import format_value, unit_for_key
-
-    for k in keys:  # value with its unit (from the key's suffix), as in the report's table
-        print(f"{k:22s} {format_value(summary.get(k))} {unit_for_key(k)}".rstrip())
+    print_summary(summary, keys, 22)
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
     return 0

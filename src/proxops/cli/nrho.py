@@ -18,6 +18,7 @@ from proxops.cli.common import (
     count,
     number,
     print_bench,
+    print_summary,
 )
 from proxops.sim.results import claim_output_dir
 from proxops.validation import InputError
@@ -99,11 +100,9 @@ def _run(args: argparse.Namespace) -> int:
     out = check_output_dir(args.out or f"results/nrho-{sc.name}-{args.controller}")
     claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_nrho(sc, out, args.controller, args.seed, quiet=args.quiet)
-    for k in ("los_satisfied", "los_violations", "dv_l1_m_s", "control_effort_um2_s4",
-              "terminal_position_error_m", "qp_infeasible", "qp_solve_median_s", "stm_s"):
-        if k not in summary:
-            continue
-        print(f"{k:28s} {summary.get(k)}")
+    keys = ("los_satisfied", "los_violations", "dv_l1_m_s", "control_effort_um2_s4",
+            "terminal_position_error_m", "qp_infeasible", "qp_solve_median_s", "stm_s")
+    print_summary(summary, keys, 28)
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
     return 0

@@ -14,6 +14,7 @@ from proxops.cli.common import (
     check_scheduler,
     count,
     print_bench,
+    print_summary,
 )
 
 __all__ = ["register"]
@@ -82,11 +83,11 @@ def _run(args: argparse.Namespace) -> int:
     except _planning_errors() as exc:  # the stage is named in the message
         print(f"proxops: error: {exc}", file=sys.stderr)
         return 2
-    for k in ("dv_lp_m_s", "dv_nlp_m_s", "dv_mpc_m_s", "terminal_position_error_m",
-              "terminal_velocity_error_m_s", "terminal_attitude_error_deg",
-              "terminal_rate_error_deg_s", "los_violations", "qp_failures",
-              "rw_peak_momentum_nms", "nlp_solve_s", "qp_solve_median_s", "qp_solve_max_s"):
-        print(f"{k:30s} {summary.get(k)}")
+    keys = ("dv_lp_m_s", "dv_nlp_m_s", "dv_mpc_m_s", "terminal_position_error_m",
+            "terminal_velocity_error_m_s", "terminal_attitude_error_deg",
+            "terminal_rate_error_deg_s", "los_violations", "qp_failures", "rw_peak_momentum_nms",
+            "nlp_solve_s", "qp_solve_median_s", "qp_solve_max_s")
+    print_summary(summary, keys, 30)
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
     return 0

@@ -9,7 +9,19 @@ import numpy as np
 
 from proxops.report.figures import new_figure, save_figure
 
-__all__ = ["mission_figures"]
+__all__ = ["CAPTIONS", "captioned", "mission_figures"]
+
+#: report caption of each figure file (stem), naming the paper's figure it reproduces
+CAPTIONS: dict[str, str] = {
+    "fig11_altitude_force": "Target altitude, osculating and full-orbit mean, and beam force "
+                            "with its noise (paper Fig. 11)",
+    "fig12_relative": "Virtual relative state x_V at the control instants inside the position "
+                      "polytope X (paper Fig. 12)",
+    "fig13_controls": "Cold-gas on-times and in-track control around an out-of-plane firing "
+                      "(paper Fig. 13: a 500-min window)",
+    "fig14_rate": "Target angular rate |omega_T| (paper Fig. 14)",
+    "fig15_fuel": "Fuel used by the ion beams and the two cold-gas thrusters (paper Fig. 15)",
+}
 
 
 def centred_orbit_average(t_days: np.ndarray, trailing_mean_km: np.ndarray,
@@ -133,6 +145,12 @@ def _fig15(ts: dict[str, np.ndarray], path: Path) -> Path:
     ax.legend()
     ax.set_title("Fig. 15: fuel consumption")
     return save_figure(fig, path)
+
+
+def captioned(paths: list[Path]) -> list[tuple[Path, str]]:
+    """``(path, caption)`` pairs for :func:`proxops.report.html.build_report` (see
+    :data:`CAPTIONS`; an unknown file keeps its name)."""
+    return [(p, CAPTIONS.get(Path(p).stem, Path(p).stem.replace("_", " "))) for p in paths]
 
 
 def mission_figures(ts: dict[str, np.ndarray], figures_dir: str | Path, X: Any = None

@@ -22,7 +22,7 @@ from proxops.astro.constants import DAY
 from proxops.report.html import build_report
 from proxops.scenarios.ibs_deorbit.certificate import write_certificate
 from proxops.scenarios.ibs_deorbit.config import IbsScenario, scenario_from_dict
-from proxops.scenarios.ibs_deorbit.figures import mission_figures
+from proxops.scenarios.ibs_deorbit.figures import captioned, mission_figures
 from proxops.scenarios.ibs_deorbit.mission import IbsMission
 from proxops.sim.progress import Progress
 from proxops.sim.results import RunFolder
@@ -91,7 +91,8 @@ def _write_outputs(mission: IbsMission, folder: RunFolder, summary: dict[str, An
 
     def figures() -> None:
         ts = mission.recorder.as_dict(copy=False)
-        figs.extend(mission_figures(ts, folder.figures_dir, mission.tuning.design.X))
+        figs.extend(captioned(mission_figures(ts, folder.figures_dir,
+                                              mission.tuning.design.X)))
 
     def report() -> None:
         table = [{"tuning": r["index"], "t_days": r["t_days"], "mean_altitude_km":
