@@ -188,14 +188,17 @@ def test_console_summary_lines_match_the_report_table(tmp_path: Path, capsys) ->
     from proxops.cli.common import print_summary
 
     summary = {"dv_l1_m_s": 0.4790286886050319, "gyro_bias_error_deg_h": 0.26244,
-               "los_satisfied": True, "error": None, "qp_infeasible": 0}
+               "los_satisfied": True, "error": None, "qp_infeasible": 0,
+               "rw_peak_momentum_nms": {"lp_converted": 5.692681473883597, "nlp": 0.96}}
     print_summary(summary, ["dv_l1_m_s", "gyro_bias_error_deg_h", "absent_key",
-                            "los_satisfied", "error", "qp_infeasible"], 24)
+                            "los_satisfied", "error", "qp_infeasible",
+                            "rw_peak_momentum_nms"], 24)
     lines = capsys.readouterr().out.splitlines()
     assert lines == [f"{'dv_l1_m_s':24s} 0.479029 m/s",
                      f"{'gyro_bias_error_deg_h':24s} 0.26244 deg/h",
                      f"{'los_satisfied':24s} true", f"{'error':24s} n/a",
-                     f"{'qp_infeasible':24s} 0"]
+                     f"{'qp_infeasible':24s} 0",
+                     f"{'rw_peak_momentum_nms':24s} lp_converted=5.69268, nlp=0.96 N·m·s"]
     text = build_report(tmp_path, "t", summary).read_text()
     # the same value and unit in the report's summary table
     assert ('<td>dv_l1_m_s</td><td class="num">0.479029</td><td class="unit">m/s</td>'
@@ -216,3 +219,44 @@ def test_ibs_report_captions_name_the_papers_figure(tmp_path: Path) -> None:
         number = re.match(r"fig(\d+)_", path.stem).group(1)
         assert f"paper Fig. {number}" in caption
     assert pairs[5][1] == "extra plot"
+
+
+def _capture(monkeypatch, module) -> list:
+    figs: list = []
+
+    def keep(fig, path, **kw):
+        figs.append(fig)
+        return Path(path)
+
+    monkeypatch.setattr(module, "save_figure", keep)
+    return figs
+
+
+def test_rendezvous_wheel_figure_names_the_curves_it_clips(monkeypatch, tmp_path) -> None:
+    from proxops.scenarios.rendezvous import figures as rdv_figures
+
+    figs = _capture(monkeypatch, rdv_figures)
+    t = np.linspace(0.0, 900.0, 200)
+    small = (0.5 * np.sin(t[:, None] / 100.0 + np.arange(3)), 0.01 * np.ones((200, 3)))
+    big_h = np.zeros((200, 3))
+    big_h[150, 2] = -5.6927  # off the +-3 h_max axis
+    series = {"LP converted": (big_h, 0.01 * np.ones((200, 3))), "NLP": small}
+    rdv_figures.wheels_figure(t, series, 1.0, 0.05, tmp_path / "w.png", "t")
+    ax_h, ax_hd = figs[0].axes
+    notes_h = " ".join(x.get_text() for x in ax_h.texts)
+    assert "off scale: LP converted peak 5.69 N m s" == notes_h
+    assert ax_h.get_ylim() == (-3.0, 3.0)  # the thesis's scale is kept
+    assert not ax_hd.texts  # nothing leaves the torque axis
+    assert re.search(r"\[.+\]", ax_h.get_ylabel()) and re.search(r"\[.+\]", ax_hd.get_ylabel())
+
+
+def test_rendezvous_impulse_axes_carry_their_unit(monkeypatch, tmp_path) -> None:
+    from proxops.scenarios.rendezvous import figures as rdv_figures
+
+    figs = _capture(monkeypatch, rdv_figures)
+    nodes = np.arange(0.0, 900.0, 45.0)
+    dv = np.abs(np.random.default_rng(0).normal(size=(2, nodes.size)))
+    rdv_figures.impulses_figure(nodes, dv, dv, tmp_path / "i.png", "t")
+    for k, ax in enumerate(figs[0].axes):
+        assert ax.get_ylabel() == f"thruster #{k + 1}\ndV_p [m/s]"
+    assert figs[0].axes[-1].get_xlabel() == "time [min]"

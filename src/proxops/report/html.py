@@ -122,6 +122,8 @@ def format_value(value: Any) -> str:
         return f"{x:.6g}"
     if isinstance(value, np.ndarray):
         value = value.tolist()
+    if isinstance(value, Mapping):  # e.g. a nested summary entry printed on the console
+        return ", ".join(f"{k}={format_value(v)}" for k, v in value.items())
     if isinstance(value, list | tuple):
         items = [format_value(v) for v in value[:8]]
         return "[" + ", ".join(items) + (", ..." if len(value) > 8 else "") + "]"

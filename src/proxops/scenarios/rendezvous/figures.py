@@ -68,10 +68,10 @@ def impulses_figure(nodes_t: np.ndarray, dv_nlp: np.ndarray, dv_mpc: np.ndarray,
         ax = axes[p]
         ax.bar(nodes_t / 60.0 - w / 2, dv_nlp[p], width=w, color="tab:orange", label="NLP")
         ax.bar(nodes_t / 60.0 + w / 2, dv_mpc[p], width=w, color="tab:blue", label="MPC")
-        ax.set_ylabel(f"#{p + 1}", rotation=0, labelpad=14)
+        ax.set_ylabel(f"thruster #{p + 1}\ndV_p [m/s]")
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("time [min]  (impulses dV_p [m/s])")
+    axes[-1].set_xlabel("time [min]")
     fig.suptitle(title)
     return save_figure(fig, path)
 
@@ -84,7 +84,7 @@ def attitude_figure(t: np.ndarray, sigma: np.ndarray, w_bl_deg: np.ndarray, t_pl
         axes[0].plot(t_plan / 60.0, sigma_plan[:, k], "--", color=ln.get_color(), lw=0.8)
         axes[0].axhline(sigmaf[k], color=ln.get_color(), ls=":", lw=0.7)
         axes[1].plot(t / 60.0, w_bl_deg[:, k], label=f"omega_B/L,{k + 1}")
-    axes[0].set_ylabel("MRP sigma_B/L  (dashed: NLP)")
+    axes[0].set_ylabel("MRP sigma_B/L [-]  (dashed: NLP)")
     axes[1].set_ylabel("body rate [deg/s]")
     axes[1].set_xlabel("time [min]")
     for ax in axes:
@@ -113,6 +113,20 @@ def wheels_figure(t_rw: np.ndarray, series: dict[str, tuple[np.ndarray, np.ndarr
         ax.grid(True, alpha=0.3)
     axes[0].set_ylim(-3 * h_max, 3 * h_max)
     axes[1].set_ylim(-2 * hdot_max, 2 * hdot_max)
+    # the axes keep the thesis's scale (3x / 2x the limits, black lines): say which curves
+    # leave it, with their peaks, instead of clipping them silently
+    for ax, idx, bound, unit in ((axes[0], 1, 3 * h_max, "N m s"),
+                                 (axes[1], 2, 2 * hdot_max, "N m")):
+        off = []
+        for label, val in series.items():
+            arr = np.asarray((val if len(val) == 3 else (t_rw, *val))[idx])
+            peak = float(np.nanmax(np.abs(arr))) if arr.size else 0.0
+            if peak > bound:
+                off.append(f"{label} peak {peak:.3g} {unit}")
+        if off:
+            ax.text(0.99, 0.02, "off scale: " + "; ".join(off), transform=ax.transAxes,
+                    ha="right", va="bottom", fontsize=7, color="0.25",
+                    bbox={"facecolor": "white", "edgecolor": "0.8", "alpha": 0.85})
     axes[0].legend(loc="best", fontsize=6, ncol=3)
     axes[1].set_xlabel("time [min]")
     fig.suptitle(title)
