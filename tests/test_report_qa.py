@@ -260,3 +260,37 @@ def test_rendezvous_impulse_axes_carry_their_unit(monkeypatch, tmp_path) -> None
     for k, ax in enumerate(figs[0].axes):
         assert ax.get_ylabel() == f"thruster #{k + 1}\ndV_p [m/s]"
     assert figs[0].axes[-1].get_xlabel() == "time [min]"
+
+
+@pytest.mark.parametrize(("days", "heading", "span_h"), [(14.0, "run: last 2 days", 48.0),
+                                                         (0.1, "run: last 0.34 h", 2.4 / 7)])
+def test_eros_navigation_table_states_units_statistic_and_its_window(days, heading,
+                                                                     span_h) -> None:
+    from proxops.scenarios.eros import results as eros_results
+
+    m = {k: (1.0, 2.0, 3.0, 4.0) for k in eros_results.THESIS if k != "final_pct"}
+    rows = eros_results._table_rows(m, days)
+    assert all(r["unit"] and r["statistic"] for r in rows)
+    by = {r["quantity"]: r for r in rows}
+    assert by["total"]["unit"] == "m" and by["total"]["statistic"] == "mean / max"
+    assert by["yaw"]["unit"] == "deg" and by["gyro_2"]["unit"] == "deg/h"
+    assert by["range"]["statistic"] == "bias / 1-sigma"
+    assert heading in rows[0] and f"run: all {days:g} days" in rows[0]
+    assert rows[0][heading] == "3 / 4"  # the tail columns of the metrics
+    # the heading's span is the one the metrics' second window really covers
+    t = np.arange(0.0, days * 86400.0 + 1.0, 1.0)
+    _, tail = eros_results._windows(t, days)
+    assert tail.sum() / 3600.0 == pytest.approx(span_h, rel=1e-3)
+
+
+def test_ibs_console_fuel_line_does_not_round_small_shares_to_zero(capsys) -> None:
+    from proxops.cli.ibs import _print_summary
+
+    _print_summary({"status": "time-limit", "deorbit_days": None, "simulated_days": 0.05,
+                    "final_altitude_km": 835.59, "control_instants": 36,
+                    "control_instants_outside_X": 0, "qp_fallbacks": 0, "wall_s": 13.4,
+                    "fuel_kg": {"total": 0.04238, "ion": 0.04131, "cg_radial": 0.0008447,
+                                "cg_out_of_plane": 0.00022985}})
+    out = capsys.readouterr().out
+    assert "out-of-plane CGT 0.0002299" in out and "radial CGT 0.0008447" in out
+    assert "fuel 0.04238 kg" in out

@@ -228,8 +228,8 @@ def _print_summary(summary: dict) -> None:
     print(f"simulated {summary['simulated_days']:.2f} days, final mean altitude "
           f"{summary['final_altitude_km']:.1f} km"
           + (f", deorbited in {days:.2f} days" if days is not None else ""))
-    print(f"fuel {fuel['total']:.3f} kg (ion {fuel['ion']:.3f}, radial CGT "
-          f"{fuel['cg_radial']:.3f}, out-of-plane CGT {fuel['cg_out_of_plane']:.3f}); "
+    print(f"fuel {fuel['total']:.4g} kg (ion {fuel['ion']:.4g}, radial CGT "
+          f"{fuel['cg_radial']:.4g}, out-of-plane CGT {fuel['cg_out_of_plane']:.4g}); "
           f"control instants {summary['control_instants']}, outside X "
           f"{summary['control_instants_outside_X']}, QP fallbacks {summary['qp_fallbacks']}; "
           f"wall {summary['wall_s']:.1f} s")

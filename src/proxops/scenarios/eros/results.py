@@ -184,15 +184,36 @@ def _fig_residuals(run: NavigationRun, path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def _table_rows(m: dict[str, Any]) -> list[dict[str, Any]]:
+#: unit and statistic of each row of the thesis comparison table (Tables 6.9-6.12)
+TABLE_UNITS: dict[str, tuple[str, str]] = {
+    **{k: ("m", "mean / max") for k in ("radial", "tangential", "normal", "total")},
+    **{k: ("deg", "mean / max") for k in ("pitch", "roll", "yaw")},
+    "gyro_bias": ("deg/h", "mean / max"),
+    "pixel_row": ("px", "bias / 1-sigma"), "pixel_col": ("px", "bias / 1-sigma"),
+    "range": ("m", "bias / 1-sigma"),
+    **{f"star_{i}": ("MRP (-)", "bias / 1-sigma") for i in (1, 2, 3)},
+    **{f"gyro_{i}": ("deg/h", "bias / 1-sigma") for i in (1, 2, 3)},
+}
+
+
+def _last_window_label(days: float) -> str:
+    """The span of :func:`_windows`'s second window, as the table heading states it."""
+    last = 2.0 if days >= 4.0 else days / 7.0
+    return f"last {last:g} days" if last >= 0.1 else f"last {last * 24.0:.2g} h"
+
+
+def _table_rows(m: dict[str, Any], days: float = 14.0) -> list[dict[str, Any]]:
     rows = []
+    tail = f"run: {_last_window_label(days)}"
     for k in ("radial", "tangential", "normal", "total", "pitch", "roll", "yaw", "gyro_bias",
               "pixel_row", "pixel_col", "range", "star_1", "star_2", "star_3", "gyro_1",
               "gyro_2", "gyro_3"):
         a, b = m[k], THESIS[k]
-        rows.append({"quantity": k, "run: all": f"{a[0]:.4g} / {a[1]:.4g}",
+        unit, stat = TABLE_UNITS[k]
+        rows.append({"quantity": k, "unit": unit, "statistic": stat,
+                     f"run: all {days:g} days": f"{a[0]:.4g} / {a[1]:.4g}",
                      "thesis: days 1-14": f"{b[0]:.4g} / {b[1]:.4g}",
-                     "run: last 2 days": f"{a[2]:.4g} / {a[3]:.4g}",
+                     tail: f"{a[2]:.4g} / {a[3]:.4g}",
                      "thesis: days 13-14": f"{b[2]:.4g} / {b[3]:.4g}"})
     return rows
 
@@ -285,7 +306,7 @@ def write_navigation_results(cfg: NavigationConfig, run: NavigationRun, out_dir:
                                              if k != "metrics_vs_thesis"}, figures=figs,
                      sections=[("Scenario", text)],
                      tables=[("Navigation errors and residuals vs thesis Tables 6.9-6.12",
-                              _table_rows(m))])
+                              _table_rows(m, cfg.days))])
 
     # outputs first, summary.json last (the run-folder rule of proxops.sim.results)
     folder.write_outputs(summary, [series, report] if figures else [series],
