@@ -294,3 +294,30 @@ def test_ibs_console_fuel_line_does_not_round_small_shares_to_zero(capsys) -> No
     out = capsys.readouterr().out
     assert "out-of-plane CGT 0.0002299" in out and "radial CGT 0.0008447" in out
     assert "fuel 0.04238 kg" in out
+
+
+def test_a_real_run_report_names_its_command_config_and_figure_files(tmp_path, capsys) -> None:
+    """``proxops run nrho`` (6 intervals, ~4 s): console lines with units, and a report that
+    states the command, embeds the folder's config.toml and names each embedded PNG."""
+    import html
+
+    from proxops.cli import main
+
+    cfg = tmp_path / "short.toml"
+    cfg.write_text("[controller]\nn_intervals = 6\n")
+    out = tmp_path / "run"
+    argv = ["run", "nrho", "--config", str(cfg), "--controller", "nominal", "--seed", "2",
+            "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    console = capsys.readouterr().out
+    assert re.search(r"^dv_l1_m_s +\S+ m/s$", console, re.M)
+    assert re.search(r"^terminal_position_error_m +\S+ m$", console, re.M)
+    text = (out / "report.html").read_text()
+    assert html.escape("proxops " + " ".join(argv)) in text
+    cfg_html = re.search(r'<pre class="config">(.*?)</pre>', text, re.S)
+    assert cfg_html and html.unescape(cfg_html.group(1)) == (out / "config.toml").read_text()
+    names, images = _FIGFILE.findall(text), _IMG.findall(text)
+    on_disk = sorted(p.relative_to(out).as_posix() for p in (out / "figures").glob("*.png"))
+    assert sorted(names) == on_disk and len(images) == len(names) >= 3
+    for name, data in zip(names, images, strict=True):
+        assert base64.b64decode(data) == (out / name).read_bytes()

@@ -412,5 +412,6 @@ _SETUP = ("Thesis Sec. 6.5.1: circular orbit at a0 (Ω = ω = ν = 0), reference
           "36 s, γ = 1000). Navigation `perfect`: the truth state is the estimate and the "
           "learning controller knows the 4x4 (orbit) / 2x2 (attitude) truth coefficients, i.e. "
           "the limit of fully converged learning. Navigation `ukf`: the thesis's two adaptive UKFs "
-          "with camera/LIDAR landmarks, star tracker and gyro (issue 13's estimators). "
+          "with camera/LIDAR landmarks, star tracker and gyro (the estimators of "
+          "`proxops run eros-navigation`). "
           "Fuel is the 2-norm of the commanded acceleration (notes P29).")

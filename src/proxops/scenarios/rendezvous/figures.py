@@ -84,7 +84,7 @@ def attitude_figure(t: np.ndarray, sigma: np.ndarray, w_bl_deg: np.ndarray, t_pl
         axes[0].plot(t_plan / 60.0, sigma_plan[:, k], "--", color=ln.get_color(), lw=0.8)
         axes[0].axhline(sigmaf[k], color=ln.get_color(), ls=":", lw=0.7)
         axes[1].plot(t / 60.0, w_bl_deg[:, k], label=f"omega_B/L,{k + 1}")
-    axes[0].set_ylabel("MRP sigma_B/L [-]  (dashed: NLP)")
+    axes[0].set_ylabel("MRP sigma_B/L [-]\n(dashed: NLP; dotted: final target)")
     axes[1].set_ylabel("body rate [deg/s]")
     axes[1].set_xlabel("time [min]")
     for ax in axes:
