@@ -321,3 +321,14 @@ def test_a_real_run_report_names_its_command_config_and_figure_files(tmp_path, c
     assert sorted(names) == on_disk and len(images) == len(names) >= 3
     for name, data in zip(names, images, strict=True):
         assert base64.b64decode(data) == (out / name).read_bytes()
+
+
+def test_a_bound_in_metres_says_so(capsys) -> None:
+    """``run eros-navigation --radius`` is in metres (``run eros --a0-km`` in km): a value
+    typed in km is refused with the unit of the bound, before any work."""
+    from proxops.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "eros-navigation", "--radius", "34"])
+    assert exc.value.code == 2
+    assert "--radius = 34: must be >= 20000 m" in capsys.readouterr().err

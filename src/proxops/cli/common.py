@@ -39,9 +39,11 @@ SCHEDULER_CONNECT_TIMEOUT_S = 3.0
 
 
 def number(option: str, *, gt: float | None = None, ge: float | None = None,
-           le: float | None = None, lt: float | None = None) -> Callable[[str], float]:
+           le: float | None = None, lt: float | None = None,
+           unit: str | None = None) -> Callable[[str], float]:
     """An argparse ``type`` for a finite float with optional bounds (``gt``: > , ``ge``: >=,
-    ``le``: <=, ``lt``: <); its error reads ``--option = value: rule``."""
+    ``le``: <=, ``lt``: <); its error reads ``--option = value: rule``, the bound followed by
+    ``unit`` when given (``--radius = 5: must be >= 20000 m``)."""
 
     def parse(text: str) -> float:
         try:
@@ -53,7 +55,8 @@ def number(option: str, *, gt: float | None = None, ge: float | None = None,
         for bound, ok, word in ((gt, lambda b: x > b, ">"), (ge, lambda b: x >= b, ">="),
                                 (le, lambda b: x <= b, "<="), (lt, lambda b: x < b, "<")):
             if bound is not None and not ok(bound):
-                raise argparse.ArgumentTypeError(f"{option} = {text}: must be {word} {bound:g}")
+                raise argparse.ArgumentTypeError(f"{option} = {text}: must be {word} {bound:g}"
+                                                 + (f" {unit}" if unit else ""))
         return x
 
     parse.__name__ = "number"

@@ -33,7 +33,7 @@ def register(verbs) -> None:
                    help="initial inclination i0 [deg] (default 90; thesis: 30, 60, 90, 120, 150)")
     p.add_argument("--days", type=number("--days", gt=0.0), default=None,
                    help="simulated days (thesis 14)")
-    p.add_argument("--radius", type=number("--radius", ge=20e3, le=200e3), default=None,
+    p.add_argument("--radius", type=number("--radius", ge=20e3, le=200e3, unit="m"), default=None,
                    help="orbit radius [m] (thesis 34 km; 20 to 200 km, outside the body)")
     p.add_argument("--seed", type=count("--seed", 0), default=None,
                    help="random seed (sensors, landmarks, initial errors; default 1)")
