@@ -332,3 +332,20 @@ def test_a_bound_in_metres_says_so(capsys) -> None:
         main(["run", "eros-navigation", "--radius", "34"])
     assert exc.value.code == 2
     assert "--radius = 34: must be >= 20000 m" in capsys.readouterr().err
+
+
+def test_eros_innovation_histograms_label_both_axes(monkeypatch, tmp_path) -> None:
+    from types import SimpleNamespace
+
+    from proxops.scenarios.eros import results as eros_results
+
+    figs = _capture(monkeypatch, eros_results)
+    rng = np.random.default_rng(1)
+    run = SimpleNamespace(orb_residuals={"pixel": rng.normal(size=(50, 2)),
+                                         "range": rng.normal(size=50)},
+                          att_residuals=rng.normal(size=(80, 6)) * 1e-6, star_scale=None)
+    eros_results._fig_residuals(run, tmp_path / "r.png")
+    for ax in figs[0].axes[::2]:  # the left column
+        assert ax.get_ylabel() == "count"
+    for ax in figs[0].axes:
+        assert re.search(r"\[.+\]", ax.get_xlabel())

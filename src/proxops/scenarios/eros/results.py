@@ -180,6 +180,8 @@ def _fig_residuals(run: NavigationRun, path: Path) -> Path:
             ax.hist(vals, bins=60, range=(lo, hi))
             label += f" ({out} outside)"
         ax.set_xlabel(label)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("count")
     axes[0, 0].set_title("Filter innovations (thesis Figs. 6.15, 6.17)")
     return save_figure(fig, path)
 
