@@ -349,3 +349,26 @@ def test_eros_innovation_histograms_label_both_axes(monkeypatch, tmp_path) -> No
         assert ax.get_ylabel() == "count"
     for ax in figs[0].axes:
         assert re.search(r"\[.+\]", ax.get_xlabel())
+
+
+def test_eros_mpc_attitude_vectors_state_their_component_order(capsys) -> None:
+    """The [.., .., ..] attitude entries are labelled [pitch, roll, yaw] in report and console,
+    and column 0 is the one the summary's own ``pitch_mean_signed_deg`` (and the Fig. 6.11
+    panel "pitch (about y_O)") is taken from."""
+    from types import SimpleNamespace
+
+    from proxops.cli.common import print_summary
+    from proxops.scenarios.eros.mission import SUMMARY_UNITS, summarize
+
+    n = 10
+    euler = np.column_stack([np.full(n, -3.0), np.full(n, 0.2), np.full(n, 0.01)])
+    log = SimpleNamespace(t=np.arange(n) * 36.0, radius=np.full(n, 34e3), u=np.zeros((n, 3)),
+                          torque=np.zeros((n, 3)), euler=euler, orbit_qp_fail=0,
+                          attitude_qp_fail=0, orbit_step_s=np.ones(n), attitude_step_s=np.ones(n),
+                          truth_s=1.0)
+    s = summarize(SimpleNamespace(a_ref_km=34.0), log)
+    assert s["pitch_mean_signed_deg"] == -3.0 and s["attitude_error_mean_deg"][0] == 3.0
+    for key in ("attitude_error_mean_deg", "attitude_error_max_deg"):
+        assert SUMMARY_UNITS[key] == "deg [pitch, roll, yaw]"
+    print_summary(s, ["attitude_error_mean_deg"], 26, SUMMARY_UNITS)
+    assert capsys.readouterr().out.strip().endswith("[3, 0.2, 0.01] deg [pitch, roll, yaw]")

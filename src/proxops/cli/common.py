@@ -154,18 +154,19 @@ def status_line(message: str) -> Callable[[str], None]:
 
 
 def print_summary(summary: dict[str, Any], keys: tuple[str, ...] | list[str],
-                  width: int = 28) -> None:
+                  width: int = 28, units: dict[str, str] | None = None) -> None:
     """Print ``key value unit`` lines for the ``keys`` present in ``summary``.
 
     The value is formatted and the unit inferred from the key's suffix exactly as in the
     report's summary table (:func:`proxops.report.html.format_value`, ``unit_for_key``), so
-    the console and the report agree (``dv_l1_m_s  0.479029 m/s``).
+    the console and the report agree (``dv_l1_m_s  0.479029 m/s``); ``units`` overrides
+    the inferred unit of a key, as the report's ``units``.
     """
     from proxops.report.html import format_value, unit_for_key
 
     for k in keys:
         if k in summary:
-            print(f"{k:{width}s} {format_value(summary[k])} {unit_for_key(k)}".rstrip())
+            print(f"{k:{width}s} {format_value(summary[k])} {unit_for_key(k, units)}".rstrip())
 
 
 def print_bench(result: dict[str, Any], output: str | None) -> int:

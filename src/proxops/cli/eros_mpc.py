@@ -100,7 +100,7 @@ def register(verbs) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from proxops.scenarios.eros.mission import run_eros
+    from proxops.scenarios.eros.mission import SUMMARY_UNITS, run_eros
     from proxops.scenarios.eros.scenario_file import load_eros_run
 
     name, cfg = load_eros_run(args.config, inclination_deg=args.inclination,
@@ -118,7 +118,7 @@ def _run(args: argparse.Namespace) -> int:
     keys = ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm", "attitude_error_mean_deg",
             "attitude_error_max_deg", "orbit_qp_failures", "attitude_qp_failures", "wall_s",
             "error")
-    print_summary(summary, keys, 26)
+    print_summary(summary, keys, 26, SUMMARY_UNITS)
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
     return 0 if summary.get("error") is None else 1

@@ -349,7 +349,8 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
             figs = _figures_constellation(folder, cfgs, logs) + figs
             title = (f"Eros constellation of {len(loops)}: {cfg.controller} MPC, "
                      f"{cfg.days:g} days, fused gravity (6.56)-(6.57)")
-        build_report(folder.path, title, summary, figures=figs, sections=[("Setup", _SETUP)])
+        build_report(folder.path, title, summary, figures=figs, sections=[("Setup", _SETUP)],
+                     units=SUMMARY_UNITS)
 
     # outputs first, summary.json last (the run-folder rule of proxops.sim.results)
     folder.write_outputs(summary, [outputs])
@@ -405,6 +406,10 @@ def _figures_constellation(folder: RunFolder, cfgs, logs) -> list[tuple[Path, st
                 "Radius error and pitch of every satellite (thesis Figs. 6.19-6.20)"))
     return out
 
+
+#: units of the summary entries the key suffix does not say fully (vectors: their order)
+SUMMARY_UNITS = {"attitude_error_mean_deg": "deg [pitch, roll, yaw]",
+                 "attitude_error_max_deg": "deg [pitch, roll, yaw]"}
 
 _SETUP = ("Thesis Sec. 6.5.1: circular orbit at a0 (Ω = ω = ν = 0), reference ă; truth "
           "15x15 NEAR15A + Sun + SRP + five-mass gravity torque + actuator transients; "
