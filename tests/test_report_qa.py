@@ -372,3 +372,18 @@ def test_eros_mpc_attitude_vectors_state_their_component_order(capsys) -> None:
         assert SUMMARY_UNITS[key] == "deg [pitch, roll, yaw]"
     print_summary(s, ["attitude_error_mean_deg"], 26, SUMMARY_UNITS)
     assert capsys.readouterr().out.strip().endswith("[3, 0.2, 0.01] deg [pitch, roll, yaw]")
+
+
+def test_ibs_report_units_name_the_state_components_and_not_minutes(tmp_path) -> None:
+    from proxops.scenarios.ibs_deorbit.run import REPORT_UNITS
+
+    summary = {"w_usage_max": [0.37, 0.12, 0.18, 0.25, 0.13, 0.17], "w_margin_min": 0.63,
+               "nav_error_max_m_m_per_min": [0.01] * 6, "nav_error_usage_max": [0.3] * 6,
+               "w_truth_usage_max": [0.04] * 6}
+    text = build_report(tmp_path, "t", summary, units=REPORT_UNITS).read_text()
+    units = dict(re.findall(r'<tr><td>([^<]+)</td><td[^>]*>[^<]*</td><td class="unit">([^<]*)'
+                            r"</td></tr>", text))
+    assert units["w_margin_min"] == ""  # a minimum, not minutes
+    for key in ("w_usage_max", "w_truth_usage_max", "nav_error_usage_max",
+                "nav_error_max_m_m_per_min"):
+        assert units[key].endswith("[r, t, n, v_r, v_t, v_n]"), key

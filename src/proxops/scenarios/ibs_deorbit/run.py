@@ -85,6 +85,16 @@ def _loop(mission: IbsMission, folder: RunFolder, *, quiet: bool, wall_start: fl
     return summary
 
 
+#: report units of the summary entries whose key suffix misleads (``_min`` = minimum) or
+#: that are 6-vectors of the virtual state x_V (order as in Fig. 12: radial, in-track,
+#: out-of-plane positions, then the velocities)
+_XV = "[r, t, n, v_r, v_t, v_n]"
+REPORT_UNITS = {"w_margin_min": "", "nav_error_max_m_m_per_min": f"m, m/min {_XV}",
+                "w_usage_max": f"fraction of W {_XV}",
+                "w_truth_usage_max": f"fraction of W {_XV}",
+                "nav_error_usage_max": f"fraction of the bound {_XV}"}
+
+
 def _write_outputs(mission: IbsMission, folder: RunFolder, summary: dict[str, Any]) -> None:
     """Time series, figures, report, then the summary (last), a first Ctrl-C held meanwhile."""
     figs: list[Any] = []
@@ -104,7 +114,7 @@ def _write_outputs(mission: IbsMission, folder: RunFolder, summary: dict[str, An
                      sections=[("Scenario", f"Scenario `{mission.scenario.name}`; resolved "
                                 "configuration in config.toml.")],
                      tables=[("Controller tunings", table)] if table else None,
-                     units={"w_margin_min": "", "nav_error_max_m_m_per_min": "m, m/min"})
+                     units=REPORT_UNITS)
 
     # a Ctrl-C held during the writes changes nothing: the run had already stopped
     # issue 10: one certificate entry per synthesis
