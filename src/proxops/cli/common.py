@@ -30,6 +30,7 @@ __all__ = [
     "count",
     "number",
     "print_bench",
+    "print_summary",
     "status_line",
 ]
 
@@ -38,9 +39,11 @@ SCHEDULER_CONNECT_TIMEOUT_S = 3.0
 
 
 def number(option: str, *, gt: float | None = None, ge: float | None = None,
-           le: float | None = None, lt: float | None = None) -> Callable[[str], float]:
+           le: float | None = None, lt: float | None = None,
+           unit: str | None = None) -> Callable[[str], float]:
     """An argparse ``type`` for a finite float with optional bounds (``gt``: > , ``ge``: >=,
-    ``le``: <=, ``lt``: <); its error reads ``--option = value: rule``."""
+    ``le``: <=, ``lt``: <); its error reads ``--option = value: rule``, the bound followed by
+    ``unit`` when given (``--radius = 5: must be >= 20000 m``)."""
 
     def parse(text: str) -> float:
         try:
@@ -52,7 +55,8 @@ def number(option: str, *, gt: float | None = None, ge: float | None = None,
         for bound, ok, word in ((gt, lambda b: x > b, ">"), (ge, lambda b: x >= b, ">="),
                                 (le, lambda b: x <= b, "<="), (lt, lambda b: x < b, "<")):
             if bound is not None and not ok(bound):
-                raise argparse.ArgumentTypeError(f"{option} = {text}: must be {word} {bound:g}")
+                raise argparse.ArgumentTypeError(f"{option} = {text}: must be {word} {bound:g}"
+                                                 + (f" {unit}" if unit else ""))
         return x
 
     parse.__name__ = "number"
@@ -147,6 +151,22 @@ def status_line(message: str) -> Callable[[str], None]:
               flush=True)
 
     return note
+
+
+def print_summary(summary: dict[str, Any], keys: tuple[str, ...] | list[str],
+                  width: int = 28, units: dict[str, str] | None = None) -> None:
+    """Print ``key value unit`` lines for the ``keys`` present in ``summary``.
+
+    The value is formatted and the unit inferred from the key's suffix exactly as in the
+    report's summary table (:func:`proxops.report.html.format_value`, ``unit_for_key``), so
+    the console and the report agree (``dv_l1_m_s  0.479029 m/s``); ``units`` overrides
+    the inferred unit of a key, as the report's ``units``.
+    """
+    from proxops.report.html import format_value, unit_for_key
+
+    for k in keys:
+        if k in summary:
+            print(f"{k:{width}s} {format_value(summary[k])} {unit_for_key(k, units)}".rstrip())
 
 
 def print_bench(result: dict[str, Any], output: str | None) -> int:

@@ -15,6 +15,7 @@ from proxops.cli.common import (
     count,
     number,
     print_bench,
+    print_summary,
 )
 from proxops.sim.results import claim_output_dir
 
@@ -32,7 +33,7 @@ def register(verbs) -> None:
                    help="initial inclination i0 [deg] (default 90; thesis: 30, 60, 90, 120, 150)")
     p.add_argument("--days", type=number("--days", gt=0.0), default=None,
                    help="simulated days (thesis 14)")
-    p.add_argument("--radius", type=number("--radius", ge=20e3, le=200e3), default=None,
+    p.add_argument("--radius", type=number("--radius", ge=20e3, le=200e3, unit="m"), default=None,
                    help="orbit radius [m] (thesis 34 km; 20 to 200 km, outside the body)")
     p.add_argument("--seed", type=count("--seed", 0), default=None,
                    help="random seed (sensors, landmarks, initial errors; default 1)")
@@ -83,9 +84,9 @@ def _run(args: argparse.Namespace) -> int:
                                         f"results/eros-navigation-i{cfg.inclination_deg:g}"))
     claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
     folder, summary = run_eros_navigation(cfg, out, quiet=args.quiet)
-    for k in ("position_error_mean_m", "position_error_max_m", "radial_error_mean_m",
-              "attitude_error_max_deg", "gyro_bias_error_deg_h"):
-        print(f"{k:26s} {summary[k]:.6g}")
+    keys = ("position_error_mean_m", "position_error_max_m", "radial_error_mean_m",
+            "attitude_error_max_deg", "gyro_bias_error_deg_h")
+    print_summary(summary, keys, 26)
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
     return 0

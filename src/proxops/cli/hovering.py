@@ -17,6 +17,7 @@ from proxops.cli.common import (
     count,
     number,
     print_bench,
+    print_summary,
     status_line,
 )
 
@@ -63,8 +64,7 @@ def _run(args: argparse.Namespace) -> int:
     folder, summary = run_hovering(scenario, out, quiet=args.quiet, overwrite=args.overwrite)
     keys = ("time_in_box_pct", "impulses_executed", "impulses_computed", "fuel_m_s",
             "global_calls", "controller_cpu_s")
-    for k in keys:
-        print(f"{k:22s} {summary.get(k)}")
+    print_summary(summary, keys, 22)
     print(f"results: {folder.path}")
     print(f"report:  {folder.report_path}")
     return 0

@@ -349,7 +349,8 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
             figs = _figures_constellation(folder, cfgs, logs) + figs
             title = (f"Eros constellation of {len(loops)}: {cfg.controller} MPC, "
                      f"{cfg.days:g} days, fused gravity (6.56)-(6.57)")
-        build_report(folder.path, title, summary, figures=figs, sections=[("Setup", _SETUP)])
+        build_report(folder.path, title, summary, figures=figs, sections=[("Setup", _SETUP)],
+                     units=SUMMARY_UNITS)
 
     # outputs first, summary.json last (the run-folder rule of proxops.sim.results)
     folder.write_outputs(summary, [outputs])
@@ -406,11 +407,16 @@ def _figures_constellation(folder: RunFolder, cfgs, logs) -> list[tuple[Path, st
     return out
 
 
+#: units of the summary entries the key suffix does not say fully (vectors: their order)
+SUMMARY_UNITS = {"attitude_error_mean_deg": "deg [pitch, roll, yaw]",
+                 "attitude_error_max_deg": "deg [pitch, roll, yaw]"}
+
 _SETUP = ("Thesis Sec. 6.5.1: circular orbit at a0 (Ω = ω = ν = 0), reference ă; truth "
           "15x15 NEAR15A + Sun + SRP + five-mass gravity torque + actuator transients; "
           "Algorithm 5 with the orbit MPC (N = 40, 360 s, γ = 1000) and attitude MPC (N = 10, "
           "36 s, γ = 1000). Navigation `perfect`: the truth state is the estimate and the "
           "learning controller knows the 4x4 (orbit) / 2x2 (attitude) truth coefficients, i.e. "
           "the limit of fully converged learning. Navigation `ukf`: the thesis's two adaptive UKFs "
-          "with camera/LIDAR landmarks, star tracker and gyro (issue 13's estimators). "
+          "with camera/LIDAR landmarks, star tracker and gyro (the estimators of "
+          "`proxops run eros-navigation`). "
           "Fuel is the 2-norm of the commanded acceleration (notes P29).")

@@ -9,7 +9,19 @@ import numpy as np
 
 from proxops.report.figures import new_figure, save_figure
 
-__all__ = ["mission_figures"]
+__all__ = ["CAPTIONS", "captioned", "mission_figures"]
+
+#: report caption of each figure file (stem), naming the paper's figure it reproduces
+CAPTIONS: dict[str, str] = {
+    "fig11_altitude_force": "Target altitude, osculating and full-orbit mean, and beam force "
+                            "with its noise (paper Fig. 11)",
+    "fig12_relative": "Virtual relative state x_V at the control instants inside the position "
+                      "polytope X (paper Fig. 12)",
+    "fig13_controls": "Cold-gas on-times and in-track control around an out-of-plane firing "
+                      "(paper Fig. 13: a 500-min window)",
+    "fig14_rate": "Target angular rate |omega_T| (paper Fig. 14)",
+    "fig15_fuel": "Fuel used by the ion beams and the two cold-gas thrusters (paper Fig. 15)",
+}
 
 
 def centred_orbit_average(t_days: np.ndarray, trailing_mean_km: np.ndarray,
@@ -72,7 +84,11 @@ def _fig11(ts: dict[str, np.ndarray], path: Path) -> Path:
     t = ts["t_days"]
     _band_or_line(a1, t, ts["altitude_km"], lw=0.4, color="0.6", label="osculating")
     tc, avg = centred_orbit_average(t, ts["mean_altitude_km"])
-    a1.plot(tc, avg, lw=1.2, label="mean (centred full-orbit average of a)")
+    if tc.size:
+        a1.plot(tc, avg, lw=1.2, label="mean (centred full-orbit average of a)")
+    else:  # a run shorter than one orbit has no complete averaging window
+        a1.text(0.5, 0.05, "no full-orbit mean: the run is shorter than one orbit",
+                transform=a1.transAxes, ha="center", fontsize=8, color="0.3")
     a1.set_ylabel("target altitude [km]")
     a1.legend()
     force = ts["beam_force"] * ts.get("beam_scale", 1.0)  # with the +-5 % beam noise
@@ -132,7 +148,11 @@ def _fig13(ts: dict[str, np.ndarray], path: Path) -> Path:
     axes[2].step(tt, ts["on_time_z"][sel], where="post")
     axes[2].set_ylabel("out-of-plane CGT on [s]")
     axes[2].set_xlabel("time from the centre of the window [min]")
-    axes[0].set_title("Fig. 13: control over 500 min (centred on an out-of-plane firing)")
+    # the paper's window is 500 min; a shorter run shows what it has
+    span = float(tt.max() - tt.min()) if tt.size else 0.0
+    where = "an out-of-plane firing" if fired.size else "the run's middle (no out-of-plane firing)"
+    axes[0].set_title(f"Fig. 13: control over {span:.0f} min around {where} "
+                      "(paper: 500 min)")
     return save_figure(fig, path)
 
 
@@ -156,6 +176,12 @@ def _fig15(ts: dict[str, np.ndarray], path: Path) -> Path:
     ax.legend()
     ax.set_title("Fig. 15: fuel consumption")
     return save_figure(fig, path)
+
+
+def captioned(paths: list[Path]) -> list[tuple[Path, str]]:
+    """``(path, caption)`` pairs for :func:`proxops.report.html.build_report` (see
+    :data:`CAPTIONS`; an unknown file keeps its name)."""
+    return [(p, CAPTIONS.get(Path(p).stem, Path(p).stem.replace("_", " "))) for p in paths]
 
 
 def mission_figures(ts: dict[str, np.ndarray], figures_dir: str | Path, X: Any = None

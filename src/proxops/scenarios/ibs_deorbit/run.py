@@ -22,7 +22,7 @@ from proxops.astro.constants import DAY
 from proxops.report.html import build_report
 from proxops.scenarios.ibs_deorbit.certificate import write_certificate
 from proxops.scenarios.ibs_deorbit.config import IbsScenario, scenario_from_dict
-from proxops.scenarios.ibs_deorbit.figures import mission_figures
+from proxops.scenarios.ibs_deorbit.figures import captioned, mission_figures
 from proxops.scenarios.ibs_deorbit.mission import IbsMission
 from proxops.sim.progress import Progress
 from proxops.sim.results import RunFolder
@@ -85,13 +85,24 @@ def _loop(mission: IbsMission, folder: RunFolder, *, quiet: bool, wall_start: fl
     return summary
 
 
+#: report units of the summary entries whose key suffix misleads (``_min`` = minimum) or
+#: that are 6-vectors of the virtual state x_V (order as in Fig. 12: radial, in-track,
+#: out-of-plane positions, then the velocities)
+_XV = "[r, t, n, v_r, v_t, v_n]"
+REPORT_UNITS = {"w_margin_min": "", "nav_error_max_m_m_per_min": f"m, m/min {_XV}",
+                "w_usage_max": f"fraction of W {_XV}",
+                "w_truth_usage_max": f"fraction of W {_XV}",
+                "nav_error_usage_max": f"fraction of the bound {_XV}"}
+
+
 def _write_outputs(mission: IbsMission, folder: RunFolder, summary: dict[str, Any]) -> None:
     """Time series, figures, report, then the summary (last), a first Ctrl-C held meanwhile."""
     figs: list[Any] = []
 
     def figures() -> None:
         ts = mission.recorder.as_dict(copy=False)
-        figs.extend(mission_figures(ts, folder.figures_dir, mission.tuning.design.X))
+        figs.extend(captioned(mission_figures(ts, folder.figures_dir,
+                                              mission.tuning.design.X)))
 
     def report() -> None:
         table = [{"tuning": r["index"], "t_days": r["t_days"], "mean_altitude_km":
@@ -103,7 +114,7 @@ def _write_outputs(mission: IbsMission, folder: RunFolder, summary: dict[str, An
                      sections=[("Scenario", f"Scenario `{mission.scenario.name}`; resolved "
                                 "configuration in config.toml.")],
                      tables=[("Controller tunings", table)] if table else None,
-                     units={"w_margin_min": "", "nav_error_max_m_m_per_min": "m, m/min"})
+                     units=REPORT_UNITS)
 
     # a Ctrl-C held during the writes changes nothing: the run had already stopped
     # issue 10: one certificate entry per synthesis
