@@ -4,6 +4,9 @@
     python examples/nrho_reduced_program.py impulsive  # or continuous
     python examples/nrho_reduced_program.py --replay   # same programs, ~80 s CPU
     python examples/nrho_reduced_program.py --divergence  # its last part alone, ~10 s
+    python examples/nrho_reduced_program.py --growth [--delta 1e-6] [--seed 1000] [variant ...]
+        # a state difference injected at k = 3: its growth per step in each variant of
+        # VARIANTS (all by default, ~3 CPU-minutes), to separate the loop's amplification
 
 What it shows: the per-step CPU time and the active-set iterations of the DAQP programs the
 closed loop solves (:func:`proxops.bench.nrho.in_loop_steps`: seeds 1, 1000, 1001 in one
@@ -246,6 +249,119 @@ def divergence(seed: int = 1000) -> list[tuple[int, float, float]]:
     return out
 
 
+VARIANTS = {
+    # name: (preset, controller, scenario overrides, replay estimate, replay continuity)
+    "preset": ("continuous", "robust", {}, False, False),
+    "a: estimate replayed": ("continuous", "robust", {}, True, False),
+    "a1: mean replayed, own covariance": ("continuous", "robust", {}, "mean", False),
+    "a2: covariance replayed, own mean": ("continuous", "robust", {}, "cov", False),
+    "b: gamma_rho 1e3": ("continuous", "robust", {"controller": {"gamma_rho": 1e3}},
+                         False, False),
+    "c: no mishaps": ("continuous", "robust", {"mishaps": {"enabled": False}}, False, False),
+    "c2: misalignment only (no additive noise)": (
+        "continuous", "robust", {"mishaps": {"additive_bias_halfwidth_m_s": 0.0,
+                                             "additive_sigma_m_s": 0.0}}, False, False),
+    "c3: additive noise only (no misalignment)": (
+        "continuous", "robust", {"mishaps": {"misalignment_bias_deg": [0.0, 0.0, 0.0],
+                                             "misalignment_sigma_deg": 0.0}}, False, False),
+    "d: non-robust": ("continuous", "nominal", {}, False, False),
+    "e: continuity replayed": ("continuous", "robust", {}, False, True),
+    "a+e": ("continuous", "robust", {}, True, True),
+    "f: horizon_end t_f": ("continuous", "robust", {"controller": {"horizon_end": "t_f"}},
+                           False, False),
+    "d+e: non-robust, continuity replayed": ("continuous", "nominal", {}, False, True),
+    "b+c+d: non-robust, 1e3, no mishaps": (
+        "continuous", "nominal", {"controller": {"gamma_rho": 1e3},
+                                  "mishaps": {"enabled": False}}, False, False),
+    "g: tightening gaussian": ("continuous", "robust", {"controller": {"tightening": "gaussian"}},
+                               False, False),
+    "h: covariance_form exact": ("continuous", "robust",
+                                 {"controller": {"covariance_form": "exact"}}, False, False),
+    "i: forgetting 0.05": ("continuous", "robust", {"controller": {"forgetting": 0.05}},
+                           False, False),
+    "impulsive robust": ("impulsive", "robust", {}, False, False),
+    "impulsive non-robust": ("impulsive", "nominal", {}, False, False),
+}
+
+
+def _twin_run(preset: str, controller: str, overrides: dict, seed: int, k0: int,
+              delta_m: float, ref: list | None, replay_est: bool | str,
+              replay_cont: bool) -> list[dict]:
+    """One closed loop of ``seed`` from fresh workspaces; at step ``k0`` the state given to
+    the controller is displaced by ``delta_m`` along x (``ref`` given: the twin run, which
+    may take the estimate ``(mean, cov)`` and/or the continuity rows ``u_state`` of the
+    reference run ``ref`` instead of its own). Returns per step the state given to the
+    controller, the plan and the working set."""
+    from proxops.scenarios.nrho import load_scenario, mission, simulate
+
+    mission._CACHE.clear()
+    sc = load_scenario(None, preset, overrides)
+    mpc = mission.model(sc).mpc
+    orig, rows = mpc.plan, []
+
+    def rec(k, x, mean=None, cov=None, *rest):
+        x = np.array(x, float)
+        if ref is not None:
+            if k == k0:
+                x[0] += delta_m
+            if replay_est is True:
+                mean, cov = ref[k]["mean"], ref[k]["cov"]
+            elif replay_est == "mean":
+                mean = ref[k]["mean"]
+            elif replay_est == "cov":
+                cov = ref[k]["cov"]
+            if replay_cont and rest:
+                rest = (ref[k]["u_state"],)
+        p = orig(k, x, mean, cov, *rest)
+        ws = getattr(mpc, "_ws", None)
+        rows.append({"x": x.copy(), "control": p.control if p.ok else None, "ok": p.ok,
+                     "mean": mean, "cov": cov, "u_state": rest[0] if rest else None,
+                     "ws": None if ws is None else np.array(ws[1]).copy()})
+        return p
+
+    mpc.plan = rec
+    try:
+        simulate(sc, controller, seed, record=False)
+    finally:
+        del mpc.plan
+    return rows
+
+
+def growth(seed: int = 1000, k0: int = 3, delta_m: float = 1e-6,
+           variants: tuple[str, ...] | None = None) -> list[dict]:
+    """Growth per MPC step of a state difference injected at step ``k0`` (``delta_m`` on
+    the state the controller is given, once) in each variant of :data:`VARIANTS`: the
+    twin's largest position difference ``d_k`` at the nodes after ``k0``, the growth factor
+    per step (least-squares slope of ``log d_k`` over the steps ``k >= k0 + 5`` with
+    ``1e-9 < d_k < 1`` m: past the transient of the first re-plans, above the solver's noise
+    and before saturation) and the number of steps whose
+    DAQP working set differs from the reference run's."""
+    out = []
+    print(f"growth of a {delta_m:g} m difference injected at k = {k0}, seed {seed}")
+    print("| variant | d at k0+1 / k0+5 / k0+15 / k0+25 / last [m] | growth per step "
+          "(steps fitted) | steps with another working set | failed steps ref / twin |")
+    print("|---|---|---|---|---|")
+    for name in variants or tuple(VARIANTS):
+        preset, ctl, ov, re_est, re_cont = VARIANTS[name]
+        ref = _twin_run(preset, ctl, ov, seed, k0, delta_m, None, False, False)
+        twin = _twin_run(preset, ctl, ov, seed, k0, delta_m, ref, re_est, re_cont)
+        d = np.array([np.max(np.abs(a["x"][:3] - b["x"][:3])) for a, b in zip(ref, twin)])
+        ks = np.arange(d.size)
+        fit = (ks >= k0 + 5) & (d > 1e-9) & (d < 1.0)  # past the first re-plans' transient
+        g = float(np.exp(np.polyfit(ks[fit], np.log(d[fit]), 1)[0])) if fit.sum() > 2 \
+            else float("nan")
+        nws = sum(1 for a, b in zip(ref, twin) if a["ws"] is not None and b["ws"] is not None
+                  and (a["ws"].shape != b["ws"].shape or np.any(a["ws"] != b["ws"])))
+        fail = (sum(not a["ok"] for a in ref), sum(not b["ok"] for b in twin))
+        pick = [min(k0 + j, d.size - 1) for j in (1, 5, 15, 25)] + [d.size - 1]
+        row = {"variant": name, "d": d.tolist(), "growth": g, "fitted": int(fit.sum()),
+               "ws_differs": nws, "failed": fail}
+        out.append(row)
+        print(f"| {name} | {' / '.join(f'{d[i]:.1e}' for i in pick)} | {g:.2f} "
+              f"({int(fit.sum())}) | {nws} of {d.size} | {fail[0]} / {fail[1]} |", flush=True)
+    return out
+
+
 if __name__ == "__main__":
     if sys.argv[1:] == ["--replay"]:
         impulsive_steps()
@@ -254,5 +370,11 @@ if __name__ == "__main__":
         divergence()
     elif sys.argv[1:] == ["--divergence"]:
         divergence()
+    elif sys.argv[1:2] == ["--growth"]:
+        args = sys.argv[2:]
+        opt = {"--delta": 1e-6, "--seed": 1000}
+        while args[:1] and args[0] in opt:
+            opt[args[0]], args = float(args[1]), args[2:]
+        growth(int(opt["--seed"]), delta_m=opt["--delta"], variants=tuple(args) or None)
     else:
         main(tuple(sys.argv[1:]) or ("impulsive", "continuous"))

@@ -443,3 +443,52 @@ def test_continuous_fixed_points_eliminated_and_warm_started_same_plans():
         x = x + np.concatenate([rng.normal(0, 0.05, 3), rng.normal(0, 2e-5, 3)])
     red = mpcs[(True, "previous-step")]._backend(1, "soft")[0]
     assert red.reduction["free"].size == 3 * (mpcs[(True, "workspace")].n_c - 3)
+
+
+def _twin_loop(seed, k0, delta, ref=None, replay_cov=False):
+    """The preset's robust continuous loop from fresh workspaces; ``ref`` given: the state
+    the controller gets at step ``k0`` is moved by ``delta`` m along x, and with
+    ``replay_cov`` every step takes the reference run's covariance. Returns per step the
+    state given to the controller and the covariance used."""
+    from proxops.scenarios.nrho import mission
+
+    mission._CACHE.clear()
+    sc = load_scenario(None, "continuous")
+    mpc = mission.model(sc).mpc
+    orig, rows = mpc.plan, []
+
+    def rec(k, x, mean, cov, u_state):
+        x = np.array(x, float)
+        if ref is not None:
+            x[0] += delta if k == k0 else 0.0
+            cov = ref[k][1] if replay_cov else cov
+        rows.append((x, cov))
+        return orig(k, x, mean, cov, u_state)
+
+    mpc.plan = rec
+    try:
+        simulate(sc, "robust", seed, record=False)
+    finally:
+        del mpc.plan
+        mission._CACHE.clear()
+    return rows
+
+
+def test_robust_continuous_loop_amplifies_through_the_covariance_tightening():
+    # docs/RESULTS.md "Why a single robust continuous run is not reproducible": a 1e-6 m
+    # difference given to the controller once (k = 3) grows ~1.6x per 9-min step through
+    # (4.48) -> (4.51) -> the tightening (the misalignment makes the measured disturbance
+    # depend on the commanded control); with the reference run's covariance replayed the
+    # same difference stays bounded (measured 2e-5 m at k = 28 vs 6.7e-2 m).
+    k0 = 3
+    ref = _twin_loop(1000, k0, 0.0)
+    d = {}
+    for name, rc in (("preset", False), ("cov replayed", True)):
+        twin = _twin_loop(1000, k0, 1e-6, ref, rc)
+        d[name] = np.array([np.max(np.abs(a[0][:3] - b[0][:3])) for a, b in zip(ref, twin)])
+        assert np.all(d[name][:k0] == 0.0)  # the same loop until the difference
+        assert d[name][k0] == pytest.approx(1e-6)
+        assert 1e-9 < d[name][k0 + 5] < 1e-4    # the first re-plans' response
+    g = {n: v[k0 + 25] / v[k0 + 5] for n, v in d.items()}
+    assert g["preset"] > 100.0, g          # measured 5.6e3 (1.6 per step)
+    assert g["cov replayed"] < 10.0, g     # measured 2.1
