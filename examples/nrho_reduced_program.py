@@ -279,6 +279,8 @@ VARIANTS = {
                                  {"controller": {"covariance_form": "exact"}}, False, False),
     "i: forgetting 0.05": ("continuous", "robust", {"controller": {"forgetting": 0.05}},
                            False, False),
+    "full program (eliminate_fixed false)": (
+        "continuous", "robust", {"controller": {"eliminate_fixed": False}}, False, False),
     "impulsive robust": ("impulsive", "robust", {}, False, False),
     "impulsive non-robust": ("impulsive", "nominal", {}, False, False),
 }
