@@ -49,6 +49,7 @@ from proxops.control.qp_backends import BackendResult
 from proxops.validation import InputError, require_choice, require_finite, require_positive
 
 __all__ = [
+    "HorizonModel",
     "LtvMpc",
     "MpcStep",
     "Prediction",
@@ -97,6 +98,32 @@ class Prediction:
     G: np.ndarray
     D: np.ndarray
     u_ff: np.ndarray
+
+
+@dataclass(frozen=True)
+class HorizonModel:
+    """Φ, Γ and the drift (6.41)-(6.45) of q >= N consecutive intervals (:meth:`LtvMpc.discretize`).
+
+    A reference that does not change between steps (its samples at a given time are the same
+    in every step's horizon) gives every interval the same Φ_j, Γ_j, d_j in each horizon that
+    contains it, so the steps k, k+1, ..., k+q-N can share one linearization and one
+    integration over the union of their horizons (:meth:`LtvMpc.step_in`).
+
+    Attributes
+    ----------
+    ref : the reference at ``LtvMpc.nodes(t0, q)``
+    phi, gamma, drift : (q, n, n), (q, n, m), (q, n) per interval
+    """
+
+    ref: ReferenceSamples
+    phi: np.ndarray
+    gamma: np.ndarray
+    drift: np.ndarray
+
+    @property
+    def intervals(self) -> int:
+        """q, the number of intervals covered."""
+        return int(self.phi.shape[0])
 
 
 @dataclass(frozen=True)
@@ -341,9 +368,17 @@ class LtvMpc:
         self._tau = np.arange(N * 2 * self.M + 1) * (self.dt / (2 * self.M))
 
     # ------------------------------------------------------------------ model
-    def nodes(self, t0: float) -> np.ndarray:
-        """Times [s] at which :meth:`step` needs the reference (K = 2 N substeps + 1)."""
-        return float(t0) + self._tau
+    def nodes(self, t0: float, intervals: int | None = None) -> np.ndarray:
+        """Times [s] at which :meth:`step` needs the reference (K = 2 N substeps + 1), or,
+        with ``intervals`` = q, those of q consecutive intervals from t0 (the span of the
+        steps :meth:`discretize` serves: q = N + s - 1 for s steps)."""
+        if intervals is None:
+            return float(t0) + self._tau
+        q = int(intervals)
+        if isinstance(intervals, bool) or q != intervals or q < self.N:
+            raise InputError("intervals", intervals, f"must be an integer >= N = {self.N}")
+        # the same expression as _tau, so the first K nodes equal nodes(t0) bit for bit
+        return float(t0) + np.arange(q * 2 * self.M + 1) * (self.dt / (2 * self.M))
 
     def _linearize(self, ref: ReferenceSamples):
         if callable(self.jacobian):
@@ -355,7 +390,8 @@ class LtvMpc:
 
     def _integrate(self, A, B, c):
         # RK4 on Z' = A Z + E, E = [0 | B | c], all N intervals at once (6.41)-(6.45)
-        n, m, N, M = self.n, self.m, self.N, self.M
+        n, m, M = self.n, self.m, self.M
+        N = (A.shape[0] - 1) // (2 * M)  # intervals sampled (N, or q of a HorizonModel)
         h = self.dt / M
         E = np.concatenate([np.zeros((A.shape[0], n, n)), B, c[:, :, None]], axis=2)
         Z = np.zeros((N, n, n + m + 1))
@@ -406,15 +442,47 @@ class LtvMpc:
         F, G, D = self._condense(phi, gamma, drift)
         return Prediction(phi, gamma, drift, F, G, D, self._feedforward(ref.u))
 
-    def _check_ref(self, ref: ReferenceSamples) -> None:
-        K = self._tau.size
+    def _check_ref(self, ref: ReferenceSamples, intervals: int | None = None) -> None:
+        tau = self._tau if intervals is None else self.nodes(0.0, intervals)
+        K = tau.size
         for name, arr, w in (("x", ref.x, self.n), ("xdot", ref.xdot, self.n),
                              ("u", ref.u, self.m)):
             if np.shape(arr) != (K, w):
                 raise InputError(f"reference.{name}", np.shape(arr), f"must be ({K}, {w})")
-        if np.shape(ref.t) != (K,) or not np.allclose(ref.t - ref.t[0], self._tau,
-                                                      rtol=0, atol=1e-9 * self.dt * self.N):
-            raise InputError("reference.t", np.shape(ref.t), "must be LtvMpc.nodes(t_k)")
+        if np.shape(ref.t) != (K,) or not np.allclose(ref.t - ref.t[0], tau, rtol=0,
+                                                      atol=1e-9 * self.dt * self.N):
+            what = "LtvMpc.nodes(t_k)" if intervals is None else "LtvMpc.nodes(t_k, q)"
+            raise InputError("reference.t", np.shape(ref.t), f"must be {what}")
+
+    def discretize(self, ref: ReferenceSamples) -> HorizonModel:
+        """Linearize and integrate (6.37)-(6.45) once over every interval sampled by ``ref``
+        (taken at ``nodes(t0, q)``, q >= N); :meth:`step_in` then solves the steps whose
+        horizons lie inside, each with exactly the Φ, Γ and drift :meth:`step` would compute
+        from the same samples (each node and each interval is processed independently of the
+        others, so the result does not depend on q)."""
+        K = np.shape(ref.t)[0] if np.ndim(ref.t) == 1 else -1
+        q = (K - 1) // (2 * self.M)
+        if K < 1 or q * 2 * self.M + 1 != K or q < self.N:
+            raise InputError("reference.t", np.shape(ref.t),
+                             f"must be LtvMpc.nodes(t_k, q) with q >= N = {self.N}")
+        self._check_ref(ref, q)
+        A, B, c = self._linearize(ref)
+        phi, gamma, drift = self._integrate(A, B, c)
+        return HorizonModel(ref, phi, gamma, drift)
+
+    def step_in(self, x0: np.ndarray, model: HorizonModel, first: int) -> MpcStep:
+        """:meth:`step` at t_k = node ``2 M first`` of ``model`` (the step whose horizon is
+        intervals first .. first + N - 1 of it), on the stored discretization; never raises on
+        a QP failure. ``timings`` has no linearize / integrate time (done by
+        :meth:`discretize`)."""
+        j = int(first)
+        if isinstance(first, bool) or j != first or j < 0 or j + self.N > model.intervals:
+            raise InputError("first", first, f"must be an integer in 0..{model.intervals - self.N}")
+        t_start = time.perf_counter()
+        a, b = 2 * self.M * j, 2 * self.M * (j + self.N) + 1
+        sl = slice(j, j + self.N)
+        return self._solve(x0, model.ref.x[a], model.ref.u[a:b], model.phi[sl],
+                           model.gamma[sl], model.drift[sl], t_start, t_start, t_start)
 
     # ------------------------------------------------------------------- step
     def step(self, x0: np.ndarray, ref: ReferenceSamples) -> MpcStep:
@@ -424,15 +492,19 @@ class LtvMpc:
         """
         t_start = time.perf_counter()
         self._check_ref(ref)
-        x0 = np.asarray(x0, float)
         A, B, c = self._linearize(ref)
         t_lin = time.perf_counter()
         phi, gamma, drift = self._integrate(A, B, c)
         t_int = time.perf_counter()
+        return self._solve(x0, ref.x[0], ref.u, phi, gamma, drift, t_start, t_lin, t_int)
+
+    def _solve(self, x0, x_ref0, u_nodes, phi, gamma, drift, t_start, t_lin, t_int) -> MpcStep:
+        # condensing (6.48)-(6.50) and the QP (6.51) on one horizon's Φ, Γ, drift
+        x0 = np.asarray(x0, float)
         F, G, D = self._condense(phi, gamma, drift)
-        u_ff = self._feedforward(ref.u)
-        dx0 = (self.state_error(x0, ref.x[0]) if self.state_error is not None
-               else x0 - ref.x[0])
+        u_ff = self._feedforward(u_nodes)
+        dx0 = (self.state_error(x0, x_ref0) if self.state_error is not None
+               else x0 - x_ref0)
         free_rhs = F @ dx0 + D  # Δx_S with Δu = 0 (fixed inputs have Δu ≡ 0)
         Gf = G[:, self._cols] * self._zs  # columns of the scaled variables z
         N, n, mf = self.N, self.n, self.free.size

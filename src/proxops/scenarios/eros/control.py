@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from proxops.control.ltv_mpc import LtvMpc, MpcStep, ReferenceSamples
+from proxops.control.ltv_mpc import HorizonModel, LtvMpc, MpcStep, ReferenceSamples
 from proxops.scenarios.eros.gnc_models import (
     TABLE_6_1_MASSES,
     Asteroid,
@@ -143,6 +143,7 @@ class AttitudeMpc:
         self._Bbody = np.vstack([np.zeros((3, 3)), np.linalg.inv(self.J)])
         self._Jinv = np.linalg.inv(self.J)
         self.T_act = np.zeros(3)  # the lagged torque at the next step's start (model record)
+        self.model: HorizonModel | None = None  # the discretization of :meth:`prepare`
         if self.lag is None:
             f, jac, B, sub = self._f, self._jac, self._B, tuning.substeps_attitude
         else:
@@ -164,11 +165,37 @@ class AttitudeMpc:
         (exact solution of (2.63) over the interval)."""
         if self.lag is None:
             return self.mpc.step(state, ref)
-        K = ref.t.shape[0]
-        z = np.zeros((K, 3))
-        ref9 = ReferenceSamples(ref.t, np.concatenate([ref.x, z], axis=1),
+        st = self.mpc.step(self._state(state), self._extended(ref))
+        return self._advance(st)
+
+    def prepare(self, ref: ReferenceSamples) -> HorizonModel:
+        """Discretize the model once over the reference of q >= N intervals
+        (``mpc.nodes(t0, q)``, 6 states; the nodes of :meth:`set_nodes` must cover it) for
+        the steps :meth:`step_in` then takes inside it (the scheduler: the ten attitude steps
+        of one orbit-MPC period, whose reference and gravity model are fixed for the period)."""
+        self.model = self.mpc.discretize(ref if self.lag is None else self._extended(ref))
+        return self.model
+
+    def step_in(self, state: np.ndarray, first: int) -> MpcStep:
+        """:meth:`step` at interval ``first`` of the :meth:`prepare` d model: the same command
+        as :meth:`step` with the reference at ``mpc.nodes(t0 + first dt)`` (the reference and
+        the nodes at a given time being the same in both)."""
+        if self.lag is None:
+            return self.mpc.step_in(state, self.model, first)
+        return self._advance(self.mpc.step_in(self._state(state), self.model, first))
+
+    def _state(self, state: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.asarray(state, float), self.T_act])
+
+    @staticmethod
+    def _extended(ref: ReferenceSamples) -> ReferenceSamples:
+        # the 9-state reference: T̆_act = 0 and its rate 0 (T̆_u = 0)
+        z = np.zeros((ref.t.shape[0], 3))
+        return ReferenceSamples(ref.t, np.concatenate([ref.x, z], axis=1),
                                 np.concatenate([ref.xdot, z], axis=1), ref.u)
-        st = self.mpc.step(np.concatenate([np.asarray(state, float), self.T_act]), ref9)
+
+    def _advance(self, st: MpcStep) -> MpcStep:
+        # the record T_act through the command over one interval, exact solution of (2.63)
         e = np.exp(-self.lag * self.mpc.dt)
         self.T_act = st.u + (self.T_act - st.u) * e
         return st

@@ -114,6 +114,7 @@ class LoopLog:
     orbit_qp_status: list = field(default_factory=list)
     orbit_step_s: list = field(default_factory=list)
     attitude_step_s: list = field(default_factory=list)
+    attitude_model_s: list = field(default_factory=list)  # per period, reuse_attitude_model
     truth_s: float = 0.0
 
 
@@ -131,14 +132,26 @@ class GncLoop:
     mm/s) tilts the estimated frame by ~0.05 deg about the radial (minor) axis at every
     orbit update, which the dead-beat attitude QP chases (docs/RESULTS.md); the reference
     frame moves smoothly and is re-anchored to the estimate only at each orbit-MPC step.
+
+    ``reuse_attitude_model`` (default True): within one orbit-MPC period the attitude
+    reference (from that period's orbit reference) and the attitude model's gravity are
+    fixed, and the ten attitude horizons (intervals i .. i + 9, i = 0..9) overlap in 19
+    distinct intervals; the attitude guidance, linearization and Φ/Γ/drift integration are
+    then done once per period over those 19 intervals (:meth:`AttitudeMpc.prepare`) instead
+    of ten times over ten (100 interval integrations, 810 node linearizations instead of 19
+    and 153). The node times are sums of multiples of 4.5 s and so exact in binary: each step
+    sees bit for bit the samples and matrices it would compute alone (checked per period;
+    any mismatch falls back to the per-step path, False), so the closed loop is unchanged
+    (tests/test_eros_loop_speed.py).
     """
 
     def __init__(self, truth, nav: Navigation, orbit_guidance: OrbitGuidance,
                  attitude_guidance: AttitudeGuidance, orbit_mpc: OrbitMpc,
                  attitude_mpc: AttitudeMpc, learning: bool,
-                 attitude_frame: str = "estimate") -> None:
+                 attitude_frame: str = "estimate", reuse_attitude_model: bool = True) -> None:
         self.attitude_frame = require_choice("attitude_frame", attitude_frame,
                                              ATTITUDE_FRAMES)
+        self.reuse_attitude_model = bool(reuse_attitude_model)
         self.truth, self.nav = truth, nav
         self.og, self.ag = orbit_guidance, attitude_guidance
         self.om, self.am = orbit_mpc, attitude_mpc
@@ -166,15 +179,20 @@ class GncLoop:
             log.orbit_qp_status.append((t, st.status))
         self.u = st.u
         self.ag.set_orbit_reference(ref)
-        dt_att = self.am.mpc.dt
+        am = self.am.mpc
+        dt_att = am.dt
         n_att = round(self.om.mpc.dt / dt_att)
         n_sub = max(1, round(dt_att / nav.attitude_period))
+        shared = self._attitude_model(t, n_att) if self.reuse_attitude_model else None
         for i in range(n_att):
             ta = t + i * dt_att
             w0 = time.perf_counter()
-            aref, nodes = self.ag.reference(self.am.mpc.nodes(ta))
-            self.am.set_nodes(nodes)
-            sa = self.am.step(self._attitude_state(nodes.R_IO[0]), aref)
+            if shared is None:
+                aref, nodes = self.ag.reference(am.nodes(ta))
+                self.am.set_nodes(nodes)
+                sa = self.am.step(self._attitude_state(nodes.R_IO[0]), aref)
+            else:  # step i on intervals i .. i + N - 1 of the period's model
+                sa = self.am.step_in(self._attitude_state(shared.R_IO[2 * am.M * i]), i)
             log.attitude_step_s.append(time.perf_counter() - w0)
             log.attitude_qp_fail += not sa.ok
             self.T = sa.u
@@ -186,6 +204,23 @@ class GncLoop:
             log.truth_s += time.perf_counter() - w0
             self._record(ta + dt_att, y)
         return y
+
+    def _attitude_model(self, t: float, n_att: int):
+        """Attitude guidance and model over the ``n_att`` attitude horizons of the period from
+        t (one :meth:`AttitudeMpc.prepare`); returns the nodes, or None (per-step path) if
+        a step's nodes are not exactly a slice of the shared ones."""
+        w0 = time.perf_counter()
+        am = self.am.mpc
+        t_all = am.nodes(t, n_att - 1 + am.N)
+        K, s = am.nodes(t).size, 2 * am.M
+        if not all(np.array_equal(t_all[s * i:s * i + K], am.nodes(t + i * am.dt))
+                   for i in range(n_att)):
+            return None
+        aref, nodes = self.ag.reference(t_all)
+        self.am.set_nodes(nodes)
+        self.am.prepare(aref)
+        self.log.attitude_model_s.append(time.perf_counter() - w0)
+        return nodes
 
     def _attitude_state(self, R_IO_ref: np.ndarray) -> np.ndarray:
         """[σ_B/O, ω_B/I] for the attitude MPC, O as ``attitude_frame`` says."""
