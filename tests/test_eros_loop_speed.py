@@ -6,8 +6,9 @@ replaces, which stays in the code as the reference:
 * :meth:`LtvMpc.discretize` + :meth:`LtvMpc.step_in` (one linearization and integration over
   the union of several steps' horizons) against :meth:`LtvMpc.step` on each horizon alone, on
   the two-body test system of tests/test_ltv_mpc.py with a reference that varies in time;
-* the scheduler's shared attitude model (``GncLoop.reuse_attitude_model``) against the
-  per-step attitude guidance and MPC, over whole orbit-MPC periods with both UKFs: truth
+* the scheduler's shared attitude model (``GncLoop.reuse_attitude_model``) and its
+  one-thread BLAS (``GncLoop.blas_one_thread``) against the per-step attitude guidance and
+  MPC with the default BLAS threads, over whole orbit-MPC periods with both UKFs: truth
   state, commands, torques and angles equal bit for bit.
 """
 
@@ -96,7 +97,7 @@ def test_shared_attitude_model_leaves_the_closed_loop_unchanged(controller):
         cfg = ErosRunConfig(inclination_deg=60.0, days=0.01, navigation="ukf",
                             controller=controller)
         loop, y = build_loop(cfg)
-        loop.reuse_attitude_model = reuse
+        loop.reuse_attitude_model = loop.blas_one_thread = reuse
         t = 0.0
         for _ in range(2):
             y = loop.orbit_period(t, y)

@@ -9,7 +9,13 @@ same run, the same condensed QP (H, f, bounds) is solved through cvxpy (Clarabel
 baseline, and the other QP backend (OSQP or DAQP) too; their solutions are compared.
 
 Wall and CPU (``time.process_time``) times are both reported: on a shared, loaded machine the
-wall time includes waiting for a core, the CPU time does not.
+wall time includes waiting for a core, the CPU time does not. BLAS runs on one thread, as in
+the closed loop (:func:`proxops.scenarios.eros.scheduler.one_blas_thread`).
+
+The closed loop's attitude steps share one discretization per orbit-MPC period
+(``GncLoop.reuse_attitude_model``): ``attitude_lag_period_*`` times that path, one
+:meth:`AttitudeMpc.prepare` over the 19 intervals plus ten :meth:`AttitudeMpc.step_in`, and
+``attitude_lag_step_in_loop_cpu_*`` is its CPU per attitude step (the period's total / 10).
 
 Thesis Table 6.13 (hardware and language unstated): orbit MPC 3.721 s mean (max 4.097 s),
 attitude MPC 1.645 s mean (max 2.408 s). Targets: <= 37 ms orbit, <= 16 ms attitude.
@@ -68,6 +74,13 @@ def _qp_data(mpc, x0, ref):
 
 def run(steps: int = 30, inclination_deg: float = 90.0, seed: int = 0) -> dict[str, Any]:
     """Time ``steps`` orbit and attitude MPC steps; returns the JSON-ready result."""
+    from proxops.scenarios.eros.scheduler import one_blas_thread
+
+    with one_blas_thread():
+        return _run(steps, inclination_deg, seed)
+
+
+def _run(steps: int, inclination_deg: float, seed: int) -> dict[str, Any]:
     from proxops.astro.gravity_sh import load_near15a
     from proxops.scenarios.eros.control import AttitudeMpc, MpcTuning, OrbitMpc
     from proxops.scenarios.eros.gnc_models import Asteroid
@@ -178,5 +191,29 @@ def run(steps: int = 30, inclination_deg: float = 90.0, seed: int = 0) -> dict[s
             c_lag.append(time.process_time() - c0)
     out["daqp"].update({**_stats("attitude_lag_step", t_lag),
                         **_stats("attitude_lag_step_cpu", c_lag)})
+    # the loop's path: one shared discretization per orbit-MPC period, ten steps inside it
+    am = AttitudeMpc(ast, MpcTuning(actuator_lag=0.1), F2.C, F2.S, 2)
+    n_att = round(om.mpc.dt / am.mpc.dt)
+    t_per, c_per = [], []
+    for k in range(steps + 1):
+        tk = 360.0 * k
+        xk = x.copy()
+        xk[5] = np.sqrt(ast.mu / a_ref**3) * tk
+        ag.set_orbit_reference(og.reference(om.mpc.nodes(tk), xk))
+        t0, c0 = time.perf_counter(), time.process_time()
+        aref, nodes = ag.reference(am.mpc.nodes(tk, n_att - 1 + am.mpc.N))
+        am.set_nodes(nodes)
+        am.prepare(aref)
+        for i in range(n_att):
+            xa = aref.x[2 * am.mpc.M * i] + np.concatenate([rng.normal(0, 0.01, 3),
+                                                            rng.normal(0, 2e-5, 3)])
+            am.step_in(xa, i)
+        if k:
+            t_per.append(time.perf_counter() - t0)
+            c_per.append(time.process_time() - c0)
+    out["daqp"].update({**_stats("attitude_lag_period", t_per),
+                        **_stats("attitude_lag_period_cpu", c_per),
+                        **_stats("attitude_lag_step_in_loop_cpu",
+                                 np.asarray(c_per) / n_att)})
     out["load_average_end"] = list(os.getloadavg())
     return out

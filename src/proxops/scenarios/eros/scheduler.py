@@ -14,6 +14,7 @@ Keplerian baseline (non-learning), and it is what runs until the filters are wir
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -27,7 +28,27 @@ from proxops.scenarios.eros.guidance import AttitudeGuidance, OrbitGuidance
 from proxops.validation import require_choice
 
 __all__ = ["ATTITUDE_FRAMES", "GncLoop", "LoopLog", "Navigation", "PerfectNavigation",
-           "euler_angles_deg"]
+           "euler_angles_deg", "one_blas_thread"]
+
+_POOLS = None
+
+
+def one_blas_thread():
+    """Context limiting the loaded BLAS libraries to one thread (threadpoolctl).
+
+    The loop's matrices are small (at most 240 x 80): OpenBLAS's second thread only adds
+    synchronization, which on a loaded machine costs more CPU than it saves (measured: the
+    orbit MPC step 13.8 -> 3.3 ms CPU, the navigation 36 -> 25 ms per orbit-MPC period,
+    docs/BENCHMARKS.md), and the results are the same bit for bit
+    (tests/test_eros_loop_speed.py)."""
+    global _POOLS
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:  # pragma: no cover - a declared dependency
+        return contextlib.nullcontext()
+    if _POOLS is None:
+        _POOLS = ThreadpoolController()
+    return _POOLS.limit(limits=1, user_api="blas")
 
 
 class Navigation(Protocol):
@@ -152,6 +173,7 @@ class GncLoop:
         self.attitude_frame = require_choice("attitude_frame", attitude_frame,
                                              ATTITUDE_FRAMES)
         self.reuse_attitude_model = bool(reuse_attitude_model)
+        self.blas_one_thread = True
         self.truth, self.nav = truth, nav
         self.og, self.ag = orbit_guidance, attitude_guidance
         self.om, self.am = orbit_mpc, attitude_mpc
@@ -161,7 +183,15 @@ class GncLoop:
         self.T = np.zeros(3)
 
     def orbit_period(self, t: float, y: np.ndarray) -> np.ndarray:
-        """One orbit-MPC period from (t, y); returns the truth state at t + 360 s."""
+        """One orbit-MPC period from (t, y); returns the truth state at t + 360 s (BLAS
+        limited to one thread, :func:`one_blas_thread`, unless ``blas_one_thread`` is
+        False)."""
+        if not self.blas_one_thread:
+            return self._orbit_period(t, y)
+        with one_blas_thread():
+            return self._orbit_period(t, y)
+
+    def _orbit_period(self, t: float, y: np.ndarray) -> np.ndarray:
         nav, log = self.nav, self.log
         if self.learning:  # steps 15-16: guidance and model with the current estimate
             C, S, n = nav.orbit_gravity()
