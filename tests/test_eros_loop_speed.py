@@ -109,3 +109,18 @@ def test_shared_attitude_model_leaves_the_closed_loop_unchanged(controller):
     assert np.abs(logs[False][2]).max() > 1e-5  # the attitude loop is active
     for a, b in zip(logs[False], logs[True]):
         np.testing.assert_array_equal(a, b)
+
+
+def test_loop_profile_example_accounts_for_disjoint_parts():
+    from example_module import load_example
+
+    res = load_example("eros_loop_profile").profile(days=0.004)
+    parts = ("truth", "navigation (all)", "attitude MPC model (per period)",
+             "attitude MPC (shared model)", "attitude guidance", "orbit MPC", "orbit guidance",
+             "logging")
+    assert set(parts) <= set(res)  # the shared attitude path is the one that ran
+    assert "attitude MPC (per step)" not in res
+    inner = sum(res[k] for k in ("attitude UKF", "orbit UKF", "landmarks", "star tracker",
+                                 "gyro"))
+    assert 0 < inner <= res["navigation (all)"]
+    assert 0 < sum(res[k] for k in parts) <= res["total"]
