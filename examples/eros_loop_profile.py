@@ -1,5 +1,8 @@
 """Where the CPU time of the Eros closed loop goes (issue 14 §4: the 14-day run's budget).
 
+What it shows: the CPU milliseconds per 360-s orbit-MPC period of each part of the closed
+loop (truth, both UKFs, sensors, guidance, both MPCs) and their shares of the total.
+
 Builds the loop of ``proxops run eros --navigation ukf`` (both UKFs, both MPCs, one
 satellite), runs one orbit-MPC period to load the JIT caches, then ``--days`` of periods with
 the CPU time (``time.process_time``) of each part accumulated: truth propagation, attitude
