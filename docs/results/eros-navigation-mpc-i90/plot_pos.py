@@ -16,7 +16,8 @@ import numpy as np
 
 from proxops.sim.recorder import read_parquet
 
-mpc, nav = read_parquet(f"{sys.argv[1]}/timeseries.parquet"), read_parquet(f"{sys.argv[2]}/timeseries.parquet")
+mpc = read_parquet(f"{sys.argv[1]}/timeseries.parquet")
+nav = read_parquet(f"{sys.argv[2]}/timeseries.parquet")
 em, en = np.asarray(mpc["nav_pos_err_rtn"]), np.asarray(nav["pos_err_rtn"])
 tm, tn = np.asarray(mpc["t"]), np.asarray(nav["t"])
 

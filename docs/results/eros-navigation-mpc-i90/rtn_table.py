@@ -23,8 +23,10 @@ rows = {"radial": np.abs(e[:, 0]), "tangential": np.abs(e[:, 1]), "normal": np.a
 out = {}
 for k, v in rows.items():
     out[k] = [float(v.mean()), float(v.max()), float(v[tail].mean()), float(v[tail].max())]
-    print(f"{k:10s} all {v.mean():8.3f} / {v.max():8.3f}   last2d {v[tail].mean():8.3f} / {v[tail].max():8.3f}")
-day = (t // 86400).astype(int)
+    print(f"{k:10s} all {v.mean():8.3f} / {v.max():8.3f}   "
+          f"last2d {v[tail].mean():8.3f} / {v[tail].max():8.3f}")
+day = np.minimum((t // 86400).astype(int), int(np.ceil(t[-1] / 86400)) - 1)
+# (a sample at exactly t = 14 d belongs to day 14)
 daily = [float(rows["total"][day == k].mean()) for k in range(day.max() + 1) if np.any(day == k)]
 print("daily total", np.round(daily, 2).tolist())
 dr = np.abs(np.asarray(ts["radius"]) - 34000.0)
