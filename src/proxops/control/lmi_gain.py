@@ -140,6 +140,23 @@ def _sdp_family(A, B, G, Ax, bx, Au, bu, objective, solver):
         cp.sum(tau) <= 1.0,
         S >> 1e-9 * np.eye(n),
     ]
+    prob = cp.Problem(_bounds_objective(cp, S, Y, Ax, bx, Au, bu, objective, cons), cons)
+
+    def solve(lam: float):
+        lam_p.value = lam
+        inv_sigma.value = 1.0 / (1.0 / (1.0 - np.sqrt(lam)) ** 2)
+        try:
+            prob.solve(solver=solver)
+        except cp.error.SolverError:
+            return None
+        return _gain_of(prob, S, Y)
+
+    return solve
+
+
+def _bounds_objective(cp, S, Y, Ax, bx, Au, bu, objective, cons):
+    """Constraints (iii)-(iv) of the module docstring (appended to ``cons``) and the objective
+    on the scaled bounds: their weighted sum, or their maximum (``objective = "max"``)."""
     wx = 1.0 / np.where(bx > 0, bx, 1.0) ** 2
     wu = 1.0 / np.where(bu > 0, bu, 1.0) ** 2
     gx = cp.hstack([Ax[r] @ S @ Ax[r] for r in range(Ax.shape[0])])  # (iii)
@@ -149,28 +166,20 @@ def _sdp_family(A, B, G, Ax, bx, Au, bu, objective, solver):
         g11 = cp.reshape(gu[j], (1, 1), order="C")
         cons.append(cp.bmat([[g11, cj.T @ Y], [Y.T @ cj, S]]) >> 0)  # (iv)
     if objective == "sum":
-        obj = cp.Minimize(wx @ gx + wu @ gu)
-    else:
-        t = cp.Variable()
-        cons += [cp.multiply(wx, gx) <= t, cp.multiply(wu, gu) <= t]
-        obj = cp.Minimize(t)
-    prob = cp.Problem(obj, cons)
+        return cp.Minimize(wx @ gx + wu @ gu)
+    t = cp.Variable()
+    cons += [cp.multiply(wx, gx) <= t, cp.multiply(wu, gu) <= t]
+    return cp.Minimize(t)
 
-    def solve(lam: float):
-        lam_p.value = lam
-        inv_sigma.value = 1.0 / (1.0 / (1.0 - np.sqrt(lam)) ** 2)
-        try:
-            prob.solve(solver=solver)
-        except cp.error.SolverError:
-            return None
-        if prob.status not in ("optimal", "optimal_inaccurate") or S.value is None:
-            return None
-        Sv = 0.5 * (S.value + S.value.T)
-        if np.linalg.eigvalsh(Sv)[0] <= 0:
-            return None
-        return Y.value @ np.linalg.inv(Sv), Sv
 
-    return solve
+def _gain_of(prob, S, Y):
+    """``(K, S)`` of a solved SDP, or None (not optimal, or S not positive definite)."""
+    if prob.status not in ("optimal", "optimal_inaccurate") or S.value is None:
+        return None
+    Sv = 0.5 * (S.value + S.value.T)
+    if np.linalg.eigvalsh(Sv)[0] <= 0:
+        return None
+    return Y.value @ np.linalg.inv(Sv), Sv
 
 
 def _solve_sdp(A, B, G, Ax, bx, Au, bu, lam, objective, solver):
@@ -190,31 +199,12 @@ def _solve_sdp(A, B, G, Ax, bx, Au, bu, lam, objective, solver):
         cp.sum(tau) <= 1.0,
         S >> 1e-9 * np.eye(n),
     ]
-    wx = 1.0 / np.where(bx > 0, bx, 1.0) ** 2
-    wu = 1.0 / np.where(bu > 0, bu, 1.0) ** 2
-    gx = cp.hstack([Ax[r] @ S @ Ax[r] for r in range(Ax.shape[0])])  # (iii)
-    gu = cp.Variable(Au.shape[0])
-    for j in range(Au.shape[0]):
-        cj = Au[j][:, None]
-        g11 = cp.reshape(gu[j], (1, 1), order="C")
-        cons.append(cp.bmat([[g11, cj.T @ Y], [Y.T @ cj, S]]) >> 0)  # (iv)
-    if objective == "sum":
-        obj = cp.Minimize(wx @ gx + wu @ gu)
-    else:
-        t = cp.Variable()
-        cons += [cp.multiply(wx, gx) <= t, cp.multiply(wu, gu) <= t]
-        obj = cp.Minimize(t)
-    prob = cp.Problem(obj, cons)
+    prob = cp.Problem(_bounds_objective(cp, S, Y, Ax, bx, Au, bu, objective, cons), cons)
     try:
         prob.solve(solver=solver)
     except cp.error.SolverError:
         return None
-    if prob.status not in ("optimal", "optimal_inaccurate") or S.value is None:
-        return None
-    Sv = 0.5 * (S.value + S.value.T)
-    if np.linalg.eigvalsh(Sv)[0] <= 0:
-        return None
-    return Y.value @ np.linalg.inv(Sv), Sv
+    return _gain_of(prob, S, Y)
 
 
 def lmi_tightening_gain(
