@@ -41,6 +41,13 @@ def _stats(prefix: str, v) -> dict[str, float]:
             f"{prefix}_mean_s": float(a.mean()), f"{prefix}_n": int(a.size)}
 
 
+def _on_circle(x: np.ndarray, mu: float, a_ref: float, t: float) -> np.ndarray:
+    """The MEE ``x`` with its true longitude L moved along the circular reference to ``t``."""
+    xk = x.copy()
+    xk[5] = np.sqrt(mu / a_ref**3) * t
+    return xk
+
+
 def _cvxpy_qp(H, f, lb, ub):
     import cvxpy as cp
 
@@ -112,8 +119,7 @@ def _run(steps: int, inclination_deg: float, seed: int) -> dict[str, Any]:
         qp_cvx_o, qp_cvx_a, dev_o, dev_a, fails = [], [], [], [], 0
         for k in range(steps):
             tk = 360.0 * k
-            xk = x.copy()
-            xk[5] = np.sqrt(ast.mu / a_ref**3) * tk
+            xk = _on_circle(x, ast.mu, a_ref, tk)
             xk[:3] += [rng.normal(0, 300.0), rng.normal(0, 2e-3), rng.normal(0, 2e-3)]
             t0, c0 = time.perf_counter(), time.process_time()
             ref = og.reference(om.mpc.nodes(tk), xk)
@@ -178,9 +184,7 @@ def _run(steps: int, inclination_deg: float, seed: int) -> dict[str, Any]:
     t_lag, c_lag = [], []
     for k in range(steps + 1):
         tk = 360.0 * k
-        xk = x.copy()
-        xk[5] = np.sqrt(ast.mu / a_ref**3) * tk
-        ag.set_orbit_reference(og.reference(om.mpc.nodes(tk), xk))
+        ag.set_orbit_reference(og.reference(om.mpc.nodes(tk), _on_circle(x, ast.mu, a_ref, tk)))
         t0, c0 = time.perf_counter(), time.process_time()
         aref, nodes = ag.reference(am.mpc.nodes(tk))
         am.set_nodes(nodes)
@@ -197,9 +201,7 @@ def _run(steps: int, inclination_deg: float, seed: int) -> dict[str, Any]:
     t_per, c_per = [], []
     for k in range(steps + 1):
         tk = 360.0 * k
-        xk = x.copy()
-        xk[5] = np.sqrt(ast.mu / a_ref**3) * tk
-        ag.set_orbit_reference(og.reference(om.mpc.nodes(tk), xk))
+        ag.set_orbit_reference(og.reference(om.mpc.nodes(tk), _on_circle(x, ast.mu, a_ref, tk)))
         t0, c0 = time.perf_counter(), time.process_time()
         aref, nodes = ag.reference(am.mpc.nodes(tk, n_att - 1 + am.mpc.N))
         am.set_nodes(nodes)
