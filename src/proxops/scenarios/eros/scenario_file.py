@@ -65,6 +65,11 @@ def load_eros_run(config: str | Path | None = None, **overrides: Any
     """``(name, ErosRunConfig)`` of ``proxops run eros``: the file's ``[run]``, ``[mpc]`` and
     ``[filters]`` tables, then ``overrides`` (ErosRunConfig fields; None means "not given")."""
     name, data = _read(config, _RUN_TABLES, "run eros")
+    return name, _run_config(data, overrides)
+
+
+def _run_config(data: dict[str, Any], overrides: dict[str, Any]) -> ErosRunConfig:
+    """ErosRunConfig of a run file's tables ``data`` with ``overrides`` on its [run]."""
     run = dict(data.get("run", {}))
     for key in ("mpc", "filters"):
         if key in run:
@@ -73,7 +78,7 @@ def load_eros_run(config: str | Path | None = None, **overrides: Any
     run["mpc"] = data.get("mpc", {})
     run["filters"] = data.get("filters", {})
     try:
-        return name, build_table(ErosRunConfig, run, "run")
+        return build_table(ErosRunConfig, run, "run")
     except InputError as exc:  # [mpc] / [filters] errors are already named "mpc.x" / ...
         if exc.field.split(".")[:2] in (["run", "mpc"], ["run", "filters"]):
             raise InputError(exc.field[4:], exc.value, exc.rule) from None
@@ -96,8 +101,7 @@ def load_eros_sweep_base(config: str | Path | None) -> ErosRunConfig | None:
                              "--days, --navigation, --inclinations, --variants, --a0-km, "
                              "--satellites), not by the file")
     # navigation "ukf" only so that a [filters] table passes here; the sweep checks its own
-    _, cfg = load_eros_run(config, navigation="ukf")
-    return cfg
+    return _run_config(data, {"navigation": "ukf"})
 
 
 def load_eros_navigation(config: str | Path | None = None, **overrides: Any
