@@ -170,12 +170,10 @@ def _sweep(args: argparse.Namespace) -> int:
             raise InputError("--a0-km", args.a0_km, "must be a comma-separated subset of "
                              + ",".join(f"{a:g}" for a in allowed))
     from proxops.scenarios.eros.scenario_file import load_eros_sweep_base
+    from proxops.scenarios.eros.sweep import shared_settings
 
-    base = load_eros_sweep_base(args.config)  # before the output folder is claimed
-    if base is not None and base.filters and args.navigation != "ukf":
-        from proxops.validation import InputError
-
-        raise InputError("filters", base.filters, "filter settings need --navigation ukf")
+    base = load_eros_sweep_base(args.config)
+    shared_settings(base, args.navigation)  # its rules before the output folder is claimed
     out = check_output_dir(args.out or f"results/{args.study}")
     check_scheduler(args.scheduler)
     claim_output_dir(out, overwrite=args.overwrite)

@@ -120,6 +120,16 @@ def eros_case(case: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def shared_settings(base: ErosRunConfig | None, navigation: str) -> dict[str, Any]:
+    """The ErosRunConfig fields of ``base`` every run of a study takes (all but
+    :data:`STUDY_FIELDS`); a [filters] table needs the study's navigation to be "ukf"."""
+    shared = {} if base is None else {k: v for k, v in base.to_dict().items()
+                                      if k not in STUDY_FIELDS}
+    if shared.get("filters") and navigation != "ukf":
+        raise InputError("filters", shared["filters"], "filter settings need navigation = 'ukf'")
+    return shared
+
+
 def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
                    workers: int | None = None, scheduler: Any = None,
                    inclinations: tuple[float, ...] = INCLINATIONS, progress: bool = True,
@@ -156,10 +166,7 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
         if n not in (3, 6, 9):
             raise InputError("satellites", n, "must be among 3, 6, 9")
     out = Path(out_dir)
-    shared = {} if base is None else {k: v for k, v in base.to_dict().items()
-                                      if k not in STUDY_FIELDS}
-    if shared.get("filters") and navigation != "ukf":
-        raise InputError("filters", shared["filters"], "filter settings need navigation = 'ukf'")
+    shared = shared_settings(base, navigation)
     spec = dict(STUDIES[study])
     if variants is not None:
         bad = [v for v in variants if v not in spec["variants"]]
