@@ -183,6 +183,9 @@ def _sweep(args: argparse.Namespace) -> int:
                                 satellites=sats, variants=variants, a0_km=radii, base=base)
     failed = sum(r["error"] is not None for r in records)
     print(f"{len(records)} runs, {failed} failed; study_summary.json in {out}")
+    from proxops.cli.study_reports import print_study_report
+
+    print_study_report(args.study, out)
     return 0 if failed == 0 else 1
 
 

@@ -81,6 +81,9 @@ def _sweep(args: argparse.Namespace) -> int:
                                     progress=not args.quiet, overwrite=args.overwrite)
     failed = sum(r["error"] is not None for r in records)
     print(f"{len(records)} cases, {failed} failed; figures in {out}")
+    from proxops.cli.study_reports import print_study_report
+
+    print_study_report(args.study, out)
     return 0 if failed == 0 else 1
 
 

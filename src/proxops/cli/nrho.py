@@ -121,6 +121,9 @@ def _mc(args: argparse.Namespace) -> int:
     print(json.dumps({k: summary[k] for k in ("runs", "failed", "robust", "nominal")
                       if k in summary}, indent=2))
     print(f"results: {out}")
+    from proxops.cli.study_reports import print_study_report
+
+    print_study_report('nrho-mc', out, actuation=sc.actuation)
     return 0 if summary["failed"] == 0 else 1
 
 
@@ -137,6 +140,9 @@ def _location(args: argparse.Namespace) -> int:
                                           scheduler=args.scheduler, progress=not args.quiet)
     print(json.dumps(summary, indent=2))
     print(f"results: {out}")
+    from proxops.cli.study_reports import print_study_report
+
+    print_study_report('nrho-location', out)
     return 0 if summary.get("solved") == args.cases else 1
 
 

@@ -116,6 +116,9 @@ def _sweep(args: argparse.Namespace) -> int:
     m = study["measured"]
     print(f"{len(records)} realizations, {failed} failed; MPC dV {m['dv_mpc_m_s']['mean']:.4f}"
           f" +- {m['dv_mpc_m_s']['std']:.4f} m/s; study summary in {out}/study_summary.json")
+    from proxops.cli.study_reports import print_study_report
+
+    print_study_report('rendezvous-mc', out)
     return 0 if failed == 0 else 1
 
 

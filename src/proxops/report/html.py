@@ -62,7 +62,7 @@ body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,Helvetica,Arial,sans-
 h1{font-size:1.6rem;margin-bottom:.2rem}h2{font-size:1.2rem;margin-top:2rem;
  border-bottom:1px solid #d8dce3;padding-bottom:.2rem}h3,h4{font-size:1rem}
 .meta{color:#6a7282;font-size:.85rem}
-table{border-collapse:collapse;margin:.6rem 0;font-size:.88rem}
+table{border-collapse:collapse;margin:.6rem 0;font-size:.88rem;display:block;max-width:100%;overflow-x:auto}
 th,td{padding:.25rem .7rem;border-bottom:1px solid #e6e8ec;text-align:left;vertical-align:top}
 th{background:#f3f5f8;font-weight:600}td.num{text-align:right;font-variant-numeric:tabular-nums}
 td.unit{color:#6a7282}tr.error td{background:#fff1f0}
@@ -274,7 +274,8 @@ def _table(caption: str, data: Any, max_rows: int) -> str:
         body.append(f"<tr{cls}>{cells}</tr>")
     note = (f'<p class="note">showing {max_rows} of {len(rows)} rows</p>'
             if len(rows) > max_rows else "")
-    return (f"<h3>{html.escape(caption)}</h3><table><thead><tr>{head}</tr></thead>"
+    return ((f"<h3>{html.escape(caption)}</h3>" if caption else "")
+            + f"<table><thead><tr>{head}</tr></thead>"
             f"<tbody>{''.join(body)}</tbody></table>{note}")
 
 
@@ -295,16 +296,21 @@ def _figure(path: Path, caption: str, folder: Path | None = None) -> str:
             f"{html.escape(name)}</code>)</span></figcaption></figure>")
 
 
-def _provenance(command: str | None, config: Path | None) -> str:
-    """What produced the report: the command line and the resolved configuration file."""
+def _provenance(command: str | None, config: Path | None, folder: Path | None = None) -> str:
+    """What produced the report: the command line and the resolved configuration file (a
+    file outside ``folder``, e.g. a sweep's ``--config``, is named by its path)."""
     rows = [f"<p>command: <code class=\"command\">{html.escape(command)}</code></p>"
             if command else "<p>command: not recorded (built through the Python API)</p>"]
     if config is not None and config.is_file():
         text = config.read_text(encoding="utf-8", errors="replace")
         if len(text) > CONFIG_EMBED_MAX_CHARS:
             text = text[:CONFIG_EMBED_MAX_CHARS] + "\n# ... (truncated; see the file)\n"
-        rows.append(f"<details><summary>resolved configuration (<code>{html.escape(config.name)}"
-                    f"</code> in this folder)</summary><pre class=\"config\">"
+        inside = folder is None or config.resolve().parent == folder.resolve()
+        where = (f"<code>{html.escape(config.name)}</code> in this folder" if inside else
+                 f"the command's --config file <code>{html.escape(str(config))}</code>, as read "
+                 "when this report was written")
+        rows.append(f"<details><summary>resolved configuration ({where})</summary>"
+                    f"<pre class=\"config\">"
                     f"{html.escape(text)}</pre></details>")
     return "\n".join(rows)
 
@@ -342,12 +348,14 @@ def render_report(
     command: str | None = None,
     config: Path | None = None,
     folder: Path | None = None,
+    preface: Sequence[tuple[str, str]] | None = None,
 ) -> str:
     """The report as an HTML string (figures given as ``(path, caption)`` pairs).
 
     ``command`` (the command line) and ``config`` (the resolved configuration file) make the
     closing "Provenance" section; ``folder`` is the results folder figure names are given
-    relative to.
+    relative to; ``preface`` sections (as ``sections``) come before the summary table (a
+    campaign report puts its run-vs-seed table there).
     """
     from proxops import __version__
 
@@ -362,9 +370,11 @@ def render_report(
         f"<h1>{html.escape(title)}</h1>",
         f'<p class="meta">proxops {html.escape(__version__)} &middot; generated {stamp}'
         + (f' &middot; <code>{html.escape(command)}</code>' if command else "") + "</p>",
-        "<h2>Summary</h2>",
-        _summary_table(summary, units),
     ]
+    for heading, text in preface or ():
+        body = text if text.lstrip().startswith("<") else _markdownish(text)
+        parts.append(f"<h2>{html.escape(heading)}</h2>\n{body}")
+    parts += ["<h2>Summary</h2>", _summary_table(summary, units)]
     for heading, text in sections or ():
         body = text if text.lstrip().startswith("<") else _markdownish(text)
         parts.append(f"<h2>{html.escape(heading)}</h2>\n{body}")
@@ -375,7 +385,7 @@ def render_report(
         parts.append("<h2>Figures</h2>")
         parts.extend(_figure(p, c, folder) for p, c in figures)
     parts.append("<h2>Provenance</h2>")
-    parts.append(_provenance(command, config))
+    parts.append(_provenance(command, config, folder))
     parts.append("</body></html>\n")
     return "\n".join(parts)
 

@@ -143,11 +143,20 @@ def _rows(records: list[dict[str, Any]], key: str) -> tuple[np.ndarray, dict[str
 
 
 def _lines(ax: Any, x: np.ndarray, per: dict, metric: str, scale: float = 1.0,
-           kinds: Sequence[str] | None = None, style: str = "o-", suffix: str = "") -> None:
+           kinds: Sequence[str] | None = None, style: str = "o-", suffix: str = "",
+           positive: bool = False) -> int:
+    """Plot ``metric`` per controller; with ``positive`` (a log axis) the values <= 0 are left
+    out instead of being drawn as spikes to the axis edge. Returns how many were left out."""
+    left_out = 0
     for kind in kinds or per:
         if kind in per and metric in per[kind] and len(per[kind][metric]) == len(x):
-            ax.plot(x, scale * per[kind][metric], style, ms=3, color=COLORS.get(kind),
+            y = scale * per[kind][metric]
+            if positive:
+                left_out += int(np.sum(y <= 0))
+                y = np.where(y > 0, y, np.nan)
+            ax.plot(x, y, style, ms=3, color=COLORS.get(kind),
                     label=LABELS.get(kind, kind) + suffix)
+    return left_out
 
 
 def sweep_figures(study: str, records: list[dict[str, Any]], out_dir: str | Path) -> list[Path]:
@@ -196,11 +205,15 @@ def sweep_figures(study: str, records: list[dict[str, Any]], out_dir: str | Path
         ax[1].set_ylabel("impulses computed")
         finish(fig, ax, "fig5_16_impulses.png", "Fig. 5.16: number of impulses")
         fig, ax = new_figure(1, 1, size=(9, 4.5))
-        _lines(ax, xs, per, "fuel_m_s", scale=100.0)
-        _lines(ax, xs, per, "fuel_computed_m_s", scale=100.0, kinds=("global", "global-30"),
-               style="x:", suffix=" (computed, before nullification)")
+        zero = _lines(ax, xs, per, "fuel_m_s", scale=100.0, positive=True)
+        zero += _lines(ax, xs, per, "fuel_computed_m_s", scale=100.0,
+                       kinds=("global", "global-30"), style="x:",
+                       suffix=" (computed, before nullification)", positive=True)
         ax.set_ylabel("sum of impulse L1 norms [cm/s]")
         ax.set_yscale("log")
+        if zero:  # a case without any impulse has no point on the log axis: say so
+            ax.text(0.99, 0.02, f"{zero} point(s) of 0 cm/s (no impulse) not drawn",
+                    transform=ax.transAxes, ha="right", va="bottom", fontsize=8)
         finish(fig, ax, "fig5_17_fuel.png", "Fig. 5.17: fuel consumption")
         return paths
     n1, n2 = ("5.18", "5.19") if study == "hovering-min-impulse" else ("5.20", "5.21")
