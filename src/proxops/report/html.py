@@ -62,7 +62,8 @@ body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,Helvetica,Arial,sans-
 h1{font-size:1.6rem;margin-bottom:.2rem}h2{font-size:1.2rem;margin-top:2rem;
  border-bottom:1px solid #d8dce3;padding-bottom:.2rem}h3,h4{font-size:1rem}
 .meta{color:#6a7282;font-size:.85rem}
-table{border-collapse:collapse;margin:.6rem 0;font-size:.88rem;display:block;max-width:100%;overflow-x:auto}
+table{border-collapse:collapse;margin:.6rem 0;font-size:.88rem;display:block;max-width:100%;
+ overflow-x:auto}
 th,td{padding:.25rem .7rem;border-bottom:1px solid #e6e8ec;text-align:left;vertical-align:top}
 th{background:#f3f5f8;font-weight:600}td.num{text-align:right;font-variant-numeric:tabular-nums}
 td.unit{color:#6a7282}tr.error td{background:#fff1f0}
