@@ -282,3 +282,28 @@ def test_hovering_fuel_figure_leaves_zero_fuel_off_its_log_axis(tmp_path: Path,
     g30 = next(y for label, y in lines if label == "global stable, tau_I = 30 deg")
     assert np.isnan(g30[0]) and g30[1] == pytest.approx(0.4)  # 0.004 m/s = 0.4 cm/s
     assert any("1 point(s) of 0 cm/s" in t for t in texts)
+
+
+def test_ibs_mc_distribution_table_gives_each_metric_its_unit() -> None:
+    from proxops.scenarios.ibs_deorbit.montecarlo import distribution_table
+
+    stats = {"min": 1.0, "median": 2.0, "mean": 2.0, "max": 3.0}
+    rows = {r["metric"]: r for r in distribution_table(
+        {"fuel_total_kg": stats, "deorbit_days": stats, "cold_gas_share_pct": stats,
+         "max_target_rate_deg_s": stats, "w_margin_min": stats, "firings_radial": stats,
+         "failed": 0})}
+    units = {k: r["unit"] for k, r in rows.items()}
+    assert units == {"fuel_total_kg": "kg", "deorbit_days": "days", "cold_gas_share_pct": "%",
+                     "max_target_rate_deg_s": "deg/s", "w_margin_min": "",  # not minutes
+                     "firings_radial": ""}
+    assert rows["fuel_total_kg"]["max"] == 3.0
+
+
+def test_a_report_without_config_toml_embeds_the_commands_config_file(tmp_path: Path) -> None:
+    from proxops.report.html import build_report
+
+    cfg = tmp_path / "mc.toml"
+    cfg.write_text("[simulation]\nseed = 3\n")
+    set_invocation(["sweep", "ibs-mc", "--config", str(cfg)])
+    text = build_report(tmp_path / "campaign", "t", {"runs": 2}).read_text()
+    assert "seed = 3" in text.split("<h2>Provenance</h2>")[1]

@@ -28,8 +28,8 @@ import numpy as np
 
 from proxops.validation import InputError
 
-__all__ = ["UNIT_SUFFIXES", "build_report", "format_value", "invocation", "render_report",
-           "set_invocation", "unit_for_key"]
+__all__ = ["UNIT_SUFFIXES", "build_report", "config_from_command", "format_value", "invocation",
+           "render_report", "set_invocation", "unit_for_key"]
 
 #: the command line of this process's ``proxops`` command (set by :func:`proxops.cli.main`)
 _INVOCATION: list[str] | None = None
@@ -94,6 +94,19 @@ def invocation() -> str | None:
     if _INVOCATION is None:
         return None
     return "proxops " + " ".join(shlex.quote(a) for a in _INVOCATION)
+
+
+def config_from_command(argv: Sequence[str] | None) -> Path | None:
+    """The ``--config FILE`` named in a command line (``None`` when there is none)."""
+    if not argv:
+        return None
+    args = list(argv)
+    for i, a in enumerate(args):
+        if a == "--config" and i + 1 < len(args):
+            return Path(args[i + 1])
+        if a.startswith("--config="):
+            return Path(a.split("=", 1)[1])
+    return None
 
 
 def unit_for_key(key: str, units: Mapping[str, str] | None = None) -> str:
@@ -412,15 +425,18 @@ def build_report(
     list of dicts, a dict of columns or a ``pyarrow.Table``. ``units`` overrides the units
     inferred from summary key suffixes. ``command``: the command line named in the report
     (default: the one recorded by :func:`set_invocation`, i.e. the running ``proxops``
-    command); the folder's ``config.toml``, when there, is embedded with it. Returns the
-    report path.
+    command); the folder's ``config.toml`` is embedded with it, or, when the folder has none
+    (a campaign), the recorded command's ``--config`` file. Returns the report path.
     """
     from proxops.sim.results import atomic_write_text
 
     folder = Path(os.fspath(folder))
     folder.mkdir(parents=True, exist_ok=True)
+    config = folder / "config.toml"
+    if not config.is_file() and command is None:  # e.g. a campaign: the command's --config
+        config = config_from_command(_INVOCATION) or config
     text = render_report(title, summary, _resolve_figures(folder, figures), sections, tables,
                          units=units, max_table_rows=max_table_rows,
                          command=command if command is not None else invocation(),
-                         config=folder / "config.toml", folder=folder)
+                         config=config, folder=folder)
     return atomic_write_text(folder / filename, text)

@@ -28,7 +28,13 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from proxops.report.html import _flat_unit, _flatten, _is_number, render_report
+from proxops.report.html import (
+    _flat_unit,
+    _flatten,
+    _is_number,
+    config_from_command,
+    render_report,
+)
 from proxops.validation import InputError
 
 __all__ = ["MAX_CASE_COLUMNS", "build_study_report", "case_rows", "config_from_command",
@@ -142,19 +148,6 @@ def case_rows(records: Sequence[Mapping[str, Any]]) -> tuple[list[dict[str, Any]
         row.update({k: res.get(k) for k in shown})
         rows.append(row)
     return rows, left_out
-
-
-def config_from_command(argv: Sequence[str] | None) -> Path | None:
-    """The ``--config FILE`` named in a command line (``None`` when there is none)."""
-    if not argv:
-        return None
-    args = list(argv)
-    for i, a in enumerate(args):
-        if a == "--config" and i + 1 < len(args):
-            return Path(args[i + 1])
-        if a.startswith("--config="):
-            return Path(a.split("=", 1)[1])
-    return None
 
 
 def _figures(folder: Path) -> list[tuple[Path, str]]:

@@ -42,7 +42,7 @@ from proxops.campaign import run_campaign
 from proxops.scenarios.ibs_deorbit.config import IbsScenario, scenario_from_dict
 from proxops.validation import InputError
 
-__all__ = ["METRICS", "mc_cases", "mc_task", "run_mc_sweep"]
+__all__ = ["METRICS", "distribution_table", "mc_cases", "mc_task", "run_mc_sweep"]
 
 METRICS = ("deorbit_days", "fuel_total_kg", "fuel_ion_kg", "fuel_cg_radial_kg",
            "fuel_cg_out_of_plane_kg", "cold_gas_share_pct", "firings_radial",
@@ -186,6 +186,19 @@ def _histograms(records: list[dict[str, Any]], figures_dir: Path) -> list[Path]:
     return paths
 
 
+def distribution_table(dist: dict[str, Any]) -> list[dict[str, Any]]:
+    """The report's rows ``metric | min | median | mean | max | unit`` of :func:`distribution`.
+
+    The unit comes from the metric's name as in the single-run report (``w_margin_min`` is a
+    fraction of W, not minutes: ``run.REPORT_UNITS``).
+    """
+    from proxops.report.html import unit_for_key
+    from proxops.scenarios.ibs_deorbit.run import REPORT_UNITS
+
+    return [{"metric": k, **v, "unit": unit_for_key(k, REPORT_UNITS)}
+            for k, v in dist.items() if isinstance(v, dict)]
+
+
 def run_mc_sweep(scenario: IbsScenario, out_dir: str | Path, *, runs: int = 20, seed: int = 1,
                  max_days: float | None = None, workers: int | None = None,
                  scheduler: Any = None, progress: bool = True, com_scale: float = 1.0
@@ -213,9 +226,8 @@ def run_mc_sweep(scenario: IbsScenario, out_dir: str | Path, *, runs: int = 20, 
     figs = _histograms(records, out / "figures")
     flat = {"runs": runs, "failed": dist["failed"],
             "constraint_violations_total": dist["constraint_violations_total"]}
-    table = [{"metric": k, **v} for k, v in dist.items() if isinstance(v, dict)]
     build_report(out, "IBS deorbit Monte Carlo", flat, figures=figs, tables=[
-        ("Distributions over the cases", table),
+        ("Distributions over the cases", distribution_table(dist)),
         ("Cases", [{"case": r["params"]["index"], **(r["result"] or {}), "error": r["error"]}
                    for r in slim])])
     return records, dist
