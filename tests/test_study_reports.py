@@ -307,3 +307,27 @@ def test_a_report_without_config_toml_embeds_the_commands_config_file(tmp_path: 
     set_invocation(["sweep", "ibs-mc", "--config", str(cfg)])
     text = build_report(tmp_path / "campaign", "t", {"runs": 2}).read_text()
     assert "seed = 3" in text.split("<h2>Provenance</h2>")[1]
+
+
+def test_a_long_study_note_is_shown_whole_not_cut(tmp_path: Path) -> None:
+    note = "terminal_attitude_error_deg is the rotation angle " + "x" * 400 + " END"
+    folder = _campaign(tmp_path / "mc", {**_RDV_SUMMARY, "notes": note}, _RECORDS)
+    text = build_study_report(folder, "t").read_text()
+    assert "x" * 400 + " END" in text
+
+
+def test_rendezvous_mc_histograms_label_their_counts(tmp_path: Path, monkeypatch) -> None:
+    from proxops.scenarios.rendezvous import sweep as rs
+
+    seen = {}
+    monkeypatch.setattr(rs, "save_figure", lambda fig, path: seen.update(
+        y=[ax.get_ylabel() for ax in fig.axes], t=[[t.get_text() for t in ax.texts]
+                                                   for ax in fig.axes]))
+    res = {"dv_mpc_m_s": 3.1, "terminal_position_error_m": 0.5,
+           "terminal_velocity_error_m_s": 0.01, "terminal_attitude_error_deg": 20.0}
+    study = {"scenario": "lightweight", "thesis": {"dv_mpc_m_s": {"mean": 3.1481}}}
+    rs._figures(study, [{"error": None, "result": res}] * 2, tmp_path)
+    assert seen["y"] == ["realizations"] * 4
+    # the three panels without a thesis mean say so; the dV panel has its line instead
+    assert seen["t"][0] == [] and all(t == ["no thesis value of this quantity"]
+                                      for t in seen["t"][1:])

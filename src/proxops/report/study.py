@@ -218,6 +218,10 @@ def build_study_report(
     if rows:  # first: what a reader of a seed-reproducing study looks for
         preface.append((comparison_caption, _html._table("", rows, len(rows))))
     rest, stats = split_statistics(summary, units)
+    # long texts (a study's notes) would be cut to 200 characters in the summary table
+    notes = [(k, v) for k, v in rest.items() if isinstance(v, str) and len(v) > 120]
+    rest = {k: v for k, v in rest.items() if not (isinstance(v, str) and len(v) > 120)}
+    sections = [*(sections or ()), *((f"Notes ({k})", v) for k, v in notes)]
     tables: list[tuple[str, Any]] = []
     if stats:
         tables.append(("Statistics over the cases", stats))
@@ -238,7 +242,7 @@ def build_study_report(
             raise InputError("figures", str(p), "must be an existing image file")
     argv = argv if argv is not None else _html._INVOCATION
     config = config_from_command(argv)
-    text = render_report(title, rest, figs, sections, tables, units=units,
+    text = render_report(title, rest, figs, sections or None, tables, units=units,
                          command=command if command is not None else _html.invocation(),
                          config=config if config is not None else folder / "config.toml",
                          folder=folder, preface=preface)

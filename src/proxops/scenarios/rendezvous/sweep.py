@@ -180,7 +180,11 @@ def _figures(study: dict, records: list[dict], out: Path) -> None:
         if isinstance(th.get(k), dict):
             ax.axvline(th[k]["mean"], color="tab:red", ls="--", label="thesis mean")
             ax.legend(fontsize=8)
+        else:  # e.g. the attitude error: the thesis prints Euler angles instead (notes)
+            ax.text(0.98, 0.95, "no thesis value of this quantity", transform=ax.transAxes,
+                    ha="right", va="top", fontsize=8)
         ax.set_xlabel(lab)
+        ax.set_ylabel("realizations")
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"Monte Carlo, {study['scenario']}: {len(ok)} realizations")
     (out / "figures").mkdir(exist_ok=True)
