@@ -331,3 +331,11 @@ def test_rendezvous_mc_histograms_label_their_counts(tmp_path: Path, monkeypatch
     # the three panels without a thesis mean say so; the dV panel has its line instead
     assert seen["t"][0] == [] and all(t == ["no thesis value of this quantity"]
                                       for t in seen["t"][1:])
+
+
+def test_the_continuous_nrho_effort_in_si_has_its_unit() -> None:
+    from proxops.report.html import unit_for_key
+
+    # nrho run summary: control_effort_m2_s4 = (1/T) int u'u dt in (m/s^2)^2
+    assert unit_for_key("control_effort_m2_s4") == "m²/s⁴"
+    assert unit_for_key("control_effort_um2_s4") == "µm²/s⁴"
