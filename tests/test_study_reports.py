@@ -339,3 +339,61 @@ def test_the_continuous_nrho_effort_in_si_has_its_unit() -> None:
     # nrho run summary: control_effort_m2_s4 = (1/T) int u'u dt in (m/s^2)^2
     assert unit_for_key("control_effort_m2_s4") == "m²/s⁴"
     assert unit_for_key("control_effort_um2_s4") == "µm²/s⁴"
+
+
+# ---------------------------------------------------------------------------------------------
+# first use: a compilation is announced, a cache hit is not
+
+
+def test_the_compile_notice_names_proxops_kernels_once(monkeypatch) -> None:
+    import io
+
+    import numba as nb
+
+    from proxops.cli.common import CompileNotice
+
+    out = io.StringIO()
+    notice = CompileNotice(out).install()
+    try:
+        def other(x):
+            return x + 1.0
+
+        nb.njit(other)(1.0)  # not a proxops function: no note
+        assert out.getvalue() == ""
+
+        def mine(x):
+            return x + 2.0
+
+        def mine2(x):
+            return x + 3.0
+
+        mine.__module__ = mine2.__module__ = "proxops._qa_probe"
+        nb.njit(mine)(1.0)
+        nb.njit(mine2)(1.0)
+    finally:
+        notice.uninstall()
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("proxops: compiling numerical kernels")
+
+
+def test_a_second_process_loads_the_cache_and_prints_nothing(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "proxops_probe.py").write_text(
+        "import numba as nb\n\n@nb.njit(cache=True)\ndef f(x):\n    return 2.0 * x\n")
+    code = ("from proxops.cli.common import CompileNotice; CompileNotice().install(); "
+            "import proxops_probe; assert proxops_probe.f(2.0) == 4.0")
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    env.pop("NUMBA_CACHE_DIR", None)
+    first = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                           text=True, check=True)
+    second = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                            text=True, check=True)
+    # the first process compiles and says where the kernels go (beside the module); the
+    # second loads them from there and stays silent
+    assert "compiling numerical kernels" in first.stderr
+    assert str((tmp_path / "__pycache__").resolve()) in first.stderr
+    assert list((tmp_path / "__pycache__").glob("proxops_probe.f-*.nbi"))
+    assert second.stderr == ""

@@ -131,6 +131,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from proxops.report.html import set_invocation
 
     set_invocation(argv)  # the reports written by this command name it
+    if args.command in ("run", "sweep", "bench") and not getattr(args, "quiet", False):
+        from proxops.cli.common import CompileNotice
+
+        CompileNotice().install()  # a first run compiles for a minute: say so, not a stall
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
