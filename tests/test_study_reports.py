@@ -175,7 +175,8 @@ def test_eros_report_puts_each_inclination_beside_its_thesis_column() -> None:
     s = {"study": "eros-inclination", "days": 0.5,
          "measured": {"learning": {"per_inclination": {"90": {"fuel_kg": 0.01,
                                                                "dR_mean_m": 20.0,
-                                                               "dR_max_m": 40.0}},
+                                                               "dR_max_m": 40.0,
+                                                               "torque_mean_mNm": 0.07}},
                                    "average": {"fuel_kg": 0.01, "dR_mean_m": 20.0,
                                                "dR_max_m": 40.0}}}}
     rows = {r["quantity"]: r for r in eros_comparison(s)}
@@ -187,6 +188,9 @@ def test_eros_report_puts_each_inclination_beside_its_thesis_column() -> None:
     assert avg["seed (thesis)"] == 1.5225 and "average over all five" in avg["note"]
     assert "0.5 days; thesis: 14 days" in rows[q]["note"]
     assert not any("i0 = 30 deg" in k for k in rows)  # not run: no row
+    # Table 6.6 (learning): mean torque 0.5005 mN m at i0 = 90 deg
+    t = rows["learning, i0 = 90 deg: torque_mean_mNm (table_6_6_learning_torque_mNm)"]
+    assert (t["seed (thesis)"], t["unit"]) == (0.5005, "mN·m")
     g = eros_comparison({"study": "eros-constellation", "days": 1.0, "measured": {},
                          "gravity": {"3 sats": {
                              "measured": {"final_error_pct": {"C20": 1.0},

@@ -132,6 +132,8 @@ def hovering_comparison(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
 _EROS_TABLES = {"eros-inclination": {"learning": "table_6_5_learning",
                                      "keplerian": "table_6_5_keplerian",
                                      "free": "table_6_4_free"},
+                "eros-inclination-torque": {"learning": "table_6_6_learning_torque_mNm",
+                                            "keplerian": "table_6_7_keplerian_torque_mNm"},
                 "eros-insertion": {"learning": "table_6_8_learning",
                                    "keplerian": "table_6_8_keplerian"},
                 "eros-constellation": {}}
@@ -148,8 +150,13 @@ def eros_comparison(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
     measured = summary.get("measured") or {}
     note = f"run: {days:g} days; thesis: 14 days" if isinstance(days, int | float) else ""
-    for variant, table in _EROS_TABLES.get(study, {}).items():
+    tables = [*_EROS_TABLES.get(study, {}).items()]
+    if study == "eros-inclination":  # Tables 6.6 / 6.7: the mean torque, one list each
+        tables += _EROS_TABLES["eros-inclination-torque"].items()
+    for variant, table in tables:
         seed = THESIS_TABLES.get(table)
+        if isinstance(seed, list):
+            seed = {"torque_mean_mNm": seed}
         got = measured.get(variant)
         if not seed or not got:
             continue
