@@ -198,6 +198,7 @@ def test_eros_report_puts_each_inclination_beside_its_thesis_column() -> None:
                              "thesis": {"final_error_pct": {"C20": 0.3490},
                                         "convergence_time_h": {"C20": None}}}}})
     g = {r["quantity"]: r for r in g}
+    assert not any(k.startswith("i0") for k in g)  # a constellation row is named "3 sats"
     assert g["3 sats: C20 final_error_pct"]["seed (thesis)"] == 0.3490
     assert g["3 sats: C20 convergence_time_h"]["run"] == "no convergence"
     assert g["3 sats: C20 convergence_time_h"]["seed (thesis)"] == "no convergence"

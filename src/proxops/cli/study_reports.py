@@ -182,7 +182,8 @@ def eros_comparison(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
                 run = mine.get(name)
                 if run is None and name in mine and key == "convergence_time_h":
                     run = "no convergence"
-                rows.append(_row(f"{row}: {name} {key}", run,
+                label = row if row.endswith("sats") else f"i0 = {row} deg"
+                rows.append(_row(f"{label}: {name} {key}", run,
                                  "no convergence" if value is None else value, unit, note))
     return rows
 
