@@ -126,7 +126,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``proxops ARGS``; return the exit status (see the module docstring)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # say which command refused them (argparse would print the top-level usage)
+        where = " ".join(a for a in (getattr(args, "command", None),
+                                     getattr(args, "target", None)) if a)
+        print(f"proxops {where}: error: unrecognized arguments: {' '.join(extra)} (see "
+              f"proxops {where} --help for its options)".replace("proxops  ", "proxops "),
+              file=sys.stderr)
+        return 2
     _quiet_library_warnings()
     from proxops.report.html import set_invocation
 

@@ -235,7 +235,8 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
             extra = set(d[table]) - allowed
             if extra:
                 raise InputError(f"{table}.{sorted(extra)[0]}", d[table][sorted(extra)[0]],
-                                 "is not a known option")
+                                 f"is not a known {table} option (known: "
+                                 f"{', '.join(sorted(allowed))})")
             d[table] = {k: _typed(f"{table}.{k}", val) for k, val in d[table].items()}
     o, v, b, pl, m, mi, s = (d[k] for k in ("orbit", "vehicle", "boundary", "planner", "mpc",
                                               "mishaps", "simulation"))

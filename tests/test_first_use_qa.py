@@ -1,0 +1,82 @@
+"""A new user's first runs: a compilation is announced instead of a silent stall, and bad
+command lines are refused with a message naming the command (QA round 2)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def test_the_compile_notice_names_proxops_kernels_once(monkeypatch) -> None:
+    import io
+
+    import numba as nb
+
+    from proxops.cli.common import CompileNotice
+
+    out = io.StringIO()
+    notice = CompileNotice(out).install()
+    try:
+        def other(x):
+            return x + 1.0
+
+        nb.njit(other)(1.0)  # not a proxops function: no note
+        assert out.getvalue() == ""
+
+        def mine(x):
+            return x + 2.0
+
+        def mine2(x):
+            return x + 3.0
+
+        mine.__module__ = mine2.__module__ = "proxops._qa_probe"
+        nb.njit(mine)(1.0)
+        nb.njit(mine2)(1.0)
+    finally:
+        notice.uninstall()
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("proxops: compiling numerical kernels")
+
+
+def test_a_second_process_loads_the_cache_and_prints_nothing(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "proxops_probe.py").write_text(
+        "import numba as nb\n\n@nb.njit(cache=True)\ndef f(x):\n    return 2.0 * x\n")
+    code = ("from proxops.cli.common import CompileNotice; CompileNotice().install(); "
+            "import proxops_probe; assert proxops_probe.f(2.0) == 4.0")
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    env.pop("NUMBA_CACHE_DIR", None)
+    first = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                           text=True, check=True)
+    second = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                            text=True, check=True)
+    # the first process compiles and says where the kernels go (beside the module); the
+    # second loads them from there and stays silent
+    assert "compiling numerical kernels" in first.stderr
+    assert str((tmp_path / "__pycache__").resolve()) in first.stderr
+    assert list((tmp_path / "__pycache__").glob("proxops_probe.f-*.nbi"))
+    assert second.stderr == ""
+
+
+def test_an_unknown_option_names_the_subcommand_that_refused_it(capsys) -> None:
+    from proxops.cli import main
+
+    # --preset is an option of other systems' run commands, not of run eros
+    assert main(["run", "eros", "--preset", "thesis", "--days", "0.01"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("proxops run eros: error: unrecognized arguments: --preset thesis")
+    assert "proxops run eros --help" in err
+    assert "Traceback" not in err
+
+
+def test_an_unknown_rendezvous_option_lists_the_known_ones(tmp_path: Path, capsys) -> None:
+    from proxops.cli import main
+
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[simulation]\nsede = 3\n")  # a typo of seed
+    assert main(["run", "rendezvous", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "simulation.sede = 3: is not a known simulation option (known: seed, truth_rtol)" in err
+    assert not (tmp_path / "o").exists()  # refused before the folder was claimed
