@@ -80,3 +80,29 @@ def test_an_unknown_rendezvous_option_lists_the_known_ones(tmp_path: Path, capsy
     err = capsys.readouterr().err
     assert "simulation.sede = 3: is not a known simulation option (known: seed, truth_rtol)" in err
     assert not (tmp_path / "o").exists()  # refused before the folder was claimed
+
+
+def test_the_compile_notice_names_the_cache_root(tmp_path: Path, monkeypatch) -> None:
+    import proxops
+    from proxops.cli.common import CompileNotice
+
+    n = CompileNotice()
+    pkg = Path(proxops.__file__).resolve().parent
+    assert f"the __pycache__ folders of {pkg}" in n.message(str(pkg / "astro" / "__pycache__"))
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    # numba puts each module's entries in a hashed sub-folder: the note names the root
+    assert n.message(str(tmp_path / "astro_de77da9f")).endswith(
+        f"cached in {tmp_path.resolve()} for the next runs")
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    wide = tmp_path / "home" / ".cache" / "numba" / "site-packages_abc"
+    assert f"cached in {(tmp_path / 'home' / '.cache' / 'numba').resolve()} for" in n.message(
+        str(wide))
+
+
+def test_a_successful_run_prints_no_error_line(capsys) -> None:
+    from proxops.cli.common import print_summary
+
+    print_summary({"fuel_kg": 0.5, "error": None}, ("fuel_kg", "error"))
+    print_summary({"error": "QP failed"}, ("error",))
+    out = capsys.readouterr().out.splitlines()
+    assert out == ["fuel_kg" + " " * 21 + " 0.5 kg", "error" + " " * 23 + " QP failed"]

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import socket
 import time
 from collections.abc import Callable
@@ -161,11 +162,14 @@ def print_summary(summary: dict[str, Any], keys: tuple[str, ...] | list[str],
     The value is formatted and the unit inferred from the key's suffix exactly as in the
     report's summary table (:func:`proxops.report.html.format_value`, ``unit_for_key``), so
     the console and the report agree (``dv_l1_m_s  0.479029 m/s``); ``units`` overrides
-    the inferred unit of a key, as the report's ``units``.
+    the inferred unit of a key, as the report's ``units``. An ``error`` key is printed only
+    when it holds an error (not ``error n/a`` after a successful run).
     """
     from proxops.report.html import format_value, unit_for_key
 
     for k in keys:
+        if k == "error" and summary.get(k) is None:  # a run that did not fail: no line
+            continue
         if k in summary:
             print(f"{k:{width}s} {format_value(summary[k])} {unit_for_key(k, units)}".rstrip())
 
@@ -219,8 +223,12 @@ class CompileNotice:
         where = "numba's cache"
         if cache_path:
             p = Path(cache_path).resolve()
+            # the cache's root: $NUMBA_CACHE_DIR, or numba's user-wide folder (.../numba)
+            roots = [Path(d).resolve() for d in (os.environ.get("NUMBA_CACHE_DIR"),) if d]
+            roots += [q for q in p.parents if q.name == "numba"][:1]
+            root = next((r for r in roots if p.is_relative_to(r)), p)
             where = (f"the __pycache__ folders of {pkg}" if p.is_relative_to(pkg)
-                     else str(p))
+                     else str(root))
         return ("proxops: compiling numerical kernels with numba (once after an install or an "
                 f"update; can take a minute or more); they are cached in {where} for the next "
                 "runs")
