@@ -191,6 +191,12 @@ def test_eros_report_puts_each_inclination_beside_its_thesis_column() -> None:
     # Table 6.6 (learning): mean torque 0.5005 mN m at i0 = 90 deg
     t = rows["learning, i0 = 90 deg: torque_mean_mNm (table_6_6_learning_torque_mNm)"]
     assert (t["seed (thesis)"], t["unit"]) == (0.5005, "mN·m")
+    ins = eros_comparison({**s, "study": "eros-insertion", "a0_km": [34.0]})
+    ins = {r["quantity"]: r for r in ins}
+    # Table 6.8 (learning) at i0 = 90 deg: 1.4034 kg, averaged over a0 = 33..35 km
+    q = "learning, i0 = 90 deg: fuel_kg (table_6_8_learning)"
+    assert ins[q]["seed (thesis)"] == 1.4034
+    assert "run: mean over a0 = 34 km; thesis: over 33-35 km" in ins[q]["note"]
     g = eros_comparison({"study": "eros-constellation", "days": 1.0, "measured": {},
                          "gravity": {"3 sats": {
                              "measured": {"final_error_pct": {"C20": 1.0},

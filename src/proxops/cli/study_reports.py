@@ -150,6 +150,9 @@ def eros_comparison(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
     measured = summary.get("measured") or {}
     note = f"run: {days:g} days; thesis: 14 days" if isinstance(days, int | float) else ""
+    if study == "eros-insertion":  # Table 6.8 averages each i0 over the five radii
+        radii = ", ".join(f"{a:g}" for a in summary.get("a0_km") or [])
+        note += f"; run: mean over a0 = {radii} km; thesis: over 33-35 km"
     tables = [*_EROS_TABLES.get(study, {}).items()]
     if study == "eros-inclination":  # Tables 6.6 / 6.7: the mean torque, one list each
         tables += _EROS_TABLES["eros-inclination-torque"].items()
@@ -229,7 +232,7 @@ def write_study_report(study: str, out: str | Path, *,
     if study == "nrho-mc" and actuation:
         title += f", {actuation} actuation"
     return build_study_report(out, title, summary=summary, comparison=comparison,
-                              sections=sections or None)
+                              sections=sections or None, units={"days": "days"})
 
 
 def print_study_report(study: str, out: str | Path, **options: Any) -> Path | None:
