@@ -196,7 +196,7 @@ def test_console_summary_lines_match_the_report_table(tmp_path: Path, capsys) ->
     lines = capsys.readouterr().out.splitlines()
     assert lines == [f"{'dv_l1_m_s':24s} 0.479029 m/s",
                      f"{'gyro_bias_error_deg_h':24s} 0.26244 deg/h",
-                     f"{'los_satisfied':24s} true", f"{'error':24s} n/a",
+                     f"{'los_satisfied':24s} true",  # error None: no line (round 2)
                      f"{'qp_infeasible':24s} 0",
                      f"{'rw_peak_momentum_nms':24s} lp_converted=5.69268, nlp=0.96 N·m·s"]
     text = build_report(tmp_path, "t", summary).read_text()

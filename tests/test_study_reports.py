@@ -350,3 +350,16 @@ def test_the_continuous_nrho_effort_in_si_has_its_unit() -> None:
     # nrho run summary: control_effort_m2_s4 = (1/T) int u'u dt in (m/s^2)^2
     assert unit_for_key("control_effort_m2_s4") == "m²/s⁴"
     assert unit_for_key("control_effort_um2_s4") == "µm²/s⁴"
+
+
+def test_a_list_of_records_in_a_summary_is_a_table_not_a_text_cell(tmp_path: Path) -> None:
+    from proxops.report.html import build_report
+
+    sats = [{"a0_km": 34, "inclination_deg": 45, "fuel_kg": 0.0037},
+            {"a0_km": 36, "inclination_deg": 90, "fuel_kg": 0.0026}]
+    text = build_report(tmp_path, "t", {"fuel_kg": 0.0063, "satellites": sats}).read_text()
+    summary = text.split("<h2>Summary</h2>")[1].split("<h2>")[0]
+    assert "satellites" not in summary and "fuel_kg" in summary
+    assert "<h3>satellites (one row each; from the summary)</h3>" in text
+    assert "<th>a0_km</th><th>inclination_deg</th><th>fuel_kg</th>" in text
+    assert _cells(text, "36") == ["36", "90", "0.0026"]

@@ -388,7 +388,15 @@ def render_report(
     for heading, text in preface or ():
         body = text if text.lstrip().startswith("<") else _markdownish(text)
         parts.append(f"<h2>{html.escape(heading)}</h2>\n{body}")
-    parts += ["<h2>Summary</h2>", _summary_table(summary, units)]
+    # a list of records in the summary (e.g. one entry per satellite) is a table of its own,
+    # one row per record, not one cell of text
+    flat = _flatten(summary)
+    records = {k: v for k, v in flat.items() if isinstance(v, list | tuple) and v
+               and all(isinstance(x, Mapping) for x in v)}
+    flat = {k: v for k, v in flat.items() if k not in records}
+    tables = [*((f"{k} (one row each; from the summary)", v) for k, v in records.items()),
+              *(tables or ())]
+    parts += ["<h2>Summary</h2>", _summary_table(flat, units)]
     for heading, text in sections or ():
         body = text if text.lstrip().startswith("<") else _markdownish(text)
         parts.append(f"<h2>{html.escape(heading)}</h2>\n{body}")
