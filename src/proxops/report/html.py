@@ -52,6 +52,7 @@ UNIT_SUFFIXES: dict[str, str] = {
     # win: ``_deg_h`` read as hours, ``_s_per_day`` as days)
     "_deg_h": "deg/h", "_s_per_day": "s/day", "_m_per_min": "m/min", "_m_per_s2": "m/s²",
     "_nm": "N·m", "_nms": "N·m·s", "_Nms": "N·m·s", "_um2_s4": "µm²/s⁴", "_m2_s4": "m²/s⁴",
+    "_kg_total": "kg",
 }
 _SUFFIXES_LONGEST_FIRST = sorted(UNIT_SUFFIXES, key=len, reverse=True)
 _MIME = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".svg": "image/svg+xml"}
