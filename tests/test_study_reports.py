@@ -219,19 +219,38 @@ def _fake_records() -> list[dict[str, Any]]:
              "traceback": None, "wall_s": 0.1}]
 
 
-@pytest.mark.parametrize("argv, target, summary, heading", [
+_RDV_STUDY = {"measured": {"dv_mpc_m_s": {"mean": 3.1, "std": 0.1}}}
+_ROA_RECORDS = [{"case_index": 0, "params": {"point": 0}, "error": None, "wall_s": 0.1,
+                 "result": {"converged": True, "feasible_from_start": True}}]
+
+
+@pytest.mark.parametrize("argv, target, summary, returned, heading", [
     (["sweep", "hovering-saturation", "--preset", "quick", "--cases", "2"],
      "proxops.scenarios.hovering.run_hovering_sweep",
-     {"cases_ok": 1, "cases": 1, "controllers": {}}, "impulse saturation"),
+     {"cases_ok": 1, "cases": 1, "controllers": {}}, None, "impulse saturation"),
+    (["sweep", "hovering-eccentricity", "--preset", "quick", "--cases", "2"],
+     "proxops.scenarios.hovering.run_hovering_sweep",
+     {"cases_ok": 1, "cases": 1, "controllers": {}}, None, "Table 5.2"),
     (["sweep", "nrho-mc", "--runs", "1"], "proxops.scenarios.nrho.sweep.run_mc",
      {"runs": 1, "failed": 0, "robust": {"los_satisfied_pct": 100.0},
-      "nominal": {"los_satisfied_pct": 0.0}}, "impulsive actuation"),
+      "nominal": {"los_satisfied_pct": 0.0}}, None, "impulsive actuation"),
+    (["sweep", "nrho-location", "--cases", "1"],
+     "proxops.scenarios.nrho.sweep.run_location_study", {"solved": 1}, None,
+     "dV along the orbit"),
+    (["sweep", "rendezvous-mc", "--vehicle", "lightweight", "--runs", "1"],
+     "proxops.scenarios.rendezvous.sweep.run_monte_carlo", _RDV_STUDY,
+     (_fake_records(), _RDV_STUDY), "Tables 3.4-3.6"),
     (["sweep", "eros-inclination", "--days", "0.01", "--inclinations", "90"],
      "proxops.scenarios.eros.sweep.run_eros_sweep",
-     {"study": "eros-inclination", "days": 0.01, "measured": {}}, "Tables 6.4-6.7"),
+     {"study": "eros-inclination", "days": 0.01, "measured": {}}, None, "Tables 6.4-6.7"),
+    (["sweep", "eros-constellation", "--days", "0.01", "--inclinations", "90",
+      "--navigation", "ukf"], "proxops.scenarios.eros.sweep.run_eros_sweep",
+     {"study": "eros-constellation", "days": 0.01, "measured": {}}, None, "Tables 6.14-6.16"),
+    (["sweep", "ibs-roa", "--points", "1"], "proxops.scenarios.ibs_deorbit.sweep.run_roa_sweep",
+     None, (_ROA_RECORDS, "fig16_roa.png"), "region of attraction"),
 ])
 def test_every_sweep_command_writes_its_report(tmp_path: Path, monkeypatch, capsys, argv,
-                                                target, summary, heading) -> None:
+                                                target, summary, returned, heading) -> None:
     import importlib
 
     from proxops.cli import main
@@ -240,9 +259,10 @@ def test_every_sweep_command_writes_its_report(tmp_path: Path, monkeypatch, caps
 
     def fake(*args: Any, **kw: Any):
         out.mkdir(parents=True, exist_ok=True)
-        (out / "study_summary.json").write_text(json.dumps(summary))
+        if summary is not None:
+            (out / "study_summary.json").write_text(json.dumps(summary))
         (out / "campaign.json").write_text(json.dumps({"records": _fake_records()}))
-        return _fake_records(), summary
+        return returned if returned is not None else (_fake_records(), summary)
 
     module, name = target.rsplit(".", 1)
     monkeypatch.setattr(importlib.import_module(module), name, fake)

@@ -251,6 +251,11 @@ def _sweep_roa(args: argparse.Namespace) -> int:
     print(f"{len(records)} cases: {conv} converged ({feas} with every QP feasible), "
           f"{len(records) - len(ok)} failed")
     print(f"figure: {fig}")
+    from proxops.cli.study_reports import print_study_report
+
+    print_study_report("ibs-roa", out, summary={
+        "cases": len(records), "converged": conv, "converged_every_qp_feasible": feas,
+        "failed": len(records) - len(ok), "points": args.points, "orbits": args.orbits})
     return 0 if len(ok) == len(records) else 1
 
 

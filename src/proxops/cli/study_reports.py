@@ -192,7 +192,8 @@ def eros_comparison(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
 
 
 def write_study_report(study: str, out: str | Path, *,
-                       actuation: str | None = None) -> Path:
+                       actuation: str | None = None,
+                       summary: dict[str, Any] | None = None) -> Path:
     """Write the campaign report of ``study`` into ``out`` (after the sweep wrote its files).
 
     Parameters
@@ -203,6 +204,9 @@ def write_study_report(study: str, out: str | Path, *,
         The campaign folder.
     actuation : str, optional
         ``impulsive`` | ``continuous`` for ``nrho-mc`` (which thesis figure it compares with).
+    summary : dict, optional
+        The study summary, for a study that writes no ``study_summary.json`` (``ibs-roa``);
+        default: read from that file.
 
     Returns
     -------
@@ -214,7 +218,8 @@ def write_study_report(study: str, out: str | Path, *,
     from proxops.report.study import build_study_report
 
     out = Path(out)
-    summary = json.loads((out / "study_summary.json").read_text(encoding="utf-8"))
+    if summary is None:
+        summary = json.loads((out / "study_summary.json").read_text(encoding="utf-8"))
     comparison: list[dict[str, Any]] | None = None
     sections: list[tuple[str, str]] = []
     builders: dict[str, Callable[[], list[dict[str, Any]]]] = {
@@ -239,7 +244,7 @@ def print_study_report(study: str, out: str | Path, **options: Any) -> Path | No
     """:func:`write_study_report`, then print ``report:  PATH`` (or why there is none: a sweep
     whose every case failed may have written no ``study_summary.json``)."""
     out = Path(out)
-    if not (out / "study_summary.json").is_file():
+    if options.get("summary") is None and not (out / "study_summary.json").is_file():
         print(f"report:  not written ({out / 'study_summary.json'} is missing)")
         return None
     path = write_study_report(study, out, **options)
