@@ -384,3 +384,21 @@ def test_a_list_of_records_in_a_summary_is_a_table_not_a_text_cell(tmp_path: Pat
     assert "<h3>satellites (one row each; from the summary)</h3>" in text
     assert "<th>a0_km</th><th>inclination_deg</th><th>fuel_kg</th>" in text
     assert _cells(text, "36") == ["36", "90", "0.0026"]
+
+
+@pytest.mark.parametrize("continuous, unit", [(False, "m/s"), (True, "(um/s^2)^2")])
+def test_nrho_mc_panel_titles_give_the_mean_with_its_unit(tmp_path: Path, monkeypatch,
+                                                          continuous, unit) -> None:
+    from proxops.scenarios.nrho import figures as nf
+
+    seen = {}
+    monkeypatch.setattr(nf, "save_figure", lambda fig, path: seen.update(
+        t=[ax.get_title() for ax in fig.axes]))
+    key = "control_effort_um2_s4" if continuous else "dv_l1_m_s"
+    bias = "additive_bias_l1_m_s2" if continuous else "additive_bias_l1_m_s"
+    rows = [{"controller": c, key: v, bias: 1e-4, "los_satisfied": s}
+            for c, v, s in (("robust", 0.5, True), ("robust", 0.7, True),
+                            ("nominal", 0.4, False), ("nominal", 0.6, True))]
+    nf.mc_figure(rows, tmp_path / "f.png", continuous=continuous)
+    assert seen["t"] == [f"robust: 100 % satisfied, mean 0.6 {unit}",
+                         f"nominal: 50 % satisfied, mean 0.5 {unit}"]

@@ -111,7 +111,8 @@ def mc_figure(rows: list[dict], path: Path, continuous: bool = False) -> Path:
         ok = np.array([r["los_satisfied"] for r in sel])
         ax.plot(b[ok], v[ok], "o", ms=3, color="tab:blue", label="LOS satisfied")
         ax.plot(b[~ok], v[~ok], "x", ms=4, color="tab:red", label="LOS violated")
-        ax.set_title(f"{ctl}: {100 * ok.mean():.0f} % satisfied, mean {v.mean():.4f}")
+        unit = "(um/s^2)^2" if continuous else "m/s"  # the mean of the plotted quantity
+        ax.set_title(f"{ctl}: {100 * ok.mean():.0f} % satisfied, mean {v.mean():.4g} {unit}")
         ax.set_xlabel("|additive bias|_1 [um/s^2]" if continuous else
                       "|additive bias|_1 [mm/s]")
         ax.set_ylabel("mean u'u [(um/s^2)^2]" if continuous else "sum |dV|_1 [m/s]")
