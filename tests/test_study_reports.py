@@ -402,3 +402,27 @@ def test_nrho_mc_panel_titles_give_the_mean_with_its_unit(tmp_path: Path, monkey
     nf.mc_figure(rows, tmp_path / "f.png", continuous=continuous)
     assert seen["t"] == [f"robust: 100 % satisfied, mean 0.6 {unit}",
                          f"nominal: 50 % satisfied, mean 0.5 {unit}"]
+
+
+def test_an_archived_folder_with_only_parquet_gets_its_case_table(tmp_path: Path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from proxops.cli.study_reports import write_study_report
+
+    folder = tmp_path / "nrho-mc-archive"
+    folder.mkdir()
+    (folder / "study_summary.json").write_text(json.dumps(
+        {"runs": 2, "failed": 0, "robust": {"los_satisfied_pct": 100.0},
+         "nominal": {"los_satisfied_pct": 50.0}}))
+    pq.write_table(pa.table({"case_index": [0, 1], "error": [None, None], "wall_s": [1.0, 2.0],
+                             "param.seed": [1000, 1001],
+                             "result.robust.dv_l1_m_s": [0.51, 0.49]}),
+                   folder / "campaign.parquet")
+    text = write_study_report("nrho-mc", folder, actuation="impulsive",
+                              command="proxops sweep nrho-mc --runs 2",
+                              rebuilt="Rebuilt by hand.").read_text()
+    assert _cells(text, "1")[:5] == ["1", "1001", "", "2", "0.49"]
+    about = text.split("<h2>About this report</h2>")[1].split("<h2>")[0]
+    assert "Rebuilt by hand." in about and "archived files" in about
+    assert "<code>proxops sweep nrho-mc --runs 2</code>" in text

@@ -193,7 +193,8 @@ def eros_comparison(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
 
 def write_study_report(study: str, out: str | Path, *,
                        actuation: str | None = None,
-                       summary: dict[str, Any] | None = None) -> Path:
+                       summary: dict[str, Any] | None = None,
+                       command: str | None = None, rebuilt: str | None = None) -> Path:
     """Write the campaign report of ``study`` into ``out`` (after the sweep wrote its files).
 
     Parameters
@@ -207,6 +208,12 @@ def write_study_report(study: str, out: str | Path, *,
     summary : dict, optional
         The study summary, for a study that writes no ``study_summary.json`` (``ibs-roa``);
         default: read from that file.
+    command : str, optional
+        The command line named in the report (default: the running ``proxops`` command);
+        for a report rebuilt from an archived folder, the command that produced the folder.
+    rebuilt : str, optional
+        For such a report: how it was rebuilt (a sentence shown in an "About this report"
+        section, with the note that the numbers are those of the archived files).
 
     Returns
     -------
@@ -214,6 +221,7 @@ def write_study_report(study: str, out: str | Path, *,
         The report's path.
     """
     import json
+    import shlex
 
     from proxops.report.study import build_study_report
 
@@ -233,11 +241,17 @@ def write_study_report(study: str, out: str | Path, *,
         comparison = builders[study]()
     if study in _HOVERING_STATEMENTS:
         sections.append(("Seed (thesis)", _HOVERING_STATEMENTS[study]))
+    if rebuilt:
+        sections.insert(0, ("About this report", f"{rebuilt} The numbers and figures are "
+                            "those of the archived files of this folder; the command below is "
+                            "the one that produced them."))
     title = STUDY_TITLES.get(study, f"proxops sweep {study}")
     if study == "nrho-mc" and actuation:
         title += f", {actuation} actuation"
     return build_study_report(out, title, summary=summary, comparison=comparison,
-                              sections=sections or None, units={"days": "days"})
+                              sections=sections or None, units={"days": "days"},
+                              command=command,
+                              argv=shlex.split(command)[1:] if command else None)
 
 
 def print_study_report(study: str, out: str | Path, **options: Any) -> Path | None:

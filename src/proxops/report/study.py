@@ -150,6 +150,20 @@ def case_rows(records: Sequence[Mapping[str, Any]]) -> tuple[list[dict[str, Any]
     return rows, left_out
 
 
+def _records_from_parquet(path: Path) -> list[dict[str, Any]]:
+    """Campaign records rebuilt from ``campaign.parquet`` (archives without campaign.json):
+    ``param.<k>`` / ``result.<k>`` columns back into ``params`` / ``result``."""
+    import pyarrow.parquet as pq
+
+    out = []
+    for i, row in enumerate(pq.read_table(path).to_pylist()):
+        out.append({"case_index": row.get("case_index", i), "error": row.get("error"),
+                    "wall_s": row.get("wall_s"),
+                    "params": {k[6:]: v for k, v in row.items() if k.startswith("param.")},
+                    "result": {k[7:]: v for k, v in row.items() if k.startswith("result.")}})
+    return out
+
+
 def _figures(folder: Path) -> list[tuple[Path, str]]:
     found = []
     for where in (folder, folder / "figures"):
@@ -226,15 +240,16 @@ def build_study_report(
     if stats:
         tables.append(("Statistics over the cases", stats))
     camp = folder / "campaign.json"
-    if camp.is_file():
-        records = _load_json(camp).get("records", [])
-        if records:
-            cases, left_out = case_rows(records)
-            caption = f"Cases ({len(cases)})"
-            if left_out:
-                caption += (f": the first {MAX_CASE_COLUMNS} columns; {len(left_out)} more "
-                            "result columns in campaign.parquet / campaign.json")
-            tables.append((caption, cases))
+    records = (_load_json(camp).get("records", []) if camp.is_file() else
+               _records_from_parquet(folder / "campaign.parquet")
+               if (folder / "campaign.parquet").is_file() else [])
+    if records:
+        cases, left_out = case_rows(records)
+        caption = f"Cases ({len(cases)})"
+        if left_out:
+            caption += (f": the first {MAX_CASE_COLUMNS} columns; {len(left_out)} more "
+                        "result columns in campaign.parquet / campaign.json")
+        tables.append((caption, cases))
     figs = ([(Path(p) if Path(p).is_absolute() or not (folder / p).exists() else folder / p, c)
              for p, c in figures] if figures is not None else _figures(folder))
     for p, _ in figs:
