@@ -371,6 +371,8 @@ def test_the_continuous_nrho_effort_in_si_has_its_unit() -> None:
     assert unit_for_key("control_effort_m2_s4") == "m²/s⁴"
     assert unit_for_key("control_effort_um2_s4") == "µm²/s⁴"
     assert unit_for_key("fuel_kg_total") == "kg"  # eros constellation: all satellites
+    assert unit_for_key("days") == "days"  # e.g. config.days of an Eros run
+    assert unit_for_key("s") == ""  # a bare suffix is still no unit
 
 
 def test_a_list_of_records_in_a_summary_is_a_table_not_a_text_cell(tmp_path: Path) -> None:

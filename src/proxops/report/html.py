@@ -55,6 +55,8 @@ UNIT_SUFFIXES: dict[str, str] = {
     "_kg_total": "kg",
 }
 _SUFFIXES_LONGEST_FIRST = sorted(UNIT_SUFFIXES, key=len, reverse=True)
+#: whole keys that name their unit (``days = 0.05``)
+_UNIT_WORDS = {"days": "days", "hours": "h", "seconds": "s"}
 _MIME = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".svg": "image/svg+xml"}
 
 _CSS = """
@@ -114,6 +116,8 @@ def unit_for_key(key: str, units: Mapping[str, str] | None = None) -> str:
     """The unit of summary key ``key``: from ``units`` if given there, else its suffix."""
     if units and key in units:
         return units[key]
+    if key in _UNIT_WORDS:  # a key that is itself the unit's name (config "days")
+        return _UNIT_WORDS[key]
     for suffix in _SUFFIXES_LONGEST_FIRST:
         if key.endswith(suffix) and len(key) > len(suffix):
             return UNIT_SUFFIXES[suffix]
