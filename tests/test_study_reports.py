@@ -427,4 +427,5 @@ def test_an_archived_folder_with_only_parquet_gets_its_case_table(tmp_path: Path
     assert _cells(text, "1")[:5] == ["1", "1001", "", "2", "0.49"]
     about = text.split("<h2>About this report</h2>")[1].split("<h2>")[0]
     assert "Rebuilt by hand." in about and "archived files" in about
+    assert text.index("About this report") < text.index("This run beside the seed")
     assert "<code>proxops sweep nrho-mc --runs 2</code>" in text

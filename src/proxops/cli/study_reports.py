@@ -241,16 +241,14 @@ def write_study_report(study: str, out: str | Path, *,
         comparison = builders[study]()
     if study in _HOVERING_STATEMENTS:
         sections.append(("Seed (thesis)", _HOVERING_STATEMENTS[study]))
-    if rebuilt:
-        sections.insert(0, ("About this report", f"{rebuilt} The numbers and figures are "
-                            "those of the archived files of this folder; the command below is "
-                            "the one that produced them."))
+    about = (f"{rebuilt} The numbers and figures are those of the archived files of this "
+             "folder; the command named here is the one that produced them.") if rebuilt else None
     title = STUDY_TITLES.get(study, f"proxops sweep {study}")
     if study == "nrho-mc" and actuation:
         title += f", {actuation} actuation"
     return build_study_report(out, title, summary=summary, comparison=comparison,
                               sections=sections or None, units={"days": "days"},
-                              command=command,
+                              command=command, about=about,
                               argv=shlex.split(command)[1:] if command else None)
 
 

@@ -185,6 +185,7 @@ def build_study_report(
     units: Mapping[str, str] | None = None,
     command: str | None = None,
     argv: Sequence[str] | None = None,
+    about: str | None = None,
 ) -> Path:
     """Write ``report.html`` into a campaign folder (see the module docstring).
 
@@ -210,6 +211,8 @@ def build_study_report(
         The command line named in the report (default: the recorded ``proxops`` command).
     argv : sequence of str, optional
         That command's arguments, used to find its ``--config`` file (default: the recorded ones).
+    about : str, optional
+        A first section, "About this report" (e.g. that it was rebuilt from an archive).
 
     Returns
     -------
@@ -228,7 +231,7 @@ def build_study_report(
     if not isinstance(summary, Mapping):
         raise InputError("summary", type(summary).__name__, "must be a mapping (dict)")
     rows = list(comparison) if comparison is not None else seed_comparison(summary, units)
-    preface = []
+    preface = [("About this report", about)] if about else []
     if rows:  # first: what a reader of a seed-reproducing study looks for
         preface.append((comparison_caption, _html._table("", rows, len(rows))))
     rest, stats = split_statistics(summary, units)
