@@ -66,8 +66,12 @@ _HOVERING_STATEMENTS = {
                             "minimum bit 0.01-1 cm/s, Figs. 5.18-5.19) states no table: the "
                             "time in the box stays above 97 % and the fuel grows about four "
                             "times from the smallest to the largest bit.",
-    "hovering-saturation": "Thesis Sec. 5.6.4 (Figs. 5.20-5.21) states its results as figures "
-                           "only; compare the figures below with them.",
+    "hovering-saturation": "Thesis Sec. 5.6.4 (50 cases, e0 = 0.004, minimum bit 0.1 cm/s, "
+                           "saturation 1 mm/s-10 cm/s, Figs. 5.20-5.21) states no table: the fuel "
+                           "grows with the saturation and is the same from 1 cm/s on; the time in "
+                           "the box grows to a steady value; at low saturations the global "
+                           "controller is called often, and from 1 cm/s on the triggers are "
+                           "steady.",
 }
 
 
