@@ -154,7 +154,7 @@ def test_nrho_mc_report_compares_with_the_thesis_figures() -> None:
 def test_hovering_report_compares_time_in_box_and_table_5_2() -> None:
     from proxops.cli.study_reports import hovering_comparison
 
-    s = {"cases_ok": 2, "controllers": {
+    s = {"cases_ok": 2, "scenario": "quick", "controllers": {
         "event": {"time_in_box_pct": {"mean": 99.0}, "controller_cpu_s": {"mean": 2.0}},
         "global": {"time_in_box_pct": {"mean": 96.0}, "controller_cpu_s": {"mean": 3.0}}},
         "cpu_ratio_global_over_event": 1.5}
@@ -164,6 +164,8 @@ def test_hovering_report_compares_time_in_box_and_table_5_2() -> None:
     assert rows["event: time in the box (mean over the cases)"]["seed (thesis)"] == 98.66
     assert rows["global-30: time in the box (mean over the cases)"]["seed (thesis)"] == 91.38
     assert rows["global-30: time in the box (mean over the cases)"]["run"] is None
+    assert rows["event: time in the box (mean over the cases)"]["note"] == \
+        "2 cases (scenario 'quick'); thesis: 50"
     assert rows["CPU ratio global / event (Table 5.2)"]["run"] == 1.5
     assert rows["CPU ratio global / event (Table 5.2)"]["seed (thesis)"] == pytest.approx(
         245.60 / 21.223)

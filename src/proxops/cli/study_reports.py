@@ -115,11 +115,12 @@ def hovering_comparison(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Run-vs-thesis rows of ``proxops sweep hovering-eccentricity`` (Fig. 5.15, Table 5.2)."""
     ctl = summary.get("controllers") or {}
     n = summary.get("cases_ok")
+    preset = f" (scenario '{summary['scenario']}')" if summary.get("scenario") else ""
     rows = []
     for kind, seed in HOVERING_ECCENTRICITY_THESIS.items():
         run = (ctl.get(kind) or {}).get("time_in_box_pct") or {}
         rows.append(_row(f"{kind}: time in the box (mean over the cases)", run.get("mean"),
-                         seed["time_in_box_pct"], "%", f"{n} cases; thesis: 50"))
+                         seed["time_in_box_pct"], "%", f"{n} cases{preset}; thesis: 50"))
     for kind in ("event", "global", "global-30"):
         run = (ctl.get(kind) or {}).get("controller_cpu_s") or {}
         rows.append(_row(f"{kind}: cumulated controller CPU (mean)", run.get("mean"),
