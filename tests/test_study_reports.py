@@ -431,3 +431,14 @@ def test_an_archived_folder_with_only_parquet_gets_its_case_table(tmp_path: Path
     assert "Rebuilt by hand." in about and "archived files" in about
     assert text.index("About this report") < text.index("This run beside the seed")
     assert "<code>proxops sweep nrho-mc --runs 2</code>" in text
+
+
+def test_nrho_location_report_compares_the_perilune_over_apolune_ratio() -> None:
+    from proxops.cli.study_reports import nrho_location_comparison
+
+    rows = {r["quantity"]: r for r in nrho_location_comparison(
+        {"ratio_l1_perilune_over_apolune": 2.64, "ratio_l2_perilune_over_apolune": 2.08})}
+    # thesis Sec. 4.5.1: the perilune consumption "doubles the one for the apolune"
+    assert rows["dV ratio perilune / apolune, sum of L2 norms"]["run"] == 2.08
+    assert rows["dV ratio perilune / apolune, sum of L1 norms"]["run"] == 2.64
+    assert {r["seed (thesis)"] for r in rows.values()} == {2.0}

@@ -23,6 +23,7 @@ __all__ = [
     "eros_comparison",
     "hovering_comparison",
     "nrho_comparison",
+    "nrho_location_comparison",
     "print_study_report",
     "write_study_report",
 ]
@@ -134,6 +135,15 @@ def hovering_comparison(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
+def nrho_location_comparison(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Run-vs-thesis rows of ``proxops sweep nrho-location`` (thesis Sec. 4.5.1, Fig. 4.4:
+    near perilune the consumption "doubles the one for the apolune"; norm not stated)."""
+    note = "thesis: 'doubles' (Fig. 4.4; the norm of its total dV is not stated)"
+    return [_row(f"dV ratio perilune / apolune, sum of {n} norms",
+                 summary.get(f"ratio_{n.lower()}_perilune_over_apolune"), 2.0, "-", note)
+            for n in ("L2", "L1")]
+
+
 _EROS_TABLES = {"eros-inclination": {"learning": "table_6_5_learning",
                                      "keplerian": "table_6_5_keplerian",
                                      "free": "table_6_4_free"},
@@ -237,6 +247,7 @@ def write_study_report(study: str, out: str | Path, *,
     sections: list[tuple[str, str]] = []
     builders: dict[str, Callable[[], list[dict[str, Any]]]] = {
         "nrho-mc": lambda: nrho_comparison(summary, actuation or "impulsive"),
+        "nrho-location": lambda: nrho_location_comparison(summary),
         "hovering-eccentricity": lambda: hovering_comparison(summary),
         "eros-inclination": lambda: eros_comparison(summary),
         "eros-insertion": lambda: eros_comparison(summary),
