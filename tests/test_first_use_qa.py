@@ -106,3 +106,50 @@ def test_a_successful_run_prints_no_error_line(capsys) -> None:
     print_summary({"error": "QP failed"}, ("error",))
     out = capsys.readouterr().out.splitlines()
     assert out == ["fuel_kg" + " " * 21 + " 0.5 kg", "error" + " " * 23 + " QP failed"]
+
+
+def test_the_workers_of_a_local_campaign_announce_their_compilation_too(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    # a campaign with two spawned workers, each compiling a (proxops-named) kernel
+    script = tmp_path / "campaign.py"
+    script.write_text(
+        "import numba as nb\n"
+        "from proxops.campaign import run_campaign\n\n"
+        "def task(case):\n"
+        "    k = float(case['k'])\n"
+        "    def g(x):\n        return x + k\n"
+        "    g.__module__ = 'proxops._qa_probe'\n"
+        "    return {'y': nb.njit(g)(1.0)}\n\n"
+        "if __name__ == '__main__':\n"
+        "    recs = run_campaign(task, [{'k': 1.0}, {'k': 2.0}], workers=2, progress=False)\n"
+        "    assert [r['result']['y'] for r in recs] == [2.0, 3.0], recs\n")
+    env = {**os.environ, "PROXOPS_COMPILE_NOTICE": "1"}  # as proxops.cli.main sets it
+    run = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True,
+                         check=True, cwd=tmp_path)
+    notes = [ln for ln in run.stderr.splitlines() if "compiling numerical kernels" in ln]
+    assert notes and all("(worker process " in ln for ln in notes), run.stderr
+    env.pop("PROXOPS_COMPILE_NOTICE")  # without the variable the workers stay silent
+    quiet = subprocess.run([sys.executable, str(script)], env=env, capture_output=True,
+                           text=True, check=True, cwd=tmp_path)
+    assert "compiling" not in quiet.stderr
+
+
+def test_proxops_main_passes_the_notice_on_to_workers(tmp_path: Path, monkeypatch,
+                                                      capsys) -> None:
+    import os
+
+    from proxops.cli import main
+    from proxops.numerics.compile_notice import ENV
+
+    monkeypatch.delenv(ENV, raising=False)
+    # a command that fails on its input after the notice is installed (no work is done)
+    main(["run", "hovering", "--config", str(tmp_path / "missing.toml")])
+    capsys.readouterr()
+    assert os.environ.get(ENV) == "1"
+    monkeypatch.delenv(ENV)
+    main(["run", "hovering", "--quiet", "--config", str(tmp_path / "missing.toml")])
+    capsys.readouterr()
+    assert ENV not in os.environ  # --quiet: no notice, in this process or its workers

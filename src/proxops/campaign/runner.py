@@ -89,6 +89,9 @@ def _failure(exc: BaseException, what: str = "") -> _Outcome:
 
 def _ignore_sigint() -> None:  # worker initializer: Ctrl-C is handled by the parent only
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from proxops.numerics.compile_notice import install_from_environment
+
+    install_from_environment()  # a first use compiles in the workers too: say so
 
 
 # ---------------------------------------------------------------------------------------------

@@ -140,8 +140,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     set_invocation(argv)  # the reports written by this command name it
     if args.command in ("run", "sweep", "bench") and not getattr(args, "quiet", False):
         from proxops.cli.common import CompileNotice
+        from proxops.numerics.compile_notice import ENV
 
         CompileNotice().install()  # a first run compiles for a minute: say so, not a stall
+        os.environ[ENV] = "1"  # and so do the worker processes of a local campaign
     try:
         return int(args.func(args) or 0)
     except InputError as exc:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import socket
 import time
 from collections.abc import Callable
@@ -20,6 +19,7 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import urlparse
 
+from proxops.numerics.compile_notice import CompileNotice
 from proxops.sim.results import atomic_write_text, check_writable_dir
 from proxops.validation import InputError
 
@@ -196,78 +196,3 @@ def check_output_file(path: str | None, field: str = "--output") -> str | None:
         raise InputError(field, path, f"cannot be written: {exc.rule}") from None
     return path
 
-
-class CompileNotice:
-    """Say on the terminal when numba starts compiling proxops kernels (not on a cache hit).
-
-    The compiled kernels (``numba.njit(cache=True)``) are cached on disk: in the
-    ``__pycache__`` folders beside the modules when the package folder is writable (an
-    editable or a virtual-environment install), else in numba's user-wide cache
-    (``~/.cache/numba``), or in ``$NUMBA_CACHE_DIR`` when that is set. The first run after an
-    install or an update compiles them (``proxops run eros``: about a minute), which would
-    otherwise look like a stall. The note is printed once per process, when numba emits its
-    first ``numba:compile`` event for a function of ``proxops`` (numba emits none when it
-    loads a kernel from the cache). Worker processes of a parallel sweep compile silently.
-    """
-
-    def __init__(self, stream: Any = None) -> None:
-        self.stream = stream
-        self.printed = False
-        self._listener: Any = None
-
-    def message(self, cache_path: str | None) -> str:
-        """The line printed, naming where the compiled kernels are kept."""
-        import proxops
-
-        pkg = Path(proxops.__file__).resolve().parent
-        where = "numba's cache"
-        if cache_path:
-            p = Path(cache_path).resolve()
-            # the cache's root: $NUMBA_CACHE_DIR, or numba's user-wide folder (.../numba)
-            roots = [Path(d).resolve() for d in (os.environ.get("NUMBA_CACHE_DIR"),) if d]
-            roots += [q for q in p.parents if q.name == "numba"][:1]
-            root = next((r for r in roots if p.is_relative_to(r)), p)
-            where = (f"the __pycache__ folders of {pkg}" if p.is_relative_to(pkg)
-                     else str(root))
-        return ("proxops: compiling numerical kernels with numba (once after an install or an "
-                f"update; can take a minute or more); they are cached in {where} for the next "
-                "runs")
-
-    def __call__(self, dispatcher: Any) -> None:
-        """Handle the start of one compilation (``dispatcher``: the numba dispatcher)."""
-        import sys
-
-        if self.printed:
-            return
-        func = getattr(dispatcher, "py_func", None)
-        if not str(getattr(func, "__module__", "")).startswith("proxops"):
-            return
-        self.printed = True
-        cache = getattr(dispatcher, "_cache", None)
-        print(self.message(getattr(cache, "_cache_path", None)),
-              file=self.stream or sys.stderr, flush=True)
-
-    def install(self) -> CompileNotice:
-        """Register with numba's event system (imports numba)."""
-        from numba.core import event
-
-        notice = self
-
-        class _Listener(event.Listener):
-            def on_start(self, ev: Any) -> None:
-                notice((ev.data or {}).get("dispatcher"))
-
-            def on_end(self, ev: Any) -> None:
-                pass
-
-        self._listener = _Listener()
-        event.register("numba:compile", self._listener)
-        return self
-
-    def uninstall(self) -> None:
-        """Unregister (tests)."""
-        if self._listener is not None:
-            from numba.core import event
-
-            event.unregister("numba:compile", self._listener)
-            self._listener = None
