@@ -141,15 +141,36 @@ def test_proxops_main_passes_the_notice_on_to_workers(tmp_path: Path, monkeypatc
                                                       capsys) -> None:
     import os
 
-    from proxops.cli import main
+    from numba.core import event
+
+    from proxops.cli import main, study_reports
     from proxops.numerics.compile_notice import ENV
 
     monkeypatch.delenv(ENV, raising=False)
-    # a command that fails on its input after the notice is installed (no work is done)
-    main(["run", "hovering", "--config", str(tmp_path / "missing.toml")])
+    seen = {}
+
+    def spy(*args, **kw):  # runs inside the command: what a campaign's workers inherit
+        seen["env"] = os.environ.get(ENV)
+        seen["listeners"] = len(event._registered.get("numba:compile", []))
+        raise SystemExit(0)
+
+    monkeypatch.setattr(study_reports, "print_study_report", spy)
+    monkeypatch.setattr("proxops.scenarios.nrho.sweep.run_mc",
+                        lambda *a, **k: ([], {"runs": 0, "failed": 0}))
+    before = len(event._registered.get("numba:compile", []))
+    try:
+        main(["sweep", "nrho-mc", "--runs", "1", "--out", str(tmp_path / "o")])
+    except SystemExit:
+        pass
     capsys.readouterr()
-    assert os.environ.get(ENV) == "1"
-    monkeypatch.delenv(ENV)
-    main(["run", "hovering", "--quiet", "--config", str(tmp_path / "missing.toml")])
+    assert seen == {"env": "1", "listeners": before + 1}
+    # afterwards nothing is left behind in this process
+    assert ENV not in os.environ
+    assert len(event._registered.get("numba:compile", [])) == before
+    seen.clear()
+    try:
+        main(["sweep", "nrho-mc", "--quiet", "--runs", "1", "--out", str(tmp_path / "p")])
+    except SystemExit:
+        pass
     capsys.readouterr()
-    assert ENV not in os.environ  # --quiet: no notice, in this process or its workers
+    assert seen == {"env": None, "listeners": before}  # --quiet: no notice anywhere

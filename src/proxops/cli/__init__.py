@@ -138,11 +138,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     from proxops.report.html import set_invocation
 
     set_invocation(argv)  # the reports written by this command name it
+    from proxops.numerics.compile_notice import ENV
+
+    notice, env_before = None, os.environ.get(ENV)
     if args.command in ("run", "sweep", "bench") and not getattr(args, "quiet", False):
         from proxops.cli.common import CompileNotice
-        from proxops.numerics.compile_notice import ENV
 
-        CompileNotice().install()  # a first run compiles for a minute: say so, not a stall
+        notice = CompileNotice().install()  # a first run compiles for a minute: say so
         os.environ[ENV] = "1"  # and so do the worker processes of a local campaign
     try:
         return int(args.func(args) or 0)
@@ -171,6 +173,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"proxops: the details are in {log}; please report it to {ISSUES_URL} "
                   "with that file and the command you ran", file=sys.stderr)
         return 1
+    finally:  # main() may be called again in one process (tests, scripts): leave no trace
+        if notice is not None:
+            notice.uninstall()
+            if env_before is None:
+                os.environ.pop(ENV, None)
+            else:
+                os.environ[ENV] = env_before
 
 
 if __name__ == "__main__":
