@@ -837,3 +837,132 @@ def test_softened_wheel_rows_recover_a_qp_the_cone_softening_cannot(small, monke
     monkeypatch.setattr(mpc_mod.FlatnessMpc, "_solve_soft_los", first_stage_fails)
     st = step_mpc.step(1, x1, att, ref)
     assert st.ok and st.status == "forced->soft_los:forced->soft_wheels:optimal", st.status
+
+
+def test_execution_backoff_bounds_the_truth_under_the_extreme_mishaps(small):
+    """``FlatnessMpc._execution_backoff``: for the cone rows of interval j (here j = 0 and 2),
+    ``c @ dV_j`` bounds the change of ``a' rho(t_s)`` that the execution error of node j's
+    impulse causes on the nonlinear truth (two-body propagation of both vehicles, the impulse
+    fired by ``RendezvousTruth.apply_impulses``), over level errors of +-eps_max per thruster
+    and misalignments of angle theta_max about 60 axes; and it is tight (the worst of those
+    mishaps reaches >= 80% of it on every row it makes matter), so half of it is exceeded."""
+    from proxops.astro.elements import Elements
+    from proxops.scenarios.rendezvous.mission import _taylor_rows
+    from proxops.sim.truth.rendezvous import RendezvousTruth
+
+    sc, plan = small
+    p = sc.problem
+    eps, th = 0.17, 5.5
+    mpc = FlatnessMpc(p, replace(sc.mpc, los_backoff_level=eps,
+                                 los_backoff_misalignment_deg=th))
+    c, node = mpc._execution_backoff(0, mpc._linearize(0, p.x0, plan))
+    assert c.shape == (5 * p.N * p.n_los, p.vehicle.thrusters.n)
+    assert np.array_equal(node, np.repeat(np.arange(p.N), 5 * p.n_los))
+    w = p.vehicle.wheels
+    truth = RendezvousTruth(p.vehicle.inertia, p.h_tot, w.h_max, w.hdot_max, p.orbit.mu,
+                            rtol=1e-11)
+    y = truth.initial_state(Elements(p.orbit.a, p.orbit.e, 0.0, 0.0, 0.0, float(p.nu0)),
+                            p.x0, p.sigma0)
+    W, sp = p.vehicle.thrusters.directions, p.spline
+
+    def cmd_at(t):  # the plan's wheel command on the interval starting at t (Taylor rows)
+        T = np.stack([sp.basis([t], m)[0] / np.prod(np.arange(1, m + 1)) for m in range(6)])
+        return truth.command(t, T @ plan.c)
+
+    i = np.arange(60) + 0.5  # a Fibonacci sphere of rotation axes
+    ph, lam = np.arccos(1.0 - 2.0 * i / 60), np.pi * (1.0 + 5.0**0.5) * i
+    axes = np.stack([np.cos(lam) * np.sin(ph), np.sin(lam) * np.sin(ph), np.cos(ph)], 1)
+    assert np.allclose(cmd_at(0.0), truth.command(0.0, _taylor_rows(p) @ plan.c))
+    for j in (0, 2):
+        t_j = j * p.dt
+        if j == 2:  # the nominal plan flown from t_0 to t_2
+            for jj in range(2):
+                y, _ = truth.apply_impulses(y, W, plan.dv[:, jj])
+                y = truth.propagate(jj * p.dt, y, (jj + 1) * p.dt, cmd_at(jj * p.dt))
+        ts = p.window(0).los_times[j * p.n_los:(j + 1) * p.n_los]
+        cmd = cmd_at(t_j)
+
+        def rows(y1, t_j=t_j, ts=ts, cmd=cmd):
+            out, t0 = [], t_j
+            for t1 in ts:
+                y1 = truth.propagate(t0, y1, t1, cmd)
+                t0 = t1
+                out.append(p.los.A[:, :3] @ truth.relative_state(y1)[:3])
+            return np.concatenate(out)
+
+        r = slice(5 * p.n_los * j, 5 * p.n_los * (j + 1))
+        for dv in (np.array([0.3, 0.0]), np.array([0.2, 0.15])):
+            bound = c[r] @ dv
+            nominal = rows(truth.apply_impulses(y, W, dv)[0])
+            worst = np.full(bound.size, -np.inf)
+            for signs in itertools.product((1.0, -1.0), repeat=dv.size):
+                for n in axes:
+                    y1, _ = truth.apply_impulses(y, W, dv, np.radians(th) * n,
+                                                 eps * np.array(signs))
+                    worst = np.maximum(worst, rows(y1) - nominal)
+            assert np.all(worst <= bound * (1.0 + 1e-3) + 1e-6), (j, dv, worst / bound)
+            if dv[1] == 0.0:  # one thruster: tight
+                assert np.all(worst >= 0.8 * bound), (j, worst / bound)
+
+
+def test_heaviside_zero_weights_only_the_terms_at_t_N(small):
+    """``heaviside_zero = h(0)``: the QP's Hessian and gradient move, between h(0) = 1 and 0,
+    by exactly the t_N terms: on the attitude blocks ``2 (gamma_sigma K0_N' K0_N +
+    gamma_sigma_dot K1_N' K1_N)`` and ``2 (gamma_sigma K0_N' (sigma_N - sigma_f) +
+    gamma_sigma_dot K1_N' sigma_dot_N)`` (the spline basis at the t_N node, evaluated here),
+    and linearly in h(0) (h(0) = 0.5 lies halfway, the state terms included)."""
+    sc, plan = small
+    p = sc.problem
+    x1, att = _first_sample(p, plan)
+    out = {}
+    for h0 in (1.0, 0.5, 0.0, "1 attitude only", "0 attitude only"):
+        # "attitude only": the state weights made negligible, so that the attitude blocks
+        # hold the attitude terms alone (the state terms see Dc through the impulses too)
+        st = (replace(sc.mpc, heaviside_zero=float(h0[0]), gamma_rho=1e-30,
+                      gamma_rho_dot=1e-30) if isinstance(h0, str)
+              else replace(sc.mpc, heaviside_zero=h0))
+        mpc = FlatnessMpc(p, st)
+        ref = mpc.shift(plan, att[1:], att[0])
+        out[h0] = mpc.build(1, x1, att, ref)[:2]
+    nT, nc = p.vehicle.thrusters.n, p.n_coeffs
+    nxi = nT * (p.N + 1)
+    t_rel = (p.N - 1) * p.dt  # t_N in the window of step 1
+    k0, k1 = (p.spline.basis([t_rel], o)[0] for o in (0, 1))
+    s_N, sd_N = (p.spline.evaluate(ref.c, t_rel, o)[0] for o in (0, 1))
+    gs, gsd = sc.mpc.gamma_sigma, sc.mpc.gamma_sigma_dot
+    dH = out["1 attitude only"][0] - out["0 attitude only"][0]
+    df = out["1 attitude only"][1] - out["0 attitude only"][1]
+    for a in range(3):
+        sl = slice(nxi + a * nc, nxi + (a + 1) * nc)
+        assert np.allclose(dH[sl, sl], 2.0 * (gs * np.outer(k0, k0) + gsd * np.outer(k1, k1)),
+                           rtol=1e-9, atol=1e-9)
+        assert np.allclose(df[sl], 2.0 * (gs * k0 * (s_N[a] - p.sigmaf[a]) + gsd * k1 * sd_N[a]),
+                           rtol=1e-9, atol=1e-9)
+    assert np.abs((out[1.0][0] - out[0.0][0])[:nxi, :nxi]).max() > 1.0  # t_N state terms
+    assert np.allclose(out[0.5][0], 0.5 * (out[1.0][0] + out[0.0][0]), rtol=1e-12, atol=1e-9)
+    assert np.allclose(out[0.5][1], 0.5 * (out[1.0][1] + out[0.0][1]), rtol=1e-12, atol=1e-9)
+    with pytest.raises(InputError, match="heaviside_zero"):
+        replace(sc.mpc, heaviside_zero=1.5)
+
+
+def test_cone_exits_are_counted_at_the_nodes_the_los_instants_and_in_between(small):
+    """The run record splits the truth's cone exits by instant: recounted here from the dense
+    samples by their times (nodes: multiples of dt; LOS instants: multiples of dt / n_los),
+    on a realization with large mishaps that leaves the cone."""
+    sc, plan = small
+    p = sc.problem
+    big = Mishaps((0.0, 0.0, 0.0), (8.0, 8.0, 8.0), 0.0, 0.4, "std")
+    r = run_closed_loop(p, plan, FlatnessMpc(p, sc.mpc), big, seed=3)
+    t = np.array([s[0] for s in r["samples"]])
+    depth = np.maximum(0.0, -p.los.margins(np.array([s[1][:3] for s in r["samples"]])).min(1))
+    out = depth > 1e-6
+
+    def on_grid(step):
+        return np.abs(t / step - np.rint(t / step)) < 1e-9
+
+    assert r["los_violations"] == out.sum() > 0
+    assert r["los_violations"] > r["los_violations_at_los_instants"] == (
+        out & on_grid(p.dt / p.n_los)).sum() > r["los_violations_at_nodes"]
+    assert r["los_violations_at_nodes"] == (out & on_grid(p.dt)).sum() > 0
+    assert r["los_max_depth_at_nodes_m"] == pytest.approx(
+        depth[on_grid(p.dt)].max(), abs=1e-12)

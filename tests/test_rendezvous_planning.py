@@ -137,6 +137,16 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"free_per_round": 2.5}}, "mpc.free_per_round"),
     ({"mpc": {"free_per_round": True}}, "mpc.free_per_round"),
     ({"mpc": {"ldp_update": "yes"}}, "mpc.ldp_update"),
+    ({"mpc": {"los_backoff_sigmas": -1.0}}, "mpc.los_backoff_sigmas"),
+    ({"mpc": {"los_backoff_sigmas": 7.0}}, "mpc.los_backoff_sigmas"),
+    ({"mpc": {"los_backoff_sigmas": "3"}}, "mpc.los_backoff_sigmas"),
+    ({"mpc": {"los_backoff_sigmas": True}}, "mpc.los_backoff_sigmas"),
+    # the variance reading of a 0.25 "covariance": level std 0.5, 3 sigma = 1.5 > 1
+    ({"mishaps": {"level_variance": 0.25}, "mpc": {"los_backoff_sigmas": 3.0}},
+     "mpc.los_backoff_sigmas"),
+    ({"mpc": {"los_backoff_scope": "first"}}, "mpc.los_backoff_scope"),
+    # the bounds are derived from [mishaps], not set by hand
+    ({"mpc": {"los_backoff_level": 0.1}}, "mpc.los_backoff_level"),
 ])
 def test_bad_scenario_input_names_the_field(over, field):
     with pytest.raises(InputError) as exc:
@@ -234,3 +244,89 @@ def test_extra_ipopt_options_reach_the_solver():
     guess = convert_to_thruster_plan(p, solve_lp(p))
     with pytest.raises(NlpError, match="Maximum_Iterations_Exceeded after 1 iterations"):
         solve_nlp(p, guess, ipopt_options={"max_iter": 1})
+
+
+def test_execution_error_bounds_are_the_k_sigma_regions_of_the_mishap_model():
+    """``[mpc] los_backoff_sigmas = k`` gives the level bound ``|b| + k s`` and the
+    misalignment angle bound ``|b_theta| + r s_max`` with ``r`` the radius holding a 3-D
+    standard normal with the two-sided k-sigma probability ``erf(k / sqrt 2)``: checked by
+    the chi distribution's closed-form CDF, ``P(|n| <= r) = erf(r / sqrt 2) - sqrt(2 / pi) r
+    exp(-r^2 / 2)``."""
+    from math import erf, exp, pi, sqrt
+
+    sc = load_scenario(preset="cargo", overrides={"mishaps": {"level_spread_is": "std"},
+                                                  "mpc": {"los_backoff_sigmas": 3.0}})
+    assert sc.mpc.los_backoff_level == pytest.approx(0.02 + 3.0 * 0.05, rel=1e-12)
+    r = (sc.mpc.los_backoff_misalignment_deg - sqrt(3.0)) / 1.0  # bias [1, 1, 1] deg, std 1
+    cdf = erf(r / sqrt(2.0)) - sqrt(2.0 / pi) * r * exp(-r * r / 2.0)
+    assert cdf == pytest.approx(erf(3.0 / sqrt(2.0)), abs=1e-9)
+    assert 3.7 < r < 3.8
+    # the variance reading (level std sqrt(0.05)); off by default
+    sc = load_scenario(preset="cargo", overrides={"mpc": {"los_backoff_sigmas": 2.0}})
+    assert sc.mpc.los_backoff_level == pytest.approx(0.02 + 2.0 * sqrt(0.05), rel=1e-12)
+    off = load_scenario(preset="cargo").mpc
+    assert off.los_backoff_level == 0.0 and off.los_backoff_misalignment_deg == 0.0
+
+
+def test_nlp_with_the_execution_backoff_keeps_every_impulse_s_worst_drift_inside():
+    """``solve_nlp(..., los_backoff=(eps, theta))``: at every LOS sample of interval j the
+    plan's cone margin covers ``kappa |Phi_rv(t_s, t_j)' a| sum_p dV_p,j`` (the worst drift of
+    node j's impulse under any level error <= eps and misalignment <= theta, ``kappa = eps +
+    (1 + eps) 2 sin(theta / 2)``), with ``Phi_rv`` from the YA propagation of a unit impulse
+    (independent of the stacked window matrices); the thesis's NLP does not, so the bound is
+    active here."""
+    from proxops.astro.relative.yamanaka import ya_propagate
+
+    sc = load_scenario(preset="lightweight", overrides=SMALL)
+    p = sc.problem
+    guess = convert_to_thruster_plan(p, solve_lp(p))
+    eps, th = 0.5, 30.0  # large bounds: the small problem's cone is otherwise never active
+    kappa = eps + (1.0 + eps) * 2.0 * np.sin(np.radians(th) / 2.0)
+    win = p.window(0)
+    need_per_dv = np.empty((win.los_times.size, 5))
+    for s, t_s in enumerate(win.los_times):
+        j = s // p.n_los
+        Phi = np.column_stack([ya_propagate(np.r_[0.0, 0.0, 0.0, e], p.nu_at(win.nodes[j]),
+                                            p.nu_at(t_s), p.orbit)[:3] for e in np.eye(3)])
+        need_per_dv[s] = kappa * np.linalg.norm(p.los.A[:, :3] @ Phi, axis=1)
+    node = np.arange(win.los_times.size) // p.n_los
+    slack = {}
+    for bo in (None, (eps, th)):
+        plan = solve_nlp(p, guess, los_backoff=bo).plan
+        x = p.states(p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel())
+        slack[bo] = (p.los.margins(x) - need_per_dv * plan.dv.sum(axis=0)[node][:, None]).min()
+        if bo:
+            dv_backoff = plan.dv_total
+        else:
+            dv_thesis = plan.dv_total
+    assert slack[None] < -1.0  # the thesis's plan rides closer than its impulses' worst drift
+    assert slack[(eps, th)] > -1e-4  # IPOPT tolerance (the need is ~10-40 here)
+    assert dv_thesis < dv_backoff < 1.2 * dv_thesis
+
+
+def test_cli_set_overrides_one_scenario_value_on_top_of_the_file(tmp_path, capsys):
+    """``--set TABLE.KEY=VALUE`` (TOML values) reaches the scenario above ``--config`` and is
+    archived in the resolved configuration; a malformed item or a bad value is refused with
+    its field before any work."""
+    import argparse
+
+    from proxops.cli import main
+    from proxops.cli.rendezvous import _scenario
+
+    cfg = tmp_path / "file.toml"
+    cfg.write_text("[mpc]\ngamma_sigma = 5.0\nbackend = \"clarabel\"\n")
+    args = argparse.Namespace(vehicle="lightweight", config=str(cfg), seed=4, overrides=[
+        "mpc.gamma_sigma=20", "mpc.backend=daqp", "mpc.terminal_state=\"pre_impulse\"",
+        "mishaps.misalignment_bias_deg=[0, 0.5, 0]"])
+    sc = _scenario(args)
+    assert sc.mpc.gamma_sigma == 20.0 and sc.mpc.backend == "daqp"
+    assert sc.mpc.terminal_state == "pre_impulse" and sc.seed == 4
+    assert sc.mishaps.misalignment_bias_deg == (0.0, 0.5, 0.0)
+    assert sc.to_dict()["mpc"]["gamma_sigma"] == 20.0
+    for item, field in (("gamma_sigma=2", "--set"), ("mpc.gamma_sigma", "--set"),
+                        ("mpc.gamma_sigma=[1", "--set"), ("mpc.gamma_sigma=-1", "gamma_sigma"),
+                        ("mpc.bogus=1", "mpc.bogus")):
+        assert main(["sweep", "rendezvous-mc", "--vehicle", "lightweight", "--runs", "1",
+                     "--set", item, "--out", str(tmp_path / "mc"), "--quiet"]) == 2
+        assert field in capsys.readouterr().err
+    assert not (tmp_path / "mc").exists()

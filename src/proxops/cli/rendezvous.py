@@ -27,6 +27,9 @@ def register(verbs) -> None:
     p.add_argument("--config", default=None, help="scenario TOML file (on top of the vehicle)")
     p.add_argument("--seed", type=count("--seed", 0), default=None,
                    help="random seed of the mishaps")
+    p.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                   dest="overrides", help="override one scenario value (TOML syntax, e.g. "
+                   "mpc.gamma_sigma=20); repeatable, applied on top of --config")
     add_output_options(p, default_out="results/rendezvous-<vehicle>")
     p.set_defaults(func=_run)
 
@@ -38,6 +41,9 @@ def register(verbs) -> None:
                    help="realizations (default 100)")
     p.add_argument("--seed", type=count("--seed", 0), default=None,
                    help="first seed (default: scenario's)")
+    p.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                   dest="overrides", help="override one scenario value (TOML syntax, e.g. "
+                   "mpc.gamma_sigma=20); repeatable, applied on top of --config")
     p.add_argument("--plan", default=None, metavar="NPZ",
                    help="plan_nlp.npz of a run folder (skips the NLP)")
     add_output_options(p, campaign=True, default_out="results/rendezvous-mc-<vehicle>")
@@ -58,8 +64,34 @@ def _scenario(args: argparse.Namespace):
 
     if args.vehicle not in PRESETS:  # name the option, not the loader's "preset"
         raise InputError("--vehicle", args.vehicle, f"must be one of {', '.join(PRESETS)}")
-    over = {"simulation": {"seed": int(args.seed)}} if args.seed is not None else None
-    return load_scenario(args.config, args.vehicle, over)
+    over: dict = {}
+    for item in getattr(args, "overrides", []) or []:
+        table, key, value = _parse_set(item)
+        over.setdefault(table, {})[key] = value
+    if args.seed is not None:
+        over.setdefault("simulation", {})["seed"] = int(args.seed)
+    return load_scenario(args.config, args.vehicle, over or None)
+
+
+def _parse_set(item: str) -> tuple[str, str, object]:
+    """``TABLE.KEY=VALUE`` of ``--set`` with VALUE in TOML syntax (a number, a quoted string,
+    true / false, a list); a bare word is taken as a string."""
+    import tomllib
+
+    from proxops.validation import InputError
+
+    name, sep, raw = item.partition("=")
+    table, dot, key = name.strip().partition(".")
+    if not sep or not dot or not table or not key or "." in key:
+        raise InputError("--set", item, "must be TABLE.KEY=VALUE (e.g. mpc.gamma_sigma=20)")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+        if not value or any(ch in value for ch in "[]{}\"\'"):
+            raise InputError("--set", item, "VALUE must be TOML (a number, a quoted string, "
+                             "true / false or a list)") from None
+    return table, key, value
 
 
 def _planning_errors():

@@ -156,6 +156,29 @@ class MpcSettings:
     the next node; a back-off of the order of ``|dV error| * dt`` keeps it inside
     (docs/RESULTS.md). Must stay below the tail's margin at ``x_f``."""
 
+    heaviside_zero: float = 1.0
+    """``h(0)``, the weight of the terminal-cost terms at exactly ``t_N`` (the node and its LOS
+    sample; [AMBIG] of notes 9.2): 1 (default, the notes' reading), 0.5 (the half-maximum
+    convention) or 0 (only the terms after ``t_N``, in the window's tail, are weighted)."""
+
+    los_backoff_level: float = 0.0
+    """Execution-error back-off of the cone rows (not in the thesis; 0 with
+    ``los_backoff_misalignment_deg = 0``: off, the default): the bound ``eps_max`` on the
+    thrusters' multiplicative level error |eps| that the cone rows are made robust to, each
+    sample against the impulse that starts its interval (:meth:`FlatnessMpc._execution_backoff`,
+    ``los_backoff_scope``). The scenario file derives it from the mishap model (``[mpc]
+    los_backoff_sigmas``), and the NLP then plans with the same back-off."""
+    los_backoff_misalignment_deg: float = 0.0
+    """The bound ``theta_max`` [deg] on the rotation angle of the array misalignment ``dR``
+    assumed by the execution-error back-off (< 90)."""
+    los_backoff_scope: str = "all_intervals"
+    """Which cone rows the execution-error back-off tightens: ``all_intervals`` (default):
+    the samples of every interval j against the impulse of its own node j (the one impulse
+    a sample's state carries uncorrected once that node is reached under full-state
+    feedback), so the whole plan keeps the margin its own execution will need;
+    ``first_interval``: only the first interval's samples against the impulse fired now
+    (measured costlier: the rest of the plan rides the cone face, docs/RESULTS.md)."""
+
     los_samples_qp: int = 0
     """LOS samples per interval in the QP's cone rows only (0, default: the planner's
     ``n_los``, the thesis's (3.18)). The cone is imposed at ``t_{j-1} + l dt / n`` (l = 1..n);
@@ -189,6 +212,17 @@ class MpcSettings:
             raise InputError("los_samples_qp", n, "must be an integer >= 0 (0: planner.n_los)")
         if not (np.isfinite(self.los_margin_m) and self.los_margin_m >= 0.0):
             raise InputError("los_margin_m", self.los_margin_m, "must be finite and >= 0")
+        if not (np.isfinite(self.los_backoff_level) and 0.0 <= self.los_backoff_level < 1.0):
+            raise InputError("los_backoff_level", self.los_backoff_level,
+                             "must lie in [0, 1) (a bound on the relative level error)")
+        th = self.los_backoff_misalignment_deg
+        if not (np.isfinite(th) and 0.0 <= th < 90.0):
+            raise InputError("los_backoff_misalignment_deg", th, "must lie in [0, 90) deg")
+        if not (np.isfinite(self.heaviside_zero) and 0.0 <= self.heaviside_zero <= 1.0):
+            raise InputError("heaviside_zero", self.heaviside_zero, "must lie in [0, 1]")
+        if self.los_backoff_scope not in ("all_intervals", "first_interval"):
+            raise InputError("los_backoff_scope", self.los_backoff_scope,
+                             "must be 'all_intervals' or 'first_interval'")
         for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
                      "xi_max_fraction", "dc_max", "los_slack_weight"):
             require_positive(name, getattr(self, name))
@@ -646,6 +680,13 @@ class FlatnessMpc:
         X[:, n1:] = (C[:, a] - X1 @ R12) @ Ri22
         return order, Ri, X
 
+    def _heaviside(self, times: np.ndarray) -> np.ndarray:
+        """``h(t - t_N)`` at ``times``: 1 after t_N, ``heaviside_zero`` at t_N, 0 before."""
+        tN = self.problem.N * self.problem.dt
+        tol = 1e-9 * self.problem.dt
+        return np.where(times > tN + tol, 1.0,
+                        np.where(times >= tN - tol, self.settings.heaviside_zero, 0.0))
+
     def build(self, k: int, x_k: np.ndarray, attitude, reference: Plan):
         """QP data ``(H, f, C, lower, upper, lb, ub)`` in the backends' form, variables
         ``z = [vec(xi), vec(Dc)]`` (column-major, as the CasADi Jacobians)."""
@@ -654,10 +695,8 @@ class FlatnessMpc:
         nxi = nT * (N + 1)
         lin = self._linearize(k, x_k, reference)
         win = lin["win"]
-        # terminal costs: Heaviside weights per LOS sample and per node (h(0) = 1)
-        tN = p.N * p.dt
-        tol = 1e-9 * p.dt
-        hn = (win.nodes >= tN - tol).astype(float)
+        # terminal costs: Heaviside weights per LOS sample and per node (h(0): heaviside_zero)
+        hn = self._heaviside(win.nodes)
         rows, q_x, Gam_t = self._terminal_gamma(k)
         Ju, Js = lin["Ju"], lin["Js"]
         e_x = win.F[rows] @ x_k + Gam_t @ lin["d"] - np.tile(p.xf, rows.size // 6)
@@ -695,8 +734,7 @@ class FlatnessMpc:
             return self._factors[key]
         st = self.settings
         win = self.problem.window(k)
-        tol = 1e-9 * self.problem.dt
-        hn = (win.nodes >= self.problem.N * self.problem.dt - tol).astype(float)
+        hn = self._heaviside(win.nodes)
         rows, q, Gt = self._terminal_gamma(k)
 
         def root(P: np.ndarray) -> np.ndarray:
@@ -749,8 +787,7 @@ class FlatnessMpc:
         f = np.empty(nz)
         f[:nxi] = np.einsum("io,iop->ip", g, Ju).ravel() + 1.0
         f[nxi:] = (K0.T @ np.einsum("io,ioa->ia", g, Js)).T.ravel()
-        tN, tol = p.N * p.dt, 1e-9 * p.dt
-        hn = (p.window(k).nodes >= tN - tol).astype(float)
+        hn = self._heaviside(p.window(k).nodes)
         sig_err = K0 @ reference.c - p.sigmaf[None, :]
         sd_ref = K1 @ reference.c
         f[nxi:] += 2.0 * (K0.T @ (st.gamma_sigma * hn[:, None] * sig_err)
@@ -827,6 +864,7 @@ class FlatnessMpc:
         idx = np.flatnonzero(win.los_times >= tN - tol)
         rows = (idx[:, None] * 6 + np.arange(6)[None, :]).ravel()
         q = np.tile(np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)], idx.size)
+        q = q * np.repeat(self._heaviside(win.los_times[idx]), 6)  # h(0) at the t_N sample
         Gt = win.Gamma[rows].copy()
         if st.terminal_state == "pre_impulse":
             for j, s in enumerate(idx):
@@ -835,6 +873,43 @@ class FlatnessMpc:
         P = 2.0 * Gt.T @ (Gt * q[:, None])
         self._factors[key] = (rows, q, Gt, 0.5 * (P + P.T))
         return self._factors[key] if with_p else self._factors[key][:3]
+
+    def _execution_backoff(self, k: int, lin: dict) -> tuple[np.ndarray, np.ndarray]:
+        """Back-off coefficients ``c`` (r, n_T) of the first r cone rows and the node j of each
+        (``los_backoff_scope``: the samples of every interval, or of the first one only):
+        ``c[r, p] dV_p,j`` bounds the worst-case change of row r's ``a' rho(t_s)`` caused by
+        the execution error of thruster p's impulse at node j (``t_j < t_s <= t_{j+1}``), over
+        every level error ``|eps| <= eps_max`` and every misalignment rotation of angle
+        ``<= theta_max`` (``los_backoff_level``, ``los_backoff_misalignment_deg``).
+
+        The fired LVLH impulse is ``(1 + eps) dR u dV`` (``u = R(sigma_j)' w_p`` from the
+        reference attitude at node j; exact at j = 0, where the spline is pinned to the
+        measured sigma); its error moves the sample by ``Phi_rv(t_s, t_j) e`` (the YA block of
+        ``Gamma``), so the row moves by ``g' e`` with ``g = Phi_rv' a``. With
+        ``dR u - u = sin(theta) n x u + (1 - cos(theta)) (n (n.u) - u)`` (Rodrigues, axis n):
+
+            |g'(dR u - u)| <= D = sin(theta) |P g| + (1 - cos(theta)) (|g.u| + |P g| / 2),
+            |g' e| / dV <= eps |g.u| + (1 + eps) D,
+
+        ``P = I - u u'`` (tight to first order in theta for one thruster: n normal to u and to
+        ``P g``). Thrusters firing at the same node share ``dR``: their bounds add (the
+        triangle inequality), so the robust row stays linear in the increments."""
+        st = self.settings
+        n1 = self._los_problem.n_los  # samples per interval of the cone rows
+        AG = self._los_maps(k)[1]
+        N = self.problem.N
+        n_int = 1 if st.los_backoff_scope == "first_interval" else N
+        rows = 5 * n1 * n_int
+        node = np.repeat(np.arange(n_int), 5 * n1)  # the node of each row's interval
+        # g[r] = a' Phi_rv(t_s, t_j): row r's columns of node j's impulse
+        g = AG[:rows].reshape(rows, N + 1, 3)[np.arange(rows), node]  # (r, 3)
+        U = lin["Ju"][node]  # (r, 3, n_T): u_p at node j
+        gu = np.abs(np.einsum("ra,rap->rp", g, U))
+        Pg = np.sqrt(np.maximum(np.sum(g * g, axis=1)[:, None] - gu * gu, 0.0))
+        eps = st.los_backoff_level
+        th = np.radians(st.los_backoff_misalignment_deg)
+        D = np.sin(th) * Pg + (1.0 - np.cos(th)) * (gu + 0.5 * Pg)
+        return eps * gu + (1.0 + eps) * D, node
 
     def _constraints(self, k: int, attitude, reference: Plan, lin: dict):
         """Constraint rows ``(C, lower, upper)`` and simple bounds ``(lb, ub)`` of the QP of
@@ -857,6 +932,16 @@ class FlatnessMpc:
         # variable, so each row's range over it is known in closed form)
         C_los = lin["C_los"]
         up_los = self._b_s - lin["Ax_ref"]
+        if st.los_backoff_level > 0.0 or st.los_backoff_misalignment_deg > 0.0:
+            # robust rows: a sample of interval j carries the execution error of node j's
+            # impulse uncorrected (until t_{j+1}): A x_s + c_s' dV_j <= b, dV_j = dV_ref,j + xi_j
+            cb, node = self._execution_backoff(k, lin)
+            r = cb.shape[0]
+            C_los = C_los.copy()
+            cols = node[:, None] * nT + np.arange(nT)[None, :]  # xi_j's columns (node-major)
+            np.add.at(C_los, (np.arange(r)[:, None], cols), cb)
+            up_los = up_los.copy()
+            up_los[:r] -= np.einsum("rp,pr->r", cb, reference.dv[:, node])
         keep = C_los @ mid + np.abs(C_los) @ rad > up_los
         C_los, up_los = C_los[keep], up_los[keep]
         # row keys for the warm start: what each row constrains in absolute terms (node and

@@ -21,7 +21,7 @@ from proxops.control.flatness.model import impulse_expression, wheel_expressions
 from proxops.control.flatness.problem import RendezvousProblem
 from proxops.control.flatness.warm_start import Plan
 
-__all__ = ["NlpError", "NlpResult", "solve_nlp"]
+__all__ = ["NlpError", "NlpResult", "los_backoff_rows", "solve_nlp"]
 
 
 class NlpError(RuntimeError):
@@ -44,15 +44,42 @@ class NlpResult:
 _ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
+def los_backoff_rows(problem: RendezvousProblem, level: float, misalignment_deg: float
+                     ) -> np.ndarray:
+    """Attitude-independent execution-error back-off ``kappa |g_r|`` of every cone row r of
+    the planning window, per m/s of impulse at the row's interval start (the row at a sample
+    of interval j backs off by ``kappa |g_r| sum_p dV_p,j``).
+
+    ``g_r = Phi_rv(t_s, t_j)' a`` (the YA block of ``Gamma``); a fired impulse ``(1 + eps) dR u
+    dV`` misses ``u dV`` by at most ``(eps + (1 + eps) 2 sin(theta / 2)) dV`` whatever ``u`` is
+    (``|dR u - u| = 2 sin(theta/2)`` at most for a rotation of angle ``theta``), hence
+    ``kappa = eps_max + (1 + eps_max) 2 sin(theta_max / 2)``: smooth in the NLP's variables
+    and at least the QP's attitude-dependent bound
+    (:meth:`proxops.control.flatness.mpc.FlatnessMpc._execution_backoff`)."""
+    win = problem.window(0)
+    S, N = win.los_times.size, problem.N
+    n1 = problem.n_los
+    A = problem.los.A[:, :3]
+    node = np.repeat(np.arange(N), n1)  # interval of each sample
+    G = win.Gamma.reshape(S, 6, N + 1, 3)[np.arange(S), :3, node]  # (S, 3, 3) Phi_rv(t_s, t_j)
+    g = np.einsum("ka,sab->skb", A, G).reshape(5 * S, 3)
+    kappa = level + (1.0 + level) * 2.0 * np.sin(0.5 * np.radians(misalignment_deg))
+    return kappa * np.linalg.norm(g, axis=1)
+
+
 def solve_nlp(problem: RendezvousProblem, guess: Plan, *, tol: float = 1e-8,
               max_iter: int = 3000, acceptable_tol: float = 1e-6,
               print_level: int = 0, callback=None,
-              ipopt_options: dict | None = None) -> NlpResult:
+              ipopt_options: dict | None = None,
+              los_backoff: tuple[float, float] | None = None) -> NlpResult:
     """Solve the NLP from ``guess`` (module docstring).
 
     ``callback(iteration, objective)`` is called at every IPOPT iteration (progress display).
     ``ipopt_options``: extra IPOPT options (``{"mu_strategy": "adaptive"}``), on top of the
-    defaults. Raises :class:`NlpError` if IPOPT stops without an optimal or acceptable point.
+    defaults. ``los_backoff = (eps_max, theta_max_deg)``: the cone rows backed off by the
+    execution error of each interval's own impulse (:func:`los_backoff_rows`; not in the
+    thesis; ``None``: the thesis's rows). Raises :class:`NlpError` if IPOPT stops without an
+    optimal or acceptable point.
     """
     p = problem
     nT, N, nc = p.vehicle.thrusters.n, p.N, p.n_coeffs
@@ -67,6 +94,13 @@ def solve_nlp(problem: RendezvousProblem, guess: Plan, *, tol: float = 1e-8,
     S = win.los_times.size
     A_s = np.kron(np.eye(S), p.los.A)
     g_los = ca.mtimes(ca.DM(A_s), x)
+    if los_backoff is not None and max(los_backoff) > 0.0:
+        # rows of interval j + kappa |g_r| sum_p dV_p,j (los_backoff_rows)
+        kg = los_backoff_rows(p, *los_backoff)
+        node = np.repeat(np.arange(N), 5 * p.n_los)
+        E = np.zeros((5 * S, N + 1))
+        E[np.arange(5 * S), node] = kg
+        g_los = g_los + ca.mtimes(ca.DM(E), ca.sum1(dv).T)
     b_los = np.tile(p.los.b, S)
     H, Hd = wheel_expressions(p, c, ca.DM(-win.omega_li[:, 1]), ca.DM(-win.omega_li_dot[:, 1]))
     n_inst = win.rw_times.size

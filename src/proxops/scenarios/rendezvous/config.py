@@ -19,7 +19,13 @@ Tables (see ``presets/*.toml``)::
                  the cone rows softened, then the wheel rows too, or the shifted plan
                  flown), los_slack_weight,
                  free_per_round (int >= 0: variables freed per reduction round, 0: all),
-                 ldp_update (true: each round extends the previous round's factor)
+                 ldp_update (true: each round extends the previous round's factor),
+                 los_backoff_sigmas (k in [0, 6]; 0: off): each interval's cone rows made
+                 robust to the execution error of that interval's impulse within the
+                 mishap model's k-sigma bounds (:func:`execution_error_bounds`; the NLP
+                 then plans with the same back-off), los_backoff_scope ("all_intervals" |
+                 "first_interval": only the QP's first interval), heaviside_zero (h(0) in
+                 [0, 1]: the terminal costs' weight at exactly t_N)
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
                  level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
                  "per_run")
@@ -50,7 +56,8 @@ from proxops.scenarios.scenario_file import check_field_type, layered_config
 from proxops.sets.los_cone import LosCone
 from proxops.validation import InputError
 
-__all__ = ["PRESETS", "RendezvousScenario", "load_scenario", "scenario_from_dict"]
+__all__ = ["PRESETS", "RendezvousScenario", "execution_error_bounds", "load_scenario",
+           "scenario_from_dict"]
 
 PRESET_DIR = Path(__file__).with_name("presets")
 PRESETS = tuple(sorted(p.stem for p in PRESET_DIR.glob("*.toml")))
@@ -66,7 +73,9 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
             "backend": "daqp", "reference_start": "measured", "los_margin_m": 0.0,
             "warm_start": True, "terminal_state": "post_impulse", "daqp_form": "ldp",
             "fix_idle_thrusters": True, "los_samples_qp": 0, "infeasible_recovery": "soft_los",
-            "los_slack_weight": 1e3, "free_per_round": 15, "ldp_update": True},
+            "los_slack_weight": 1e3, "free_per_round": 15, "ldp_update": True,
+            "los_backoff_sigmas": 0.0, "los_backoff_scope": "all_intervals",
+            "heaviside_zero": 1.0},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
@@ -90,6 +99,7 @@ _INTS = {"planner.n_intervals", "planner.n_los", "planner.n_rw", "planner.nlp_ma
          "simulation.seed", "mpc.los_samples_qp", "mpc.free_per_round"}
 _STRINGS = {"planner.nlp_mu_strategy", "mpc.backend", "mpc.reference_start",
             "mpc.terminal_state", "mpc.daqp_form", "mpc.infeasible_recovery",
+            "mpc.los_backoff_scope",
             "mishaps.level_spread_is", "mishaps.misalignment_draw"}
 _BOOLS = {"mpc.warm_start", "mpc.fix_idle_thrusters", "mpc.ldp_update"}
 _R_MAX_M = 1e9
@@ -149,6 +159,29 @@ def _int(field: str, v: Any, lo: int) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or v < lo:
         raise InputError(field, v, f"must be an integer >= {lo}")
     return v
+
+
+def execution_error_bounds(mishaps: Mishaps, k: float) -> tuple[float, float]:
+    """The k-sigma bounds ``(eps_max, theta_max_deg)`` of the mishap model's execution error
+    (the back-off ``[mpc] los_backoff_sigmas = k``).
+
+    Level error ``eps ~ N(b, s^2)`` (notes 11.3): ``eps_max = |b| + k s``, the two-sided
+    k-sigma interval (99.73% for k = 3). Misalignment ``dtheta ~ N(b_theta, diag(s_theta^2))``
+    [deg]: its rotation angle ``|dtheta| <= |b_theta| + s_max sqrt(chi2_3(p_k))`` with ``p_k
+    = erf(k / sqrt 2)`` the same probability (the chi-square ellipsoid of the 3-D Gaussian,
+    enclosed by the sphere of the largest std; 3.76 s_max for k = 3). Per-run misalignment
+    draws (``misalignment_draw = "per_run"``) have the same marginal bound.
+    """
+    from scipy.special import erf
+    from scipy.stats import chi2
+
+    if not k > 0.0:
+        return 0.0, 0.0
+    eps = abs(mishaps.level_bias) + k * mishaps.level_std
+    p_k = float(erf(k / math.sqrt(2.0)))
+    r = float(np.sqrt(chi2.ppf(p_k, df=3))) * float(max(mishaps.misalignment_std_deg))
+    th = float(np.linalg.norm(mishaps.misalignment_bias_deg)) + r
+    return float(eps), th
 
 
 def _check_attitude_reachable(problem: RendezvousProblem) -> None:
@@ -294,6 +327,27 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
         raise _rename(exc, {"x0": "boundary.position0_m", "xf": "boundary.positionf_m",
                             "duration": "boundary.duration_s"}, cone) from None
     _check_attitude_reachable(problem)
+    for k in ("misalignment_std_deg", "level_variance"):
+        if np.min(_arr(f"mishaps.{k}", mi[k], (3,) if k.endswith("deg") else ())) < 0:
+            raise InputError(f"mishaps.{k}", mi[k], "must be >= 0 (a spread)")
+    mish = Mishaps(tuple(_arr("mishaps.misalignment_bias_deg", mi["misalignment_bias_deg"],
+                              (3,))),
+                   tuple(_arr("mishaps.misalignment_std_deg", mi["misalignment_std_deg"],
+                              (3,))),
+                   _num("mishaps.level_bias", mi["level_bias"]),
+                   _num("mishaps.level_variance", mi["level_variance"]),
+                   str(mi["level_spread_is"]), str(mi["misalignment_draw"]))
+    m = dict(m)
+    k_sig = _num("mpc.los_backoff_sigmas", m.pop("los_backoff_sigmas"))
+    if not 0.0 <= k_sig <= 6.0:
+        raise InputError("mpc.los_backoff_sigmas", k_sig,
+                         "must lie in [0, 6] (sigmas of the mishap model; 0: no back-off)")
+    eps_max, th_max = execution_error_bounds(mish, k_sig)
+    if eps_max >= 1.0 or th_max >= 90.0:
+        raise InputError("mpc.los_backoff_sigmas", k_sig,
+                         f"gives a level-error bound {eps_max:g} (must be < 1) or a "
+                         f"misalignment bound {th_max:g} deg (must be < 90) from [mishaps]")
+    m.update(los_backoff_level=eps_max, los_backoff_misalignment_deg=th_max)
     try:
         mpc = MpcSettings(**{k: (str(val) if f"mpc.{k}" in _STRINGS
                                  else bool(val) if f"mpc.{k}" in _BOOLS
@@ -311,16 +365,6 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
 
     if mpc.backend not in BACKENDS:
         raise InputError("mpc.backend", mpc.backend, f"must be one of {', '.join(BACKENDS)}")
-    for k in ("misalignment_std_deg", "level_variance"):
-        if np.min(_arr(f"mishaps.{k}", mi[k], (3,) if k.endswith("deg") else ())) < 0:
-            raise InputError(f"mishaps.{k}", mi[k], "must be >= 0 (a spread)")
-    mish = Mishaps(tuple(_arr("mishaps.misalignment_bias_deg", mi["misalignment_bias_deg"],
-                              (3,))),
-                   tuple(_arr("mishaps.misalignment_std_deg", mi["misalignment_std_deg"],
-                              (3,))),
-                   _num("mishaps.level_bias", mi["level_bias"]),
-                   _num("mishaps.level_variance", mi["level_variance"]),
-                   str(mi["level_spread_is"]), str(mi["misalignment_draw"]))
     mu = pl["nlp_mu_strategy"]
     if mu not in ("monotone", "adaptive"):
         raise InputError("planner.nlp_mu_strategy", mu, "must be 'monotone' or 'adaptive'")

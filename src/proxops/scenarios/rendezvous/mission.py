@@ -176,6 +176,7 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
     depth = np.maximum(0.0, -p.los.margins(pos).min(axis=1))
     m_idx = np.arange(depth.size) % samples_per_interval + 1
     at_los = (m_idx * p.n_los) % samples_per_interval == 0
+    at_node = m_idx == samples_per_interval  # t_{j}: the last sample of each interval
     solve = np.array(qp["build_s"]) + np.array(qp["solve_s"])
     return {
         "seed": int(seed),
@@ -197,6 +198,9 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
         "los_max_depth_m": float(depth.max()) if depth.size else 0.0,
         "los_violations_at_los_instants": int((depth[at_los] > 1e-6).sum()),
         "los_max_depth_at_los_instants_m": float(depth[at_los].max()) if at_los.any() else 0.0,
+        # the nodes alone (the thesis's trajectory figures join the node states)
+        "los_violations_at_nodes": int((depth[at_node] > 1e-6).sum()),
+        "los_max_depth_at_nodes_m": float(depth[at_node].max()) if at_node.any() else 0.0,
         "qp_failures": int(sum(not o for o in qp["ok"])),
         # steps solved only by the soft-cone recovery (MpcSettings.infeasible_recovery)
         "qp_recoveries": int(sum(o and "->soft_los:" in s_

@@ -96,8 +96,12 @@ def plan_mission(scenario: RendezvousScenario, quiet: bool = True) -> MissionPla
         def cb(it: int, obj: float) -> None:
             if it % 25 == 0:
                 print(f"  NLP iteration {it:4d}  objective {obj:.5f} m/s", flush=True)
+    # the controller's execution-error back-off, if any, planned for from the start (the plan
+    # then already keeps the margin each of its impulses will need, docs/RESULTS.md)
+    bo = (scenario.mpc.los_backoff_level, scenario.mpc.los_backoff_misalignment_deg)
     nlp = solve_nlp(p, guess, tol=scenario.nlp_tol, max_iter=scenario.nlp_max_iter,
-                    callback=cb, ipopt_options={"mu_strategy": scenario.nlp_mu_strategy})
+                    callback=cb, ipopt_options={"mu_strategy": scenario.nlp_mu_strategy},
+                    los_backoff=bo if max(bo) > 0.0 else None)
     if not quiet:
         print(f"rendezvous: NLP {nlp.status}, dV = {nlp.plan.dv_total:.4f} m/s, "
               f"{nlp.iterations} iterations, {nlp.solve_s:.1f} s", flush=True)
@@ -156,8 +160,9 @@ def run_rendezvous(scenario: RendezvousScenario, out_dir: str | Path, quiet: boo
             "terminal_velocity_error_m_s", "terminal_attitude_error_deg",
             "terminal_attitude_error_vector_deg", "terminal_rate_error_deg_s",
             "los_violations", "los_max_depth_m", "los_violations_at_los_instants",
-            "los_max_depth_at_los_instants_m", "qp_failures", "qp_recoveries",
-            "qp_solve_median_s", "qp_solve_max_s", "terminal_attitude_vs_plan_deg",
+            "los_max_depth_at_los_instants_m", "los_violations_at_nodes",
+            "los_max_depth_at_nodes_m", "qp_failures", "qp_recoveries", "qp_solve_median_s",
+            "qp_solve_max_s", "terminal_attitude_vs_plan_deg",
             "terminal_plan_attitude_error_deg", "final_impulse_m_s",
             "attitude_error_after_tail_deg", "rate_error_after_tail_deg_s")
     summary.update({k: cl[k] for k in keys})

@@ -69,7 +69,8 @@ def rendezvous_mc_task(case: dict[str, Any]) -> dict[str, Any]:
     keys = ("seed", "dv_mpc_m_s", "terminal_position_error_m", "terminal_velocity_error_m_s",
             "terminal_attitude_error_deg", "terminal_rate_error_deg_s", "los_violations",
             "los_max_depth_m", "los_violations_at_los_instants",
-            "los_max_depth_at_los_instants_m", "qp_failures", "qp_recoveries", "qp_solve_median_s",
+            "los_max_depth_at_los_instants_m", "los_violations_at_nodes",
+            "los_max_depth_at_nodes_m", "qp_failures", "qp_recoveries", "qp_solve_median_s",
             "qp_solve_max_s",
             "terminal_attitude_vs_plan_deg", "terminal_plan_attitude_error_deg",
             "final_impulse_m_s", "attitude_error_after_tail_deg", "rate_error_after_tail_deg_s")
@@ -119,6 +120,8 @@ def study_summary(scenario: RendezvousScenario, plan_summary: dict[str, Any],
         "los_runs_with_exit_at_los_instants": int(
             (col("los_violations_at_los_instants") > 0).sum()),
         "los_max_depth_at_los_instants_m": _stats(col("los_max_depth_at_los_instants_m")),
+        "los_runs_with_exit_at_nodes": int((col("los_violations_at_nodes") > 0).sum()),
+        "los_max_depth_at_nodes_m": _stats(col("los_max_depth_at_nodes_m")),
         "qp_failures_total": int(col("qp_failures").sum()),
         "qp_recoveries_total": int(col("qp_recoveries").sum()),
         "nlp_solve_s": plan_summary["nlp_solve_s"],
