@@ -858,6 +858,10 @@ def test_execution_backoff_bounds_the_truth_under_the_extreme_mishaps(small):
     c, node = mpc._execution_backoff(0, mpc._linearize(0, p.x0, plan))
     assert c.shape == (5 * p.N * p.n_los, p.vehicle.thrusters.n)
     assert np.array_equal(node, np.repeat(np.arange(p.N), 5 * p.n_los))
+    # los_backoff_scope = "first_interval": the first interval's rows alone, the same values
+    first = FlatnessMpc(p, replace(mpc.settings, los_backoff_scope="first_interval"))
+    c1, node1 = first._execution_backoff(0, first._linearize(0, p.x0, plan))
+    assert np.array_equal(c1, c[:5 * p.n_los]) and not node1.any()
     w = p.vehicle.wheels
     truth = RendezvousTruth(p.vehicle.inertia, p.h_tot, w.h_max, w.hdot_max, p.orbit.mu,
                             rtol=1e-11)
@@ -966,3 +970,26 @@ def test_cone_exits_are_counted_at_the_nodes_the_los_instants_and_in_between(sma
     assert r["los_violations_at_nodes"] == (out & on_grid(p.dt)).sum() > 0
     assert r["los_max_depth_at_nodes_m"] == pytest.approx(
         depth[on_grid(p.dt)].max(), abs=1e-12)
+
+
+def test_compiled_wheel_map_gives_the_same_qp(small):
+    """``jit_wheels``: the wheel function compiled to C gives the interpreted model's wheel
+    momentum, torque and Jacobians, and so the same QP data, to rounding (the flatness maps
+    themselves are checked against an integration of the attitude in test_rendezvous_models)."""
+    sc, plan = small
+    p = sc.problem
+    x1, att = _first_sample(p, plan)
+    out = []
+    for jit in (False, True):
+        mpc = FlatnessMpc(p, replace(sc.mpc, jit_wheels=jit))
+        assert mpc.model.jit is jit
+        ref = mpc.shift(plan, att[1:], att[0])
+        win = p.window(1)
+        out.append((mpc.model.wheels(ref.c, win.omega_li, win.omega_li_dot),
+                    mpc.build(1, x1, att, ref)))
+    for a, b in zip(out[0][0], out[1][0]):
+        assert np.allclose(a, b, rtol=1e-13, atol=1e-15 * np.abs(a).max())
+    for a, b in zip(out[0][1], out[1][1]):
+        fin = np.isfinite(a)
+        assert np.array_equal(fin, np.isfinite(b))
+        assert np.allclose(a[fin], b[fin], rtol=1e-12, atol=1e-12 * np.abs(a[fin]).max())

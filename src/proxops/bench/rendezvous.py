@@ -17,7 +17,8 @@ reduction (``controller_full_*``; every controller variant's per-step objective 
 Clarabel's on the same QP, ``*_objective_gap_vs_clarabel``), freeing every variable that
 fails the KKT test at once (``controller_free_all_*``: ``free_per_round = 0``, the fifth
 session's rule), refactoring the least-distance form every round (``controller_refactor_*``:
-``ldp_update = False``), the ratios,
+``ldp_update = False``), with the wheel map compiled to C (``controller_jit_*``: ``jit_wheels =
+True``, one compiled model shared by the repetitions), the ratios,
 DAQP's setup / solve split (``daqp_setup_*``, ``daqp_solve_*``, cold; ``ldp_setup_*``,
 ``ldp_solve_*``: the controller's least-distance form, cold), the controller warm-started
 with DAQP's own setup (``controller_daqp_setup_*``), the exact lifted
@@ -141,7 +142,11 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
                 ("controller_full", {"fix_idle_thrusters": False}),
                 ("controller_free_all", {"free_per_round": 0}),
                 ("controller_refactor", {"ldp_update": False}),
-                ("controller_daqp_setup", {"daqp_form": "daqp"}))
+                ("controller_daqp_setup", {"daqp_form": "daqp"}),
+                ("controller_jit", {"jit_wheels": True}))
+    from proxops.control.flatness.model import PlanModel
+
+    jit_model = PlanModel(sc.problem, jit=True)  # compiled once (~1 s), shared by the reps
     # the variants interleaved within each repetition (so that a load change on the shared
     # machine hits them alike), each QP's fastest repetition kept per variant
     cw = {tag: np.full((REPEATS, len(captured)), np.inf) for tag, _ in variants}
@@ -151,7 +156,8 @@ def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 
     rounds: list[list] = []  # per step (first repetition): each DAQP call's size and work
     for rep in range(REPEATS):
         for tag, kw in variants:
-            ctl = FlatnessMpc(sc.problem, replace(sc.mpc, **kw))
+            ctl = FlatnessMpc(sc.problem, replace(sc.mpc, **kw),
+                              jit_model if kw.get("jit_wheels") else None)
             if rep == 0 and tag == "controller":
                 inner = ctl._daqp
 

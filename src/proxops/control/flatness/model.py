@@ -103,6 +103,11 @@ class PlanModel:
     """
 
     problem: RendezvousProblem
+    jit: bool = False
+    """Compile the per-instant wheel function to C (CasADi's JIT through the system C
+    compiler, once per model, ~1.3 s): the same expressions, evaluated ~8x faster (measured
+    2.3 -> 0.3 ms for the cargo's 241 instants, docs/BENCHMARKS.md). Without a working
+    compiler it raises :class:`RuntimeError` naming the cause."""
 
     def __post_init__(self) -> None:
         p = self.problem
@@ -133,8 +138,14 @@ class PlanModel:
         H = ca.vertcat(*wheel_momentum(trip(s), trip(sd), w, J, h))
         Hd = ca.vertcat(*wheel_torque(trip(s), trip(sd), trip(sdd), w, wd, J, h))
         z = ca.vertcat(s, sd, sdd)
-        inst = ca.Function("instant", [s, sd, sdd, nd, ndd],
-                           [H, Hd, ca.densify(ca.jacobian(H, z)), ca.densify(ca.jacobian(Hd, z))])
+        outs = [H, Hd, ca.densify(ca.jacobian(H, z)), ca.densify(ca.jacobian(Hd, z))]
+        opts = ({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}}
+                if self.jit else {})
+        try:
+            inst = ca.Function("instant", [s, sd, sdd, nd, ndd], outs, opts)
+        except RuntimeError as exc:  # no C compiler (or it failed): say so, do not fall back
+            raise RuntimeError(f"PlanModel(jit=True): CasADi could not compile the wheel "
+                               f"function ({str(exc).splitlines()[-1]})") from None
         self._inst = inst.map(n_inst)
         self._inst_eval = _Buffered(self._inst)
         B = p.basis

@@ -130,6 +130,10 @@ class MpcSettings:
     previous round's factor ``R``, ``R^-1``, ``C R^-1`` by the new variables' block
     (a bordered Cholesky update, ``O(n^2 a)`` for ``a`` new variables) instead of refactoring
     the reduced QP from scratch (``O(n^3 + m n^2)``); ``False``: refactor every round."""
+    jit_wheels: bool = False
+    """Build the plan model with the wheel function compiled to C (``PlanModel(jit=True)``:
+    the same expressions, ~2 ms less per step on the cargo; ~1.3 s of compilation when the
+    controller is built, and a C compiler needed)."""
     fallback: str | None = "clarabel"
     """Backend tried when the first one fails (``None``: none)."""
     reference_start: str = "measured"
@@ -258,7 +262,7 @@ class FlatnessMpc:
                  model: PlanModel | None = None) -> None:
         self.problem = problem
         self.settings = settings or MpcSettings()
-        self.model = model or PlanModel(problem)
+        self.model = model or PlanModel(problem, jit=self.settings.jit_wheels)
         p = problem
         B = p.basis
         self._K0 = B["node"]

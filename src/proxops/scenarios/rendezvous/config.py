@@ -25,7 +25,8 @@ Tables (see ``presets/*.toml``)::
                  mishap model's k-sigma bounds (:func:`execution_error_bounds`; the NLP
                  then plans with the same back-off), los_backoff_scope ("all_intervals" |
                  "first_interval": only the QP's first interval), heaviside_zero (h(0) in
-                 [0, 1]: the terminal costs' weight at exactly t_N)
+                 [0, 1]: the terminal costs' weight at exactly t_N), jit_wheels (true:
+                 the wheel map compiled to C, exact, ~2 ms less per cargo step)
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
                  level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
                  "per_run")
@@ -75,7 +76,7 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
             "fix_idle_thrusters": True, "los_samples_qp": 0, "infeasible_recovery": "soft_los",
             "los_slack_weight": 1e3, "free_per_round": 15, "ldp_update": True,
             "los_backoff_sigmas": 0.0, "los_backoff_scope": "all_intervals",
-            "heaviside_zero": 1.0},
+            "heaviside_zero": 1.0, "jit_wheels": False},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
@@ -101,7 +102,7 @@ _STRINGS = {"planner.nlp_mu_strategy", "mpc.backend", "mpc.reference_start",
             "mpc.terminal_state", "mpc.daqp_form", "mpc.infeasible_recovery",
             "mpc.los_backoff_scope",
             "mishaps.level_spread_is", "mishaps.misalignment_draw"}
-_BOOLS = {"mpc.warm_start", "mpc.fix_idle_thrusters", "mpc.ldp_update"}
+_BOOLS = {"mpc.warm_start", "mpc.fix_idle_thrusters", "mpc.ldp_update", "mpc.jit_wheels"}
 _R_MAX_M = 1e9
 """Bound of the leader's perigee radius (the Earth's sphere of influence is 0.93e9 m)."""
 
