@@ -862,6 +862,9 @@ def test_execution_backoff_bounds_the_truth_under_the_extreme_mishaps(small):
     first = FlatnessMpc(p, replace(mpc.settings, los_backoff_scope="first_interval"))
     c1, node1 = first._execution_backoff(0, first._linearize(0, p.x0, plan))
     assert np.array_equal(c1, c[:5 * p.n_los]) and not node1.any()
+    # the window's tail after t_N (the braking impulse at t_N and beyond) is not backed off
+    ck, nk = mpc._execution_backoff(p.N - 2, mpc._linearize(p.N - 2, p.x0, plan))
+    assert np.array_equal(nk, np.repeat(np.arange(2), 5 * p.n_los)) and ck.shape[0] == nk.size
     w = p.vehicle.wheels
     truth = RendezvousTruth(p.vehicle.inertia, p.h_tot, w.h_max, w.hdot_max, p.orbit.mu,
                             rtol=1e-11)
@@ -993,3 +996,24 @@ def test_compiled_wheel_map_gives_the_same_qp(small):
         fin = np.isfinite(a)
         assert np.array_equal(fin, np.isfinite(b))
         assert np.allclose(a[fin], b[fin], rtol=1e-12, atol=1e-12 * np.abs(a[fin]).max())
+
+
+def test_closed_loop_with_the_execution_backoff_still_brakes_at_the_target(small):
+    """With the back-off on (the robust NLP plan and the QP's robust rows, bounds of a
+    10% / 3 deg mishap model at 3 sigma), a mishap-free loop reaches the target as the thesis
+    loop does: the rows of the window's tail after t_N are not backed off, so the braking
+    impulse at t_N is not forbidden (it was: 2.7 m off at +60% dV before the tail was
+    excluded), and the truth stays inside the cone."""
+    from proxops.scenarios.rendezvous.config import execution_error_bounds
+
+    sc, _ = small
+    p = sc.problem
+    eps, th = execution_error_bounds(Mishaps((0.0, 0.0, 0.0), (3.0, 3.0, 3.0), 0.0, 0.1, "std"),
+                                     3.0)
+    robust = solve_nlp(p, convert_to_thruster_plan(p, solve_lp(p)), los_backoff=(eps, th)).plan
+    mpc = FlatnessMpc(p, replace(sc.mpc, los_backoff_level=eps, los_backoff_misalignment_deg=th))
+    r = run_closed_loop(p, robust, mpc, Mishaps(), seed=0)
+    assert r["qp_failures"] == 0 and r["qp_recoveries"] == 0
+    assert r["los_violations"] == 0
+    assert r["terminal_position_error_m"] < 1.0
+    assert r["dv_mpc_m_s"] < 1.1 * robust.dv_total

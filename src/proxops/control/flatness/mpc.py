@@ -880,7 +880,8 @@ class FlatnessMpc:
 
     def _execution_backoff(self, k: int, lin: dict) -> tuple[np.ndarray, np.ndarray]:
         """Back-off coefficients ``c`` (r, n_T) of the first r cone rows and the node j of each
-        (``los_backoff_scope``: the samples of every interval, or of the first one only):
+        (``los_backoff_scope``: the samples of every interval of the manoeuvre, those before
+        t_N, or of the first one only):
         ``c[r, p] dV_p,j`` bounds the worst-case change of row r's ``a' rho(t_s)`` caused by
         the execution error of thruster p's impulse at node j (``t_j < t_s <= t_{j+1}``), over
         every level error ``|eps| <= eps_max`` and every misalignment rotation of angle
@@ -902,7 +903,10 @@ class FlatnessMpc:
         n1 = self._los_problem.n_los  # samples per interval of the cone rows
         AG = self._los_maps(k)[1]
         N = self.problem.N
-        n_int = 1 if st.los_backoff_scope == "first_interval" else N
+        # intervals of the manoeuvre only: the window's tail after t_N (from the braking
+        # impulse at t_N on, k + j >= N) holds the terminal costs, and the mission ends at t_N
+        # (backing its rows off by the braking impulse's drift would forbid the braking)
+        n_int = 1 if st.los_backoff_scope == "first_interval" else max(N - k, 1)
         rows = 5 * n1 * n_int
         node = np.repeat(np.arange(n_int), 5 * n1)  # the node of each row's interval
         # g[r] = a' Phi_rv(t_s, t_j): row r's columns of node j's impulse
