@@ -5,7 +5,11 @@ What it shows: every constraint of the flatness NLP evaluated densely on a plann
 along the trajectory from a SciPy integration of the linear Tschauner-Hempel equations (2.31)
 with the anomaly integrated alongside (independent of the Yamanaka-Ankersen STM the planner
 uses), the terminal state after the last impulse, the thruster bounds, and the wheel momentum
-and torque of the attitude spline (3.13)-(3.14) every ``--rw-step`` seconds.
+and torque of the attitude spline (3.13)-(3.14) every ``--rw-step`` seconds. Also the plan's
+margins that a rule refusing a thruster set could use (docs/RESULTS.md, seventh session):
+whether the thruster directions span space, the fraction of the dense wheel grid within 1% of
+a momentum or torque limit, and the largest MRP norm of the spline (a norm above 1 is a
+rotation above 180 deg; the far singularity of the MRP is at infinity).
 
     python examples/rendezvous_check_plan.py --vehicle cargo \
         --plan results/rendezvous-cargo/plan_nlp.npz [--config FILE] [--los-step 0.5]
@@ -80,6 +84,11 @@ def check(vehicle: str, plan_path: str, config: str | None = None, los_step: flo
         "wheel_torque_peak_over_limit": float(np.max(np.abs(Hd) / wh.hdot_max)),
         "sigma_end_error": float(np.abs(s[-1] - p.sigmaf).max()),
         "sigma_dot_end": float(np.abs(sd[-1]).max()),
+        "thrusters_span_space": float(p.vehicle.thrusters.spans_space()),
+        "wheel_time_within_1pct_of_a_limit": float(np.mean(
+            (np.abs(H) / wh.h_max >= 0.99).any(axis=1)
+            | (np.abs(Hd) / wh.hdot_max >= 0.99).any(axis=1))),
+        "sigma_norm_max": float(np.linalg.norm(s, axis=1).max()),
     }
     return out
 

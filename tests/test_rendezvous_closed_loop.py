@@ -460,6 +460,13 @@ def test_plan_check_example_confirms_the_small_nlp_independently(small, tmp_path
     assert out["thruster_bound_violation_m_s"] < 1e-6
     assert out["wheel_momentum_peak_over_limit"] < 1.05
     assert out["wheel_torque_peak_over_limit"] < 1.05
+    # the rule candidates: the two-thruster vehicle does not span space; the spline's MRP norm
+    # on the dense grid bounds its node values (evaluated here from the control points)
+    assert out["thrusters_span_space"] == 0.0
+    assert 0.0 <= out["wheel_time_within_1pct_of_a_limit"] <= 1.0
+    sc0, _ = small
+    nodes = np.linalg.norm(sc0.problem.basis["node"] @ plan.c, axis=1).max()
+    assert nodes - 1e-12 <= out["sigma_norm_max"] < nodes + 0.5
     bad = plan.dv.copy()
     bad[:, 2] += 0.01
     np.savez(tmp_path / "plan_nlp.npz", dv=bad, c=plan.c)
