@@ -307,3 +307,68 @@ def test_eliminated_braking_impulse_gives_the_full_programs_plans():
         assert np.max(np.abs(p.control - q.control)) < 1e-9  # m/s
         x = full.predict_next_node(k, x, q.control[0])
         x = x + np.concatenate([rng.normal(0, 0.05, 3), rng.normal(0, 2e-5, 3)])
+
+
+def test_final_faces_are_the_projection_and_the_cone_mirror(mpc):
+    # the faces predicted for the mirrored warm start: the active faces of the Euclidean
+    # projection of rho_f onto the tightened final-sample cone, against cvxpy's projection
+    import cvxpy as cp
+
+    from proxops.control.chance.impulsive import _cone_mirror
+
+    cone = LosCone.from_half_angle(30.0, 5.0)
+    assert list(_cone_mirror(cone.A, cone.b)) == [2, 3, 0, 1, 4]  # (+y, -y) <-> (+z, -z)
+    A = cone.A.copy()
+    A[0, 1] *= 1.1  # no longer symmetric
+    assert _cone_mirror(A, cone.b) is None
+    assert not mpc._final_faces(cone.b).any()  # rho_f = 0 inside the untightened cone
+    A3 = cone.A[:, :3]
+    rng = np.random.default_rng(11)
+    for _ in range(25):
+        g = cone.b - rng.uniform(0.0, 2000.0, 5) * (rng.random(5) < 0.9)
+        r = cp.Variable(3)
+        prob = cp.Problem(cp.Minimize(cp.sum_squares(r)), [A3 @ r <= g])
+        prob.solve(solver="CLARABEL")
+        lam = prob.constraints[0].dual_value
+        ref = lam > 1e-6 * np.max(lam)  # the faces with a positive multiplier
+        assert np.array_equal(mpc._final_faces(g), ref), (g, lam)
+
+
+def test_mirrored_warm_start_same_plans_fewer_iterations():
+    # warm_start_mirror (the preset): the robust programs of a recorded closed loop (preset,
+    # seed 1) re-planned from fresh workspaces with and without the mirror give the same
+    # plans (one optimum; independent of the start) in fewer active-set iterations, and
+    # the steps of > 100 iterations (the y/z ridge flips) go (measured: 2041 -> 759 in
+    # all, 7 -> 0 such steps)
+    from dataclasses import replace
+
+    from proxops.scenarios.nrho import load_scenario, simulate
+    from proxops.scenarios.nrho.mission import model
+
+    sc = load_scenario(None, "impulsive")
+    m = model(sc)
+    ref = m.mpc
+    calls = []
+    orig = ref.plan
+
+    def rec(*a, **kw):
+        calls.append((a, kw))
+        return orig(*a, **kw)
+
+    ref.plan = rec
+    try:
+        simulate(sc, "robust", 1, record=False)
+    finally:
+        del ref.plan
+    its, plans = {}, {}
+    for mir in (False, True):
+        mp = ImpulsiveChanceMpc(m.table, replace(sc.controller.impulsive_settings(),
+                                                 warm_start_mirror=mir), sc.cone)
+        ps = [mp.plan(*a, **kw) for a, kw in calls]
+        assert all(p.ok for p in ps)
+        its[mir] = np.array([p.iterations for p in ps])
+        plans[mir] = [p.control for p in ps]
+    for a, b in zip(plans[True], plans[False], strict=True):
+        assert np.max(np.abs(a - b)) < 1e-9  # m/s
+    assert its[True].sum() < 0.6 * its[False].sum()
+    assert np.sum(its[True] > 100) < np.sum(its[False] > 100)

@@ -49,6 +49,47 @@ def be_rows(be) -> np.ndarray:
 _SV = 1e-3  # solver unit of the impulses: mm/s
 
 
+def _cone_mirror(A: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """The permutation ``m`` of the cone's rows under the ``y <-> z`` mirror (row ``j`` of
+    the mirrored cone is row ``m[j]``), or ``None`` if the cone is not symmetric."""
+    sw = A[:, [0, 2, 1, 3, 5, 4]]  # (y, z) and (vy, vz) exchanged
+    m = np.full(A.shape[0], -1)
+    for j in range(A.shape[0]):
+        hit = np.flatnonzero(np.all(np.abs(A - sw[j]) <= 1e-12 * (1 + np.abs(A)), axis=1)
+                             & (np.abs(b - b[j]) <= 1e-12 * (1 + abs(b[j]))))
+        if hit.size != 1:
+            return None
+        m[j] = hit[0]
+    return m if np.unique(m).size == m.size else None
+
+
+def _projection_tables(A3: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tables for the Euclidean projection onto ``{r : A3 r <= g}`` in 3-D by enumeration.
+
+    For every set ``S`` of at most 3 linearly independent faces (sizes ascending) the KKT
+    point of the projection of ``p`` with ``S`` active is ``lam_S = (A_S A_S^T)^-1 v_S``,
+    ``r = p - A_S^T lam_S`` with ``v = A3 p - g``: returned as ``L v`` and ``Q v`` with
+    ``L = E_S^T (A_S A_S^T)^-1 E_S`` (m x m) and ``Q = A_S^T (A_S A_S^T)^-1 E_S`` (3 x m),
+    with the faces' masks.
+    """
+    from itertools import combinations
+
+    m = A3.shape[0]
+    Ls, Qs, masks = [], [], []
+    for size in (1, 2, 3):
+        for S in combinations(range(m), size):
+            As = A3[list(S)]
+            if np.linalg.matrix_rank(As) < size:
+                continue
+            Minv = np.linalg.inv(As @ As.T)
+            E = np.zeros((size, m))
+            E[np.arange(size), list(S)] = 1.0
+            Ls.append(E.T @ Minv @ E)
+            Qs.append(As.T @ Minv @ E)
+            masks.append(np.isin(np.arange(m), S))
+    return np.array(Ls), np.array(Qs), np.array(masks)
+
+
 @dataclass(frozen=True)
 class ImpulsiveMpcSettings(ChanceTarget):
     """Tuning of the impulsive program (thesis Sec. 4.5, notes 9.5 / 9.7).
@@ -93,11 +134,26 @@ class ImpulsiveMpcSettings(ChanceTarget):
     step ``k``'s own workspace last held (the previous run's solve of the same step in a
     campaign, empty in the first). Measured in the closed loop (robust, 120 plans): 47.6 /
     70.5 / 98.4 active-set iterations per plan (docs/BENCHMARKS.md)."""
+    warm_start_mirror: bool = True
+    """With ``warm_start`` ``"previous-step"`` or ``"shifted"``: mirror step ``k - 1``'s
+    working set through the LOS cone's ``y <-> z`` symmetry (the rows of face ``j`` moved to
+    its mirror face, the same samples) when that matches better the faces the terminal
+    penalty will pin the final sample on. Those faces are predicted before the solve, exactly
+    and cheaply: the active faces of the Euclidean projection of ``rho_f`` onto the tightened
+    polyhedron ``{rho : A rho <= b_s}`` of the final sample (its tightening is known before
+    the solve). The tightening at the horizon's end is ~1 km, so the terminal samples sit on a
+    ridge of two opposite faces, and the pair (the ``y`` or the ``z`` faces) flips between
+    steps with the covariance estimate: step ``k - 1``'s set is then a poor start (100-320
+    iterations, the p90 of the robust step). The mirrored start has the same minimizer (a
+    warm start only). No effect if the cone has no ``y <-> z`` symmetry (docs/BENCHMARKS.md)."""
 
     def __post_init__(self) -> None:
         if self.warm_start not in ("previous-step", "shifted", "workspace"):
             raise InputError("warm_start", self.warm_start,
                              "must be previous-step, shifted or workspace")
+        if not isinstance(self.warm_start_mirror, bool):
+            raise InputError("warm_start_mirror", self.warm_start_mirror,
+                             "must be true or false")
         for name in ("n_intervals", "n_los"):
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < 1:
@@ -149,6 +205,8 @@ class ImpulsiveChanceMpc:
         self._ws: tuple[int, np.ndarray] | None = None  # (k, optimal working set of step k)
         self.A = cone.A
         self.b = cone.b
+        self._mirror = _cone_mirror(cone.A, cone.b)
+        self._proj = _projection_tables(cone.A[:, :3])
 
     # --- offline data ---------------------------------------------------------------------------
     @property
@@ -322,7 +380,8 @@ class ImpulsiveChanceMpc:
     def _warm_working_set(self, k: int) -> np.ndarray | None:
         """The working set step ``k`` starts from (``None``: the workspace's own; see
         :attr:`ImpulsiveMpcSettings.warm_start`): step ``k - 1``'s optimal one, as it is or
-        moved one interval forward, if step ``k - 1`` was the last one solved (DAQP only)."""
+        moved one interval forward, if step ``k - 1`` was the last one solved (DAQP only).
+        Indexed as the full program: the ``3 (N + 1)`` impulse bounds, then the LOS rows."""
         s = self.settings
         if s.warm_start == "workspace" or s.backend != "daqp" or self._ws is None \
                 or self._ws[0] != k - 1:
@@ -335,6 +394,40 @@ class ImpulsiveChanceMpc:
         new[:nv - 3] = old[3:nv]              # impulse i of step k = impulse i + 1 of k - 1
         new[nv:old.size - nr] = old[nv + nr:]  # sample s of step k = sample s + n_los
         return new
+
+    def _final_faces(self, g: np.ndarray) -> np.ndarray:
+        """The faces active at the projection of ``rho_f`` onto ``{rho : A rho <= g}`` (the
+        final sample's tightened cone), a boolean mask; none if ``rho_f`` is inside."""
+        A3 = self.A[:, :3]
+        p = self.settings.x_f[:3]
+        v = A3 @ p - g
+        tol = 1e-9 * (1.0 + float(np.max(np.abs(g))))
+        if np.all(v <= tol):
+            return np.zeros(g.size, bool)
+        L, Q, masks = self._proj
+        lam = L @ v                                # (n_sets, m), zero off the set
+        r = p[None, :] - Q @ v                     # KKT point of each set
+        ok = np.all(lam >= -tol, axis=1) & np.all(r @ A3.T <= g + tol, axis=1)
+        hit = np.flatnonzero(ok)                   # the projection is unique: any KKT point
+        return masks[hit[0]] if hit.size else np.zeros(g.size, bool)
+
+    def _mirrored(self, warm: np.ndarray, b_final: np.ndarray) -> np.ndarray:
+        """``warm`` or its ``y <-> z`` mirror image, whichever has more of the predicted final
+        faces (:meth:`_final_faces`) in its final-sample rows (:attr:`ImpulsiveMpcSettings.
+        warm_start_mirror`); ``b_final`` the final sample's tightened row bounds."""
+        m = self._mirror
+        nv = warm.size - 5 * self.n_samples
+        rows = warm[nv:].reshape(self.n_samples, 5)
+        pred = self._final_faces(b_final)
+        if not pred.any():
+            return warm
+        act = rows[-1] != 0
+        mir = act[np.argsort(m)]  # face m[j] of the mirrored set is face j of the set
+        if int((mir & pred).sum()) <= int((act & pred).sum()):
+            return warm
+        out = warm.copy()
+        out[nv:] = rows[:, np.argsort(m)].ravel()
+        return out
 
     def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
              cov: np.ndarray | None = None) -> ChancePlan:
@@ -350,6 +443,7 @@ class ImpulsiveChanceMpc:
         warm = self._warm_working_set(k)
         self._ws = None
         attempts: list[str] = []
+        nvf = 3 * (N + 1)
         for kind in kinds:
             be, scale, extra = self._backend(k, kind)
             f, lower, up = self._vectors(k, x, mean, cov, kind, scale, extra)
@@ -357,7 +451,12 @@ class ImpulsiveChanceMpc:
             if keep is not None:
                 f = f[keep]
             if warm is not None and kind == "soft":
-                res = be.solve(f, lower, up, sense=warm)
+                if s.warm_start_mirror and self._mirror is not None:
+                    mu = np.zeros(6) if mean is None else np.asarray(mean, float)
+                    c_fin = d.F[-1] @ x + d.Gdx[-1] @ mu  # final sample's predicted mean
+                    warm = self._mirrored(warm, up[-5:] + self.A @ c_fin)
+                sense = warm if keep is None else np.concatenate([warm[keep], warm[nvf:]])
+                res = be.solve(f, lower, up, sense=sense)
             else:
                 res = be.solve(f, lower, up)
             if res.ok:
@@ -371,8 +470,14 @@ class ImpulsiveChanceMpc:
                     continue
                 attempts.append(res.status)
                 last = getattr(be, "last_sense", None)
-                if last is not None:
-                    self._ws = (k, last[:f.size + 5 * self.n_samples])
+                if last is not None:  # kept in the full program's indexing
+                    full = np.zeros(nvf + 5 * self.n_samples, dtype=last.dtype)
+                    full[nvf:] = last[f.size:f.size + 5 * self.n_samples]
+                    if keep is None:
+                        full[:nvf] = last[:nvf]
+                    else:
+                        full[keep] = last[:keep.size]
+                    self._ws = (k, full)
                 if keep is not None:  # the eliminated variables are zero (_free_variables)
                     z = np.zeros(3 * (N + 1))
                     z[keep] = res.z

@@ -152,6 +152,7 @@ class ControllerSection:
     tightening: str = _I.tightening
     dv_cost_unit_m_s: float = _I.dv_cost_unit_m_s
     warm_start: str = _I.warm_start
+    warm_start_mirror: bool = _I.warm_start_mirror
     eliminate_fixed: bool = _I.eliminate_fixed
     # continuous thrust (thesis Sec. 4.5.3)
     n_u: int = _C.n_u
