@@ -492,3 +492,22 @@ def test_robust_continuous_loop_amplifies_through_the_covariance_tightening():
     g = {n: v[k0 + 25] / v[k0 + 5] for n, v in d.items()}
     assert g["preset"] > 100.0, g          # measured 5.6e3 (1.6 per step)
     assert g["cov replayed"] < 10.0, g     # measured 2.1
+
+
+def test_effort_estimate_readings_example_records_the_estimators_input():
+    # examples/nrho_effort_estimate_readings.py reads the raw (4.48) disturbances the
+    # estimator is given: their batch form (4.49) must be the run's own last estimate, and
+    # the impulsive dV readings must be the run's metrics
+    from example_module import load_example
+    from proxops.estimation.disturbance import batch_statistics
+    from proxops.scenarios.nrho import load_scenario
+
+    ex = load_example("nrho_effort_estimate_readings")
+    sc = load_scenario(None, "impulsive")
+    o = ex._run(sc, "robust", 1000)
+    run, dx = o["run"], o["dx"]
+    assert dx.shape == (sc.controller.n_intervals - 1, 6)
+    m, _ = batch_statistics(dx, sc.controller.forgetting)  # (4.51) as printed is not batch
+    assert np.allclose(m, run.est_mean[-1], rtol=1e-10, atol=1e-15)
+    assert len(o["plans"]) == sc.controller.n_intervals
+    assert np.isclose(np.abs(run.dv_cmd).sum(), run.metrics["dv_l1_m_s"], rtol=1e-12)
