@@ -372,3 +372,36 @@ def test_mirrored_warm_start_same_plans_fewer_iterations():
         assert np.max(np.abs(a - b)) < 1e-9  # m/s
     assert its[True].sum() < 0.6 * its[False].sum()
     assert np.sum(its[True] > 100) < np.sum(its[False] > 100)
+
+
+def test_warm_start_refused_by_daqp_is_solved_cold():
+    # a working set DAQP refuses (exit flag -6, overdetermined initial set) is a bad start,
+    # not a bad program: the plan is solved again from the empty set, the same plan as a
+    # controller without warm start, and both attempts are recorded
+    from dataclasses import replace
+
+    from proxops.control.qp_backends import BackendResult
+
+    o = nrho("4:1")
+    s = ImpulsiveMpcSettings(n_intervals=N)
+    tab = relative_stm_table(o, 0.5 * o.period, s.dt_s / s.n_los, 2 * N * s.n_los)
+    cone = LosCone.from_half_angle(30.0, 5.0)
+    mp = ImpulsiveChanceMpc(tab, s, cone)
+    ref = ImpulsiveChanceMpc(tab, replace(s, warm_start="workspace"), cone)
+    x = np.array([400.0, 200.0, 200.0, 0.1, 0.0, 0.1])
+    cov = _random_cov(np.random.default_rng(4)) * 0.05
+    mp.plan(0, x)
+    be = mp._backend(1, "soft")[0]
+    real = be.solve
+
+    def refusing(f, lower, upper, sense=None):
+        if sense is not None:
+            be._setup(f)
+            return BackendResult(None, False, "overdetermined_initial_set", 0, 0.0)
+        return real(f, lower, upper)
+
+    be.solve = refusing
+    p = mp.plan(1, x, np.zeros(6), cov)
+    q = ref.plan(1, x, np.zeros(6), cov)
+    assert p.ok and p.attempts == ("overdetermined_initial_set", "optimal")
+    assert np.max(np.abs(p.control - q.control)) < 1e-9

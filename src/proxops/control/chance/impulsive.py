@@ -70,7 +70,7 @@ def _projection_tables(A3: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     point of the projection of ``p`` with ``S`` active is ``lam_S = (A_S A_S^T)^-1 v_S``,
     ``r = p - A_S^T lam_S`` with ``v = A3 p - g``: returned as ``L v`` and ``Q v`` with
     ``L = E_S^T (A_S A_S^T)^-1 E_S`` (m x m) and ``Q = A_S^T (A_S A_S^T)^-1 E_S`` (3 x m),
-    with the faces' masks.
+    returned as ``A3``, the stacked ``[L; Q]`` (n_sets, m + 3, m) and the faces' masks.
     """
     from itertools import combinations
 
@@ -87,7 +87,7 @@ def _projection_tables(A3: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
             Ls.append(E.T @ Minv @ E)
             Qs.append(As.T @ Minv @ E)
             masks.append(np.isin(np.arange(m), S))
-    return np.array(Ls), np.array(Qs), np.array(masks)
+    return A3.copy(), np.concatenate([np.array(Ls), np.array(Qs)], axis=1), np.array(masks)
 
 
 @dataclass(frozen=True)
@@ -207,6 +207,10 @@ class ImpulsiveChanceMpc:
         self.b = cone.b
         self._mirror = _cone_mirror(cone.A, cone.b)
         self._proj = _projection_tables(cone.A[:, :3])
+        # per-step constants of _vectors
+        self._b_tiled = np.tile(self.b, self.n_samples)
+        self._x_f = s.x_f
+        self._tw = self._terminal_weights()
 
     # --- offline data ---------------------------------------------------------------------------
     @property
@@ -354,25 +358,26 @@ class ImpulsiveChanceMpc:
             H += (w[:, None] * Gs).T @ (w[:, None] * Gs)
         return 2.0 * H
 
-    def _vectors(self, k, x, mean, cov, kind, scale, extra):
+    def _vectors(self, k, x, mean, cov, kind, scale, extra, c=None):
         s = self.settings
         N = s.n_intervals
-        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
         d = self.step_data(k)
-        c = (d.F @ x + d.Gdx @ mean)  # (nS, 6) state-dependent part
-        b = np.tile(self.b, self.n_samples)
+        if c is None:
+            mean = np.zeros(6) if mean is None else np.asarray(mean, float)
+            c = (d.F @ x + d.Gdx @ mean)  # (nS, 6) state-dependent part
+        b = self._b_tiled
         if cov is not None and np.any(cov):
             b = b + d.compact.tightening(np.asarray(cov, float), self.alpha, s.tightening,
                                          s.p).ravel()
         upper = b - (c @ self.A.T).ravel()
-        x_f = s.x_f
+        x_f = self._x_f
         f = np.zeros(3 * (N + 1) + extra)
         if kind == "hard":
             eq = (x_f - c[-1]) / scale
             return (f, np.concatenate([np.full(upper.size, -np.inf), eq]),
                     np.concatenate([upper, eq]))
         # gradient of the gated terminal penalty: 2 sum_s G_s^T Q (c_s - x_f), one product
-        comp, w = self._terminal_weights()
+        comp, w = self._tw
         r = (w**2 * (c[d.term_idx][:, comp] - x_f[comp])).ravel()
         f[:3 * (N + 1)] += 2.0 * _SV * (d.term_G.T @ r)
         return f, np.full(upper.size, -np.inf), upper
@@ -398,18 +403,18 @@ class ImpulsiveChanceMpc:
     def _final_faces(self, g: np.ndarray) -> np.ndarray:
         """The faces active at the projection of ``rho_f`` onto ``{rho : A rho <= g}`` (the
         final sample's tightened cone), a boolean mask; none if ``rho_f`` is inside."""
-        A3 = self.A[:, :3]
-        p = self.settings.x_f[:3]
+        A3, LQ, masks = self._proj
+        p = self._x_f[:3]
         v = A3 @ p - g
         tol = 1e-9 * (1.0 + float(np.max(np.abs(g))))
-        if np.all(v <= tol):
+        if v.max() <= tol:
             return np.zeros(g.size, bool)
-        L, Q, masks = self._proj
-        lam = L @ v                                # (n_sets, m), zero off the set
-        r = p[None, :] - Q @ v                     # KKT point of each set
-        ok = np.all(lam >= -tol, axis=1) & np.all(r @ A3.T <= g + tol, axis=1)
-        hit = np.flatnonzero(ok)                   # the projection is unique: any KKT point
-        return masks[hit[0]] if hit.size else np.zeros(g.size, bool)
+        m = g.size
+        out = LQ @ v                       # per set: lam (m, zero off the set), then Q v
+        r = p - out[:, m:]                 # KKT point of each set
+        ok = (out[:, :m].min(axis=1) >= -tol) & ((r @ A3.T - g).max(axis=1) <= tol)
+        hit = np.flatnonzero(ok)           # the projection is unique: any KKT point
+        return masks[hit[0]] if hit.size else np.zeros(m, bool)
 
     def _mirrored(self, warm: np.ndarray, b_final: np.ndarray) -> np.ndarray:
         """``warm`` or its ``y <-> z`` mirror image, whichever has more of the predicted final
@@ -444,19 +449,22 @@ class ImpulsiveChanceMpc:
         self._ws = None
         attempts: list[str] = []
         nvf = 3 * (N + 1)
+        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
+        c = d.F @ x + d.Gdx @ mean  # predicted mean at the samples without control
         for kind in kinds:
             be, scale, extra = self._backend(k, kind)
-            f, lower, up = self._vectors(k, x, mean, cov, kind, scale, extra)
+            f, lower, up = self._vectors(k, x, mean, cov, kind, scale, extra, c)
             keep = getattr(be, "keep", None)
             if keep is not None:
                 f = f[keep]
             if warm is not None and kind == "soft":
                 if s.warm_start_mirror and self._mirror is not None:
-                    mu = np.zeros(6) if mean is None else np.asarray(mean, float)
-                    c_fin = d.F[-1] @ x + d.Gdx[-1] @ mu  # final sample's predicted mean
-                    warm = self._mirrored(warm, up[-5:] + self.A @ c_fin)
+                    warm = self._mirrored(warm, up[-5:] + self.A @ c[-1])
                 sense = warm if keep is None else np.concatenate([warm[keep], warm[nvf:]])
                 res = be.solve(f, lower, up, sense=sense)
+                if res.status == "overdetermined_initial_set":  # the start, not the program
+                    attempts.append(res.status)
+                    res = be.solve(f, lower, up)  # the failed solve reset the workspace
             else:
                 res = be.solve(f, lower, up)
             if res.ok:
@@ -484,8 +492,6 @@ class ImpulsiveChanceMpc:
                     res = type(res)(z, res.ok, res.status, res.iterations, res.solve_time)
                 break
             attempts.append(res.status)
-        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
-        c = d.F @ x + d.Gdx @ mean
         dv = None if not res.ok else res.z[:3 * (N + 1)].reshape(N + 1, 3) * _SV
         pred = None if dv is None else c + (d.G @ dv.ravel()).reshape(-1, 6)
         return ChancePlan(k, dv, res.ok, res.status, res.solve_time,
