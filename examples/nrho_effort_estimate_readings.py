@@ -2,6 +2,7 @@
 read every way, from the same closed-loop runs.
 
     python examples/nrho_effort_estimate_readings.py [--seeds 20] [--first 1000]
+    python examples/nrho_effort_estimate_readings.py --seeds 100 --only impulsive  # ~1 CPU-min
 
 What it shows: the preset closed loops of both controllers on seeds ``first ..`` (common random
 numbers, as the Monte Carlo), and, from those same runs,
@@ -195,9 +196,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--first", type=int, default=1000)
+    ap.add_argument("--only", choices=("continuous", "impulsive"), default=None)
     a = ap.parse_args(argv)
     seeds = list(range(a.first, a.first + a.seeds))
-    return {"continuous": continuous(seeds), "impulsive": impulsive(seeds)}
+    out: dict[str, Any] = {}
+    if a.only in (None, "continuous"):
+        out["continuous"] = continuous(seeds)
+    if a.only in (None, "impulsive"):
+        out["impulsive"] = impulsive(seeds)
+    return out
 
 
 if __name__ == "__main__":

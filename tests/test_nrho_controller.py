@@ -332,6 +332,8 @@ def test_final_faces_are_the_projection_and_the_cone_mirror(mpc):
         lam = prob.constraints[0].dual_value
         ref = lam > 1e-6 * np.max(lam)  # the faces with a positive multiplier
         assert np.array_equal(mpc._final_faces(g), ref), (g, lam)
+        for hint in (ref, ~ref, rng.random(5) < 0.5):  # a hint only orders the search
+            assert np.array_equal(mpc._final_faces(g, hint), ref), (g, hint)
 
 
 def test_mirrored_warm_start_same_plans_fewer_iterations():

@@ -63,14 +63,15 @@ def _cone_mirror(A: np.ndarray, b: np.ndarray) -> np.ndarray | None:
     return m if np.unique(m).size == m.size else None
 
 
-def _projection_tables(A3: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _projection_tables(A3: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
     """Tables for the Euclidean projection onto ``{r : A3 r <= g}`` in 3-D by enumeration.
 
     For every set ``S`` of at most 3 linearly independent faces (sizes ascending) the KKT
     point of the projection of ``p`` with ``S`` active is ``lam_S = (A_S A_S^T)^-1 v_S``,
     ``r = p - A_S^T lam_S`` with ``v = A3 p - g``: returned as ``L v`` and ``Q v`` with
     ``L = E_S^T (A_S A_S^T)^-1 E_S`` (m x m) and ``Q = A_S^T (A_S A_S^T)^-1 E_S`` (3 x m),
-    returned as ``A3``, the stacked ``[L; Q]`` (n_sets, m + 3, m) and the faces' masks.
+    returned as ``A3^T``, the stacked ``[L; Q]`` (n_sets, m + 3, m), the faces' masks and
+    the index of each set (a tuple of faces).
     """
     from itertools import combinations
 
@@ -87,7 +88,9 @@ def _projection_tables(A3: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
             Ls.append(E.T @ Minv @ E)
             Qs.append(As.T @ Minv @ E)
             masks.append(np.isin(np.arange(m), S))
-    return A3.copy(), np.concatenate([np.array(Ls), np.array(Qs)], axis=1), np.array(masks)
+    index = {tuple(np.flatnonzero(mk)): i for i, mk in enumerate(masks)}
+    return (np.ascontiguousarray(A3.T), np.concatenate([np.array(Ls), np.array(Qs)], axis=1),
+            np.array(masks), index)
 
 
 @dataclass(frozen=True)
@@ -206,6 +209,7 @@ class ImpulsiveChanceMpc:
         self.A = cone.A
         self.b = cone.b
         self._mirror = _cone_mirror(cone.A, cone.b)
+        self._mirror_inv = None if self._mirror is None else np.argsort(self._mirror)
         self._proj = _projection_tables(cone.A[:, :3])
         # per-step constants of _vectors
         self._b_tiled = np.tile(self.b, self.n_samples)
@@ -400,38 +404,44 @@ class ImpulsiveChanceMpc:
         new[nv:old.size - nr] = old[nv + nr:]  # sample s of step k = sample s + n_los
         return new
 
-    def _final_faces(self, g: np.ndarray) -> np.ndarray:
+    def _final_faces(self, g: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:
         """The faces active at the projection of ``rho_f`` onto ``{rho : A rho <= g}`` (the
-        final sample's tightened cone), a boolean mask; none if ``rho_f`` is inside."""
-        A3, LQ, masks = self._proj
+        final sample's tightened cone), a boolean mask; none if ``rho_f`` is inside. The
+        face set ``hint`` is checked first (one KKT test; the projection is unique, so a set
+        whose KKT point is primal and dual feasible is an answer), then every set."""
+        A3T, LQ, masks, index = self._proj
         p = self._x_f[:3]
-        v = A3 @ p - g
-        tol = 1e-9 * (1.0 + float(np.max(np.abs(g))))
-        if v.max() <= tol:
-            return np.zeros(g.size, bool)
+        v = p @ A3T - g
         m = g.size
-        out = LQ @ v                       # per set: lam (m, zero off the set), then Q v
-        r = p - out[:, m:]                 # KKT point of each set
-        ok = (out[:, :m].min(axis=1) >= -tol) & ((r @ A3.T - g).max(axis=1) <= tol)
-        hit = np.flatnonzero(ok)           # the projection is unique: any KKT point
-        return masks[hit[0]] if hit.size else np.zeros(m, bool)
+        tol = 1e-9 * (1.0 + float(np.abs(g).max()))
+        if v.max() <= tol:
+            return np.zeros(m, bool)
+        sets = range(LQ.shape[0])
+        if hint is not None:
+            i = index.get(tuple(np.flatnonzero(hint)))
+            if i is not None:
+                sets = [i, *sets]
+        for i in sets:
+            out = LQ[i] @ v                # lam (m, zero off the set), then Q v
+            if out[:m].min() >= -tol and ((p - out[m:]) @ A3T - g).max() <= tol:
+                return masks[i]            # the KKT point of set i is the projection
+        return np.zeros(m, bool)
 
     def _mirrored(self, warm: np.ndarray, b_final: np.ndarray) -> np.ndarray:
         """``warm`` or its ``y <-> z`` mirror image, whichever has more of the predicted final
         faces (:meth:`_final_faces`) in its final-sample rows (:attr:`ImpulsiveMpcSettings.
         warm_start_mirror`); ``b_final`` the final sample's tightened row bounds."""
-        m = self._mirror
+        inv = self._mirror_inv  # face m[j] of the mirrored set is face j of the set
         nv = warm.size - 5 * self.n_samples
         rows = warm[nv:].reshape(self.n_samples, 5)
-        pred = self._final_faces(b_final)
+        act = rows[-1] != 0
+        pred = self._final_faces(b_final, act)
         if not pred.any():
             return warm
-        act = rows[-1] != 0
-        mir = act[np.argsort(m)]  # face m[j] of the mirrored set is face j of the set
-        if int((mir & pred).sum()) <= int((act & pred).sum()):
+        if int((act[inv] & pred).sum()) <= int((act & pred).sum()):
             return warm
         out = warm.copy()
-        out[nv:] = rows[:, np.argsort(m)].ravel()
+        out[nv:] = rows[:, inv].ravel()
         return out
 
     def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
