@@ -3,6 +3,7 @@
     python examples/nrho_warm_start.py                 # every start, once
     python examples/nrho_warm_start.py --mirror [--repeats 3]
         # the preset's start with and without warm_start_mirror, in alternation
+    python examples/nrho_warm_start.py --tail   # the steps that set the p90, ~15 s CPU
 
 What it shows: for each ``controller.warm_start`` (``workspace``: the step's own workspace, i.e.
 the previous run's solve of the same step; ``shifted``: the previous step's optimal working set
@@ -14,8 +15,12 @@ process, both controllers (:func:`proxops.bench.nrho.in_loop_steps`), and the ru
 impulses, which a warm start must not change (a strictly convex QP has one optimum; the soft
 program's conditioning moves the 5th digit at most). ``--mirror`` measures the preset's start
 with the mirror off and on, ``repeats`` times in alternation (the machine is shared: the
-iterations are the load-free measurement, the CPU times move with the load). Prints a
-Markdown table.
+iterations are the load-free measurement, the CPU times move with the load). ``--tail``
+records the robust programs of the preset's closed loops (seeds 1, 1000, 1001), re-plans them
+from fresh controllers without and with the mirror, and prints every step that needs > 100
+active-set iterations in either: the LOS rows in the optimal working set, the faces active
+at the final sample in step ``k - 1``'s optimal set (the start) and in step ``k``'s, and the
+final sample's tightening of the ``y`` and ``z`` face pairs. Prints Markdown tables.
 """
 
 from __future__ import annotations
@@ -23,14 +28,85 @@ from __future__ import annotations
 import argparse
 import os
 
+import numpy as np
+
 from proxops.bench.nrho import in_loop_steps
+
+
+def _faces(rows: np.ndarray) -> str:
+    return "".join(str(j) for j in np.flatnonzero(rows)) or "-"
+
+
+def tail(seeds: tuple[int, ...] = (1, 1000, 1001)) -> list[dict]:
+    """The steps of > 100 iterations, without and with ``warm_start_mirror``."""
+    from dataclasses import replace
+
+    from proxops.control.chance import ImpulsiveChanceMpc
+    from proxops.scenarios.nrho import load_scenario, simulate
+    from proxops.scenarios.nrho.mission import model
+
+    sc = load_scenario(None, "impulsive")
+    m = model(sc)
+    ref = m.mpc
+    orig = ref.plan
+    recorded: dict[int, list] = {}
+    for seed in seeds:
+        calls: list = []
+
+        def rec(*a, _calls=calls, **kw):
+            _calls.append((a, kw))
+            return orig(*a, **kw)
+
+        ref.plan = rec
+        try:
+            simulate(sc, "robust", seed, record=False)
+        finally:
+            del ref.plan
+        recorded[seed] = calls
+    out: dict[bool, dict] = {}
+    for mirror in (False, True):
+        mp = ImpulsiveChanceMpc(m.table, replace(sc.controller.impulsive_settings(),
+                                                 warm_start_mirror=mirror), sc.cone)
+        nvf, nS = 3 * (mp.settings.n_intervals + 1), mp.n_samples
+        for seed, calls in recorded.items():
+            mp._ws = None
+            prev = None
+            for a, kw in calls:
+                k, cov = a[0], a[3]
+                p = mp.plan(*a, **kw)
+                rows = mp._ws[1][nvf:].reshape(nS, 5) != 0
+                tight = (-mp.step_data(k).compact.tightening(np.asarray(cov, float), mp.alpha)
+                         [-1] if cov is not None and np.any(cov) else np.zeros(5))
+                out.setdefault(mirror, {})[(seed, k)] = {
+                    "iterations": p.iterations, "rows": int(rows.sum()),
+                    "start": "-" if prev is None else _faces(prev[-1]), "final": _faces(rows[-1]),
+                    "tight_y": float(tight[:2].mean()), "tight_z": float(tight[2:4].mean())}
+                prev = rows
+    print("| seed | k | iterations, mirror off / on | LOS rows active | final faces: start "
+          "(k - 1) -> optimum (k) | final tightening, y / z pair [m] |")
+    print("|---|---|---|---|---|---|")
+    rows_out = []
+    for key, o in out[False].items():
+        w = out[True][key]
+        if max(o["iterations"], w["iterations"]) > 100:
+            rows_out.append({"seed": key[0], "k": key[1], "off": o, "on": w})
+            print(f"| {key[0]} | {key[1]} | {o['iterations']} / {w['iterations']} | {o['rows']} | "
+                  f"{o['start']} -> {o['final']} | {o['tight_y']:.0f} / {o['tight_z']:.0f} |")
+    its = {mm: np.array([v["iterations"] for v in out[mm].values()]) for mm in out}
+    for mm, v in its.items():
+        print(f"\nmirror {mm}: iterations mean {v.mean():.1f}, p90 {np.percentile(v, 90):.0f}, "
+              f"max {v.max()}, steps > 100: {int(np.sum(v > 100))} of {v.size}")
+    return rows_out
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mirror", action="store_true")
+    ap.add_argument("--tail", action="store_true")
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args(argv)
+    if a.tail:
+        return tail()
     if a.mirror:
         cases = [("previous-step", m) for _ in range(a.repeats) for m in (False, True)]
     else:
