@@ -108,7 +108,9 @@ def test_example_runs_short(monkeypatch):
                                        ({"orbit": {"lvlh_j_axis": "up"}}, "orbit.lvlh_j_axis"),
                                        ({"controller": {"horizon_end": "x"}}, "horizon_end"),
                                        ({"controller": {"tightening_end": 1}}, "tightening_end"),
-                                       ({"controller": {"warm_start": "hot"}}, "warm_start")])
+                                       ({"controller": {"warm_start": "hot"}}, "warm_start"),
+                                       ({"controller": {"warm_start_mirror": 1}},
+                                        r"controller\.warm_start_mirror")])
 def test_bad_scenarios(bad, field):
     from proxops.validation import InputError
 
