@@ -49,6 +49,50 @@ def be_rows(be) -> np.ndarray:
 _SV = 1e-3  # solver unit of the impulses: mm/s
 
 
+def _cone_mirror(A: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """The permutation ``m`` of the cone's rows under the ``y <-> z`` mirror (row ``j`` of
+    the mirrored cone is row ``m[j]``), or ``None`` if the cone is not symmetric."""
+    sw = A[:, [0, 2, 1, 3, 5, 4]]  # (y, z) and (vy, vz) exchanged
+    m = np.full(A.shape[0], -1)
+    for j in range(A.shape[0]):
+        hit = np.flatnonzero(np.all(np.abs(A - sw[j]) <= 1e-12 * (1 + np.abs(A)), axis=1)
+                             & (np.abs(b - b[j]) <= 1e-12 * (1 + abs(b[j]))))
+        if hit.size != 1:
+            return None
+        m[j] = hit[0]
+    return m if np.unique(m).size == m.size else None
+
+
+def _projection_tables(A3: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+    """Tables for the Euclidean projection onto ``{r : A3 r <= g}`` in 3-D by enumeration.
+
+    For every set ``S`` of at most 3 linearly independent faces (sizes ascending) the KKT
+    point of the projection of ``p`` with ``S`` active is ``lam_S = (A_S A_S^T)^-1 v_S``,
+    ``r = p - A_S^T lam_S`` with ``v = A3 p - g``: returned as ``L v`` and ``Q v`` with
+    ``L = E_S^T (A_S A_S^T)^-1 E_S`` (m x m) and ``Q = A_S^T (A_S A_S^T)^-1 E_S`` (3 x m),
+    returned as ``A3^T``, the stacked ``[L; Q]`` (n_sets, m + 3, m), the faces' masks and
+    the index of each set (a tuple of faces).
+    """
+    from itertools import combinations
+
+    m = A3.shape[0]
+    Ls, Qs, masks = [], [], []
+    for size in (1, 2, 3):
+        for S in combinations(range(m), size):
+            As = A3[list(S)]
+            if np.linalg.matrix_rank(As) < size:
+                continue
+            Minv = np.linalg.inv(As @ As.T)
+            E = np.zeros((size, m))
+            E[np.arange(size), list(S)] = 1.0
+            Ls.append(E.T @ Minv @ E)
+            Qs.append(As.T @ Minv @ E)
+            masks.append(np.isin(np.arange(m), S))
+    index = {tuple(np.flatnonzero(mk)): i for i, mk in enumerate(masks)}
+    return (np.ascontiguousarray(A3.T), np.concatenate([np.array(Ls), np.array(Qs)], axis=1),
+            np.array(masks), index)
+
+
 @dataclass(frozen=True)
 class ImpulsiveMpcSettings(ChanceTarget):
     """Tuning of the impulsive program (thesis Sec. 4.5, notes 9.5 / 9.7).
@@ -93,11 +137,26 @@ class ImpulsiveMpcSettings(ChanceTarget):
     step ``k``'s own workspace last held (the previous run's solve of the same step in a
     campaign, empty in the first). Measured in the closed loop (robust, 120 plans): 47.6 /
     70.5 / 98.4 active-set iterations per plan (docs/BENCHMARKS.md)."""
+    warm_start_mirror: bool = True
+    """With ``warm_start`` ``"previous-step"`` or ``"shifted"``: mirror step ``k - 1``'s
+    working set through the LOS cone's ``y <-> z`` symmetry (the rows of face ``j`` moved to
+    its mirror face, the same samples) when that matches better the faces the terminal
+    penalty will pin the final sample on. Those faces are predicted before the solve, exactly
+    and cheaply: the active faces of the Euclidean projection of ``rho_f`` onto the tightened
+    polyhedron ``{rho : A rho <= b_s}`` of the final sample (its tightening is known before
+    the solve). The tightening at the horizon's end is ~1 km, so the terminal samples sit on a
+    ridge of two opposite faces, and the pair (the ``y`` or the ``z`` faces) flips between
+    steps with the covariance estimate: step ``k - 1``'s set is then a poor start (100-320
+    iterations, the p90 of the robust step). The mirrored start has the same minimizer (a
+    warm start only). No effect if the cone has no ``y <-> z`` symmetry (docs/BENCHMARKS.md)."""
 
     def __post_init__(self) -> None:
         if self.warm_start not in ("previous-step", "shifted", "workspace"):
             raise InputError("warm_start", self.warm_start,
                              "must be previous-step, shifted or workspace")
+        if not isinstance(self.warm_start_mirror, bool):
+            raise InputError("warm_start_mirror", self.warm_start_mirror,
+                             "must be true or false")
         for name in ("n_intervals", "n_los"):
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < 1:
@@ -149,6 +208,13 @@ class ImpulsiveChanceMpc:
         self._ws: tuple[int, np.ndarray] | None = None  # (k, optimal working set of step k)
         self.A = cone.A
         self.b = cone.b
+        self._mirror = _cone_mirror(cone.A, cone.b)
+        self._mirror_inv = None if self._mirror is None else np.argsort(self._mirror)
+        self._proj = _projection_tables(cone.A[:, :3])
+        # per-step constants of _vectors
+        self._b_tiled = np.tile(self.b, self.n_samples)
+        self._x_f = s.x_f
+        self._tw = self._terminal_weights()
 
     # --- offline data ---------------------------------------------------------------------------
     @property
@@ -296,25 +362,26 @@ class ImpulsiveChanceMpc:
             H += (w[:, None] * Gs).T @ (w[:, None] * Gs)
         return 2.0 * H
 
-    def _vectors(self, k, x, mean, cov, kind, scale, extra):
+    def _vectors(self, k, x, mean, cov, kind, scale, extra, c=None):
         s = self.settings
         N = s.n_intervals
-        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
         d = self.step_data(k)
-        c = (d.F @ x + d.Gdx @ mean)  # (nS, 6) state-dependent part
-        b = np.tile(self.b, self.n_samples)
+        if c is None:
+            mean = np.zeros(6) if mean is None else np.asarray(mean, float)
+            c = (d.F @ x + d.Gdx @ mean)  # (nS, 6) state-dependent part
+        b = self._b_tiled
         if cov is not None and np.any(cov):
             b = b + d.compact.tightening(np.asarray(cov, float), self.alpha, s.tightening,
                                          s.p).ravel()
         upper = b - (c @ self.A.T).ravel()
-        x_f = s.x_f
+        x_f = self._x_f
         f = np.zeros(3 * (N + 1) + extra)
         if kind == "hard":
             eq = (x_f - c[-1]) / scale
             return (f, np.concatenate([np.full(upper.size, -np.inf), eq]),
                     np.concatenate([upper, eq]))
         # gradient of the gated terminal penalty: 2 sum_s G_s^T Q (c_s - x_f), one product
-        comp, w = self._terminal_weights()
+        comp, w = self._tw
         r = (w**2 * (c[d.term_idx][:, comp] - x_f[comp])).ravel()
         f[:3 * (N + 1)] += 2.0 * _SV * (d.term_G.T @ r)
         return f, np.full(upper.size, -np.inf), upper
@@ -322,7 +389,8 @@ class ImpulsiveChanceMpc:
     def _warm_working_set(self, k: int) -> np.ndarray | None:
         """The working set step ``k`` starts from (``None``: the workspace's own; see
         :attr:`ImpulsiveMpcSettings.warm_start`): step ``k - 1``'s optimal one, as it is or
-        moved one interval forward, if step ``k - 1`` was the last one solved (DAQP only)."""
+        moved one interval forward, if step ``k - 1`` was the last one solved (DAQP only).
+        Indexed as the full program: the ``3 (N + 1)`` impulse bounds, then the LOS rows."""
         s = self.settings
         if s.warm_start == "workspace" or s.backend != "daqp" or self._ws is None \
                 or self._ws[0] != k - 1:
@@ -335,6 +403,46 @@ class ImpulsiveChanceMpc:
         new[:nv - 3] = old[3:nv]              # impulse i of step k = impulse i + 1 of k - 1
         new[nv:old.size - nr] = old[nv + nr:]  # sample s of step k = sample s + n_los
         return new
+
+    def _final_faces(self, g: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:
+        """The faces active at the projection of ``rho_f`` onto ``{rho : A rho <= g}`` (the
+        final sample's tightened cone), a boolean mask; none if ``rho_f`` is inside. The
+        face set ``hint`` is checked first (one KKT test; the projection is unique, so a set
+        whose KKT point is primal and dual feasible is an answer), then every set."""
+        A3T, LQ, masks, index = self._proj
+        p = self._x_f[:3]
+        v = p @ A3T - g
+        m = g.size
+        tol = 1e-9 * (1.0 + float(np.abs(g).max()))
+        if v.max() <= tol:
+            return np.zeros(m, bool)
+        sets = range(LQ.shape[0])
+        if hint is not None:
+            i = index.get(tuple(np.flatnonzero(hint)))
+            if i is not None:
+                sets = [i, *sets]
+        for i in sets:
+            out = LQ[i] @ v                # lam (m, zero off the set), then Q v
+            if out[:m].min() >= -tol and ((p - out[m:]) @ A3T - g).max() <= tol:
+                return masks[i]            # the KKT point of set i is the projection
+        return np.zeros(m, bool)
+
+    def _mirrored(self, warm: np.ndarray, b_final: np.ndarray) -> np.ndarray:
+        """``warm`` or its ``y <-> z`` mirror image, whichever has more of the predicted final
+        faces (:meth:`_final_faces`) in its final-sample rows (:attr:`ImpulsiveMpcSettings.
+        warm_start_mirror`); ``b_final`` the final sample's tightened row bounds."""
+        inv = self._mirror_inv  # face m[j] of the mirrored set is face j of the set
+        nv = warm.size - 5 * self.n_samples
+        rows = warm[nv:].reshape(self.n_samples, 5)
+        act = rows[-1] != 0
+        pred = self._final_faces(b_final, act)
+        if not pred.any():
+            return warm
+        if int((act[inv] & pred).sum()) <= int((act & pred).sum()):
+            return warm
+        out = warm.copy()
+        out[nv:] = rows[:, inv].ravel()
+        return out
 
     def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
              cov: np.ndarray | None = None) -> ChancePlan:
@@ -350,14 +458,23 @@ class ImpulsiveChanceMpc:
         warm = self._warm_working_set(k)
         self._ws = None
         attempts: list[str] = []
+        nvf = 3 * (N + 1)
+        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
+        c = d.F @ x + d.Gdx @ mean  # predicted mean at the samples without control
         for kind in kinds:
             be, scale, extra = self._backend(k, kind)
-            f, lower, up = self._vectors(k, x, mean, cov, kind, scale, extra)
+            f, lower, up = self._vectors(k, x, mean, cov, kind, scale, extra, c)
             keep = getattr(be, "keep", None)
             if keep is not None:
                 f = f[keep]
             if warm is not None and kind == "soft":
-                res = be.solve(f, lower, up, sense=warm)
+                if s.warm_start_mirror and self._mirror is not None:
+                    warm = self._mirrored(warm, up[-5:] + self.A @ c[-1])
+                sense = warm if keep is None else np.concatenate([warm[keep], warm[nvf:]])
+                res = be.solve(f, lower, up, sense=sense)
+                if res.status == "overdetermined_initial_set":  # the start, not the program
+                    attempts.append(res.status)
+                    res = be.solve(f, lower, up)  # the failed solve reset the workspace
             else:
                 res = be.solve(f, lower, up)
             if res.ok:
@@ -371,16 +488,20 @@ class ImpulsiveChanceMpc:
                     continue
                 attempts.append(res.status)
                 last = getattr(be, "last_sense", None)
-                if last is not None:
-                    self._ws = (k, last[:f.size + 5 * self.n_samples])
+                if last is not None:  # kept in the full program's indexing
+                    full = np.zeros(nvf + 5 * self.n_samples, dtype=last.dtype)
+                    full[nvf:] = last[f.size:f.size + 5 * self.n_samples]
+                    if keep is None:
+                        full[:nvf] = last[:nvf]
+                    else:
+                        full[keep] = last[:keep.size]
+                    self._ws = (k, full)
                 if keep is not None:  # the eliminated variables are zero (_free_variables)
                     z = np.zeros(3 * (N + 1))
                     z[keep] = res.z
                     res = type(res)(z, res.ok, res.status, res.iterations, res.solve_time)
                 break
             attempts.append(res.status)
-        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
-        c = d.F @ x + d.Gdx @ mean
         dv = None if not res.ok else res.z[:3 * (N + 1)].reshape(N + 1, 3) * _SV
         pred = None if dv is None else c + (d.G @ dv.ravel()).reshape(-1, 6)
         return ChancePlan(k, dv, res.ok, res.status, res.solve_time,
