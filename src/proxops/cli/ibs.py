@@ -142,6 +142,8 @@ def _sweep_mc(args: argparse.Namespace) -> int:
     else:
         out = check_output_dir(args.out or f"results/ibs-mc-{scenario.name}")
         claim_output_dir(out, overwrite=args.overwrite, resume=True)
+    if args.scheduler is not None:  # Dask workers run in their own folders: give them the path
+        out = out.absolute()
     _, dist = run_mc_sweep(scenario, out, runs=args.runs, seed=args.seed,
                            max_days=args.days, workers=args.workers,
                            scheduler=args.scheduler, progress=not args.quiet,
