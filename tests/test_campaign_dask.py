@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -36,3 +38,51 @@ def test_dask_local_cluster_matches_inline() -> None:
     assert remote[4]["error"] == "RuntimeError: case 4 fails on purpose"
     assert [r["result"] for r in again] == [r["result"] for r in inline[:3]]
     assert np.isfinite([r["result"]["draw"] for r in remote if not r["error"]]).all()
+
+
+def _campaign_results(folder) -> list[dict]:
+    records = json.loads((folder / "campaign.json").read_text())["records"]
+    return [{"params": r["params"], "error": r["error"],
+             "result": {k: v for k, v in r["result"].items() if not k.endswith("wall_s")}}
+            for r in records]
+
+
+def test_cli_sweep_on_a_local_cluster_matches_the_local_run(tmp_path, capsys) -> None:
+    # the user's path: `proxops sweep ... --scheduler ADDR` against a running scheduler gives
+    # the records of `--workers 1`, and writes the same campaign files and report
+    from proxops.cli import main
+
+    argv = ["sweep", "nrho-location", "--cases", "2", "--quiet"]
+    assert main([*argv, "--workers", "1", "--out", str(tmp_path / "local")]) == 0
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        rc = main([*argv, "--scheduler", cluster.scheduler_address,
+                   "--out", str(tmp_path / "dask")])
+    assert rc == 0
+    local, remote = _campaign_results(tmp_path / "local"), _campaign_results(tmp_path / "dask")
+    assert len(remote) == 2 and all(r["error"] is None for r in remote)
+    assert remote == local
+    info = json.loads((tmp_path / "dask" / "campaign.json").read_text())
+    assert info["mode"] == "dask" and info["scheduler"].startswith("tcp://127.0.0.1:")
+    assert (tmp_path / "dask" / "report.html").is_file()
+    assert "report:" in capsys.readouterr().out
+
+
+def test_ibs_mc_sends_the_workers_an_absolute_folder(tmp_path, monkeypatch) -> None:
+    # Dask workers run in their own working folders: a relative --out must reach the case
+    # folders as an absolute path (a local pool inherits the cwd, so there it stays as given)
+    import proxops.scenarios.ibs_deorbit.montecarlo as mc
+    from proxops.cli import main
+
+    seen = {}
+
+    def fake_sweep(scenario, out, **kw):
+        seen["out"], seen["scheduler"] = out, kw["scheduler"]
+        return [], {"failed": 0, "constraint_violations_total": 0}
+
+    monkeypatch.setattr(mc, "run_mc_sweep", fake_sweep)
+    monkeypatch.setattr("proxops.cli.ibs.check_scheduler", lambda address: None)
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", "ibs-mc", "--preset", "quick", "--runs", "2", "--quiet",
+                 "--scheduler", "tcp://127.0.0.1:1", "--out", "rel/mc"]) == 0
+    assert seen["out"].is_absolute() and seen["out"] == tmp_path / "rel" / "mc"
