@@ -442,3 +442,26 @@ def test_nrho_location_report_compares_the_perilune_over_apolune_ratio() -> None
     assert rows["dV ratio perilune / apolune, sum of L2 norms"]["run"] == 2.08
     assert rows["dV ratio perilune / apolune, sum of L1 norms"]["run"] == 2.64
     assert {r["seed (thesis)"] for r in rows.values()} == {2.0}
+
+
+def test_roa_figure_title_names_the_simulated_length(tmp_path, monkeypatch) -> None:
+    # `sweep ibs-roa --orbits 0.25` drew "Fig. 16: one orbit from ..." before (QA round 3)
+    import proxops.report.figures as figures
+    from proxops.scenarios.ibs_deorbit.sweep import roa_figure
+
+    class Everywhere:  # a stand-in for the state polytope X
+        def contains(self, pts):
+            return np.ones(len(pts), dtype=bool)
+
+    rec = {"params": {"plane": "XY"}, "error": None,
+           "result": {"x": [[1.5, 0.0, 0.0], [0.1, 0.2, 0.0]], "converged": True,
+                      "feasible_from_start": True}}
+    titles = []
+    real_save = figures.save_figure
+    monkeypatch.setattr(figures, "save_figure",
+                        lambda fig, path: (titles.append(fig._suptitle.get_text()),
+                                           real_save(fig, path))[1])
+    roa_figure([rec], Everywhere(), tmp_path / "a.png", orbits=0.25)
+    roa_figure([rec], Everywhere(), tmp_path / "b.png")
+    assert titles[0].startswith("Fig. 16: 0.25 orbits from 1.5 m offsets")
+    assert titles[1].startswith("Fig. 16: one orbit from 1.5 m offsets")

@@ -87,8 +87,11 @@ def roa_task(case: dict[str, Any]) -> dict[str, Any]:
             "x0": ts["x"][0, :3].tolist()}
 
 
-def roa_figure(records: list[dict[str, Any]], X: Any, path: str | Path) -> Path:
-    """Fig. 16: trajectories from the two circles, green if converged, red if not."""
+def roa_figure(records: list[dict[str, Any]], X: Any, path: str | Path,
+               orbits: float = 1.0) -> Path:
+    """Fig. 16: trajectories from the two circles, green if converged, red if not.
+
+    ``orbits`` is the simulated length of each case, named in the title."""
     from proxops.report.figures import new_figure, save_figure
 
     fig, axes = new_figure(1, 2, size=(12, 5.5))
@@ -116,7 +119,8 @@ def roa_figure(records: list[dict[str, Any]], X: Any, path: str | Path) -> Path:
         ax.set_ylabel(f"x_V {labels[1]} [m]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(f"start on a 1.5 m circle in the CLVLH {plane} plane")
-    fig.suptitle("Fig. 16: one orbit from 1.5 m offsets. Green: converged, every QP feasible; "
+    length = "one orbit" if orbits == 1.0 else f"{orbits:g} orbits"
+    fig.suptitle(f"Fig. 16: {length} from 1.5 m offsets. Green: converged, every QP feasible; "
                  "orange: converged after an infeasible first QP (fallback); red: not "
                  "converged. Stars: control instants; shaded: X", fontsize=10)
     return save_figure(fig, path)
@@ -149,7 +153,8 @@ def _write_roa(scenario: IbsScenario, out: Path, records: list[dict[str, Any]], 
         slim.append(r)
     from proxops.campaign import write_campaign
 
-    fig = roa_figure(records, state_set(scenario.parameters), out / "fig16_roa.png")
+    fig = roa_figure(records, state_set(scenario.parameters), out / "fig16_roa.png",
+                     orbits=orbits)
     write_campaign(out, slim, info={"scenario": scenario.name, "n_points": n_points,
                                     "orbits": orbits})
     return fig
