@@ -86,3 +86,23 @@ def test_ibs_mc_sends_the_workers_an_absolute_folder(tmp_path, monkeypatch) -> N
     assert main(["sweep", "ibs-mc", "--preset", "quick", "--runs", "2", "--quiet",
                  "--scheduler", "tcp://127.0.0.1:1", "--out", "rel/mc"]) == 0
     assert seen["out"].is_absolute() and seen["out"] == tmp_path / "rel" / "mc"
+
+
+def test_eros_sweeps_send_the_workers_an_absolute_folder(tmp_path, monkeypatch) -> None:
+    # each Eros study case writes its run folder under --out/runs in the worker
+    import proxops.scenarios.eros.sweep as sweep
+    from proxops.cli import main
+
+    seen = {}
+
+    def fake_sweep(study, out, **kw):
+        seen["out"] = out
+        return [], {}
+
+    monkeypatch.setattr(sweep, "run_eros_sweep", fake_sweep)
+    monkeypatch.setattr("proxops.cli.eros_mpc.check_scheduler", lambda address: None)
+    monkeypatch.setattr("proxops.cli.study_reports.print_study_report", lambda *a, **k: None)
+    monkeypatch.chdir(tmp_path)
+    main(["sweep", "eros-inclination", "--days", "0.01", "--inclinations", "90", "--quiet",
+          "--scheduler", "tcp://127.0.0.1:1", "--out", "rel/eros"])
+    assert seen["out"].is_absolute() and seen["out"] == tmp_path / "rel" / "eros"

@@ -177,6 +177,8 @@ def _sweep(args: argparse.Namespace) -> int:
     out = check_output_dir(args.out or f"results/{args.study}")
     check_scheduler(args.scheduler)
     claim_output_dir(out, overwrite=args.overwrite)
+    if args.scheduler is not None:  # the workers write runs/<case>: give them the full path
+        out = out.absolute()
     records, _ = run_eros_sweep(args.study, out, days=args.days, workers=args.workers,
                                 scheduler=args.scheduler, inclinations=incs,
                                 progress=not args.quiet, navigation=args.navigation,
