@@ -239,16 +239,26 @@ class IbsMission:
         xm[3:] *= _TU
         return x, xm
 
-    def target_momentum_clvlh(self) -> np.ndarray:
-        """Angular momentum of the target about its centre, in CLVLH [N m s]."""
+    def target_momentum_clvlh(self, relative: bool = False) -> np.ndarray:
+        """Angular momentum of the target about its centre, in CLVLH [N m s].
+
+        ``relative``: of its rotation relative to the chaser's LVLH frame, ``I (omega -
+        omega_LVLH)`` with ``omega_LVLH = (0, 0, |r x v| / |r|^2)`` in CLVLH (the frame's
+        Keplerian rate, as in :func:`~proxops.sim.truth.ibs.relative_state_clvlh`).
+        """
         _, _, R_cb = beam_geometry(self.y)
-        h_body = self.truth._phys[10:13] * self.y[16:19]  # I omega (principal axes)
+        w = self.y[16:19]
+        if relative:
+            r, v = self.y[0:3], self.y[3:6]
+            n_z = _norm(np.cross(r, v)) / float(r.dot(r))
+            w = w - n_z * R_cb[:, 2]  # omega_LVLH in body axes: R_cb (0, 0, n_z)
+        h_body = self.truth._phys[10:13] * w  # I omega (principal axes)
         return R_cb.T @ h_body
 
     def detumble_reference(self) -> np.ndarray:
         """Equilibrium target of the beam-torque detumbling loop (see the parameters)."""
         p = self.params
-        h = self.target_momentum_clvlh()
+        h = self.target_momentum_clvlh(relative=p.detumble_rate_frame == "lvlh")
         lim = p.detumble_max_offset
         x_r = np.zeros(6)
         # min/max: np.clip's value for a scalar, without its dispatch

@@ -46,6 +46,18 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   1-m offset against 4-7 mm without) and the MPC spends cold gas following them; the
   secular part, which sets the rate, is kept by a mean over a fraction of the loop's time
   constant ``1 / (F k)`` (~5 h).
+* ``detumble_rate_frame`` (issue 10, session 7): the rotation the detumbling loop damps.
+  ``"inertial"`` (session 4's loop): ``H = I omega``. ``"lvlh"``: the rotation relative to
+  the chaser's LVLH frame, ``H = I (omega - omega_LVLH)``, ``omega_LVLH = (0, 0, n)`` in
+  CLVLH. With the target's COM at ``d`` from its centre the beam's ``F x d`` (0.165 N m per
+  metre, ten times the loop's authority) makes the target a pendulum in the beam, period
+  ``2 pi sqrt(I / (F |d|))`` ~ 90 min for 1 m, whose rest attitude (``d`` along the beam)
+  turns with the frame once per orbit. The inertial loop fights that turning for the whole
+  mission: it holds a radial reference ``k I n`` (~40 mm), the pendulum swings ~2 deg off its
+  rest to cancel it, and the swing never damps (the reference moves 5-7 mm per step after 3
+  days), which is the COM offset's extra cold gas. The LVLH loop damps the swing about the
+  turning rest attitude (the target then turns at n ~ 0.06 deg/s, the rate of its rest
+  attitude) and holds no mean offset. Without a COM offset it spins the target up to n.
 * ``drag_feedforward_gain`` [-]: offset-free along-track control (issue 10; 0 = off, the
   paper's controller). The constant part of the along-track disturbance (differential drag)
   is estimated by integrating the controller-visible one-step mismatch,
@@ -146,6 +158,7 @@ NO_FIRE_THRESHOLDS = ("derived", "paper")
 PULSE_MODULATIONS = ("threshold", "sigma-delta")
 W_DRAG_AXES = ("lvlh", "norm")
 W_RAW_SENSOR_TERMS = ("paper", "difference")
+DETUMBLE_RATE_FRAMES = ("inertial", "lvlh")
 
 
 def _positive_fields(obj: Any, names: tuple[str, ...]) -> None:
@@ -284,6 +297,7 @@ class IBSDeorbitParameters:
     detumble_gain: float = 0.0
     detumble_max_offset: float = 0.03
     detumble_filter_steps: int = 1
+    detumble_rate_frame: str = "inertial"
     drag_feedforward_gain: float = 0.0
     drag_feedforward_in_navigation: bool = True
     # --- beam discretization, Sec. 3.5
@@ -400,6 +414,7 @@ class IBSDeorbitParameters:
         require_choice("w_drag_axes", self.w_drag_axes, W_DRAG_AXES)
         require_choice("w_raw_sensor_term", self.w_raw_sensor_term, W_RAW_SENSOR_TERMS)
         require_choice("pulse_modulation", self.pulse_modulation, PULSE_MODULATIONS)
+        require_choice("detumble_rate_frame", self.detumble_rate_frame, DETUMBLE_RATE_FRAMES)
         for name in ("navigation_q_scale", "no_fire_paper_s"):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
         qz = self.navigation_q_scale_z
