@@ -11,8 +11,9 @@ com = load_example("ibs_com_offset_cold_gas")
 
 
 def test_com_torque_moves_the_detumbling_reference():
-    base = com.variant(120, [0.0, 0.0, 0.0])
-    off = com.variant(120, [0.0, 0.0, 1.0])
+    inertial = {"detumble_rate_frame": "inertial"}  # session 6's loop, the one measured here
+    base = com.variant(120, [0.0, 0.0, 0.0], inertial)
+    off = com.variant(120, [0.0, 0.0, 1.0], inertial)
     assert base["fxd_rms_N_m"] == [0.0, 0.0, 0.0]
     # |F x d| <= |F| |d| with F the full-impact beam force (independent of the example)
     f = full_impact_force(IBSDeorbitParameters().beam_parameters())

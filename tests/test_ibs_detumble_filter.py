@@ -25,7 +25,8 @@ def test_reference_is_the_mean_of_the_last_n_raw_references(tmp_path):
 
     m.tuning.mpc.set_reference = capture
     for _ in range(12):
-        h = m.target_momentum_clvlh()  # before the step: the state the step's reference uses
+        # before the step: the state the step's reference uses (the preset's rate frame)
+        h = m.target_momentum_clvlh(relative=p.detumble_rate_frame == "lvlh")
         lim = p.detumble_max_offset
         raw.append((np.clip(p.detumble_gain * h[2], -lim, lim),
                     np.clip(-p.detumble_gain * h[0], -lim, lim)))
@@ -48,7 +49,7 @@ def test_one_step_is_the_unfiltered_loop():
     m = IbsMission(sc)
     for _ in range(3):
         m.step()
-    h = m.target_momentum_clvlh()
+    h = m.target_momentum_clvlh(relative=m.params.detumble_rate_frame == "lvlh")
     lim, k = m.params.detumble_max_offset, m.params.detumble_gain
     x_r = m.detumble_reference()
     assert x_r[0] == np.clip(k * h[2], -lim, lim) and x_r[2] == np.clip(-k * h[0], -lim, lim)

@@ -51,8 +51,8 @@ def _reference_step(self: IbsMission) -> None:
             self._d_hat = float(np.clip(self._d_hat + g * d_res[1], -self._drag_lim,
                                         self._drag_lim))
         c.w_truth_usage_max = np.maximum(c.w_truth_usage_max, np.abs(w_true) / W_proc)
-    if p.detumble_gain > 0.0:
-        h = self.target_momentum_clvlh()
+    if p.detumble_gain > 0.0:  # (the rate frame of session 7 added: the preset's "lvlh")
+        h = self.target_momentum_clvlh(relative=p.detumble_rate_frame == "lvlh")
         lim = p.detumble_max_offset
         x_r = np.zeros(6)
         x_r[0] = np.clip(p.detumble_gain * h[2], -lim, lim)
