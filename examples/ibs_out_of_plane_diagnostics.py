@@ -6,7 +6,9 @@ line: firings (radial, out of plane) over the whole run and per day after the fi
 it (the filter's start-up transient from the first lidar sample excluded), cold-gas share,
 the pulse widths the MPC asks for out of plane (10/50/90/99th percentiles, s) against the
 no-fire threshold, the z / v_z estimation error and true spread after the first third, W's
-and E's z half-widths, the largest target rate, instants outside X and QP fallbacks.
+and E's z half-widths, the largest target rate, instants outside X and QP fallbacks; per day
+the out-of-plane firings and the largest |z|, and the detumbling loop's out-of-plane reference
+(largest |x_r,z| and the rms of its step-to-step change; session 7).
 
 ``frame``: the truth's one-step out-of-plane mismatch ``z+ - (A x + B u)_z`` against the J2
 turn of the chaser's LVLH frame, ``omega_x rho_y T_c`` with ``omega_x = |r| a_J2.h / |h|^2``
@@ -44,6 +46,9 @@ def variant(steps: int, **overrides: object) -> dict:
     """One variant: ``steps`` control steps of the ``zenit2`` preset with ``overrides``."""
     t0 = time.process_time()
     m = _mission(overrides)
+    refs: list[float] = []  # the detumbling loop's out-of-plane reference, per step
+    real = m.detumble_reference
+    m.detumble_reference = lambda: (x_r := real(), refs.append(float(x_r[2])))[0]
     for _ in range(steps):
         m.step()
     d = m.recorder.as_dict(copy=False)
@@ -69,6 +74,13 @@ def variant(steps: int, **overrides: object) -> dict:
         "outside_x": c.outside_x, "qp_fallbacks": c.qp_fallbacks,
         "cpu_s": time.process_time() - t0,
     }
+    day = (np.arange(steps) // 720)[: len(on)]  # whole days of 720 steps
+    out["z_firings_per_day"] = np.bincount(day, weights=on[:, 1] > 0).astype(int).tolist()
+    out["max_abs_z_per_day_m"] = [float(np.abs(x[day == k, 2]).max()) for k in range(day[-1] + 1)]
+    if refs:
+        xr = np.asarray(refs)
+        out["x_r_z_abs_max_m"] = float(np.abs(xr).max())
+        out["x_r_z_step_change_rms_m"] = float(np.sqrt(np.mean(np.diff(xr) ** 2)))
     print(json.dumps(out), flush=True)
     return out
 

@@ -53,11 +53,13 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   metre, ten times the loop's authority) makes the target a pendulum in the beam, period
   ``2 pi sqrt(I / (F |d|))`` ~ 90 min for 1 m, whose rest attitude (``d`` along the beam)
   turns with the frame once per orbit. The inertial loop fights that turning for the whole
-  mission: it holds a radial reference ``k I n`` (~40 mm), the pendulum swings ~2 deg off its
-  rest to cancel it, and the swing never damps (the reference moves 5-7 mm per step after 3
-  days), which is the COM offset's extra cold gas. The LVLH loop damps the swing about the
-  turning rest attitude (the target then turns at n ~ 0.06 deg/s, the rate of its rest
-  attitude) and holds no mean offset. Without a COM offset it spins the target up to n.
+  mission: it holds a radial reference ``k I n`` (42 mm), the pendulum hangs ~2 deg off its
+  rest to cancel it, and the swing does not damp (the reference moves 4.8-6.7 mm per step
+  over 3 days), which is the COM offset's extra cold gas. The LVLH loop damps the swing about
+  the turning rest attitude (the target then turns at n ~ 0.06 deg/s, the rate of its rest
+  attitude) and holds no mean offset; without a COM offset it spins the target up to n.
+  Measured (whole missions, docs/RESULTS.md): cold gas 0.87-0.90% with the sampled COM
+  offsets against 1.15-1.16% for the inertial loop; the ``zenit2`` preset flies ``"lvlh"``.
 * ``drag_feedforward_gain`` [-]: offset-free along-track control (issue 10; 0 = off, the
   paper's controller). The constant part of the along-track disturbance (differential drag)
   is estimated by integrating the controller-visible one-step mismatch,
