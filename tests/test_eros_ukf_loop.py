@@ -67,6 +67,9 @@ def test_ukf_adapter_reproduces_issue_13_navigation_loop():
     # the position error the MPC loop logs is the navigation scenario's (thesis Table 6.9)
     np.testing.assert_allclose(np.array(nav.history_pos_err_rtn), ref.pos_err_rtn, rtol=1e-9,
                                atol=1e-9)
+    # and so is the attitude filter's error (thesis Table 6.10), not the loop's pointing angles
+    np.testing.assert_allclose(np.array(nav.history_att_err), ref.att_err, rtol=1e-9,
+                               atol=1e-12)
 
 
 def test_constellation_configs_follow_the_thesis_table():
@@ -141,6 +144,15 @@ def test_short_closed_loop_with_both_ukfs_writes_the_gravity_indexes(tmp_path):
     assert s["radial_error_mean_m"] == pytest.approx(np.abs(e[:, 0]).mean())
     assert s["position_error_mean_last2d_m"] == s["position_error_mean_m"]  # < 2 days
     assert 0.1 < s["position_error_mean_m"] < 40.0  # starts at a 20 m (1-sigma/axis) error
+    # the attitude filter's error (Table 6.10), recomputed from the series, per B axis
+    a = np.degrees(np.abs(ts["nav_att_err"]))
+    assert a.shape == (len(ts["t"]), 3)
+    assert s["nav_attitude_error_max_deg"] == pytest.approx(a.max())
+    assert s["nav_attitude_error_mean_deg"] == pytest.approx(
+        {"yaw": a[:, 0].mean(), "pitch": a[:, 1].mean(), "roll": a[:, 2].mean()})
+    assert s["nav_attitude_error_axis_max_deg"]["roll"] == pytest.approx(a[:, 2].max())
+    # the filter starts 0.01 deg off and tracks to well below the thesis's 0.2 deg
+    assert 1e-5 < s["nav_attitude_error_max_deg"] < 0.05
     on_disk = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert on_disk["gravity"]["final_error_pct"]["C20"] == pytest.approx(
         g["final_error_pct"]["C20"])

@@ -10,7 +10,9 @@ Outputs (results folder): ``config.toml``, ``summary.json`` with the metrics of 
 ``attitude_error_max_deg`` as [pitch, roll, yaw], QP failures, step timings; with
 ``--navigation ukf`` also the filters' ``gyro_bias_error_*`` and ``position_error_*`` /
 ``radial_error_*``, issue 13's Table 6.9 metrics), ``timeseries.parquet`` (every 36 s; with
-the UKFs ``nav_pos_err_rtn``, the orbit filter's position error in the truth's RTN frame),
+the UKFs ``nav_pos_err_rtn``, the orbit filter's position error in the truth's RTN frame, and
+``nav_att_err``, the attitude filter's error [rad] in B axes, summarized as
+``nav_attitude_error_*``: the loop's ``attitude_error_*`` are pointing angles),
 figures (radius vs time as Fig. 6.7, a/e as Fig. 6.9, u_r/u_t as Fig. 6.10, Euler angles
 as Fig. 6.11, torque as Fig. 6.12) and ``report.html``.
 A run that fails or is interrupted still writes what it computed, with the reason.
@@ -236,6 +238,27 @@ def _position_summary(nav) -> dict[str, Any]:
                                        for d in range(day.max() + 1) if np.any(day == d)]}
 
 
+def _nav_attitude_summary(nav) -> dict[str, Any]:
+    """Attitude-filter error (issue 13's Table 6.10 metrics, as ``run eros-navigation``'s
+    ``attitude_error_*``; the loop's ``attitude_error_*`` are the pointing error): per axis
+    (yaw x_B, pitch y_B, roll z_B) mean and max of |error| [deg] over the run and over the
+    last 2 days, and the max over the axes."""
+    a = getattr(nav, "history_att_err", None)
+    if not a:
+        return {}
+    t = np.array(nav.history_t[1:1 + len(a)])
+    ang = np.degrees(np.abs(np.array(a)))
+    tail = t > t[-1] - 2 * 86400.0
+    axes = ("yaw", "pitch", "roll")
+    return {"nav_attitude_error_max_deg": float(ang.max()),
+            "nav_attitude_error_mean_deg": {k: float(ang[:, i].mean())
+                                            for i, k in enumerate(axes)},
+            "nav_attitude_error_axis_max_deg": {k: float(ang[:, i].max())
+                                                for i, k in enumerate(axes)},
+            "nav_attitude_error_mean_last2d_deg": {k: float(ang[tail, i].mean())
+                                                   for i, k in enumerate(axes)}}
+
+
 def _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0):
     """(summary, gravity series, ok) of the run so far."""
     ok = all(lp.log.t for lp in loops)
@@ -244,6 +267,7 @@ def _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0):
         if ok:
             summary.update(_bias_summary(navs[0]))
             summary.update(_position_summary(navs[0]))
+            summary.update(_nav_attitude_summary(navs[0]))
     else:
         per = [dict(summarize(c, lp.log), a0_km=c.a0_km, inclination_deg=c.inclination_deg)
                for c, lp in zip(cfgs, loops)] if ok else []
@@ -329,9 +353,12 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
             pe = getattr(navs[0], "history_pos_err_rtn", None)
             if pe and len(pe) == len(log.t):  # one orbit-filter update per 36-s sample
                 cols["nav_pos_err_rtn"] = np.asarray(pe)
+            ae = getattr(navs[0], "history_att_err", None)
+            if ae and len(ae) == len(log.t):  # the attitude filter's error, B axes
+                cols["nav_att_err"] = np.asarray(ae)
             folder.write_timeseries(cols, units={"t": "s", "radius": "m", "u_O": "m/s^2",
                                                  "T_B": "N m", "euler_deg": "deg",
-                                                 "nav_pos_err_rtn": "m"})
+                                                 "nav_pos_err_rtn": "m", "nav_att_err": "rad"})
             figs = _figures(folder, cfg, log) + figs
             title = (f"Eros station keeping: {cfg.controller} MPC, i0 = {cfg.inclination_deg:g} "
                      f"deg, {cfg.days:g} days, navigation {cfg.navigation}")

@@ -26,6 +26,7 @@ from proxops.estimation.eros_filters import (
 )
 from proxops.estimation.sensors import Gyro, LandmarkSensors, StarTracker, sensor_streams
 from proxops.scenarios.eros.config import NavigationConfig
+from proxops.scenarios.eros.navigation import small_angles
 
 __all__ = ["UkfNavigation"]
 
@@ -92,6 +93,10 @@ class UkfNavigation:
         # orbit-filter position error r_hat - r [m] in the truth's RTN frame after every orbit
         # update (a diagnostic, as simulate_navigation's pos_err_rtn: thesis Table 6.9)
         self.history_pos_err_rtn: list[np.ndarray] = []
+        # attitude-filter error [rad] after every orbit update: the rotation vector of
+        # R_hat R_true^T in B axes [x_B yaw, y_B pitch, z_B roll], as simulate_navigation's
+        # att_err (thesis Table 6.10; the loop's own euler angles are the pointing error)
+        self.history_att_err: list[np.ndarray] = []
         self._T_act = np.zeros(3)  # the commanded torque through (2.63), cfg.actuator_lag
 
     def update(self, t: float, y_truth: np.ndarray, u_O: np.ndarray, T_B: np.ndarray,
@@ -124,6 +129,8 @@ class UkfNavigation:
             self.history_bias_error.append(np.array(self.att.x[11:14]) - self.gyro.bias)
             self.history_pos_err_rtn.append(rtn_dcm(y_truth[0:3], y_truth[3:6])
                                             @ (self.orb.position() - y_truth[0:3]))
+            self.history_att_err.append(small_angles(dcm_from_mrp(np.array(self.att.x[0:3])),
+                                                     dcm_from_mrp(y_truth[6:9])))
 
     def _filter_torque(self, T_cmd: np.ndarray, dt: float) -> np.ndarray:
         """The torque of the attitude filter's process step: the command, or with
