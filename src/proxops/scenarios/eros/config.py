@@ -74,6 +74,12 @@ class NavigationConfig:
     process model takes the commanded torque (its mean over each 3.6-s step, from the
     filter's own record of the commands); 0 (default): the command itself, as the thesis's
     (6.26). The truth's rate is 0.1 1/s (docs/RESULTS.md, attitude torque effort)."""
+    orbit_actuator_lag: float = 0.0
+    """Rate tau [1/s] of the thrust transient (2.63) through which the orbit filter's process
+    model takes the commanded thrust: its mean over each 36-s step, from the filter's own
+    record of the commands (:func:`proxops.scenarios.eros.navigation.transient_mean`);
+    0 (default): the command itself, as the thesis's GVE model. The truth's rate is 0.1 1/s:
+    a ~10-s lag of the thrust that cancels the sectoral gravity (docs/RESULTS.md, S22)."""
     tuning: FilterTuning = field(default_factory=FilterTuning)
 
     # sync default "orb_to_att_cov": the orbit filter's degree-2 means and covariance block
@@ -141,7 +147,8 @@ class NavigationConfig:
                              "orbit-filter step and held: 2 pi dt / period <= 0.31 keeps the "
                              "sampled loop near its design)")
         for name in ("pd_damping", "orbit_hold_damping", "initial_position_error_m",
-                     "initial_attitude_error_deg", "actuator_lag"):
+                     "initial_attitude_error_deg", "actuator_lag",
+                     "orbit_actuator_lag"):
             if getattr(self, name) < 0.0:
                 raise InputError(name, getattr(self, name), "must be >= 0")
         if not 0.0 < self.truth_rtol <= 1e-6:

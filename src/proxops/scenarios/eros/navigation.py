@@ -44,7 +44,7 @@ from proxops.scenarios.eros.config import NavigationConfig
 from proxops.sim.truth.eros import ErosTruth
 
 __all__ = ["NavigationRun", "attitude_pd", "gravity_feedforward", "orbit_hold_feedback",
-           "simulate_navigation", "small_angles"]
+           "simulate_navigation", "small_angles", "transient_mean"]
 
 
 def small_angles(R_est: np.ndarray, R_true: np.ndarray) -> np.ndarray:
@@ -52,6 +52,34 @@ def small_angles(R_est: np.ndarray, R_true: np.ndarray) -> np.ndarray:
     s = mrp_from_dcm(R_est @ R_true.T)
     n = np.linalg.norm(s)
     return np.zeros(3) if n == 0 else 4.0 * np.arctan(n) * s / n
+
+
+def transient_mean(cmd: np.ndarray, act: np.ndarray, tau: float, dt: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Mean over a step of ``dt`` of the actuator output ``x`` of the first-order transient
+    (2.63) ``dx/dt = tau (cmd - x)`` from ``x = act``, and ``x`` at the end of the step:
+    ``mean = cmd + (act - cmd) (1 - e^(-tau dt)) / (tau dt)``, ``end = cmd + (act - cmd)
+    e^(-tau dt)``. ``tau = 0``: no transient, ``(cmd, cmd)``.
+
+    Parameters
+    ----------
+    cmd, act : ndarray
+        Command held over the step; actuator output at its start.
+    tau : float
+        Transient rate [1/s] (>= 0).
+    dt : float
+        Step [s] (> 0).
+
+    Returns
+    -------
+    mean, end : ndarray
+    """
+    cmd = np.asarray(cmd, float)
+    if tau <= 0.0:
+        return cmd, cmd.copy()
+    e = np.exp(-tau * dt)
+    d = np.asarray(act, float) - cmd
+    return cmd + d * (1.0 - e) / (tau * dt), cmd + d * e
 
 
 def gravity_feedforward(mee: np.ndarray, t: float, C: np.ndarray, S: np.ndarray, mu: float,
@@ -218,6 +246,10 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
     T_cmd = np.zeros(3)
     u_cmd = np.zeros(3)
     u_hold = np.zeros(3)
+    # the filters' own record of the actuator outputs through (2.63) (cfg.actuator_lag,
+    # cfg.orbit_actuator_lag; with 0 the filters take the commands themselves)
+    T_act = np.zeros(3)
+    u_act = np.zeros(3)
     t = 0.0
     for i in range(n_orb):
         t0 = t
@@ -233,7 +265,8 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
             z_g = gyro.measure(y[9:12])
             r_att = r_o + v_o * (t - dta - t0) if cfg.position_extrapolation else r_o
             c0 = time.perf_counter()
-            att.step(t - dta, dta, r_att, T_cmd, z_s, z_g)
+            T_f, T_act = transient_mean(T_cmd, T_act, cfg.actuator_lag, dta)
+            att.step(t - dta, dta, r_att, T_f, z_s, z_g)
             t_att_ukf.append(time.perf_counter() - c0)
             res_att.append(att.ukf.innovation.copy())
             star_scale.append(1.0 + float(att.x[0:3] @ att.x[0:3]))
@@ -261,7 +294,8 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
         obs = lms.measure(y[0:3], y[6:9], R_IA)
         c0 = time.perf_counter()
         nl = len(obs.index)
-        orb.step(t0, cfg.dt_orbit, u_prev, obs.vector if nl else None, obs.position_A,
+        u_f, u_act = transient_mean(u_prev, u_act, cfg.orbit_actuator_lag, cfg.dt_orbit)
+        orb.step(t0, cfg.dt_orbit, u_f, obs.vector if nl else None, obs.position_A,
                  att.x[0:3])
         t_orb_ukf.append(time.perf_counter() - c0)
         share_torque_field(orb, att, cfg.attitude_torque_degree)

@@ -26,7 +26,7 @@ from proxops.estimation.eros_filters import (
 )
 from proxops.estimation.sensors import Gyro, LandmarkSensors, StarTracker, sensor_streams
 from proxops.scenarios.eros.config import NavigationConfig
-from proxops.scenarios.eros.navigation import small_angles
+from proxops.scenarios.eros.navigation import small_angles, transient_mean
 
 __all__ = ["UkfNavigation"]
 
@@ -98,6 +98,7 @@ class UkfNavigation:
         # att_err (thesis Table 6.10; the loop's own euler angles are the pointing error)
         self.history_att_err: list[np.ndarray] = []
         self._T_act = np.zeros(3)  # the commanded torque through (2.63), cfg.actuator_lag
+        self._u_act = np.zeros(3)  # the commanded thrust through (2.63), cfg.orbit_actuator_lag
 
     def update(self, t: float, y_truth: np.ndarray, u_O: np.ndarray, T_B: np.ndarray,
                orbit: bool) -> None:
@@ -118,7 +119,8 @@ class UkfNavigation:
             # increments is off by ~1e-14 s, which the theta = 1e-3 UT amplifies to ~1e-6
             # relative in the coefficients over a few steps)
             dt = round(t - self._t_orb, 9)
-            self.orb.step(self._t_orb, dt, u_O, obs.vector if nl else None,
+            u_f, self._u_act = transient_mean(u_O, self._u_act, self.cfg.orbit_actuator_lag, dt)
+            self.orb.step(self._t_orb, dt, u_f, obs.vector if nl else None,
                           obs.position_A, self.att.x[0:3])
             share_torque_field(self.orb, self.att, self.cfg.attitude_torque_degree)
             self._t_orb = t

@@ -1,0 +1,42 @@
+"""The filters' record of the actuator transient (2.63): ``transient_mean`` against an
+independent integration of ``dx/dt = tau (cmd - x)``, and the config's validation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from proxops.scenarios.eros.config import NavigationConfig
+from proxops.scenarios.eros.navigation import transient_mean
+from proxops.validation import InputError
+
+
+def test_transient_mean_equals_the_integrated_transient_over_a_staircase():
+    tau, dt = 0.1, 36.0
+    rng = np.random.default_rng(4)
+    cmds = rng.normal(size=(5, 3)) * 1e-5
+    act = np.zeros(3)
+    x = np.zeros(3)  # the independent transient: x and its integral, integrated step by step
+    for c in cmds:
+        sol = solve_ivp(lambda t, y: np.concatenate([tau * (c - y[:3]), y[:3]]), (0, dt),
+                        np.concatenate([x, np.zeros(3)]), rtol=1e-12, atol=1e-20)
+        x, mean_ref = sol.y[:3, -1], sol.y[3:, -1] / dt
+        mean, act = transient_mean(c, act, tau, dt)
+        np.testing.assert_allclose(mean, mean_ref, rtol=1e-8, atol=1e-18)
+        np.testing.assert_allclose(act, x, rtol=1e-8, atol=1e-18)
+    # after a step the mean lags the command by (1 - e^(-3.6)) / 3.6 = 0.27 of the jump
+    m, _ = transient_mean(np.ones(3), np.zeros(3), tau, dt)
+    np.testing.assert_allclose(m, 1 - (1 - np.exp(-3.6)) / 3.6)
+
+
+def test_no_transient_is_the_command_itself():
+    c = np.array([1e-5, -2e-5, 3e-6])
+    m, e = transient_mean(c, np.array([9.0, 9.0, 9.0]), 0.0, 36.0)
+    np.testing.assert_array_equal(m, c)
+    np.testing.assert_array_equal(e, c)
+
+
+def test_negative_orbit_lag_is_refused():
+    with pytest.raises(InputError, match="orbit_actuator_lag"):
+        NavigationConfig(orbit_actuator_lag=-0.1)
