@@ -19,7 +19,7 @@ def test_transient_mean_equals_the_integrated_transient_over_a_staircase():
     act = np.zeros(3)
     x = np.zeros(3)  # the independent transient: x and its integral, integrated step by step
     for c in cmds:
-        sol = solve_ivp(lambda t, y: np.concatenate([tau * (c - y[:3]), y[:3]]), (0, dt),
+        sol = solve_ivp(lambda t, y, c=c: np.concatenate([tau * (c - y[:3]), y[:3]]), (0, dt),
                         np.concatenate([x, np.zeros(3)]), rtol=1e-12, atol=1e-20)
         x, mean_ref = sol.y[:3, -1], sol.y[3:, -1] / dt
         mean, act = transient_mean(c, act, tau, dt)
@@ -40,3 +40,25 @@ def test_no_transient_is_the_command_itself():
 def test_negative_orbit_lag_is_refused():
     with pytest.raises(InputError, match="orbit_actuator_lag"):
         NavigationConfig(orbit_actuator_lag=-0.1)
+
+
+def test_truth_sun_srp_switch_reaches_the_truth(monkeypatch):
+    """``truth_sun_srp = False`` builds the truth without the Sun and SRP (an isolating run):
+    the truth's recorded switches, and the orbit it flies, differ from the default's."""
+    import proxops.scenarios.eros.navigation as nav
+    from proxops.sim.truth.eros import ErosTruth
+
+    seen = []
+
+    class Spy(ErosTruth):
+        def __init__(self, *a, **k):
+            seen.append((k.get("sun", True), k.get("srp", True)))
+            super().__init__(*a, **k)
+
+    monkeypatch.setattr(nav, "ErosTruth", Spy)
+    base = dict(days=2 * 36.0 / 86400.0, attitude_control="none", orbit_control="none")
+    r_on = nav.simulate_navigation(NavigationConfig(**base)).radius
+    r_off = nav.simulate_navigation(NavigationConfig(truth_sun_srp=False, **base)).radius
+    assert seen == [(True, True), (False, False)]
+    # SRP of 3e-8 m/s^2 moves the orbit by ~a t^2 / 2 = 8e-5 m over 72 s: seen, but small
+    assert 1e-6 < abs(r_on[-1] - r_off[-1]) < 1e-3

@@ -59,6 +59,10 @@ class NavigationConfig:
     initial_position_error_m: float = 20.0
     initial_attitude_error_deg: float = 0.01
     truth_rtol: float = 1e-10
+    truth_sun_srp: bool = True
+    """The truth's Sun third-body attraction and SRP (notes 1.6); False: the truth's orbit
+    forces are the gravity field and the thrust only, the orbit filter's own model (with
+    ``truth_degree = n_orbit_filter``): an isolating run, not the thesis's experiment."""
     position_extrapolation: bool = True
     """Give the attitude filter the orbit filter's position carried to each 3.6 s step
     (``r + v dt``) instead of holding it for the 36 s block (docs/RESULTS.md: the held

@@ -185,7 +185,8 @@ def simulate_navigation(cfg: NavigationConfig, progress: Any = None, snapshot: A
     computed)."""
     eros = ErosModel()
     sc = PointMassSpacecraft()
-    truth = ErosTruth(eros, sc, degree=cfg.truth_degree, rtol=cfg.truth_rtol)
+    truth = ErosTruth(eros, sc, degree=cfg.truth_degree, rtol=cfg.truth_rtol,
+                      sun=cfg.truth_sun_srp, srp=cfg.truth_sun_srp)
     field = eros.gravity
     mu, Re, wA, ph = field.mu, field.radius, eros.omega, eros.phase
     streams = sensor_streams(cfg.seed, 6)
