@@ -113,6 +113,16 @@ def _scalar(v: Any) -> bool:
     return v is None or isinstance(v, str | bool) or _is_number(v)
 
 
+def _scalar_keys(maps: list[dict]) -> list[str]:
+    """The keys holding a scalar value in any of ``maps``, in first-seen order."""
+    keys: list[str] = []
+    for m in maps:
+        for k, v in m.items():
+            if k not in keys and _scalar(v):
+                keys.append(k)
+    return keys
+
+
 def case_rows(records: Sequence[Mapping[str, Any]]) -> tuple[list[dict[str, Any]], list[str]]:
     """The case table of a campaign's records and the names of the columns left out.
 
@@ -121,20 +131,12 @@ def case_rows(records: Sequence[Mapping[str, Any]]) -> tuple[list[dict[str, Any]
     result mappings flattened with dots), at most :data:`MAX_CASE_COLUMNS` in all.
     """
     params = [_flatten(r.get("params") or {}) for r in records]
-    pkeys: list[str] = []
-    for p in params:
-        for k, v in p.items():
-            if k not in pkeys and _scalar(v):
-                pkeys.append(k)
+    pkeys = _scalar_keys(params)
     if len(records) > 1:
         pkeys = [k for k in pkeys if len({json.dumps(p.get(k), default=str)
                                           for p in params}) > 1]
     results = [_flatten(r.get("result") or {}) for r in records]
-    rkeys: list[str] = []
-    for res in results:
-        for k, v in res.items():
-            if k not in rkeys and _scalar(v):
-                rkeys.append(k)
+    rkeys = _scalar_keys(results)
     fixed = ["case", *pkeys, "error", "wall_s"]
     room = max(MAX_CASE_COLUMNS - len(fixed), 0)
     shown, left_out = rkeys[:room], rkeys[room:]
