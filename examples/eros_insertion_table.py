@@ -1,5 +1,8 @@
 """Table 6.8 (orbit-insertion errors) from window metrics, beside the thesis.
 
+What it shows: whether learning keeps its Delta-R advantage with insertion errors, and how
+its fuel compares with the Keplerian controller's, window by window.
+
 Reads JSON lines written by ``examples/eros_window_metrics.py`` (one per run folder and window:
 ``run`` = ``<controller>-i<deg>-a<km>``, ``from_days``, ``fuel_kg``, ``dR_mean_m``,
 ``dR_max_m``) and prints, per window start and inclination, the mean over the radii present

@@ -1,5 +1,8 @@
 """Rebuild the ``report.html`` of the archived campaign folders in ``docs/results/``.
 
+What it shows: how a campaign's report is assembled from the files a sweep leaves (study
+summary, campaign records, figures), so an archive can be re-reported without re-running.
+
 The archived Monte Carlo and sweep folders predate the sweep reports; this writes one into each
 from its own files (study summary, campaign records, figures), naming the command that produced
 the folder (as recorded in docs/RESULTS.md). Nothing is re-run::
