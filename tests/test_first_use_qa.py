@@ -11,7 +11,7 @@ def test_the_compile_notice_names_proxops_kernels_once(monkeypatch) -> None:
 
     import numba as nb
 
-    from proxops.cli.common import CompileNotice
+    from proxops.numerics.compile_notice import CompileNotice
 
     out = io.StringIO()
     notice = CompileNotice(out).install()
@@ -44,7 +44,7 @@ def test_a_second_process_loads_the_cache_and_prints_nothing(tmp_path: Path) -> 
 
     (tmp_path / "proxops_probe.py").write_text(
         "import numba as nb\n\n@nb.njit(cache=True)\ndef f(x):\n    return 2.0 * x\n")
-    code = ("from proxops.cli.common import CompileNotice; CompileNotice().install(); "
+    code = ("from proxops.numerics.compile_notice import CompileNotice; CompileNotice().install(); "
             "import proxops_probe; assert proxops_probe.f(2.0) == 4.0")
     env = {**os.environ, "PYTHONPATH": str(tmp_path)}
     env.pop("NUMBA_CACHE_DIR", None)
@@ -84,7 +84,7 @@ def test_an_unknown_rendezvous_option_lists_the_known_ones(tmp_path: Path, capsy
 
 def test_the_compile_notice_names_the_cache_root(tmp_path: Path, monkeypatch) -> None:
     import proxops
-    from proxops.cli.common import CompileNotice
+    from proxops.numerics.compile_notice import CompileNotice
 
     n = CompileNotice()
     pkg = Path(proxops.__file__).resolve().parent

@@ -128,22 +128,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
     if extra:  # say which command refused them (argparse would print the top-level usage)
-        where = " ".join(a for a in (getattr(args, "command", None),
-                                     getattr(args, "target", None)) if a)
-        print(f"proxops {where}: error: unrecognized arguments: {' '.join(extra)} (see "
-              f"proxops {where} --help for its options)".replace("proxops  ", "proxops "),
-              file=sys.stderr)
+        prog = " ".join(["proxops", *(a for a in (getattr(args, "command", None),
+                                                  getattr(args, "target", None)) if a)])
+        print(f"{prog}: error: unrecognized arguments: {' '.join(extra)} (see {prog} --help "
+              "for its options)", file=sys.stderr)
         return 2
     _quiet_library_warnings()
     from proxops.report.html import set_invocation
 
     set_invocation(argv)  # the reports written by this command name it
-    from proxops.numerics.compile_notice import ENV
+    from proxops.numerics.compile_notice import ENV, CompileNotice
 
     notice, env_before = None, os.environ.get(ENV)
     if args.command in ("run", "sweep", "bench") and not getattr(args, "quiet", False):
-        from proxops.cli.common import CompileNotice
-
         notice = CompileNotice().install()  # a first run compiles for a minute: say so
         os.environ[ENV] = "1"  # and so do the worker processes of a local campaign
     try:

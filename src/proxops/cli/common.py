@@ -19,12 +19,10 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import urlparse
 
-from proxops.numerics.compile_notice import CompileNotice
 from proxops.sim.results import atomic_write_text, check_writable_dir
 from proxops.validation import InputError
 
 __all__ = [
-    "CompileNotice",
     "add_output_options",
     "add_scenario_options",
     "check_output_dir",

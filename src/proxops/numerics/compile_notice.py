@@ -29,14 +29,9 @@ ENV = "PROXOPS_COMPILE_NOTICE"
 class CompileNotice:
     """Say on the terminal when numba starts compiling proxops kernels (not on a cache hit).
 
-    The compiled kernels (``numba.njit(cache=True)``) are cached on disk: in the
-    ``__pycache__`` folders beside the modules when the package folder is writable (an
-    editable or a virtual-environment install), else in numba's user-wide cache
-    (``~/.cache/numba``), or in ``$NUMBA_CACHE_DIR`` when that is set. The first run after an
-    install or an update compiles them (``proxops run eros``: about a minute), which would
-    otherwise look like a stall. The note is printed once per process, when numba emits its
-    first ``numba:compile`` event for a function of ``proxops`` (numba emits none when it
-    loads a kernel from the cache). In a worker process of a local campaign the line says so.
+    One line per process, at numba's first ``numba:compile`` event for a function of
+    ``proxops`` (where the kernels are cached and why: the module docstring). In a worker
+    process of a local campaign (``worker=True``) the line says so.
     """
 
     def __init__(self, stream: Any = None, worker: bool = False) -> None:

@@ -315,6 +315,12 @@ def _figure(path: Path, caption: str, folder: Path | None = None) -> str:
             f"{html.escape(name)}</code>)</span></figcaption></figure>")
 
 
+def _section(heading: str, text: str) -> str:
+    """A text section: ``text`` as given when it is HTML, else through :func:`_markdownish`."""
+    body = text if text.lstrip().startswith("<") else _markdownish(text)
+    return f"<h2>{html.escape(heading)}</h2>\n{body}"
+
+
 def _provenance(command: str | None, config: Path | None, folder: Path | None = None) -> str:
     """What produced the report: the command line and the resolved configuration file (a
     file outside ``folder``, e.g. a sweep's ``--config``, is named by its path)."""
@@ -390,9 +396,7 @@ def render_report(
         f'<p class="meta">proxops {html.escape(__version__)} &middot; generated {stamp}'
         + (f' &middot; <code>{html.escape(command)}</code>' if command else "") + "</p>",
     ]
-    for heading, text in preface or ():
-        body = text if text.lstrip().startswith("<") else _markdownish(text)
-        parts.append(f"<h2>{html.escape(heading)}</h2>\n{body}")
+    parts.extend(_section(h, t) for h, t in preface or ())
     # a list of records in the summary (e.g. one entry per satellite) is a table of its own,
     # one row per record, not one cell of text
     flat = _flatten(summary)
@@ -402,9 +406,7 @@ def render_report(
     tables = [*((f"{k} (one row each; from the summary)", v) for k, v in records.items()),
               *(tables or ())]
     parts += ["<h2>Summary</h2>", _summary_table(flat, units)]
-    for heading, text in sections or ():
-        body = text if text.lstrip().startswith("<") else _markdownish(text)
-        parts.append(f"<h2>{html.escape(heading)}</h2>\n{body}")
+    parts.extend(_section(h, t) for h, t in sections or ())
     if tables:
         parts.append("<h2>Tables</h2>")
         parts.extend(_table(caption, data, max_table_rows) for caption, data in tables)

@@ -32,6 +32,7 @@ from proxops.report.html import (
     _flat_unit,
     _flatten,
     _is_number,
+    _resolve_figures,
     config_from_command,
     render_report,
 )
@@ -255,11 +256,7 @@ def build_study_report(
             caption += (f": the first {MAX_CASE_COLUMNS} columns; {len(left_out)} more "
                         "result columns in campaign.parquet / campaign.json")
         tables.append((caption, cases))
-    figs = ([(Path(p) if Path(p).is_absolute() or not (folder / p).exists() else folder / p, c)
-             for p, c in figures] if figures is not None else _figures(folder))
-    for p, _ in figs:
-        if not p.is_file():
-            raise InputError("figures", str(p), "must be an existing image file")
+    figs = _resolve_figures(folder, figures) if figures is not None else _figures(folder)
     argv = argv if argv is not None else _html._INVOCATION
     config = config_from_command(argv)
     text = render_report(title, rest, figs, sections or None, tables, units=units,
