@@ -216,18 +216,26 @@ def _bias_summary(nav) -> dict[str, Any]:
                                             for d in range(day.max() + 1) if np.any(day == d)]}
 
 
+def _nav_history(nav, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """A navigation error series logged after every orbit update (``nav.<name>``): its times
+    [s], its values and the mask of the last 2 days; ``None`` when it was not logged."""
+    values = getattr(nav, name, None)
+    if not values:
+        return None
+    t = np.array(nav.history_t[1:1 + len(values)])
+    return t, np.array(values), t > t[-1] - 2 * 86400.0
+
+
 def _position_summary(nav) -> dict[str, Any]:
     """Orbit-filter position error (issue 13's Table 6.9 metrics, as ``run eros-navigation``):
     mean / max of the RTN error norm and mean |radial| over the run and over the last 2 days
     (the thesis's days 13-14, or the whole run if shorter); daily means of the norm."""
-    p = getattr(nav, "history_pos_err_rtn", None)
-    if not p:
+    series = _nav_history(nav, "history_pos_err_rtn")
+    if series is None:
         return {}
-    t = np.array(nav.history_t[1:1 + len(p)])
-    e = np.array(p)
+    t, e, tail = series
     tot = np.linalg.norm(e, axis=1)
     rad = np.abs(e[:, 0])
-    tail = t > t[-1] - 2 * 86400.0
     day = np.minimum((t // 86400.0).astype(int), max(int(np.ceil(t[-1] / 86400.0)) - 1, 0))
     return {"position_error_mean_m": float(tot.mean()), "position_error_max_m": float(tot.max()),
             "radial_error_mean_m": float(rad.mean()),
@@ -243,12 +251,11 @@ def _nav_attitude_summary(nav) -> dict[str, Any]:
     ``attitude_error_*``; the loop's ``attitude_error_*`` are the pointing error): per axis
     (yaw x_B, pitch y_B, roll z_B) mean and max of |error| [deg] over the run and over the
     last 2 days, and the max over the axes."""
-    a = getattr(nav, "history_att_err", None)
-    if not a:
+    series = _nav_history(nav, "history_att_err")
+    if series is None:
         return {}
-    t = np.array(nav.history_t[1:1 + len(a)])
-    ang = np.degrees(np.abs(np.array(a)))
-    tail = t > t[-1] - 2 * 86400.0
+    _, a, tail = series
+    ang = np.degrees(np.abs(a))
     axes = ("yaw", "pitch", "roll")
     return {"nav_attitude_error_max_deg": float(ang.max()),
             "nav_attitude_error_mean_deg": {k: float(ang[:, i].mean())
