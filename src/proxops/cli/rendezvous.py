@@ -27,9 +27,7 @@ def register(verbs) -> None:
     p.add_argument("--config", default=None, help="scenario TOML file (on top of the vehicle)")
     p.add_argument("--seed", type=count("--seed", 0), default=None,
                    help="random seed of the mishaps")
-    p.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
-                   dest="overrides", help="override one scenario value (TOML syntax, e.g. "
-                   "mpc.gamma_sigma=20); repeatable, applied on top of --config")
+    _add_set_option(p)
     add_output_options(p, default_out="results/rendezvous-<vehicle>")
     p.set_defaults(func=_run)
 
@@ -41,9 +39,7 @@ def register(verbs) -> None:
                    help="realizations (default 100)")
     p.add_argument("--seed", type=count("--seed", 0), default=None,
                    help="first seed (default: scenario's)")
-    p.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
-                   dest="overrides", help="override one scenario value (TOML syntax, e.g. "
-                   "mpc.gamma_sigma=20); repeatable, applied on top of --config")
+    _add_set_option(p)
     p.add_argument("--plan", default=None, metavar="NPZ",
                    help="plan_nlp.npz of a run folder (skips the NLP)")
     add_output_options(p, campaign=True, default_out="results/rendezvous-mc-<vehicle>")
@@ -71,6 +67,13 @@ def _scenario(args: argparse.Namespace):
     if args.seed is not None:
         over.setdefault("simulation", {})["seed"] = int(args.seed)
     return load_scenario(args.config, args.vehicle, over or None)
+
+
+def _add_set_option(p: argparse.ArgumentParser) -> None:
+    """``--set TABLE.KEY=VALUE`` (repeatable; parsed by :func:`_parse_set`)."""
+    p.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                   dest="overrides", help="override one scenario value (TOML syntax, e.g. "
+                   "mpc.gamma_sigma=20); repeatable, applied on top of --config")
 
 
 def _parse_set(item: str) -> tuple[str, str, object]:
