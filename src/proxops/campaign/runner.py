@@ -28,6 +28,23 @@ With ``out_dir``, ``campaign.json`` (every record, plus totals) and ``campaign.p
 per case: ``case_index``, ``error``, ``wall_s``, then ``param.<key>`` and ``result.<key>`` for
 every scalar, nested dicts flattened with dots; non-scalar results are only in the JSON) are
 written there.
+
+Checkpoints and resume (``checkpoint_dir``): each finished case's outcome is written, as soon
+as it arrives in this process, to ``<checkpoint_dir>/checkpoints/`` (:data:`CHECKPOINTS`)::
+
+    campaign-inputs.json     the campaign's description and every case's parameters (JSON)
+    ckpt-000000000007.json   case 7's result, error, traceback and wall time
+    ckpt-000000000007.npz    (the :mod:`proxops.sim.checkpoint` format: exact floats, arrays,
+                              tuples; the record's ``config_hash`` is the case's hash)
+
+A campaign that dies midway (a kill, a crash, Ctrl-C, a lost client under Dask) thus keeps
+every case it finished. ``resume=True`` runs the same campaign again over that folder: it
+first compares the description and every case with ``campaign-inputs.json`` and refuses a
+difference with an :class:`~proxops.validation.InputError` naming the first differing field
+(``cases[3].scenario.controller.dt_s = 60.0: ...``) before any case runs; then the finished
+cases are read back instead of run, and the others (never started, cancelled, or failed: an
+error may be transient, e.g. a killed worker) run. The records returned are those of an
+uninterrupted run (a read-back case keeps the wall time it was measured with).
 """
 
 from __future__ import annotations
@@ -37,6 +54,7 @@ import multiprocessing
 import os
 import pickle
 import signal
+import sys
 import time
 import traceback
 from collections import deque
@@ -48,6 +66,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from proxops.sim.checkpoint import config_hash, load_checkpoint, save_checkpoint
 from proxops.sim.progress import Progress
 from proxops.sim.results import atomic_write_bytes, atomic_write_text, to_jsonable
 from proxops.validation import InputError, require_choice
@@ -55,7 +74,15 @@ from proxops.validation import InputError, require_choice
 if TYPE_CHECKING:
     import pyarrow as pa
 
-__all__ = ["campaign_table", "default_workers", "run_campaign", "write_campaign"]
+__all__ = ["CHECKPOINTS", "MANIFEST", "campaign_table", "check_resumable", "default_workers",
+           "run_campaign", "write_campaign"]
+
+CHECKPOINTS = "checkpoints"
+"""Sub-folder of ``checkpoint_dir`` holding the finished cases' records."""
+MANIFEST = "campaign-inputs.json"
+"""The file (in :data:`CHECKPOINTS`) naming the campaign and every case's parameters."""
+_MANIFEST_FORMAT = "proxops.campaign-inputs"
+_MANIFEST_VERSION = 1
 
 Task = Callable[[dict[str, Any]], Mapping[str, Any]]
 _Outcome = tuple[dict[str, Any], str | None, str | None, float]  # result, error, traceback, wall
@@ -183,6 +210,133 @@ def _run_dask(task, cases, scheduler, done, stop) -> None:
 
 
 # ---------------------------------------------------------------------------------------------
+# checkpoints of finished cases (see the module docstring)
+
+
+def _short(value: Any, width: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def _first_difference(new: Any, old: Any, where: str) -> tuple[str, Any, Any] | None:
+    """The first path at which two JSON trees differ, with both values (``None``: equal)."""
+    if isinstance(new, dict) and isinstance(old, dict):
+        for k in list(new) + [k for k in old if k not in new]:
+            if k not in old or k not in new:
+                return f"{where}.{k}", new.get(k, "<absent>"), old.get(k, "<absent>")
+            d = _first_difference(new[k], old[k], f"{where}.{k}")
+            if d is not None:
+                return d
+        return None
+    if isinstance(new, list) and isinstance(old, list) and len(new) == len(old):
+        for i, (a, b) in enumerate(zip(new, old, strict=True)):
+            d = _first_difference(a, b, f"{where}[{i}]")
+            if d is not None:
+                return d
+        return None
+    return None if new == old else (where, new, old)
+
+
+def check_resumable(folder: str | os.PathLike[str], field: str = "resume") -> Path:
+    """Fail (``field = folder: rule``) unless ``folder`` holds a campaign's checkpoints."""
+    path = Path(folder) / CHECKPOINTS / MANIFEST
+    if not path.is_file():
+        raise InputError(field, str(folder), f"holds no campaign to resume (no {CHECKPOINTS}/"
+                         f"{MANIFEST}: not a proxops sweep folder, or one written before "
+                         "campaigns kept checkpoints); start it again with --out")
+    return path
+
+
+def _command_line() -> str:
+    """This process's command line, the program by its name (``proxops sweep nrho-mc ...``)."""
+    import shlex
+
+    argv = [Path(sys.argv[0]).name if sys.argv and sys.argv[0] else "python", *sys.argv[1:]]
+    return shlex.join(argv)
+
+
+class _CaseStore:
+    """The finished cases of one campaign on disk: the manifest, then one record per case."""
+
+    def __init__(self, folder: Path, description: str, cases: list[dict[str, Any]]) -> None:
+        self.folder = folder / CHECKPOINTS
+        self.campaign = folder
+        self.description = description
+        self.inputs = []
+        for i, case in enumerate(cases):
+            try:
+                self.inputs.append(to_jsonable(case, nan="NaN"))
+            except InputError as exc:
+                raise InputError(f"cases[{i}]", _short(case), "must be JSON-able to be "
+                                 f"checkpointed ({exc.rule})") from None
+        self.hashes = [config_hash(c) for c in cases]
+        self.warned = False
+
+    def start(self) -> None:
+        """A new campaign: refuse a folder holding another campaign's checkpoints, write the
+        manifest."""
+        manifest = self.folder / MANIFEST
+        if manifest.exists():
+            raise InputError("checkpoint_dir", str(self.campaign), "already holds the "
+                             "checkpoints of a campaign: resume it, or choose an empty folder")
+        self.folder.mkdir(parents=True, exist_ok=True)
+        doc = {"format": _MANIFEST_FORMAT, "version": _MANIFEST_VERSION,
+               "description": self.description, "n_cases": len(self.inputs),
+               "command": _command_line(), "case_hashes": self.hashes, "cases": self.inputs}
+        atomic_write_text(manifest, json.dumps(doc, indent=1, allow_nan=False) + "\n")
+
+    def verify(self) -> None:
+        """A resume: the description and every case must equal the manifest's (before any
+        case runs); the first difference is named."""
+        path = check_resumable(self.campaign, "resume")
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        if doc.get("format") != _MANIFEST_FORMAT or doc.get("version") != _MANIFEST_VERSION:
+            raise InputError("resume", str(self.campaign), f"{path.name} is not a version-"
+                             f"{_MANIFEST_VERSION} {_MANIFEST_FORMAT} file")
+        started = doc.get("command") or "not recorded"
+        again = f"resume with the options the campaign was started with ({started})"
+        if doc["description"] != self.description:
+            raise InputError("campaign", self.description, f"the campaign in {self.campaign} "
+                             f"is {doc['description']!r}: {again}")
+        if doc["n_cases"] != len(self.inputs):
+            raise InputError("cases", len(self.inputs), f"the campaign in {self.campaign} has "
+                             f"{doc['n_cases']} cases: {again}")
+        for i, (new, old) in enumerate(zip(self.hashes, doc["case_hashes"], strict=True)):
+            if new != old:
+                diff = _first_difference(self.inputs[i], doc["cases"][i], f"cases[{i}]")
+                where, a, b = diff if diff is not None else (f"cases[{i}]", "?", "?")
+                raise InputError(where, _short(a), f"differs from the campaign in "
+                                 f"{self.campaign} ({_short(b)}): {again}")
+
+    def finished(self) -> dict[int, _Outcome]:
+        """The outcomes of the cases that ended without an error (read back, exact)."""
+        out: dict[int, _Outcome] = {}
+        for i, h in enumerate(self.hashes):
+            path = self.folder / f"ckpt-{i:012d}.json"
+            if not path.exists():
+                continue
+            st = load_checkpoint(path, config_hash=h).state
+            if st["error"] is None:
+                out[i] = (st["result"], None, st["traceback"], float(st["wall_s"]))
+        return out
+
+    def save(self, i: int, outcome: _Outcome) -> None:
+        """Write case ``i``'s outcome (a result that cannot be stored is said once, not
+        fatal: the case is then run again by a resume)."""
+        result, error, tb, wall = outcome
+        try:
+            save_checkpoint(self.folder, {"result": result, "error": error, "traceback": tb,
+                                          "wall_s": float(wall)},
+                            step=i, config_hash=self.hashes[i], keep=0,
+                            meta={"description": self.description})
+        except (InputError, TypeError, ValueError, OSError) as exc:
+            if not self.warned:
+                self.warned = True
+                print(f"proxops: case {i} of {self.description} could not be checkpointed "
+                      f"({exc}); a resume runs it again", file=sys.stderr, flush=True)
+
+
+# ---------------------------------------------------------------------------------------------
 # the entry point
 
 
@@ -196,12 +350,16 @@ def run_campaign(
     progress: bool = True,
     mp_context: str = "spawn",
     description: str = "campaign",
+    checkpoint_dir: str | os.PathLike[str] | None = None,
+    resume: bool = False,
 ) -> list[dict[str, Any]]:
     """Run ``task(case)`` for every case; return one record per case in case order.
 
-    See the module docstring for the record layout, the back ends and the output files.
-    ``scheduler`` is a Dask scheduler address (``"tcp://127.0.0.1:8786"``) or a
-    ``distributed.Client``; ``workers`` is ignored then.
+    See the module docstring for the record layout, the back ends, the output files and the
+    checkpoints. ``scheduler`` is a Dask scheduler address (``"tcp://127.0.0.1:8786"``) or a
+    ``distributed.Client``; ``workers`` is ignored then. ``checkpoint_dir`` (the campaign
+    folder) keeps each finished case in its ``checkpoints/``; ``resume`` continues the
+    campaign found there (the same ``description`` and cases, else :class:`InputError`).
     """
     if not callable(task):
         raise InputError("task", task, "must be a callable taking a dict and returning a dict")
@@ -220,32 +378,60 @@ def run_campaign(
     mode = "dask" if scheduler is not None else ("inline" if n_workers == 1 else "processes")
     if mode != "inline":
         _check_picklable(task, case_list)
+    if not isinstance(resume, bool):
+        raise InputError("resume", resume, "must be True or False")
+    store = None
+    if checkpoint_dir is not None:
+        store = _CaseStore(Path(checkpoint_dir), description, case_list)
+    elif resume:
+        raise InputError("resume", resume, "needs checkpoint_dir (the campaign's folder)")
 
     outcomes: dict[int, _Outcome] = {}
+    if store is not None and resume:
+        store.verify()  # before any case runs: a different campaign is refused
+        outcomes.update(store.finished())
+        if progress:
+            print(f"proxops: resuming {description} in {checkpoint_dir}: {len(outcomes)} of "
+                  f"{len(case_list)} cases read back, {len(case_list) - len(outcomes)} to run",
+                  file=sys.stderr, flush=True)
+    elif store is not None:
+        store.start()
+    todo = [i for i in range(len(case_list)) if i not in outcomes]
     t0 = time.perf_counter()
     n_failed = 0
     with Progress(max(len(case_list), 1), description=description, unit="cases", scale=1.0,
                   fields={"failed": "failed {}"}, quiet=not progress) as prog:
+        if outcomes:
+            prog.update(len(outcomes), failed=0)  # the rate and ETA count the new cases only
 
-        def done(i: int, outcome: _Outcome) -> None:
+        def done(j: int, outcome: _Outcome) -> None:  # j: index into todo
             nonlocal n_failed
+            i = todo[j]
             outcomes[i] = outcome
             n_failed += outcome[1] is not None
+            if store is not None:
+                store.save(i, outcome)  # kept at once: a later crash does not lose it
             prog.update(len(outcomes), failed=n_failed)
 
         def stop() -> bool:
             return prog.stop_requested
 
-        if not case_list:
+        run_cases = [case_list[i] for i in todo]
+        if not run_cases:
             pass
         elif mode == "inline":
-            _run_inline(task, case_list, done, stop)
+            _run_inline(task, run_cases, done, stop)
         elif mode == "processes":
             ctx = multiprocessing.get_context(mp_context)
-            _run_pool(task, case_list, min(n_workers, len(case_list)), ctx, done, stop)
+            _run_pool(task, run_cases, min(n_workers, len(run_cases)), ctx, done, stop)
         else:
-            _run_dask(task, case_list, scheduler, done, stop)
+            _run_dask(task, run_cases, scheduler, done, stop)
     wall = time.perf_counter() - t0
+    missing = len(case_list) - len(outcomes)
+    if store is not None and missing and progress:
+        print(f"proxops: {description} stopped with {missing} of {len(case_list)} cases not "
+              f"run; the finished ones are kept in {store.folder}: continue with --resume "
+              f"{checkpoint_dir} (the same options)", file=sys.stderr, flush=True)
 
     records = []
     for i, case in enumerate(case_list):
@@ -254,7 +440,8 @@ def run_campaign(
                         "traceback": tb, "wall_s": wall_s})
     if out_dir is not None:
         info = {"mode": mode, "workers": None if mode == "dask" else n_workers,
-                "scheduler": scheduler if isinstance(scheduler, str) else None, "wall_s": wall}
+                "scheduler": scheduler if isinstance(scheduler, str) else None, "wall_s": wall,
+                "resumed_cases": len(case_list) - len(todo)}
         write_campaign(out_dir, records, info)
     return records
 
