@@ -138,8 +138,15 @@ def test_another_study_and_a_folder_without_checkpoints_are_refused(tmp_path: Pa
     with pytest.raises(InputError, match=r"^campaign = 'nrho-location': .* is 'nrho-mc'"):
         run_campaign(_task, _cases(2), workers=1, progress=False, checkpoint_dir=tmp_path,
                      resume=True, description="nrho-location")
-    with pytest.raises(InputError, match="already holds the checkpoints of a campaign"):
-        run_campaign(_task, _cases(2), workers=1, progress=False, checkpoint_dir=tmp_path)
+    # a new campaign over the folder replaces the old checkpoints (the CLI refuses the folder
+    # before, unless --overwrite): nothing of the old one is read back by a later resume
+    run_campaign(_task, _cases(1, gain=5.0), workers=1, progress=False, checkpoint_dir=tmp_path)
+    assert [p.name for p in (tmp_path / CHECKPOINTS).glob("ckpt-*.json")] == [
+        f"ckpt-{0:012d}.json"]
+    CALLS.clear()
+    run_campaign(_task, _cases(1, gain=5.0), workers=1, progress=False,
+                 checkpoint_dir=tmp_path, resume=True)
+    assert CALLS == []
     with pytest.raises(InputError, match="holds no campaign to resume"):
         run_campaign(_task, _cases(2), workers=1, progress=False,
                      checkpoint_dir=tmp_path / "empty", resume=True)
@@ -187,3 +194,96 @@ def test_a_killed_campaign_resumes_to_the_uninterrupted_records(tmp_path: Path) 
     docs = [json.loads((tmp_path / f / "campaign.json").read_text()) for f in ("full", "killed")]
     assert _comparable(docs[0]["records"]) == _comparable(docs[1]["records"])
     assert docs[1]["resumed_cases"] == 3 and docs[0]["resumed_cases"] == 0
+
+
+# --- every sweep through the CLI ---------------------------------------------------------------
+
+SWEEPS = ["ibs-mc", "ibs-roa", "hovering-eccentricity", "hovering-min-impulse",
+          "hovering-saturation", "nrho-mc", "nrho-location", "rendezvous-mc",
+          "eros-inclination", "eros-insertion", "eros-constellation"]
+
+
+def test_every_sweep_has_resume() -> None:
+    from proxops.cli import build_parser
+
+    parser = build_parser()
+    sweeps = next(a for a in parser._subparsers._group_actions[0].choices["sweep"]
+                  ._subparsers._group_actions if hasattr(a, "choices")).choices
+    assert sorted(sweeps) == sorted(SWEEPS)  # a new sweep must be listed here (and resume)
+    for name in SWEEPS:
+        args = parser.parse_args(["sweep", name, "--resume", "DIR"])
+        assert args.resume == "DIR", name
+
+
+@pytest.mark.parametrize("sweep", SWEEPS)
+def test_resume_of_a_folder_without_a_campaign_is_refused_before_any_work(
+        sweep: str, tmp_path: Path, capsys) -> None:
+    from proxops.cli import main
+
+    (tmp_path / "x.txt").write_text("not a campaign")
+    assert main(["sweep", sweep, "--resume", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert f"--resume = {str(tmp_path)!r}: holds no campaign to resume" in err
+    assert main(["sweep", sweep, "--resume", str(tmp_path), "--out", str(tmp_path)]) == 2
+    assert "drop --out/--overwrite" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.txt"]  # untouched
+
+
+def test_an_existing_sweep_folder_is_refused_naming_resume(tmp_path: Path, capsys) -> None:
+    from proxops.cli import main
+
+    (tmp_path / "campaign.json").write_text("{}")
+    assert main(["sweep", "nrho-location", "--cases", "2", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "continue it with --resume" in err and "--overwrite" in err
+
+
+def test_a_killed_sweep_resumes_to_the_uninterrupted_campaign(tmp_path: Path, monkeypatch,
+                                                              capsys) -> None:
+    """`proxops sweep nrho-location`: stopped hard in its third case (an exception no case
+    catches: the process would die there), then `--resume`: only the third case runs, and
+    the records and the study summary equal those of an uninterrupted run."""
+    import proxops.scenarios.nrho.sweep as sweep
+    from proxops.cli import main
+
+    real = sweep.location_task
+    ran: list[float] = []
+
+    def dying(case):
+        if case["orbit_fraction"] > 0.5:
+            raise KeyboardInterrupt  # not an Exception: the campaign does not record it
+        ran.append(case["orbit_fraction"])
+        return real(case)
+
+    def counting(case):
+        ran.append(case["orbit_fraction"])
+        return real(case)
+
+    base = ["sweep", "nrho-location", "--cases", "3", "--workers", "1", "--quiet"]
+    assert main([*base, "--out", str(tmp_path / "full")]) == 0
+    monkeypatch.setattr(sweep, "location_task", dying)
+    assert main([*base, "--out", str(tmp_path / "cut")]) == 130
+    assert not (tmp_path / "cut" / "campaign.json").exists()
+    monkeypatch.setattr(sweep, "location_task", counting)
+    ran.clear()
+    assert main([*base, "--resume", str(tmp_path / "cut")]) == 0
+    assert ran == [2 / 3]  # cases 0 and 1 were read back, not run
+    full, cut = (json.loads((tmp_path / f / "campaign.json").read_text()) for f in ("full", "cut"))
+    assert _comparable(cut["records"]) == _comparable(full["records"])
+    assert cut["resumed_cases"] == 2
+    assert ((tmp_path / "cut" / "study_summary.json").read_text()
+            == (tmp_path / "full" / "study_summary.json").read_text())
+    assert (tmp_path / "cut" / "report.html").is_file()
+    # another scenario file, or another number of cases, is refused naming the field
+    capsys.readouterr()
+    toml = tmp_path / "other.toml"
+    toml.write_text('name = "impulsive"\n[controller]\ndt_s = 600.0\n')
+    ran.clear()
+    assert main([*base, "--config", str(toml), "--resume", str(tmp_path / "cut")]) == 2
+    err = capsys.readouterr().err
+    assert "cases[0].scenario.controller.dt_s = 600.0: differs from the campaign in" in err
+    assert "(540.0)" in err and "--out " + str(tmp_path / "cut") in err  # how it was started
+    assert main(["sweep", "nrho-location", "--cases", "4", "--workers", "1",
+                 "--resume", str(tmp_path / "cut")]) == 2
+    assert "cases = 4: the campaign in" in capsys.readouterr().err
+    assert ran == []

@@ -38,9 +38,10 @@ as it arrives in this process, to ``<checkpoint_dir>/checkpoints/`` (:data:`CHEC
                               tuples; the record's ``config_hash`` is the case's hash)
 
 A campaign that dies midway (a kill, a crash, Ctrl-C, a lost client under Dask) thus keeps
-every case it finished. ``resume=True`` runs the same campaign again over that folder: it
-first compares the description and every case with ``campaign-inputs.json`` and refuses a
-difference with an :class:`~proxops.validation.InputError` naming the first differing field
+every case it finished; a new campaign over the folder replaces them. ``resume=True`` runs
+the same campaign again over that folder: it first compares the description and every case
+with ``campaign-inputs.json`` and refuses a difference with an
+:class:`~proxops.validation.InputError` naming the first differing field
 (``cases[3].scenario.controller.dt_s = 60.0: ...``) before any case runs; then the finished
 cases are read back instead of run, and the others (never started, cancelled, or failed: an
 error may be transient, e.g. a killed worker) run. The records returned are those of an
@@ -75,7 +76,7 @@ if TYPE_CHECKING:
     import pyarrow as pa
 
 __all__ = ["CHECKPOINTS", "MANIFEST", "campaign_table", "check_resumable", "default_workers",
-           "run_campaign", "write_campaign"]
+           "run_campaign", "set_command", "write_campaign"]
 
 CHECKPOINTS = "checkpoints"
 """Sub-folder of ``checkpoint_dir`` holding the finished cases' records."""
@@ -247,10 +248,23 @@ def check_resumable(folder: str | os.PathLike[str], field: str = "resume") -> Pa
     return path
 
 
+_COMMAND: list[str] | None = None
+
+
+def set_command(argv: Sequence[str] | None) -> None:
+    """Record the ``proxops`` arguments that started this process's campaigns (set by
+    ``proxops.cli.main``; a resume refused for other inputs quotes them)."""
+    global _COMMAND
+    _COMMAND = None if argv is None else [str(a) for a in argv]
+
+
 def _command_line() -> str:
-    """This process's command line, the program by its name (``proxops sweep nrho-mc ...``)."""
+    """The command that started the campaign: ``proxops ...`` as recorded by
+    :func:`set_command`, else this process's command line (the program by its name)."""
     import shlex
 
+    if _COMMAND is not None:
+        return shlex.join(["proxops", *_COMMAND])
     argv = [Path(sys.argv[0]).name if sys.argv and sys.argv[0] else "python", *sys.argv[1:]]
     return shlex.join(argv)
 
@@ -273,12 +287,13 @@ class _CaseStore:
         self.warned = False
 
     def start(self) -> None:
-        """A new campaign: refuse a folder holding another campaign's checkpoints, write the
-        manifest."""
+        """A new campaign: write the manifest (the checkpoints of an earlier campaign in the
+        folder are removed first, as its other outputs are replaced; the CLI refuses such
+        a folder before, unless --overwrite)."""
         manifest = self.folder / MANIFEST
-        if manifest.exists():
-            raise InputError("checkpoint_dir", str(self.campaign), "already holds the "
-                             "checkpoints of a campaign: resume it, or choose an empty folder")
+        manifest.unlink(missing_ok=True)  # first: old records without it are never read
+        for old in self.folder.glob("ckpt-*.*"):
+            old.unlink()
         self.folder.mkdir(parents=True, exist_ok=True)
         doc = {"format": _MANIFEST_FORMAT, "version": _MANIFEST_VERSION,
                "description": self.description, "n_cases": len(self.inputs),
@@ -295,6 +310,8 @@ class _CaseStore:
                              f"{_MANIFEST_VERSION} {_MANIFEST_FORMAT} file")
         started = doc.get("command") or "not recorded"
         again = f"resume with the options the campaign was started with ({started})"
+        if not isinstance(self.description, str):
+            raise InputError("description", self.description, "must be a string")
         if doc["description"] != self.description:
             raise InputError("campaign", self.description, f"the campaign in {self.campaign} "
                              f"is {doc['description']!r}: {again}")
@@ -305,7 +322,7 @@ class _CaseStore:
             if new != old:
                 diff = _first_difference(self.inputs[i], doc["cases"][i], f"cases[{i}]")
                 where, a, b = diff if diff is not None else (f"cases[{i}]", "?", "?")
-                raise InputError(where, _short(a), f"differs from the campaign in "
+                raise InputError(where, a, f"differs from the campaign in "
                                  f"{self.campaign} ({_short(b)}): {again}")
 
     def finished(self) -> dict[int, _Outcome]:
@@ -399,39 +416,48 @@ def run_campaign(
     todo = [i for i in range(len(case_list)) if i not in outcomes]
     t0 = time.perf_counter()
     n_failed = 0
-    with Progress(max(len(case_list), 1), description=description, unit="cases", scale=1.0,
-                  fields={"failed": "failed {}"}, quiet=not progress) as prog:
-        if outcomes:
-            prog.update(len(outcomes), failed=0)  # the rate and ETA count the new cases only
 
-        def done(j: int, outcome: _Outcome) -> None:  # j: index into todo
-            nonlocal n_failed
-            i = todo[j]
-            outcomes[i] = outcome
-            n_failed += outcome[1] is not None
-            if store is not None:
-                store.save(i, outcome)  # kept at once: a later crash does not lose it
-            prog.update(len(outcomes), failed=n_failed)
+    def kept() -> str:
+        return (f"{len(outcomes)} of {len(case_list)} cases are kept in {store.folder}: "
+                f"continue with --resume {checkpoint_dir} (the same options)")
 
-        def stop() -> bool:
-            return prog.stop_requested
+    try:
+        with Progress(max(len(case_list), 1), description=description, unit="cases", scale=1.0,
+                      fields={"failed": "failed {}"}, quiet=not progress) as prog:
+            if outcomes:
+                prog.update(len(outcomes), failed=0)  # the rate and ETA count the new cases only
 
-        run_cases = [case_list[i] for i in todo]
-        if not run_cases:
-            pass
-        elif mode == "inline":
-            _run_inline(task, run_cases, done, stop)
-        elif mode == "processes":
-            ctx = multiprocessing.get_context(mp_context)
-            _run_pool(task, run_cases, min(n_workers, len(run_cases)), ctx, done, stop)
-        else:
-            _run_dask(task, run_cases, scheduler, done, stop)
+            def done(j: int, outcome: _Outcome) -> None:  # j: index into todo
+                nonlocal n_failed
+                i = todo[j]
+                outcomes[i] = outcome
+                n_failed += outcome[1] is not None
+                if store is not None:
+                    store.save(i, outcome)  # kept at once: a later crash does not lose it
+                prog.update(len(outcomes), failed=n_failed)
+
+            def stop() -> bool:
+                return prog.stop_requested
+
+            run_cases = [case_list[i] for i in todo]
+            if not run_cases:
+                pass
+            elif mode == "inline":
+                _run_inline(task, run_cases, done, stop)
+            elif mode == "processes":
+                ctx = multiprocessing.get_context(mp_context)
+                _run_pool(task, run_cases, min(n_workers, len(run_cases)), ctx, done, stop)
+            else:
+                _run_dask(task, run_cases, scheduler, done, stop)
+    except KeyboardInterrupt:  # a second Ctrl-C: the finished cases are on disk
+        if store is not None:
+            print(f"proxops: {description} interrupted; {kept()}", file=sys.stderr, flush=True)
+        raise
     wall = time.perf_counter() - t0
     missing = len(case_list) - len(outcomes)
-    if store is not None and missing and progress:
-        print(f"proxops: {description} stopped with {missing} of {len(case_list)} cases not "
-              f"run; the finished ones are kept in {store.folder}: continue with --resume "
-              f"{checkpoint_dir} (the same options)", file=sys.stderr, flush=True)
+    if store is not None and missing:
+        print(f"proxops: {description} stopped with {missing} cases not run; {kept()}",
+              file=sys.stderr, flush=True)
 
     records = []
     for i, case in enumerate(case_list):

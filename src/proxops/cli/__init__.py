@@ -137,6 +137,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from proxops.report.html import set_invocation
 
     set_invocation(argv)  # the reports written by this command name it
+    from proxops.campaign.runner import set_command
+
+    set_command(argv)  # and so do the checkpoints of its campaigns (quoted by a resume)
     from proxops.numerics.compile_notice import ENV, CompileNotice
 
     notice, env_before = None, os.environ.get(ENV)

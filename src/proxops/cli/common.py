@@ -25,6 +25,7 @@ from proxops.validation import InputError
 __all__ = [
     "add_output_options",
     "add_scenario_options",
+    "campaign_folder",
     "check_output_dir",
     "check_scheduler",
     "count",
@@ -90,16 +91,21 @@ def add_scenario_options(p: argparse.ArgumentParser, presets: tuple[str, ...] | 
 
 
 def add_output_options(p: argparse.ArgumentParser, campaign: bool = False,
-                       default_out: str | None = None) -> None:
-    """``--out DIR``, ``--overwrite`` and ``--quiet``; with ``campaign``, ``--workers`` and
-    ``--scheduler``."""
+                       default_out: str | None = None, resume_help: str | None = None) -> None:
+    """``--out DIR``, ``--overwrite`` and ``--quiet``; with ``campaign``, ``--workers``,
+    ``--scheduler`` and ``--resume DIR`` (read by :func:`campaign_folder`)."""
     where = f" (default: {default_out})" if default_out else ""
     p.add_argument("--out", default=None, help=f"results folder{where}; refused if it already "
                    "holds results, unless --overwrite")
     p.add_argument("--overwrite", action="store_true",
                    help="replace the results already in --out")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar (on a terminal) or progress lines (in a log)")
     if campaign:
+        p.add_argument("--resume", default=None, metavar="DIR", help=resume_help or (
+            "continue the campaign in DIR (instead of --out): its finished cases are read "
+            "back, the others run; give the options it was started with (a difference is "
+            "refused)"))
         p.add_argument("--workers", type=count("--workers"), default=None,
                        help="local worker processes (default: the CPUs available)")
         p.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -109,6 +115,29 @@ def add_output_options(p: argparse.ArgumentParser, campaign: bool = False,
 def check_output_dir(path: str | Path, field: str = "--out") -> Path:
     """Fail before any work unless ``path`` is (or can be created as) a writable folder."""
     return check_writable_dir(field, path)
+
+
+def campaign_folder(args: argparse.Namespace, default_out: str) -> tuple[Path, bool]:
+    """A sweep's folder and whether it is resumed, checked before any work.
+
+    ``--resume DIR``: DIR must hold a campaign's checkpoints (``checkpoints/``, see
+    :mod:`proxops.campaign.runner`) and excludes ``--out`` / ``--overwrite``. Otherwise
+    ``--out`` (or ``default_out``) under the run-folder rule: a folder holding files is
+    refused, naming ``--resume`` and ``--overwrite``, or emptied with ``--overwrite``.
+    """
+    from proxops.campaign.runner import check_resumable
+    from proxops.sim.results import claim_output_dir
+
+    if args.resume is not None:
+        if args.out is not None or args.overwrite:
+            raise InputError("--resume", args.resume, "continues a campaign in its own "
+                             "folder: drop --out/--overwrite")
+        out = check_output_dir(args.resume, "--resume")
+        check_resumable(out, "--resume")
+        return out, True
+    out = check_output_dir(args.out or default_out)
+    claim_output_dir(out, overwrite=args.overwrite, resume=True)
+    return out, False
 
 
 def check_scheduler(address: str | None, timeout_s: float = SCHEDULER_CONNECT_TIMEOUT_S

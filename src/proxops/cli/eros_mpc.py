@@ -10,6 +10,7 @@ import argparse
 
 from proxops.cli.common import (
     add_output_options,
+    campaign_folder,
     check_output_dir,
     check_output_file,
     check_scheduler,
@@ -174,15 +175,16 @@ def _sweep(args: argparse.Namespace) -> int:
 
     base = load_eros_sweep_base(args.config)
     shared_settings(base, args.navigation)  # its rules before the output folder is claimed
-    out = check_output_dir(args.out or f"results/{args.study}")
+    out, resume = campaign_folder(args, f"results/{args.study}")
     check_scheduler(args.scheduler)
-    claim_output_dir(out, overwrite=args.overwrite)
-    if args.scheduler is not None:  # the workers write runs/<case>: give them the full path
-        out = out.absolute()
+    # the cases name their run folders runs/<case>: absolute, so that Dask workers (in their
+    # own folders) write them there and a resume from another folder has the same cases
+    out = out.absolute()
     records, _ = run_eros_sweep(args.study, out, days=args.days, workers=args.workers,
                                 scheduler=args.scheduler, inclinations=incs,
                                 progress=not args.quiet, navigation=args.navigation,
-                                satellites=sats, variants=variants, a0_km=radii, base=base)
+                                satellites=sats, variants=variants, a0_km=radii, base=base,
+                                resume=resume)
     failed = sum(r["error"] is not None for r in records)
     print(f"{len(records)} runs, {failed} failed; study_summary.json in {out}")
     from proxops.cli.study_reports import print_study_report

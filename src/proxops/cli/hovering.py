@@ -11,6 +11,7 @@ import argparse
 from proxops.cli.common import (
     add_output_options,
     add_scenario_options,
+    campaign_folder,
     check_output_dir,
     check_output_file,
     check_scheduler,
@@ -74,11 +75,11 @@ def _sweep(args: argparse.Namespace) -> int:
     from proxops.scenarios.hovering import load_scenario, run_hovering_sweep
 
     scenario = load_scenario(args.config, args.preset)
-    out = check_output_dir(args.out or f"results/{args.study}")
+    out, resume = campaign_folder(args, f"results/{args.study}")  # --overwrite empties it
     check_scheduler(args.scheduler)
     records, _ = run_hovering_sweep(args.study, scenario, out, workers=args.workers,
                                     scheduler=args.scheduler, cases=args.cases,
-                                    progress=not args.quiet, overwrite=args.overwrite)
+                                    progress=not args.quiet, resume=resume)
     failed = sum(r["error"] is not None for r in records)
     print(f"{len(records)} cases, {failed} failed; figures in {out}")
     from proxops.cli.study_reports import print_study_report

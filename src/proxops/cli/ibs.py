@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 
 from proxops.cli.common import (
     add_output_options,
     add_scenario_options,
+    campaign_folder,
     check_output_dir,
     check_output_file,
     check_scheduler,
@@ -22,7 +24,7 @@ from proxops.cli.common import (
     print_bench,
     status_line,
 )
-from proxops.sim.results import RunInterrupted, claim_output_dir, output_dir, to_jsonable
+from proxops.sim.results import RunInterrupted, output_dir, to_jsonable
 from proxops.validation import InputError
 
 __all__ = ["register"]
@@ -117,37 +119,38 @@ def _register_mc(verbs) -> None:
                    help="base random seed (default 1)")
     p.add_argument("--days", type=number("--days", gt=0.0), default=None,
                    help="simulated-time limit per case [days]")
-    p.add_argument("--resume", default=None, metavar="DIR",
-                   help="continue the campaign in DIR (unfinished cases from their checkpoints)")
     p.add_argument("--com-scale", type=number("--com-scale", ge=0.0, le=1.9), default=1.0,
                    help="scale of the sampled target COM offset (1: the paper's ~2-m bound, "
                         "0: none; default 1)")
-    add_output_options(p, campaign=True, default_out="results/ibs-mc-<scenario>")
+    add_output_options(p, campaign=True, default_out="results/ibs-mc-<scenario>",
+                       resume_help="continue the campaign in DIR (instead of --out): finished "
+                       "cases are read back, unfinished ones continue from their mission "
+                       "checkpoints; give the options it was started with")
     p.set_defaults(func=_sweep_mc)
 
 
 def _sweep_mc(args: argparse.Namespace) -> int:
+    from proxops.campaign.runner import CHECKPOINTS, MANIFEST
     from proxops.scenarios.ibs_deorbit.config import load_scenario
     from proxops.scenarios.ibs_deorbit.montecarlo import run_mc_sweep
 
     scenario = load_scenario(args.config, args.preset)
     check_scheduler(args.scheduler)
-    if args.resume is not None:
-        if args.out is not None or args.overwrite:
-            raise InputError("--resume", args.resume, "continues a campaign in its own folder: "
-                             "drop --out/--overwrite")
+    resume = False
+    legacy = (args.resume is not None and not args.out and not args.overwrite
+              and (Path(args.resume) / "cases").is_dir()
+              and not (Path(args.resume) / CHECKPOINTS / MANIFEST).exists())
+    if legacy:  # a campaign of an earlier version (no checkpoints/): its case folders resume
         out = check_output_dir(args.resume, "--resume")
-        if not (out / "cases").is_dir():
-            raise InputError("--resume", args.resume, "holds no ibs-mc campaign")
     else:
-        out = check_output_dir(args.out or f"results/ibs-mc-{scenario.name}")
-        claim_output_dir(out, overwrite=args.overwrite, resume=True)
-    if args.scheduler is not None:  # Dask workers run in their own folders: give them the path
-        out = out.absolute()
+        out, resume = campaign_folder(args, f"results/ibs-mc-{scenario.name}")
+    # the cases name their folders cases/case-NNNN: absolute, so that Dask workers (in their
+    # own folders) write them there and a resume from another folder has the same cases
+    out = out.absolute()
     _, dist = run_mc_sweep(scenario, out, runs=args.runs, seed=args.seed,
                            max_days=args.days, workers=args.workers,
                            scheduler=args.scheduler, progress=not args.quiet,
-                           com_scale=args.com_scale)
+                           com_scale=args.com_scale, resume=resume)
     print(json.dumps(dist, indent=1))
     print(f"results: {out}")
     return 0 if dist["failed"] == 0 and dist["constraint_violations_total"] == 0 else 1
@@ -242,11 +245,11 @@ def _sweep_roa(args: argparse.Namespace) -> int:
     from proxops.scenarios.ibs_deorbit.sweep import run_roa_sweep
 
     scenario = load_scenario(args.config, args.preset)
-    out = check_output_dir(args.out or "results/ibs-roa")
+    out, resume = campaign_folder(args, "results/ibs-roa")  # --overwrite empties it
     check_scheduler(args.scheduler)
     records, fig = run_roa_sweep(scenario, out, n_points=args.points, orbits=args.orbits,
                                  workers=args.workers, scheduler=args.scheduler,
-                                 progress=not args.quiet, overwrite=args.overwrite)
+                                 progress=not args.quiet, resume=resume)
     ok = [r for r in records if r["error"] is None]
     conv = sum(r["result"]["converged"] for r in ok)
     feas = sum(r["result"]["converged"] and r["result"]["feasible_from_start"] for r in ok)

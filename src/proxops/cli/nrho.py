@@ -12,6 +12,7 @@ import json
 from proxops.cli.common import (
     add_output_options,
     add_scenario_options,
+    campaign_folder,
     check_output_dir,
     check_output_file,
     check_scheduler,
@@ -113,11 +114,11 @@ def _mc(args: argparse.Namespace) -> int:
     from proxops.scenarios.nrho.sweep import run_mc
 
     sc = load_scenario(args.config, _preset(args))
-    out = check_output_dir(args.out or f"results/nrho-mc-{sc.name}")
+    out, resume = campaign_folder(args, f"results/nrho-mc-{sc.name}")
     check_scheduler(args.scheduler)
-    claim_output_dir(out, overwrite=args.overwrite)
     _records, summary = run_mc(sc, out, args.runs, workers=args.workers,
-                              scheduler=args.scheduler, progress=not args.quiet)
+                              scheduler=args.scheduler, progress=not args.quiet,
+                              resume=resume)
     print(json.dumps({k: summary[k] for k in ("runs", "failed", "robust", "nominal")
                       if k in summary}, indent=2))
     print(f"results: {out}")
@@ -133,11 +134,11 @@ def _location(args: argparse.Namespace) -> int:
 
     sc = load_scenario(args.config, args.preset,
                        {"simulation": {"linear_truth": True}, "mishaps": {"enabled": False}})
-    out = check_output_dir(args.out or "results/nrho-location")
+    out, resume = campaign_folder(args, "results/nrho-location")
     check_scheduler(args.scheduler)
-    claim_output_dir(out, overwrite=args.overwrite)
     _records, summary = run_location_study(sc, out, args.cases, workers=args.workers,
-                                          scheduler=args.scheduler, progress=not args.quiet)
+                                          scheduler=args.scheduler, progress=not args.quiet,
+                                          resume=resume)
     print(json.dumps(summary, indent=2))
     print(f"results: {out}")
     from proxops.cli.study_reports import print_study_report

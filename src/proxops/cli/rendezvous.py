@@ -131,19 +131,19 @@ def _run(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace) -> int:
     import sys
 
+    from proxops.cli.common import campaign_folder
     from proxops.scenarios.rendezvous.run import plan_from_file
     from proxops.scenarios.rendezvous.sweep import run_monte_carlo
-    from proxops.sim.results import claim_output_dir
 
     scenario = _scenario(args)
-    out = check_output_dir(args.out or f"results/rendezvous-mc-{scenario.name}")
+    # the run-folder rule (or the folder to resume), before the NLP
+    out, resume = campaign_folder(args, f"results/rendezvous-mc-{scenario.name}")
     check_scheduler(args.scheduler)
-    claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before the NLP
     plan = plan_from_file(scenario, args.plan) if args.plan else None
     try:
         records, study = run_monte_carlo(scenario, out, runs=args.runs, workers=args.workers,
                                          scheduler=args.scheduler, progress=not args.quiet,
-                                         plan=plan)
+                                         plan=plan, resume=resume)
     except _planning_errors() as exc:
         print(f"proxops: error: {exc}", file=sys.stderr)
         return 2

@@ -229,11 +229,13 @@ def claim_output_dir(path: str | os.PathLike[str], *, overwrite: bool = False,
 
 @contextlib.contextmanager
 def output_dir(path: str | os.PathLike[str], *, overwrite: bool = False,
-               field: str = "out") -> Iterator[Path]:
-    """The output folder of a sweep: refused if it holds files (unless ``overwrite``), created
-    on entry, and removed again if the body fails before anything was written into it."""
+               field: str = "out", resume: bool = False) -> Iterator[Path]:
+    """The output folder of a sweep: refused if it holds files (unless ``overwrite``, or
+    ``resume``: the folder of a campaign being continued, kept as it is), created on entry,
+    and removed again if the body fails before anything was written into it."""
     p = Path(path)
-    _claim(p, field, overwrite, resume=False)
+    if not resume:
+        _claim(p, field, overwrite, resume=False)
     existed = p.exists()
     p.mkdir(parents=True, exist_ok=True)
     try:

@@ -136,7 +136,8 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
                    navigation: str = "perfect", satellites: tuple[int, ...] = (3, 6, 9),
                    variants: tuple[str, ...] | None = None,
                    a0_km: tuple[float, ...] | None = None,
-                   base: ErosRunConfig | None = None) -> tuple[list[dict], dict]:
+                   base: ErosRunConfig | None = None, resume: bool = False
+                   ) -> tuple[list[dict], dict]:
     """Run a study; writes ``campaign.json``/``.parquet`` and ``study_summary.json``.
 
     ``base`` (e.g. a scenario file's, :func:`proxops.scenarios.eros.scenario_file.
@@ -149,7 +150,8 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
     ``variants`` selects a subset of the study's controller variants (default all; e.g.
     ("learning", "keplerian") is Table 6.5 without the u_n-free column). The cases run
     inclination by inclination (all variants of one i0, then the next), so that a study cut
-    short has complete learning / Keplerian pairs."""
+    short has complete learning / Keplerian pairs. ``resume`` continues the campaign in
+    ``out_dir`` (:func:`proxops.campaign.run_campaign`)."""
     if study not in STUDIES:
         raise InputError("study", study, f"must be one of {', '.join(STUDIES)}")
     if not 0 < days <= 60:
@@ -191,7 +193,8 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
         for c in cases:
             c["base"] = shared
     records = run_campaign(eros_case, cases, workers=workers, scheduler=scheduler,
-                           out_dir=out, progress=progress, description=study)
+                           out_dir=out, progress=progress, description=study,
+                           checkpoint_dir=out, resume=resume)
     summary: dict[str, Any] = {"study": study, "days": days, "navigation": navigation,
                                "shared_settings": shared,
                                "inclinations_deg": list(inclinations),

@@ -138,17 +138,19 @@ def study_summary(records: list[dict[str, Any]], acquired_only: bool = False
 def run_hovering_sweep(study: str, scenario: HoverScenario, out_dir: str | Path, *,
                        workers: int | None = None, scheduler: Any = None,
                        cases: int | None = None, progress: bool = True,
-                       controllers: tuple[str, ...] = CONTROLLERS, overwrite: bool = False
-                       ) -> tuple[list[dict[str, Any]], list[Path]]:
+                       controllers: tuple[str, ...] = CONTROLLERS, overwrite: bool = False,
+                       resume: bool = False) -> tuple[list[dict[str, Any]], list[Path]]:
     """Run ``study`` with ``cases`` values (default 50); returns (records, figure paths).
 
     ``out_dir`` must not hold files unless ``overwrite``; it is created only once the cases
-    are valid and removed again if the sweep fails before writing anything."""
+    are valid and removed again if the sweep fails before writing anything. ``resume``
+    continues the campaign in ``out_dir`` (:func:`proxops.campaign.run_campaign`)."""
 
     case_list = study_cases(study, scenario, 50 if cases is None else cases, controllers)
-    with output_dir(out_dir, overwrite=overwrite) as out:
+    with output_dir(out_dir, overwrite=overwrite, resume=resume) as out:
         records = run_campaign(hover_task, case_list, workers=workers, scheduler=scheduler,
-                               out_dir=None, progress=progress, description=study)
+                               out_dir=None, progress=progress, description=study,
+                               checkpoint_dir=out, resume=resume)
         return records, _write_study(study, scenario, out, case_list, records, workers)
 
 

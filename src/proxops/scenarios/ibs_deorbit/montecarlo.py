@@ -201,9 +201,13 @@ def distribution_table(dist: dict[str, Any]) -> list[dict[str, Any]]:
 
 def run_mc_sweep(scenario: IbsScenario, out_dir: str | Path, *, runs: int = 20, seed: int = 1,
                  max_days: float | None = None, workers: int | None = None,
-                 scheduler: Any = None, progress: bool = True, com_scale: float = 1.0
-                 ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Run the campaign into ``out_dir``; returns (records, distribution summary)."""
+                 scheduler: Any = None, progress: bool = True, com_scale: float = 1.0,
+                 resume: bool = False) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Run the campaign into ``out_dir``; returns (records, distribution summary).
+
+    ``resume`` continues the campaign in ``out_dir``: finished cases are read back from
+    ``checkpoints/`` (:func:`proxops.campaign.run_campaign`), the others continue from their
+    mission checkpoints in ``cases/``."""
     from proxops.campaign import write_campaign
     from proxops.report.html import build_report
 
@@ -211,7 +215,8 @@ def run_mc_sweep(scenario: IbsScenario, out_dir: str | Path, *, runs: int = 20, 
     out.mkdir(parents=True, exist_ok=True)
     cases = mc_cases(scenario, runs, out, seed=seed, max_days=max_days, com_scale=com_scale)
     records = run_campaign(mc_task, cases, workers=workers, scheduler=scheduler, out_dir=None,
-                           progress=progress, description="ibs-mc")
+                           progress=progress, description="ibs-mc", checkpoint_dir=out,
+                           resume=resume)
     slim = []
     for rec in records:
         r = dict(rec)

@@ -128,16 +128,18 @@ def roa_figure(records: list[dict[str, Any]], X: Any, path: str | Path,
 
 def run_roa_sweep(scenario: IbsScenario, out_dir: str | Path, *, n_points: int = 12,
                   orbits: float = 1.0, workers: int | None = None, scheduler: Any = None,
-                  progress: bool = True, overwrite: bool = False
+                  progress: bool = True, overwrite: bool = False, resume: bool = False
                   ) -> tuple[list[dict[str, Any]], Path]:
     """Run the sweep, write ``campaign.parquet``/``campaign.json`` and ``fig16_roa.png``.
 
     ``out_dir`` must not hold files unless ``overwrite``; it is created once the cases are
-    valid and removed again if the sweep fails before writing anything."""
+    valid and removed again if the sweep fails before writing anything. ``resume`` continues
+    the campaign in ``out_dir`` (:func:`proxops.campaign.run_campaign`)."""
     cases = roa_cases(scenario, n_points=n_points, orbits=orbits)
-    with output_dir(out_dir, overwrite=overwrite) as out:
+    with output_dir(out_dir, overwrite=overwrite, resume=resume) as out:
         records = run_campaign(roa_task, cases, workers=workers, scheduler=scheduler,
-                               out_dir=None, progress=progress, description="ibs-roa")
+                               out_dir=None, progress=progress, description="ibs-roa",
+                               checkpoint_dir=out, resume=resume)
         return records, _write_roa(scenario, out, records, n_points, orbits)
 
 

@@ -127,8 +127,9 @@ def _mc_summary(records: list[dict]) -> dict[str, Any]:
 
 def run_mc(scenario: NrhoScenario, out_dir: str | Path, runs: int = 100,
            workers: int | None = None, scheduler: Any = None, progress: bool = True,
-           seed0: int = 1000) -> tuple[list[dict], dict[str, Any]]:
-    """The Monte Carlo of both controllers (see the module docstring)."""
+           seed0: int = 1000, resume: bool = False) -> tuple[list[dict], dict[str, Any]]:
+    """The Monte Carlo of both controllers (see the module docstring); ``resume`` continues
+    the campaign in ``out_dir`` (:func:`proxops.campaign.run_campaign`)."""
     from proxops.scenarios.nrho.figures import mc_figure, mc_trajectories_figure
 
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
@@ -136,7 +137,8 @@ def run_mc(scenario: NrhoScenario, out_dir: str | Path, runs: int = 100,
     cases = [{"scenario": scenario.to_dict(), "seed": seed0 + i} for i in range(runs)]
     out = Path(out_dir)
     records = run_campaign(mc_task, cases, workers=workers, scheduler=scheduler,
-                           out_dir=out, progress=progress, description="nrho-mc")
+                           out_dir=out, progress=progress, description="nrho-mc",
+                           checkpoint_dir=out, resume=resume)
     summary = _mc_summary(records)
     summary["scenario"] = scenario.name
     summary["seeds"] = [seed0, seed0 + runs - 1]
@@ -180,8 +182,10 @@ def location_task(case: dict[str, Any]) -> dict[str, Any]:
 
 def run_location_study(scenario: NrhoScenario, out_dir: str | Path, cases: int = 24,
                        workers: int | None = None, scheduler: Any = None,
-                       progress: bool = True) -> tuple[list[dict], dict[str, Any]]:
-    """The Fig. 4.3-4.4 study (see the module docstring)."""
+                       progress: bool = True, resume: bool = False
+                       ) -> tuple[list[dict], dict[str, Any]]:
+    """The Fig. 4.3-4.4 study (see the module docstring); ``resume`` continues the campaign
+    in ``out_dir``."""
     from proxops.report.figures import new_figure, save_figure
     from proxops.scenarios.nrho.figures import location_figure
 
@@ -193,7 +197,8 @@ def run_location_study(scenario: NrhoScenario, out_dir: str | Path, cases: int =
     task_cases = [{"scenario": sc, "orbit_fraction": float(f), "x0": x0} for f in fr]
     out = Path(out_dir)
     records = run_campaign(location_task, task_cases, workers=workers, scheduler=scheduler,
-                           out_dir=out, progress=progress, description="nrho-location")
+                           out_dir=out, progress=progress, description="nrho-location",
+                           checkpoint_dir=out, resume=resume)
     rows = [r["result"] for r in records if r["error"] is None and r["result"].get("ok")]
     peri = [r for r in rows if abs(r["orbit_fraction"] - 0.5) < 1e-9]
     apo = [r for r in rows if abs(r["orbit_fraction"]) < 1e-9]

@@ -140,8 +140,12 @@ def study_summary(scenario: RendezvousScenario, plan_summary: dict[str, Any],
 
 def run_monte_carlo(scenario: RendezvousScenario, out_dir: str | Path, runs: int = 100,
                     workers: int | None = None, scheduler: Any = None, progress: bool = True,
-                    seed0: int | None = None, plan=None) -> tuple[list[dict], dict]:
-    """Plan once, run ``runs`` realizations, write the campaign, study summary and figures."""
+                    seed0: int | None = None, plan=None, resume: bool = False
+                    ) -> tuple[list[dict], dict]:
+    """Plan once, run ``runs`` realizations, write the campaign, study summary and figures.
+
+    ``resume`` continues the campaign in ``out_dir`` (:func:`proxops.campaign.run_campaign`;
+    the plan is computed again and must be the same)."""
     from proxops.scenarios.rendezvous.run import plan_mission
 
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
@@ -158,7 +162,8 @@ def run_monte_carlo(scenario: RendezvousScenario, out_dir: str | Path, runs: int
               "plan_dv": plan.nlp.plan.dv.tolist(), "plan_c": plan.nlp.plan.c.tolist()}
              for i in range(runs)]
     records = run_campaign(rendezvous_mc_task, cases, workers=workers, scheduler=scheduler,
-                           progress=progress, description=f"rendezvous MC ({scenario.name})")
+                           progress=progress, description=f"rendezvous MC ({scenario.name})",
+                           checkpoint_dir=out, resume=resume)
     for r in records:  # keep the campaign files small: the plan is in study_summary
         r["params"] = {"seed": r["params"]["seed"]}
     write_campaign(out, records, {"scenario": scenario.name, "plan": ps})
