@@ -424,8 +424,8 @@ def run_campaign(
     try:
         with Progress(max(len(case_list), 1), description=description, unit="cases", scale=1.0,
                       fields={"failed": "failed {}"}, quiet=not progress) as prog:
-            if outcomes:
-                prog.update(len(outcomes), failed=0)  # the rate and ETA count the new cases only
+            # the first update sets the start of the rate and ETA: the cases run now
+            prog.update(len(outcomes), failed=0)
 
             def done(j: int, outcome: _Outcome) -> None:  # j: index into todo
                 nonlocal n_failed

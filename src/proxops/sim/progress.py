@@ -2,8 +2,17 @@
 
 :class:`Progress` wraps :mod:`rich.progress`: a bar over simulated time (shown in days by
 default), custom fields (``alt 512.3 km``), the rate in simulated units per wall-clock second,
-elapsed time and ETA. It draws on stderr and only when stderr is a terminal and ``quiet`` is
-false; otherwise it prints nothing. Updates are cheap (the display is refreshed at most every
+elapsed time and ETA. It draws on stderr when stderr is a terminal and ``quiet`` is false.
+
+When stderr is not a terminal (a batch job's log, ``nohup``, a pipe) and ``quiet`` is false, it
+writes plain lines instead, one at a time and never more often than every ``log_interval_s``
+(30 s) and ``log_fraction`` (5 %) of the total together, plus one every ``heartbeat_s``
+(10 min) while nothing finishes, and a last line at the end of a run that wrote any or lasted
+``log_interval_s``::
+
+    ibs-mc: 7/20 cases (35 %), failed 0, 1.2 cases/min, elapsed 0:05:50, eta 0:10:50
+
+A short run therefore writes nothing. Updates are cheap (the display is refreshed at most every
 ``refresh_s`` seconds), so calling :meth:`Progress.update` every step is fine.
 
 Used as a context manager, it installs a SIGINT handler (main thread only) that turns the first
@@ -19,9 +28,10 @@ Ctrl-C raises ``KeyboardInterrupt`` as usual. The previous handler is restored o
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from types import FrameType
 from typing import Any
 
@@ -56,6 +66,14 @@ class Progress:
     whole:
         Show the progress as whole numbers (``3/8 cases``); default: when ``scale`` is 1 and
         ``total`` is an integer (counters such as finished cases).
+    log_interval_s, log_fraction, heartbeat_s:
+        The plain lines written when the stream is not a terminal: a line once both
+        ``log_interval_s`` have passed and ``log_fraction`` of ``total`` was completed since
+        the last line, or once ``heartbeat_s`` have passed.
+    stream:
+        Where the plain lines go (default: the console's file, else ``sys.stderr``).
+    clock:
+        The wall clock in seconds (default ``time.monotonic``; tests pass a fake one).
 
     The bar shows one rate (displayed units per wall-clock second, or per minute when below
     one per second) and an ETA.
@@ -74,6 +92,11 @@ class Progress:
         handle_sigint: bool = True,
         refresh_s: float = 0.1,
         whole: bool | None = None,
+        log_interval_s: float = 30.0,
+        log_fraction: float = 0.05,
+        heartbeat_s: float = 600.0,
+        stream: Any = None,
+        clock: Callable[[], float] | None = None,
     ) -> None:
         self.total = require_positive("total", total)
         self.scale = require_positive("scale", scale)
@@ -100,11 +123,20 @@ class Progress:
         self._last_refresh = 0.0
         self._previous_handler: Any = None
         self._installed = False
-        self.enabled = False
+        self.enabled = False  # the bar is drawn (a terminal)
+        self.logging = False  # plain lines are written (not a terminal)
+        self.log_interval_s = require_positive("log_interval_s", log_interval_s)
+        self.log_fraction = require_positive("log_fraction", log_fraction)
+        self.heartbeat_s = require_positive("heartbeat_s", heartbeat_s)
+        self._stream = stream
+        self._clock = clock or time.monotonic
+        self._lines = 0
+        self._last_log_t = 0.0
+        self._last_log_completed = 0.0
 
     # context management
     def __enter__(self) -> Progress:
-        self._start_wall = time.monotonic()
+        self._start_wall = self._clock()
         if self.handle_sigint and threading.current_thread() is threading.main_thread():
             self._previous_handler = signal.getsignal(signal.SIGINT)
             signal.signal(signal.SIGINT, self._on_sigint)
@@ -113,11 +145,16 @@ class Progress:
             self._start_display()
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type: Any, *exc: object) -> None:
         try:
             if self._rich is not None:
                 self._push()
                 self._rich.stop()
+            if self.logging and (self._lines or self._clock() - self._start_wall
+                                 >= self.log_interval_s):
+                end = ("done" if self.completed >= self.total and exc_type is None else
+                       f"ended by {exc_type.__name__}" if exc_type is not None else "stopped")
+                self._log(f" ({end})")
         finally:
             self._rich = None
             if self._installed:
@@ -135,7 +172,11 @@ class Progress:
         from rich.progress import Progress as RichProgress
 
         console = self._console if self._console is not None else Console(stderr=True)
-        if not console.is_terminal:
+        if not console.is_terminal:  # a log file or a pipe: plain lines, now and then
+            if self._stream is None:
+                self._stream = console.file if self._console is not None else sys.stderr
+            self.logging = True
+            self._last_log_t = self._start_wall
             return
         total = self.total * self.scale
         done_fmt = (f"{{task.completed:.0f}}/{total:.0f} {self.unit}" if self.whole
@@ -165,6 +206,9 @@ class Progress:
         if self._rich is not None:
             self._rich.console.print("[yellow]stop requested: finishing the step and "
                                      "checkpointing (Ctrl-C again to abort)")
+        elif self.logging:
+            print(f"{self.description}: stop requested: finishing the step and checkpointing "
+                  "(Ctrl-C again to abort)", file=self._stream, flush=True)
 
     def request_stop(self) -> None:
         """Ask the loop to stop (same as one Ctrl-C)."""
@@ -178,9 +222,17 @@ class Progress:
             self._values.update(values)
         if self._start_completed is None:
             self._start_completed = completed
+        if self.logging:
+            now = self._clock()
+            since = now - self._last_log_t
+            step = (completed - self._last_log_completed) / self.total
+            if (since >= self.log_interval_s and step >= self.log_fraction) \
+                    or since >= self.heartbeat_s:
+                self._log()
+            return
         if self._rich is None:
             return
-        now = time.monotonic()
+        now = self._clock()
         if now - self._last_refresh >= self.refresh_s:
             self._last_refresh = now
             self._push()
@@ -191,7 +243,7 @@ class Progress:
 
     def rate(self) -> float:
         """Displayed units per wall-clock second since the first update."""
-        elapsed = time.monotonic() - self._start_wall
+        elapsed = self._clock() - self._start_wall
         start = self._start_completed or 0.0
         return (self.completed - start) * self.scale / elapsed if elapsed > 0 else 0.0
 
@@ -213,6 +265,26 @@ class Progress:
                     parts.append(f"{name}={self._values[name]!r}")
         return "  ".join(parts)
 
+    def line(self) -> str:
+        """The plain progress line: done / total, percent, fields, rate, elapsed, ETA."""
+        total = self.total * self.scale
+        done = min(self.completed, self.total) * self.scale
+        count = f"{done:.0f}/{total:.0f}" if self.whole else f"{done:.2f}/{total:.2f}"
+        parts = [f"{count} {self.unit} ({100.0 * done / total:.0f} %)"]
+        parts += [p for p in (self._extra(), self.rate_text()) if p]
+        elapsed = self._clock() - self._start_wall
+        parts.append(f"elapsed {_hms(elapsed)}")
+        r = self.rate()
+        if done < total:
+            parts.append(f"eta {_hms((total - done) / r)}" if r > 0.0 else "eta ?")
+        return f"{self.description}: " + ", ".join(parts)
+
+    def _log(self, suffix: str = "") -> None:
+        print(self.line() + suffix, file=self._stream, flush=True)
+        self._lines += 1
+        self._last_log_t = self._clock()
+        self._last_log_completed = self.completed
+
     def _push(self) -> None:
         self._rich.update(
             self._task,
@@ -220,3 +292,9 @@ class Progress:
             rate=self.rate_text(),
             extra=self._extra(),
         )
+
+
+def _hms(seconds: float) -> str:
+    """``H:MM:SS`` of a duration in seconds."""
+    s = round(max(float(seconds), 0.0))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
