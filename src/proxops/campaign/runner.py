@@ -184,23 +184,67 @@ def _run_pool(task, cases, workers, ctx, done, stop) -> None:
         suspects.sort()
 
 
+_WORKER_TIMER: Any = None  # a Dask worker process's CompileTimer (installed by its first case)
+COMPILE_REPORT_S = 1.0
+"""A Dask worker's compilation during one case is reported on the client from this long."""
+
+
+def _execute_on_worker(task: Task, case: dict[str, Any]) -> tuple[_Outcome, float, str]:
+    """:func:`_execute` on a Dask worker, with the seconds numba spent compiling during the
+    case and the worker's name (its own output goes to its log, not to the client)."""
+    global _WORKER_TIMER
+    if _WORKER_TIMER is None:
+        from proxops.numerics.compile_notice import CompileTimer
+
+        _WORKER_TIMER = CompileTimer().install()
+    _WORKER_TIMER.take()
+    outcome = _execute(task, case)
+    try:
+        from distributed import get_worker
+
+        name = str(get_worker().address)
+    except (ImportError, ValueError):
+        name = f"pid {os.getpid()}"
+    return outcome, _WORKER_TIMER.take(), name
+
+
+def _say(text: str) -> None:
+    print(f"proxops: {text}", file=sys.stderr, flush=True)
+
+
 def _run_dask(task, cases, scheduler, done, stop) -> None:
     try:
         from distributed import Client, as_completed
     except ImportError as exc:  # pragma: no cover - dask is a test dependency
         raise InputError("scheduler", scheduler, "needs dask[distributed] (pip install "
                          "'proxops[dask]')") from exc
+    from proxops.numerics.compile_notice import ENV
+
+    notice = os.environ.get(ENV) == "1"  # set by the CLI unless --quiet
     own = isinstance(scheduler, str)
     client = Client(scheduler) if own else scheduler
+    reported: set[str] = set()
     try:
-        futures = client.map(_execute, [task] * len(cases), cases, pure=False)
+        futures = client.map(_execute_on_worker, [task] * len(cases), cases, pure=False)
+        if notice:
+            n = len(client.scheduler_info().get("workers", {}))
+            _say(f"{len(cases)} cases sent to the Dask scheduler ({n} workers now); a worker "
+                 "whose numba cache is cold compiles the numerical kernels in its first case "
+                 "(a minute or more, said in the worker's log, not here: warm each worker "
+                 "first, docs/CLUSTER.md step 2); the compilation each worker reports back is "
+                 "printed here")
         index = {fut.key: i for i, fut in enumerate(futures)}
         for fut in as_completed(futures):
             i = index[fut.key]
             try:
-                outcome = fut.result()
+                outcome, compile_s, worker = fut.result()
             except Exception as exc:  # KilledWorker, deserialisation errors, ...
-                outcome = _failure(exc)
+                outcome, compile_s, worker = _failure(exc), 0.0, ""
+            if notice and compile_s >= COMPILE_REPORT_S and worker not in reported:
+                reported.add(worker)
+                _say(f"Dask worker {worker} spent {compile_s:.0f} s of a case compiling "
+                     "numerical kernels (a cold numba cache there; its next cases load them "
+                     "from it)")
             done(i, outcome)
             if stop():
                 client.cancel([f for f in futures if not f.done()])

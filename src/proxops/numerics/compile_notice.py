@@ -10,7 +10,10 @@ virtual-environment install), else in numba's user-wide cache (``~/.cache/numba`
 event for a function of ``proxops`` (numba emits none when it loads a kernel from the cache).
 ``proxops.cli.main`` installs it and sets :data:`ENV`, so that the worker processes a local
 campaign spawns install it too (:func:`install_from_environment`, called by their initializer).
-This module imports numba only when a notice is installed.
+A Dask worker's output goes to its own log, not to the submitting terminal: there
+:class:`CompileTimer` measures the compilation time of each case instead, and the campaign
+runner reports it on the client. This module imports numba only when a notice or a timer is
+installed.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ENV", "CompileNotice", "install_from_environment"]
+__all__ = ["ENV", "CompileNotice", "CompileTimer", "install_from_environment"]
 
 ENV = "PROXOPS_COMPILE_NOTICE"
 """Environment variable: when "1", :func:`install_from_environment` installs a notice."""
@@ -102,3 +105,63 @@ def install_from_environment() -> CompileNotice | None:
     if os.environ.get(ENV) != "1":
         return None
     return CompileNotice(worker=True).install()
+
+
+class CompileTimer:
+    """Wall time numba spends compiling proxops kernels in this process (cache hits: none).
+
+    Counts the outermost ``numba:compile`` events of functions of ``proxops`` (their nested
+    compilations are inside them); :meth:`take` returns the seconds since the last call.
+    """
+
+    def __init__(self, clock: Any = None) -> None:
+        import time
+
+        self._clock = clock or time.perf_counter
+        self._depth = 0
+        self._t0 = 0.0
+        self._total = 0.0
+        self._listener: Any = None
+
+    def _start(self, dispatcher: Any) -> None:
+        func = getattr(dispatcher, "py_func", None)
+        if self._depth or str(getattr(func, "__module__", "")).startswith("proxops"):
+            if self._depth == 0:
+                self._t0 = self._clock()
+            self._depth += 1
+
+    def _end(self) -> None:
+        if self._depth:
+            self._depth -= 1
+            if self._depth == 0:
+                self._total += self._clock() - self._t0
+
+    def take(self) -> float:
+        """The compilation seconds since the previous call (or the install)."""
+        total, self._total = self._total, 0.0
+        return total
+
+    def install(self) -> CompileTimer:
+        """Register with numba's event system (imports numba)."""
+        from numba.core import event
+
+        timer = self
+
+        class _Listener(event.Listener):
+            def on_start(self, ev: Any) -> None:
+                timer._start((ev.data or {}).get("dispatcher"))
+
+            def on_end(self, ev: Any) -> None:
+                timer._end()
+
+        self._listener = _Listener()
+        event.register("numba:compile", self._listener)
+        return self
+
+    def uninstall(self) -> None:
+        """Unregister (tests)."""
+        if self._listener is not None:
+            from numba.core import event
+
+            event.unregister("numba:compile", self._listener)
+            self._listener = None

@@ -1,0 +1,83 @@
+"""Dask workers compile on first use: the client says so (QA round 4, focus 3).
+
+A Dask worker's stderr goes to its own log. The runner therefore says once, on the client,
+that workers may compile on their first case, and prints the compilation time each worker
+measured (numerics.compile_notice.CompileTimer) and sent back with its case.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from proxops.campaign import run_campaign
+from proxops.numerics.compile_notice import ENV, CompileTimer
+
+distributed = pytest.importorskip("distributed")
+
+_COMPILED: dict = {}
+
+
+def _probe():
+    """A numba function of a module named ``proxops_...`` (the timer counts proxops kernels
+    only), compiled on its first call in each process."""
+    import numba as nb
+
+    if "f" not in _COMPILED:
+        ns: dict = {"__name__": "proxops_probe_dask"}
+        exec("def f(x):\n    return 2.0 * x + 1.0\n", ns)
+        _COMPILED["f"] = nb.njit(ns["f"])
+    return _COMPILED["f"]
+
+
+def compiling_task(case: dict) -> dict:
+    return {"y": float(_probe()(float(case["x"])))}
+
+
+def test_the_timer_counts_the_compilation_of_proxops_kernels_only() -> None:
+    import numba as nb
+
+    timer = CompileTimer().install()
+    try:
+        ns: dict = {"__name__": "proxops_probe_timer"}
+        exec("def g(x):\n    return x - 3.0\n", ns)
+        assert nb.njit(ns["g"])(4.0) == 1.0
+        first = timer.take()
+        assert first > 0.0 and timer.take() == 0.0  # take() resets
+        other = nb.njit(lambda x: x * 5.0)  # a function of this test module: not counted
+        assert other(1.0) == 5.0
+        assert timer.take() == 0.0
+    finally:
+        timer.uninstall()
+
+
+def test_the_client_reports_a_workers_first_use_compilation(monkeypatch, capsys) -> None:
+    import proxops.campaign.runner as runner
+
+    monkeypatch.setenv(ENV, "1")  # what the CLI sets without --quiet
+    monkeypatch.setattr(runner, "COMPILE_REPORT_S", 1e-6)  # the probe compiles in well < 1 s
+    monkeypatch.setattr(runner, "_WORKER_TIMER", None)
+    _COMPILED.clear()
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        records = run_campaign(compiling_task, [{"x": i} for i in range(3)],
+                               scheduler=cluster.scheduler_address, progress=False)
+        err = capsys.readouterr().err
+        # the worker is warm now: a second campaign compiles nothing, and nothing is said
+        run_campaign(compiling_task, [{"x": 5}], scheduler=cluster.scheduler_address,
+                     progress=False)
+        warm = capsys.readouterr().err
+    assert [r["result"]["y"] for r in records] == [1.0, 3.0, 5.0]
+    assert "3 cases sent to the Dask scheduler (1 workers now)" in err
+    assert "warm each worker first, docs/CLUSTER.md" in err
+    reports = [ln for ln in err.splitlines() if "s of a case compiling numerical kernels" in ln]
+    assert len(reports) == 1 and reports[0].startswith("proxops: Dask worker ")  # once
+    assert "1 cases sent" in warm and "compiling numerical kernels" not in warm
+    # --quiet (no ENV): nothing on the client
+    monkeypatch.delenv(ENV)
+    _COMPILED.clear()
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        run_campaign(compiling_task, [{"x": 1}], scheduler=cluster.scheduler_address,
+                     progress=False)
+    assert capsys.readouterr().err == ""
+    runner._WORKER_TIMER.uninstall()
