@@ -175,8 +175,8 @@ def _sweep(args: argparse.Namespace) -> int:
 
     base = load_eros_sweep_base(args.config)
     shared_settings(base, args.navigation)  # its rules before the output folder is claimed
+    check_scheduler(args.scheduler)  # before the folder is claimed (or emptied)
     out, resume = campaign_folder(args, f"results/{args.study}")
-    check_scheduler(args.scheduler)
     # the cases name their run folders runs/<case>: absolute, so that Dask workers (in their
     # own folders) write them there and a resume from another folder has the same cases
     out = out.absolute()

@@ -75,8 +75,8 @@ def _sweep(args: argparse.Namespace) -> int:
     from proxops.scenarios.hovering import load_scenario, run_hovering_sweep
 
     scenario = load_scenario(args.config, args.preset)
+    check_scheduler(args.scheduler)  # before the folder is claimed (or emptied)
     out, resume = campaign_folder(args, f"results/{args.study}")  # --overwrite empties it
-    check_scheduler(args.scheduler)
     records, _ = run_hovering_sweep(args.study, scenario, out, workers=args.workers,
                                     scheduler=args.scheduler, cases=args.cases,
                                     progress=not args.quiet, resume=resume)

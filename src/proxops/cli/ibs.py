@@ -245,8 +245,8 @@ def _sweep_roa(args: argparse.Namespace) -> int:
     from proxops.scenarios.ibs_deorbit.sweep import run_roa_sweep
 
     scenario = load_scenario(args.config, args.preset)
+    check_scheduler(args.scheduler)  # before the folder is claimed (or emptied)
     out, resume = campaign_folder(args, "results/ibs-roa")  # --overwrite empties it
-    check_scheduler(args.scheduler)
     records, fig = run_roa_sweep(scenario, out, n_points=args.points, orbits=args.orbits,
                                  workers=args.workers, scheduler=args.scheduler,
                                  progress=not args.quiet, resume=resume)

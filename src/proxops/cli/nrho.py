@@ -114,8 +114,8 @@ def _mc(args: argparse.Namespace) -> int:
     from proxops.scenarios.nrho.sweep import run_mc
 
     sc = load_scenario(args.config, _preset(args))
+    check_scheduler(args.scheduler)  # before the folder is claimed (or emptied)
     out, resume = campaign_folder(args, f"results/nrho-mc-{sc.name}")
-    check_scheduler(args.scheduler)
     _records, summary = run_mc(sc, out, args.runs, workers=args.workers,
                               scheduler=args.scheduler, progress=not args.quiet,
                               resume=resume)
@@ -134,8 +134,8 @@ def _location(args: argparse.Namespace) -> int:
 
     sc = load_scenario(args.config, args.preset,
                        {"simulation": {"linear_truth": True}, "mishaps": {"enabled": False}})
+    check_scheduler(args.scheduler)  # before the folder is claimed (or emptied)
     out, resume = campaign_folder(args, "results/nrho-location")
-    check_scheduler(args.scheduler)
     _records, summary = run_location_study(sc, out, args.cases, workers=args.workers,
                                           scheduler=args.scheduler, progress=not args.quiet,
                                           resume=resume)

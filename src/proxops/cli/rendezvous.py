@@ -137,8 +137,8 @@ def _sweep(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
     # the run-folder rule (or the folder to resume), before the NLP
+    check_scheduler(args.scheduler)  # before the folder is claimed (or emptied)
     out, resume = campaign_folder(args, f"results/rendezvous-mc-{scenario.name}")
-    check_scheduler(args.scheduler)
     plan = plan_from_file(scenario, args.plan) if args.plan else None
     try:
         records, study = run_monte_carlo(scenario, out, runs=args.runs, workers=args.workers,
