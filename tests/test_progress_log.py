@@ -122,6 +122,7 @@ def test_the_campaign_runner_logs_to_stderr_when_it_is_not_a_terminal(capsys,
     err = capsys.readouterr().err
     assert re.search(r"^probe: [1-3]/4 cases \(\d+ %\), failed 0, .*, eta ", err, re.M), err
     assert re.search(r"^probe: 4/4 cases \(100 %\), .*\(done\)$", err, re.M), err
+    assert len(re.findall(r"^probe: 4/4 ", err, re.M)) == 1  # the end is said once
     run_campaign(_square, [{"x": i} for i in range(4)], workers=1, description="probe",
                  progress=False)
     assert capsys.readouterr().err == ""

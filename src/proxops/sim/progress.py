@@ -223,6 +223,8 @@ class Progress:
         if self._start_completed is None:
             self._start_completed = completed
         if self.logging:
+            if completed >= self.total:  # the last line (on exit) says it
+                return
             now = self._clock()
             since = now - self._last_log_t
             step = (completed - self._last_log_completed) / self.total
