@@ -130,3 +130,15 @@ def test_the_campaign_runner_logs_to_stderr_when_it_is_not_a_terminal(capsys,
 
 def _square(case: dict) -> dict:
     return {"y": case["x"] ** 2}
+
+
+def test_the_end_is_said_once() -> None:
+    buf, clock = io.StringIO(), Clock()
+    with _progress(2, buf, clock, description="d", unit="cases", scale=1.0) as p:
+        p.update(0)
+        for k in (1, 2):
+            clock.t += 40.0
+            p.update(k)
+    lines = buf.getvalue().splitlines()
+    assert lines == ["d: 1/2 cases (50 %), 1.5 cases/min, elapsed 0:00:40, eta 0:00:40",
+                     "d: 2/2 cases (100 %), 1.5 cases/min, elapsed 0:01:20 (done)"]
