@@ -287,3 +287,23 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_campaign(tmp_path: Path, mo
                  "--resume", str(tmp_path / "cut")]) == 2
     assert "cases = 4: the campaign in" in capsys.readouterr().err
     assert ran == []
+
+
+def test_resume_on_dask(tmp_path: Path) -> None:
+    """The records are written by the submitting process, whatever runs the cases."""
+    distributed = pytest.importorskip("distributed")
+    log = tmp_path / "log"
+    log.mkdir()
+    cases = [{**c, "log": str(log)} for c in _cases(3)]
+    full = run_campaign(_task, cases, workers=1, progress=False)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        run_campaign(_task, cases, scheduler=cluster.scheduler_address, progress=False,
+                     checkpoint_dir=tmp_path / "c")
+        (tmp_path / "c" / CHECKPOINTS / f"ckpt-{2:012d}.json").unlink()
+        for p in log.iterdir():
+            p.unlink()
+        resumed = run_campaign(_task, cases, scheduler=cluster.scheduler_address,
+                               progress=False, checkpoint_dir=tmp_path / "c", resume=True)
+    assert sorted(p.name for p in log.iterdir()) == ["ran-2"]
+    assert _comparable(resumed) == _comparable(full)
