@@ -81,3 +81,47 @@ def test_the_client_reports_a_workers_first_use_compilation(monkeypatch, capsys)
                      progress=False)
     assert capsys.readouterr().err == ""
     runner._WORKER_TIMER.uninstall()
+
+
+def other_code_on_workers() -> dict:
+    """``code_fingerprint`` as a worker with another proxops would answer (the in-process
+    workers of the test cluster run on the event loop's thread, not the main one)."""
+    import threading
+
+    import proxops.campaign.runner as runner
+
+    fp = dict(runner._FINGERPRINT or {}) or dict(_REAL_FINGERPRINT())
+    if threading.current_thread() is not threading.main_thread():
+        fp["sources"] = "0123456789abcdef"
+    return fp
+
+
+def _REAL_FINGERPRINT() -> dict:
+    import proxops.campaign.runner as runner
+
+    runner._FINGERPRINT = None
+    return runner.code_fingerprint()
+
+
+def test_a_cluster_running_other_code_is_refused_before_anything_is_written(
+        monkeypatch, tmp_path) -> None:
+    import proxops.campaign.runner as runner
+    from proxops.validation import InputError
+
+    fp = runner.code_fingerprint()
+    assert set(fp) == {"proxops", "sources", "numba", "numpy", "python"}
+    assert len(fp["sources"]) == 16
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        # the same code: accepted
+        records = run_campaign(compiling_task, [{"x": 1}], scheduler=cluster.scheduler_address,
+                               progress=False)
+        assert records[0]["result"] == {"y": 3.0}
+        monkeypatch.setattr(runner, "code_fingerprint", other_code_on_workers)
+        with pytest.raises(InputError) as err:
+            run_campaign(compiling_task, [{"x": 1}], scheduler=cluster.scheduler_address,
+                         progress=False, checkpoint_dir=tmp_path / "c")
+    assert err.value.field == "scheduler"
+    assert f"sources 0123456789abcdef (here {fp['sources']})" in str(err.value)
+    assert "docs/CLUSTER.md, step 1" in str(err.value)
+    assert not (tmp_path / "c").exists()  # refused before the campaign wrote anything

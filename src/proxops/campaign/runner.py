@@ -212,46 +212,91 @@ def _say(text: str) -> None:
     print(f"proxops: {text}", file=sys.stderr, flush=True)
 
 
-def _run_dask(task, cases, scheduler, done, stop) -> None:
+_FINGERPRINT: dict[str, str] | None = None
+
+
+def code_fingerprint() -> dict[str, str]:
+    """What the results depend on besides the inputs: the proxops version and the SHA-256 of
+    its ``*.py`` and ``*.toml`` files, and the numba, numpy and Python versions (computed once
+    per process; module level: Dask runs it on every worker)."""
+    global _FINGERPRINT
+    if _FINGERPRINT is None:
+        import hashlib
+        import platform
+
+        import numba
+
+        import proxops
+
+        root = Path(proxops.__file__).resolve().parent
+        digest = hashlib.sha256()
+        for path in sorted(p for ext in ("*.py", "*.toml") for p in root.rglob(ext)):
+            digest.update(path.relative_to(root).as_posix().encode() + b"\0")
+            digest.update(path.read_bytes())
+        _FINGERPRINT = {"proxops": proxops.__version__, "sources": digest.hexdigest()[:16],
+                        "numba": numba.__version__, "numpy": np.__version__,
+                        "python": platform.python_version()}
+    return _FINGERPRINT
+
+
+def _dask_client(scheduler: Any) -> tuple[Any, bool]:
+    """A connected ``distributed.Client`` and whether this call opened it."""
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError as exc:  # pragma: no cover - dask is a test dependency
         raise InputError("scheduler", scheduler, "needs dask[distributed] (pip install "
                          "'proxops[dask]')") from exc
+    own = isinstance(scheduler, str)
+    return (Client(scheduler) if own else scheduler), own
+
+
+def _check_workers(client: Any, scheduler: Any) -> None:
+    """Refuse a cluster whose workers run other code than this process (a worker with another
+    proxops runs other code silently): every connected worker's :func:`code_fingerprint`
+    must equal ours. Workers that join later are not checked."""
+    mine = code_fingerprint()
+    theirs = client.run(code_fingerprint)
+    for worker, fp in sorted(theirs.items()):
+        if fp != mine:
+            diff = ", ".join(f"{k} {fp.get(k)} (here {v})" for k, v in mine.items()
+                             if fp.get(k) != v)
+            where = scheduler if isinstance(scheduler, str) else str(scheduler)
+            raise InputError("scheduler", where, f"worker {worker} runs other software: "
+                             f"{diff}; install the same proxops, numba, numpy and Python on "
+                             "every worker (docs/CLUSTER.md, step 1)")
+
+
+def _run_dask(task, cases, client, done, stop) -> None:
+    from distributed import as_completed
+
     from proxops.numerics.compile_notice import ENV
 
     notice = os.environ.get(ENV) == "1"  # set by the CLI unless --quiet
-    own = isinstance(scheduler, str)
-    client = Client(scheduler) if own else scheduler
     reported: set[str] = set()
-    try:
-        futures = client.map(_execute_on_worker, [task] * len(cases), cases, pure=False)
-        if notice:
-            n = len(client.scheduler_info().get("workers", {}))
-            _say(f"{len(cases)} cases sent to the Dask scheduler ({n} workers now); a worker "
-                 "whose numba cache is cold compiles the numerical kernels in its first case "
-                 "(a minute or more, said in the worker's log, not here: warm each worker "
-                 "first, docs/CLUSTER.md step 2); the compilation each worker reports back is "
-                 "printed here")
-        index = {fut.key: i for i, fut in enumerate(futures)}
-        for fut in as_completed(futures):
-            i = index[fut.key]
-            try:
-                outcome, compile_s, worker = fut.result()
-            except Exception as exc:  # KilledWorker, deserialisation errors, ...
-                outcome, compile_s, worker = _failure(exc), 0.0, ""
-            if notice and compile_s >= COMPILE_REPORT_S and worker not in reported:
-                reported.add(worker)
-                _say(f"Dask worker {worker} spent {compile_s:.0f} s of a case compiling "
-                     "numerical kernels (a cold numba cache there; its next cases load them "
-                     "from it)")
-            done(i, outcome)
-            if stop():
-                client.cancel([f for f in futures if not f.done()])
-                return
-    finally:
-        if own:
-            client.close()
+    futures = client.map(_execute_on_worker, [task] * len(cases), cases, pure=False)
+    if notice:
+        n = len(client.scheduler_info().get("workers", {}))
+        _say(f"{len(cases)} cases sent to the Dask scheduler ({n} workers now); a worker "
+             "whose numba cache is cold compiles the numerical kernels in its first case "
+             "(a minute or more, said in the worker's log, not here: warm each worker "
+             "first, docs/CLUSTER.md step 2); the compilation each worker reports back is "
+             "printed here")
+    index = {fut.key: i for i, fut in enumerate(futures)}
+    for fut in as_completed(futures):
+        i = index[fut.key]
+        try:
+            outcome, compile_s, worker = fut.result()
+        except Exception as exc:  # KilledWorker, deserialisation errors, ...
+            outcome, compile_s, worker = _failure(exc), 0.0, ""
+        if notice and compile_s >= COMPILE_REPORT_S and worker not in reported:
+            reported.add(worker)
+            _say(f"Dask worker {worker} spent {compile_s:.0f} s of a case compiling "
+                 "numerical kernels (a cold numba cache there; its next cases load them "
+                 "from it)")
+        done(i, outcome)
+        if stop():
+            client.cancel([f for f in futures if not f.done()])
+            return
 
 
 # ---------------------------------------------------------------------------------------------
@@ -447,6 +492,36 @@ def run_campaign(
     elif resume:
         raise InputError("resume", resume, "needs checkpoint_dir (the campaign's folder)")
 
+    client, own_client = None, False
+    if mode == "dask":  # the cluster is checked before anything is written
+        client, own_client = _dask_client(scheduler)
+    try:
+        if client is not None:
+            _check_workers(client, scheduler)
+        outcomes, wall, read_back = _run_cases(task, case_list, store, resume, progress,
+                                               description, checkpoint_dir, mode, n_workers,
+                                               mp_context, client)
+    finally:
+        if own_client:
+            client.close()
+
+    records = []
+    for i, case in enumerate(case_list):
+        result, error, tb, wall_s = outcomes.get(i, ({}, _CANCELLED, None, float("nan")))
+        records.append({"case_index": i, "params": case, "result": result, "error": error,
+                        "traceback": tb, "wall_s": wall_s})
+    if out_dir is not None:
+        info = {"mode": mode, "workers": None if mode == "dask" else n_workers,
+                "scheduler": scheduler if isinstance(scheduler, str) else None, "wall_s": wall,
+                "resumed_cases": read_back}
+        write_campaign(out_dir, records, info)
+    return records
+
+
+def _run_cases(task, case_list, store, resume, progress, description, checkpoint_dir, mode,
+               n_workers, mp_context, client) -> tuple[dict[int, _Outcome], float, int]:
+    """The body of :func:`run_campaign`: read back (resume), run the rest, keep each case;
+    returns the outcomes, the wall time and the number of cases read back."""
     outcomes: dict[int, _Outcome] = {}
     if store is not None and resume:
         store.verify()  # before any case runs: a different campaign is refused
@@ -492,7 +567,7 @@ def run_campaign(
                 ctx = multiprocessing.get_context(mp_context)
                 _run_pool(task, run_cases, min(n_workers, len(run_cases)), ctx, done, stop)
             else:
-                _run_dask(task, run_cases, scheduler, done, stop)
+                _run_dask(task, run_cases, client, done, stop)
     except KeyboardInterrupt:  # a second Ctrl-C: the finished cases are on disk
         if store is not None:
             print(f"proxops: {description} interrupted; {kept()}", file=sys.stderr, flush=True)
@@ -502,18 +577,7 @@ def run_campaign(
     if store is not None and missing:
         print(f"proxops: {description} stopped with {missing} cases not run; {kept()}",
               file=sys.stderr, flush=True)
-
-    records = []
-    for i, case in enumerate(case_list):
-        result, error, tb, wall_s = outcomes.get(i, ({}, _CANCELLED, None, float("nan")))
-        records.append({"case_index": i, "params": case, "result": result, "error": error,
-                        "traceback": tb, "wall_s": wall_s})
-    if out_dir is not None:
-        info = {"mode": mode, "workers": None if mode == "dask" else n_workers,
-                "scheduler": scheduler if isinstance(scheduler, str) else None, "wall_s": wall,
-                "resumed_cases": len(case_list) - len(todo)}
-        write_campaign(out_dir, records, info)
-    return records
+    return outcomes, wall, len(case_list) - len(todo)
 
 
 def _check_picklable(task: Task, cases: list[dict[str, Any]]) -> None:
