@@ -1,9 +1,11 @@
 """Every ``proxops ...`` line in the README and the user guides parses with the real CLI parser.
 
 The lines are taken from the fenced shell blocks of README.md, docs/TUTORIAL.md and
-docs/CLUSTER.md; nothing is run. ``[--a x | --b y]`` (optional, alternatives) and ``a|b|c``
-(one of) are expanded into every variant, so each spelling a reader may copy is checked. A
-renamed or misspelt flag, a removed study or a value its type refuses turns the test red.
+docs/CLUSTER.md, and from their inline code spans that hold a whole command (one with an
+option, no ``...`` and no placeholder in capitals such as ``SYSTEM``); nothing is run.
+``[--a x | --b y]`` (optional, alternatives) and ``a|b|c`` (one of) are expanded into every
+variant, so each spelling a reader may copy is checked. A renamed or misspelt flag, a removed
+study or a value its type refuses turns the test red.
 """
 
 from __future__ import annotations
@@ -37,6 +39,23 @@ def doc_commands(text: str) -> list[str]:
                 line.startswith("proxops ") or line.startswith("$ proxops ")):
             lines.append(line.removeprefix("$ ").split(" #")[0].strip())
     return lines
+
+
+_INLINE = re.compile(r"(?<!`)`(proxops [^`]+)`(?!`)")
+
+
+def inline_commands(text: str) -> list[str]:
+    """The whole ``proxops`` commands in the inline code spans of a Markdown text (a span may
+    wrap over lines); outlines (``proxops run SYSTEM ...``, ``proxops sweep``) are skipped."""
+    outside = re.sub(r"```.*?```", "", text, flags=re.S)  # fenced blocks: doc_commands
+    found = []
+    for span in _INLINE.findall(outside):
+        line = " ".join(span.split())
+        words = line.split()[1:]
+        if "..." in line or " --" not in line or any(w.isupper() for w in words):
+            continue
+        found.append(line)
+    return found
 
 
 def variants(line: str) -> list[list[str]]:
@@ -87,6 +106,11 @@ def _all() -> list[tuple[str, str]]:
             for line in doc_commands((ROOT / doc).read_text(encoding="utf-8"))]
 
 
+def _inline() -> list[tuple[str, str]]:
+    return [(doc, line) for doc in DOCS if (ROOT / doc).is_file()
+            for line in inline_commands((ROOT / doc).read_text(encoding="utf-8"))]
+
+
 def test_the_docs_hold_the_commands_a_newcomer_copies() -> None:
     found = {doc for doc, _ in _all()}
     assert found == set(DOCS), f"no proxops commands found in {set(DOCS) - found}"
@@ -100,6 +124,20 @@ def test_documented_command_parses(doc: str, line: str) -> None:
     for argv in variants(line):
         assert parse_error(argv) is None, f"{doc}: `proxops {' '.join(argv)}`: " \
                                           f"{parse_error(argv)}"
+
+
+@pytest.mark.parametrize(("doc", "line"), _inline())
+def test_inline_command_parses(doc: str, line: str) -> None:
+    for argv in variants(line):
+        assert parse_error(argv) is None, f"{doc} (inline): `proxops {' '.join(argv)}`: " \
+                                          f"{parse_error(argv)}"
+
+
+def test_inline_commands_are_found_across_line_breaks() -> None:
+    text = ("Run `proxops sweep eros-inclination\n--days 14 --workers 2` or `proxops run SYSTEM\n"
+            "...`; not `proxops sweep`, nor ``code`` blocks:\n```sh\nproxops run x --y\n```\n")
+    assert inline_commands(text) == ["proxops sweep eros-inclination --days 14 --workers 2"]
+    assert len(_inline()) >= 5  # the guides do hold inline commands
 
 
 def test_the_check_sees_a_misspelt_flag_and_expands_alternatives() -> None:
