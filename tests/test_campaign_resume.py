@@ -307,3 +307,31 @@ def test_resume_on_dask(tmp_path: Path) -> None:
                                progress=False, checkpoint_dir=tmp_path / "c", resume=True)
     assert sorted(p.name for p in log.iterdir()) == ["ran-2"]
     assert _comparable(resumed) == _comparable(full)
+
+
+@pytest.mark.parametrize("layout, resumed", [("legacy", False), ("checkpoints", True)])
+def test_ibs_mc_resumes_its_earlier_folders_too(tmp_path: Path, monkeypatch, layout,
+                                                resumed) -> None:
+    """An ibs-mc folder of an earlier version (case folders, no checkpoints/) resumes the old
+    way (its cases read back their own summaries: resume=False for the runner, folder kept);
+    one with checkpoints/ resumes through the runner."""
+    import proxops.scenarios.ibs_deorbit.montecarlo as mc
+    from proxops.cli import main
+
+    (tmp_path / "cases" / "case-0000").mkdir(parents=True)
+    (tmp_path / "cases" / "case-0000" / "summary.json").write_text("{}")
+    if layout == "checkpoints":
+        (tmp_path / CHECKPOINTS).mkdir()
+        (tmp_path / CHECKPOINTS / MANIFEST).write_text("{}")
+    seen = {}
+
+    def fake_sweep(scenario, out, **kw):
+        seen["out"], seen["resume"] = out, kw["resume"]
+        return [], {"failed": 0, "constraint_violations_total": 0}
+
+    monkeypatch.setattr(mc, "run_mc_sweep", fake_sweep)
+    monkeypatch.chdir(tmp_path.parent)
+    assert main(["sweep", "ibs-mc", "--preset", "quick", "--runs", "1", "--quiet",
+                 "--resume", tmp_path.name]) == 0
+    assert seen["resume"] is resumed and seen["out"] == tmp_path  # absolute
+    assert (tmp_path / "cases" / "case-0000" / "summary.json").read_text() == "{}"
