@@ -335,3 +335,25 @@ def test_ibs_mc_resumes_its_earlier_folders_too(tmp_path: Path, monkeypatch, lay
                  "--resume", tmp_path.name]) == 0
     assert seen["resume"] is resumed and seen["out"] == tmp_path  # absolute
     assert (tmp_path / "cases" / "case-0000" / "summary.json").read_text() == "{}"
+
+
+def _ctrl_c_in_case_1(case: dict) -> dict:
+    if case["k"] == 1:
+        os.kill(os.getpid(), signal.SIGINT)  # a first Ctrl-C: stop after this case
+    return _task(case)
+
+
+def test_a_first_ctrl_c_stops_says_how_to_continue_and_resume_runs_the_rest(
+        tmp_path: Path, capsys) -> None:
+    full = run_campaign(_task, _cases(), workers=1, progress=False)
+    stopped = run_campaign(_ctrl_c_in_case_1, _cases(), workers=1, progress=False,
+                           checkpoint_dir=tmp_path)
+    assert [r["error"] is None for r in stopped] == [True, True, False, False]
+    assert stopped[2]["error"].startswith("Cancelled")
+    err = capsys.readouterr().err
+    assert "campaign stopped with 2 cases not run; 2 of 4 cases are kept in" in err
+    assert f"continue with --resume {tmp_path}" in err
+    CALLS.clear()
+    resumed = run_campaign(_task, _cases(), workers=1, progress=False, checkpoint_dir=tmp_path,
+                           resume=True)
+    assert CALLS == [2, 3] and _comparable(resumed) == _comparable(full)
