@@ -4,6 +4,7 @@
     python examples/nrho_warm_start.py --mirror [--repeats 3]
         # the preset's start with and without warm_start_mirror, in alternation
     python examples/nrho_warm_start.py --tail   # the steps that set the p90, ~15 s CPU
+    python examples/nrho_warm_start.py --tail-starts   # other starts for those steps, ~25 s
 
 What it shows: for each ``controller.warm_start`` (``workspace``: the step's own workspace, i.e.
 the previous run's solve of the same step; ``shifted``: the previous step's optimal working set
@@ -20,7 +21,13 @@ records the robust programs of the preset's closed loops (seeds 1, 1000, 1001), 
 from fresh controllers without and with the mirror, and prints every step that needs > 100
 active-set iterations in either: the LOS rows in the optimal working set, the faces active
 at the final sample in step ``k - 1``'s optimal set (the start) and in step ``k``'s, and the
-final sample's tightening of the ``y`` and ``z`` face pairs. Prints Markdown tables.
+final sample's tightening of the ``y`` and ``z`` face pairs. ``--tail-starts`` re-plans the
+same recorded programs from other starting working sets (the preset's, i.e. the mirrored one,
+beside: step ``k - 1``'s set shifted one interval, empty (cold), unmirrored, the rows active
+or violated under step ``k - 1``'s plan shifted one interval (slack <= 0, 1, 10 m), and the
+unions of the preset's start with the last two), and the iterations of a second start tried
+after a first one stopped at an iteration budget ``B`` (budget + second start's iterations,
+from the same table). Prints Markdown tables.
 """
 
 from __future__ import annotations
@@ -99,14 +106,117 @@ def tail(seeds: tuple[int, ...] = (1, 1000, 1001)) -> list[dict]:
     return rows_out
 
 
+def tail_starts(seeds: tuple[int, ...] = (1, 1000, 1001),
+                budgets: tuple[int, ...] = (40, 60, 100)) -> dict:
+    """Active-set iterations of the recorded robust programs from other starting working sets
+    (module docstring): ``{(seed, k): {start: iterations}}``, printed for the steps the
+    preset's start needs > 60 iterations, with each start's mean / p90 / max over all."""
+    from dataclasses import replace
+
+    from proxops.control.chance import ImpulsiveChanceMpc
+    from proxops.scenarios.nrho import load_scenario, simulate
+    from proxops.scenarios.nrho.mission import model
+
+    sc = load_scenario(None, "impulsive")
+    m = model(sc)
+    ref, orig = m.mpc, m.mpc.plan
+    s = sc.controller.impulsive_settings()
+    mp = ImpulsiveChanceMpc(m.table, s, sc.cone)  # the preset (mirrored start)
+    alt = ImpulsiveChanceMpc(m.table, replace(s, warm_start_mirror=False), sc.cone)
+    nvf = 3 * (s.n_intervals + 1)
+    out: dict = {}
+
+    def from_start(a, kw, start):
+        alt._warm_working_set = lambda _k: start.copy()  # the start under test, as it is
+        p = alt.plan(*a, **kw)
+        return p.iterations if p.attempts[0] == "optimal" else p.iterations + 10_000
+
+    for seed in seeds:
+        calls: list = []
+
+        def rec(*a, _calls=calls, **kw):
+            _calls.append((a, kw))
+            return orig(*a, **kw)
+
+        ref.plan = rec
+        try:
+            simulate(sc, "robust", seed, record=False)
+        finally:
+            del ref.plan
+        mp._ws, prev_plan = None, None
+        for a, kw in calls:
+            k = a[0]
+            prev = None if mp._ws is None else mp._ws[1].copy()
+            start = None if prev is None else mp._warm_working_set(k)
+            if start is not None:
+                start = mp._mirrored(start, _final_bounds(mp, k, a))
+            p = mp.plan(*a, **kw)
+            if prev is not None:
+                c = {"preset (mirrored)": p.iterations}
+                sh = np.zeros_like(prev)
+                sh[:nvf - 3] = prev[3:nvf]
+                sh[nvf:prev.size - 5 * s.n_los] = prev[nvf + 5 * s.n_los:]
+                c["shifted"] = from_start(a, kw, sh)
+                c["cold"] = from_start(a, kw, np.zeros_like(prev))
+                c["unmirrored"] = from_start(a, kw, prev)
+                # rows active or violated under step k - 1's plan shifted one interval
+                dvp = np.zeros((s.n_intervals + 1, 3))
+                dvp[:-1] = prev_plan.control[1:]
+                be, scale, extra = alt._backend(k, "soft")
+                _f, _lo, up = alt._vectors(k, a[1], a[2], a[3], "soft", scale, extra)
+                slack = up - be.rows_full @ (dvp.ravel() / 1e-3)
+                for tol in (0.0, 1.0, 10.0):
+                    st = np.zeros_like(prev)
+                    st[nvf:] = slack <= tol
+                    c[f"plan rows, slack <= {tol:g} m"] = from_start(a, kw, st)
+                un = start.copy()
+                un[nvf:] |= (slack <= 0.0).astype(un.dtype)
+                c["preset + plan rows"] = from_start(a, kw, un)
+                un = start.copy()
+                un[nvf:] |= sh[nvf:]
+                c["preset + shifted"] = from_start(a, kw, un)
+                for b in budgets:
+                    for second in ("shifted", "cold"):
+                        it = c["preset (mirrored)"]
+                        c[f"budget {b}, then {second}"] = it if it <= b else b + c[second]
+                out[(seed, k)] = c
+            prev_plan = p
+    names = list(next(iter(out.values())))
+    heavy = [key for key, c in out.items() if c["preset (mirrored)"] > 60]
+    print("| start | " + " | ".join(f"{sd}/{k}" for sd, k in heavy)
+          + " | mean / p90 / max, all | steps > 100 |")
+    print("|---|" + "---|" * (len(heavy) + 2))
+    for n in names:
+        v = np.array([c[n] for c in out.values()])
+        print(f"| {n} | " + " | ".join(str(out[key][n]) for key in heavy)
+              + f" | {v.mean():.1f} / {np.percentile(v, 90):.0f} / {v.max()} | "
+              f"{int(np.sum(v > 100))} |")
+    return out
+
+
+def _final_bounds(mp, k: int, a: tuple) -> np.ndarray:
+    """The final sample's tightened row bounds ``b_s`` of step ``k`` (as ``plan`` computes
+    them for the mirror's prediction)."""
+    d = mp.step_data(k)
+    x, mean, cov = a[1], a[2], a[3]
+    mean = np.zeros(6) if mean is None else np.asarray(mean, float)
+    c = d.F @ x + d.Gdx @ mean
+    _be, scale, extra = mp._backend(k, "soft")
+    _f, _lo, up = mp._vectors(k, x, mean, cov, "soft", scale, extra, c)
+    return up[-5:] + mp.A @ c[-1]
+
+
 def main(argv: list[str] | None = None) -> list[dict]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mirror", action="store_true")
     ap.add_argument("--tail", action="store_true")
+    ap.add_argument("--tail-starts", action="store_true")
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args(argv)
     if a.tail:
         return tail()
+    if a.tail_starts:
+        return tail_starts()
     if a.mirror:
         cases = [("previous-step", m) for _ in range(a.repeats) for m in (False, True)]
     else:

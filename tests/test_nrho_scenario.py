@@ -110,7 +110,12 @@ def test_example_runs_short(monkeypatch):
                                        ({"controller": {"tightening_end": 1}}, "tightening_end"),
                                        ({"controller": {"warm_start": "hot"}}, "warm_start"),
                                        ({"controller": {"warm_start_mirror": 1}},
-                                        r"controller\.warm_start_mirror")])
+                                        r"controller\.warm_start_mirror"),
+                                       ({"controller": {"infeasible_action": "retry"}},
+                                        "infeasible_action"),
+                                       ({"controller": {"infeasible_action":
+                                                        "least-violation"}},
+                                        r"controller\.infeasible_action.*continuous only")])
 def test_bad_scenarios(bad, field):
     from proxops.validation import InputError
 
@@ -513,3 +518,66 @@ def test_effort_estimate_readings_example_records_the_estimators_input():
     assert np.allclose(m, run.est_mean[-1], rtol=1e-10, atol=1e-15)
     assert len(o["plans"]) == sc.controller.n_intervals
     assert np.isclose(np.abs(run.dv_cmd).sum(), run.metrics["dv_l1_m_s"], rtol=1e-12)
+
+
+def test_least_violation_plan_is_the_minimax_relaxation_by_lp():
+    """``infeasible_action = "least-violation"``: on the first failed program of a preset
+    non-robust continuous run (seed 1039, step 16: infeasible), the relaxation found by
+    bisection is the LP's minimax LOS violation (scipy HiGHS, an independent solver) to the
+    bisection's tolerance, and the plan returned satisfies the rows relaxed by it."""
+    from scipy.optimize import linprog
+
+    from proxops.scenarios.nrho.mission import model
+
+    sc = load_scenario(None, "continuous",
+                       {"controller": {"infeasible_action": "least-violation"}})
+    mpc = model(sc).mpc
+    orig, failed = mpc.plan, []
+
+    class _Stop(Exception):
+        pass
+
+    def spy(*a, **kw):
+        p = orig(*a, **kw)
+        if not p.ok and not kw.get("relax_m"):
+            failed.append(a)
+            raise _Stop
+        return p
+
+    mpc.plan = spy
+    try:
+        with pytest.raises(_Stop):
+            simulate(sc, "nominal", 1039, record=False)
+    finally:
+        del mpc.plan
+    k, x, mean, cov, u_state = failed[0]
+    lv, s = mpc.plan_least_violation(k, x, mean, cov, u_state)
+    q = mpc.qp_data(k, x, mean, cov, u_state)
+    C, lo, hi = q["C"], q["lower"], q["upper"]
+    n_los = mpc.n_samples * mpc.A.shape[0]
+    # LP: min t  s.t.  C_los z - t <= hi_los,  lo <= C_other z <= hi (equalities as such)
+    nz = C.shape[1]
+    eq = lo == hi
+    eq[:n_los] = False
+    ub_rows, ub_b = [], []
+    A_los = np.hstack([C[:n_los], -np.ones((n_los, 1))])
+    fin = np.isfinite(hi[:n_los])
+    ub_rows.append(A_los[fin])
+    ub_b.append(hi[:n_los][fin])
+    other = np.arange(n_los, C.shape[0])
+    other = other[~eq[other]]
+    for sign, bound in ((1.0, hi), (-1.0, lo)):
+        f2 = np.isfinite(bound[other])
+        ub_rows.append(np.hstack([sign * C[other[f2]], np.zeros((f2.sum(), 1))]))
+        ub_b.append(sign * bound[other[f2]])
+    res = linprog(np.r_[np.zeros(nz), 1.0], A_ub=np.vstack(ub_rows), b_ub=np.concatenate(ub_b),
+                  A_eq=np.hstack([C[eq], np.zeros((eq.sum(), 1))]), b_eq=hi[eq],
+                  bounds=[(None, None)] * nz + [(0, None)], method="highs")
+    assert res.status == 0
+    s_lp = res.x[-1]
+    assert s_lp > 0.1  # the program is infeasible, not a solver failure
+    assert lv.ok
+    assert s_lp - 1e-6 <= s <= s_lp * (1 + 2e-3) + 2e-3
+    r = C @ (lv.control.ravel() / 1e-6)  # control points in um/s^2, as qp_data
+    assert np.max(r[:n_los] - hi[:n_los] - s) <= 1e-6 * (1 + np.max(np.abs(hi[:n_los][fin])))
+    print(f"relaxation {s:.6g} m, LP {s_lp:.6g} m")

@@ -321,9 +321,11 @@ class ContinuousChanceMpc:
 
     def _vectors(self, k: int, x: np.ndarray, mean: np.ndarray | None,
                  cov: np.ndarray | None, u_state: np.ndarray | None,
-                 kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                 kind: str, relax_m: float = 0.0
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Linear cost and row bounds of step ``k`` (``z`` = control points in um/s^2); also
-        the state-dependent prediction ``c`` (4.38) of the LOS samples."""
+        the state-dependent prediction ``c`` (4.38) of the LOS samples. ``relax_m`` is added
+        to every LOS row's bound (:meth:`plan_least_violation`)."""
         s = self.settings
         mean = np.zeros(6) if mean is None else np.asarray(mean, float)
         d = self.step_data(k)
@@ -336,7 +338,7 @@ class ContinuousChanceMpc:
             if s.tightening_end == "t_f":
                 bt[late] = 0.0
             b = b + bt.ravel()
-        up_los = b - (c @ self.A.T).ravel()
+        up_los = b - (c @ self.A.T).ravel() + relax_m
         if s.horizon_end == "t_f":
             up_los = np.where(np.repeat(late, self.A.shape[0]), np.inf, up_los)
         umax = np.tile(np.asarray(s.u_max_m_s2) / _SU, self._Ku.shape[0] // 3)
@@ -364,10 +366,44 @@ class ContinuousChanceMpc:
         f, lo, hi, _c = self._vectors(k, x, mean, cov, u_state, kind)
         return {"H": self._hessian(k, kind), "f": f, "C": C, "lower": lo, "upper": hi}
 
+    def plan_least_violation(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
+                             cov: np.ndarray | None = None, u_state: np.ndarray | None = None,
+                             rel_tol: float = 1e-3, abs_tol_m: float = 1e-3,
+                             max_relax_m: float = 1e9) -> tuple[ChancePlan, float]:
+        """The least-violation plan of a step whose program failed (``infeasible_action =
+        "least-violation"``, notes 11.10 [AMB]).
+
+        The smallest uniform relaxation ``s >= 0`` [m] of the LOS rows, ``A_S x_S <= b_S +
+        b_dx + s 1`` (every other row as it is: acceleration bounds, continuity), for which
+        the program of :meth:`plan` solves, found by doubling from ``abs_tol_m`` and bisection
+        to ``max(abs_tol_m, rel_tol s)``; the returned plan is :meth:`plan`'s at the upper end
+        of the final bracket (its cost minimized on the relaxed rows). The feasible set grows
+        with ``s``, so for an infeasible program the bracket holds the Chebyshev (minimax)
+        violation ``s* = min {s : exists z, rows hold with + s}``, an LP. Returns the plan and
+        ``s``; a plan with ``ok`` false if no ``s <= max_relax_m`` solves.
+        """
+        lo, hi = 0.0, abs_tol_m
+        best = self.plan(k, x, mean, cov, u_state, relax_m=hi)
+        while not best.ok and hi < max_relax_m:
+            lo, hi = hi, 4.0 * hi
+            best = self.plan(k, x, mean, cov, u_state, relax_m=hi)
+        if not best.ok:
+            return best, hi
+        while hi - lo > max(abs_tol_m, rel_tol * hi):
+            mid = 0.5 * (lo + hi)
+            p = self.plan(k, x, mean, cov, u_state, relax_m=mid)
+            if p.ok:
+                hi, best = mid, p
+            else:
+                lo = mid
+        return best, hi
+
     def plan(self, k: int, x: np.ndarray, mean: np.ndarray | None = None,
-             cov: np.ndarray | None = None, u_state: np.ndarray | None = None) -> ChancePlan:
+             cov: np.ndarray | None = None, u_state: np.ndarray | None = None,
+             relax_m: float = 0.0) -> ChancePlan:
         """Solve step ``k`` from ``x``; ``u_state`` = rows ``(u, u', u'')`` at ``t_k`` of the
-        previous plan (3 x 3, zero at ``k = 0``)."""
+        previous plan (3 x 3, zero at ``k = 0``); ``relax_m`` [m] added to every LOS row's
+        bound (0: the program itself)."""
         w0 = time.perf_counter()
         d = self.step_data(k)
         kinds = ["hard", "soft"] if k == 0 else ["soft"]
@@ -382,7 +418,7 @@ class ContinuousChanceMpc:
         self._ws = None
         for kind in kinds:
             be, C = self._backend(k, kind)
-            f, lo, hi, c = self._vectors(k, x, mean, cov, u_state, kind)
+            f, lo, hi, c = self._vectors(k, x, mean, cov, u_state, kind, relax_m)
             red = be.reduction
             if red is None:
                 ff, ll, hh = f, lo, hi

@@ -168,7 +168,8 @@ class ControllerSection:
         # so that every rule is checked at load, before any orbit or STM work
         _choice("covariance_form", self.covariance_form, ("thesis", "exact"))
         _choice("backend", self.backend, ("daqp", "osqp", "clarabel"))
-        _choice("infeasible_action", self.infeasible_action, ("previous-plan", "zero"))
+        _choice("infeasible_action", self.infeasible_action,
+                ("previous-plan", "zero", "least-violation"))
         _num("forgetting", self.forgetting, 0.0)
         _num("dv_cost_unit_m_s", self.dv_cost_unit_m_s, 0.0, open_lo=True)
         _nonneg(self, ("gamma_rho", "gamma_rhodot"))  # named one by one (the settings pair them)
@@ -281,6 +282,9 @@ def scenario_from_dict(data: dict[str, Any]) -> NrhoScenario:
         k = next(iter(d))
         raise InputError(k, d[k], f"unknown table (known: {', '.join(_SECTIONS)})")
     sc = NrhoScenario(name, actuation, **secs)
+    if actuation == "impulsive" and sc.controller.infeasible_action == "least-violation":
+        raise InputError("controller.infeasible_action", "least-violation",
+                         "is available with actuation = continuous only")
     if bool(sc.cone.violations(sc.x0[None, :3])[0]):
         raise InputError("simulation.rho0_m", list(sc.simulation.rho0_m),
                          "the initial position must lie inside the LOS cone (thesis (4.4): "

@@ -14,7 +14,10 @@ updates the estimate (robust only), solves the QP, applies the first impulse thr
 mishap model, propagates the truth to ``t_{k+1}`` checking the LOS cone every
 ``los_check_step_s``, and at ``t_N`` applies the braking impulse of the last plan (notes 8
 step 9 [AMB]). An infeasible QP is recorded and the previous plan's impulse for ``t_k`` is
-applied (``infeasible_action = "previous-plan"``) or none (``"zero"``), notes 11.10.
+applied (``infeasible_action = "previous-plan"``) or none (``"zero"``), notes 11.10; with
+continuous thrust also the least-violation plan (``"least-violation"``: the program with its
+LOS rows relaxed uniformly by the smallest amount that makes it solve,
+:meth:`~proxops.control.chance.continuous.ContinuousChanceMpc.plan_least_violation`).
 """
 
 from __future__ import annotations
@@ -300,6 +303,7 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     off = 0.0
     tau_prev_end = dt
     effort = effort_applied = l1 = 0.0
+    relax: list[float] = []  # LOS relaxation of each least-violation plan [m]
     for k in range(N):
         x_meas = truth.relative_lvlh(y)
         L.x_nodes[k] = x_meas
@@ -317,6 +321,12 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
             u_state = np.vstack([mpc.accel(zeta_used, te, nu)[0] for nu in range(3)])
         plan = mpc.plan(k, x_meas, mean, cov, u_state)
         L.solved(k, plan)
+        if not plan.ok and c.infeasible_action == "least-violation":
+            # the failed step is recorded as failed; the plan flown is the least-violation one
+            lv, s_relax = mpc.plan_least_violation(k, x_meas, mean, cov, u_state)
+            relax.append(s_relax if lv.ok else np.inf)
+            if lv.ok:
+                plan = lv
         if plan.ok:
             prev, prev_k = plan.control, k
         # the plan in force and its local time offset on this interval
@@ -351,6 +361,9 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     # the same integral of the applied u* (mishaps included), and int |u|_1 dt (commanded)
     run.metrics["control_effort_applied_um2_s4"] = effort_applied / (N * dt) * 1e12
     run.metrics["control_l1_m_s"] = l1
+    if c.infeasible_action == "least-violation":
+        run.metrics["los_relaxation_steps"] = len(relax)
+        run.metrics["los_relaxation_max_m"] = float(max(relax, default=0.0))
     # the continuous mishap bias is an acceleration
     run.metrics["additive_bias_l1_m_s2"] = run.metrics.pop("additive_bias_l1_m_s")
     u_all = np.asarray(us) if us else np.zeros((0, 3))
