@@ -191,6 +191,11 @@ def tail_starts(seeds: tuple[int, ...] = (1, 1000, 1001),
         print(f"| {n} | " + " | ".join(str(out[key][n]) for key in heavy)
               + f" | {v.mean():.1f} / {np.percentile(v, 90):.0f} / {v.max()} | "
               f"{int(np.sum(v > 100))} |")
+    v = np.array([c["preset (mirrored)"] for c in out.values()])
+    cut = np.where(v > 100, 0, v)
+    print(f"\npreset's start with every step > 100 solved in 0 iterations (a perfect start for "
+          f"them): mean {cut.mean():.1f}, p90 {np.percentile(cut, 90):.0f} (as is: "
+          f"{v.mean():.1f}, p90 {np.percentile(v, 90):.0f})")
     return out
 
 
