@@ -1,6 +1,7 @@
 """Continuous NRHO effort ratio: what the controller flies after a failed QP, and over which runs.
 
-    python examples/nrho_infeasible_action.py [--seeds 20] [--actions previous-plan,least-violation]
+    python examples/nrho_infeasible_action.py [--seeds 20] [--first-seed 1000]
+        [--actions previous-plan,least-violation]
     python examples/nrho_infeasible_action.py --archives   # no simulation, < 1 s
 
 Two readings of the thesis's effort ratio robust / non-robust (0.32; ours 3.77 on the preset,
@@ -12,7 +13,7 @@ docs/RESULTS.md) that earlier sessions did not measure:
   own local time), ``zero`` (no thrust), ``least-violation`` (the program with its LOS rows
   relaxed uniformly by the smallest amount that makes it solve, bisection to 0.1 %: the plan
   that fights its way back toward the cone at whatever thrust the bounds allow, the principled
-  form of "thrust at its bound"). Runs seeds ``1000 .. 1000 + seeds - 1`` with both controllers
+  form of "thrust at its bound"). Runs seeds ``first .. first + seeds - 1`` with both controllers
   (common random numbers) for each action and prints the mean commanded effort
   ``(1 / (t_f - t_0)) int u'u dt`` [(um/s^2)^2], the ratio, the LOS rates, the runs with a failed
   program, the effort of the non-robust runs with and without one, and the relaxation's size.
@@ -69,8 +70,8 @@ def archives(root: str = "docs/results") -> list[dict]:
     return rows
 
 
-def actions(seeds: int, names: list[str]) -> dict[str, dict]:
-    """Both controllers on seeds 1000.. for each ``infeasible_action``."""
+def actions(seeds: int, names: list[str], first: int = 1000) -> dict[str, dict]:
+    """Both controllers on seeds ``first ..`` for each ``infeasible_action``."""
     from proxops.scenarios.nrho import load_scenario, simulate
 
     out: dict[str, dict] = {}
@@ -82,7 +83,7 @@ def actions(seeds: int, names: list[str]) -> dict[str, dict]:
         sc = load_scenario(None, "continuous", {"controller": {"infeasible_action": act}})
         t0 = time.process_time()
         m: dict[str, dict[str, list]] = {"robust": {}, "nominal": {}}
-        for seed in range(1000, 1000 + seeds):
+        for seed in range(first, first + seeds):
             for ctl in ("robust", "nominal"):
                 r = simulate(sc, ctl, seed, record=False).metrics
                 for key in ("control_effort_um2_s4", "los_satisfied", "qp_infeasible",
@@ -101,7 +102,9 @@ def actions(seeds: int, names: list[str]) -> dict[str, dict]:
                     "failed_runs": {c: int(fail[c].sum()) for c in fail},
                     "nominal_effort_failed": float(nr_f.mean()) if nr_f.size else None,
                     "nominal_effort_not_failed": float(nr_ok.mean()) if nr_ok.size else None,
-                    "relaxation": relax, "cpu_s": cpu, "seeds": seeds}
+                    "relaxation": relax, "cpu_s": cpu, "seeds": seeds,
+                    "per_seed": {c: e[c].tolist() for c in e},
+                    "failed": {c: fail[c].tolist() for c in fail}}
         o = out[act]
         print(f"| {act} | {o['effort']['robust']:.0f} / {o['effort']['nominal']:.0f} | "
               f"{o['ratio']:.2f} | {los['robust']:.0f} / {los['nominal']:.0f} | "
@@ -119,12 +122,14 @@ def _fmt(v: float | None) -> str:
 def main(argv: list[str] | None = None) -> object:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--first-seed", type=int, default=1000)
     ap.add_argument("--actions", default="previous-plan,least-violation")
     ap.add_argument("--archives", action="store_true")
     a = ap.parse_args(argv)
     if a.archives:
         return archives()
-    return actions(a.seeds, [s.strip() for s in a.actions.split(",") if s.strip()])
+    return actions(a.seeds, [s.strip() for s in a.actions.split(",") if s.strip()],
+                   a.first_seed)
 
 
 if __name__ == "__main__":

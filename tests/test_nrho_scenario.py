@@ -581,3 +581,22 @@ def test_least_violation_plan_is_the_minimax_relaxation_by_lp():
     r = C @ (lv.control.ravel() / 1e-6)  # control points in um/s^2, as qp_data
     assert np.max(r[:n_los] - hi[:n_los] - s) <= 1e-6 * (1 + np.max(np.abs(hi[:n_los][fin])))
     print(f"relaxation {s:.6g} m, LP {s_lp:.6g} m")
+
+
+def test_infeasible_action_example_archive_subsets():
+    """``examples/nrho_infeasible_action.py --archives``: the all-runs ratio of each archived
+    continuous campaign is its summary's ``effort_ratio_robust_over_nominal`` (written by the
+    campaign runner, not by the example), and a subset's run count matches its definition."""
+    root = Path(__file__).resolve().parents[1]
+    ns = runpy.run_path(str(root / "examples" / "nrho_infeasible_action.py"), run_name="x")
+    rows = ns["archives"](str(root / "docs" / "results"))
+    assert len(rows) >= 3
+    for row in rows:
+        summ = json.loads((root / "docs" / "results" / row["campaign"]
+                           / "study_summary.json").read_text())
+        n, r = row["all"]
+        assert n == summ["runs"]
+        assert r == pytest.approx(summ["effort_ratio_robust_over_nominal"], rel=1e-9)
+        n_fail = row["non-robust QP fails"][0]
+        assert n_fail == summ["nominal"]["qp_infeasible_runs"]
+        assert n_fail + row["non-robust QP never fails"][0] == n
