@@ -4,8 +4,8 @@
         [--actions previous-plan,least-violation]
     python examples/nrho_infeasible_action.py --archives   # no simulation, < 1 s
 
-Two readings of the thesis's effort ratio robust / non-robust (0.32; ours 3.77 on the preset,
-docs/RESULTS.md) that earlier sessions did not measure:
+What it shows: two readings of the thesis's effort ratio robust / non-robust (0.32; ours 3.77
+on the preset, docs/RESULTS.md) that earlier sessions did not measure:
 
 * what the controller does after its program fails (the thesis: the non-robust controller
   "cannot recover" after its LOS violation, and does not say what it flies; notes 11.10 [AMB]).
