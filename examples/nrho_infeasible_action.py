@@ -1,7 +1,7 @@
 """Continuous NRHO effort ratio: what the controller flies after a failed QP, and over which runs.
 
     python examples/nrho_infeasible_action.py [--seeds 20] [--first-seed 1000]
-        [--actions previous-plan,least-violation]
+        [--actions previous-plan,least-violation] [--config scenario.toml]
     python examples/nrho_infeasible_action.py --archives   # no simulation, < 1 s
 
 What it shows: two readings of the thesis's effort ratio robust / non-robust (0.32; ours 3.77
@@ -70,8 +70,10 @@ def archives(root: str = "docs/results") -> list[dict]:
     return rows
 
 
-def actions(seeds: int, names: list[str], first: int = 1000) -> dict[str, dict]:
-    """Both controllers on seeds ``first ..`` for each ``infeasible_action``."""
+def actions(seeds: int, names: list[str], first: int = 1000,
+            config: str | None = None) -> dict[str, dict]:
+    """Both controllers on seeds ``first ..`` for each ``infeasible_action`` (on the
+    continuous preset, or ``config`` layered on it)."""
     from proxops.scenarios.nrho import load_scenario, simulate
 
     out: dict[str, dict] = {}
@@ -80,7 +82,7 @@ def actions(seeds: int, names: list[str], first: int = 1000) -> dict[str, dict]:
           "largest relaxation [m] | CPU [s] |")
     print("|---|---|---|---|---|---|---|---|")
     for act in names:
-        sc = load_scenario(None, "continuous", {"controller": {"infeasible_action": act}})
+        sc = load_scenario(config, "continuous", {"controller": {"infeasible_action": act}})
         t0 = time.process_time()
         m: dict[str, dict[str, list]] = {"robust": {}, "nominal": {}}
         for seed in range(first, first + seeds):
@@ -125,11 +127,12 @@ def main(argv: list[str] | None = None) -> object:
     ap.add_argument("--first-seed", type=int, default=1000)
     ap.add_argument("--actions", default="previous-plan,least-violation")
     ap.add_argument("--archives", action="store_true")
+    ap.add_argument("--config", default=None)
     a = ap.parse_args(argv)
     if a.archives:
         return archives()
     return actions(a.seeds, [s.strip() for s in a.actions.split(",") if s.strip()],
-                   a.first_seed)
+                   a.first_seed, a.config)
 
 
 if __name__ == "__main__":
