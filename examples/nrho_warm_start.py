@@ -125,6 +125,7 @@ def tail_starts(seeds: tuple[int, ...] = (1, 1000, 1001),
     alt = ImpulsiveChanceMpc(m.table, replace(s, warm_start_mirror=False), sc.cone)
     nvf = 3 * (s.n_intervals + 1)
     out: dict = {}
+    changed: dict = {}  # LOS rows removed / added from the preset's start to the optimum
 
     def from_start(a, kw, start):
         alt._warm_working_set = lambda _k: start.copy()  # the start under test, as it is
@@ -153,6 +154,9 @@ def tail_starts(seeds: tuple[int, ...] = (1, 1000, 1001),
             p = mp.plan(*a, **kw)
             if prev is not None:
                 c = {"preset (mirrored)": p.iterations}
+                opt = mp._ws[1][nvf:] != 0
+                st0 = start[nvf:] != 0
+                changed[(seed, k)] = (int(np.sum(st0 & ~opt)), int(np.sum(~st0 & opt)))
                 sh = np.zeros_like(prev)
                 sh[:nvf - 3] = prev[3:nvf]
                 sh[nvf:prev.size - 5 * s.n_los] = prev[nvf + 5 * s.n_los:]
@@ -191,6 +195,8 @@ def tail_starts(seeds: tuple[int, ...] = (1, 1000, 1001),
         print(f"| {n} | " + " | ".join(str(out[key][n]) for key in heavy)
               + f" | {v.mean():.1f} / {np.percentile(v, 90):.0f} / {v.max()} | "
               f"{int(np.sum(v > 100))} |")
+    print("| LOS rows removed + added, preset's start -> optimum | "
+          + " | ".join(f"{changed[key][0]} + {changed[key][1]}" for key in heavy) + " | | |")
     v = np.array([c["preset (mirrored)"] for c in out.values()])
     cut = np.where(v > 100, 0, v)
     print(f"\npreset's start with every step > 100 solved in 0 iterations (a perfect start for "
