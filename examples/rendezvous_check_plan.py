@@ -9,7 +9,10 @@ and torque of the attitude spline (3.13)-(3.14) every ``--rw-step`` seconds. Als
 margins that a rule refusing a thruster set could use (docs/RESULTS.md, seventh session):
 whether the thruster directions span space, the fraction of the dense wheel grid within 1% of
 a momentum or torque limit, and the largest MRP norm of the spline (a norm above 1 is a
-rotation above 180 deg; the far singularity of the MRP is at infinity).
+rotation above 180 deg; the far singularity of the MRP is at infinity). The cone margin is
+printed twice: on the dense grid (``los_min_margin_m``) and at the planner's own LOS instants
+(``los_min_margin_at_samples_m``); their difference is what the arcs dip between the samples
+(the ``[mpc] los_intersample_margin`` option closes it, docs/RESULTS.md).
 
     python examples/rendezvous_check_plan.py --vehicle cargo \
         --plan results/rendezvous-cargo/plan_nlp.npz [--config FILE] [--los-step 0.5]
@@ -52,14 +55,20 @@ def check(vehicle: str, plan_path: str, config: str | None = None, los_step: flo
     d = p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c)  # (N+1, 3) LVLH impulses (3.1)
     f = _th_rhs(p.orbit)
     y = np.r_[p.x0, p.nu0]
-    los_margin, pos = np.inf, []
+    los_margin, los_at_samples, pos = np.inf, np.inf, []
+    h = p.dt / p.n_los
     for j in range(p.N):
         y[3:6] += d[j]
         t = j * p.dt + np.arange(0.0, p.dt + 1e-9, los_step)
         sol = solve_ivp(f, (t[0], t[-1]), y, t_eval=t, method="DOP853", rtol=1e-12,
                         atol=1e-12)
-        m = p.los.margins(sol.y[:3].T).min()
-        los_margin = min(los_margin, m)
+        mt = p.los.margins(sol.y[:3].T).min(axis=1)
+        los_margin = min(los_margin, float(mt.min()))
+        # the planner's own cone instants t_{j,l} (thesis (3.18)) among the dense times
+        u = (t - j * p.dt) / h
+        at = (np.abs(u - np.rint(u)) < 1e-9) & (u > 0.5)
+        if at.any():
+            los_at_samples = min(los_at_samples, float(mt[at].min()))
         pos.append(sol.y[:3].T)
         y = sol.y[:, -1].copy()
     y[3:6] += d[p.N]
@@ -76,6 +85,7 @@ def check(vehicle: str, plan_path: str, config: str | None = None, los_step: flo
     out = {
         "dv_total_m_s": float(plan.dv.sum()),
         "los_min_margin_m": float(los_margin),
+        "los_min_margin_at_samples_m": float(los_at_samples),
         "terminal_position_error_m": float(np.linalg.norm(term[:3])),
         "terminal_velocity_error_m_s": float(np.linalg.norm(term[3:])),
         "thruster_bound_violation_m_s": float(max(-plan.dv.min(), (

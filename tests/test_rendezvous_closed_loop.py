@@ -467,6 +467,13 @@ def test_plan_check_example_confirms_the_small_nlp_independently(small, tmp_path
     sc0, _ = small
     nodes = np.linalg.norm(sc0.problem.basis["node"] @ plan.c, axis=1).max()
     assert nodes - 1e-12 <= out["sigma_norm_max"] < nodes + 0.5
+    # the cone margin at the planner's own LOS instants is the planner's (YA) margin there,
+    # and the dense grid's is no larger
+    pp = sc0.problem
+    x = pp.states(pp.lvlh_impulses(plan.dv, pp.basis["node"] @ plan.c).ravel())
+    assert out["los_min_margin_at_samples_m"] == pytest.approx(pp.los.margins(x).min(),
+                                                               abs=1e-5)
+    assert out["los_min_margin_m"] <= out["los_min_margin_at_samples_m"] + 1e-12
     bad = plan.dv.copy()
     bad[:, 2] += 0.01
     np.savez(tmp_path / "plan_nlp.npz", dv=bad, c=plan.c)
@@ -1024,3 +1031,148 @@ def test_closed_loop_with_the_execution_backoff_still_brakes_at_the_target(small
     assert r["los_violations"] == 0
     assert r["terminal_position_error_m"] < 1.0
     assert r["dv_mpc_m_s"] < 1.1 * robust.dv_total
+
+
+def _dense_arc_dips(p, plan, k, x_k, n=51):
+    """For every arc between consecutive cone instants of window k flown by ``plan`` from
+    ``x_k`` (the impulses from ``lvlh_impulses``, the motion from ``ya_propagate``: independent
+    of the window matrices and of the acceleration map), the largest dip of each cone row's
+    margin below its chord, (S, 5), and the margins at the arc ends (S + 1, 5)."""
+    from proxops.astro.relative.yamanaka import ya_propagate
+
+    d = p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c)
+    A, b = p.los.A[:, :3], p.los.b
+    h = p.dt / p.n_los
+    dips, ends = [], [b - A @ x_k[:3]]
+    x = np.asarray(x_k, float).copy()
+    for j in range(p.N):
+        x = x.copy()
+        x[3:] += d[j]
+        t_j = (k + j) * p.dt
+        for i in range(p.n_los):
+            tt = t_j + i * h + np.linspace(0.0, h, n)
+            X = np.array([ya_propagate(x, p.nu_at(t_j), p.nu_at(t1), p.orbit) for t1 in tt])
+            m = b[None, :] - X[:, :3] @ A.T
+            u = np.linspace(0.0, 1.0, n)[:, None]
+            dips.append(np.max(m[0] * (1.0 - u) + m[-1] * u - m, axis=0))
+            ends.append(m[-1])
+        x = X[-1]
+    return np.array(dips), np.array(ends)
+
+
+def test_intersample_margin_bounds_the_dense_arcs_between_the_samples(small):
+    """``RendezvousProblem.intersample_maps``: on every arc between two cone instants of the
+    plan, each cone row's margin dips below its chord by at most ``(h^2/8) max(0, -a' rho'')``
+    over the arc's two ends (bound (*)), measured on a 51-point YA propagation of the same
+    arc; and the bound is tight (a near-constant curvature: >= 90% of it is reached wherever
+    it exceeds 0.1 mm), so half of it is exceeded."""
+    sc, plan = small
+    p = sc.problem
+    d = p.lvlh_impulses(plan.dv, p.basis["node"] @ plan.c).ravel()
+    Fq, Gq = p.intersample_maps(0)
+    q = np.einsum("ka,seab,b->ske", p.los.A[:, :3], Fq, p.x0) + np.einsum(
+        "ka,seab,b->ske", p.los.A[:, :3], Gq, d)  # (S, 5, 4): the margins at the arc ends
+    bound = np.maximum(0.0, q[:, :, :2].max(axis=2))  # arc s ends at sample s
+    # the right arc of sample s is the left arc of sample s + 1 (the last repeats its own)
+    assert np.array_equal(q[:-1, :, 2:], q[1:, :, :2])
+    assert np.array_equal(q[-1, :, 2:], q[-1, :, :2])
+    dips, _ = _dense_arc_dips(p, plan, 0, p.x0)
+    assert np.all(dips <= bound * (1.0 + 1e-3) + 1e-9), np.max(dips - bound)
+    big = bound > 1e-4
+    assert big.sum() >= 10
+    assert np.all(dips[big] >= 0.9 * bound[big]), np.min(dips[big] / bound[big])
+
+
+def test_qp_intersample_rows_are_the_sample_rows_tightened_by_the_dense_dip_bound(small):
+    """With ``los_intersample_margin`` the step-1 QP holds, beside every cone row, the row
+    ``a' rho(t_s) - (h^2/8) a' rho''(tau) <= b`` where the reference's margin (*) is positive,
+    ``tau`` its worst arc end: at the reference (``z = 0``) its bound is the sample row's minus
+    a dip bound of the two arcs beside t_s between the dip measured on the dense propagation
+    of the reference and that dip / 0.9 (the tightness of the bound, test above); its
+    gradient is the sample row's plus the map's chain through the impulses'
+    finite-difference Jacobian; without the option no such row exists."""
+    sc, plan = small
+    p = sc.problem
+    k = 1
+    x1, att = _first_sample(p, plan)
+    on = FlatnessMpc(p, replace(sc.mpc, los_intersample_margin=True, dc_max=10.0))
+    ref = on.shift(plan, att[1:], att[0])
+    _, _, C, _, up, _, _ = on.build(k, x1, att, ref)
+    nz = ref.dv.size + ref.c.size
+    keys = on._row_keys[nz:]
+    curv = np.flatnonzero(keys // 10**12 == 4)
+    assert curv.size >= 5
+    off = FlatnessMpc(p, replace(sc.mpc, dc_max=10.0))
+    off.build(k, x1, att, ref)
+    assert not np.any(off._row_keys[nz:] // 10**12 == 4)
+    dips, ends = _dense_arc_dips(p, ref, k, x1)
+    S = dips.shape[0]
+    win = p.window(k)
+    nxi = ref.dv.size
+    z0 = np.concatenate([ref.dv.ravel("F"), ref.c.ravel("F")])
+
+    def d_of(z):
+        dv = z[:nxi].reshape(ref.dv.shape, order="F")
+        c = z[nxi:].reshape(ref.c.shape, order="F")
+        return p.lvlh_impulses(dv, p.basis["node"] @ c).ravel()
+
+    hs = 1e-6
+    J = np.column_stack([(d_of(z0 + hs * e) - d_of(z0 - hs * e)) / (2 * hs)
+                         for e in np.eye(z0.size)])
+    Gq = p.intersample_maps(k)[1]
+    code = keys[curv] - 4 * 10**12
+    for row, c in zip(curv, code, strict=True):
+        t_ms, plane = divmod(int(c), 5)
+        s = int(np.argmin(np.abs(win.los_times * 1e3 - t_ms)))
+        assert abs(win.los_times[s] * 1e3 - t_ms) < 1.0
+        dip = max(dips[s, plane], dips[min(s + 1, S - 1), plane])
+        assert dip > 0.0
+        # bound at z = 0: b - a' rho(t_s) - dip (ends[s + 1] is the margin at t_s)
+        tol = 1e-6 * dip + 1e-9
+        assert ends[s + 1, plane] - dip / 0.9 - tol <= up[row] <= ends[s + 1, plane] - dip + tol
+        a = p.los.A[plane, :3]
+        qg = np.einsum("a,eab->eb", a, Gq[s]) @ J  # (4 ends, nz): the margin's gradient
+        los = (p.los.A[plane] @ win.Gamma.reshape(S, 6, -1)[s]) @ J
+        err = np.abs(qg + los[None, :] - C[row][None, :]).max(axis=1).min()
+        assert err < 1e-6 * np.abs(los).max()
+
+
+def test_terminal_cost_at_nodes_drops_exactly_the_mid_interval_samples(small):
+    """``terminal_cost_at = "nodes"``: the terminal state cost keeps the LOS samples at or
+    after t_N that fall on a node, and the step-1 Hessian loses exactly the dense
+    ``2 (G_mid J)' Q (G_mid J)`` of the others (``G_mid`` Gamma's rows there, ``J`` the
+    finite-difference Jacobian of ``lvlh_impulses``); the attitude terms are unchanged."""
+    sc, plan = small
+    p = sc.problem
+    k = 3  # window [t_3, t_9]: 3 intervals after t_N = t_6, 3 mid-interval samples
+    x1, att = _first_sample(p, plan)
+    los = FlatnessMpc(p, sc.mpc)
+    nodes = FlatnessMpc(p, replace(sc.mpc, terminal_cost_at="nodes"))
+    ref = los.shift(plan, att[1:], att[0])
+    win = p.window(k)
+    tN = p.N * p.dt
+    r_los, r_nodes = los._terminal_gamma(k)[0], nodes._terminal_gamma(k)[0]
+    s_los, s_nodes = r_los[::6] // 6, r_nodes[::6] // 6
+    on_node = np.isclose(np.mod(win.los_times[s_los] + 1e-6, p.dt), 1e-6)
+    assert np.array_equal(s_nodes, s_los[on_node]) and (~on_node).sum() >= 2
+    assert np.all(win.los_times[s_los] >= tN - 1e-6)
+    H1 = los.build(k, x1, att, ref)[0]
+    H2 = nodes.build(k, x1, att, ref)[0]
+    nxi = ref.dv.size
+    z0 = np.concatenate([ref.dv.ravel("F"), ref.c.ravel("F")])
+
+    def d_of(z):
+        dv = z[:nxi].reshape(ref.dv.shape, order="F")
+        c = z[nxi:].reshape(ref.c.shape, order="F")
+        return p.lvlh_impulses(dv, p.basis["node"] @ c).ravel()
+
+    hs = 1e-6
+    J = np.column_stack([(d_of(z0 + hs * e) - d_of(z0 - hs * e)) / (2 * hs)
+                         for e in np.eye(z0.size)])
+    mid = s_los[~on_node]
+    G = win.Gamma[(mid[:, None] * 6 + np.arange(6)[None, :]).ravel()] @ J
+    st = sc.mpc
+    q = np.tile(np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)], mid.size)
+    dense = 2.0 * G.T @ (G * q[:, None])
+    assert np.abs((H1 - H2) - dense).max() < 1e-6 * np.abs(dense).max()
+

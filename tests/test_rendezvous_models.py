@@ -234,3 +234,20 @@ def test_truth_saturates_on_the_planners_momentum_and_holds_it():
     # the state is still (3.14) of the truth's own rate
     for y in ys:
         assert np.abs(y[18:21] - (h_tot - J @ y[15:18])).max() < 1e-6 * h_cap
+
+
+@pytest.mark.parametrize("e, nu0", [(0.5, math.pi), (0.1, 0.7)])
+def test_relative_acceleration_is_the_second_derivative_of_the_ya_motion(e, nu0):
+    """``relative_acceleration_matrix(nu) x(t)`` is ``rho''(t)`` of the YA motion: the central
+    second difference of the STM propagation (itself checked against the integrated
+    Tschauner-Hempel equations above), at 5 times along an 800 s arc."""
+    from proxops.astro.relative.yamanaka import relative_acceleration_matrix
+
+    orbit = LeaderOrbit.from_perigee_altitude(500e3, e, r_e=6378e3, mu=MU)
+    x0 = np.array([350.0, 200.0, -200.0, 1.0, 1.0, -1.0])
+    h = 0.5
+    for t in np.linspace(100.0, 800.0, 5):
+        X = [ya_time_stm(tt, 0.0, nu0, orbit) @ x0 for tt in (t - h, t, t + h)]
+        fd = (X[0][:3] - 2.0 * X[1][:3] + X[2][:3]) / h**2
+        acc = relative_acceleration_matrix(orbit.nu_after(nu0, t), orbit)[0] @ X[1]
+        assert np.allclose(acc, fd, rtol=1e-5, atol=1e-9 * np.abs(fd).max()), (t, acc, fd)

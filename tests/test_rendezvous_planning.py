@@ -145,6 +145,8 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mishaps": {"level_variance": 0.25}, "mpc": {"los_backoff_sigmas": 3.0}},
      "mpc.los_backoff_sigmas"),
     ({"mpc": {"los_backoff_scope": "first"}}, "mpc.los_backoff_scope"),
+    ({"mpc": {"los_intersample_margin": 1}}, "mpc.los_intersample_margin"),
+    ({"mpc": {"los_intersample_margin": "true"}}, "mpc.los_intersample_margin"),
     # the bounds are derived from [mishaps], not set by hand
     ({"mpc": {"los_backoff_level": 0.1}}, "mpc.los_backoff_level"),
 ])

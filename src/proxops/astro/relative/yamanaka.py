@@ -43,6 +43,7 @@ __all__ = [
     "phi_d",
     "positions_from_d",
     "propagate_d",
+    "relative_acceleration_matrix",
     "scaling_matrix",
     "state_to_d",
     "th_matrix",
@@ -273,3 +274,31 @@ def ya_time_stm(t: float, tau: float, nu_tau: float, orbit: LeaderOrbit) -> np.n
     M, N = ya_time_factors([nu_t, float(nu_tau)], [orbit.k2 * (float(t) - float(tau)), 0.0],
                            orbit)
     return M[0] @ N[1]
+
+
+def relative_acceleration_matrix(nu: ArrayLike, orbit: LeaderOrbit) -> np.ndarray:
+    """Linearized Keplerian relative acceleration ``rho_ddot = A(nu) [rho, rho_dot]`` in the
+    thesis LVLH frame, shape ``(n, 3, 6)`` for ``n`` anomalies ``nu`` [rad].
+
+    Yamanaka-Ankersen (2002), eq. (1) (the equations whose solution is this module's STM),
+    with ``omega = nu_dot``, ``omega_dot = nu_ddot`` and ``r`` the leader's radius:
+
+        x_ddot =  2 omega z_dot + omega_dot z + (omega^2 - mu/r^3) x
+        y_ddot = -(mu/r^3) y
+        z_ddot = -2 omega x_dot - omega_dot x + (omega^2 + 2 mu/r^3) z
+    """
+    nus = np.atleast_1d(require_finite("nu", nu)).astype(float).ravel()
+    e, k2 = orbit.e, orbit.k2
+    rho = 1.0 + e * np.cos(nus)
+    w = k2 * rho**2  # nu_dot
+    wd = -2.0 * k2**2 * e * np.sin(nus) * rho**3  # nu_ddot
+    m3 = orbit.mu / orbit.radius(nus) ** 3
+    A = np.zeros((nus.size, 3, 6))
+    A[:, 0, 0] = w**2 - m3
+    A[:, 0, 2] = wd
+    A[:, 0, 5] = 2.0 * w
+    A[:, 1, 1] = -m3
+    A[:, 2, 0] = -wd
+    A[:, 2, 2] = w**2 + 2.0 * m3
+    A[:, 2, 3] = -2.0 * w
+    return A

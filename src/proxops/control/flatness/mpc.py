@@ -66,7 +66,7 @@ def _one_blas_thread():
 
 _DAQP_INF = 1e30  # DAQP's infinity
 _ACTIVE, _LOWER = 1, 2  # DAQP's sense bits (DAQP_ACTIVE, DAQP_LOWER)
-_KEY = 10**12  # row-key stride per row kind (bounds xi, LOS, wheels, pinning)
+_KEY = 10**12  # row-key stride per row kind (bounds xi, LOS, wheels, pinning, curvature)
 _EARLY_NODES = 3  # nodes whose idle thrusters are freed when the reduced QP is infeasible
 _ROUNDS_CAPPED = 6  # reduction rounds with free_per_round > 0 (3 without), then the full QP
 # reduced-gradient tolerance of the reduction's KKT test, x (1 + |f|_inf). Measured on the 19
@@ -160,6 +160,14 @@ class MpcSettings:
     the next node; a back-off of the order of ``|dV error| * dt`` keeps it inside
     (docs/RESULTS.md). Must stay below the tail's margin at ``x_f``."""
 
+    terminal_cost_at: str = "los_samples"
+    """Where the terminal state cost ``h (x - x_f)' Q_xf (x - x_f)`` is summed ([AMBIG] of
+    notes 9.2: ``Q_Sxf`` has N+1 per-node blocks, ``x_S`` is stacked per LOS sample):
+    ``los_samples`` (default, the notes' recommended reading: every LOS sample at or after
+    t_N, n_LOS per interval) or ``nodes`` (the notes' alternative: the samples on the nodes
+    only, one per interval like the attitude costs, which halves the state cost's weight
+    against the attitude's for n_LOS = 2)."""
+
     heaviside_zero: float = 1.0
     """``h(0)``, the weight of the terminal-cost terms at exactly ``t_N`` (the node and its LOS
     sample; [AMBIG] of notes 9.2): 1 (default, the notes' reading), 0.5 (the half-maximum
@@ -182,6 +190,21 @@ class MpcSettings:
     feedback), so the whole plan keeps the margin its own execution will need;
     ``first_interval``: only the first interval's samples against the impulse fired now
     (measured costlier: the rest of the plan rides the cone face, docs/RESULTS.md)."""
+
+    los_intersample_margin: bool = False
+    """Tighten the cone rows by the curvature of the plan's arcs between the cone instants
+    (not in the thesis; off by default): a row ``a' rho(t_s) <= b`` also gets the row
+    ``a' rho(t_s) - (h^2/8) a' rho''(tau) <= b`` (with the execution-error back-off when
+    that is on), ``tau`` the end of the two arcs adjacent to t_s where the reference's
+    ``-a' rho''`` is largest, added where that value is positive (interpolation bound (*) of
+    :meth:`RendezvousProblem.intersample_maps`). Both are linear in the increments; the
+    sample's own row stays, so the row bound is ``(h^2/8) max(0, -a' rho'')`` and a plan that
+    meets the rows keeps its linearized arcs inside the cone between the samples, to the
+    choice of ``tau`` on the reference (tests/test_rendezvous_closed_loop.py checks the arcs
+    densely). The NLP's own switch is the scenario's ``[planner] nlp_intersample_margin``
+    (measured: the QP rows alone on the back-off NLP plan left no exit in 100 cargo runs;
+    the NLP with them found a plan at +3.2% dV on which 15 of 100 runs had QP failures,
+    docs/RESULTS.md)."""
 
     los_samples_qp: int = 0
     """LOS samples per interval in the QP's cone rows only (0, default: the planner's
@@ -230,6 +253,9 @@ class MpcSettings:
         for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
                      "xi_max_fraction", "dc_max", "los_slack_weight"):
             require_positive(name, getattr(self, name))
+        if self.terminal_cost_at not in ("los_samples", "nodes"):
+            raise InputError("terminal_cost_at", self.terminal_cost_at,
+                             "must be 'los_samples' or 'nodes'")
         if self.terminal_state not in ("post_impulse", "pre_impulse"):
             raise InputError("terminal_state", self.terminal_state,
                              "must be 'post_impulse' or 'pre_impulse'")
@@ -821,8 +847,30 @@ class FlatnessMpc:
         # dense (3(N+1), nz) Jacobians, no multithreaded BLAS calls on small matrices:
         # OpenBLAS's threads cost 10-20x the arithmetic here on a loaded machine, measured,
         # docs/BENCHMARKS.md)
-        return {"win": win, "d": d, "Ju": Ju, "Js": Js, "C_los": self._chain(AG, Ju, Js),
-                "Ax_ref": AF @ x_k + AG @ d, "Hrw": Hrw, "Hd": Hd, "LH": LH, "LHd": LHd}
+        out = {"win": win, "d": d, "Ju": Ju, "Js": Js, "C_los": self._chain(AG, Ju, Js),
+               "Ax_ref": AF @ x_k + AG @ d, "Hrw": Hrw, "Hd": Hd, "LH": LH, "LHd": LHd}
+        if self.settings.los_intersample_margin:
+            # -(h^2/8) a' rho''(tau) of every row at the 4 arc ends beside its sample, on the
+            # reference (RendezvousProblem.intersample_maps, bound (*)); its largest end
+            QF, QG = self._intersample_maps(k)
+            q_ref = QF @ x_k + QG @ d  # (5S, 4)
+            end = np.argmax(q_ref, axis=1)
+            r = np.flatnonzero(q_ref[np.arange(end.size), end] > 0.0)
+            Gq = QG[r, end[r]]  # (m, 3(N+1))
+            out.update(q_rows=r, q_ref=q_ref[r, end[r]], C_q=self._chain(Gq, Ju, Js))
+        return out
+
+    def _intersample_maps(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(A Fq, A Gq)`` of the cone rows (5S, 4, 6) and (5S, 4, 3(N+1)) (cached)."""
+        key = ("intersample", k)
+        if key not in self._factors:
+            Fq, Gq = self._los_problem.intersample_maps(k)
+            A = self.problem.los.A[:, :3]
+            S = Fq.shape[0]
+            QF = np.einsum("ka,seab->skeb", A, Fq).reshape(5 * S, 4, 6)
+            QG = np.einsum("ka,seab->skeb", A, Gq).reshape(5 * S, 4, -1)
+            self._factors[key] = (QF, QG)
+        return self._factors[key]
 
     def _los_maps(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """``(A_S F, A_S Gamma)`` of window k with ``A_S = I_S (x) A`` (cached)."""
@@ -866,6 +914,8 @@ class FlatnessMpc:
         win = p.window(k)
         tN, tol = p.N * p.dt, 1e-9 * p.dt
         idx = np.flatnonzero(win.los_times >= tN - tol)
+        if st.terminal_cost_at == "nodes":  # the last sample of each interval is its node
+            idx = idx[(idx + 1) % p.n_los == 0]
         rows = (idx[:, None] * 6 + np.arange(6)[None, :]).ravel()
         q = np.tile(np.r_[np.full(3, st.gamma_rho), np.full(3, st.gamma_rho_dot)], idx.size)
         q = q * np.repeat(self._heaviside(win.los_times[idx]), 6)  # h(0) at the t_N sample
@@ -950,15 +1000,23 @@ class FlatnessMpc:
             np.add.at(C_los, (np.arange(r)[:, None], cols), cb)
             up_los = up_los.copy()
             up_los[:r] -= np.einsum("rp,pr->r", cb, reference.dv[:, node])
+        los_times = self._los_problem.window(k).los_times
+        key_los = _KEY + (np.rint(los_times * 1e3).astype(np.int64)[:, None] * 5
+                          + np.arange(5)[None, :]).ravel()
+        if st.los_intersample_margin:
+            # the same rows (back-off included) - (h^2/8) a' rho''(tau): bound (*) of
+            # RendezvousProblem.intersample_maps, linearized as the rows themselves
+            r = lin["q_rows"]
+            C_los = np.vstack([C_los, C_los[r] + lin["C_q"]])
+            up_los = np.concatenate([up_los, up_los[r] - lin["q_ref"]])
+            key_los = np.concatenate([key_los, 3 * _KEY + key_los[r]])  # 4e12 + code
         keep = C_los @ mid + np.abs(C_los) @ rad > up_los
         C_los, up_los = C_los[keep], up_los[keep]
+        key_los = key_los[keep]
         # row keys for the warm start: what each row constrains in absolute terms (node and
         # thruster, sample time and plane, wheel instant and axis), so that the next window's
         # rows find their duals; -1: no counterpart (the control points are re-fitted)
         nodes_abs = (k + np.arange(N + 1))[:, None] * nT + np.arange(nT)[None, :]
-        los_times = self._los_problem.window(k).los_times
-        key_los = _KEY + (np.rint(los_times * 1e3).astype(np.int64)[:, None] * 5
-                          + np.arange(5)[None, :]).ravel()[keep]
         n_inst = win.rw_times.size
         L = np.vstack([LH, LHd])
         val = np.concatenate([Hrw, Hd])

@@ -71,14 +71,19 @@ def solve_nlp(problem: RendezvousProblem, guess: Plan, *, tol: float = 1e-8,
               max_iter: int = 3000, acceptable_tol: float = 1e-6,
               print_level: int = 0, callback=None,
               ipopt_options: dict | None = None,
-              los_backoff: tuple[float, float] | None = None) -> NlpResult:
+              los_backoff: tuple[float, float] | None = None,
+              los_intersample: bool = False) -> NlpResult:
     """Solve the NLP from ``guess`` (module docstring).
 
     ``callback(iteration, objective)`` is called at every IPOPT iteration (progress display).
     ``ipopt_options``: extra IPOPT options (``{"mu_strategy": "adaptive"}``), on top of the
     defaults. ``los_backoff = (eps_max, theta_max_deg)``: the cone rows backed off by the
     execution error of each interval's own impulse (:func:`los_backoff_rows`; not in the
-    thesis; ``None``: the thesis's rows). Raises :class:`NlpError` if IPOPT stops without an
+    thesis; ``None``: the thesis's rows). ``los_intersample``: every cone row also holds with
+    ``-(h^2/8) a' rho''`` added at each of the four ends of the two arcs beside its sample
+    (the inter-sample curvature margin,
+    :meth:`~proxops.control.flatness.problem.RendezvousProblem.intersample_maps`; not in the
+    thesis). Raises :class:`NlpError` if IPOPT stops without an
     optimal or acceptable point.
     """
     p = problem
@@ -102,12 +107,22 @@ def solve_nlp(problem: RendezvousProblem, guess: Plan, *, tol: float = 1e-8,
         E[np.arange(5 * S), node] = kg
         g_los = g_los + ca.mtimes(ca.DM(E), ca.sum1(dv).T)
     b_los = np.tile(p.los.b, S)
+    if los_intersample:
+        # the rows again with -(h^2/8) a' rho''(tau) at each arc end tau (bound (*) of
+        # intersample_maps; the sample's own row keeps the max(0, .))
+        Fq, Gq = p.intersample_maps(0)
+        A = p.los.A[:, :3]
+        QF = np.einsum("ka,seab->eskb", A, Fq).reshape(4, 5 * S, 6) @ p.x0  # (4, 5S)
+        QG = np.einsum("ka,seab->eskb", A, Gq).reshape(4 * 5 * S, -1)
+        q = ca.DM(QF.ravel()) + ca.mtimes(ca.DM(QG), d)
+        g_los = ca.vertcat(g_los, ca.repmat(g_los, 4, 1) + q)
+        b_los = np.tile(b_los, 5)
     H, Hd = wheel_expressions(p, c, ca.DM(-win.omega_li[:, 1]), ca.DM(-win.omega_li_dot[:, 1]))
     n_inst = win.rw_times.size
     h_scale = np.tile(p.vehicle.wheels.h_max, n_inst)
     hd_scale = np.tile(p.vehicle.wheels.hdot_max, n_inst)
     g = ca.vertcat(g_los, x[-6:], H / ca.DM(h_scale), Hd / ca.DM(hd_scale))
-    lbg = np.concatenate([np.full(5 * S, -np.inf), p.xf, -np.ones(2 * 3 * n_inst)])
+    lbg = np.concatenate([np.full(b_los.size, -np.inf), p.xf, -np.ones(2 * 3 * n_inst)])
     ubg = np.concatenate([b_los, p.xf, np.ones(2 * 3 * n_inst)])
     z = ca.vertcat(ca.vec(dv), ca.vec(cf))
     nz_dv = nT * (N + 1)

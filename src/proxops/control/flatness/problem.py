@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike
 from proxops.astro.mrp import dcm_from_mrp
 from proxops.astro.reaction_wheels import ReactionWheelArray
 from proxops.astro.relative.orbit import LeaderOrbit
-from proxops.astro.relative.yamanaka import ya_time_factors
+from proxops.astro.relative.yamanaka import relative_acceleration_matrix, ya_time_factors
 from proxops.astro.thrusters import ThrusterArray
 from proxops.numerics.bspline import ClampedBSpline
 from proxops.sets.los_cone import LosCone, los_sample_times
@@ -208,6 +208,56 @@ class RendezvousProblem:
         win = Window(k, nodes, los_t, rw_t, F, Gamma, w, wd, nu[S:])
         self._cache[k] = win
         return win
+
+    def intersample_maps(self, k: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Curvature maps of the arcs between the LOS samples of window k (cached).
+
+        The plan's relative motion between two consecutive cone instants ``t_s - h`` and
+        ``t_s`` (``h = dt / n_LOS``; the first one of a window is ``t_k``) is one ballistic
+        arc (the impulses sit on the nodes, which are cone instants). For a cone row
+        ``m(t) = b - a' rho(t)`` with ``m >= 0`` at both ends, ``e = m - chord`` vanishes at
+        both ends and ``e'' = m'' = -a' rho''``, so on the arc (the interpolation-error bound
+        of a C^2 function; equality for a constant ``rho''``, at the midpoint)
+
+            m(t) >= chord(t) - (h^2 / 8) max(0, max_tau (-a' rho''(tau)))          (*)
+
+        A sample whose row is tightened by the (h^2/8) term of both arcs it ends or starts
+        therefore keeps the whole arc inside. ``rho''`` is the linearized Keplerian relative
+        acceleration (:func:`relative_acceleration_matrix`) of the arc's state, evaluated at
+        the two ends of each arc (the start after, the end before a node's impulse): along a
+        22.5 s arc ``a' rho''`` is affine in time to ``O(omega^2 h^2)`` (~1e-6 of itself), so
+        its extreme on the arc is at an end.
+
+        Returns ``(Fq, Gq)`` of shapes ``(S, 4, 3, 6)`` and ``(S, 4, 3, 3(N+1))``:
+        ``-(h^2/8) rho''(tau)`` at the four ends ``tau`` of the two arcs adjacent to sample s
+        (ending at it, then starting at it; the last sample of the window repeats its left
+        arc) is ``Fq[s, e] x_k + Gq[s, e] d`` (``d`` the stacked LVLH impulses), so that row
+        ``a``'s margin (*) at that end is ``a' (Fq[s, e] x_k + Gq[s, e] d)``."""
+        key = ("intersample", k)
+        if key in self._cache:
+            return self._cache[key]
+        N, dt, n1 = self.N, self.dt, int(self.n_los)
+        S, h = N * n1, dt / n1
+        t_start = k * dt
+        nodes = t_start + np.arange(N + 1) * dt
+        i = np.arange(S)
+        taus = t_start + np.stack([i * h, (i + 1) * h], axis=1).ravel()  # (2S,) arc ends
+        times = np.concatenate([taus, nodes])
+        nu = self.nu_at(times)
+        M, Nf = ya_time_factors(nu, self.orbit.k2 * times, self.orbit)
+        acc = relative_acceleration_matrix(nu[:2 * S], self.orbit)  # (2S, 3, 6)
+        AM = np.einsum("tab,tbc->tac", acc, M[:2 * S]) * (-h * h / 8.0)  # (2S, 3, 6)
+        Fa = np.einsum("tab,bc->tac", AM, Nf[2 * S]).reshape(S, 2, 3, 6)
+        Ga = np.einsum("tab,ibc->tiac", AM, Nf[2 * S:, :, 3:6])  # (2S, N+1, 3, 3)
+        # an arc of interval j (0-based) follows node j's impulse and precedes node j+1's
+        see = np.arange(N + 1)[None, :] <= (i // n1)[:, None]
+        Ga = (Ga.reshape(S, 2, N + 1, 3, 3) * see[:, None, :, None, None]).transpose(
+            0, 1, 3, 2, 4).reshape(S, 2, 3, 3 * (N + 1))
+        right = np.minimum(i + 1, S - 1)
+        out = (np.concatenate([Fa, Fa[right]], axis=1),
+               np.concatenate([Ga, Ga[right]], axis=1))
+        self._cache[key] = out
+        return out
 
     def fit_control_points(self, node_sigmas: ArrayLike, start_rates: ArrayLike | None = None
                            ) -> np.ndarray:

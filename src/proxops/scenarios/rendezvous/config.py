@@ -7,7 +7,9 @@ Tables (see ``presets/*.toml``)::
                  wheel_momentum_max_nms, wheel_torque_max_nm
     [boundary]   duration_s, position0_m, velocity0_m_s, positionf_m, sigma0, sigmaf
     [planner]    n_intervals, n_los, n_rw, nlp_tol, nlp_max_iter, nlp_mu_strategy
-                 (IPOPT's barrier update: "monotone", its default, or "adaptive")
+                 (IPOPT's barrier update: "monotone", its default, or "adaptive"),
+                 nlp_intersample_margin (true: the NLP's cone rows also tightened by the
+                 curvature of the plan's arcs beside each sample; not in the thesis)
     [mpc]        gamma_rho, gamma_rho_dot, gamma_sigma, gamma_sigma_dot, dc_max,
                  xi_max_fraction, backend, reference_start, los_margin_m, warm_start
                  (true: DAQP starts from a guessed working set), terminal_state
@@ -26,7 +28,11 @@ Tables (see ``presets/*.toml``)::
                  then plans with the same back-off), los_backoff_scope ("all_intervals" |
                  "first_interval": only the QP's first interval), heaviside_zero (h(0) in
                  [0, 1]: the terminal costs' weight at exactly t_N), jit_wheels (true:
-                 the wheel map compiled to C, exact, ~2 ms less per cargo step)
+                 the wheel map compiled to C, exact, ~2 ms less per cargo step),
+                 los_intersample_margin (true: every cone row also tightened by the
+                 curvature of the plan's arcs beside its sample, (h^2/8) max(0, -a' rho''),
+                 in every QP; not in the thesis), terminal_cost_at
+                 ("los_samples" | "nodes": where the terminal state cost is summed)
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
                  level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
                  "per_run")
@@ -68,7 +74,7 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
     "boundary": {"duration_s": 900.0},
     "planner": {"n_intervals": 20, "n_los": 2, "n_rw": 12, "nlp_tol": 1e-8,
                 "nlp_max_iter": 3000, "nlp_mu_strategy": "monotone", "los_slope": 1.0,
-                "los_half_width_m": 2.5},
+                "los_half_width_m": 2.5, "nlp_intersample_margin": False},
     "mpc": {"gamma_rho": 10.0, "gamma_rho_dot": 5.0, "gamma_sigma": 2.0,
             "gamma_sigma_dot": 1.0, "dc_max": 0.1, "xi_max_fraction": 1.0,
             "backend": "daqp", "reference_start": "measured", "los_margin_m": 0.0,
@@ -76,7 +82,8 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
             "fix_idle_thrusters": True, "los_samples_qp": 0, "infeasible_recovery": "soft_los",
             "los_slack_weight": 1e3, "free_per_round": 15, "ldp_update": True,
             "los_backoff_sigmas": 0.0, "los_backoff_scope": "all_intervals",
-            "heaviside_zero": 1.0, "jit_wheels": False},
+            "heaviside_zero": 1.0, "jit_wheels": False, "los_intersample_margin": False,
+            "terminal_cost_at": "los_samples"},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
@@ -100,9 +107,10 @@ _INTS = {"planner.n_intervals", "planner.n_los", "planner.n_rw", "planner.nlp_ma
          "simulation.seed", "mpc.los_samples_qp", "mpc.free_per_round"}
 _STRINGS = {"planner.nlp_mu_strategy", "mpc.backend", "mpc.reference_start",
             "mpc.terminal_state", "mpc.daqp_form", "mpc.infeasible_recovery",
-            "mpc.los_backoff_scope",
+            "mpc.los_backoff_scope", "mpc.terminal_cost_at",
             "mishaps.level_spread_is", "mishaps.misalignment_draw"}
-_BOOLS = {"mpc.warm_start", "mpc.fix_idle_thrusters", "mpc.ldp_update", "mpc.jit_wheels"}
+_BOOLS = {"mpc.warm_start", "mpc.fix_idle_thrusters", "mpc.ldp_update", "mpc.jit_wheels",
+          "mpc.los_intersample_margin", "planner.nlp_intersample_margin"}
 _R_MAX_M = 1e9
 """Bound of the leader's perigee radius (the Earth's sphere of influence is 0.93e9 m)."""
 
@@ -228,6 +236,7 @@ class RendezvousScenario:
     nlp_max_iter: int
     data: dict
     nlp_mu_strategy: str = "monotone"
+    nlp_intersample_margin: bool = False
 
     def to_dict(self) -> dict:
         return self.data
@@ -381,7 +390,7 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
                               _num("simulation.truth_rtol", s["truth_rtol"]),
                               _num("planner.nlp_tol", pl["nlp_tol"]),
                               _int("planner.nlp_max_iter", pl["nlp_max_iter"], 1), d,
-                              mu)
+                              mu, bool(pl["nlp_intersample_margin"]))
 
 
 def load_scenario(config: str | Path | None = None, preset: str = "cargo",

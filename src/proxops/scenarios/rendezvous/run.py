@@ -101,7 +101,8 @@ def plan_mission(scenario: RendezvousScenario, quiet: bool = True) -> MissionPla
     bo = (scenario.mpc.los_backoff_level, scenario.mpc.los_backoff_misalignment_deg)
     nlp = solve_nlp(p, guess, tol=scenario.nlp_tol, max_iter=scenario.nlp_max_iter,
                     callback=cb, ipopt_options={"mu_strategy": scenario.nlp_mu_strategy},
-                    los_backoff=bo if max(bo) > 0.0 else None)
+                    los_backoff=bo if max(bo) > 0.0 else None,
+                    los_intersample=scenario.nlp_intersample_margin)
     if not quiet:
         print(f"rendezvous: NLP {nlp.status}, dV = {nlp.plan.dv_total:.4f} m/s, "
               f"{nlp.iterations} iterations, {nlp.solve_s:.1f} s", flush=True)
