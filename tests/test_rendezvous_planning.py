@@ -147,6 +147,8 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"los_backoff_scope": "first"}}, "mpc.los_backoff_scope"),
     ({"mpc": {"los_intersample_margin": 1}}, "mpc.los_intersample_margin"),
     ({"mpc": {"los_intersample_margin": "true"}}, "mpc.los_intersample_margin"),
+    ({"planner": {"nlp_intersample_margin": 1}}, "planner.nlp_intersample_margin"),
+    ({"mpc": {"terminal_cost_at": "samples"}}, "mpc.terminal_cost_at"),
     # the bounds are derived from [mishaps], not set by hand
     ({"mpc": {"los_backoff_level": 0.1}}, "mpc.los_backoff_level"),
 ])
