@@ -1017,7 +1017,8 @@ def test_closed_loop_with_the_execution_backoff_still_brakes_at_the_target(small
     10% / 3 deg mishap model at 3 sigma), a mishap-free loop reaches the target as the thesis
     loop does: the rows of the window's tail after t_N are not backed off, so the braking
     impulse at t_N is not forbidden (it was: 2.7 m off at +60% dV before the tail was
-    excluded), and the truth stays inside the cone."""
+    excluded), and the truth stays inside the cone; also with the inter-sample curvature
+    rows on."""
     from proxops.scenarios.rendezvous.config import execution_error_bounds
 
     sc, _ = small
@@ -1031,6 +1032,14 @@ def test_closed_loop_with_the_execution_backoff_still_brakes_at_the_target(small
     assert r["los_violations"] == 0
     assert r["terminal_position_error_m"] < 1.0
     assert r["dv_mpc_m_s"] < 1.1 * robust.dv_total
+    # the same with the inter-sample curvature rows in every QP (the measured combination of
+    # docs/RESULTS.md): every QP feasible, the same arrival
+    curv = FlatnessMpc(p, replace(mpc.settings, los_intersample_margin=True))
+    rc = run_closed_loop(p, robust, curv, Mishaps(), seed=0)
+    assert rc["qp_failures"] == 0 and rc["qp_recoveries"] == 0
+    assert rc["los_violations"] == 0
+    assert rc["terminal_position_error_m"] < 1.0
+    assert rc["dv_mpc_m_s"] < 1.1 * robust.dv_total
 
 
 def _dense_arc_dips(p, plan, k, x_k, n=51):
