@@ -189,6 +189,12 @@ def test_cli_reports_an_infeasible_lp_and_a_bad_option(tmp_path, capsys):
     assert main(["sweep", "rendezvous-mc", "--vehicle", "soyuz", "--runs", "2",
                  "--out", str(tmp_path / "mc"), "--quiet"]) == 2
     assert "--vehicle = 'soyuz': must be one of cargo, lightweight" in capsys.readouterr().err
+    # the bench's scenario options are validated before any work
+    assert main(["bench", "rendezvous", "--vehicle", "cargo", "--set",
+                 "mpc.los_intersample_margin=2"]) == 2
+    assert "mpc.los_intersample_margin = 2: must be true or false" in capsys.readouterr().err
+    assert main(["bench", "rendezvous", "--vehicle", "cargo", "--config", str(cfg)]) == 2
+    assert "gamma_rho" in capsys.readouterr().err
 
 
 def test_reachability_bound_is_necessary_not_stricter():

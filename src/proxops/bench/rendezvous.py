@@ -64,18 +64,23 @@ def _cvxpy_solve(H, f, C, lo, up, lb, ub) -> tuple[float, float, float]:
     return time.perf_counter() - t, time.process_time() - tc, float(prob.value)
 
 
-def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 1
-        ) -> dict[str, Any]:
+def run(vehicle: str = "lightweight", plan_file: str | None = None, seed: int = 1,
+        config: str | None = None, overrides: dict | None = None) -> dict[str, Any]:
     """Run the benchmark (module docstring); returns the JSON-ready result. ``plan_file``: a
     ``plan_nlp.npz`` of a ``proxops run rendezvous`` folder, used instead of solving (and
-    timing) the NLP."""
+    timing) the NLP. ``config`` / ``overrides``: a scenario file and overrides on top of the
+    vehicle's preset (default: the preset alone), e.g. to time an opt-in QP setting."""
     from proxops.control.flatness.mpc import FlatnessMpc, _one_blas_thread
     from proxops.control.qp_backends import make_backend
     from proxops.scenarios.rendezvous import load_scenario, plan_mission, run_closed_loop
 
-    sc = load_scenario(preset=vehicle)
+    sc = load_scenario(config, preset=vehicle, overrides=overrides)
     out: dict[str, Any] = {"vehicle": vehicle, "thesis": THESIS.get(vehicle),
                            "load_average_1min": os.getloadavg()[0]}
+    if config is not None or overrides:
+        out["scenario"] = sc.name
+        out["config"] = None if config is None else str(config)
+        out["overrides"] = overrides or {}
     if plan_file is None:
         t = time.perf_counter()
         mp = plan_mission(sc)

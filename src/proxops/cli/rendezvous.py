@@ -51,6 +51,10 @@ def register(verbs) -> None:
     p.add_argument("--output", default=None, help="also write the JSON to this file")
     p.add_argument("--plan", default=None, metavar="NPZ",
                    help="plan_nlp.npz of a run folder: skip (and do not time) the NLP")
+    p.add_argument("--config", default=None, metavar="FILE",
+                   help="scenario TOML on top of the vehicle's preset (e.g. an opt-in QP "
+                   "setting to time)")
+    _add_set_option(p)
     p.set_defaults(func=_bench)
 
 
@@ -165,4 +169,13 @@ def _bench(args: argparse.Namespace) -> int:
     if args.vehicle not in PRESETS:
         raise InputError("--vehicle", args.vehicle, f"must be one of {', '.join(PRESETS)}")
     check_output_file(args.output)
-    return print_bench(run(args.vehicle, plan_file=args.plan), args.output)
+    over: dict = {}
+    for item in args.overrides:
+        table, key, value = _parse_set(item)
+        over.setdefault(table, {})[key] = value
+    if args.config is not None or over:  # validated before any work
+        from proxops.scenarios.rendezvous import load_scenario
+
+        load_scenario(args.config, args.vehicle, over or None)
+    return print_bench(run(args.vehicle, plan_file=args.plan, config=args.config,
+                           overrides=over or None), args.output)
