@@ -145,6 +145,10 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mishaps": {"level_variance": 0.25}, "mpc": {"los_backoff_sigmas": 3.0}},
      "mpc.los_backoff_sigmas"),
     ({"mpc": {"los_backoff_scope": "first"}}, "mpc.los_backoff_scope"),
+    ({"mpc": {"los_intersample_margin": 1}}, "mpc.los_intersample_margin"),
+    ({"mpc": {"los_intersample_margin": "true"}}, "mpc.los_intersample_margin"),
+    ({"planner": {"nlp_intersample_margin": 1}}, "planner.nlp_intersample_margin"),
+    ({"mpc": {"terminal_cost_at": "samples"}}, "mpc.terminal_cost_at"),
     # the bounds are derived from [mishaps], not set by hand
     ({"mpc": {"los_backoff_level": 0.1}}, "mpc.los_backoff_level"),
 ])
@@ -185,6 +189,12 @@ def test_cli_reports_an_infeasible_lp_and_a_bad_option(tmp_path, capsys):
     assert main(["sweep", "rendezvous-mc", "--vehicle", "soyuz", "--runs", "2",
                  "--out", str(tmp_path / "mc"), "--quiet"]) == 2
     assert "--vehicle = 'soyuz': must be one of cargo, lightweight" in capsys.readouterr().err
+    # the bench's scenario options are validated before any work
+    assert main(["bench", "rendezvous", "--vehicle", "cargo", "--set",
+                 "mpc.los_intersample_margin=2"]) == 2
+    assert "mpc.los_intersample_margin = 2: must be true or false" in capsys.readouterr().err
+    assert main(["bench", "rendezvous", "--vehicle", "cargo", "--config", str(cfg)]) == 2
+    assert "gamma_rho" in capsys.readouterr().err
 
 
 def test_reachability_bound_is_necessary_not_stricter():
