@@ -85,6 +85,13 @@ def test_mc_and_location_campaigns(tmp_path):
            for c in ("robust", "nominal")]
     assert csum["effort_ratio_robust_over_nominal"] == pytest.approx(eff[0] / eff[1])
     assert "dv_ratio_robust_over_nominal" not in csum  # no impulses
+    # the ratio's paired-bootstrap interval over the same pairs (the interval itself is
+    # checked against an exact enumeration in test_ratio_bootstrap_interval_...)
+    from proxops.scenarios.nrho.sweep import ratio_bootstrap_interval
+    per = [np.array([r["result"][c]["control_effort_um2_s4"] for r in recs])
+           for c in ("robust", "nominal")]
+    assert csum["effort_ratio_ci95_bootstrap"] == pytest.approx(list(
+        ratio_bootstrap_interval(*per)))
     assert (tmp_path / "mcc" / "figures" / "fig4_16_mc.png").exists()
     assert (tmp_path / "mcc" / "figures" / "fig4_15_mc_nominal_xz.png").exists()
     loc = load_scenario(overrides={"controller": {"n_intervals": 6},
@@ -92,6 +99,35 @@ def test_mc_and_location_campaigns(tmp_path):
                                    "mishaps": {"enabled": False}})
     _, s = run_location_study(loc, tmp_path / "loc", cases=4, workers=1, progress=False)
     assert s["solved"] == 4 and s["ratio_l2_perilune_over_apolune"] > 1.0
+
+
+def test_ratio_bootstrap_interval_against_the_exact_bootstrap_distribution():
+    """The Monte Carlo paired bootstrap of mean(a) / mean(b) against the exact bootstrap
+    distribution: all 6^6 index tuples enumerated (each of probability 6^-6). The returned
+    2.5 / 97.5 % points must be quantiles of that distribution (up to the resampling error of
+    20000 draws), and pairing must matter: a and b strongly correlated (b = 2 a + small), so
+    an unpaired bootstrap would give a far wider interval."""
+    import itertools
+
+    from proxops.scenarios.nrho.sweep import ratio_bootstrap_interval
+
+    a = np.array([1.0, 3.0, 10.0, 0.5, 7.0, 2.0])
+    b = 2.0 * a + np.array([0.3, -0.2, 0.5, 0.1, -0.4, 0.2])
+    idx = np.array(list(itertools.product(range(6), repeat=6)))
+    r = a[idx].sum(axis=1) / b[idx].sum(axis=1)  # exact bootstrap ratios, equally likely
+    lo, hi = ratio_bootstrap_interval(a, b, n_boot=20000)
+    tol = 0.006  # ~3 sigma of a proportion at 2.5 % over 20000 draws
+    for q, p in ((lo, 0.025), (hi, 0.975)):
+        assert np.mean(r < q) <= p + tol and np.mean(r <= q) >= p - tol
+    # unpaired reference: a and b resampled independently -> a much wider 95 % range
+    rng = np.random.default_rng(1)
+    ru = a[rng.integers(0, 6, (20000, 6))].sum(1) / b[rng.integers(0, 6, (20000, 6))].sum(1)
+    assert hi - lo < 0.2 * np.subtract(*np.quantile(ru, [0.975, 0.025]))
+    assert lo < a.mean() / b.mean() < hi
+    # reproducible, and nan when it cannot be formed
+    assert ratio_bootstrap_interval(a, b, n_boot=20000) == (lo, hi)
+    assert all(np.isnan(ratio_bootstrap_interval(a[:1], b[:1])))
+    assert all(np.isnan(ratio_bootstrap_interval(a, np.zeros(6))))
 
 
 def test_example_runs_short(monkeypatch):

@@ -149,6 +149,12 @@ def test_nrho_mc_report_compares_with_the_thesis_figures() -> None:
     assert c["non-robust: LOS satisfied"]["seed (thesis)"] == 7.0
     assert c["effort ratio robust / non-robust"]["seed (thesis)"] == pytest.approx(0.3218, 1e-3)
     assert c["effort ratio robust / non-robust"]["run"] == 3.8
+    assert c["effort ratio robust / non-robust"]["note"] == ""  # no interval in the summary
+    c = {r["quantity"]: r for r in nrho_comparison(
+        {"runs": 100, "robust": {}, "nominal": {}, "effort_ratio_robust_over_nominal": 0.25,
+         "effort_ratio_ci95_bootstrap": [0.181, 0.334]}, "continuous")}
+    assert c["effort ratio robust / non-robust"]["note"] == ("paired bootstrap 95 % CI "
+                                                              "0.181-0.334")
 
 
 def test_hovering_report_compares_time_in_box_and_table_5_2() -> None:

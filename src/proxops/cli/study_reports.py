@@ -81,6 +81,13 @@ def _row(quantity: str, run: Any, seed: Any, unit: str, note: str = "") -> dict[
             "note": note}
 
 
+def _ratio_ci(ci: Any) -> str:
+    """The note of a ratio row: its paired-bootstrap 95 % interval, if the summary has one."""
+    if not ci or not all(isinstance(v, (int, float)) and v == v for v in ci):
+        return ""
+    return f"paired bootstrap 95 % CI {ci[0]:.3g}-{ci[1]:.3g}"
+
+
 def nrho_comparison(summary: Mapping[str, Any], actuation: str) -> list[dict[str, Any]]:
     """Run-vs-thesis rows of ``proxops sweep nrho-mc`` (``actuation``: impulsive | continuous)."""
     thesis = NRHO_MC_THESIS[actuation]
@@ -104,11 +111,14 @@ def nrho_comparison(summary: Mapping[str, Any], actuation: str) -> list[dict[str
     if actuation == "impulsive":
         rows.append(_row("dV ratio robust / non-robust", summary.get(
             "dv_ratio_robust_over_nominal"), thesis["robust"]["dv_l1_mean_m_s"]
-            / thesis["nominal"]["dv_l1_mean_m_s"], "-", "thesis: 'typically +10 %'"))
+            / thesis["nominal"]["dv_l1_mean_m_s"], "-", "; ".join(
+                filter(None, [_ratio_ci(summary.get("dv_ratio_ci95_bootstrap")),
+                              "thesis: 'typically +10 %'"]))))
     else:
         rows.append(_row("effort ratio robust / non-robust", summary.get(
             "effort_ratio_robust_over_nominal"), thesis["robust"]["control_effort_mean"]
-            / thesis["nominal"]["control_effort_mean"], "-"))
+            / thesis["nominal"]["control_effort_mean"], "-",
+            _ratio_ci(summary.get("effort_ratio_ci95_bootstrap"))))
     return rows
 
 

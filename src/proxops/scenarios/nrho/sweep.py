@@ -26,8 +26,8 @@ from proxops.scenarios.nrho.config import NrhoScenario, scenario_from_dict
 from proxops.sim.results import to_jsonable
 from proxops.validation import InputError
 
-__all__ = ["MC_TRACE_STEP_S", "location_task", "mc_task", "run_location_study", "run_mc",
-           "wilson_interval"]
+__all__ = ["MC_TRACE_STEP_S", "location_task", "mc_task", "ratio_bootstrap_interval",
+           "run_location_study", "run_mc", "wilson_interval"]
 
 MC_TRACE_STEP_S = 30.0
 """Spacing of the truth trace a Monte Carlo run keeps for the all-runs figures [s] (the LOS
@@ -44,6 +44,42 @@ def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     c = (p + z * z / (2 * n)) / d
     h = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
     return (float(c - h), float(c + h))
+
+
+def ratio_bootstrap_interval(a: np.ndarray, b: np.ndarray, n_boot: int = 10000,
+                             seed: int = 0, level: float = 0.95) -> tuple[float, float]:
+    """Paired percentile-bootstrap interval of the ratio of means ``mean(a) / mean(b)``.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        Per-run values of the two controllers on the same seeds (common random numbers):
+        a resample draws run indices with replacement and keeps each run's pair together.
+    n_boot : int
+        Bootstrap resamples.
+    seed : int
+        Seed of the resampling generator (the interval of a campaign is reproducible).
+    level : float
+        Coverage of the interval.
+
+    Returns
+    -------
+    tuple of float
+        The ``(1 - level) / 2`` and ``(1 + level) / 2`` quantiles of the resampled ratios
+        (nan when fewer than two runs or a resample with ``mean(b) = 0``).
+    """
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    n = a.size
+    if n < 2 or b.size != n:
+        return (float("nan"), float("nan"))
+    # Efron & Tibshirani (1993) ch. 13: R*_j = sum_i a[I_ji] / sum_i b[I_ji], I_ji ~ U{0..n-1}
+    idx = np.random.default_rng(seed).integers(0, n, size=(n_boot, n))
+    den = b[idx].sum(axis=1)
+    if np.any(den == 0):
+        return (float("nan"), float("nan"))
+    r = a[idx].sum(axis=1) / den
+    q = np.quantile(r, [(1 - level) / 2, (1 + level) / 2])
+    return (float(q[0]), float(q[1]))
 
 
 def _multiples(t: np.ndarray, step: float) -> np.ndarray:
@@ -114,14 +150,22 @@ def _mc_summary(records: list[dict]) -> dict[str, Any]:
                 {k: 1 for k in r.get("qp_attempt_status_counts", {})} for r in rs),
         }
     if rows["robust"] and rows["nominal"]:
+        # the runs where both controllers finished, paired by seed for the bootstrap
+        pairs = [r["result"] for r in records if r["error"] is None]
         if out["nominal"]["dv_l1_mean_m_s"] > 0:
             out["dv_ratio_robust_over_nominal"] = (out["robust"]["dv_l1_mean_m_s"]
                                                    / out["nominal"]["dv_l1_mean_m_s"])
+            out["dv_ratio_ci95_bootstrap"] = list(ratio_bootstrap_interval(
+                np.array([p["robust"]["dv_l1_m_s"] for p in pairs]),
+                np.array([p["nominal"]["dv_l1_m_s"] for p in pairs])))
         if np.isfinite(out["nominal"]["control_effort_mean_um2_s4"]):
             # thesis Sec. 4.5.3: effort = (1 / (t_f - t_0)) int u'u dt, ratio ~0.32
             out["effort_ratio_robust_over_nominal"] = (
                 out["robust"]["control_effort_mean_um2_s4"]
                 / out["nominal"]["control_effort_mean_um2_s4"])
+            out["effort_ratio_ci95_bootstrap"] = list(ratio_bootstrap_interval(
+                np.array([p["robust"]["control_effort_um2_s4"] for p in pairs]),
+                np.array([p["nominal"]["control_effort_um2_s4"] for p in pairs])))
     return out
 
 
