@@ -20,7 +20,9 @@ on the preset, docs/RESULTS.md) that earlier sessions did not measure:
 * ``--archives``: the ratio of the mean efforts over subsets of the runs of every archived
   100-run continuous campaign (``docs/results/nrho-mc-continuous*/campaign.parquet``): all runs,
   the runs where both controllers keep the cone, where neither program fails, both, where the
-  non-robust program fails / does not. Prints Markdown tables.
+  non-robust program fails / does not; and the paired-bootstrap 95 % interval of the all-runs
+  ratio (``proxops.scenarios.nrho.sweep.ratio_bootstrap_interval``, the one the sweep now
+  writes to ``study_summary.json``; 10000 resamples, seed 0). Prints Markdown tables.
 """
 
 from __future__ import annotations
@@ -45,9 +47,11 @@ def archives(root: str = "docs/results") -> list[dict]:
     """Effort ratio over subsets of each archived continuous campaign's runs."""
     import pyarrow.parquet as pq
 
+    from proxops.scenarios.nrho.sweep import ratio_bootstrap_interval
+
     rows = []
-    print("| campaign | LOS R / NR % | " + " | ".join(SUBSETS) + " |")
-    print("|---|---|" + "---|" * len(SUBSETS))
+    print("| campaign | LOS R / NR % | all-runs ratio 95 % CI | " + " | ".join(SUBSETS) + " |")
+    print("|---|---|---|" + "---|" * len(SUBSETS))
     for f in sorted(glob.glob(os.path.join(root, "nrho-mc-continuous*", "campaign.parquet"))):
         t = pq.read_table(f).to_pydict()
 
@@ -58,7 +62,8 @@ def archives(root: str = "docs/results") -> list[dict]:
         eN = g("result.nominal.control_effort_um2_s4")
         lR, lN = g("result.robust.los_satisfied") > 0, g("result.nominal.los_satisfied") > 0
         iR, iN = g("result.robust.qp_infeasible") > 0, g("result.nominal.qp_infeasible") > 0
-        cells, row = [], {"campaign": os.path.basename(os.path.dirname(f))}
+        ci = ratio_bootstrap_interval(eR, eN)
+        cells, row = [], {"campaign": os.path.basename(os.path.dirname(f)), "ci95": ci}
         for name, sel in _subsets(lR, lN, iR, iN).items():
             n = int(sel.sum())
             r = float(eR[sel].mean() / eN[sel].mean()) if n else float("nan")
@@ -66,7 +71,7 @@ def archives(root: str = "docs/results") -> list[dict]:
             cells.append(f"{r:.2f} (n = {n})" if n else "-")
         rows.append(row)
         print(f"| {row['campaign']} | {100 * lR.mean():.0f} / {100 * lN.mean():.0f} | "
-              + " | ".join(cells) + " |")
+              f"{ci[0]:.2f}-{ci[1]:.2f} | " + " | ".join(cells) + " |")
     return rows
 
 

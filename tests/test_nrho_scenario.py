@@ -636,3 +636,7 @@ def test_infeasible_action_example_archive_subsets():
         n_fail = row["non-robust QP fails"][0]
         assert n_fail == summ["nominal"]["qp_infeasible_runs"]
         assert n_fail + row["non-robust QP never fails"][0] == n
+        lo, hi = row["ci95"]
+        assert lo < r < hi
+        if "effort_ratio_ci95_bootstrap" in summ:  # campaigns run since the interval exists
+            assert [lo, hi] == pytest.approx(summ["effort_ratio_ci95_bootstrap"], rel=1e-12)
