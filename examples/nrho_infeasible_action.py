@@ -22,7 +22,8 @@ on the preset, docs/RESULTS.md) that earlier sessions did not measure:
   the runs where both controllers keep the cone, where neither program fails, both, where the
   non-robust program fails / does not; and the paired-bootstrap 95 % interval of the all-runs
   ratio (``proxops.scenarios.nrho.sweep.ratio_bootstrap_interval``, the one the sweep now
-  writes to ``study_summary.json``; 10000 resamples, seed 0). Prints Markdown tables.
+  writes to ``study_summary.json``; 10000 resamples, seed 0); then the same interval of the
+  dV ratio of every archived impulsive campaign. Prints Markdown tables.
 """
 
 from __future__ import annotations
@@ -72,6 +73,20 @@ def archives(root: str = "docs/results") -> list[dict]:
         rows.append(row)
         print(f"| {row['campaign']} | {100 * lR.mean():.0f} / {100 * lN.mean():.0f} | "
               f"{ci[0]:.2f}-{ci[1]:.2f} | " + " | ".join(cells) + " |")
+    # the impulsive campaigns' dV ratio (thesis 0.4745 / 0.4312 = 1.100) with its interval
+    print("\n| impulsive campaign | LOS R / NR % | dV ratio R / NR | paired bootstrap 95 % CI |")
+    print("|---|---|---|---|")
+    for f in sorted(glob.glob(os.path.join(root, "nrho-mc-impulsive*", "campaign.parquet"))):
+        t = pq.read_table(f).to_pydict()
+        dR = np.asarray(t["result.robust.dv_l1_m_s"], float)
+        dN = np.asarray(t["result.nominal.dv_l1_m_s"], float)
+        lR = np.asarray(t["result.robust.los_satisfied"], float)
+        lN = np.asarray(t["result.nominal.los_satisfied"], float)
+        ci, r = ratio_bootstrap_interval(dR, dN), float(dR.mean() / dN.mean())
+        rows.append({"campaign": os.path.basename(os.path.dirname(f)), "dv_ratio": r,
+                     "ci95": ci, "runs": dR.size})
+        print(f"| {rows[-1]['campaign']} | {100 * lR.mean():.0f} / {100 * lN.mean():.0f} | "
+              f"{r:.4f} | {ci[0]:.4f}-{ci[1]:.4f} |")
     return rows
 
 

@@ -626,7 +626,16 @@ def test_infeasible_action_example_archive_subsets():
     root = Path(__file__).resolve().parents[1]
     ns = runpy.run_path(str(root / "examples" / "nrho_infeasible_action.py"), run_name="x")
     rows = ns["archives"](str(root / "docs" / "results"))
-    assert len(rows) >= 3
+    imp = [row for row in rows if "dv_ratio" in row]
+    rows = [row for row in rows if "dv_ratio" not in row]
+    assert len(rows) >= 3 and len(imp) >= 3
+    for row in imp:  # the impulsive dV ratio: the campaign's summary, inside its interval
+        summ = json.loads((root / "docs" / "results" / row["campaign"]
+                           / "study_summary.json").read_text())
+        assert row["runs"] == summ["runs"]
+        assert row["dv_ratio"] == pytest.approx(summ["dv_ratio_robust_over_nominal"],
+                                                rel=1e-9)
+        assert row["ci95"][0] < row["dv_ratio"] < row["ci95"][1]
     for row in rows:
         summ = json.loads((root / "docs" / "results" / row["campaign"]
                            / "study_summary.json").read_text())
