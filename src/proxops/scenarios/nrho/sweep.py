@@ -3,8 +3,9 @@
 * ``nrho-mc`` (thesis Sec. 4.5.2-4.5.3, Figs. 4.10 / 4.16): ``runs`` realizations of the
   mishaps; each case runs the robust and the non-robust controller with the same seed (common
   random numbers, notes 9.7). Output: ``campaign.parquet`` / ``campaign.json``,
-  ``study_summary.json`` (LOS satisfaction rates with 95 % Wilson intervals, mean dV, the
-  robust / non-robust ratio, mean disturbance estimate, QP times) and the Fig. 4.10 figure.
+  ``study_summary.json`` (LOS satisfaction rates with 95 % Wilson intervals, mean dV / effort,
+  the robust / non-robust ratio with its paired-bootstrap 95 % interval, mean disturbance
+  estimate, QP times) and the Fig. 4.10 / 4.16 figures.
 * ``nrho-location`` (Figs. 4.3-4.4, notes 9.8): no model mismatch (linear prediction = linear
   simulation), no mishaps, ``rho0 = [500, 0, 0] m``, zero velocity, 6 h, the 41-impulse
   open-loop program (4.44) from ``cases`` initial target locations along the orbit.
