@@ -264,6 +264,9 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_campaign(tmp_path: Path, mo
     monkeypatch.setattr(sweep, "location_task", dying)
     assert main([*base, "--out", str(tmp_path / "cut")]) == 130
     assert not (tmp_path / "cut" / "campaign.json").exists()
+    # the folders' locks (proxops.sim.lock) end with the command, interrupted or not
+    assert not (tmp_path / "full" / ".proxops.lock").exists()
+    assert not (tmp_path / "cut" / ".proxops.lock").exists()
     monkeypatch.setattr(sweep, "location_task", counting)
     ran.clear()
     assert main([*base, "--resume", str(tmp_path / "cut")]) == 0

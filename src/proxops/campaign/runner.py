@@ -68,6 +68,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from proxops.sim.checkpoint import config_hash, load_checkpoint, save_checkpoint
+from proxops.sim.lock import acquire as acquire_lock
+from proxops.sim.lock import release as release_lock
 from proxops.sim.progress import Progress
 from proxops.sim.results import atomic_write_bytes, atomic_write_text, to_jsonable
 from proxops.validation import InputError, require_choice
@@ -495,13 +497,19 @@ def run_campaign(
     client, own_client = None, False
     if mode == "dask":  # the cluster is checked before anything is written
         client, own_client = _dask_client(scheduler)
+    locked = False
     try:
         if client is not None:
             _check_workers(client, scheduler)
+        if checkpoint_dir is not None:  # one writer per campaign folder (sim.lock)
+            acquire_lock(checkpoint_dir, "checkpoint_dir")
+            locked = True
         outcomes, wall, read_back = _run_cases(task, case_list, store, resume, progress,
                                                description, checkpoint_dir, mode, n_workers,
                                                mp_context, client)
     finally:
+        if locked:
+            release_lock(checkpoint_dir)
         if own_client:
             client.close()
 

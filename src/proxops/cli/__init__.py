@@ -20,6 +20,7 @@ import argparse
 import datetime
 import importlib
 import os
+import shlex
 import sys
 import tempfile
 import traceback
@@ -146,6 +147,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command in ("run", "sweep", "bench") and not getattr(args, "quiet", False):
         notice = CompileNotice().install()  # a first run compiles for a minute: say so
         os.environ[ENV] = "1"  # and so do the worker processes of a local campaign
+    from proxops.sim import lock
+
+    lock.set_command(shlex.join(["proxops", *argv]))  # named by a refused second writer
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
@@ -174,6 +178,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                   "with that file and the command you ran", file=sys.stderr)
         return 1
     finally:  # main() may be called again in one process (tests, scripts): leave no trace
+        lock.release_all()  # the results folder is free again for another process
+        lock.set_command(None)
         if notice is not None:
             notice.uninstall()
             if env_before is None:

@@ -124,8 +124,11 @@ def campaign_folder(args: argparse.Namespace, default_out: str) -> tuple[Path, b
     :mod:`proxops.campaign.runner`) and excludes ``--out`` / ``--overwrite``. Otherwise
     ``--out`` (or ``default_out``) under the run-folder rule: a folder holding files is
     refused, naming ``--resume`` and ``--overwrite``, or emptied with ``--overwrite``.
+    The folder's lock (:mod:`proxops.sim.lock`) is taken for the rest of the command: a
+    folder another process writes is refused (``--resume = 'DIR': is in use by process ...``).
     """
     from proxops.campaign.runner import check_resumable
+    from proxops.sim.lock import acquire
     from proxops.sim.results import claim_output_dir
 
     if args.resume is not None:
@@ -134,9 +137,11 @@ def campaign_folder(args: argparse.Namespace, default_out: str) -> tuple[Path, b
                              "folder: drop --out/--overwrite")
         out = check_output_dir(args.resume, "--resume")
         check_resumable(out, "--resume")
+        acquire(out, "--resume")  # one writer: a second resume of DIR is refused
         return out, True
     out = check_output_dir(args.out or default_out)
-    claim_output_dir(out, overwrite=args.overwrite, resume=True)
+    claim_output_dir(out, overwrite=args.overwrite, resume=True)  # refused if in use
+    acquire(out, "--out")
     return out, False
 
 

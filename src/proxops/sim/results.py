@@ -204,13 +204,20 @@ def check_writable_dir(field: str, path: str | os.PathLike[str]) -> Path:
 
 def _claim(path: Path, field: str, overwrite: bool, resume: bool) -> None:
     """The refusal of an existing, non-empty output folder (or its emptying with overwrite)."""
+    from proxops.sim.lock import LOCK_NAME, held, in_use_error
+
     check_writable_dir(field, path)
-    if path.is_dir() and any(path.iterdir()):
+    holder = held(path) if path.is_dir() else None
+    if holder is not None:  # another process writes there: neither refill nor empty it
+        raise in_use_error(field, path, holder)
+    if path.is_dir() and any(c.name != LOCK_NAME for c in path.iterdir()):
         if not overwrite:
             hint = ("continue it with --resume, " if resume else "")
             raise InputError(field, str(path), f"already holds results: {hint}replace them "
                              "with --overwrite, or choose another folder")
         for child in path.iterdir():
+            if child.name == LOCK_NAME:  # ours, or a stale one taken over by acquire
+                continue
             if child.is_dir() and not child.is_symlink():
                 shutil.rmtree(child)
             else:
