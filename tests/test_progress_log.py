@@ -142,3 +142,20 @@ def test_the_end_is_said_once() -> None:
     lines = buf.getvalue().splitlines()
     assert lines == ["d: 1/2 cases (50 %), 1.5 cases/min, elapsed 0:00:40, eta 0:00:40",
                      "d: 2/2 cases (100 %), 1.5 cases/min, elapsed 0:01:20 (done)"]
+
+
+def test_finish_ends_a_run_early_by_design_as_done() -> None:
+    """An approach that reaches its set at 1.2 of at most 4 orbits: ``finish()`` makes the
+    last line 1.20/1.20 (done); without it the run is said to have stopped."""
+    for finish, end in ((True, "1.20/1.20 orbits (100 %)"), (False, "1.20/4.00 orbits (30 %)")):
+        buf, clock = io.StringIO(), Clock()
+        with _progress(4.0, buf, clock, description="hovering approach", unit="orbits",
+                       scale=1.0, whole=False) as p:
+            p.update(0.0)
+            clock.t += 40.0
+            p.update(1.2)
+            if finish:
+                p.finish()
+        last = buf.getvalue().splitlines()[-1]
+        assert last.startswith(f"hovering approach: {end}")
+        assert last.endswith(" (done)" if finish else " (stopped)")

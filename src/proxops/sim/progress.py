@@ -239,6 +239,15 @@ class Progress:
             self._last_refresh = now
             self._push()
 
+    def finish(self) -> None:
+        """End the run here by design (e.g. an approach that reached its target set before
+        its longest duration): the total becomes what was completed, so the bar ends full and
+        the last plain line says ``(done)``."""
+        if self.completed > 0.0:
+            self.total = float(self.completed)
+            if self._rich is not None:
+                self._rich.update(self._task, total=self.total * self.scale)
+
     def advance(self, amount: float = 1.0, **values: Any) -> None:
         """Add ``amount`` to the progress (for counters such as finished cases)."""
         self.update(self.completed + amount, **values)

@@ -19,6 +19,7 @@ process time over the phase [s] (thesis Table 5.2).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -156,8 +157,11 @@ class Hovering:
     metrics: dict[str, Any] = field(default_factory=dict)
 
 
-def approach(scenario: HoverScenario, truth: HoverTruth | None = None) -> Approach:
-    """Approach by Algorithm 7 (``approach_tau_i_deg``) from the initial state until in S_D."""
+def approach(scenario: HoverScenario, truth: HoverTruth | None = None, *,
+             progress: Callable[[float], None] | None = None) -> Approach:
+    """Approach by Algorithm 7 (``approach_tau_i_deg``) from the initial state until in S_D.
+
+    ``progress(t)``, if given, is told the simulated time [s] before every sample."""
     w0 = time.perf_counter()
     if truth is None:
         truth, orbit, y0 = build_truth(scenario)
@@ -172,14 +176,18 @@ def approach(scenario: HoverScenario, truth: HoverTruth | None = None) -> Approa
     sim = scenario.simulation
     run = simulate_truth(rec, truth, y0, sim.approach_max_orbits, box,
                          dnu=np.radians(c.dnu_deg), n_sub=sim.n_sub, anomaly=sim.anomaly,
-                         stop=rec.stop)
+                         stop=rec.stop if progress is None else _telling(progress, rec.stop))
     return Approach(run, rec.acquired, run.y_final, run.t_final, np.array(rec.a),
                     np.array(rec.e), time.perf_counter() - w0)
 
 
 def hover(scenario: HoverScenario, start: Approach, kind: str | None = None,
-          truth: HoverTruth | None = None) -> Hovering:
-    """Hovering phase of ``hover_orbits`` from the end of the approach with controller ``kind``."""
+          truth: HoverTruth | None = None, *,
+          progress: Callable[[float], None] | None = None) -> Hovering:
+    """Hovering phase of ``hover_orbits`` from the end of the approach with controller ``kind``.
+
+    ``progress(t)``, if given, is told the simulated time [s] of the phase before every
+    sample."""
     kind = scenario.controller.kind if kind is None else kind
     if truth is None:
         truth = build_truth(scenario)[0]
@@ -190,11 +198,23 @@ def hover(scenario: HoverScenario, start: Approach, kind: str | None = None,
     sim = scenario.simulation
     run = simulate_truth(rec, truth, start.y, sim.hover_orbits, box,
                          dnu=np.radians(scenario.controller.dnu_deg), n_sub=sim.n_sub,
-                         anomaly=sim.anomaly)
+                         anomaly=sim.anomaly,
+                         stop=None if progress is None else _telling(progress, None))
     run.cpu_time = rec.cpu
     h = Hovering(kind, run, ctrl, np.array(rec.a), np.array(rec.e), start.t)
     h.metrics = hover_metrics(h, box)
     return h
+
+
+def _telling(progress: Callable[[float], None],
+             stop: Callable[[float], bool] | None) -> Callable[[float], bool]:
+    """The ``stop(t)`` of :func:`simulate_truth` that first tells ``progress`` the time."""
+
+    def ask(t: float) -> bool:
+        progress(t)
+        return False if stop is None else stop(t)
+
+    return ask
 
 
 def hover_metrics(h: Hovering, box: HoverBox) -> dict[str, Any]:

@@ -30,6 +30,7 @@ from proxops.report.html import build_report
 from proxops.scenarios.hovering.config import HoverScenario
 from proxops.scenarios.hovering.figures import indicator_figure, indicators, trajectory_figure
 from proxops.scenarios.hovering.mission import approach, box_and_limits, build_truth, hover
+from proxops.sim.progress import Progress
 from proxops.sim.recorder import Recorder
 from proxops.sim.results import RunFolder
 
@@ -68,12 +69,25 @@ def run_hovering(scenario: HoverScenario, out_dir: str | Path, quiet: bool = Fal
     if not quiet:
         print(f"hovering: approach by the global controller (e0 = {scenario.parameters.e0:g})",
               flush=True)
-    ap = approach(scenario, truth)
+    sim = scenario.simulation
+    # progress over simulated orbits, on stderr (a bar on a terminal, plain lines in a log);
+    # Ctrl-C keeps its usual meaning (handle_sigint=False): the loops have no stop point
+    with Progress(sim.approach_max_orbits * orbit0.period, description="hovering approach",
+                  unit="orbits", scale=1.0 / orbit0.period, quiet=quiet,
+                  handle_sigint=False) as prog:
+        ap = approach(scenario, truth, progress=prog.update)
+        prog.update(ap.t)
+        prog.finish()  # in S_D (or at its longest duration): the approach is done
     if not quiet:
         print(f"hovering: {'acquired S_D' if ap.acquired else 'NOT acquired'} after "
               f"{ap.t / orbit0.period:.2f} orbits; {scenario.simulation.hover_orbits:g} orbits "
               f"with '{kind}'", flush=True)
-    h = hover(scenario, ap, kind, truth)
+    period0 = truth.leader_orbit(ap.y)[0].period
+    with Progress(sim.hover_orbits * period0, description="hovering", unit="orbits",
+                  scale=1.0 / period0, quiet=quiet, handle_sigint=False) as prog:
+        h = hover(scenario, ap, kind, truth, progress=prog.update)
+        prog.update(h.run.t_final)
+        prog.finish()
     run = h.run
     mu = truth.params.mu
     ind = indicators(run.t, run.nu, run.states, h.a, h.e, mu, box, lim)

@@ -23,7 +23,7 @@ LOS rows relaxed uniformly by the smallest amount that makes it solve,
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -199,7 +199,8 @@ class _Loop:
 
 
 def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = None,
-             record: bool = True) -> NrhoRun:
+             record: bool = True, *, progress: Callable[[int], None] | None = None
+             ) -> NrhoRun:
     """One realization with the ``robust`` or ``nominal`` (non-robust) controller.
 
     Parameters
@@ -213,6 +214,8 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
     record : bool
         Keep the whole truth trace in the run (default); ``False`` keeps the nodes only.
         The LOS cone is checked on every ``los_check_step_s`` sample either way.
+    progress : callable, optional
+        Told the index ``k`` of each control node as it starts (``0 .. n_intervals``).
 
     Returns
     -------
@@ -221,7 +224,7 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
     if controller not in ("robust", "nominal"):
         raise InputError("controller", controller, "must be robust or nominal")
     if sc.actuation == "continuous":
-        return _simulate_continuous(sc, controller, seed, record)
+        return _simulate_continuous(sc, controller, seed, record, progress)
     c = sc.controller
     L = _Loop(sc, controller, seed, c.n_intervals + 1)
     m, N, dt, truth = L.m, L.N, L.dt, L.truth
@@ -239,6 +242,8 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
     prev_k = 0
     x_prev = None
     for k in range(N + 1):
+        if progress is not None:
+            progress(k)
         x_meas = xl if linear else truth.relative_lvlh(y)
         L.x_nodes[k] = x_meas
         if k == N:
@@ -283,7 +288,8 @@ def simulate(sc: NrhoScenario, controller: str = "robust", seed: int | None = No
 
 
 def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
-                         record: bool) -> NrhoRun:
+                         record: bool, progress: Callable[[int], None] | None = None
+                         ) -> NrhoRun:
     """The continuous-thrust loop: plan ``k`` drives ``[t_k, t_{k+1})`` (notes 11.5); the
     truth holds the acceleration constant over ``los_check_step_s`` sub-steps (its midpoint
     value) and draws the mishaps once per MPC interval (notes 9.4 [AMB])."""
@@ -305,6 +311,8 @@ def _simulate_continuous(sc: NrhoScenario, controller: str, seed: int | None,
     effort = effort_applied = l1 = 0.0
     relax: list[float] = []  # LOS relaxation of each least-violation plan [m]
     for k in range(N):
+        if progress is not None:
+            progress(k)
         x_meas = truth.relative_lvlh(y)
         L.x_nodes[k] = x_meas
         dx = None

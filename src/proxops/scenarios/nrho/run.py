@@ -24,6 +24,7 @@ from proxops.scenarios.nrho.figures import (
     trajectory_figure,
 )
 from proxops.scenarios.nrho.mission import model, simulate
+from proxops.sim.progress import Progress
 from proxops.sim.results import RunFolder
 
 __all__ = ["REQUIRED_SUMMARY_KEYS", "run_nrho"]
@@ -43,7 +44,13 @@ def run_nrho(scenario: NrhoScenario, out_dir: str | Path, controller: str = "rob
         print("nrho: orbit, STM table and QP workspaces ...", flush=True)
     m = model(scenario)
     seed = scenario.simulation.seed if seed is None else int(seed)
-    run = simulate(scenario, controller, seed)
+    n = scenario.controller.n_intervals
+    # progress over the control nodes, on stderr (a bar on a terminal, plain lines in a log);
+    # Ctrl-C keeps its usual meaning (handle_sigint=False): the loop has no stop point
+    with Progress(n, description=f"nrho {controller}", unit="nodes", scale=1.0, quiet=quiet,
+                  handle_sigint=False) as prog:
+        run = simulate(scenario, controller, seed, progress=prog.update)
+        prog.update(n)
     summary: dict[str, Any] = {
         "scenario": scenario.name, "actuation": scenario.actuation, "seed": seed,
         **run.metrics,

@@ -1,0 +1,88 @@
+"""`run hovering` and `run nrho` report progress through the shared display (QA round 5,
+focus 2): on a stderr that is not a terminal (a log) they write plain progress lines, the
+last one ``(done)`` at 100 %; ``--quiet`` silences them; stdout never gets them.
+
+The lines are rate-limited (30 s and 5 % apart); these runs last seconds, so the tests build
+the runs' display with a short interval (``log_interval_s``, ``log_fraction``): what is under
+test is that the runs feed it, phase by phase, with their simulated progress.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from pathlib import Path
+
+import pytest
+
+from proxops.sim.progress import Progress
+
+LINE = re.compile(r"^(?P<what>[a-z ]+): (?P<done>[\d.]+)/(?P<total>[\d.]+) (?P<unit>\w+) "
+                  r"\((?P<pct>\d+) %\).*elapsed \d+:\d\d:\d\d(?:, eta [\d:?]+)?"
+                  r"(?P<end>( \(.*\))?)$")
+
+
+def _often(monkeypatch, module, fraction: float = 0.2) -> None:
+    """The run's Progress, with a line after every ``fraction`` instead of 30 s and 5 %."""
+    monkeypatch.setattr(module, "Progress", functools.partial(
+        Progress, log_interval_s=1e-9, log_fraction=fraction))
+
+
+def _lines(err: str, what: str) -> list[re.Match]:
+    found = [LINE.match(s) for s in err.splitlines()]
+    return [m for m in found if m is not None and m["what"] == what]
+
+
+def _check_phase(lines: list[re.Match], unit: str, total: str | None = None) -> None:
+    assert len(lines) >= 2, lines  # at least one line on the way and the last one
+    assert all(m["unit"] == unit for m in lines)
+    done = [float(m["done"]) for m in lines]
+    assert done == sorted(done)  # the simulated progress only moves forward
+    assert any(int(m["pct"]) < 100 and m["end"] == "" for m in lines[:-1])  # on the way
+    last = lines[-1]
+    assert last["end"] == " (done)" and last["pct"] == "100" and last["done"] == last["total"]
+    assert sum(m["end"] != "" for m in lines) == 1  # the end is said once
+    if total is not None:
+        assert last["total"] == total
+
+
+def test_run_hovering_writes_progress_lines_to_a_log_and_quiet_silences_them(
+        tmp_path: Path, monkeypatch, capsys) -> None:
+    import proxops.scenarios.hovering.run as run
+    from proxops.cli import main
+
+    _often(monkeypatch, run)
+    cfg = tmp_path / "short.toml"
+    cfg.write_text("[simulation]\nhover_orbits = 0.3\n")
+    argv = ["run", "hovering", "--preset", "quick", "--config", str(cfg)]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    cap = capsys.readouterr()
+    _check_phase(_lines(cap.err, "hovering approach"), "orbits")
+    _check_phase(_lines(cap.err, "hovering"), "orbits", total="0.30")
+    assert not _lines(cap.out, "hovering") and not _lines(cap.out, "hovering approach")
+    # the approach line ends where the run says the approach ended
+    said = re.search(r"after (\d+\.\d\d) orbits", cap.out)
+    assert said and _lines(cap.err, "hovering approach")[-1]["done"] == said[1]
+    assert main([*argv, "--out", str(tmp_path / "b"), "--quiet"]) == 0
+    cap = capsys.readouterr()
+    assert not _lines(cap.err, "hovering") and not _lines(cap.err, "hovering approach")
+
+
+@pytest.mark.parametrize("controller", ["nominal"])
+def test_run_nrho_writes_progress_lines_to_a_log_and_quiet_silences_them(
+        tmp_path: Path, monkeypatch, capsys, controller: str) -> None:
+    import proxops.scenarios.nrho.run as run
+    from proxops.cli import main
+
+    _often(monkeypatch, run, fraction=1e-9)  # a line at every node that moved it on
+    cfg = tmp_path / "short.toml"
+    cfg.write_text("[controller]\nn_intervals = 6\n")
+    argv = ["run", "nrho", "--config", str(cfg), "--controller", controller, "--seed", "2"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    cap = capsys.readouterr()
+    lines = _lines(cap.err, f"nrho {controller}")
+    _check_phase(lines, "nodes", total="6")
+    assert [m["done"] for m in lines[:-1]] == ["1", "2", "3", "4", "5"]  # each node
+    assert not _lines(cap.out, f"nrho {controller}")
+    assert main([*argv, "--out", str(tmp_path / "b"), "--quiet"]) == 0
+    assert not _lines(capsys.readouterr().err, f"nrho {controller}")
