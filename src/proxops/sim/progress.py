@@ -179,8 +179,8 @@ class Progress:
             self._last_log_t = self._start_wall
             return
         total = self.total * self.scale
-        done_fmt = (f"{{task.completed:.0f}}/{total:.0f} {self.unit}" if self.whole
-                    else f"{{task.completed:.2f}}/{total:.2f} {self.unit}")
+        done_fmt = (f"{{task.completed:.0f}}/{{task.total:.0f}} {self.unit}" if self.whole
+                    else f"{{task.completed:.2f}}/{{task.total:.2f}} {self.unit}")
         self._rich = RichProgress(
             TextColumn("[bold]{task.description}"),
             BarColumn(),
