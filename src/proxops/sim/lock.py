@@ -103,7 +103,8 @@ def _try_flock(fd: int) -> bool | None:
     except OSError as exc:
         if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
             return False
-        if exc.errno in (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL):
+        if exc.errno in (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL, errno.EBADF):
+            # no flock here (EBADF: NFS emulates it with a write lock on a read-only fd)
             return None
         raise
     return True
@@ -116,7 +117,10 @@ def held(folder: str | os.PathLike[str]) -> dict[str, Any] | None:
     path = folder / LOCK_NAME
     if folder.resolve() in _HELD or not path.is_file():
         return None
-    fd = os.open(path, os.O_RDONLY)
+    try:  # read-write: on NFS an exclusive flock needs a writable descriptor
+        fd = os.open(path, os.O_RDWR)
+    except PermissionError:
+        fd = os.open(path, os.O_RDONLY)
     try:
         info = _read(fd)
         got = _try_flock(fd)
@@ -189,8 +193,10 @@ def acquire(folder: str | os.PathLike[str], field: str = "out") -> Path:
                 folder.rmdir()
             raise
         if isinstance(pid, int) and pid != os.getpid():
-            print(f"proxops: {folder}: took over the lock of {_describe(info)}, which is no "
-                  "longer running", file=sys.stderr, flush=True)
+            why = ("which no longer holds it (its pid now names another process)"
+                   if _pid_alive(pid) else "which is no longer running")
+            print(f"proxops: {folder}: took over the lock of {_describe(info)}, {why}",
+                  file=sys.stderr, flush=True)
         record = {"pid": os.getpid(), "host": _host(),
                   "started_utc": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
                   "command": _COMMAND or " ".join(sys.argv)}
