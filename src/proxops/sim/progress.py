@@ -179,8 +179,8 @@ class Progress:
             self._last_log_t = self._start_wall
             return
         total = self.total * self.scale
-        done_fmt = (f"{{task.completed:.0f}}/{total:.0f} {self.unit}" if self.whole
-                    else f"{{task.completed:.2f}}/{total:.2f} {self.unit}")
+        done_fmt = (f"{{task.completed:.0f}}/{{task.total:.0f}} {self.unit}" if self.whole
+                    else f"{{task.completed:.2f}}/{{task.total:.2f}} {self.unit}")
         self._rich = RichProgress(
             TextColumn("[bold]{task.description}"),
             BarColumn(),
@@ -238,6 +238,15 @@ class Progress:
         if now - self._last_refresh >= self.refresh_s:
             self._last_refresh = now
             self._push()
+
+    def finish(self) -> None:
+        """End the run here by design (e.g. an approach that reached its target set before
+        its longest duration): the total becomes what was completed, so the bar ends full and
+        the last plain line says ``(done)``."""
+        if self.completed > 0.0:
+            self.total = float(self.completed)
+            if self._rich is not None:
+                self._rich.update(self._task, total=self.total * self.scale)
 
     def advance(self, amount: float = 1.0, **values: Any) -> None:
         """Add ``amount`` to the progress (for counters such as finished cases)."""
