@@ -533,6 +533,24 @@ def test_warm_started_daqp_gives_the_cold_and_clarabel_optimum_in_fewer_iteratio
     assert lw[0].iterations < lc[0].iterations
 
 
+def _impulse_jacobian(p, ref):
+    """The independent impulse map ``z -> lvlh_impulses`` of the QP's increments ``z = [dV;
+    c]`` (column-major, as the build orders them), its point ``z0`` and its central-difference
+    Jacobian ``J``: the dense reference the block-wise builds are checked against."""
+    nxi = ref.dv.size
+    z0 = np.concatenate([ref.dv.ravel("F"), ref.c.ravel("F")])
+
+    def d_of(z):
+        dv = z[:nxi].reshape(ref.dv.shape, order="F")
+        c = z[nxi:].reshape(ref.c.shape, order="F")
+        return p.lvlh_impulses(dv, p.basis["node"] @ c).ravel()
+
+    h = 1e-6
+    J = np.column_stack([(d_of(z0 + h * e) - d_of(z0 - h * e)) / (2 * h)
+                         for e in np.eye(z0.size)])
+    return d_of, z0, J
+
+
 def test_qp_build_los_rows_are_the_dense_linearization(small):
     """The block-wise linearization of the build equals the dense chain ``A Gamma [dd/ddV,
     dd/dc]`` with the Jacobians taken by central differences of the independent impulse map
@@ -547,17 +565,8 @@ def test_qp_build_los_rows_are_the_dense_linearization(small):
     x1, att = _first_sample(p, plan)
     ref = mpc.shift(plan, att[1:], att[0])
     C = mpc.build(k, x1, att, ref)[2]
-    z0 = np.concatenate([ref.dv.ravel("F"), ref.c.ravel("F")])
+    d_of, z0, J = _impulse_jacobian(p, ref)
     nxi = ref.dv.size
-
-    def d_of(z):
-        dv = z[:nxi].reshape(ref.dv.shape, order="F")
-        c = z[nxi:].reshape(ref.c.shape, order="F")
-        return p.lvlh_impulses(dv, p.basis["node"] @ c).ravel()
-
-    h = 1e-6
-    J = np.column_stack([(d_of(z0 + h * e) - d_of(z0 - h * e)) / (2 * h)
-                         for e in np.eye(z0.size)])
     win = p.window(k)
     dense = np.kron(np.eye(win.los_times.size), p.los.A) @ (win.Gamma @ J)
     n_los = int(np.sum(mpc._row_keys[z0.size:] // 10**12 == 1))
@@ -1117,17 +1126,7 @@ def test_qp_intersample_rows_are_the_sample_rows_tightened_by_the_dense_dip_boun
     dips, ends = _dense_arc_dips(p, ref, k, x1)
     S = dips.shape[0]
     win = p.window(k)
-    nxi = ref.dv.size
-    z0 = np.concatenate([ref.dv.ravel("F"), ref.c.ravel("F")])
-
-    def d_of(z):
-        dv = z[:nxi].reshape(ref.dv.shape, order="F")
-        c = z[nxi:].reshape(ref.c.shape, order="F")
-        return p.lvlh_impulses(dv, p.basis["node"] @ c).ravel()
-
-    hs = 1e-6
-    J = np.column_stack([(d_of(z0 + hs * e) - d_of(z0 - hs * e)) / (2 * hs)
-                         for e in np.eye(z0.size)])
+    J = _impulse_jacobian(p, ref)[2]
     Gq = p.intersample_maps(k)[1]
     code = keys[curv] - 4 * 10**12
     for row, c in zip(curv, code, strict=True):
@@ -1167,17 +1166,7 @@ def test_terminal_cost_at_nodes_drops_exactly_the_mid_interval_samples(small):
     assert np.all(win.los_times[s_los] >= tN - 1e-6)
     H1 = los.build(k, x1, att, ref)[0]
     H2 = nodes.build(k, x1, att, ref)[0]
-    nxi = ref.dv.size
-    z0 = np.concatenate([ref.dv.ravel("F"), ref.c.ravel("F")])
-
-    def d_of(z):
-        dv = z[:nxi].reshape(ref.dv.shape, order="F")
-        c = z[nxi:].reshape(ref.c.shape, order="F")
-        return p.lvlh_impulses(dv, p.basis["node"] @ c).ravel()
-
-    hs = 1e-6
-    J = np.column_stack([(d_of(z0 + hs * e) - d_of(z0 - hs * e)) / (2 * hs)
-                         for e in np.eye(z0.size)])
+    J = _impulse_jacobian(p, ref)[2]
     mid = s_los[~on_node]
     G = win.Gamma[(mid[:, None] * 6 + np.arange(6)[None, :]).ravel()] @ J
     st = sc.mpc
