@@ -29,7 +29,51 @@ ENV = "PROXOPS_COMPILE_NOTICE"
 """Environment variable: when "1", :func:`install_from_environment` installs a notice."""
 
 
-class CompileNotice:
+def _is_proxops(dispatcher: Any) -> bool:
+    """Whether a numba dispatcher compiles a function of ``proxops``."""
+    func = getattr(dispatcher, "py_func", None)
+    return str(getattr(func, "__module__", "")).startswith("proxops")
+
+
+class _CompileListener:
+    """Registration with numba's ``numba:compile`` events, shared by the notice and the timer:
+    a subclass handles the start (with the dispatcher) and the end of each compilation."""
+
+    _listener: Any = None
+
+    def _on_start(self, dispatcher: Any) -> None:
+        pass
+
+    def _on_end(self) -> None:
+        pass
+
+    def install(self) -> Any:
+        """Register with numba's event system (imports numba); returns ``self``."""
+        from numba.core import event
+
+        owner = self
+
+        class _Listener(event.Listener):
+            def on_start(self, ev: Any) -> None:
+                owner._on_start((ev.data or {}).get("dispatcher"))
+
+            def on_end(self, ev: Any) -> None:
+                owner._on_end()
+
+        self._listener = _Listener()
+        event.register("numba:compile", self._listener)
+        return self
+
+    def uninstall(self) -> None:
+        """Unregister (tests)."""
+        if self._listener is not None:
+            from numba.core import event
+
+            event.unregister("numba:compile", self._listener)
+            self._listener = None
+
+
+class CompileNotice(_CompileListener):
     """Say on the terminal when numba starts compiling proxops kernels (not on a cache hit).
 
     One line per process, at numba's first ``numba:compile`` event for a function of
@@ -66,38 +110,15 @@ class CompileNotice:
         """Handle the start of one compilation (``dispatcher``: the numba dispatcher)."""
         if self.printed:
             return
-        func = getattr(dispatcher, "py_func", None)
-        if not str(getattr(func, "__module__", "")).startswith("proxops"):
+        if not _is_proxops(dispatcher):
             return
         self.printed = True
         cache = getattr(dispatcher, "_cache", None)
         print(self.message(getattr(cache, "_cache_path", None)),
               file=self.stream or sys.stderr, flush=True)
 
-    def install(self) -> CompileNotice:
-        """Register with numba's event system (imports numba)."""
-        from numba.core import event
-
-        notice = self
-
-        class _Listener(event.Listener):
-            def on_start(self, ev: Any) -> None:
-                notice((ev.data or {}).get("dispatcher"))
-
-            def on_end(self, ev: Any) -> None:
-                pass
-
-        self._listener = _Listener()
-        event.register("numba:compile", self._listener)
-        return self
-
-    def uninstall(self) -> None:
-        """Unregister (tests)."""
-        if self._listener is not None:
-            from numba.core import event
-
-            event.unregister("numba:compile", self._listener)
-            self._listener = None
+    def _on_start(self, dispatcher: Any) -> None:
+        self(dispatcher)
 
 
 def install_from_environment() -> CompileNotice | None:
@@ -107,7 +128,7 @@ def install_from_environment() -> CompileNotice | None:
     return CompileNotice(worker=True).install()
 
 
-class CompileTimer:
+class CompileTimer(_CompileListener):
     """Wall time numba spends compiling proxops kernels in this process (cache hits: none).
 
     Counts the outermost ``numba:compile`` events of functions of ``proxops`` (their nested
@@ -123,14 +144,13 @@ class CompileTimer:
         self._total = 0.0
         self._listener: Any = None
 
-    def _start(self, dispatcher: Any) -> None:
-        func = getattr(dispatcher, "py_func", None)
-        if self._depth or str(getattr(func, "__module__", "")).startswith("proxops"):
+    def _on_start(self, dispatcher: Any) -> None:
+        if self._depth or _is_proxops(dispatcher):
             if self._depth == 0:
                 self._t0 = self._clock()
             self._depth += 1
 
-    def _end(self) -> None:
+    def _on_end(self) -> None:
         if self._depth:
             self._depth -= 1
             if self._depth == 0:
@@ -140,28 +160,3 @@ class CompileTimer:
         """The compilation seconds since the previous call (or the install)."""
         total, self._total = self._total, 0.0
         return total
-
-    def install(self) -> CompileTimer:
-        """Register with numba's event system (imports numba)."""
-        from numba.core import event
-
-        timer = self
-
-        class _Listener(event.Listener):
-            def on_start(self, ev: Any) -> None:
-                timer._start((ev.data or {}).get("dispatcher"))
-
-            def on_end(self, ev: Any) -> None:
-                timer._end()
-
-        self._listener = _Listener()
-        event.register("numba:compile", self._listener)
-        return self
-
-    def uninstall(self) -> None:
-        """Unregister (tests)."""
-        if self._listener is not None:
-            from numba.core import event
-
-            event.unregister("numba:compile", self._listener)
-            self._listener = None
