@@ -60,6 +60,14 @@ def register(verbs) -> None:
                    help="orbit control on the estimates: hold (default: thesis (6.29) on "
                    "the estimated field plus a PD hold of the radius and angular momentum), "
                    "feedforward ((6.29) alone, the earlier default), none; docs/RESULTS.md")
+    p.add_argument("--orbit-process", default=None, choices=("euler", "rk4"),
+                   help="orbit filter's process integration over its 36-s step: euler "
+                   "(default, the thesis's (6.13): the field at the step's start) or rk4 (the "
+                   "field rotating within the step); docs/RESULTS.md, S22")
+    p.add_argument("--orbit-actuator-lag", type=number("--orbit-actuator-lag", ge=0.0,
+                                                       unit="1/s"), default=None,
+                   help="rate [1/s] of the thrust transient (2.63) the orbit filter models "
+                   "(default 0: the command itself; the truth's is 0.1); docs/RESULTS.md, S22")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 
@@ -79,7 +87,9 @@ def _run(args: argparse.Namespace) -> int:
         args.config, inclination_deg=args.inclination, days=args.days, radius_m=args.radius,
         seed=args.seed, sync=args.sync, attitude_torque_degree=args.attitude_torque_degree,
         truth_degree=args.truth_degree, orbit_control=args.orbit_control,
-        filters={"adapt_orbit": args.adapt_orbit, "star_noise": args.star_noise})
+        orbit_actuator_lag=args.orbit_actuator_lag,
+        filters={"adapt_orbit": args.adapt_orbit, "star_noise": args.star_noise,
+                 "orbit_process": args.orbit_process})
     out = check_output_dir(args.out or (f"results/eros-navigation-{name}" if name else
                                         f"results/eros-navigation-i{cfg.inclination_deg:g}"))
     claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work

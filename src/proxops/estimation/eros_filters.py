@@ -5,6 +5,8 @@
   Process (6.13)-(6.14): one forward-Euler step of the MEE GVE with the estimated field
   (degrees 2..n_orb, rotating with the asteroid, evaluated at the step's start) and the known
   command ``u`` (RTN); the coefficients are constant; no Sun, no SRP (the thesis's GNC model).
+  Option ``FilterTuning.orbit_process = "rk4"``: one Runge-Kutta 4 step instead, the field
+  rotating within the step (:func:`f_orb_batch_rk4`).
   Measurements (6.15)-(6.22): pixels and ranges of up to 3 landmarks known in A, with the
   attitude taken from the attitude filter (``rho^C = R_B^C R(sigma_BI) rho^I``).
   The filter predicts the pixel *without* the floor of (6.21) and subtracts its mean 0.5 px:
@@ -42,6 +44,7 @@ from proxops.estimation.ukf import UnscentedKalmanFilter
 from proxops.validation import InputError, require_choice
 
 __all__ = [
+    "ORBIT_PROCESS_MODES",
     "STAR_NOISE_MODES",
     "SYNC_MODES",
     "AttitudeFilter",
@@ -50,6 +53,7 @@ __all__ = [
     "coefficient_layout",
     "f_att_batch",
     "f_orb_batch",
+    "f_orb_batch_rk4",
     "g_att_batch",
     "g_orb_batch",
     "star_noise_scale",
@@ -67,6 +71,7 @@ def coefficient_layout(n_max: int) -> tuple[np.ndarray, np.ndarray]:
 R_B_TO_C_NB = np.ascontiguousarray(R_B_TO_C)
 SYNC_MODES = ("att_to_orb", "orb_to_att", "orb_to_att_cov", "none")
 STAR_NOISE_MODES = ("mapped", "fixed")
+ORBIT_PROCESS_MODES = ("euler", "rk4")
 """Degree-2 exchange modes of :func:`sync_gravity`."""
 
 
@@ -95,6 +100,36 @@ def f_orb_batch(X, t, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max):
         rate = mee_rate(mee, mu, rtn_dcm(r, v) @ a_I + u_O)
         for i in range(6):
             Y[k, i] = mee[i] + dt * rate[i]
+    return Y
+
+
+@nb.njit(cache=True)
+def _orb_rate(mee, t, u_O, mu, radius, omega, phase, C, S, n_max):
+    """MEE rate (the GVE, notes 1.3) with the degree 2..n_max field rotating with the
+    asteroid, evaluated at time ``t``, and the command ``u_O`` (RTN)."""
+    R_IA = asteroid_dcm(t, omega, phase)
+    r, v = rv_from_mee(mee, mu)
+    a_I = R_IA.T @ sh_acceleration(R_IA @ r, mu, radius, C, S, 2, n_max)
+    return mee_rate(mee, mu, rtn_dcm(r, v) @ a_I + u_O)
+
+
+@nb.njit(cache=True)
+def f_orb_batch_rk4(X, t, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max):
+    """Orbit-filter process by one classical Runge-Kutta 4 step of the same GVE (the field
+    and the asteroid's rotation evaluated at each stage's time, the command held over the
+    step): ``FilterTuning.orbit_process = "rk4"``, an option beside the thesis's forward
+    Euler (6.13), whose field is the one at the step's start."""
+    Y = X.copy()
+    h = 0.5 * dt
+    for k in range(X.shape[0]):
+        m0 = X[k, 0:6].copy()
+        C, S = _fill_cs(X[k], 6, cidx, sidx, n_max)
+        k1 = _orb_rate(m0, t, u_O, mu, radius, omega, phase, C, S, n_max)
+        k2 = _orb_rate(m0 + h * k1, t + h, u_O, mu, radius, omega, phase, C, S, n_max)
+        k3 = _orb_rate(m0 + h * k2, t + h, u_O, mu, radius, omega, phase, C, S, n_max)
+        k4 = _orb_rate(m0 + dt * k3, t + dt, u_O, mu, radius, omega, phase, C, S, n_max)
+        for i in range(6):
+            Y[k, i] = m0[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     return Y
 
 
@@ -225,14 +260,18 @@ def _update(x, P, Q, X, Z, z, Rm, wi, tail, eta, adapt):
 @nb.njit(cache=True)
 def orbit_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, u_O, mu, radius, omega, phase,
                    cidx, sidx, n_max, z, lmk_A, sigma_BI, focal, pixel_width, pixel_offset,
-                   Rdiag, adapt):
+                   Rdiag, adapt, rk4=False):
     """One compiled orbit-UKF step (Algorithm 4): status 0 ok, 1/2 = covariance not PD before
     the prediction / the update (the caller repairs and retries). ``adapt`` (bool, n): the
-    states whose process noise step 9 adapts."""
+    states whose process noise step 9 adapts; ``rk4``: the process by
+    :func:`f_orb_batch_rk4` instead of the forward Euler :func:`f_orb_batch`."""
     X, ok = _points(x, P, spread)
     if not ok:
         return x, P, Q, np.zeros(z.shape[0]), 1
-    Y = f_orb_batch(X, t0, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max)
+    if rk4:
+        Y = f_orb_batch_rk4(X, t0, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max)
+    else:
+        Y = f_orb_batch(X, t0, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max)
     x1, P1, _, _ = _moments(Y, wi, tail)
     P1 = P1 + Q
     if z.shape[0] == 0:
@@ -351,13 +390,19 @@ class FilterTuning:
     q0_constant_scale: float = 0.0
     """Fixed process noise of the constant states of a ``dynamics``-adapted filter, as a
     fraction of their prior variance (0: constants, as in (6.14) and (6.26))."""
+    orbit_process: str = "euler"
+    """Integration of the orbit filter's process model over its 36-s step: ``euler``
+    (default: one forward-Euler step, the thesis's (6.13), the field and the asteroid's
+    rotation taken at the step's start) or ``rk4`` (one Runge-Kutta 4 step, the field
+    rotating within the step; :func:`f_orb_batch_rk4`; docs/RESULTS.md, S22)."""
 
     def __post_init__(self) -> None:
         for name in ("adapt_orbit", "adapt_attitude"):
             require_choice(name, getattr(self, name), ("all", "dynamics"))
         require_choice("star_noise", self.star_noise, STAR_NOISE_MODES)
+        require_choice("orbit_process", self.orbit_process, ORBIT_PROCESS_MODES)
         for f in fields(self):  # strict: a boolean or a string is not a number
-            if f.name in ("adapt_orbit", "adapt_attitude", "star_noise"):
+            if f.name in ("adapt_orbit", "adapt_attitude", "star_noise", "orbit_process"):
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
@@ -473,7 +518,8 @@ class OrbitFilter:
 
     def predict(self, t: float, dt: float, u_O: np.ndarray) -> None:
         """Process step from ``t`` over ``dt`` with the command ``u_O`` (RTN, m/s^2)."""
-        self.ukf.predict(f_orb_batch, float(t), float(dt), np.asarray(u_O, float), self.mu,
+        f = f_orb_batch_rk4 if self.tuning.orbit_process == "rk4" else f_orb_batch
+        self.ukf.predict(f, float(t), float(dt), np.asarray(u_O, float), self.mu,
                          self.radius, self.omega, self.phase, self.cidx, self.sidx, self.n_max)
 
     def update(self, t: float, z: np.ndarray, landmarks_A: np.ndarray,
@@ -514,7 +560,7 @@ class OrbitFilter:
             x, P, Q, w.spread, w.wi, w.tail, self.ukf.eta, float(t0), float(dt),
             np.asarray(u_O, float), self.mu, self.radius, self.omega, self.phase, self.cidx,
             self.sidx, self.n_max, z, lmk, s, self.focal, self.pixel_width, 0.5, Rd,
-            self.ukf.adapt))
+            self.ukf.adapt, tu.orbit_process == "rk4"))
         self.ukf.innovation = nu
         return nu
 
