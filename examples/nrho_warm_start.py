@@ -44,32 +44,37 @@ def _faces(rows: np.ndarray) -> str:
     return "".join(str(j) for j in np.flatnonzero(rows)) or "-"
 
 
+def _recorded_plans(sc, m, seed: int) -> list:
+    """The ``(args, kwargs)`` of every robust program ``m.mpc.plan`` receives in the
+    closed-loop realization ``seed`` (the realization itself runs as usual)."""
+    from proxops.scenarios.nrho import simulate
+
+    ref, orig = m.mpc, m.mpc.plan
+    calls: list = []
+
+    def rec(*a, **kw):
+        calls.append((a, kw))
+        return orig(*a, **kw)
+
+    ref.plan = rec
+    try:
+        simulate(sc, "robust", seed, record=False)
+    finally:
+        del ref.plan
+    return calls
+
+
 def tail(seeds: tuple[int, ...] = (1, 1000, 1001)) -> list[dict]:
     """The steps of > 100 iterations, without and with ``warm_start_mirror``."""
     from dataclasses import replace
 
     from proxops.control.chance import ImpulsiveChanceMpc
-    from proxops.scenarios.nrho import load_scenario, simulate
+    from proxops.scenarios.nrho import load_scenario
     from proxops.scenarios.nrho.mission import model
 
     sc = load_scenario(None, "impulsive")
     m = model(sc)
-    ref = m.mpc
-    orig = ref.plan
-    recorded: dict[int, list] = {}
-    for seed in seeds:
-        calls: list = []
-
-        def rec(*a, _calls=calls, **kw):
-            _calls.append((a, kw))
-            return orig(*a, **kw)
-
-        ref.plan = rec
-        try:
-            simulate(sc, "robust", seed, record=False)
-        finally:
-            del ref.plan
-        recorded[seed] = calls
+    recorded = {seed: _recorded_plans(sc, m, seed) for seed in seeds}
     out: dict[bool, dict] = {}
     for mirror in (False, True):
         mp = ImpulsiveChanceMpc(m.table, replace(sc.controller.impulsive_settings(),
@@ -114,12 +119,11 @@ def tail_starts(seeds: tuple[int, ...] = (1, 1000, 1001),
     from dataclasses import replace
 
     from proxops.control.chance import ImpulsiveChanceMpc
-    from proxops.scenarios.nrho import load_scenario, simulate
+    from proxops.scenarios.nrho import load_scenario
     from proxops.scenarios.nrho.mission import model
 
     sc = load_scenario(None, "impulsive")
     m = model(sc)
-    ref, orig = m.mpc, m.mpc.plan
     s = sc.controller.impulsive_settings()
     mp = ImpulsiveChanceMpc(m.table, s, sc.cone)  # the preset (mirrored start)
     alt = ImpulsiveChanceMpc(m.table, replace(s, warm_start_mirror=False), sc.cone)
@@ -133,17 +137,7 @@ def tail_starts(seeds: tuple[int, ...] = (1, 1000, 1001),
         return p.iterations if p.attempts[0] == "optimal" else p.iterations + 10_000
 
     for seed in seeds:
-        calls: list = []
-
-        def rec(*a, _calls=calls, **kw):
-            _calls.append((a, kw))
-            return orig(*a, **kw)
-
-        ref.plan = rec
-        try:
-            simulate(sc, "robust", seed, record=False)
-        finally:
-            del ref.plan
+        calls = _recorded_plans(sc, m, seed)
         mp._ws, prev_plan = None, None
         for a, kw in calls:
             k = a[0]
