@@ -156,3 +156,42 @@ def test_short_closed_loop_with_both_ukfs_writes_the_gravity_indexes(tmp_path):
     on_disk = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert on_disk["gravity"]["final_error_pct"]["C20"] == pytest.approx(
         g["final_error_pct"]["C20"])
+
+
+def test_constellation_run_logs_the_fusion_inputs_that_give_the_fused_series(tmp_path):
+    """3 satellites, 3 orbit-MPC periods: ``fusion_inputs.parquet`` holds every satellite's
+    pre-fusion means and 1-sigma; the inverse-variance mean of them, computed here, is the
+    fused series in ``gravity.parquet``, and the summary's per-satellite signed errors and
+    weights give the fused final error."""
+    import pyarrow.parquet as pq
+
+    cfg = ErosRunConfig(inclination_deg=90.0, days=0.0125, navigation="ukf", satellites=3)
+    _, s = run_eros(cfg, tmp_path / "run", quiet=True)
+    assert s["error"] is None
+    fi = pq.read_table(tmp_path / "run" / "fusion_inputs.parquet").to_pydict()
+    grav = pq.read_table(tmp_path / "run" / "gravity.parquet").to_pydict()
+    names = [k for k in grav if k != "t_s"]
+    n_f = len(grav["t_s"])
+    assert n_f == 4  # t = 0, 360, 720 s and once more at t_f
+    assert len(fi["t_s"]) == 3 * n_f and fi["satellite"][:6] == [0, 1, 2, 0, 1, 2]
+    np.testing.assert_allclose(fi["t_s"][::3], grav["t_s"], rtol=0, atol=1e-9)
+    for name in names:
+        m = np.array(fi[name]).reshape(n_f, 3)
+        sd = np.array(fi[f"{name}_sigma"]).reshape(n_f, 3)
+        fused = [sum(m[j, i] / sd[j, i] ** 2 for i in range(3))
+                 / sum(1.0 / sd[j, i] ** 2 for i in range(3)) for j in range(n_f)]
+        np.testing.assert_allclose(grav[name], fused, rtol=1e-12, atol=1e-300)
+        assert np.ptp(m[0]) == 0.0  # one common prior before the first fusion
+        assert np.ptp(m[-1]) > 0.0  # then each filter's own update from the fused mean
+    f = s["fusion_inputs"]
+    for name in ("C20", "C22", "S22", "C31"):
+        w, e = np.array(f["weight"][name]), np.array(f["signed_error_pct"][name])
+        assert w.sum() == pytest.approx(1.0) and np.all(w > 0)
+        assert np.all(np.array(f["sigma_pct"][name]) > 0)
+        assert abs(w @ e) == pytest.approx(s["gravity"]["final_error_pct"][name], rel=1e-9)
+        # signed as the estimate minus the truth (the truth's sign does not flip it): the
+        # differences between satellites follow their means at t_f in sign and in scale
+        m = np.array(fi[name]).reshape(n_f, 3)[-1]
+        de, dm = np.diff(e), np.diff(m)
+        np.testing.assert_array_equal(np.sign(de), np.sign(dm))
+        np.testing.assert_allclose(dm / de, dm[0] / de[0], rtol=1e-9)

@@ -169,16 +169,40 @@ def satellite_configs(cfg: ErosRunConfig) -> list[ErosRunConfig]:
                     seed=cfg.seed + k) for k, (a, i) in enumerate(zip(radii, incs))]
 
 
-def _fuse(navs) -> np.ndarray:
+def _fuse(navs, inputs: list | None = None) -> np.ndarray:
     """Algorithm 5 steps 13-14: inverse-variance fusion (6.56)-(6.57) of the orbit filters'
-    coefficient means, written back into every filter (covariances untouched)."""
+    coefficient means, written back into every filter (covariances untouched). With
+    ``inputs`` (a list), the fusion's inputs, the (n_sat, n_coef) means and 1-sigma before
+    the fusion, are appended to it."""
     from proxops.scenarios.eros.constellation import fuse_inverse_variance
 
-    means, sds = zip(*(n.coefficients() for n in navs))
-    fused = fuse_inverse_variance(np.array(means), np.array(sds))
+    means, sds = (np.array(v) for v in zip(*(n.coefficients() for n in navs)))
+    if inputs is not None:
+        inputs.append((means, sds))
+    fused = fuse_inverse_variance(means, sds)
     for n in navs:
         n.set_coefficients(fused)
     return fused
+
+
+def _fusion_summary(navs, fusion_in: list) -> dict[str, Any]:
+    """The last fusion's inputs per satellite, for the relevant coefficients: the signed
+    error of each satellite's own estimate before the fusion, (Ĉ_ι - C) / |C| [%], its
+    1-sigma [% of |true|] and its weight σ_ι^-2 / Σ σ^-2 of (6.57) (the series of every
+    fusion are in ``fusion_inputs.parquet``)."""
+    from proxops.scenarios.eros.constellation import RELEVANT
+
+    means, sds = fusion_in[-1]
+    names, truth = navs[0].coefficient_names, navs[0].truth_coefficients
+    w = sds**-2.0 / (sds**-2.0).sum(axis=0)  # (6.57)
+    out: dict[str, Any] = {"signed_error_pct": {}, "sigma_pct": {}, "weight": {}}
+    for k, name in enumerate(names):
+        if name in RELEVANT:
+            out["signed_error_pct"][name] = (100 * (means[:, k] - truth[k])
+                                             / abs(truth[k])).tolist()
+            out["sigma_pct"][name] = (100 * sds[:, k] / abs(truth[k])).tolist()
+            out["weight"][name] = w[:, k].tolist()
+    return out
 
 
 def _gravity_summary(navs, fused_t, fused_c) -> tuple[dict | None, dict | None]:
@@ -266,7 +290,7 @@ def _nav_attitude_summary(nav) -> dict[str, Any]:
                                                    for i, k in enumerate(axes)}}
 
 
-def _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0):
+def _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0, fusion_in=()):
     """(summary, gravity series, ok) of the run so far."""
     ok = all(lp.log.t for lp in loops)
     if len(loops) == 1:
@@ -287,6 +311,8 @@ def _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0):
     grav, series = ((None, None) if len(loops) > 1 and not fused_t
                     else _gravity_summary(navs, fused_t, fused_c))
     summary["gravity"] = grav
+    if fusion_in:
+        summary["fusion_inputs"] = _fusion_summary(navs, fusion_in)
     summary.update({"config": cfg.to_dict(), "error": error,
                     "wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
                     "load_average": list(os.getloadavg())})
@@ -315,6 +341,7 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
     error = None
     fused_t: list[float] = []
     fused_c: list[np.ndarray] = []
+    fusion_in: list[tuple[np.ndarray, np.ndarray]] = []  # (means, 1-sigma) before each fusion
     snapshot_every = max(1, round(snapshot_days * 86400.0 / dt))
     try:
         with Progress(t_end, description=f"eros {cfg.controller} x{len(loops)}", quiet=quiet,
@@ -325,7 +352,7 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
                     break
                 if len(loops) > 1:  # steps 13-14, before the guidance of step 15
                     fused_t.append(t)
-                    fused_c.append(_fuse(navs))
+                    fused_c.append(_fuse(navs, fusion_in))
                 for k, lp in enumerate(loops):
                     ys[k] = lp.orbit_period(t, ys[k])
                 t += dt
@@ -333,15 +360,16 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
                                       for lp, c in zip(loops, cfgs)))
                 if round(t / dt) % snapshot_every == 0 and t < t_end:  # a long run keeps
                     part, _, _ = _collect(cfg, cfgs, loops, navs, fused_t, fused_c,
-                                          "running", w0, c0)  # what it computed so far
+                                          "running", w0, c0, fusion_in)  # what it has so far
                     part["complete"] = False
                     folder.write_summary(part)
     except Exception as exc:  # keep what was computed and say why it stopped
         error = f"{type(exc).__name__}: {exc}"
     if len(loops) > 1 and fused_t:
         fused_t.append(t)
-        fused_c.append(_fuse(navs))
-    summary, series, ok = _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0)
+        fused_c.append(_fuse(navs, fusion_in))
+    summary, series, ok = _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0,
+                                   fusion_in)
     summary["complete"] = error is None
     if not ok:
         folder.write_summary(summary)
@@ -352,6 +380,8 @@ def run_eros(cfg: ErosRunConfig, out_dir: str | Path, quiet: bool = False,
         if series is not None:
             _write_gravity(folder, series)
             figs.append(_fig_gravity(folder, series, len(loops)))
+        if fusion_in:
+            _write_fusion_inputs(folder, fused_t, fusion_in, navs[0].coefficient_names)
         if len(loops) == 1:
             log = loops[0].log
             cols = {"t": np.asarray(log.t), "radius": np.asarray(log.radius),
@@ -400,6 +430,25 @@ def _write_gravity(folder: RunFolder, series: dict) -> None:
     for k, name in enumerate(series["names"]):
         cols[name] = series["coefficients"][:, k]
     pq.write_table(pa.table(cols), folder.path / "gravity.parquet", compression="zstd")
+
+
+def _write_fusion_inputs(folder: RunFolder, t: list[float], fusion_in: list,
+                         names: list[str]) -> None:
+    """``fusion_inputs.parquet``: one row per fusion and satellite, ``t_s``, ``satellite``
+    (0-based, the order of ``summary['satellites']``), then each coefficient's mean before
+    the fusion and its 1-sigma (``<name>_sigma``), the inputs of (6.56)-(6.57)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    means = np.array([m for m, _ in fusion_in])  # (n_fusions, n_sat, n_coef)
+    sds = np.array([s for _, s in fusion_in])
+    n_f, n_sat, _ = means.shape
+    cols: dict[str, Any] = {"t_s": np.repeat(np.asarray(t, float)[:n_f], n_sat),
+                            "satellite": np.tile(np.arange(n_sat), n_f)}
+    for k, name in enumerate(names):
+        cols[name] = means[:, :, k].ravel()
+        cols[f"{name}_sigma"] = sds[:, :, k].ravel()
+    pq.write_table(pa.table(cols), folder.path / "fusion_inputs.parquet", compression="zstd")
 
 
 def _fig_gravity(folder: RunFolder, series: dict, n_sat: int) -> tuple[Path, str]:
