@@ -20,8 +20,10 @@ contributions that add up to the fused error), e / σ; the fused error beside th
 independent; per window between consecutive ``--at-days``, each satellite's push and the
 correlation of the satellites' updates d (independent errors: ~0); and, fitted over the
 window, each satellite's update as d = α + β F_prev (its filter pulls the fused value towards
-its own attractor -α/β at the rate -β per period), with the fixed point
-Σ w α / -Σ w β that those pulls predict for the fused error.
+its own attractor -α/β at the rate -β per period; r2 the share of the update's variance the
+fit explains), with the fixed point
+Σ w α / -Σ w β that those pulls predict for the fused error, beside the fused error's mean,
+standard deviation and range over the window.
 
     python examples/eros_fusion_bias.py RUN_FOLDER [--coef S22] [--at-days 1.5,4,6]
         [--figure fusion_S22.png] [--json out.json]
@@ -87,7 +89,9 @@ def analyse(d: dict, at_days: list[float]) -> dict:
         fits = []
         for j in range(e.shape[1]):
             beta, alpha = np.polyfit(fused[k0:k1], upd[sl, j], 1)
-            fits.append({"alpha_pp": float(alpha), "beta": float(beta),
+            res = upd[sl, j] - (alpha + beta * fused[k0:k1])
+            r2 = 1.0 - res.var() / upd[sl, j].var() if upd[sl, j].var() > 0 else 1.0
+            fits.append({"alpha_pp": float(alpha), "beta": float(beta), "r2": float(r2),
                          "attractor_pct": float(-alpha / beta) if beta < 0 else None})
         wm = w[k0 + 1:k1 + 1].mean(axis=0)
         a_ = np.array([f["alpha_pp"] for f in fits])
@@ -101,7 +105,9 @@ def analyse(d: dict, at_days: list[float]) -> dict:
             "pull_fits": fits,
             "predicted_fixed_point_pct": (float(-(wm @ a_) / (wm @ b_)) if wm @ b_ < 0
                                           else None),
-            "fused_mean_pct": float(fused[k0:k1 + 1].mean())})
+            "fused_mean_pct": float(fused[k0:k1 + 1].mean()),
+            "fused_sd_pp": float(fused[k0:k1 + 1].std()),
+            "fused_min_max_pct": [float(fused[k0:k1 + 1].min()), float(fused[k0:k1 + 1].max())]})
     out["fused_series"] = {"t_days": t_d, "fused": fused, "e": e, "w": w}
     return out
 

@@ -71,6 +71,7 @@ def test_pulls_and_fixed_point_are_recovered(tmp_path):
         for f, b, g in zip(win["pull_fits"], ref["b"], ref["g"]):
             assert f["beta"] == pytest.approx(-g, rel=1e-6)
             assert f["attractor_pct"] == pytest.approx(b, rel=1e-6)
+            assert f["r2"] == pytest.approx(1.0)  # noise-free: the pull is the whole update
         star = (ref["w"] * ref["g"]) @ ref["b"] / (ref["w"] @ ref["g"])
         assert win["predicted_fixed_point_pct"] == pytest.approx(star, rel=1e-6)
     # and the fused error does go there (30 % -> the fixed point, 1.86 %)
@@ -83,6 +84,12 @@ def test_noise_leaves_the_decomposition_exact_and_the_updates_uncorrelated(tmp_p
     win = res["windows"][1]  # days 2-8: settled, the updates are the independent noise
     assert win["push_sum_pp"] == pytest.approx(win["fused_change_pp"], abs=1e-9)
     assert abs(win["update_correlation_mean"]) < 0.1
+    assert all(f["r2"] < 0.5 for f in win["pull_fits"])  # settled: the noise dominates
+    assert win["fused_min_max_pct"][0] <= win["fused_mean_pct"] <= win["fused_min_max_pct"][1]
+    # settled, F - F* is the AR(1) F_k = (1 - Σ w g) F_k-1 + Σ w n: its stationary sd
+    a = 1.0 - ref["w"] @ ref["g"]
+    sd = 0.3 * np.sqrt(ref["w"] @ ref["w"]) / np.sqrt(1.0 - a**2)
+    assert win["fused_sd_pp"] == pytest.approx(sd, rel=0.35)
     star = (ref["w"] * ref["g"]) @ ref["b"] / (ref["w"] @ ref["g"])
     assert win["predicted_fixed_point_pct"] == pytest.approx(star, abs=0.5)
 
