@@ -6,8 +6,12 @@ the other, a scenario wires them together).
 * :mod:`.error_bound` -- guaranteed bound of the estimation error of a constant-gain filter
   when ``w`` and ``v`` are only known to lie in boxes (set-membership analysis of the error
   dynamics ``e+ = (I - L C) A e + (I - L C) w - L v+``).
+* :mod:`.attitude` -- multiplicative EKF of a tumbling body's attitude, rate and COM offset
+  from attitude samples, with the known external force and torque as inputs (the IBS
+  target's attitude knowledge, issue 10).
 """
 
+from proxops.estimation.attitude import RigidBodyAttitudeFilter
 from proxops.estimation.error_bound import ErrorBound, estimation_error_bound
 from proxops.estimation.kalman import (
     KalmanFilter,
@@ -19,6 +23,7 @@ from proxops.estimation.kalman import (
 __all__ = [
     "ErrorBound",
     "KalmanFilter",
+    "RigidBodyAttitudeFilter",
     "SteadyStateKalmanFilter",
     "estimation_error_bound",
     "steady_state_gain",

@@ -1,0 +1,379 @@
+"""Multiplicative EKF of a tumbling rigid body's attitude, rate and centre-of-mass offset.
+
+The IBS chaser does not read the target's attitude from the truth: it measures it (for
+example by lidar point-cloud pose estimation, of order 1 deg per axis) once per control
+interval, and estimates the rate with a filter on the rigid-body rotation, with the beam's
+known force and torque as inputs (issue 10).
+
+Model (body axes B, principal, inertia ``I = diag(I_x, I_y, I_z)``; ``q`` the scalar-first
+Hamilton quaternion ``q_I^B``, ``R = R(q)`` maps body to inertial coordinates)::
+
+    dq/dt = 1/2 q * [0, omega]                                   (kinematics)
+    I domega/dt = tau - omega x I omega + tau_w                  (Euler, tau_w white noise)
+    tau = R^T M_I + (R^T F_I) x d                                (known force and torque)
+    dd/dt = d_w                                                  (COM offset, random walk)
+
+``F_I`` is the external force and ``M_I`` its torque about the body's *reference point*
+(the geometric centre the force model knows), both inertial and held over a prediction;
+``d`` is the unknown position of the centre of mass relative to that point (body axes), so
+``(R^T F_I) x d`` is the torque the offset adds (``M_COM = M_C + F x d``, as in
+:func:`proxops.sim.truth.ibs.com_torque`). The estimate is ``x_hat = (q_hat, omega_hat,
+d_hat)``; the error state is ``e = (dtheta, domega, dd)`` with ``q = q_hat * [1, dtheta/2]``
+(a rotation in body axes, the multiplicative EKF of Lefferts, Markley and Shuster 1982).
+Its linear dynamics (``[a x]`` the cross-product matrix, ``v_B = R_hat^T v_I``)::
+
+    ddtheta/dt = -[omega x] dtheta + domega
+    I ddomega/dt = ([M_B x] - [d x][F_B x]) dtheta + ([(I omega) x] - [omega x] I) domega
+                   + [F_B x] dd + tau_w
+
+from ``R^T v_I = v_B + [v_B x] dtheta`` to first order. The measurement is an attitude,
+``q_m = q * [1, v/2]`` with ``v ~ N(0, sigma^2 I_3)`` (body axes), whose residual
+``2 vec(q_hat^-1 * q_m)`` is ``dtheta + v`` to first order (``H = [I_3 0 0]``).
+
+The prediction integrates the nominal state with RK4 and the covariance with the transition
+``Phi = I + F h + (F h)^2 / 2`` of each sub-step ``h`` (``max_step_s``) plus ``G Q_c G^T h``;
+the update is in Joseph form, then the error is folded into the quaternion (the reset of
+the covariance, of order ``|dtheta|``, is left out as usual). The compiled kernels
+(:func:`_predict`, :func:`_update`) carry the whole step; :class:`RigidBodyAttitudeFilter`
+validates and holds the state.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+from numpy.typing import ArrayLike
+
+from proxops.validation import InputError, require_finite, require_positive
+
+__all__ = ["RigidBodyAttitudeFilter", "attitude_error", "quat_exp", "rotate_body"]
+
+_N = 9  # error state: dtheta (3), domega (3), dd (3)
+
+
+# ---------------------------------------------------------------------------- small kernels
+@nb.njit(cache=True)
+def _qmul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Hamilton product ``p * q`` (scalar first)."""
+    out = np.empty(4)
+    out[0] = p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3]
+    out[1] = p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2]
+    out[2] = p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1]
+    out[3] = p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0]
+    return out
+
+
+@nb.njit(cache=True)
+def _dcm(q: np.ndarray) -> np.ndarray:
+    """``R`` (body -> inertial) of a unit quaternion ``q_I^B``."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    R = np.empty((3, 3))
+    R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    R[0, 1] = 2.0 * (x * y - w * z)
+    R[0, 2] = 2.0 * (x * z + w * y)
+    R[1, 0] = 2.0 * (x * y + w * z)
+    R[1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    R[1, 2] = 2.0 * (y * z - w * x)
+    R[2, 0] = 2.0 * (x * z - w * y)
+    R[2, 1] = 2.0 * (y * z + w * x)
+    R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return R
+
+
+@nb.njit(cache=True)
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.empty(3)
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    return out
+
+
+@nb.njit(cache=True)
+def _skew(a: np.ndarray) -> np.ndarray:
+    S = np.zeros((3, 3))
+    S[0, 1], S[0, 2] = -a[2], a[1]
+    S[1, 0], S[1, 2] = a[2], -a[0]
+    S[2, 0], S[2, 1] = -a[1], a[0]
+    return S
+
+
+@nb.njit(cache=True)
+def _deriv(q, w, d, inertia, f_i, m_i):
+    """(dq/dt, domega/dt) of the model (module docstring)."""
+    R = _dcm(q)
+    f_b = R.T @ f_i
+    tau = R.T @ m_i + _cross(f_b, d)
+    qd = np.empty(4)
+    qd[0] = 0.5 * (-q[1] * w[0] - q[2] * w[1] - q[3] * w[2])
+    qd[1] = 0.5 * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1])
+    qd[2] = 0.5 * (q[0] * w[1] - q[1] * w[2] + q[3] * w[0])
+    qd[3] = 0.5 * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0])
+    iw = inertia * w
+    wd = (tau - _cross(w, iw)) / inertia  # Euler's equations, diagonal inertia
+    return qd, wd
+
+
+@nb.njit(cache=True)
+def _jacobian(q, w, d, inertia, f_i, m_i) -> np.ndarray:
+    """``F`` of the error dynamics (module docstring) at the estimate."""
+    R = _dcm(q)
+    f_b = R.T @ f_i
+    m_b = R.T @ m_i
+    F = np.zeros((_N, _N))
+    Sw = _skew(w)
+    inv = 1.0 / inertia
+    F[0:3, 0:3] = -Sw
+    for i in range(3):
+        F[i, 3 + i] = 1.0
+    Sf = _skew(f_b)
+    F[3:6, 0:3] = (_skew(m_b) - _skew(d) @ Sf) * inv.reshape(3, 1)
+    J = _skew(inertia * w) - Sw * inertia.reshape(1, 3)  # [(I w) x] - [w x] I
+    F[3:6, 3:6] = J * inv.reshape(3, 1)
+    F[3:6, 6:9] = Sf * inv.reshape(3, 1)
+    return F
+
+
+@nb.njit(cache=True)
+def _predict(q, w, d, P, inertia, f_i, m_i, dt, max_step, q_torque, q_com):
+    """Propagate the estimate and covariance over ``dt`` (RK4 sub-steps, module docstring)."""
+    n_sub = max(1, int(math.ceil(dt / max_step - 1e-12)))  # noqa: RUF046 (numba)
+    h = dt / n_sub
+    # G Q_c G^T h: torque noise on omega (I^-1 q_tau I^-1), random walk on d
+    Qd = np.zeros((_N, _N))
+    for i in range(3):
+        Qd[3 + i, 3 + i] = q_torque / (inertia[i] * inertia[i]) * h
+        Qd[6 + i, 6 + i] = q_com * h
+    eye = np.eye(_N)
+    for _ in range(n_sub):
+        F = _jacobian(q, w, d, inertia, f_i, m_i)
+        Fh = F * h
+        Phi = eye + Fh + 0.5 * (Fh @ Fh)
+        P = Phi @ P @ Phi.T + Qd
+        # RK4 on (q, omega), eqs. of the module docstring
+        k1q, k1w = _deriv(q, w, d, inertia, f_i, m_i)
+        k2q, k2w = _deriv(q + 0.5 * h * k1q, w + 0.5 * h * k1w, d, inertia, f_i, m_i)
+        k3q, k3w = _deriv(q + 0.5 * h * k2q, w + 0.5 * h * k2w, d, inertia, f_i, m_i)
+        k4q, k4w = _deriv(q + h * k3q, w + h * k3w, d, inertia, f_i, m_i)
+        q = q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+        w = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
+        q = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    return q, w, 0.5 * (P + P.T)
+
+
+@nb.njit(cache=True)
+def _update(q, w, d, P, q_meas, sigma):
+    """Attitude measurement update (Joseph form) and the fold of dtheta into q."""
+    qi = np.array([q[0], -q[1], -q[2], -q[3]])
+    dq = _qmul(qi, q_meas)
+    s = 2.0 if dq[0] >= 0.0 else -2.0  # the shorter of q_m and -q_m
+    r = np.array([s * dq[1], s * dq[2], s * dq[3]])  # residual: dtheta + v
+    S = P[0:3, 0:3] + sigma * sigma * np.eye(3)
+    K = np.ascontiguousarray(P[:, 0:3]) @ np.linalg.inv(S)
+    x = K @ r
+    IKH = np.eye(_N)
+    IKH[:, 0:3] -= K
+    P = IKH @ P @ IKH.T + (sigma * sigma) * (K @ K.T)
+    corr = np.array([1.0, 0.5 * x[0], 0.5 * x[1], 0.5 * x[2]])
+    q = _qmul(q, corr)
+    q = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    return q, w + x[3:6], d + x[6:9], 0.5 * (P + P.T), r
+
+
+# ---------------------------------------------------------------------------- public helpers
+def quat_exp(rotation_vector: ArrayLike) -> np.ndarray:
+    """Unit quaternion ``[cos(a/2), sin(a/2) u]`` of the rotation vector ``a u`` [rad]."""
+    v = np.asarray(rotation_vector, float)
+    a = float(np.linalg.norm(v))
+    if a < 1e-300:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    return np.concatenate([[math.cos(0.5 * a)], math.sin(0.5 * a) * v / a])
+
+
+def rotate_body(q: ArrayLike, rotation_vector: ArrayLike) -> np.ndarray:
+    """``q * exp(rotation_vector)``: ``q_I^B`` turned by a rotation given in body axes."""
+    return _qmul(np.asarray(q, float), quat_exp(rotation_vector))
+
+
+def attitude_error(q_est: ArrayLike, q_true: ArrayLike) -> np.ndarray:
+    """Rotation vector ``dtheta`` (body axes, rad) with ``q_true = q_est * exp(dtheta)``."""
+    qe = np.asarray(q_est, float)
+    dq = _qmul(np.array([qe[0], -qe[1], -qe[2], -qe[3]]), np.asarray(q_true, float))
+    if dq[0] < 0.0:
+        dq = -dq
+    s = float(np.linalg.norm(dq[1:]))
+    if s < 1e-300:
+        return np.zeros(3)
+    return 2.0 * math.atan2(s, dq[0]) * dq[1:] / s
+
+
+# ---------------------------------------------------------------------------- the filter
+class RigidBodyAttitudeFilter:
+    """Multiplicative EKF on a rigid body's attitude, rate and COM offset (module docstring).
+
+    Parameters
+    ----------
+    inertia : array_like, shape (3,)
+        Principal moments of inertia [kg m^2], all > 0.
+    q0 : array_like, shape (4,)
+        Initial attitude estimate ``q_I^B`` (scalar first; normalised here).
+    omega0 : array_like, shape (3,)
+        Initial rate estimate [rad/s], body axes.
+    attitude_sigma : float
+        Standard deviation of the measurement (and of ``q0``) per axis [rad], > 0.
+    rate_sigma0 : float
+        Standard deviation of ``omega0`` per axis [rad/s], > 0.
+    com_sigma0 : float
+        Standard deviation of the COM offset per axis [m], >= 0 (0: ``d`` is known to be 0
+        and is not estimated: its gain is zero).
+    torque_psd : float
+        Power spectral density of the unmodelled torque ``tau_w`` per axis [N^2 m^2 s], >= 0.
+    com_psd : float, optional
+        PSD of the COM offset's random walk [m^2/s], >= 0 (default 0: a constant).
+    max_step_s : float, optional
+        Longest RK4 / covariance sub-step of a prediction [s], > 0 (default 5).
+    """
+
+    def __init__(self, inertia: ArrayLike, q0: ArrayLike, omega0: ArrayLike,
+                 attitude_sigma: float, rate_sigma0: float, com_sigma0: float,
+                 torque_psd: float, com_psd: float = 0.0, max_step_s: float = 5.0) -> None:
+        self.inertia = _vector("inertia", inertia, 3)
+        if np.any(self.inertia <= 0.0):
+            raise InputError("inertia", self.inertia.tolist(), "must be > 0 on every axis")
+        q = _vector("q0", q0, 4)
+        nq = float(np.linalg.norm(q))
+        if not abs(nq - 1.0) < 1e-6:
+            raise InputError("q0", q.tolist(), "must be a unit quaternion (|q| = 1)")
+        self.q = q / nq
+        self.omega = _vector("omega0", omega0, 3)
+        self.d = np.zeros(3)
+        self.sigma = float(require_positive("attitude_sigma", attitude_sigma))
+        s_w = float(require_positive("rate_sigma0", rate_sigma0))
+        s_d = _nonnegative("com_sigma0", com_sigma0)
+        self.torque_psd = _nonnegative("torque_psd", torque_psd)
+        self.com_psd = _nonnegative("com_psd", com_psd)
+        if s_d == 0.0 and self.com_psd > 0.0:
+            raise InputError("com_psd", self.com_psd,
+                             "must be 0 when com_sigma0 = 0 (the offset is not estimated)")
+        self.max_step_s = float(require_positive("max_step_s", max_step_s))
+        self.P = np.diag([self.sigma**2] * 3 + [s_w**2] * 3 + [s_d**2] * 3)
+
+    @classmethod
+    def from_two_measurements(cls, inertia: ArrayLike, q_m0: ArrayLike, q_m1: ArrayLike,
+                              dt: float, attitude_sigma: float, rate_sigma0: float,
+                              com_sigma0: float, torque_psd: float, com_psd: float = 0.0,
+                              max_step_s: float = 5.0,
+                              force_inertial: ArrayLike = (0.0, 0.0, 0.0),
+                              torque_inertial: ArrayLike = (0.0, 0.0, 0.0)
+                              ) -> RigidBodyAttitudeFilter:
+        """A filter at the instant of ``q_m1``, started from two attitude samples ``dt`` apart.
+
+        The rate is found by shooting: ``omega_0`` such that the model (COM offset 0, the
+        given force and torque) carries ``q_m0`` onto ``q_m1`` over ``dt`` (Newton on the
+        rotation-vector residual, its Jacobian by finite differences); the state at ``q_m1``
+        is the propagated one. A zero rate guess on a body turning at 0.2 deg/s would be
+        24 deg off at the next 120-s sample, and the mean rate ``log(q_m0^-1 q_m1) / dt``
+        misses the nutation over ``dt`` (up to a quarter of the transverse rate for the
+        Zenit-2). Prior covariance: with the samples' noises ``n_0, n_1`` and the model's
+        transition ``A`` over ``dt`` (finite differences), the shooting's error is
+        ``domega_0 = A_tw^-1 (n_1 - A_tt n_0)``, so the error at ``q_m1`` is
+        ``(n_1, A_wt n_0 + A_ww domega_0)``, a linear map ``M`` of ``(n_0, n_1)``:
+        ``P = sigma^2 M M^T`` on (dtheta, domega), plus ``rate_sigma0^2`` on the rate
+        (unmodelled torque) and ``com_sigma0^2`` on the offset.
+        """
+        dt = float(require_positive("dt", dt))
+        q0 = _vector("q_m0", q_m0, 4)
+        q1 = _vector("q_m1", q_m1, 4)
+        q0, q1 = q0 / np.linalg.norm(q0), q1 / np.linalg.norm(q1)
+        flt = cls(inertia, q1, attitude_error(q0, q1) / dt, attitude_sigma, rate_sigma0,
+                  com_sigma0, torque_psd, com_psd, max_step_s)
+        f = np.ascontiguousarray(force_inertial, dtype=float)
+        m = np.ascontiguousarray(torque_inertial, dtype=float)
+        zero3, eye9 = np.zeros(3), np.eye(_N)
+
+        def prop(q: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            qp, wp, _ = _predict(q, w, zero3, eye9, flt.inertia, f, m, dt, flt.max_step_s,
+                                 0.0, 0.0)
+            return qp, wp
+
+        w0 = flt.omega.copy()
+        eps = 1e-7  # rad/s: finite-difference step (rates ~1e-3 rad/s)
+        for _ in range(20):  # Newton on attitude_error(prop(q0, w0), q1) = 0
+            qp, _ = prop(q0, w0)
+            r = attitude_error(qp, q1)
+            if np.linalg.norm(r) < 1e-13:
+                break
+            J = np.empty((3, 3))
+            for k in range(3):
+                dw = np.zeros(3)
+                dw[k] = eps
+                J[:, k] = (attitude_error(prop(q0, w0 + dw)[0], q1) - r) / eps
+            w0 = w0 - np.linalg.solve(J, r)
+        else:
+            raise InputError("q_m1", q1.tolist(), "no rate carries q_m0 onto q_m1 over dt "
+                             "(shooting did not converge)")
+        qn, wn = prop(q0, w0)
+        A = np.empty((6, 6))  # d(theta_1, omega_1) / d(theta_0, omega_0), finite differences
+        for k in range(6):
+            e = np.zeros(6)
+            e[k] = 1e-7
+            qk, wk = prop(rotate_body(q0, e[:3]), w0 + e[3:])
+            A[:, k] = np.concatenate([attitude_error(qn, qk), wk - wn]) / 1e-7
+        Ainv = np.linalg.inv(A[0:3, 3:6])
+        M = np.zeros((6, 6))
+        M[0:3, 3:6] = np.eye(3)
+        M[3:6, 0:3] = A[3:6, 0:3] - A[3:6, 3:6] @ Ainv @ A[0:3, 0:3]
+        M[3:6, 3:6] = A[3:6, 3:6] @ Ainv
+        flt.q, flt.omega = qn, wn
+        flt.P[0:6, 0:6] = flt.sigma**2 * (M @ M.T)
+        for k in range(3, 6):
+            flt.P[k, k] += float(rate_sigma0) ** 2
+        return flt
+
+    def predict(self, dt: float, force_inertial: ArrayLike = (0.0, 0.0, 0.0),
+                torque_inertial: ArrayLike = (0.0, 0.0, 0.0)) -> None:
+        """Time update over ``dt`` [s] with the force [N] and its torque about the reference
+        point [N m], inertial, held constant."""
+        dt = float(require_finite("dt", dt))
+        if dt < 0.0:
+            raise InputError("dt", dt, "must be >= 0 s")
+        if dt == 0.0:
+            return
+        f = np.ascontiguousarray(force_inertial, dtype=float)
+        m = np.ascontiguousarray(torque_inertial, dtype=float)
+        self.q, self.omega, self.P = _predict(
+            self.q, self.omega, self.d, self.P, self.inertia, f, m, dt, self.max_step_s,
+            self.torque_psd, self.com_psd)
+
+    def update(self, q_measured: ArrayLike) -> np.ndarray:
+        """Measurement update with an attitude ``q_I^B``; returns the residual [rad]."""
+        qm = np.ascontiguousarray(q_measured, dtype=float)
+        self.q, self.omega, self.d, self.P, r = _update(self.q, self.omega, self.d, self.P,
+                                                        qm, self.sigma)
+        return r
+
+    def state_dict(self) -> dict:
+        """The filter's state (for checkpoints)."""
+        return {"q": self.q.copy(), "omega": self.omega.copy(), "d": self.d.copy(),
+                "P": self.P.copy()}
+
+    def load_state_dict(self, st: dict) -> None:
+        """Restore a state written by :meth:`state_dict`."""
+        self.q, self.omega = np.array(st["q"], float), np.array(st["omega"], float)
+        self.d, self.P = np.array(st["d"], float), np.array(st["P"], float)
+
+
+def _vector(name: str, v: ArrayLike, size: int) -> np.ndarray:
+    a = np.atleast_1d(require_finite(name, v)).astype(float)
+    if a.shape != (size,):
+        raise InputError(name, a.tolist(), f"must be a vector of {size} numbers")
+    return a
+
+
+def _nonnegative(name: str, v: float) -> float:
+    x = float(require_finite(name, v))
+    if x < 0.0:
+        raise InputError(name, x, "must be >= 0")
+    return x
