@@ -20,6 +20,8 @@ Hamilton quaternion ``q_I^B``, ``R = R(q)`` maps body to inertial coordinates)::
 :func:`proxops.sim.truth.ibs.com_torque`). The estimate is ``x_hat = (q_hat, omega_hat,
 d_hat)``; the error state is ``e = (dtheta, domega, dd)`` with ``q = q_hat * [1, dtheta/2]``
 (a rotation in body axes, the multiplicative EKF of Lefferts, Markley and Shuster 1982).
+``F_I`` and ``M_I`` may be held in a frame turning at a constant rate (the IBS beam is fixed
+in the chaser's LVLH frame, which turns 7 deg in a 120-s interval).
 Its linear dynamics (``[a x]`` the cross-product matrix, ``v_B = R_hat^T v_I``)::
 
     ddtheta/dt = -[omega x] dtheta + domega
@@ -137,8 +139,22 @@ def _jacobian(q, w, d, inertia, f_i, m_i) -> np.ndarray:
 
 
 @nb.njit(cache=True)
-def _predict(q, w, d, P, inertia, f_i, m_i, dt, max_step, q_torque, q_com):
-    """Propagate the estimate and covariance over ``dt`` (RK4 sub-steps, module docstring)."""
+def _turn(v: np.ndarray, axis: np.ndarray, rate: float, t: float) -> np.ndarray:
+    """``v`` turned about the unit ``axis`` by ``rate t`` (Rodrigues' formula)."""
+    if rate == 0.0:
+        return v
+    a = rate * t
+    c, s = math.cos(a), math.sin(a)
+    return v * c + _cross(axis, v) * s + axis * (axis[0] * v[0] + axis[1] * v[1]
+                                                 + axis[2] * v[2]) * (1.0 - c)
+
+
+@nb.njit(cache=True)
+def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, omega_f):
+    """Propagate the estimate and covariance over ``dt`` (RK4 sub-steps, module docstring);
+    the inputs turn with the frame of angular velocity ``omega_f`` (inertial)."""
+    rate = math.sqrt(omega_f[0] ** 2 + omega_f[1] ** 2 + omega_f[2] ** 2)
+    axis = omega_f / rate if rate > 0.0 else omega_f
     n_sub = max(1, int(math.ceil(dt / max_step - 1e-12)))  # noqa: RUF046 (numba)
     h = dt / n_sub
     # G Q_c G^T h: torque noise on omega (I^-1 q_tau I^-1), random walk on d
@@ -147,16 +163,23 @@ def _predict(q, w, d, P, inertia, f_i, m_i, dt, max_step, q_torque, q_com):
         Qd[3 + i, 3 + i] = q_torque / (inertia[i] * inertia[i]) * h
         Qd[6 + i, 6 + i] = q_com * h
     eye = np.eye(_N)
-    for _ in range(n_sub):
+    for j in range(n_sub):
+        t0 = j * h
+        f_i = _turn(f_i0, axis, rate, t0)
+        m_i = _turn(m_i0, axis, rate, t0)
         F = _jacobian(q, w, d, inertia, f_i, m_i)
         Fh = F * h
         Phi = eye + Fh + 0.5 * (Fh @ Fh)
         P = Phi @ P @ Phi.T + Qd
         # RK4 on (q, omega), eqs. of the module docstring
+        f_m = _turn(f_i0, axis, rate, t0 + 0.5 * h)
+        m_m = _turn(m_i0, axis, rate, t0 + 0.5 * h)
+        f_e = _turn(f_i0, axis, rate, t0 + h)
+        m_e = _turn(m_i0, axis, rate, t0 + h)
         k1q, k1w = _deriv(q, w, d, inertia, f_i, m_i)
-        k2q, k2w = _deriv(q + 0.5 * h * k1q, w + 0.5 * h * k1w, d, inertia, f_i, m_i)
-        k3q, k3w = _deriv(q + 0.5 * h * k2q, w + 0.5 * h * k2w, d, inertia, f_i, m_i)
-        k4q, k4w = _deriv(q + h * k3q, w + h * k3w, d, inertia, f_i, m_i)
+        k2q, k2w = _deriv(q + 0.5 * h * k1q, w + 0.5 * h * k1w, d, inertia, f_m, m_m)
+        k3q, k3w = _deriv(q + 0.5 * h * k2q, w + 0.5 * h * k2w, d, inertia, f_m, m_m)
+        k4q, k4w = _deriv(q + h * k3q, w + h * k3w, d, inertia, f_e, m_e)
         q = q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
         w = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
         q = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
@@ -266,7 +289,8 @@ class RigidBodyAttitudeFilter:
                               com_sigma0: float, torque_psd: float, com_psd: float = 0.0,
                               max_step_s: float = 5.0,
                               force_inertial: ArrayLike = (0.0, 0.0, 0.0),
-                              torque_inertial: ArrayLike = (0.0, 0.0, 0.0)
+                              torque_inertial: ArrayLike = (0.0, 0.0, 0.0),
+                              frame_rate: ArrayLike = (0.0, 0.0, 0.0)
                               ) -> RigidBodyAttitudeFilter:
         """A filter at the instant of ``q_m1``, started from two attitude samples ``dt`` apart.
 
@@ -291,11 +315,12 @@ class RigidBodyAttitudeFilter:
                   com_sigma0, torque_psd, com_psd, max_step_s)
         f = np.ascontiguousarray(force_inertial, dtype=float)
         m = np.ascontiguousarray(torque_inertial, dtype=float)
+        wf = np.ascontiguousarray(frame_rate, dtype=float)
         zero3, eye9 = np.zeros(3), np.eye(_N)
 
         def prop(q: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             qp, wp, _ = _predict(q, w, zero3, eye9, flt.inertia, f, m, dt, flt.max_step_s,
-                                 0.0, 0.0)
+                                 0.0, 0.0, wf)
             return qp, wp
 
         w0 = flt.omega.copy()
@@ -333,9 +358,12 @@ class RigidBodyAttitudeFilter:
         return flt
 
     def predict(self, dt: float, force_inertial: ArrayLike = (0.0, 0.0, 0.0),
-                torque_inertial: ArrayLike = (0.0, 0.0, 0.0)) -> None:
+                torque_inertial: ArrayLike = (0.0, 0.0, 0.0),
+                frame_rate: ArrayLike = (0.0, 0.0, 0.0)) -> None:
         """Time update over ``dt`` [s] with the force [N] and its torque about the reference
-        point [N m], inertial, held constant."""
+        point [N m], given in inertial axes at the start and held constant in a frame that
+        turns at ``frame_rate`` [rad/s, inertial axes] (0: held inertially; the IBS beam
+        is held in the chaser's LVLH frame, ``frame_rate = n h_hat``)."""
         dt = float(require_finite("dt", dt))
         if dt < 0.0:
             raise InputError("dt", dt, "must be >= 0 s")
@@ -343,9 +371,10 @@ class RigidBodyAttitudeFilter:
             return
         f = np.ascontiguousarray(force_inertial, dtype=float)
         m = np.ascontiguousarray(torque_inertial, dtype=float)
+        wf = np.ascontiguousarray(frame_rate, dtype=float)
         self.q, self.omega, self.P = _predict(
             self.q, self.omega, self.d, self.P, self.inertia, f, m, dt, self.max_step_s,
-            self.torque_psd, self.com_psd)
+            self.torque_psd, self.com_psd, wf)
 
     def update(self, q_measured: ArrayLike) -> np.ndarray:
         """Measurement update with an attitude ``q_I^B``; returns the residual [rad]."""

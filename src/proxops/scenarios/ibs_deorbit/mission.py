@@ -31,6 +31,12 @@ half-widths (``w_usage_max``, per component; <= 1 means inside W), the truth's o
 ``w_truth_usage_max``), and the Kalman error ``x_hat - x`` by its guaranteed bound
 (``nav_error_usage_max``).
 
+With ``target_attitude_source = "estimated"`` the detumbling loop reads the target's attitude
+and rate from a multiplicative EKF (:mod:`proxops.estimation.attitude`) fed one noisy attitude
+sample per control instant, with the chaser's beam model (force and torque about the target's
+centre at the estimated relative position and attitude) as its input; the summary reports the
+estimate's error against the truth (``target_attitude_error_deg``, ``target_rate_error_deg_s``).
+
 The "mean altitude" is that of the circular orbit with the same semi-major axis (Sec. 4.5.3);
 the osculating semi-major axis oscillates by ~+-10 km over an orbit because of J2, so it is
 averaged over the last orbital period (a moving mean over the control instants).
@@ -49,8 +55,10 @@ from typing import Any
 import numpy as np
 
 from proxops.astro.constants import DAY, G0, MU_EARTH, R_EARTH
-from proxops.astro.frames import lvlh_to_eci
-from proxops.ibs import BeamGrid
+from proxops.astro.frames import lvlh_dcm, lvlh_to_eci
+from proxops.astro.rotations import dcm_from_quat
+from proxops.estimation.attitude import RigidBodyAttitudeFilter, attitude_error, rotate_body
+from proxops.ibs import BeamGrid, force_torque_exact_hull
 from proxops.scenarios.ibs_deorbit.config import IbsScenario
 from proxops.scenarios.ibs_deorbit.controller import Tuning, tune
 from proxops.scenarios.ibs_deorbit.step_kernels import mismatch, navigate, sense
@@ -100,6 +108,11 @@ def _norm(v: np.ndarray) -> float:
     return math.sqrt(float(v.dot(v)))
 
 
+def _new_attitude_stats() -> dict[str, float]:
+    """Running error statistics of the target-attitude estimate (rms and max)."""
+    return {"n": 0, "att_sq": 0.0, "att_max": 0.0, "rate_sq": 0.0, "rate_max": 0.0}
+
+
 def _trajectory_config(config: dict[str, Any]) -> dict[str, Any]:
     """The configuration without ``simulation.max_days``: the time limit is run control that
     does not change the trajectory, so a checkpoint continues under another limit."""
@@ -135,6 +148,11 @@ class IbsMission:
         self._d_hat = 0.0  # along-track disturbance estimate [m/min^2] (drag feed-forward)
         self._sd_acc = [0.0, 0.0]  # sigma-delta: undelivered impulse, radial / z [m/s]
         self._detumble_hist: deque[tuple[float, float]] = deque()  # detumble_filter_steps
+        # target attitude knowledge (target_attitude_source = "estimated"): its own stream
+        self._att_rng = np.random.default_rng([sim.seed, 10])
+        self._att_filter: RigidBodyAttitudeFilter | None = None
+        self._att_first: tuple | None = None  # (q_m0, F_I, M_I) until the filter starts
+        self._att_stats = _new_attitude_stats()
         self._prev: tuple | None = None  # (x_c, x_true, u, A, B, W, W_proc) of the last step
         self.certificates: list[dict[str, Any]] = []  # one per synthesis (certificate.json)
         if tuning is None:
@@ -239,15 +257,23 @@ class IbsMission:
         xm[3:] *= _TU
         return x, xm
 
-    def target_momentum_clvlh(self, relative: bool = False) -> np.ndarray:
+    def target_momentum_clvlh(self, relative: bool = False,
+                              estimate: tuple[np.ndarray, np.ndarray] | None = None
+                              ) -> np.ndarray:
         """Angular momentum of the target about its centre, in CLVLH [N m s].
 
         ``relative``: of its rotation relative to the chaser's LVLH frame, ``I (omega -
         omega_LVLH)`` with ``omega_LVLH = (0, 0, |r x v| / |r|^2)`` in CLVLH (the frame's
         Keplerian rate, as in :func:`~proxops.sim.truth.ibs.relative_state_clvlh`).
+        ``estimate``: ``(q_I^B, omega)`` to use instead of the truth's attitude and rate.
         """
-        _, _, R_cb = beam_geometry(self.y)
-        w = self.y[16:19]
+        if estimate is None:
+            _, _, R_cb = beam_geometry(self.y)
+            w = self.y[16:19]
+        else:
+            R_ic = lvlh_dcm(self.y[0:3], self.y[3:6])  # ECI -> CLVLH (the chaser's own orbit)
+            R_cb = dcm_from_quat(estimate[0]).T @ R_ic.T  # CLVLH -> body
+            w = estimate[1]
         if relative:
             r, v = self.y[0:3], self.y[3:6]
             n_z = _norm(np.cross(r, v)) / float(r.dot(r))
@@ -258,9 +284,15 @@ class IbsMission:
     def detumble_reference(self) -> np.ndarray:
         """Equilibrium target of the beam-torque detumbling loop (see the parameters)."""
         p = self.params
-        h = self.target_momentum_clvlh(relative=p.detumble_rate_frame == "lvlh")
-        lim = p.detumble_max_offset
         x_r = np.zeros(6)
+        estimate = None
+        if p.target_attitude_source == "estimated":
+            if self._att_filter is None:  # no estimate before the second sample
+                return x_r
+            estimate = (self._att_filter.q, self._att_filter.omega)
+        h = self.target_momentum_clvlh(relative=p.detumble_rate_frame == "lvlh",
+                                       estimate=estimate)
+        lim = p.detumble_max_offset
         # min/max: np.clip's value for a scalar, without its dispatch
         x_r[0] = min(max(p.detumble_gain * h[2], -lim), lim)  # dH_z/dt = -F x_x
         x_r[2] = min(max(-p.detumble_gain * h[0], -lim), lim)  # dH_x/dt = +F x_z
@@ -273,6 +305,51 @@ class IbsMission:
             x_r[0] = math.fsum(v[0] for v in hist) / len(hist)
             x_r[2] = math.fsum(v[1] for v in hist) / len(hist)
         return x_r
+
+    def _attitude_update(self, x_ctrl: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sample the target's attitude, update (or start) the EKF, and return the beam's
+        force and torque about the target's centre (inertial) to hold in the chaser's LVLH
+        frame over the interval, and that frame's rate (inertial)."""
+        p = self.params
+        sigma = math.radians(p.target_attitude_noise_deg)
+        q_m = rotate_body(self.y[12:16], self._att_rng.normal(0.0, sigma, 3))
+        flt = self._att_filter
+        if flt is None and self._att_first is None:
+            q_att = q_m
+        elif flt is None:  # the second sample: start the filter by shooting
+            q0, f_i, m_i, w_f = self._att_first
+            flt = self._att_filter = RigidBodyAttitudeFilter.from_two_measurements(
+                self.truth._phys[10:13], q0, q_m, p.t_c, sigma,
+                math.radians(p.target_attitude_rate_sigma0_deg_s),
+                p.target_attitude_com_sigma_m, p.target_attitude_torque_psd,
+                force_inertial=f_i, torque_inertial=m_i, frame_rate=w_f)
+            q_att = flt.q
+        else:
+            flt.update(q_m)
+            q_att = flt.q
+        if flt is not None:  # the estimate's error against the truth (summary)
+            st = self._att_stats
+            e_att = math.degrees(_norm(attitude_error(flt.q, self.y[12:16])))
+            e_rate = math.degrees(_norm(self.y[16:19] - flt.omega))
+            st["n"] += 1
+            st["att_sq"] += e_att * e_att
+            st["rate_sq"] += e_rate * e_rate
+            st["att_max"] = max(st["att_max"], e_att)
+            st["rate_max"] = max(st["rate_max"], e_rate)
+        # the chaser's beam model at its estimates: rho = r_ref - x (Sec. 4.2), nominal scale
+        R_ic = lvlh_dcm(self.y[0:3], self.y[3:6])
+        R_ib = dcm_from_quat(q_att)
+        rho = self._r_ref - x_ctrl[:3]
+        f_c, m_b = force_torque_exact_hull(rho, R_ib.T @ R_ic.T, p.d_v, p.r_c, p.h_c,
+                                           self.grid.dirs, self.grid.weights,
+                                           self.truth._hull, self.truth._f_full)
+        f_i, m_i = R_ic.T @ f_c, R_ib @ m_b
+        r, v = self.y[0:3], self.y[3:6]
+        w_f = np.cross(r, v) / float(r.dot(r))  # the LVLH frame's rate (inertial axes)
+        if self._att_first is None:
+            self._att_first = (q_m, f_i, m_i, w_f)
+        return f_i, m_i, w_f
 
     # ------------------------------------------------------------------ one control interval
     def step(self) -> None:
@@ -296,6 +373,8 @@ class IbsMission:
                               c.nav_error_max, c.nav_error_usage_max)
         if self._prev is not None:
             self._book_mismatch(x_ctrl, x_true)
+        att_inputs = (self._attitude_update(x_ctrl)
+                      if p.target_attitude_source == "estimated" else None)
         c.wall_navigation_s += time.perf_counter() - w0
         if p.detumble_gain > 0.0:
             tun.mpc.set_reference(self.detumble_reference())
@@ -377,6 +456,10 @@ class IbsMission:
                 fuel_ion_kg=c.fuel_ion_kg, fuel_cg_radial_kg=float(c.fuel_cg_kg[0]),
                 fuel_cg_out_of_plane_kg=float(c.fuel_cg_kg[1]),
             )
+        if att_inputs is not None and self._att_filter is not None:
+            w0 = time.perf_counter()  # attitude EKF time update with the beam's force, torque
+            self._att_filter.predict(t_c, *att_inputs)
+            c.wall_navigation_s += time.perf_counter() - w0
         if nav is not None:  # Kalman time update with the applied commands
             u_filter = u_applied * _TU**2  # m/min^2
             if p.drag_feedforward_gain > 0.0 and p.drag_feedforward_in_navigation:
@@ -416,6 +499,10 @@ class IbsMission:
             "x_prior": self._x_prior, "prev": self._prev, "certificates": self.certificates,
             "d_hat": self._d_hat, "sd_acc": list(self._sd_acc),
             "detumble_hist": list(self._detumble_hist),
+            "attitude": {"rng": self._att_rng.bit_generator.state, "first": self._att_first,
+                         "stats": dict(self._att_stats),
+                         "filter": (None if self._att_filter is None
+                                    else self._att_filter.state_dict())},
             "h_next": self.truth.h_next, "n_rhs": self.truth.n_rhs,
             "tuning": {"index": self.tuning.index, "altitude_km": self.tuning.altitude_km,
                        "m_c": self.tuning.m_c, "design": self.tuning.design,
@@ -477,6 +564,22 @@ class IbsMission:
         self._d_hat = st.get("d_hat", 0.0)
         self._sd_acc = list(st.get("sd_acc", [0.0, 0.0]))
         self._detumble_hist = deque(st.get("detumble_hist", []))
+        self._att_rng = np.random.default_rng([sim.seed, 10])
+        self._att_filter, self._att_first = None, None
+        self._att_stats = _new_attitude_stats()
+        att = st.get("attitude")
+        if att is not None:
+            self._att_rng.bit_generator.state = att["rng"]
+            self._att_first, self._att_stats = att["first"], dict(att["stats"])
+            if att["filter"] is not None:
+                fs = att["filter"]
+                p = scenario.parameters
+                self._att_filter = RigidBodyAttitudeFilter(
+                    self.truth._phys[10:13], fs["q"], fs["omega"],
+                    math.radians(p.target_attitude_noise_deg),
+                    math.radians(p.target_attitude_rate_sigma0_deg_s),
+                    p.target_attitude_com_sigma_m, p.target_attitude_torque_psd)
+                self._att_filter.load_state_dict(fs)
         self.certificates = st["certificates"]
         tu = st["tuning"]
         mpc = RobustMpcTracking.from_design(tu["tracking"], backend=sim.qp_backend, qp=tu["qp"])
@@ -528,7 +631,23 @@ class IbsMission:
             "w_truth_usage_max": c.w_truth_usage_max.tolist(),
             "nav_error_max_m_m_per_min": c.nav_error_max.tolist(),
             "nav_error_usage_max": c.nav_error_usage_max.tolist(),
+            **self._attitude_summary(),
         }
+
+    def _attitude_summary(self) -> dict[str, Any]:
+        """The target-attitude estimate's errors against the truth (``"estimated"`` only)."""
+        out: dict[str, Any] = {"target_attitude_source": self.params.target_attitude_source}
+        st = self._att_stats
+        if self.params.target_attitude_source == "estimated" and st["n"] > 0:
+            n = st["n"]
+            out["target_attitude_error_deg"] = {"rms": math.sqrt(st["att_sq"] / n),
+                                                "max": st["att_max"]}
+            out["target_rate_error_deg_s"] = {"rms": math.sqrt(st["rate_sq"] / n),
+                                              "max": st["rate_max"]}
+            flt = self._att_filter
+            out["target_com_offset_estimate_m"] = flt.d.tolist()
+            out["target_com_offset_sigma_m"] = np.sqrt(np.diag(flt.P)[6:9]).tolist()
+        return out
 
     def done(self) -> bool:
         return self.status != "running" or self.t >= self.scenario.simulation.max_days * DAY

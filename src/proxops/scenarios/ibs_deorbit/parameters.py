@@ -60,6 +60,21 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   attitude) and holds no mean offset; without a COM offset it spins the target up to n.
   Measured (whole missions, docs/RESULTS.md): cold gas 0.87-0.90% with the sampled COM
   offsets against 1.15-1.16% for the inertial loop; the ``zenit2`` preset flies ``"lvlh"``.
+* ``target_attitude_source`` (issue 10, session 8): what the detumbling loop reads.
+  ``"truth"`` (default): the target's attitude and rate from the truth plant. ``"estimated"``:
+  the estimate of a multiplicative EKF (:class:`proxops.estimation.RigidBodyAttitudeFilter`)
+  fed one attitude sample per control interval (a lidar point-cloud pose, noise
+  ``target_attitude_noise_deg`` per axis, Gaussian, body axes, its own random stream so the
+  other noises keep their draws), with the beam's force and torque about the target's centre
+  as inputs (the chaser's beam model, the same kernel as the truth, evaluated at the
+  estimated relative position and attitude, nominal beam scale). The filter also estimates
+  the COM offset (prior ``target_attitude_com_sigma_m`` per axis; 0 = not estimated), and
+  starts from the first two samples (shooting, :meth:`~proxops.estimation.
+  RigidBodyAttitudeFilter.from_two_measurements`), so the loop holds a zero reference over
+  the first interval. ``target_attitude_torque_psd`` [N^2 m^2 s] is the unmodelled torque
+  (the +-5 % beam noise on ``F x d``, held over T_c: ~3e-4 for |d| = 1.7 m; default 1e-3);
+  ``target_attitude_rate_sigma0_deg_s`` the rate's extra uncertainty at the start.
+  The loop's momentum then uses ``q_hat, omega_hat``; ``detumble_rate_frame`` applies.
 * ``drag_feedforward_gain`` [-]: offset-free along-track control (issue 10; 0 = off, the
   paper's controller). The constant part of the along-track disturbance (differential drag)
   is estimated by integrating the controller-visible one-step mismatch,
@@ -161,6 +176,7 @@ PULSE_MODULATIONS = ("threshold", "sigma-delta")
 W_DRAG_AXES = ("lvlh", "norm")
 W_RAW_SENSOR_TERMS = ("paper", "difference")
 DETUMBLE_RATE_FRAMES = ("inertial", "lvlh")
+TARGET_ATTITUDE_SOURCES = ("truth", "estimated")
 
 
 def _positive_fields(obj: Any, names: tuple[str, ...]) -> None:
@@ -300,6 +316,11 @@ class IBSDeorbitParameters:
     detumble_max_offset: float = 0.03
     detumble_filter_steps: int = 1
     detumble_rate_frame: str = "inertial"
+    target_attitude_source: str = "truth"
+    target_attitude_noise_deg: float = 1.0
+    target_attitude_torque_psd: float = 1e-3
+    target_attitude_com_sigma_m: float = 1.0
+    target_attitude_rate_sigma0_deg_s: float = 0.01
     drag_feedforward_gain: float = 0.0
     drag_feedforward_in_navigation: bool = True
     # --- beam discretization, Sec. 3.5
@@ -417,6 +438,19 @@ class IBSDeorbitParameters:
         require_choice("w_raw_sensor_term", self.w_raw_sensor_term, W_RAW_SENSOR_TERMS)
         require_choice("pulse_modulation", self.pulse_modulation, PULSE_MODULATIONS)
         require_choice("detumble_rate_frame", self.detumble_rate_frame, DETUMBLE_RATE_FRAMES)
+        require_choice("target_attitude_source", self.target_attitude_source,
+                       TARGET_ATTITUDE_SOURCES)
+        for name, strict, hi, rule in (  # strict: > 0, else >= 0
+                ("target_attitude_noise_deg", True, 30.0, "a noise in (0, 30] deg per axis"),
+                ("target_attitude_torque_psd", False, 1e3, "a PSD in [0, 1e3] N^2 m^2 s"),
+                ("target_attitude_com_sigma_m", False, 10.0, "a standard deviation in [0, 10] m"),
+                ("target_attitude_rate_sigma0_deg_s", True, 10.0,
+                 "a standard deviation in (0, 10] deg/s")):
+            v = getattr(self, name)
+            if (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                    or v < 0.0 or (strict and v == 0.0) or v > hi):
+                raise InputError(name, v, f"must be {rule}")
+            object.__setattr__(self, name, float(v))
         for name in ("navigation_q_scale", "no_fire_paper_s"):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
         qz = self.navigation_q_scale_z
