@@ -32,8 +32,9 @@ from ``R^T v_I = v_B + [v_B x] dtheta`` to first order. The measurement is an at
 ``q_m = q * [1, v/2]`` with ``v ~ N(0, sigma^2 I_3)`` (body axes), whose residual
 ``2 vec(q_hat^-1 * q_m)`` is ``dtheta + v`` to first order (``H = [I_3 0 0]``).
 
-The prediction integrates the nominal state with RK4 and the covariance with the transition
-``Phi = I + F h + (F h)^2 / 2`` of each sub-step ``h`` (``max_step_s``) plus ``G Q_c G^T h``;
+The prediction integrates the nominal state with RK4 (sub-steps ``max_step_s``) and the
+covariance with the transition ``Phi = I + A + A^2 / 2 + A^3 / 6``, ``A = (F_0 + F_1) h / 2``
+(the Jacobians at both ends) of coarser steps ``h`` (``cov_step_s``) plus ``G Q_c G^T h``;
 the update is in Joseph form, then the error is folded into the quaternion (the reset of
 the covariance, of order ``|dtheta|``, is left out as usual). The compiled kernels
 (:func:`_predict`, :func:`_update`) carry the whole step; :class:`RigidBodyAttitudeFilter`
@@ -84,6 +85,15 @@ def _dcm(q: np.ndarray) -> np.ndarray:
     return R
 
 
+@nb.njit(cache=True, inline="always")
+def _mtv(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R.T @ v`` for 3x3, unrolled (no BLAS call per sub-step)."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = R[0, i] * v[0] + R[1, i] * v[1] + R[2, i] * v[2]
+    return out
+
+
 @nb.njit(cache=True)
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out = np.empty(3)
@@ -106,8 +116,8 @@ def _skew(a: np.ndarray) -> np.ndarray:
 def _deriv(q, w, d, inertia, f_i, m_i):
     """(dq/dt, domega/dt) of the model (module docstring)."""
     R = _dcm(q)
-    f_b = R.T @ f_i
-    tau = R.T @ m_i + _cross(f_b, d)
+    f_b = _mtv(R, f_i)
+    tau = _mtv(R, m_i) + _cross(f_b, d)
     qd = np.empty(4)
     qd[0] = 0.5 * (-q[1] * w[0] - q[2] * w[1] - q[3] * w[2])
     qd[1] = 0.5 * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1])
@@ -122,8 +132,8 @@ def _deriv(q, w, d, inertia, f_i, m_i):
 def _jacobian(q, w, d, inertia, f_i, m_i) -> np.ndarray:
     """``F`` of the error dynamics (module docstring) at the estimate."""
     R = _dcm(q)
-    f_b = R.T @ f_i
-    m_b = R.T @ m_i
+    f_b = _mtv(R, f_i)
+    m_b = _mtv(R, m_i)
     F = np.zeros((_N, _N))
     Sw = _skew(w)
     inv = 1.0 / inertia
@@ -150,39 +160,52 @@ def _turn(v: np.ndarray, axis: np.ndarray, rate: float, t: float) -> np.ndarray:
 
 
 @nb.njit(cache=True)
-def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, omega_f):
-    """Propagate the estimate and covariance over ``dt`` (RK4 sub-steps, module docstring);
-    the inputs turn with the frame of angular velocity ``omega_f`` (inertial)."""
+def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, omega_f,
+             cov_step):
+    """Propagate the estimate and covariance over ``dt`` (module docstring): RK4 sub-steps
+    of at most ``max_step`` on the state; the covariance every ``cov_step`` or fewer seconds
+    (a whole number of sub-steps) with the third-order transition of the mean of the
+    Jacobians at the step's two ends. The inputs turn with the frame of angular velocity
+    ``omega_f``."""
     rate = math.sqrt(omega_f[0] ** 2 + omega_f[1] ** 2 + omega_f[2] ** 2)
     axis = omega_f / rate if rate > 0.0 else omega_f
     n_sub = max(1, int(math.ceil(dt / max_step - 1e-12)))  # noqa: RUF046 (numba)
     h = dt / n_sub
-    # G Q_c G^T h: torque noise on omega (I^-1 q_tau I^-1), random walk on d
-    Qd = np.zeros((_N, _N))
-    for i in range(3):
-        Qd[3 + i, 3 + i] = q_torque / (inertia[i] * inertia[i]) * h
-        Qd[6 + i, 6 + i] = q_com * h
+    per_cov = max(1, int(cov_step / h + 1e-9))  # sub-steps per covariance step
     eye = np.eye(_N)
-    for j in range(n_sub):
-        t0 = j * h
-        f_i = _turn(f_i0, axis, rate, t0)
-        m_i = _turn(m_i0, axis, rate, t0)
-        F = _jacobian(q, w, d, inertia, f_i, m_i)
-        Fh = F * h
-        Phi = eye + Fh + 0.5 * (Fh @ Fh)
-        P = Phi @ P @ Phi.T + Qd
-        # RK4 on (q, omega), eqs. of the module docstring
-        f_m = _turn(f_i0, axis, rate, t0 + 0.5 * h)
-        m_m = _turn(m_i0, axis, rate, t0 + 0.5 * h)
-        f_e = _turn(f_i0, axis, rate, t0 + h)
-        m_e = _turn(m_i0, axis, rate, t0 + h)
-        k1q, k1w = _deriv(q, w, d, inertia, f_i, m_i)
-        k2q, k2w = _deriv(q + 0.5 * h * k1q, w + 0.5 * h * k1w, d, inertia, f_m, m_m)
-        k3q, k3w = _deriv(q + 0.5 * h * k2q, w + 0.5 * h * k2w, d, inertia, f_m, m_m)
-        k4q, k4w = _deriv(q + h * k3q, w + h * k3w, d, inertia, f_e, m_e)
-        q = q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-        w = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
-        q = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    j = 0
+    F0 = _jacobian(q, w, d, inertia, f_i0, m_i0)
+    while j < n_sub:
+        m = min(per_cov, n_sub - j)
+        hc = m * h
+        for _ in range(m):  # RK4 on (q, omega), eqs. of the module docstring
+            t0 = j * h
+            f_i = _turn(f_i0, axis, rate, t0)
+            m_i = _turn(m_i0, axis, rate, t0)
+            f_m = _turn(f_i0, axis, rate, t0 + 0.5 * h)
+            m_m = _turn(m_i0, axis, rate, t0 + 0.5 * h)
+            f_e = _turn(f_i0, axis, rate, t0 + h)
+            m_e = _turn(m_i0, axis, rate, t0 + h)
+            k1q, k1w = _deriv(q, w, d, inertia, f_i, m_i)
+            k2q, k2w = _deriv(q + 0.5 * h * k1q, w + 0.5 * h * k1w, d, inertia, f_m, m_m)
+            k3q, k3w = _deriv(q + 0.5 * h * k2q, w + 0.5 * h * k2w, d, inertia, f_m, m_m)
+            k4q, k4w = _deriv(q + h * k3q, w + h * k3w, d, inertia, f_e, m_e)
+            q = q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+            w = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
+            q = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+            j += 1
+        # covariance: Phi = I + A + A^2 / 2 + A^3 / 6 with A = (F_0 + F_1) hc / 2, the mean
+        # of the Jacobians at the step's ends (the body turns under the force meanwhile)
+        F1 = _jacobian(q, w, d, inertia, _turn(f_i0, axis, rate, j * h),
+                       _turn(m_i0, axis, rate, j * h))
+        Fh = (0.5 * hc) * (F0 + F1)
+        F2 = Fh @ Fh
+        Phi = eye + Fh + 0.5 * F2 + (F2 @ Fh) / 6.0
+        P = Phi @ P @ Phi.T
+        for i in range(3):  # + G Q_c G^T hc
+            P[3 + i, 3 + i] += q_torque / (inertia[i] * inertia[i]) * hc
+            P[6 + i, 6 + i] += q_com * hc
+        F0 = F1
     return q, w, 0.5 * (P + P.T)
 
 
@@ -256,12 +279,18 @@ class RigidBodyAttitudeFilter:
     com_psd : float, optional
         PSD of the COM offset's random walk [m^2/s], >= 0 (default 0: a constant).
     max_step_s : float, optional
-        Longest RK4 / covariance sub-step of a prediction [s], > 0 (default 5).
+        Longest RK4 sub-step of a prediction [s], > 0 (default 10: at 2 deg/s the local
+        error is ~4e-5 rad per sub-step).
+    cov_step_s : float, optional
+        Longest covariance step [s], > 0 (default 30; rounded down to whole RK4 sub-steps).
+        With the Jacobian of the step's start only (not the mean of both ends), 30 s missed
+        the body's turn under the force and the tests' Monte Carlo NEES rose to 13 against 9.
     """
 
     def __init__(self, inertia: ArrayLike, q0: ArrayLike, omega0: ArrayLike,
                  attitude_sigma: float, rate_sigma0: float, com_sigma0: float,
-                 torque_psd: float, com_psd: float = 0.0, max_step_s: float = 5.0) -> None:
+                 torque_psd: float, com_psd: float = 0.0, max_step_s: float = 10.0,
+                 cov_step_s: float = 30.0) -> None:
         self.inertia = _vector("inertia", inertia, 3)
         if np.any(self.inertia <= 0.0):
             raise InputError("inertia", self.inertia.tolist(), "must be > 0 on every axis")
@@ -281,13 +310,14 @@ class RigidBodyAttitudeFilter:
             raise InputError("com_psd", self.com_psd,
                              "must be 0 when com_sigma0 = 0 (the offset is not estimated)")
         self.max_step_s = float(require_positive("max_step_s", max_step_s))
+        self.cov_step_s = float(require_positive("cov_step_s", cov_step_s))
         self.P = np.diag([self.sigma**2] * 3 + [s_w**2] * 3 + [s_d**2] * 3)
 
     @classmethod
     def from_two_measurements(cls, inertia: ArrayLike, q_m0: ArrayLike, q_m1: ArrayLike,
                               dt: float, attitude_sigma: float, rate_sigma0: float,
                               com_sigma0: float, torque_psd: float, com_psd: float = 0.0,
-                              max_step_s: float = 5.0,
+                              max_step_s: float = 10.0, cov_step_s: float = 30.0,
                               force_inertial: ArrayLike = (0.0, 0.0, 0.0),
                               torque_inertial: ArrayLike = (0.0, 0.0, 0.0),
                               frame_rate: ArrayLike = (0.0, 0.0, 0.0)
@@ -312,7 +342,7 @@ class RigidBodyAttitudeFilter:
         q1 = _vector("q_m1", q_m1, 4)
         q0, q1 = q0 / np.linalg.norm(q0), q1 / np.linalg.norm(q1)
         flt = cls(inertia, q1, attitude_error(q0, q1) / dt, attitude_sigma, rate_sigma0,
-                  com_sigma0, torque_psd, com_psd, max_step_s)
+                  com_sigma0, torque_psd, com_psd, max_step_s, cov_step_s)
         f = np.ascontiguousarray(force_inertial, dtype=float)
         m = np.ascontiguousarray(torque_inertial, dtype=float)
         wf = np.ascontiguousarray(frame_rate, dtype=float)
@@ -320,7 +350,7 @@ class RigidBodyAttitudeFilter:
 
         def prop(q: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             qp, wp, _ = _predict(q, w, zero3, eye9, flt.inertia, f, m, dt, flt.max_step_s,
-                                 0.0, 0.0, wf)
+                                 0.0, 0.0, wf, flt.cov_step_s)
             return qp, wp
 
         w0 = flt.omega.copy()
@@ -374,7 +404,7 @@ class RigidBodyAttitudeFilter:
         wf = np.ascontiguousarray(frame_rate, dtype=float)
         self.q, self.omega, self.P = _predict(
             self.q, self.omega, self.d, self.P, self.inertia, f, m, dt, self.max_step_s,
-            self.torque_psd, self.com_psd, wf)
+            self.torque_psd, self.com_psd, wf, self.cov_step_s)
 
     def update(self, q_measured: ArrayLike) -> np.ndarray:
         """Measurement update with an attitude ``q_I^B``; returns the residual [rad]."""
