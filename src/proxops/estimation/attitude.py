@@ -51,7 +51,8 @@ from numpy.typing import ArrayLike
 
 from proxops.validation import InputError, require_finite, require_positive
 
-__all__ = ["RigidBodyAttitudeFilter", "attitude_error", "quat_exp", "rotate_body"]
+__all__ = ["RigidBodyAttitudeFilter", "attitude_error", "attitude_error_angle", "quat_exp",
+           "rotate_body"]
 
 _N = 9  # error state: dtheta (3), domega (3), dd (3)
 
@@ -228,19 +229,39 @@ def _update(q, w, d, P, q_meas, sigma):
     return q, w + x[3:6], d + x[6:9], 0.5 * (P + P.T), r
 
 
+@nb.njit(cache=True)
+def _quat_exp(v: np.ndarray) -> np.ndarray:
+    a = math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
+    out = np.empty(4)
+    out[0] = math.cos(0.5 * a)
+    s = math.sin(0.5 * a) / a if a > 1e-300 else 0.5
+    out[1], out[2], out[3] = s * v[0], s * v[1], s * v[2]
+    return out
+
+
+@nb.njit(cache=True)
+def _rotate_body(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return _qmul(q, _quat_exp(v))
+
+
+@nb.njit(cache=True)
+def attitude_error_angle(q_est: np.ndarray, q_true: np.ndarray) -> float:
+    """``|dtheta|`` [rad] of :func:`attitude_error` (compiled, for per-step bookkeeping)."""
+    c = abs(q_est[0] * q_true[0] + q_est[1] * q_true[1] + q_est[2] * q_true[2]
+            + q_est[3] * q_true[3])  # scalar part of q_est^-1 q_true
+    return 2.0 * math.acos(min(c, 1.0))
+
+
 # ---------------------------------------------------------------------------- public helpers
 def quat_exp(rotation_vector: ArrayLike) -> np.ndarray:
     """Unit quaternion ``[cos(a/2), sin(a/2) u]`` of the rotation vector ``a u`` [rad]."""
-    v = np.asarray(rotation_vector, float)
-    a = float(np.linalg.norm(v))
-    if a < 1e-300:
-        return np.array([1.0, 0.0, 0.0, 0.0])
-    return np.concatenate([[math.cos(0.5 * a)], math.sin(0.5 * a) * v / a])
+    return _quat_exp(np.ascontiguousarray(rotation_vector, dtype=float))
 
 
 def rotate_body(q: ArrayLike, rotation_vector: ArrayLike) -> np.ndarray:
     """``q * exp(rotation_vector)``: ``q_I^B`` turned by a rotation given in body axes."""
-    return _qmul(np.asarray(q, float), quat_exp(rotation_vector))
+    return _rotate_body(np.ascontiguousarray(q, dtype=float),
+                        np.ascontiguousarray(rotation_vector, dtype=float))
 
 
 def attitude_error(q_est: ArrayLike, q_true: ArrayLike) -> np.ndarray:

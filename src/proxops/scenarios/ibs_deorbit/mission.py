@@ -55,13 +55,22 @@ from typing import Any
 import numpy as np
 
 from proxops.astro.constants import DAY, G0, MU_EARTH, R_EARTH
-from proxops.astro.frames import lvlh_dcm, lvlh_to_eci
-from proxops.astro.rotations import dcm_from_quat
-from proxops.estimation.attitude import RigidBodyAttitudeFilter, attitude_error, rotate_body
-from proxops.ibs import BeamGrid, force_torque_exact_hull
+from proxops.astro.frames import lvlh_to_eci
+from proxops.estimation.attitude import (
+    RigidBodyAttitudeFilter,
+    attitude_error_angle,
+    rotate_body,
+)
+from proxops.ibs import BeamGrid
 from proxops.scenarios.ibs_deorbit.config import IbsScenario
 from proxops.scenarios.ibs_deorbit.controller import Tuning, tune
-from proxops.scenarios.ibs_deorbit.step_kernels import mismatch, navigate, sense
+from proxops.scenarios.ibs_deorbit.step_kernels import (
+    attitude_step_inputs,
+    estimated_momentum_clvlh,
+    mismatch,
+    navigate,
+    sense,
+)
 from proxops.sim.recorder import Recorder
 from proxops.sim.truth.ibs import (
     IbsTruth,
@@ -267,13 +276,11 @@ class IbsMission:
         Keplerian rate, as in :func:`~proxops.sim.truth.ibs.relative_state_clvlh`).
         ``estimate``: ``(q_I^B, omega)`` to use instead of the truth's attitude and rate.
         """
-        if estimate is None:
-            _, _, R_cb = beam_geometry(self.y)
-            w = self.y[16:19]
-        else:
-            R_ic = lvlh_dcm(self.y[0:3], self.y[3:6])  # ECI -> CLVLH (the chaser's own orbit)
-            R_cb = dcm_from_quat(estimate[0]).T @ R_ic.T  # CLVLH -> body
-            w = estimate[1]
+        if estimate is not None:  # compiled (step_kernels)
+            return estimated_momentum_clvlh(self.y, estimate[0], estimate[1],
+                                            self.truth._phys[10:13], relative)
+        _, _, R_cb = beam_geometry(self.y)
+        w = self.y[16:19]
         if relative:
             r, v = self.y[0:3], self.y[3:6]
             n_z = _norm(np.cross(r, v)) / float(r.dot(r))
@@ -330,23 +337,18 @@ class IbsMission:
             q_att = flt.q
         if flt is not None:  # the estimate's error against the truth (summary)
             st = self._att_stats
-            e_att = math.degrees(_norm(attitude_error(flt.q, self.y[12:16])))
-            e_rate = math.degrees(_norm(self.y[16:19] - flt.omega))
+            e_att = math.degrees(attitude_error_angle(flt.q, self.y[12:16]))
+            dw = self.y[16:19] - flt.omega
+            e_rate = math.degrees(_norm(dw))
             st["n"] += 1
             st["att_sq"] += e_att * e_att
             st["rate_sq"] += e_rate * e_rate
             st["att_max"] = max(st["att_max"], e_att)
             st["rate_max"] = max(st["rate_max"], e_rate)
-        # the chaser's beam model at its estimates: rho = r_ref - x (Sec. 4.2), nominal scale
-        R_ic = lvlh_dcm(self.y[0:3], self.y[3:6])
-        R_ib = dcm_from_quat(q_att)
-        rho = self._r_ref - x_ctrl[:3]
-        f_c, m_b = force_torque_exact_hull(rho, R_ib.T @ R_ic.T, p.d_v, p.r_c, p.h_c,
-                                           self.grid.dirs, self.grid.weights,
-                                           self.truth._hull, self.truth._f_full)
-        f_i, m_i = R_ic.T @ f_c, R_ib @ m_b
-        r, v = self.y[0:3], self.y[3:6]
-        w_f = np.cross(r, v) / float(r.dot(r))  # the LVLH frame's rate (inertial axes)
+        # the chaser's beam model at its estimates (nominal scale), held in LVLH
+        f_i, m_i, w_f = attitude_step_inputs(self.y, q_att, x_ctrl, self._r_ref, p.d_v, p.r_c,
+                                             p.h_c, self.grid.dirs, self.grid.weights,
+                                             self.truth._hull, self.truth._f_full)
         if self._att_first is None:
             self._att_first = (q_m, f_i, m_i, w_f)
         return f_i, m_i, w_f

@@ -10,6 +10,10 @@ routines as numpy, so the mission's trajectory is unchanged to the last bit (che
   sensor noise of Sec. 2.4), and the membership of the true state in X;
 * :func:`navigate` -- the Kalman measurement update ``x_hat = x_prior + L (y - x_prior)``
   (C = I) and the running maxima of the estimation error;
+* :func:`attitude_step_inputs` (``target_attitude_source = "estimated"``) -- the chaser's
+  beam model at its estimates: force and torque about the target's centre in inertial axes,
+  and the LVLH frame's rate; :func:`estimated_momentum_clvlh` -- the target's momentum from
+  an attitude / rate estimate (no bit-for-bit requirement: the option is new);
 * :func:`mismatch` -- the one-step mismatch ``w = x+ - (A x + B u)`` against W (the
   controller's and the truth's) and the drag feed-forward's integral update.
 """
@@ -19,9 +23,53 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from proxops.astro.frames import lvlh_dcm_nb
+from proxops.astro.rotations import dcm_from_quat
+from proxops.ibs.kernels import force_torque_exact_hull
 from proxops.sim.truth.ibs import relative_state_clvlh
 
-__all__ = ["mismatch", "navigate", "sense"]
+__all__ = ["attitude_step_inputs", "estimated_momentum_clvlh", "mismatch", "navigate", "sense"]
+
+
+@nb.njit(cache=True)
+def _lvlh_rate(r: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``r x v / |r|^2``: the LVLH frame's Keplerian angular velocity (inertial axes)."""
+    w = np.empty(3)
+    w[0] = r[1] * v[2] - r[2] * v[1]
+    w[1] = r[2] * v[0] - r[0] * v[2]
+    w[2] = r[0] * v[1] - r[1] * v[0]
+    return w / (r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+
+
+@nb.njit(cache=True)
+def attitude_step_inputs(y: np.ndarray, q_att: np.ndarray, x_ctrl: np.ndarray,
+                         r_ref: np.ndarray, d_v: float, r_c: float, h_c: float,
+                         dirs: np.ndarray, weights: np.ndarray, hull: np.ndarray,
+                         f_full: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(F_I, M_I, omega_LVLH): the beam's force on the target and its torque about the
+    target's centre (paper eqs. 27-28 through the torque shortcut), inertial axes, at the
+    estimated relative position ``rho = r_ref - x`` (Sec. 4.2) and attitude ``q_att``, and
+    the chaser's LVLH rate (inertial axes), which the force and torque are held in."""
+    R_ic = lvlh_dcm_nb(y[0:3], y[3:6])  # ECI -> CLVLH (the chaser's own orbit)
+    R_ib = dcm_from_quat(q_att)  # body -> ECI
+    rho = r_ref - x_ctrl[:3]
+    R_cb = R_ib.T @ R_ic.T  # CLVLH -> body
+    f_c, m_b = force_torque_exact_hull(rho, R_cb, d_v, r_c, h_c, dirs, weights, hull, f_full)
+    return R_ic.T @ f_c, R_ib @ m_b, _lvlh_rate(y[0:3], y[3:6])
+
+
+@nb.njit(cache=True)
+def estimated_momentum_clvlh(y: np.ndarray, q: np.ndarray, w: np.ndarray,
+                             inertia: np.ndarray, relative: bool) -> np.ndarray:
+    """``I omega`` (or ``I (omega - omega_LVLH)``) of an estimate ``(q_I^B, omega)`` in CLVLH
+    (as :meth:`IbsMission.target_momentum_clvlh` for the truth)."""
+    R_ic = lvlh_dcm_nb(y[0:3], y[3:6])
+    R_cb = dcm_from_quat(q).T @ R_ic.T  # CLVLH -> body
+    ww = w.copy()
+    if relative:
+        n_z = np.sqrt(np.sum(_lvlh_rate(y[0:3], y[3:6]) ** 2))
+        ww = ww - n_z * R_cb[:, 2]  # omega_LVLH in body axes: R_cb (0, 0, n_z)
+    return R_cb.T @ (inertia * ww)
 
 
 @nb.njit(cache=True)
