@@ -12,8 +12,9 @@ from proxops.scenarios.ibs_deorbit.mission import IbsMission
 
 def test_reference_is_the_mean_of_the_last_n_raw_references(tmp_path):
     n = 4
-    sc = load_scenario(preset="zenit2", overrides={"parameters": {
-        "detumble_filter_steps": n, "target_com_offset": [0.0, 0.0, 1.0]}})
+    sc = load_scenario(preset="zenit2", overrides={"parameters": {  # the truth's attitude:
+        "detumble_filter_steps": n, "target_com_offset": [0.0, 0.0, 1.0],  # h computed here
+        "target_attitude_source": "truth"}})
     m = IbsMission(sc)
     p = m.params
     raw, seen = [], []
@@ -44,7 +45,8 @@ def test_reference_is_the_mean_of_the_last_n_raw_references(tmp_path):
 
 
 def test_one_step_is_the_unfiltered_loop():
-    sc = load_scenario(preset="zenit2")
+    sc = load_scenario(preset="zenit2",
+                       overrides={"parameters": {"target_attitude_source": "truth"}})
     assert sc.parameters.detumble_filter_steps == 1
     m = IbsMission(sc)
     for _ in range(3):

@@ -24,6 +24,7 @@ def tuning():
 
 
 def _mission(tuning, **params) -> IbsMission:
+    params.setdefault("target_attitude_source", "truth")  # the momentum computed here
     sc = load_scenario(preset="zenit2", overrides={"parameters": params})
     return IbsMission(sc, tuning=tuning)
 

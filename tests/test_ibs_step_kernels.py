@@ -141,8 +141,11 @@ def _reference_step(self: IbsMission) -> None:
 
 @pytest.fixture(scope="module")
 def pair(tmp_path_factory):
-    """Two missions at the same checkpoint after 30 steps (the default zenit2 preset)."""
-    sc = load_scenario(preset="zenit2")
+    """Two missions at the same checkpoint after 30 steps (the zenit2 preset, with the
+    truth's target attitude: the numpy oracle above predates the attitude EKF, whose own
+    tests are tests/test_ibs_target_attitude_estimate.py)."""
+    sc = load_scenario(preset="zenit2",
+                       overrides={"parameters": {"target_attitude_source": "truth"}})
     m = IbsMission(sc)
     for _ in range(30):
         m.step()

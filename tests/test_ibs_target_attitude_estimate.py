@@ -74,8 +74,10 @@ def test_the_loop_reference_follows_the_truth_within_the_estimate_error(closed_l
 
 
 def test_truth_source_is_the_previous_loop(tuning):
-    a = _mission(tuning)
-    b = _mission(tuning, target_attitude_source="truth", target_attitude_noise_deg=5.0)
+    assert load_scenario(preset="zenit2").parameters.target_attitude_source == "estimated"
+    a = _mission(tuning, target_attitude_source="truth")
+    b = _mission(tuning, target_attitude_source="truth", target_attitude_noise_deg=5.0,
+                 target_attitude_com_sigma_m=0.0, target_attitude_torque_psd=1.0)
     for _ in range(5):
         a.step()
         b.step()
@@ -99,6 +101,34 @@ def test_checkpoint_resumes_the_estimate_bit_for_bit(tuning, tmp_path):
     np.testing.assert_array_equal(a._att_filter.P, b._att_filter.P)
     assert a.summary(0.0)["target_attitude_error_deg"] == b.summary(0.0)[
         "target_attitude_error_deg"]
+
+
+def test_a_lost_filter_is_restarted_from_two_new_samples(tuning):
+    """A rate estimate 0.5 deg/s off (the target 60 deg from the prediction at the next
+    sample) fails the innovation gate on 3 samples in a row, and the filter starts again from
+    two new samples (measured: the updates alone do not absorb it); a filter whose covariance
+    is lost (NaN) is restarted at once."""
+    m = _mission(tuning, target_attitude_source="estimated")
+    for _ in range(10):
+        m.step()
+    assert m._att_filter.healthy() and m.summary(0.0)["target_attitude_restarts"] == 0
+    m._att_filter.omega = m._att_filter.omega + np.radians([0.5, 0.0, 0.0])  # the prior
+    m.step()  # of this step's update was predicted before: it predicts the next one
+    m.step()
+    assert m._att_filter.last_nis > 50.0  # the gate sees it
+    for _ in range(8):
+        m.step()
+    flt = m._att_filter
+    assert flt.healthy() and m.summary(0.0)["target_attitude_restarts"] == 1
+    assert math.degrees(np.linalg.norm(attitude_error(flt.q, m.y[12:16]))) < 3.0
+    m._att_filter.P[:] = np.nan
+    m.step()
+    assert m._att_filter is None and m.summary(0.0)["target_attitude_restarts"] == 2
+    for _ in range(10):
+        m.step()
+    flt = m._att_filter
+    assert flt is not None and flt.healthy()
+    assert math.degrees(np.linalg.norm(attitude_error(flt.q, m.y[12:16]))) < 3.0
 
 
 @pytest.mark.parametrize("field, value", [

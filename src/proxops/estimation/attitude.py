@@ -35,10 +35,11 @@ from ``R^T v_I = v_B + [v_B x] dtheta`` to first order. The measurement is an at
 The prediction integrates the nominal state with RK4 (sub-steps ``max_step_s``) and the
 covariance with the transition ``Phi = I + A + A^2 / 2 + A^3 / 6``, ``A = (F_0 + F_1) h / 2``
 (the Jacobians at both ends) of coarser steps ``h`` (``cov_step_s``) plus ``G Q_c G^T h``;
-the update is in Joseph form, then the error is folded into the quaternion (the reset of
-the covariance, of order ``|dtheta|``, is left out as usual). The compiled kernels
-(:func:`_predict`, :func:`_update`) carry the whole step; :class:`RigidBodyAttitudeFilter`
-validates and holds the state.
+the sub-steps shorten with the rate (at most 0.1 rad of rotation per RK4 sub-step, 0.3 rad
+per covariance step). The update is in Joseph form, then the error is folded into the
+quaternion (the reset of the covariance, of order ``|dtheta|``, is left out as usual). The
+compiled kernels (:func:`_predict`, :func:`_update`) carry the whole step;
+:class:`RigidBodyAttitudeFilter` validates and holds the state.
 """
 
 from __future__ import annotations
@@ -170,9 +171,14 @@ def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, ome
     ``omega_f``."""
     rate = math.sqrt(omega_f[0] ** 2 + omega_f[1] ** 2 + omega_f[2] ** 2)
     axis = omega_f / rate if rate > 0.0 else omega_f
-    n_sub = max(1, int(math.ceil(dt / max_step - 1e-12)))  # noqa: RUF046 (numba)
+    # sub-steps no longer than max_step, nor than 0.1 rad of rotation (RK4); covariance steps
+    # no longer than cov_step, nor than 0.3 rad (the truncated transition's accuracy)
+    w_n = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+    n_sub = max(1, int(math.ceil(dt / max_step - 1e-12)),  # noqa: RUF046 (numba)
+                int(math.ceil(dt * w_n / 0.1 - 1e-12)))  # noqa: RUF046
     h = dt / n_sub
-    per_cov = max(1, int(cov_step / h + 1e-9))  # sub-steps per covariance step
+    per_cov = max(1, min(int(cov_step / h + 1e-9),
+                         int(0.3 / (w_n * h)) if w_n > 0.0 else n_sub))
     eye = np.eye(_N)
     j = 0
     F0 = _jacobian(q, w, d, inertia, f_i0, m_i0)
@@ -218,7 +224,9 @@ def _update(q, w, d, P, q_meas, sigma):
     s = 2.0 if dq[0] >= 0.0 else -2.0  # the shorter of q_m and -q_m
     r = np.array([s * dq[1], s * dq[2], s * dq[3]])  # residual: dtheta + v
     S = P[0:3, 0:3] + sigma * sigma * np.eye(3)
-    K = np.ascontiguousarray(P[:, 0:3]) @ np.linalg.inv(S)
+    S_inv = np.linalg.inv(S)
+    nis = r @ S_inv @ r  # normalised innovation squared (chi-square, 3 dof, if consistent)
+    K = np.ascontiguousarray(P[:, 0:3]) @ S_inv
     x = K @ r
     IKH = np.eye(_N)
     IKH[:, 0:3] -= K
@@ -226,7 +234,7 @@ def _update(q, w, d, P, q_meas, sigma):
     corr = np.array([1.0, 0.5 * x[0], 0.5 * x[1], 0.5 * x[2]])
     q = _qmul(q, corr)
     q = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
-    return q, w + x[3:6], d + x[6:9], 0.5 * (P + P.T), r
+    return q, w + x[3:6], d + x[6:9], 0.5 * (P + P.T), r, nis
 
 
 @nb.njit(cache=True)
@@ -333,6 +341,7 @@ class RigidBodyAttitudeFilter:
         self.max_step_s = float(require_positive("max_step_s", max_step_s))
         self.cov_step_s = float(require_positive("cov_step_s", cov_step_s))
         self.P = np.diag([self.sigma**2] * 3 + [s_w**2] * 3 + [s_d**2] * 3)
+        self.last_nis = 0.0
 
     @classmethod
     def from_two_measurements(cls, inertia: ArrayLike, q_m0: ArrayLike, q_m1: ArrayLike,
@@ -428,16 +437,23 @@ class RigidBodyAttitudeFilter:
             self.torque_psd, self.com_psd, wf, self.cov_step_s)
 
     def update(self, q_measured: ArrayLike) -> np.ndarray:
-        """Measurement update with an attitude ``q_I^B``; returns the residual [rad]."""
+        """Measurement update with an attitude ``q_I^B``; returns the residual [rad] and
+        keeps its normalised square ``r^T S^-1 r`` in :attr:`last_nis` (chi-square with 3
+        degrees of freedom for a consistent filter: a divergence test for the caller)."""
         qm = np.ascontiguousarray(q_measured, dtype=float)
-        self.q, self.omega, self.d, self.P, r = _update(self.q, self.omega, self.d, self.P,
-                                                        qm, self.sigma)
+        self.q, self.omega, self.d, self.P, r, self.last_nis = _update(
+            self.q, self.omega, self.d, self.P, qm, self.sigma)
         return r
+
+    def healthy(self, nis_gate: float = 50.0) -> bool:
+        """Finite state and covariance, and the last innovation within ``nis_gate``."""
+        return bool(np.all(np.isfinite(self.P)) and np.all(np.isfinite(self.omega))
+                    and self.last_nis <= nis_gate)
 
     def state_dict(self) -> dict:
         """The filter's state (for checkpoints)."""
         return {"q": self.q.copy(), "omega": self.omega.copy(), "d": self.d.copy(),
-                "P": self.P.copy()}
+                "P": self.P.copy(), "last_nis": self.last_nis}
 
     def load_state_dict(self, st: dict) -> None:
         """Restore a state written by :meth:`state_dict`."""

@@ -119,7 +119,8 @@ def _norm(v: np.ndarray) -> float:
 
 def _new_attitude_stats() -> dict[str, float]:
     """Running error statistics of the target-attitude estimate (rms and max)."""
-    return {"n": 0, "att_sq": 0.0, "att_max": 0.0, "rate_sq": 0.0, "rate_max": 0.0}
+    return {"n": 0, "att_sq": 0.0, "att_max": 0.0, "rate_sq": 0.0, "rate_max": 0.0,
+            "restarts": 0}
 
 
 def _trajectory_config(config: dict[str, Any]) -> dict[str, Any]:
@@ -162,6 +163,7 @@ class IbsMission:
         self._att_filter: RigidBodyAttitudeFilter | None = None
         self._att_first: tuple | None = None  # (q_m0, F_I, M_I) until the filter starts
         self._att_stats = _new_attitude_stats()
+        self._att_bad = 0  # consecutive unhealthy updates (3: restart the filter)
         self._prev: tuple | None = None  # (x_c, x_true, u, A, B, W, W_proc) of the last step
         self.certificates: list[dict[str, Any]] = []  # one per synthesis (certificate.json)
         if tuning is None:
@@ -333,8 +335,19 @@ class IbsMission:
                 force_inertial=f_i, torque_inertial=m_i, frame_rate=w_f)
             q_att = flt.q
         else:
-            flt.update(q_m)
-            q_att = flt.q
+            try:
+                flt.update(q_m)
+                ok = flt.healthy()
+            except np.linalg.LinAlgError:
+                ok = False
+            self._att_bad = 0 if ok else self._att_bad + 1
+            if self._att_bad >= 3 or not np.all(np.isfinite(flt.P)):
+                # lost: start again from this sample and the next (re-acquisition); the
+                # loop holds a zero reference over that interval
+                self._att_filter, self._att_first, self._att_bad = None, None, 0
+                self._att_stats["restarts"] = self._att_stats.get("restarts", 0) + 1
+                flt = None
+            q_att = q_m if flt is None else flt.q
         if flt is not None:  # the estimate's error against the truth (summary)
             st = self._att_stats
             e_att = math.degrees(attitude_error_angle(flt.q, self.y[12:16]))
@@ -502,6 +515,7 @@ class IbsMission:
             "d_hat": self._d_hat, "sd_acc": list(self._sd_acc),
             "detumble_hist": list(self._detumble_hist),
             "attitude": {"rng": self._att_rng.bit_generator.state, "first": self._att_first,
+                         "bad": self._att_bad,
                          "stats": dict(self._att_stats),
                          "filter": (None if self._att_filter is None
                                     else self._att_filter.state_dict())},
@@ -569,8 +583,10 @@ class IbsMission:
         self._att_rng = np.random.default_rng([sim.seed, 10])
         self._att_filter, self._att_first = None, None
         self._att_stats = _new_attitude_stats()
+        self._att_bad = 0
         att = st.get("attitude")
         if att is not None:
+            self._att_bad = att.get("bad", 0)
             self._att_rng.bit_generator.state = att["rng"]
             self._att_first, self._att_stats = att["first"], dict(att["stats"])
             if att["filter"] is not None:
@@ -582,6 +598,7 @@ class IbsMission:
                     math.radians(p.target_attitude_rate_sigma0_deg_s),
                     p.target_attitude_com_sigma_m, p.target_attitude_torque_psd)
                 self._att_filter.load_state_dict(fs)
+                self._att_filter.last_nis = fs.get("last_nis", 0.0)
         self.certificates = st["certificates"]
         tu = st["tuning"]
         mpc = RobustMpcTracking.from_design(tu["tracking"], backend=sim.qp_backend, qp=tu["qp"])
@@ -647,8 +664,10 @@ class IbsMission:
             out["target_rate_error_deg_s"] = {"rms": math.sqrt(st["rate_sq"] / n),
                                               "max": st["rate_max"]}
             flt = self._att_filter
-            out["target_com_offset_estimate_m"] = flt.d.tolist()
-            out["target_com_offset_sigma_m"] = np.sqrt(np.diag(flt.P)[6:9]).tolist()
+            out["target_attitude_restarts"] = int(st.get("restarts", 0))
+            if flt is not None:
+                out["target_com_offset_estimate_m"] = flt.d.tolist()
+                out["target_com_offset_sigma_m"] = np.sqrt(np.diag(flt.P)[6:9]).tolist()
         return out
 
     def done(self) -> bool:
