@@ -11,7 +11,8 @@ com = load_example("ibs_com_offset_cold_gas")
 
 
 def test_com_torque_moves_the_detumbling_reference():
-    inertial = {"detumble_rate_frame": "inertial"}  # session 6's loop, the one measured here
+    # session 6's loop, the one measured here (the truth's attitude, the inertial rate frame)
+    inertial = {"detumble_rate_frame": "inertial", "target_attitude_source": "truth"}
     base = com.variant(120, [0.0, 0.0, 0.0], inertial)
     off = com.variant(120, [0.0, 0.0, 1.0], inertial)
     assert base["fxd_rms_N_m"] == [0.0, 0.0, 0.0]
