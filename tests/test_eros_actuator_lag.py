@@ -62,3 +62,46 @@ def test_truth_sun_srp_switch_reaches_the_truth(monkeypatch):
     assert seen == [(True, True), (False, False)]
     # SRP of 3e-8 m/s^2 moves the orbit by ~a t^2 / 2 = 8e-5 m over 72 s: seen, but small
     assert 1e-6 < abs(r_on[-1] - r_off[-1]) < 1e-3
+
+
+def test_mpc_loop_orbit_lag_reaches_the_orbit_filter(tmp_path):
+    """``[run] orbit_actuator_lag`` of ``run eros`` (and ``[filters] orbit_process``) reach the
+    loop's orbit UKF: after a thrust step the filter is given the transient's mean over the
+    36-s step, 1 - (1 - e^(-3.6)) / 3.6 of the jump (the closed form, not transient_mean), and
+    without the option the command itself."""
+    from proxops.scenarios.eros.mission import build_loop
+    from proxops.scenarios.eros.mission_config import ErosRunConfig
+    from proxops.scenarios.eros.scenario_file import load_eros_run
+
+    f = tmp_path / "lag.toml"
+    f.write_text('[run]\nnavigation = "ukf"\ndays = 0.01\norbit_actuator_lag = 0.1\n\n'
+                 '[filters]\norbit_process = "rk4"\n')
+    _, cfg = load_eros_run(f)
+    got = {}
+    for name, c in (("lag", cfg), ("off", ErosRunConfig(days=0.01, navigation="ukf"))):
+        loop, y0 = build_loop(c)
+        nav = loop.nav
+        seen: list[np.ndarray] = []
+        step = nav.orb.step
+        nav.orb.step = lambda t, dt, u, *a, _s=step, _r=seen: (_r.append(np.array(u)),
+                                                              _s(t, dt, u, *a))[1]
+        u = np.array([1e-5, -2e-5, 4e-6])
+        for k in range(1, 11):  # one 36-s orbit step of ten attitude steps
+            nav.update(3.6 * k, y0, u, np.zeros(3), k == 10)
+        got[name] = (nav, seen)
+    nav, seen = got["lag"]
+    assert nav.cfg.orbit_actuator_lag == 0.1 and nav.cfg.tuning.orbit_process == "rk4"
+    np.testing.assert_allclose(seen[0], u * (1 - (1 - np.exp(-3.6)) / 3.6), rtol=1e-12)
+    nav, seen = got["off"]
+    assert nav.cfg.orbit_actuator_lag == 0.0 and nav.cfg.tuning.orbit_process == "euler"
+    np.testing.assert_array_equal(seen[0], u)
+
+
+def test_mpc_loop_orbit_lag_is_validated():
+    from proxops.scenarios.eros.mission_config import ErosRunConfig
+
+    with pytest.raises(InputError,
+                       match=r"orbit_actuator_lag = -0.1: must lie in \[0.0, 10.0\] 1/s"):
+        ErosRunConfig(navigation="ukf", orbit_actuator_lag=-0.1)
+    with pytest.raises(InputError, match=r"orbit_actuator_lag = 0.1: needs navigation = 'ukf'"):
+        ErosRunConfig(orbit_actuator_lag=0.1)

@@ -37,6 +37,10 @@ class ErosRunConfig:
         to 0.275 mN m, fuel and dR unchanged (docs/RESULTS.md)
     attitude_filter_lag : give the attitude UKF's process model the commanded torque through
         the same transient (``NavigationConfig.actuator_lag``; False: the command, the thesis)
+    orbit_actuator_lag : rate [1/s] of the first-order thrust transient (thesis (2.63)) that
+        the orbit UKF's process model puts between the commanded and the applied thrust
+        (``NavigationConfig.orbit_actuator_lag``; default 0 = the command, the thesis; 0.1 =
+        the truth's); navigation "ukf" only
     mpc : overrides of :class:`proxops.scenarios.eros.control.MpcTuning` (a scenario file's
         ``[mpc]`` table: horizons, steps, weights, bounds, units, substeps; the fields this
         config sets itself, out_of_plane / torque_unit / solver / actuator_lag, are refused)
@@ -58,6 +62,7 @@ class ErosRunConfig:
     attitude_frame: str = "reference"
     attitude_mpc_lag: bool = True
     attitude_filter_lag: bool = False
+    orbit_actuator_lag: float = 0.0
     mpc: dict[str, Any] = field(default_factory=dict)
     filters: dict[str, Any] = field(default_factory=dict)
 
@@ -89,6 +94,10 @@ class ErosRunConfig:
         require_choice("attitude_frame", self.attitude_frame, ("estimate", "reference"))
         if self.seed < 0:
             raise InputError("seed", self.seed, "must be an integer >= 0")
+        require_in_range("orbit_actuator_lag", self.orbit_actuator_lag, 0.0, 10.0, units="1/s")
+        if self.orbit_actuator_lag and self.navigation != "ukf":
+            raise InputError("orbit_actuator_lag", self.orbit_actuator_lag,
+                             "needs navigation = 'ukf' (a setting of the orbit filter)")
         self.mpc_tuning()  # the [mpc] and [filters] tables checked up front, fields named
         self.filter_tuning()
         if self.filters and self.navigation != "ukf":
