@@ -163,6 +163,8 @@ def distribution(records: list[dict[str, Any]], scenario: str, runs: int) -> dic
 
 
 def _histograms(records: list[dict[str, Any]], figures_dir: Path) -> list[Path]:
+    from matplotlib.ticker import MaxNLocator
+
     from proxops.report.figures import new_figure, save_figure
 
     figures_dir.mkdir(parents=True, exist_ok=True)
@@ -181,6 +183,9 @@ def _histograms(records: list[dict[str, Any]], figures_dir: Path) -> list[Path]:
                         ha="center", va="center", transform=ax.transAxes)
             ax.set_xlabel(key)
             ax.set_ylabel("cases")
+            # at most 5 x labels (firing counts ~1e5 overlapped), whole numbers of cases
+            ax.xaxis.set_major_locator(MaxNLocator(5))
+            ax.yaxis.set_major_locator(MaxNLocator(integer=True))
         fig.suptitle(f"IBS deorbit Monte Carlo: {len(ok)} completed cases")
         paths.append(save_figure(fig, figures_dir / f"mc_{group}.png"))
     return paths
