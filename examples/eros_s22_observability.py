@@ -1,7 +1,7 @@
 """How well the orbit filter's measurements can determine S22: a batch least-squares check
 (issue 13, thesis ch. 6; docs/RESULTS.md, S22).
 
-What it computes: the information matrix of a batch least-squares estimate of the orbit
+What it shows: the information matrix of a batch least-squares estimate of the orbit
 filter's 27 parameters (the initial MEE and the normalized degree 2-4 coefficients) from the
 filter's own measurements (pixels and ranges of up to 3 landmarks every 36 s, Table 6.2 noise
 with the pixel floor's 1/12 px^2, the landmark selection of
