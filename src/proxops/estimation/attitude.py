@@ -50,6 +50,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 
+from proxops.astro.rotations import mat3t_vec, quat_mul
 from proxops.validation import InputError, require_finite, require_positive
 
 __all__ = ["RigidBodyAttitudeFilter", "attitude_error", "attitude_error_angle", "quat_exp",
@@ -60,19 +61,9 @@ _N = 9  # error state: dtheta (3), domega (3), dd (3)
 
 # ---------------------------------------------------------------------------- small kernels
 @nb.njit(cache=True)
-def _qmul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Hamilton product ``p * q`` (scalar first)."""
-    out = np.empty(4)
-    out[0] = p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3]
-    out[1] = p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2]
-    out[2] = p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1]
-    out[3] = p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0]
-    return out
-
-
-@nb.njit(cache=True)
 def _dcm(q: np.ndarray) -> np.ndarray:
-    """``R`` (body -> inertial) of a unit quaternion ``q_I^B``."""
+    """``R`` (body -> inertial) of a unit quaternion ``q_I^B`` (no renormalization, unlike
+    :func:`proxops.astro.rotations.dcm_from_quat`: the filter keeps ``q`` unit itself)."""
     w, x, y, z = q[0], q[1], q[2], q[3]
     R = np.empty((3, 3))
     R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
@@ -85,15 +76,6 @@ def _dcm(q: np.ndarray) -> np.ndarray:
     R[2, 1] = 2.0 * (y * z + w * x)
     R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
     return R
-
-
-@nb.njit(cache=True, inline="always")
-def _mtv(R: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``R.T @ v`` for 3x3, unrolled (no BLAS call per sub-step)."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = R[0, i] * v[0] + R[1, i] * v[1] + R[2, i] * v[2]
-    return out
 
 
 @nb.njit(cache=True)
@@ -118,8 +100,8 @@ def _skew(a: np.ndarray) -> np.ndarray:
 def _deriv(q, w, d, inertia, f_i, m_i):
     """(dq/dt, domega/dt) of the model (module docstring)."""
     R = _dcm(q)
-    f_b = _mtv(R, f_i)
-    tau = _mtv(R, m_i) + _cross(f_b, d)
+    f_b = mat3t_vec(R, f_i)
+    tau = mat3t_vec(R, m_i) + _cross(f_b, d)
     qd = np.empty(4)
     qd[0] = 0.5 * (-q[1] * w[0] - q[2] * w[1] - q[3] * w[2])
     qd[1] = 0.5 * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1])
@@ -134,8 +116,8 @@ def _deriv(q, w, d, inertia, f_i, m_i):
 def _jacobian(q, w, d, inertia, f_i, m_i) -> np.ndarray:
     """``F`` of the error dynamics (module docstring) at the estimate."""
     R = _dcm(q)
-    f_b = _mtv(R, f_i)
-    m_b = _mtv(R, m_i)
+    f_b = mat3t_vec(R, f_i)
+    m_b = mat3t_vec(R, m_i)
     F = np.zeros((_N, _N))
     Sw = _skew(w)
     inv = 1.0 / inertia
@@ -220,7 +202,7 @@ def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, ome
 def _update(q, w, d, P, q_meas, sigma):
     """Attitude measurement update (Joseph form) and the fold of dtheta into q."""
     qi = np.array([q[0], -q[1], -q[2], -q[3]])
-    dq = _qmul(qi, q_meas)
+    dq = quat_mul(qi, q_meas)
     s = 2.0 if dq[0] >= 0.0 else -2.0  # the shorter of q_m and -q_m
     r = np.array([s * dq[1], s * dq[2], s * dq[3]])  # residual: dtheta + v
     S = P[0:3, 0:3] + sigma * sigma * np.eye(3)
@@ -232,7 +214,7 @@ def _update(q, w, d, P, q_meas, sigma):
     IKH[:, 0:3] -= K
     P = IKH @ P @ IKH.T + (sigma * sigma) * (K @ K.T)
     corr = np.array([1.0, 0.5 * x[0], 0.5 * x[1], 0.5 * x[2]])
-    q = _qmul(q, corr)
+    q = quat_mul(q, corr)
     q = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
     return q, w + x[3:6], d + x[6:9], 0.5 * (P + P.T), r, nis
 
@@ -249,7 +231,7 @@ def _quat_exp(v: np.ndarray) -> np.ndarray:
 
 @nb.njit(cache=True)
 def _rotate_body(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return _qmul(q, _quat_exp(v))
+    return quat_mul(q, _quat_exp(v))
 
 
 @nb.njit(cache=True)
@@ -275,7 +257,7 @@ def rotate_body(q: ArrayLike, rotation_vector: ArrayLike) -> np.ndarray:
 def attitude_error(q_est: ArrayLike, q_true: ArrayLike) -> np.ndarray:
     """Rotation vector ``dtheta`` (body axes, rad) with ``q_true = q_est * exp(dtheta)``."""
     qe = np.asarray(q_est, float)
-    dq = _qmul(np.array([qe[0], -qe[1], -qe[2], -qe[3]]), np.asarray(q_true, float))
+    dq = quat_mul(np.array([qe[0], -qe[1], -qe[2], -qe[3]]), np.asarray(q_true, float))
     if dq[0] < 0.0:
         dq = -dq
     s = float(np.linalg.norm(dq[1:]))
