@@ -50,6 +50,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 
+from proxops.astro.mrp import skew
 from proxops.astro.rotations import mat3t_vec, quat_mul
 from proxops.validation import InputError, require_finite, require_positive
 
@@ -88,15 +89,6 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 @nb.njit(cache=True)
-def _skew(a: np.ndarray) -> np.ndarray:
-    S = np.zeros((3, 3))
-    S[0, 1], S[0, 2] = -a[2], a[1]
-    S[1, 0], S[1, 2] = a[2], -a[0]
-    S[2, 0], S[2, 1] = -a[1], a[0]
-    return S
-
-
-@nb.njit(cache=True)
 def _deriv(q, w, d, inertia, f_i, m_i):
     """(dq/dt, domega/dt) of the model (module docstring)."""
     R = _dcm(q)
@@ -119,14 +111,14 @@ def _jacobian(q, w, d, inertia, f_i, m_i) -> np.ndarray:
     f_b = mat3t_vec(R, f_i)
     m_b = mat3t_vec(R, m_i)
     F = np.zeros((_N, _N))
-    Sw = _skew(w)
+    Sw = skew(w)
     inv = 1.0 / inertia
     F[0:3, 0:3] = -Sw
     for i in range(3):
         F[i, 3 + i] = 1.0
-    Sf = _skew(f_b)
-    F[3:6, 0:3] = (_skew(m_b) - _skew(d) @ Sf) * inv.reshape(3, 1)
-    J = _skew(inertia * w) - Sw * inertia.reshape(1, 3)  # [(I w) x] - [w x] I
+    Sf = skew(f_b)
+    F[3:6, 0:3] = (skew(m_b) - skew(d) @ Sf) * inv.reshape(3, 1)
+    J = skew(inertia * w) - Sw * inertia.reshape(1, 3)  # [(I w) x] - [w x] I
     F[3:6, 3:6] = J * inv.reshape(3, 1)
     F[3:6, 6:9] = Sf * inv.reshape(3, 1)
     return F
