@@ -1174,3 +1174,33 @@ def test_terminal_cost_at_nodes_drops_exactly_the_mid_interval_samples(small):
     dense = 2.0 * G.T @ (G * q[:, None])
     assert np.abs((H1 - H2) - dense).max() < 1e-6 * np.abs(dense).max()
 
+
+
+def test_terminal_attitude_pin_holds_sigma_f_and_rest_at_t_N_where_the_cost_does_not(small):
+    """``terminal_attitude``: at step 1 of the unperturbed plan the thesis's cost alone turns
+    the two-thruster body at t_N (its braking impulse there) away from ``sigma_f``; with
+    ``pinned`` the solved plan's spline, evaluated at t_N independently of the QP's rows, is at
+    ``sigma_f`` (and still rotating); with ``at_rest`` its rate there is zero as well; the
+    step's pinning to the measured attitude at t_k holds in every case."""
+    sc, plan = small
+    p = sc.problem
+    k = 1
+    x1, att = _first_sample(p, plan)
+    ref = FlatnessMpc(p, sc.mpc).shift(plan, att[1:], att[0])
+    assert np.abs(p.spline.evaluate(ref.c, (p.N - k) * p.dt)[0] - p.sigmaf).max() < 1e-12
+    t_N = (p.N - k) * p.dt  # window time of t_N
+    got = {}
+    for mode in ("cost", "pinned", "at_rest"):
+        st = FlatnessMpc(p, replace(sc.mpc, terminal_attitude=mode)).step(k, x1, att, ref)
+        assert st.ok and st.status == "optimal", (mode, st.status)
+        got[mode] = [p.spline.evaluate(st.plan.c, t_N, o)[0] for o in (0, 1)]
+        for order in range(3):  # the measured attitude at t_k stays pinned
+            start = p.spline.evaluate(st.plan.c, 0.0, order)[0]
+            assert np.abs(start - att[order]).max() < 1e-9
+    assert np.abs(got["cost"][0] - p.sigmaf).max() > 1e-2
+    assert np.abs(got["pinned"][0] - p.sigmaf).max() < 1e-9
+    assert np.abs(got["pinned"][1]).max() > 1e-5
+    assert np.abs(got["at_rest"][0] - p.sigmaf).max() < 1e-9
+    assert np.abs(got["at_rest"][1]).max() < 1e-10
+    with pytest.raises(InputError, match="terminal_attitude"):
+        replace(sc.mpc, terminal_attitude="hard")

@@ -149,6 +149,8 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"los_intersample_margin": "true"}}, "mpc.los_intersample_margin"),
     ({"planner": {"nlp_intersample_margin": 1}}, "planner.nlp_intersample_margin"),
     ({"mpc": {"terminal_cost_at": "samples"}}, "mpc.terminal_cost_at"),
+    ({"mpc": {"terminal_attitude": "hard"}}, "mpc.terminal_attitude"),
+    ({"mpc": {"terminal_attitude": True}}, "mpc.terminal_attitude"),
     # the bounds are derived from [mishaps], not set by hand
     ({"mpc": {"los_backoff_level": 0.1}}, "mpc.los_backoff_level"),
 ])

@@ -206,6 +206,17 @@ class MpcSettings:
     the NLP with them found a plan at +3.2% dV on which 15 of 100 runs had QP failures,
     docs/RESULTS.md)."""
 
+    terminal_attitude: str = "cost"
+    """How the QP treats the final attitude: ``cost`` (default, the thesis's (3.45)-(3.50):
+    only the Heaviside-weighted attitude terms); ``pinned`` (not in the thesis): also the
+    equality ``sigma(t_N) = sigma_f`` on the window node at t_N in every QP, the NLP's
+    terminal condition carried into the loop, so the final braking impulse at t_N is fired
+    at ``sigma_f`` and never by a body turned to spend less fuel on it; ``at_rest``: also
+    ``sigma_dot(t_N) = 0`` (the NLP's clamped end, whose end control points all equal
+    ``sigma_f``). Linear in ``Dc``; hard rows like the pinning at t_k (the recovery does not
+    soften them). Measured (docs/RESULTS.md, ninth session): the cargo's terminal attitude
+    error follows the impulse fired at t_N (the QP turns the body by ~90 deg per m/s of it)."""
+
     los_samples_qp: int = 0
     """LOS samples per interval in the QP's cone rows only (0, default: the planner's
     ``n_los``, the thesis's (3.18)). The cone is imposed at ``t_{j-1} + l dt / n`` (l = 1..n);
@@ -253,6 +264,9 @@ class MpcSettings:
         for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
                      "xi_max_fraction", "dc_max", "los_slack_weight"):
             require_positive(name, getattr(self, name))
+        if self.terminal_attitude not in ("cost", "pinned", "at_rest"):
+            raise InputError("terminal_attitude", self.terminal_attitude,
+                             "must be 'cost', 'pinned' or 'at_rest'")
         if self.terminal_cost_at not in ("los_samples", "nodes"):
             raise InputError("terminal_cost_at", self.terminal_cost_at,
                              "must be 'los_samples' or 'nodes'")
@@ -1048,8 +1062,25 @@ class FlatnessMpc:
             for o in range(3):
                 C_eq[3 * o + a, sl] = self._start[o]
                 b_eq[3 * o + a] = s_meas[o, a] - self._start[o] @ reference.c[:, a]
+        key_eq = 3 * _KEY + np.arange(9)
+        if st.terminal_attitude != "cost":
+            # the final attitude pinned (terminal_attitude): sigma(t_N) = sigma_f on the
+            # window node j = N - k, and with "at_rest" sigma_dot(t_N) = 0 (the NLP's
+            # clamped end); K0[j], K1[j] are the node rows of the spline basis
+            j = N - k
+            orders = [(self._K0[j], p.sigmaf)]
+            if st.terminal_attitude == "at_rest":
+                orders.append((self._K1[j], np.zeros(3)))
+            C_t = np.zeros((3 * len(orders), nz))
+            b_t = np.zeros(3 * len(orders))
+            for o, (row, target) in enumerate(orders):
+                for a in range(3):
+                    C_t[3 * o + a, nxi + a * nc:nxi + (a + 1) * nc] = row
+                    b_t[3 * o + a] = target[a] - row @ reference.c[:, a]
+            C_eq, b_eq = np.vstack([C_eq, C_t]), np.concatenate([b_eq, b_t])
+            key_eq = 3 * _KEY + np.arange(9 + b_t.size)  # fixed meaning across steps
         self._row_keys = np.concatenate([nodes_abs.ravel(), np.full(ndc, -1, np.int64),
-                                         key_los, key_rw, 3 * _KEY + np.arange(9)])
+                                         key_los, key_rw, key_eq])
         C = np.vstack([C_los, C_rw, C_eq])
         self._n_los_rows = C_los.shape[0]
         self._n_rw_rows = C_rw.shape[0]
