@@ -1204,3 +1204,26 @@ def test_terminal_attitude_pin_holds_sigma_f_and_rest_at_t_N_where_the_cost_does
     assert np.abs(got["at_rest"][1]).max() < 1e-10
     with pytest.raises(InputError, match="terminal_attitude"):
         replace(sc.mpc, terminal_attitude="hard")
+
+
+def test_closed_loop_with_the_final_attitude_at_rest_ends_at_sigma_f_on_the_truth(small):
+    """``terminal_attitude = "at_rest"``, mishap-free loop on the nonlinear truth: the run ends
+    at ``sigma_f`` with no rotation relative to LVLH (the truth's own state at t_N, after the
+    wheels followed the plans), every QP feasible and inside the cone, at the target; the
+    thesis's cost alone (same run) ends turned away from ``sigma_f`` and rotating. (On this
+    6-node two-thruster problem the hold costs ~+24% dV, and with the scenario's mishaps it
+    misses by 2-14 m: measured, docs/RESULTS.md.)"""
+    sc, plan = small
+    p = sc.problem
+    out = {}
+    for mode in ("cost", "at_rest"):
+        mpc = FlatnessMpc(p, replace(sc.mpc, terminal_attitude=mode))
+        out[mode] = run_closed_loop(p, plan, mpc, Mishaps(), seed=0)
+    r = out["at_rest"]
+    assert r["qp_failures"] == 0 and r["qp_recoveries"] == 0
+    assert r["los_violations"] == 0
+    assert r["terminal_attitude_error_deg"] < 1e-3
+    assert r["terminal_rate_error_deg_s"] < 1e-3
+    assert r["terminal_position_error_m"] < 0.5
+    assert out["cost"]["terminal_attitude_error_deg"] > 1.0
+    assert out["cost"]["terminal_rate_error_deg_s"] > 0.05
