@@ -1,6 +1,7 @@
-"""`run hovering` and `run nrho` report progress through the shared display (QA round 5,
-focus 2): on a stderr that is not a terminal (a log) they write plain progress lines, the
-last one ``(done)`` at 100 %; ``--quiet`` silences them; stdout never gets them.
+"""`run hovering`, `run nrho` (QA round 5, focus 2) and `run rendezvous` (round 6) report
+progress through the shared display: on a stderr that is not a terminal (a log) they write
+plain progress lines, the last one ``(done)`` at 100 %; ``--quiet`` silences them; stdout
+never gets them.
 
 The lines are rate-limited (30 s and 5 % apart); these runs last seconds, so the tests build
 the runs' display with a short interval (``log_interval_s``, ``log_fraction``): what is under
@@ -86,3 +87,29 @@ def test_run_nrho_writes_progress_lines_to_a_log_and_quiet_silences_them(
     assert not _lines(cap.out, f"nrho {controller}")
     assert main([*argv, "--out", str(tmp_path / "b"), "--quiet"]) == 0
     assert not _lines(capsys.readouterr().err, f"nrho {controller}")
+
+
+def test_run_rendezvous_writes_progress_lines_to_a_log_not_a_carriage_return_line_on_stdout(
+        tmp_path: Path, monkeypatch, capsys) -> None:
+    """QA round 6, focus 2: the closed loop's ``\\r  closed loop: node k/n`` on stdout is
+    replaced by the shared display on stderr, node by node; ``--quiet`` silences it."""
+    import proxops.scenarios.rendezvous.run as run
+    from proxops.cli import main
+    from proxops.sim.lock import LOCK_NAME
+
+    _often(monkeypatch, run, fraction=1e-9)  # a line at every node that moved it on
+    cfg = tmp_path / "short.toml"  # the closed-loop tests' short horizon (6 nodes, 300 s)
+    cfg.write_text("[boundary]\nduration_s = 300.0\nposition0_m = [120.0, 40.0, 40.0]\n"
+                   "velocity0_m_s = [-0.2, 0.0, 0.0]\n[planner]\nn_intervals = 6\nn_rw = 4\n")
+    argv = ["run", "rendezvous", "--vehicle", "lightweight", "--config", str(cfg)]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    cap = capsys.readouterr()
+    lines = _lines(cap.err, "rendezvous closed loop")
+    _check_phase(lines, "nodes", total="6")
+    assert [m["done"] for m in lines[:-1]] == ["1", "2", "3", "4", "5"]  # each node
+    assert "closed loop" not in cap.out and "\r" not in cap.out  # stdout: the status only
+    assert "dv_mpc_m_s" in cap.out  # (the run's summary is still there)
+    assert not (tmp_path / "a" / LOCK_NAME).exists()  # the folder's lock is let go
+    assert main([*argv, "--out", str(tmp_path / "b"), "--quiet"]) == 0
+    cap = capsys.readouterr()
+    assert not _lines(cap.err, "rendezvous closed loop") and "closed loop" not in cap.out

@@ -28,6 +28,7 @@ __all__ = [
     "campaign_folder",
     "check_output_dir",
     "check_scheduler",
+    "claim_folder",
     "count",
     "number",
     "print_bench",
@@ -129,7 +130,6 @@ def campaign_folder(args: argparse.Namespace, default_out: str) -> tuple[Path, b
     """
     from proxops.campaign.runner import check_resumable
     from proxops.sim.lock import acquire
-    from proxops.sim.results import claim_output_dir
 
     if args.resume is not None:
         if args.out is not None or args.overwrite:
@@ -139,10 +139,49 @@ def campaign_folder(args: argparse.Namespace, default_out: str) -> tuple[Path, b
         check_resumable(out, "--resume")
         acquire(out, "--resume")  # one writer: a second resume of DIR is refused
         return out, True
-    out = check_output_dir(args.out or default_out)
-    claim_output_dir(out, overwrite=args.overwrite, resume=True)  # refused if in use
-    acquire(out, "--out")
-    return out, False
+    return claim_folder(args.out or default_out, overwrite=args.overwrite, resume=True), False
+
+
+def claim_folder(path: str | Path, *, overwrite: bool = False, field: str = "--out",
+                 resume: bool = False) -> Path:
+    """The results folder of a command (a ``run`` or a new sweep), checked before any work.
+
+    The one helper every ``run`` and ``sweep`` command claims its ``--out`` folder with:
+    the folder must be writable (:func:`check_output_dir`); its lock
+    (:mod:`proxops.sim.lock`) is taken for the rest of the command, so a folder another
+    process writes is refused, with or without ``--overwrite``
+    (``--out = 'DIR': is in use by process PID on host HOST (since ...: COMMAND) ...``);
+    then the run-folder rule (:func:`proxops.sim.results.claim_output_dir`): a folder holding
+    results is refused, naming ``--overwrite`` (and ``--resume`` when ``resume``), or emptied
+    with ``overwrite``. :func:`proxops.cli.main` releases the lock when the command ends.
+
+    Parameters
+    ----------
+    path:
+        The folder (created if missing; removed again at the end if nothing was written).
+    overwrite:
+        Empty a folder that holds results instead of refusing it.
+    field:
+        The option named by a refusal.
+    resume:
+        Whether the command has ``--resume`` (named by the refusal of a folder in use).
+
+    Returns
+    -------
+    Path
+        The folder.
+    """
+    from proxops.sim.lock import acquire, release
+    from proxops.sim.results import claim_output_dir
+
+    out = check_output_dir(path, field)
+    acquire(out, field)  # first the lock: from here on no other process empties or fills it
+    try:
+        claim_output_dir(out, overwrite=overwrite, resume=resume, field=field)
+    except BaseException:
+        release(out)
+        raise
+    return out
 
 
 def check_scheduler(address: str | None, timeout_s: float = SCHEDULER_CONNECT_TIMEOUT_S

@@ -10,14 +10,13 @@ import argparse
 
 from proxops.cli.common import (
     add_output_options,
-    check_output_dir,
     check_output_file,
+    claim_folder,
     count,
     number,
     print_bench,
     print_summary,
 )
-from proxops.sim.results import claim_output_dir
 
 __all__ = ["register"]
 
@@ -90,9 +89,10 @@ def _run(args: argparse.Namespace) -> int:
         orbit_actuator_lag=args.orbit_actuator_lag,
         filters={"adapt_orbit": args.adapt_orbit, "star_noise": args.star_noise,
                  "orbit_process": args.orbit_process})
-    out = check_output_dir(args.out or (f"results/eros-navigation-{name}" if name else
-                                        f"results/eros-navigation-i{cfg.inclination_deg:g}"))
-    claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
+    # the lock and the run-folder rule, before any work (one writer per folder)
+    out = claim_folder(args.out or (f"results/eros-navigation-{name}" if name else
+                                    f"results/eros-navigation-i{cfg.inclination_deg:g}"),
+                       overwrite=args.overwrite)
     folder, summary = run_eros_navigation(cfg, out, quiet=args.quiet)
     keys = ("position_error_mean_m", "position_error_max_m", "radial_error_mean_m",
             "attitude_error_max_deg", "gyro_bias_error_deg_h")

@@ -11,15 +11,14 @@ import argparse
 from proxops.cli.common import (
     add_output_options,
     campaign_folder,
-    check_output_dir,
     check_output_file,
     check_scheduler,
+    claim_folder,
     count,
     number,
     print_bench,
     print_summary,
 )
-from proxops.sim.results import claim_output_dir
 
 __all__ = ["register"]
 
@@ -110,11 +109,11 @@ def _run(args: argparse.Namespace) -> int:
                               satellites=args.satellites, navigation=args.navigation,
                               torque_unit=args.torque_unit, solver=args.solver,
                               seed=args.seed, **_attitude_options(args))
-    out = check_output_dir(args.out or (f"results/eros-{name}" if name else
+    # the lock and the run-folder rule, before any work (one writer per folder)
+    out = claim_folder(args.out or (f"results/eros-{name}" if name else
                                         f"results/eros-{cfg.controller}-i"
                                         f"{cfg.inclination_deg:g}-a{cfg.a0_km:g}-"
-                                        f"{cfg.out_of_plane}"))
-    claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
+                                        f"{cfg.out_of_plane}"), overwrite=args.overwrite)
     folder, summary = run_eros(cfg, out, quiet=args.quiet)
     keys = ("fuel_kg", "dR_mean_m", "dR_max_m", "torque_mean_mNm", "attitude_error_mean_deg",
             "attitude_error_max_deg", "orbit_qp_failures", "attitude_qp_failures", "wall_s",

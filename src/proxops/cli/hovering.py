@@ -12,9 +12,9 @@ from proxops.cli.common import (
     add_output_options,
     add_scenario_options,
     campaign_folder,
-    check_output_dir,
     check_output_file,
     check_scheduler,
+    claim_folder,
     count,
     number,
     print_bench,
@@ -61,7 +61,9 @@ def _run(args: argparse.Namespace) -> int:
     from proxops.scenarios.hovering import load_scenario, run_hovering
 
     scenario = load_scenario(args.config, args.preset, controller=args.controller, e0=args.e0)
-    out = check_output_dir(args.out or f"results/hovering-{scenario.name}")
+    # the lock and the run-folder rule, before any work (one writer per folder)
+    out = claim_folder(args.out or f"results/hovering-{scenario.name}",
+                       overwrite=args.overwrite)
     folder, summary = run_hovering(scenario, out, quiet=args.quiet, overwrite=args.overwrite)
     keys = ("time_in_box_pct", "impulses_executed", "impulses_computed", "fuel_m_s",
             "global_calls", "controller_cpu_s")

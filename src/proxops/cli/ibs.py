@@ -19,6 +19,7 @@ from proxops.cli.common import (
     check_output_dir,
     check_output_file,
     check_scheduler,
+    claim_folder,
     count,
     number,
     print_bench,
@@ -204,6 +205,10 @@ def _run(args: argparse.Namespace) -> int:
             raise InputError(unused[0], getattr(args, unused[0][2:]), "is not used with --resume "
                              "(the run continues with the configuration in its folder; only "
                              "--days may change)")
+        if Path(args.resume).is_dir():  # one writer: a second resume of it is refused
+            from proxops.sim.lock import acquire
+
+            acquire(args.resume, "--resume")
         folder, summary = resume_mission(args.resume, quiet=args.quiet, max_days=args.days)
     else:
         sim: dict[str, object] = {}
@@ -212,7 +217,9 @@ def _run(args: argparse.Namespace) -> int:
         if args.seed is not None:
             sim["seed"] = int(args.seed)
         scenario = load_scenario(args.config, args.preset, {"simulation": sim} if sim else None)
-        out = check_output_dir(args.out or f"results/ibs-deorbit-{scenario.name}")
+        # the lock and the run-folder rule, before any work (one writer per folder)
+        out = claim_folder(args.out or f"results/ibs-deorbit-{scenario.name}",
+                           overwrite=args.overwrite, resume=True)
         folder, summary = run_mission(scenario, out, quiet=args.quiet, overwrite=args.overwrite)
     _print_summary(summary)
     print(f"results: {folder.path}")
@@ -345,7 +352,7 @@ def _beam(args: argparse.Namespace) -> int:
 def _demo(args: argparse.Namespace) -> int:
     from proxops.scenarios.beam_demo import run_beam_demo
 
-    check_output_dir(args.out)
+    claim_folder(args.out, overwrite=args.overwrite)  # the lock and the run-folder rule
     with output_dir(args.out, overwrite=args.overwrite) as out:
         path = run_beam_demo(out)
     print(f"demo written to {path}")

@@ -13,15 +13,14 @@ from proxops.cli.common import (
     add_output_options,
     add_scenario_options,
     campaign_folder,
-    check_output_dir,
     check_output_file,
     check_scheduler,
+    claim_folder,
     count,
     number,
     print_bench,
     print_summary,
 )
-from proxops.sim.results import claim_output_dir
 from proxops.validation import InputError
 
 __all__ = ["register"]
@@ -98,8 +97,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.controller not in ("robust", "nominal"):
         raise InputError("--controller", args.controller, "must be robust or nominal")
     sc = load_scenario(args.config, preset)
-    out = check_output_dir(args.out or f"results/nrho-{sc.name}-{args.controller}")
-    claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before any work
+    # the lock and the run-folder rule, before any work (one writer per folder)
+    out = claim_folder(args.out or f"results/nrho-{sc.name}-{args.controller}",
+                       overwrite=args.overwrite)
     folder, summary = run_nrho(sc, out, args.controller, args.seed, quiet=args.quiet)
     keys = ("los_satisfied", "los_violations", "dv_l1_m_s", "control_effort_um2_s4",
             "terminal_position_error_m", "qp_infeasible", "qp_solve_median_s", "stm_s")

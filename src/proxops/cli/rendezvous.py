@@ -9,9 +9,9 @@ import argparse
 
 from proxops.cli.common import (
     add_output_options,
-    check_output_dir,
     check_output_file,
     check_scheduler,
+    claim_folder,
     count,
     print_bench,
     print_summary,
@@ -112,11 +112,11 @@ def _run(args: argparse.Namespace) -> int:
     import sys
 
     from proxops.scenarios.rendezvous import run_rendezvous
-    from proxops.sim.results import claim_output_dir
 
     scenario = _scenario(args)
-    out = check_output_dir(args.out or f"results/rendezvous-{scenario.name}")
-    claim_output_dir(out, overwrite=args.overwrite)  # the run-folder rule, before the NLP
+    # the lock and the run-folder rule, before the NLP (one writer per folder)
+    out = claim_folder(args.out or f"results/rendezvous-{scenario.name}",
+                       overwrite=args.overwrite)
     try:
         folder, summary = run_rendezvous(scenario, out, quiet=args.quiet)
     except _planning_errors() as exc:  # the stage is named in the message

@@ -1,9 +1,11 @@
 """One writer per results folder: the lock file ``<folder>/.proxops.lock``.
 
-A run or a resume of a campaign holds the lock of its folder for as long as it writes there,
-so that a second process (a second ``--resume DIR``, or a new run with ``--overwrite`` of the
-same folder) is refused before it does any work instead of running the same cases again or
-emptying the folder under the first one.
+Every ``proxops run`` and ``proxops sweep`` (and a resume of either) holds the lock of its
+results folder for as long as it writes there (taken by ``proxops.cli.common.claim_folder``
+and ``campaign_folder``), so that a second process (a second ``--resume DIR``, or a new run or
+sweep into the same folder, with or without ``--overwrite``) is refused before it does any
+work instead of running the same cases again, mixing its files with the first one's, or
+emptying the folder under it.
 
 The file holds the holder's process id, host name, start time and command (JSON), and the
 holder keeps an exclusive ``flock`` on it while it runs. A lock is live when
@@ -141,12 +143,12 @@ def in_use_error(field: str, folder: Path, info: dict[str, Any]) -> InputError:
     path = folder / LOCK_NAME
     if info.get("host") not in (None, _host()):
         return InputError(field, str(folder), f"is in use by {_describe(info)}: two processes "
-                          "must not write one campaign; that host's process cannot be checked "
-                          f"from {_host()}: if it has ended, delete {path} and run again")
+                          "must not write one results folder; that host's process cannot be "
+                          f"checked from {_host()}: if it has ended, delete {path} and run again")
     pid = info.get("pid", "?")
     return InputError(field, str(folder), f"is in use by {_describe(info)}: two processes must "
-                      f"not write one campaign; wait for it to end (or stop it: kill {pid}), "
-                      "then run again")
+                      "not write one results folder; wait for it to end (or stop it: kill "
+                      f"{pid}), then run again")
 
 
 def acquire(folder: str | os.PathLike[str], field: str = "out") -> Path:

@@ -32,6 +32,7 @@ from proxops.report.html import build_report
 from proxops.scenarios.rendezvous import figures as figs
 from proxops.scenarios.rendezvous.config import RendezvousScenario
 from proxops.scenarios.rendezvous.mission import run_closed_loop
+from proxops.sim.progress import Progress
 from proxops.sim.recorder import Recorder
 from proxops.sim.results import RunFolder, atomic_write_bytes
 
@@ -151,12 +152,14 @@ def run_rendezvous(scenario: RendezvousScenario, out_dir: str | Path, quiet: boo
               "impulses along other directions need the body turned (the planner steers "
               "thruster 1, as for the lightweight vehicle)", flush=True)
 
-    def prog(k: int, n: int) -> None:
-        if not quiet:
-            print(f"\r  closed loop: node {k}/{n}", end="" if k < n else "\n", flush=True)
-
-    cl = run_closed_loop(p, plan.nlp.plan, mpc, scenario.mishaps, scenario.seed,
-                         truth_rtol=scenario.truth_rtol, progress=prog)
+    # progress over the MPC nodes, on stderr through the shared display (a bar on a terminal,
+    # plain lines in a log, nothing with quiet); Ctrl-C keeps its usual meaning
+    # (handle_sigint=False): the closed loop has no stop point
+    with Progress(p.N, description="rendezvous closed loop", unit="nodes", scale=1.0,
+                  quiet=quiet, handle_sigint=False) as bar:
+        cl = run_closed_loop(p, plan.nlp.plan, mpc, scenario.mishaps, scenario.seed,
+                             truth_rtol=scenario.truth_rtol,
+                             progress=lambda k, n: bar.update(k))
     keys = ("dv_mpc_m_s", "dv_per_thruster_m_s", "terminal_position_error_m",
             "terminal_velocity_error_m_s", "terminal_attitude_error_deg",
             "terminal_attitude_error_vector_deg", "terminal_rate_error_deg_s",
