@@ -1,0 +1,140 @@
+"""Bad input on the newest options, as a newcomer types it (QA round 6, focus 3).
+
+The options added in the last sessions -- IBS ``target_attitude_source`` and the target
+attitude filter's parameters, Eros ``orbit_actuator_lag`` / ``orbit_process``, rendezvous
+``los_intersample_margin`` / ``los_backoff_sigmas``, NRHO ``infeasible_action`` /
+``horizon_end`` -- with a wrong type, out of range or an unknown value, in a scenario file, a
+``--set`` or a flag, for a run and a sweep: each is one ``proxops: error: field = value: rule``
+line, exit 2, before any work starts (the results folder is not even created).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+IBS = ["run", "ibs-deorbit", "--days", "0.001"]
+NRHO = ["run", "nrho"]
+RDV = ["run", "rendezvous", "--vehicle", "lightweight"]
+NAV = ["run", "eros-navigation", "--days", "0.001"]
+EROS = ["run", "eros", "--days", "0.001"]
+
+# (command, scenario file or None, extra arguments, the error line after "proxops: error: ")
+CASES = [
+    # IBS: the target attitude source and its filter
+    (IBS, '[parameters]\ntarget_attitude_source = "estimate"\n', [],
+     "parameters.target_attitude_source = 'estimate': must be one of truth, estimated"),
+    (IBS, "[parameters]\ntarget_attitude_source = 1\n", [],
+     "parameters.target_attitude_source = 1: must be a string"),
+    (IBS, "[parameters]\ntarget_attitude_noise_deg = -1.0\n", [],
+     "parameters.target_attitude_noise_deg = -1.0: must be a noise in (0, 30] deg per axis"),
+    (IBS, '[parameters]\ntarget_attitude_noise_deg = "1"\n', [],
+     "parameters.target_attitude_noise_deg = '1': must be a number, not a string"),
+    (IBS, "[parameters]\ntarget_attitude_noise_deg = nan\n", [],
+     "parameters.target_attitude_noise_deg = nan: must be finite"),
+    (IBS, "[parameters]\ntarget_attitude_torque_psd = 1e9\n", [],
+     "parameters.target_attitude_torque_psd = 1000000000.0: must be a PSD in [0, 1e3]"),
+    (IBS, "[parameters]\ntarget_attitude_com_sigma_m = true\n", [],
+     "parameters.target_attitude_com_sigma_m = True: must be a number, not a boolean"),
+    (IBS, "[parameters]\ntarget_attitude_rate_sigma0_deg_s = 0\n", [],
+     "parameters.target_attitude_rate_sigma0_deg_s = 0.0: must be a standard deviation in "
+     "(0, 10] deg/s"),
+    (["sweep", "ibs-mc", "--runs", "2"], '[parameters]\ntarget_attitude_source = "ekf"\n', [],
+     "parameters.target_attitude_source = 'ekf': must be one of truth, estimated"),
+    # NRHO: what an infeasible QP does, and the horizon's end
+    (NRHO, '[controller]\ninfeasible_action = "skip"\n', [],
+     "controller.infeasible_action = 'skip': must be one of previous-plan, zero, "
+     "least-violation"),
+    (NRHO, "[controller]\ninfeasible_action = 3\n", [],
+     "controller.infeasible_action = 3: must be a string"),
+    (NRHO, '[controller]\ninfeasible_action = "least-violation"\n', [],
+     "controller.infeasible_action = 'least-violation': is available with actuation = "
+     "continuous only"),
+    (NRHO, '[controller]\nhorizon_end = "fixed"\n', [],
+     "controller.horizon_end = 'fixed': must be sliding or t_f"),
+    (NRHO, "[controller]\nhorizon_end = true\n", [],
+     "controller.horizon_end = True: must be a string, not a boolean"),
+    (["sweep", "nrho-location", "--cases", "2"], '[controller]\nhorizon_end = "end"\n', [],
+     "controller.horizon_end = 'end': must be sliding or t_f"),
+    # rendezvous: the LOS margins of the MPC
+    (RDV, '[mpc]\nlos_intersample_margin = "yes"\n', [],
+     "mpc.los_intersample_margin = 'yes': must be true or false"),
+    (RDV, "[mpc]\nlos_intersample_margin = 1\n", [],
+     "mpc.los_intersample_margin = 1: must be true or false"),
+    (RDV, "[mpc]\nlos_backoff_sigmas = 7\n", [],
+     "mpc.los_backoff_sigmas = 7.0: must lie in [0, 6]"),
+    (RDV, "[mpc]\nlos_backoff_sigmas = inf\n", [],
+     "mpc.los_backoff_sigmas = inf: must be finite"),
+    (RDV, None, ["--set", "mpc.los_backoff_sigmas=-2"],
+     "mpc.los_backoff_sigmas = -2.0: must lie in [0, 6]"),
+    (RDV, None, ["--set", "mpc.los_backoff_sigmas=abc"],
+     "mpc.los_backoff_sigmas = 'abc': must be a number, not a string"),
+    (["sweep", "rendezvous-mc", "--vehicle", "lightweight", "--runs", "2"],
+     '[mpc]\nlos_backoff_sigmas = "3"\n', [],
+     "mpc.los_backoff_sigmas = '3': must be a number, not a string"),
+    # Eros: the orbit filter's thrust transient and process integration
+    (NAV, "[navigation]\norbit_actuator_lag = -0.1\n", [],
+     "navigation.orbit_actuator_lag = -0.1: must be >= 0"),
+    (NAV, '[navigation]\norbit_actuator_lag = "0.1"\n', [],
+     "navigation.orbit_actuator_lag = '0.1': must be a number, not a string"),
+    (NAV, "[navigation]\norbit_actuator_lag = nan\n", [],
+     "navigation.orbit_actuator_lag = nan: must be finite"),
+    (NAV, '[filters]\norbit_process = "rk45"\n', [],
+     "filters.orbit_process = 'rk45': must be one of euler, rk4"),
+    (NAV, "[filters]\norbit_process = 4\n", [],
+     "filters.orbit_process = 4: must be a string"),
+    (EROS, "[run]\norbit_actuator_lag = -1.0\n", [],
+     "run.orbit_actuator_lag = -1.0: must lie in [0.0, 10.0] 1/s"),
+    (EROS, '[run]\norbit_actuator_lag = 0.1\nnavigation = "perfect"\n', [],
+     "run.orbit_actuator_lag = 0.1: needs navigation = 'ukf'"),
+    (EROS, '[run]\nnavigation = "perfect"\n[filters]\norbit_process = "rk4"\n', [],
+     "filters = {'orbit_process': 'rk4'}: filter settings need navigation = 'ukf'"),
+    (EROS, '[filters]\norbit_process = "RK4"\n', [],
+     "filters.orbit_process = 'RK4': must be one of euler, rk4"),
+    (["sweep", "eros-insertion"], '[filters]\norbit_process = "rk2"\n', [],
+     "filters.orbit_process = 'rk2': must be one of euler, rk4"),
+]
+
+
+@pytest.mark.parametrize(("argv", "toml", "extra", "expected"), CASES,
+                         ids=[f"{c[0][1]}-{i}" for i, c in enumerate(CASES)])
+def test_a_bad_newest_option_is_one_error_line_before_any_work(
+        tmp_path: Path, capsys, argv: list[str], toml: str | None, extra: list[str],
+        expected: str) -> None:
+    from proxops.cli import main
+
+    args = [*argv, *extra, "--out", str(tmp_path / "out")]
+    if toml is not None:
+        (tmp_path / "bad.toml").write_text(toml)
+        args += ["--config", str(tmp_path / "bad.toml")]
+    assert main(args) == 2
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert lines == [f"proxops: error: {expected}"] or (
+        len(lines) == 1 and lines[0].startswith(f"proxops: error: {expected}")), cap.err
+    assert "Traceback" not in cap.err + cap.out
+    assert not (tmp_path / "out").exists()  # no folder, no lock: nothing started
+
+
+FLAGS = [
+    (NAV, ["--orbit-actuator-lag", "abc"], "--orbit-actuator-lag = 'abc': must be a number"),
+    (NAV, ["--orbit-actuator-lag", "-1"], "--orbit-actuator-lag = -1: must be >= 0 1/s"),
+    (NAV, ["--orbit-actuator-lag", "nan"],
+     "--orbit-actuator-lag = nan: must be finite (no NaN or inf)"),
+    (NAV, ["--orbit-process", "rk45"], "invalid choice: 'rk45' (choose from 'euler', 'rk4')"),
+]
+
+
+@pytest.mark.parametrize(("argv", "extra", "expected"), FLAGS,
+                         ids=[" ".join(f[1]) for f in FLAGS])
+def test_a_bad_newest_flag_is_refused_by_the_parser(tmp_path: Path, capsys, argv: list[str],
+                                                    extra: list[str], expected: str) -> None:
+    from proxops.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main([*argv, *extra, "--out", str(tmp_path / "out")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.strip().splitlines()[-1].endswith(expected) and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
