@@ -286,9 +286,25 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_campaign(tmp_path: Path, mo
     err = capsys.readouterr().err
     assert "cases[0].scenario.controller.dt_s = 600.0: differs from the campaign in" in err
     assert "(540.0)" in err and "--out " + str(tmp_path / "cut") in err  # how it was started
+    # the refusal names the flag that differs from the command that started it (round 6)
+    assert err.startswith(f"proxops: error: --config = {str(toml)!r}: differs from the "
+                          f"campaign in {tmp_path / 'cut'}, started without --config (")
     assert main(["sweep", "nrho-location", "--cases", "4", "--workers", "1",
                  "--resume", str(tmp_path / "cut")]) == 2
-    assert "cases = 4: the campaign in" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "cases = 4: the campaign in" in err
+    assert err.startswith("proxops: error: --cases = '4': differs from the campaign in "
+                          f"{tmp_path / 'cut'}, started with --cases 3 (")
+    assert main(["sweep", "nrho-location", "--workers", "1", "--resume",
+                 str(tmp_path / "cut")]) == 2  # --cases left out: the default 24 cases
+    assert capsys.readouterr().err.startswith(
+        f"proxops: error: --resume = {str(tmp_path / 'cut')!r}: this command has no --cases, "
+        "the campaign in it was started with --cases 3 (cases = 24: ")
+    assert main(["sweep", "nrho-mc", "--resume", str(tmp_path / "cut")]) == 2
+    assert capsys.readouterr().err.startswith(
+        f"proxops: error: --resume = {str(tmp_path / 'cut')!r}: holds a 'nrho-location' "
+        "campaign, not 'nrho-mc': resume it with the command that started it (proxops sweep "
+        "nrho-location --cases 3")
     assert ran == []
 
 
@@ -360,3 +376,53 @@ def test_a_first_ctrl_c_stops_says_how_to_continue_and_resume_runs_the_rest(
     resumed = run_campaign(_task, _cases(), workers=1, progress=False, checkpoint_dir=tmp_path,
                            resume=True)
     assert CALLS == [2, 3] and _comparable(resumed) == _comparable(full)
+
+
+def test_campaign_json_says_how_many_cases_were_read_back_for_every_sweep(tmp_path: Path) -> None:
+    """QA round 6, focus 4: the sweeps that write campaign.json themselves (hovering-*,
+    ibs-roa, ibs-mc, rendezvous-mc: ``write_campaign(out, ...)`` after ``run_campaign(...,
+    checkpoint_dir=out)``) get ``resumed_cases`` too, from the runner's last campaign over
+    that folder; the sweeps that pass ``out_dir`` keep their own."""
+    from proxops.campaign import write_campaign
+
+    def written(folder: Path) -> dict:
+        return json.loads((folder / "campaign.json").read_text())
+
+    records = run_campaign(_task, _cases(4), workers=1, progress=False,
+                           checkpoint_dir=tmp_path / "a")
+    write_campaign(tmp_path / "a", records, info={"study": "x"})
+    assert written(tmp_path / "a")["resumed_cases"] == 0
+    (tmp_path / "a" / CHECKPOINTS / f"ckpt-{2:012d}.json").unlink()  # case 2 to run again
+    CALLS.clear()
+    records = run_campaign(_task, _cases(4), workers=1, progress=False,
+                           checkpoint_dir=tmp_path / "a", resume=True)
+    assert CALLS == [2]
+    write_campaign(tmp_path / "a", records, info={"study": "x"})
+    doc = written(tmp_path / "a")
+    assert doc["resumed_cases"] == 3 and doc["study"] == "x"
+    # a folder no campaign ran over says nothing; a sweep's own value is kept
+    write_campaign(tmp_path / "b", records)
+    assert "resumed_cases" not in written(tmp_path / "b")
+    write_campaign(tmp_path / "a", records, info={"resumed_cases": 1})
+    assert written(tmp_path / "a")["resumed_cases"] == 1
+
+
+def test_a_library_resume_keeps_naming_the_runner_field_after_a_cli_command(
+        tmp_path: Path, capsys) -> None:
+    """The flag is named only for the command running now: after ``main()`` returns, a
+    library call is refused with the runner's field, as before."""
+    from proxops.campaign.runner import set_command
+    from proxops.cli import main
+
+    set_command(["sweep", "nrho-location", "--cases", "2"])  # a campaign a command started
+    try:
+        run_campaign(_task, _cases(2), workers=1, progress=False, checkpoint_dir=tmp_path)
+    finally:
+        set_command(None)
+    assert main(["sweep", "nrho-location", "--cases", "5", "--resume",
+                 str(tmp_path / "none")]) == 2  # another command, which ends
+    capsys.readouterr()
+    with pytest.raises(InputError) as err:
+        run_campaign(_task, _cases(3), workers=1, progress=False, checkpoint_dir=tmp_path,
+                     resume=True)
+    assert err.value.field == "cases"

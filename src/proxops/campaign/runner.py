@@ -341,6 +341,10 @@ def check_resumable(folder: str | os.PathLike[str], field: str = "resume") -> Pa
 
 _COMMAND: list[str] | None = None
 
+# resolved checkpoint folder -> cases read back by the last run_campaign over it (this
+# process); write_campaign into that folder records it as "resumed_cases"
+_READ_BACK: dict[Path, int] = {}
+
 
 def set_command(argv: Sequence[str] | None) -> None:
     """Record the ``proxops`` arguments that started this process's campaigns (set by
@@ -358,6 +362,82 @@ def _command_line() -> str:
         return shlex.join(["proxops", *_COMMAND])
     argv = [Path(sys.argv[0]).name if sys.argv and sys.argv[0] else "python", *sys.argv[1:]]
     return shlex.join(argv)
+
+
+# options that do not make the campaign (where and how it runs): never a resume's difference
+_RUN_OPTIONS = frozenset({"--out", "--resume", "--overwrite", "--workers", "--scheduler",
+                          "--quiet"})
+
+
+def _options(argv: Sequence[str]) -> tuple[list[str], dict[str, str | None]]:
+    """The words before the first option (``sweep nrho-mc``) and the options of a ``proxops``
+    command (``--cases 4`` / ``--cases=4`` -> ``{"--cases": "4"}``, a switch -> None)."""
+    words: list[str] = []
+    opts: dict[str, str | None] = {}
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a.startswith("--"):
+            name, eq, value = a.partition("=")
+            if eq:
+                opts[name] = value
+            elif i + 1 < len(argv) and not argv[i + 1].startswith("--"):
+                opts[name] = argv[i + 1]
+                i += 1
+            else:
+                opts[name] = None
+        elif not opts:
+            words.append(a)
+        i += 1
+    return words, opts
+
+
+def _flag_difference(started: str) -> tuple[str, str | None, str | None] | None:
+    """The first option by which this ``proxops`` command (:func:`set_command`) differs from
+    the one that ``started`` the campaign (``(flag, here, there)``, None for a missing
+    option or a switch), ignoring where and how the cases run (:data:`_RUN_OPTIONS`);
+    None when not run from the command line, or when the options are the same."""
+    import shlex
+
+    if _COMMAND is None:
+        return None
+    try:
+        old = shlex.split(started)
+    except ValueError:
+        return None
+    if not old or Path(old[0]).name != "proxops":
+        return None
+    w_old, o_old = _options(old[1:])
+    w_new, o_new = _options(_COMMAND)
+    if w_old != w_new:
+        return None
+    for flag in [*o_new, *(f for f in o_old if f not in o_new)]:
+        if flag in _RUN_OPTIONS:
+            continue
+        here, there = o_new.get(flag, "<absent>"), o_old.get(flag, "<absent>")
+        if here != there:
+            return flag, here, there
+    return None
+
+
+def _refusal(field: str, value: Any, rule: str, campaign: Path, started: str) -> InputError:
+    """A resume's refusal: from the command line, naming the first option that differs from
+    the command that started the campaign (``--cases = '4': ...``) with the runner's own
+    difference in brackets; else (or when the options are the same, e.g. a scenario file
+    edited since) the runner's field (``cases[0].scenario.controller.dt_s = 600.0: ...``)."""
+    again = f"resume with the options the campaign was started with ({started})"
+    diff = _flag_difference(started)
+    if diff is None:
+        return InputError(field, value, f"{rule}: {again}")
+    flag, here, there = diff
+    was = (f"started without {flag}" if there == "<absent>" else
+           f"started with {flag}" + ("" if there is None else f" {there}"))
+    inner = f"{field} = {_short(value)}: {rule}"
+    if here == "<absent>":
+        return InputError("--resume", str(campaign), f"this command has no {flag}, the "
+                          f"campaign in it was {was} ({inner}): {again}")
+    return InputError(flag, True if here is None else here,
+                      f"differs from the campaign in {campaign}, {was} ({inner}): {again}")
 
 
 class _CaseStore:
@@ -400,21 +480,26 @@ class _CaseStore:
             raise InputError("resume", str(self.campaign), f"{path.name} is not a version-"
                              f"{_MANIFEST_VERSION} {_MANIFEST_FORMAT} file")
         started = doc.get("command") or "not recorded"
-        again = f"resume with the options the campaign was started with ({started})"
         if not isinstance(self.description, str):
             raise InputError("description", self.description, "must be a string")
         if doc["description"] != self.description:
+            if _COMMAND is not None:  # from the command line: the folder is the --resume
+                raise InputError("--resume", str(self.campaign), f"holds a "
+                                 f"{doc['description']!r} campaign, not "
+                                 f"{self.description!r}: resume it with the command that "
+                                 f"started it ({started})")
             raise InputError("campaign", self.description, f"the campaign in {self.campaign} "
-                             f"is {doc['description']!r}: {again}")
+                             f"is {doc['description']!r}: resume with the options the "
+                             f"campaign was started with ({started})")
         if doc["n_cases"] != len(self.inputs):
-            raise InputError("cases", len(self.inputs), f"the campaign in {self.campaign} has "
-                             f"{doc['n_cases']} cases: {again}")
+            raise _refusal("cases", len(self.inputs), f"the campaign in {self.campaign} has "
+                           f"{doc['n_cases']} cases", self.campaign, started)
         for i, (new, old) in enumerate(zip(self.hashes, doc["case_hashes"], strict=True)):
             if new != old:
                 diff = _first_difference(self.inputs[i], doc["cases"][i], f"cases[{i}]")
                 where, a, b = diff if diff is not None else (f"cases[{i}]", "?", "?")
-                raise InputError(where, a, f"differs from the campaign in "
-                                 f"{self.campaign} ({_short(b)}): {again}")
+                raise _refusal(where, a, f"differs from the campaign in {self.campaign} "
+                               f"({_short(b)})", self.campaign, started)
 
     def finished(self) -> dict[int, _Outcome]:
         """The outcomes of the cases that ended without an error (read back, exact)."""
@@ -507,6 +592,8 @@ def run_campaign(
         outcomes, wall, read_back = _run_cases(task, case_list, store, resume, progress,
                                                description, checkpoint_dir, mode, n_workers,
                                                mp_context, client)
+        if checkpoint_dir is not None:  # for the campaign.json a sweep writes itself
+            _READ_BACK[Path(checkpoint_dir).resolve()] = read_back
     finally:
         if locked:
             release_lock(checkpoint_dir)
@@ -647,12 +734,19 @@ def write_campaign(
     records: Sequence[Mapping[str, Any]],
     info: Mapping[str, Any] | None = None,
 ) -> tuple[Path, Path]:
-    """Write ``campaign.json`` and ``campaign.parquet`` into ``out_dir``; return both paths."""
+    """Write ``campaign.json`` and ``campaign.parquet`` into ``out_dir``; return both paths.
+
+    When ``out_dir`` is the ``checkpoint_dir`` of a :func:`run_campaign` of this process (every
+    sweep's folder), ``campaign.json`` also says how many of its cases that run read back
+    (``resumed_cases``: 0 for a new campaign), unless ``info`` gives it.
+    """
     import pyarrow.parquet as pq
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    read_back = _READ_BACK.get(out.resolve())
     doc = {
+        **({} if read_back is None else {"resumed_cases": read_back}),
         **dict(info or {}),
         "n_cases": len(records),
         "n_failed": sum(r["error"] is not None for r in records),

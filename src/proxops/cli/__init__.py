@@ -180,6 +180,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:  # main() may be called again in one process (tests, scripts): leave no trace
         lock.release_all()  # the results folder is free again for another process
         lock.set_command(None)
+        set_command(None)  # a library call after main() is not taken for this command
         if notice is not None:
             notice.uninstall()
             if env_before is None:
