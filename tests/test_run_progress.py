@@ -113,3 +113,23 @@ def test_run_rendezvous_writes_progress_lines_to_a_log_not_a_carriage_return_lin
     assert main([*argv, "--out", str(tmp_path / "b"), "--quiet"]) == 0
     cap = capsys.readouterr()
     assert not _lines(cap.err, "rendezvous closed loop") and "closed loop" not in cap.out
+
+
+@pytest.mark.parametrize("actuation", ["impulsive", "continuous"])
+def test_run_nrho_robust_feeds_the_progress_node_by_node_in_both_loops(
+        tmp_path: Path, monkeypatch, capsys, actuation: str) -> None:
+    """QA round 6: the robust controller, in the impulsive and the continuous loop (each
+    feeds the display from its own line), a line at every control node."""
+    import proxops.scenarios.nrho.run as run
+    from proxops.cli import main
+
+    _often(monkeypatch, run, fraction=1e-9)
+    cfg = tmp_path / "short.toml"
+    cfg.write_text("[controller]\nn_intervals = 4\n")
+    assert main(["run", "nrho", "--actuation", actuation, "--config", str(cfg), "--controller",
+                 "robust", "--seed", "1", "--out", str(tmp_path / "a")]) == 0
+    cap = capsys.readouterr()
+    lines = _lines(cap.err, "nrho robust")
+    _check_phase(lines, "nodes", total="4")
+    assert [m["done"] for m in lines[:-1]] == ["1", "2", "3"]
+    assert not _lines(cap.out, "nrho robust")
