@@ -138,3 +138,40 @@ def test_a_bad_newest_flag_is_refused_by_the_parser(tmp_path: Path, capsys, argv
     err = capsys.readouterr().err
     assert err.strip().splitlines()[-1].endswith(expected) and "Traceback" not in err
     assert not (tmp_path / "out").exists()
+
+
+# a flag whose value only the scenario's own rule refuses: the error names the flag typed
+FLAG_FIELDS = [
+    (["run", "eros", "--days", "1e5"], None,
+     "--days = 100000.0: must lie in [0.001, 60.0] days (checked as run.days = 100000.0)"),
+    (["run", "eros", "--a0-km", "1"], None,
+     "--a0-km = 1.0: must lie in [20.0, 200.0] km (checked as run.a0_km = 1.0)"),
+    (["run", "eros-navigation", "--days", "1e5"], None,
+     "--days = 100000.0: days * 86400 / dt_orbit"),
+    (["sweep", "eros-inclination", "--inclinations", "30,200"], None,
+     "--inclinations = 200.0: must be among 30, 60, 90, 120, 150 (checked as inclinations = "
+     "200.0)"),
+    (["sweep", "eros-constellation", "--satellites", "2"], None,
+     "--satellites = 2: must be among 3, 6, 9 (checked as satellites = 2)"),
+    # the same value from the scenario file keeps the file's field
+    (["run", "eros"], "[run]\ndays = 1e5\n", "run.days = 100000.0: must lie in [0.001, 60.0]"),
+    # a flag typed, but the error is about another value: the field stays
+    (["run", "eros", "--days", "2"], "[run]\na0_km = 1.0\n",
+     "run.a0_km = 1.0: must lie in [20.0, 200.0] km"),
+]
+
+
+@pytest.mark.parametrize(("argv", "toml", "expected"), FLAG_FIELDS,
+                         ids=[" ".join(f[0][1:]) for f in FLAG_FIELDS])
+def test_a_bad_flag_value_refused_by_the_scenario_names_the_flag(
+        tmp_path: Path, capsys, argv: list[str], toml: str | None, expected: str) -> None:
+    from proxops.cli import main
+
+    args = [*argv, "--out", str(tmp_path / "out")]
+    if toml is not None:
+        (tmp_path / "s.toml").write_text(toml)
+        args += ["--config", str(tmp_path / "s.toml")]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"proxops: error: {expected}") and len(err.splitlines()) == 1, err
+    assert not (tmp_path / "out").exists()

@@ -123,6 +123,45 @@ def _quiet_library_warnings() -> None:
     os.environ["PYTHONWARNINGS"] = ",".join([*filter(None, current.split(",")), *quiet])
 
 
+_UNIT_SUFFIXES = ("_deg", "_km", "_m", "_s", "_days", "_m_s")
+
+
+def _flag_named(exc: InputError, args: argparse.Namespace, argv: Sequence[str]) -> InputError:
+    """A scenario field's error whose value came from a flag typed on this command line,
+    renamed after that flag: ``run eros --days 1e5`` gives ``--days = 100000.0: must lie in
+    [0.001, 60.0] days (checked as run.days = 100000.0)``, not ``run.days = ...`` alone (a
+    value from the scenario file keeps its field). The flag must have been typed, and the
+    value must be the flag's (or one of its comma-separated items)."""
+    field = exc.field
+    if not isinstance(field, str) or field.startswith("-"):
+        return exc
+    key = field.rsplit(".", 1)[-1].split("[", 1)[0]
+    names = [key] + [key[: -len(u)] for u in _UNIT_SUFFIXES if key.endswith(u) and key != u]
+    for name in names:
+        flag = "--" + name.replace("_", "-")
+        if not any(a == flag or a.startswith(flag + "=") for a in argv):
+            continue
+        given = getattr(args, name, None)
+        if given is None:
+            continue
+        if any(_same(exc.value, g) for g in
+               [given, *(given.split(",") if isinstance(given, str) else [])]):
+            text = str(exc)
+            checked = text[: len(text) - len(exc.rule) - 2]  # "run.days = 100000.0"
+            return InputError(flag, exc.value, f"{exc.rule} (checked as {checked})")
+    return exc
+
+
+def _same(value: object, given: object) -> bool:
+    """Whether a field's ``value`` is the flag's ``given`` (a number typed as text too)."""
+    if value == given:
+        return True
+    try:
+        return isinstance(given, str) and float(given) == float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``proxops ARGS``; return the exit status (see the module docstring)."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -153,7 +192,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
-        print(f"proxops: error: {exc}", file=sys.stderr)
+        print(f"proxops: error: {_flag_named(exc, args, argv)}", file=sys.stderr)
         return 2
     except RunInterrupted as exc:
         print(f"proxops: interrupted; what was computed is kept in {exc.path}", file=sys.stderr)
