@@ -345,7 +345,10 @@ def test_ibs_mc_resumes_its_earlier_folders_too(tmp_path: Path, monkeypatch, lay
     seen = {}
 
     def fake_sweep(scenario, out, **kw):
+        from proxops.sim import lock
+
         seen["out"], seen["resume"] = out, kw["resume"]
+        seen["locked"] = out.resolve() in lock._HELD  # one writer, either layout (round 6)
         return [], {"failed": 0, "constraint_violations_total": 0}
 
     monkeypatch.setattr(mc, "run_mc_sweep", fake_sweep)
@@ -353,6 +356,7 @@ def test_ibs_mc_resumes_its_earlier_folders_too(tmp_path: Path, monkeypatch, lay
     assert main(["sweep", "ibs-mc", "--preset", "quick", "--runs", "1", "--quiet",
                  "--resume", tmp_path.name]) == 0
     assert seen["resume"] is resumed and seen["out"] == tmp_path  # absolute
+    assert seen["locked"]
     assert (tmp_path / "cases" / "case-0000" / "summary.json").read_text() == "{}"
 
 

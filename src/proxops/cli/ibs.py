@@ -142,7 +142,10 @@ def _sweep_mc(args: argparse.Namespace) -> int:
               and (Path(args.resume) / "cases").is_dir()
               and not (Path(args.resume) / CHECKPOINTS / MANIFEST).exists())
     if legacy:  # a campaign of an earlier version (no checkpoints/): its case folders resume
+        from proxops.sim.lock import acquire
+
         out = check_output_dir(args.resume, "--resume")
+        acquire(out, "--resume")  # one writer, as campaign_folder: before any work
     else:
         out, resume = campaign_folder(args, f"results/ibs-mc-{scenario.name}")
     # the cases name their folders cases/case-NNNN: absolute, so that Dask workers (in their
