@@ -113,6 +113,19 @@ def test_run_rendezvous_writes_progress_lines_to_a_log_not_a_carriage_return_lin
     assert main([*argv, "--out", str(tmp_path / "b"), "--quiet"]) == 0
     cap = capsys.readouterr()
     assert not _lines(cap.err, "rendezvous closed loop") and "closed loop" not in cap.out
+    # on a terminal: the bar (drawn by rich on the console), not the lines
+    import io
+
+    from rich.console import Console
+
+    screen = io.StringIO()
+    monkeypatch.setattr(run, "Progress", functools.partial(
+        Progress, console=Console(file=screen, force_terminal=True, width=160), refresh_s=0.0))
+    assert main([*argv, "--out", str(tmp_path / "c")]) == 0
+    cap = capsys.readouterr()
+    drawn = screen.getvalue()
+    assert "rendezvous closed loop" in drawn and "6/6 nodes" in drawn and "\x1b[" in drawn
+    assert not _lines(cap.err, "rendezvous closed loop") and "closed loop" not in cap.out
 
 
 @pytest.mark.parametrize("actuation", ["impulsive", "continuous"])
