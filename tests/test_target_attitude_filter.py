@@ -13,11 +13,13 @@ Checked against independent computations:
 
 import math
 
+import numba as nb
 import numpy as np
 import pytest
 from scipy.stats import chi2
 
 from proxops import InputError
+from proxops.estimation import attitude as att
 from proxops.estimation.attitude import (
     RigidBodyAttitudeFilter,
     attitude_error,
@@ -172,3 +174,83 @@ def test_bad_input_names_the_field(kwargs, field):
     with pytest.raises(InputError) as exc:
         RigidBodyAttitudeFilter(**args)
     assert exc.value.field == field
+
+
+# --------------------------------------------------------------------------- bit-for-bit
+_deriv, _jacobian, _turn = att._deriv, att._jacobian, att._turn  # the model's kernels
+
+
+@nb.njit(cache=True)
+def _predict_first_form(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com,
+                        omega_f, cov_step):
+    """The filter's prediction as first written (session 8: array expressions on
+    ``_deriv`` and ``_turn``, six turns per RK4 sub-step), the reference of the compiled
+    allocation-free form's bit-for-bit test."""
+    rate = math.sqrt(omega_f[0] ** 2 + omega_f[1] ** 2 + omega_f[2] ** 2)
+    axis = omega_f / rate if rate > 0.0 else omega_f
+    # sub-steps no longer than max_step, nor than 0.1 rad of rotation (RK4); covariance steps
+    # no longer than cov_step, nor than 0.3 rad (the truncated transition's accuracy)
+    w_n = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+    n_sub = max(1, int(math.ceil(dt / max_step - 1e-12)),  # noqa: RUF046 (numba)
+                int(math.ceil(dt * w_n / 0.1 - 1e-12)))  # noqa: RUF046
+    h = dt / n_sub
+    per_cov = max(1, min(int(cov_step / h + 1e-9),
+                         int(0.3 / (w_n * h)) if w_n > 0.0 else n_sub))
+    eye = np.eye(9)
+    j = 0
+    F0 = _jacobian(q, w, d, inertia, f_i0, m_i0)
+    while j < n_sub:
+        m = min(per_cov, n_sub - j)
+        hc = m * h
+        for _ in range(m):  # RK4 on (q, omega), eqs. of the module docstring
+            t0 = j * h
+            f_i = _turn(f_i0, axis, rate, t0)
+            m_i = _turn(m_i0, axis, rate, t0)
+            f_m = _turn(f_i0, axis, rate, t0 + 0.5 * h)
+            m_m = _turn(m_i0, axis, rate, t0 + 0.5 * h)
+            f_e = _turn(f_i0, axis, rate, t0 + h)
+            m_e = _turn(m_i0, axis, rate, t0 + h)
+            k1q, k1w = _deriv(q, w, d, inertia, f_i, m_i)
+            k2q, k2w = _deriv(q + 0.5 * h * k1q, w + 0.5 * h * k1w, d, inertia, f_m, m_m)
+            k3q, k3w = _deriv(q + 0.5 * h * k2q, w + 0.5 * h * k2w, d, inertia, f_m, m_m)
+            k4q, k4w = _deriv(q + h * k3q, w + h * k3w, d, inertia, f_e, m_e)
+            q = q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+            w = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
+            q = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+            j += 1
+        # covariance: Phi = I + A + A^2 / 2 + A^3 / 6 with A = (F_0 + F_1) hc / 2, the mean
+        # of the Jacobians at the step's ends (the body turns under the force meanwhile)
+        F1 = _jacobian(q, w, d, inertia, _turn(f_i0, axis, rate, j * h),
+                       _turn(m_i0, axis, rate, j * h))
+        Fh = (0.5 * hc) * (F0 + F1)
+        F2 = Fh @ Fh
+        Phi = eye + Fh + 0.5 * F2 + (F2 @ Fh) / 6.0
+        P = Phi @ P @ Phi.T
+        for i in range(3):  # + G Q_c G^T hc
+            P[3 + i, 3 + i] += q_torque / (inertia[i] * inertia[i]) * hc
+            P[6 + i, 6 + i] += q_com * hc
+        F0 = F1
+    return q, w, 0.5 * (P + P.T)
+
+
+
+
+@pytest.mark.parametrize("rate_deg_s", [0.0, 0.3, 3.0])
+@pytest.mark.parametrize("frame_rate", [(0.0, 0.0, 0.0), (0.0, 3e-4, 1.0e-3)])
+def test_prediction_is_bit_for_bit_the_first_form(rate_deg_s, frame_rate):
+    """The allocation-free RK4 (one sine / cosine per instant, preallocated stages) gives the
+    first form's state and covariance to the last bit: at rest, at the mission's rate and
+    ten times it (more sub-steps), with the inputs held inertially and in a turning frame."""
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    w = np.radians(rate_deg_s) * np.array([0.9, 0.3, 0.3])
+    d = np.array([0.4, -0.2, 0.7])
+    A = rng.normal(size=(9, 9)) * 1e-3
+    P = A @ A.T + 1e-6 * np.eye(9)
+    f, m = np.array([0.1, 0.05, -0.02]), np.array([0.01, 0.03, 0.02])
+    args = (q, w, d, P, I_ZENIT, f, m, 120.0, 10.0, 1e-3, 1e-9, np.array(frame_rate), 30.0)
+    new, ref = att._predict(*args), _predict_first_form(*args)
+    for a, b in zip(new, ref, strict=True):
+        assert np.array_equal(a, b)
+    assert not np.array_equal(new[0], q)  # it did move

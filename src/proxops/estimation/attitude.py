@@ -58,6 +58,7 @@ __all__ = ["RigidBodyAttitudeFilter", "attitude_error", "attitude_error_angle", 
            "rotate_body"]
 
 _N = 9  # error state: dtheta (3), domega (3), dd (3)
+_NO_VECTOR = np.empty(0)
 
 
 # ---------------------------------------------------------------------------- small kernels
@@ -136,13 +137,73 @@ def _turn(v: np.ndarray, axis: np.ndarray, rate: float, t: float) -> np.ndarray:
 
 
 @nb.njit(cache=True)
+def _turn_into(out: np.ndarray, v: np.ndarray, axis: np.ndarray, rate: float, c: float,
+               s: float) -> None:
+    """``out = _turn(v, axis, rate, t)`` with ``c, s = cos, sin(rate t)`` given (Rodrigues'
+    formula, the same operations in the same order, into a preallocated 3-vector)."""
+    if rate == 0.0:
+        out[0], out[1], out[2] = v[0], v[1], v[2]
+        return
+    dot = axis[0] * v[0] + axis[1] * v[1] + axis[2] * v[2]
+    cr0 = axis[1] * v[2] - axis[2] * v[1]  # axis x v
+    cr1 = axis[2] * v[0] - axis[0] * v[2]
+    cr2 = axis[0] * v[1] - axis[1] * v[0]
+    omc = 1.0 - c
+    out[0] = v[0] * c + cr0 * s + axis[0] * dot * omc
+    out[1] = v[1] * c + cr1 * s + axis[1] * dot * omc
+    out[2] = v[2] * c + cr2 * s + axis[2] * dot * omc
+
+
+@nb.njit(cache=True)
+def _deriv_into(qd: np.ndarray, wd: np.ndarray, q: np.ndarray, w: np.ndarray, d: np.ndarray,
+                inertia: np.ndarray, f_i: np.ndarray, m_i: np.ndarray) -> None:
+    """:func:`_deriv` into preallocated ``qd`` (4) and ``wd`` (3): the kinematics and
+    Euler's equations of the module docstring with ``tau = R^T M_I + (R^T F_I) x d``, the
+    same operations in the same order as :func:`_dcm`, :func:`mat3t_vec` and
+    :func:`_cross` (so the same bits), without their temporaries."""
+    qw, qx, qy, qz = q[0], q[1], q[2], q[3]
+    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)  # R(q), as _dcm
+    r01 = 2.0 * (qx * qy - qw * qz)
+    r02 = 2.0 * (qx * qz + qw * qy)
+    r10 = 2.0 * (qx * qy + qw * qz)
+    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+    r12 = 2.0 * (qy * qz - qw * qx)
+    r20 = 2.0 * (qx * qz - qw * qy)
+    r21 = 2.0 * (qy * qz + qw * qx)
+    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    fb0 = r00 * f_i[0] + r10 * f_i[1] + r20 * f_i[2]  # F_B = R^T F_I
+    fb1 = r01 * f_i[0] + r11 * f_i[1] + r21 * f_i[2]
+    fb2 = r02 * f_i[0] + r12 * f_i[1] + r22 * f_i[2]
+    mb0 = r00 * m_i[0] + r10 * m_i[1] + r20 * m_i[2]  # M_B = R^T M_I
+    mb1 = r01 * m_i[0] + r11 * m_i[1] + r21 * m_i[2]
+    mb2 = r02 * m_i[0] + r12 * m_i[1] + r22 * m_i[2]
+    t0 = mb0 + (fb1 * d[2] - fb2 * d[1])  # tau = M_B + F_B x d
+    t1 = mb1 + (fb2 * d[0] - fb0 * d[2])
+    t2 = mb2 + (fb0 * d[1] - fb1 * d[0])
+    qd[0] = 0.5 * (-qx * w[0] - qy * w[1] - qz * w[2])  # dq/dt = 1/2 q * [0, omega]
+    qd[1] = 0.5 * (qw * w[0] + qy * w[2] - qz * w[1])
+    qd[2] = 0.5 * (qw * w[1] - qx * w[2] + qz * w[0])
+    qd[3] = 0.5 * (qw * w[2] + qx * w[1] - qy * w[0])
+    iw0, iw1, iw2 = inertia[0] * w[0], inertia[1] * w[1], inertia[2] * w[2]
+    wd[0] = (t0 - (w[1] * iw2 - w[2] * iw1)) / inertia[0]  # I dw/dt = tau - w x I w
+    wd[1] = (t1 - (w[2] * iw0 - w[0] * iw2)) / inertia[1]
+    wd[2] = (t2 - (w[0] * iw1 - w[1] * iw0)) / inertia[2]
+
+
+@nb.njit(cache=True)
 def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, omega_f,
              cov_step):
     """Propagate the estimate and covariance over ``dt`` (module docstring): RK4 sub-steps
     of at most ``max_step`` on the state; the covariance every ``cov_step`` or fewer seconds
     (a whole number of sub-steps) with the third-order transition of the mean of the
     Jacobians at the step's two ends. The inputs turn with the frame of angular velocity
-    ``omega_f``."""
+    ``omega_f``.
+
+    The RK4 stages work in preallocated vectors (:func:`_deriv_into`, :func:`_turn_into`,
+    one sine and cosine per instant for the force and the torque): the arithmetic of
+    the first form (array expressions on :func:`_deriv` and :func:`_turn`, kept in
+    ``tests/test_target_attitude_filter.py``) in the same order, bit for bit, at half its
+    cost."""
     rate = math.sqrt(omega_f[0] ** 2 + omega_f[1] ** 2 + omega_f[2] ** 2)
     axis = omega_f / rate if rate > 0.0 else omega_f
     # sub-steps no longer than max_step, nor than 0.1 rad of rotation (RK4); covariance steps
@@ -154,6 +215,14 @@ def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, ome
     per_cov = max(1, min(int(cov_step / h + 1e-9),
                          int(0.3 / (w_n * h)) if w_n > 0.0 else n_sub))
     eye = np.eye(_N)
+    q, w = q.copy(), w.copy()
+    f_s, m_s, f_m, m_m = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    f_e, m_e = np.empty(3), np.empty(3)
+    k1q, k2q, k3q, k4q = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
+    k1w, k2w, k3w, k4w = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    qs, ws = np.empty(4), np.empty(3)  # a stage's state
+    h2 = 0.5 * h  # as "0.5 * h * k" evaluates: (0.5 h) k
+    h6 = h / 6.0
     j = 0
     F0 = _jacobian(q, w, d, inertia, f_i0, m_i0)
     while j < n_sub:
@@ -161,24 +230,49 @@ def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, ome
         hc = m * h
         for _ in range(m):  # RK4 on (q, omega), eqs. of the module docstring
             t0 = j * h
-            f_i = _turn(f_i0, axis, rate, t0)
-            m_i = _turn(m_i0, axis, rate, t0)
-            f_m = _turn(f_i0, axis, rate, t0 + 0.5 * h)
-            m_m = _turn(m_i0, axis, rate, t0 + 0.5 * h)
-            f_e = _turn(f_i0, axis, rate, t0 + h)
-            m_e = _turn(m_i0, axis, rate, t0 + h)
-            k1q, k1w = _deriv(q, w, d, inertia, f_i, m_i)
-            k2q, k2w = _deriv(q + 0.5 * h * k1q, w + 0.5 * h * k1w, d, inertia, f_m, m_m)
-            k3q, k3w = _deriv(q + 0.5 * h * k2q, w + 0.5 * h * k2w, d, inertia, f_m, m_m)
-            k4q, k4w = _deriv(q + h * k3q, w + h * k3w, d, inertia, f_e, m_e)
-            q = q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-            w = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
-            q = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+            a = rate * t0  # the inputs at the sub-step's start, middle and end
+            c, s = math.cos(a), math.sin(a)
+            _turn_into(f_s, f_i0, axis, rate, c, s)
+            _turn_into(m_s, m_i0, axis, rate, c, s)
+            a = rate * (t0 + 0.5 * h)
+            c, s = math.cos(a), math.sin(a)
+            _turn_into(f_m, f_i0, axis, rate, c, s)
+            _turn_into(m_m, m_i0, axis, rate, c, s)
+            a = rate * (t0 + h)
+            c, s = math.cos(a), math.sin(a)
+            _turn_into(f_e, f_i0, axis, rate, c, s)
+            _turn_into(m_e, m_i0, axis, rate, c, s)
+            _deriv_into(k1q, k1w, q, w, d, inertia, f_s, m_s)
+            for i in range(4):
+                qs[i] = q[i] + h2 * k1q[i]
+            for i in range(3):
+                ws[i] = w[i] + h2 * k1w[i]
+            _deriv_into(k2q, k2w, qs, ws, d, inertia, f_m, m_m)
+            for i in range(4):
+                qs[i] = q[i] + h2 * k2q[i]
+            for i in range(3):
+                ws[i] = w[i] + h2 * k2w[i]
+            _deriv_into(k3q, k3w, qs, ws, d, inertia, f_m, m_m)
+            for i in range(4):
+                qs[i] = q[i] + h * k3q[i]
+            for i in range(3):
+                ws[i] = w[i] + h * k3w[i]
+            _deriv_into(k4q, k4w, qs, ws, d, inertia, f_e, m_e)
+            for i in range(4):
+                q[i] = q[i] + h6 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
+            for i in range(3):
+                w[i] = w[i] + h6 * (k1w[i] + 2.0 * k2w[i] + 2.0 * k3w[i] + k4w[i])
+            nq = math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+            for i in range(4):
+                q[i] = q[i] / nq
             j += 1
         # covariance: Phi = I + A + A^2 / 2 + A^3 / 6 with A = (F_0 + F_1) hc / 2, the mean
         # of the Jacobians at the step's ends (the body turns under the force meanwhile)
-        F1 = _jacobian(q, w, d, inertia, _turn(f_i0, axis, rate, j * h),
-                       _turn(m_i0, axis, rate, j * h))
+        a = rate * (j * h)
+        c, s = math.cos(a), math.sin(a)
+        _turn_into(f_e, f_i0, axis, rate, c, s)
+        _turn_into(m_e, m_i0, axis, rate, c, s)
+        F1 = _jacobian(q, w, d, inertia, f_e, m_e)
         Fh = (0.5 * hc) * (F0 + F1)
         F2 = Fh @ Fh
         Phi = eye + Fh + 0.5 * F2 + (F2 @ Fh) / 6.0
@@ -209,6 +303,19 @@ def _update(q, w, d, P, q_meas, sigma):
     q = quat_mul(q, corr)
     q = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
     return q, w + x[3:6], d + x[6:9], 0.5 * (P + P.T), r, nis
+
+
+@nb.njit(cache=True)
+def _finite(P: np.ndarray, w: np.ndarray) -> bool:
+    """Every entry of ``P`` and ``w`` finite (``np.all(np.isfinite(.))`` of both)."""
+    for i in range(P.shape[0]):
+        for j in range(P.shape[1]):
+            if not math.isfinite(P[i, j]):
+                return False
+    for i in range(w.shape[0]):
+        if not math.isfinite(w[i]):
+            return False
+    return True
 
 
 @nb.njit(cache=True)
@@ -421,8 +528,19 @@ class RigidBodyAttitudeFilter:
 
     def healthy(self, nis_gate: float = 50.0) -> bool:
         """Finite state and covariance, and the last innovation within ``nis_gate``."""
-        return bool(np.all(np.isfinite(self.P)) and np.all(np.isfinite(self.omega))
-                    and self.last_nis <= nis_gate)
+        return bool(_finite(self.P, self.omega) and self.last_nis <= nis_gate)
+
+    def covariance_finite(self) -> bool:
+        """Every entry of the covariance finite (``np.all(np.isfinite(P))``, compiled)."""
+        return bool(_finite(self.P, _NO_VECTOR))
+
+    def advance(self, dt: float, force_inertial: np.ndarray, torque_inertial: np.ndarray,
+                frame_rate: np.ndarray) -> None:
+        """:meth:`predict` without its input checks, for a caller whose ``dt > 0`` and
+        contiguous float 3-vectors are known good (the mission's step: the same kernel)."""
+        self.q, self.omega, self.P = _predict(
+            self.q, self.omega, self.d, self.P, self.inertia, force_inertial, torque_inertial,
+            dt, self.max_step_s, self.torque_psd, self.com_psd, frame_rate, self.cov_step_s)
 
     def state_dict(self) -> dict:
         """The filter's state (for checkpoints)."""

@@ -66,6 +66,7 @@ from proxops.scenarios.ibs_deorbit.config import IbsScenario
 from proxops.scenarios.ibs_deorbit.controller import Tuning, tune
 from proxops.scenarios.ibs_deorbit.step_kernels import (
     attitude_step_inputs,
+    beam_force_norm,
     estimated_momentum_clvlh,
     mismatch,
     navigate,
@@ -341,7 +342,7 @@ class IbsMission:
             except np.linalg.LinAlgError:
                 ok = False
             self._att_bad = 0 if ok else self._att_bad + 1
-            if self._att_bad >= 3 or not np.all(np.isfinite(flt.P)):
+            if self._att_bad >= 3 or not flt.covariance_finite():
                 # lost: start again from this sample and the next (re-acquisition); the
                 # loop holds a zero reference over that interval
                 self._att_filter, self._att_first, self._att_bad = None, None, 0
@@ -457,7 +458,9 @@ class IbsMission:
         rate = math.degrees(math.sqrt(float(w @ w)))
         c.max_rate_deg_s = max(c.max_rate_deg_s, rate)
         if c.steps % self.scenario.simulation.record_every == 0:
-            f_b, _ = self.truth.beam_force_torque(self.y)
+            beam_force = beam_force_norm(self.y, p.d_v, p.r_c, p.h_c, self.grid.dirs,
+                                         self.grid.weights, self.truth._hull,
+                                         self.truth._f_full)  # |beam_force_torque(y)[0]|
             self.recorder.append(
                 t_days=self.t / DAY, mean_altitude_km=self.mean_altitude_km,
                 altitude_km=(_norm(self.y[6:9]) - R_EARTH) / 1e3,
@@ -466,14 +469,14 @@ class IbsMission:
                 on_time_x=next((pl[2] - pl[1] for pl in pulses if pl[0] == 0), 0.0),
                 on_time_z=next((pl[2] - pl[1] for pl in pulses if pl[0] == 2), 0.0),
                 in_x=in_x, qp_s=info.solve_time, fallback=bool(info.fallback),
-                cost=info.cost, beam_force=_norm(f_b), target_rate_deg_s=rate,
+                cost=info.cost, beam_force=beam_force, target_rate_deg_s=rate,
                 chaser_mass=float(self.y[19]), tuning=tun.index, beam_scale=beam_scale,
                 fuel_ion_kg=c.fuel_ion_kg, fuel_cg_radial_kg=float(c.fuel_cg_kg[0]),
                 fuel_cg_out_of_plane_kg=float(c.fuel_cg_kg[1]),
             )
         if att_inputs is not None and self._att_filter is not None:
             w0 = time.perf_counter()  # attitude EKF time update with the beam's force, torque
-            self._att_filter.predict(t_c, *att_inputs)
+            self._att_filter.advance(t_c, *att_inputs)  # predict(), inputs known good
             c.wall_navigation_s += time.perf_counter() - w0
         if nav is not None:  # Kalman time update with the applied commands
             u_filter = u_applied * _TU**2  # m/min^2

@@ -14,11 +14,15 @@ routines as numpy, so the mission's trajectory is unchanged to the last bit (che
   beam model at its estimates: force and torque about the target's centre in inertial axes,
   and the LVLH frame's rate; :func:`estimated_momentum_clvlh` -- the target's momentum from
   an attitude / rate estimate (no bit-for-bit requirement: the option is new);
+* :func:`beam_force_norm` -- ``|F|`` of the truth's nominal beam force, for the record (as
+  :meth:`IbsTruth.beam_force_torque`, without the torque it discards);
 * :func:`mismatch` -- the one-step mismatch ``w = x+ - (A x + B u)`` against W (the
   controller's and the truth's) and the drag feed-forward's integral update.
 """
 
 from __future__ import annotations
+
+import math
 
 import numba as nb
 import numpy as np
@@ -26,9 +30,10 @@ import numpy as np
 from proxops.astro.frames import lvlh_dcm_nb
 from proxops.astro.rotations import dcm_from_quat
 from proxops.ibs.kernels import force_torque_exact_hull
-from proxops.sim.truth.ibs import relative_state_clvlh
+from proxops.sim.truth.ibs import beam_geometry, relative_state_clvlh
 
-__all__ = ["attitude_step_inputs", "estimated_momentum_clvlh", "mismatch", "navigate", "sense"]
+__all__ = ["attitude_step_inputs", "beam_force_norm", "estimated_momentum_clvlh", "mismatch",
+           "navigate", "sense"]
 
 
 @nb.njit(cache=True)
@@ -56,6 +61,17 @@ def attitude_step_inputs(y: np.ndarray, q_att: np.ndarray, x_ctrl: np.ndarray,
     R_cb = R_ib.T @ R_ic.T  # CLVLH -> body
     f_c, m_b = force_torque_exact_hull(rho, R_cb, d_v, r_c, h_c, dirs, weights, hull, f_full)
     return R_ic.T @ f_c, R_ib @ m_b, _lvlh_rate(y[0:3], y[3:6])
+
+
+@nb.njit(cache=True)
+def beam_force_norm(y: np.ndarray, d_v: float, r_c: float, h_c: float, dirs: np.ndarray,
+                    weights: np.ndarray, hull: np.ndarray, f_full: np.ndarray) -> float:
+    """``|F|`` of the nominal beam force on the target at state ``y`` [N] (paper eqs. 27-28
+    at the true geometry, before the beam-noise scale): the force of
+    :meth:`~proxops.sim.truth.IbsTruth.beam_force_torque`, its norm ``sqrt(F . F)``."""
+    _, r_ocyl, R_cb = beam_geometry(y)
+    f_b, _m = force_torque_exact_hull(r_ocyl, R_cb, d_v, r_c, h_c, dirs, weights, hull, f_full)
+    return math.sqrt(np.dot(f_b, f_b))
 
 
 @nb.njit(cache=True)
