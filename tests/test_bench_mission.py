@@ -23,6 +23,10 @@ def test_bench_mission_reports_the_split_and_the_baseline():
     assert out["rhs_evaluations_per_step"] > 100
     assert out["baseline_scipy_dop853"]["simulated_days"] > 0.0
     assert out["sim_days_per_wall_s"] > 0.0
+    # the default flies the estimated target attitude: its EKF is timed inside the navigation
+    assert out["target_attitude_source"] == "estimated"
+    assert 0.0 < out["attitude_filter_s"] <= out["navigation_s"]
+    assert out["attitude_filter_call_s"] > 0.0
     split = out["per_step_split_s"]
     assert set(split) == {"truth", "qp", "controller_outside_qp", "navigation_and_w_check",
                           "bookkeeping"}

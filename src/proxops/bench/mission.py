@@ -8,6 +8,12 @@ same compiled right-hand side (what a user would write first), over ``baseline_d
 The beam kernel runs inside the compiled right-hand side, so its share is estimated as
 (number of right-hand-side evaluations) x (median time of one kernel call, measured here).
 
+With the default ``target_attitude_source = "estimated"`` the navigation share holds the
+target-attitude EKF (its update, the chaser's beam model at the estimates, its prediction):
+``attitude_filter_s`` is its in-mission time, and ``attitude_filter_call_s`` the time of one
+predict + update on a copy of the mission's filter in a tight loop (what the filter costs
+without the rest of the step around it).
+
 ``target_rate_deg_s`` starts the target tumbling at that rate (about its transverse body
 axis x) instead of the paper's initial rate: the cost of the truth grows with the rate (the
 integrator resolves the rotation), which is what the 165-day run meets once the beam torque
@@ -16,6 +22,7 @@ has spun the target up.
 
 from __future__ import annotations
 
+import copy
 import resource
 import time
 from collections.abc import Callable
@@ -54,6 +61,25 @@ def _kernel_call_s(mission: IbsMission, repeats: int = 20000) -> float:
     _kernel_loop(r, R, p.d_v, p.r_c, p.h_c, g.dirs, g.weights, hull, f_full, 10)
     t0 = time.perf_counter()
     _kernel_loop(r, R, p.d_v, p.r_c, p.h_c, g.dirs, g.weights, hull, f_full, repeats)
+    return (time.perf_counter() - t0) / repeats
+
+
+def _attitude_call_s(mission: IbsMission, repeats: int = 2000) -> float | None:
+    """Time of one predict (120 s) + update of the target-attitude EKF, on a copy of the
+    mission's filter (None without one)."""
+    flt = mission._att_filter
+    if flt is None:
+        return None
+    f = copy.deepcopy(flt)
+    dt = mission.params.t_c
+    force, torque = np.array([0.1, 0.0, 0.0]), np.zeros(3)
+    rate = np.array([0.0, 0.0, 1.0e-3])
+    f.advance(dt, force, torque, rate)
+    f.update(f.q)
+    t0 = time.perf_counter()
+    for _ in range(repeats):  # a sample at the predicted attitude: the same arithmetic
+        f.advance(dt, force, torque, rate)
+        f.update(f.q)
     return (time.perf_counter() - t0) / repeats
 
 
@@ -104,7 +130,7 @@ def run(days: float = 2.0, baseline_days: float = 0.05,
     warmup_s = time.perf_counter() - t0
     c = mission.counters
     c0 = (c.wall_propagation_s, c.wall_controller_s, c.qp_time_s, mission.truth.n_rhs, c.steps,
-          c.wall_navigation_s)
+          c.wall_navigation_s, c.wall_attitude_s)
     t_sim0 = mission.t
     note(f"simulating {days:g} days on the compiled truth")
     quarter = 1
@@ -122,6 +148,8 @@ def run(days: float = 2.0, baseline_days: float = 0.05,
     ctrl = c.wall_controller_s - c0[1]
     qp = c.qp_time_s - c0[2]
     nav = c.wall_navigation_s - c0[5]
+    att = c.wall_attitude_s - c0[6]
+    att_call = _attitude_call_s(mission)
 
     # baseline: the same loop with SciPy integrating the truth
     note(f"the SciPy baseline over {baseline_days:g} days")
@@ -153,6 +181,13 @@ def run(days: float = 2.0, baseline_days: float = 0.05,
         "qp_s": qp,
         "navigation_s": nav,
         "navigation": scenario.parameters.navigation,
+        "target_attitude_source": scenario.parameters.target_attitude_source,
+        "attitude_filter_s": att,
+        "attitude_filter_per_step_s": att / steps,
+        "attitude_filter_share_of_step": att / wall,
+        "attitude_filter_call_s": att_call,
+        "attitude_filter_in_mission_over_call": (att / steps / att_call
+                                                 if att_call else None),
         "per_step_split_s": {"truth": prop / steps, "qp": qp / steps,
                              "controller_outside_qp": (ctrl - qp) / steps,
                              "navigation_and_w_check": nav / steps,

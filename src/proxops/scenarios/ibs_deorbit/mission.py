@@ -105,6 +105,7 @@ class MissionCounters:
     wall_propagation_s: float = 0.0
     wall_controller_s: float = 0.0
     wall_navigation_s: float = 0.0
+    wall_attitude_s: float = 0.0  # the target-attitude EKF and its beam model (in the above)
     retunes: list = field(default_factory=list)
     wall_s: float = 0.0  # wall time of the run so far, set at each checkpoint (resume adds)
     w_usage_max: np.ndarray = field(default_factory=lambda: np.zeros(6))
@@ -244,6 +245,11 @@ class IbsMission:
         self._x_rows = X.A
         self._x_rhs = X.b + 1e-9 * np.linalg.norm(X.A, axis=1)
         self._w_proc = self.tuning.disturbances.process_half_widths
+        self._w_radius = self.tuning.disturbances.W.radius  # W's half-widths
+        # each thruster may have a dead band above the no-fire threshold (both bounded in W's
+        # filter source); max(): checkpoints older than the option
+        self._thresholds = [max(self.tuning.no_fire_s, t)
+                            for t in self.tuning.disturbances.thruster_on_times_s]
         drag = self.tuning.disturbances.source("drag").details
         a_y = np.asarray(drag.get("da_lvlh_bound", [0.0, float(np.linalg.norm(drag["da"])), 0.0]))
         self._drag_lim = float(a_y[1]) * _TU**2  # W's along-track drag bound [m/min^2]
@@ -389,8 +395,11 @@ class IbsMission:
                               c.nav_error_max, c.nav_error_usage_max)
         if self._prev is not None:
             self._book_mismatch(x_ctrl, x_true)
-        att_inputs = (self._attitude_update(x_ctrl)
-                      if p.target_attitude_source == "estimated" else None)
+        att_inputs = None
+        if p.target_attitude_source == "estimated":
+            w1 = time.perf_counter()
+            att_inputs = self._attitude_update(x_ctrl)
+            c.wall_attitude_s += time.perf_counter() - w1
         c.wall_navigation_s += time.perf_counter() - w0
         if p.detumble_gain > 0.0:
             tun.mpc.set_reference(self.detumble_reference())
@@ -419,9 +428,7 @@ class IbsMission:
         pulses = []
         u_applied = np.zeros(3)  # mean acceleration delivered over the interval [m/s^2]
         u_applied[1] = (p.f_itt * (1.0 + m_minus / p.m_t) - f_ict) / m_minus  # eq. (14) inverted
-        # each thruster may have a dead band above the no-fire threshold (both bounded in W's
-        # filter source); max(): checkpoints older than the option
-        thresholds = [max(tun.no_fire_s, t) for t in tun.disturbances.thruster_on_times_s]
+        thresholds = self._thresholds  # no-fire threshold or dead band (_set_fast_paths)
         sigma_delta = p.pulse_modulation == "sigma-delta"
         for axis, k in ((0, 0), (2, 1)):
             u_k = u[axis]
@@ -477,14 +484,15 @@ class IbsMission:
         if att_inputs is not None and self._att_filter is not None:
             w0 = time.perf_counter()  # attitude EKF time update with the beam's force, torque
             self._att_filter.advance(t_c, *att_inputs)  # predict(), inputs known good
-            c.wall_navigation_s += time.perf_counter() - w0
+            dw = time.perf_counter() - w0
+            c.wall_navigation_s += dw
+            c.wall_attitude_s += dw
         if nav is not None:  # Kalman time update with the applied commands
             u_filter = u_applied * _TU**2  # m/min^2
             if p.drag_feedforward_gain > 0.0 and p.drag_feedforward_in_navigation:
                 u_filter[1] += self._d_hat  # + the disturbance the feed-forward cancels
             self._x_prior = self._A @ x_ctrl + self._B @ u_filter  # model.A, model.B
-        self._prev = (x_ctrl, x_true, u_model, self._A, self._B, tun.disturbances.W.radius,
-                      self._w_proc)
+        self._prev = (x_ctrl, x_true, u_model, self._A, self._B, self._w_radius, self._w_proc)
         self.t += t_c
         c.steps += 1
         self.mean_altitude_km = self._update_mean_altitude()
@@ -644,6 +652,7 @@ class IbsMission:
             "wall_propagation_s": c.wall_propagation_s,
             "wall_controller_s": c.wall_controller_s,
             "wall_navigation_s": c.wall_navigation_s,
+            "wall_attitude_filter_s": c.wall_attitude_s,
             "navigation": self.params.navigation,
             "no_fire_threshold": self.params.no_fire_threshold,
             "pulse_modulation": self.params.pulse_modulation,
