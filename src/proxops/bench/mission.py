@@ -126,7 +126,8 @@ def run(days: float = 2.0, baseline_days: float = 0.05,
     mission = IbsMission(scenario)
     synthesis_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    mission.step()  # JIT warm-up (loads the numba cache)
+    for _ in range(3):  # JIT warm-up (loads the numba cache); with the estimated target
+        mission.step()  # attitude, its EKF starts (by shooting) at the second step
     warmup_s = time.perf_counter() - t0
     c = mission.counters
     c0 = (c.wall_propagation_s, c.wall_controller_s, c.qp_time_s, mission.truth.n_rhs, c.steps,
