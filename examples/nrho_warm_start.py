@@ -202,12 +202,9 @@ def tail_starts(seeds: tuple[int, ...] = (1, 1000, 1001),
 def _final_bounds(mp, k: int, a: tuple) -> np.ndarray:
     """The final sample's tightened row bounds ``b_s`` of step ``k`` (as ``plan`` computes
     them for the mirror's prediction)."""
-    d = mp.step_data(k)
     x, mean, cov = a[1], a[2], a[3]
-    mean = np.zeros(6) if mean is None else np.asarray(mean, float)
-    c = d.F @ x + d.Gdx @ mean
     _be, scale, extra = mp._backend(k, "soft")
-    _f, _lo, up = mp._vectors(k, x, mean, cov, "soft", scale, extra, c)
+    _f, _lo, up, c = mp._vectors(k, x, mean, cov, "soft", scale, extra, with_c=True)
     return up[-5:] + mp.A @ c[-1]
 
 

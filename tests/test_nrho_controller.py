@@ -407,3 +407,59 @@ def test_warm_start_refused_by_daqp_is_solved_cold():
     q = ref.plan(1, x, np.zeros(6), cov)
     assert p.ok and p.attempts == ("overdetermined_initial_set", "optimal")
     assert np.max(np.abs(p.control - q.control)) < 1e-9
+
+
+def test_compiled_tightening_equals_numpy_for_any_covariance(mpc):
+    # the impulsive controller's compiled one-pass kernel against los_tightening (numpy):
+    # a rank-deficient PSD covariance, a non-symmetric matrix (the same quadratic form as its
+    # symmetric part), zero, both forms
+    from proxops.control.chance.tightening import CompactRows
+
+    rng = np.random.default_rng(5)
+    d = mpc.step_data(2)
+    cr = CompactRows(d.rows, d.mask, compiled=True)
+    assert cr.compiled and d.compact.compiled  # the controller's own rows use the kernel
+    L = rng.standard_normal((6, 3)) * np.array([0.1, 0.1, 0.1, 1e-4, 1e-4, 1e-4])[:, None]
+    low_rank = L @ L.T
+    skew = np.triu(_random_cov(rng)) * 2.0  # upper triangle only: x' S x = x' sym(S) x
+    for sigma, ref_sigma in ((low_rank, low_rank), (skew, 0.5 * (skew + skew.T)),
+                             (np.zeros((6, 6)), np.zeros((6, 6)))):
+        for form in ("thesis", "gaussian"):
+            ref = los_tightening(d.rows, d.mask, ref_sigma, mpc.alpha, form, 0.9)
+            got = cr.tightening(sigma, mpc.alpha, form, 0.9)
+            assert got.shape == ref.shape
+            assert np.allclose(got, ref, rtol=1e-12, atol=1e-15 * np.abs(ref).max())
+    with pytest.raises(InputError, match="form"):
+        cr.tightening(low_rank, mpc.alpha, "worst")
+
+
+def test_compiled_step_vectors_and_check_equal_the_matrix_forms(mpc):
+    # plan's compiled data (free response c, LOS bounds, terminal residuals) and its
+    # post-solve check (G dV and the rows' largest violation) against numpy matrix products
+    from proxops.control.chance.impulsive import _SV, _control_response, _step_vectors
+
+    rng = np.random.default_rng(6)
+    for k in (0, 3, N - 1):
+        d = mpc.step_data(k)
+        x = np.array([400, 200, 200, 0.1, 0, 0.1]) * rng.uniform(0.5, 1.5, 6)
+        mean = rng.standard_normal(6) * 1e-4
+        bt = rng.uniform(-50, 0, mpc.n_samples * 5)
+        comp, w = mpc._terminal_weights()
+        c, up, r = _step_vectors(d.F, d.Gdx, x, mean, mpc.A, mpc._b_tiled, bt, d.term_idx,
+                                 comp, w**2, mpc.settings.x_f)
+        c_ref = np.einsum("sab,b->sa", d.F, x) + np.einsum("sab,b->sa", d.Gdx, mean)
+        assert np.allclose(c, c_ref, rtol=1e-13, atol=1e-12)
+        up_ref = mpc._b_tiled + bt - (c_ref @ mpc.A.T).ravel()
+        assert np.allclose(up, up_ref, rtol=1e-12, atol=1e-9)
+        r_ref = (w**2 * (c_ref[d.term_idx][:, comp] - mpc.settings.x_f[comp])).ravel()
+        assert np.allclose(r, r_ref, rtol=1e-12, atol=1e-6)
+        _c2, up0, _r2 = _step_vectors(d.F, d.Gdx, x, mean, mpc.A, mpc._b_tiled, np.zeros(0),
+                                      d.term_idx, comp, w**2, mpc.settings.x_f)
+        assert np.allclose(up0, up_ref - bt, rtol=1e-12, atol=1e-9)  # empty: no tightening
+        be = mpc._backend(k, "soft")[0]
+        dv = rng.uniform(-0.1, 0.1, 3 * (N + 1))
+        gz, viol = _control_response(d.G, d.ncol, dv, mpc.A, up)
+        assert np.allclose(gz, (d.G @ dv).reshape(-1, 6), rtol=1e-12, atol=1e-9)
+        # the same check through the solver's rows C z (z in mm/s)
+        C = be.rows_full
+        assert viol == pytest.approx(float(np.max(C @ (dv / _SV) - up)), rel=1e-9, abs=1e-7)

@@ -30,6 +30,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from proxops.astro.crtbp.relative import RelativeStmTable
@@ -47,6 +48,7 @@ def be_rows(be) -> np.ndarray:
     return be.rows_matrix
 
 _SV = 1e-3  # solver unit of the impulses: mm/s
+_EMPTY = np.zeros(0)  # "no tightening" for _step_vectors
 
 
 def _cone_mirror(A: np.ndarray, b: np.ndarray) -> np.ndarray | None:
@@ -91,6 +93,124 @@ def _projection_tables(A3: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     index = {tuple(np.flatnonzero(mk)): i for i, mk in enumerate(masks)}
     return (np.ascontiguousarray(A3.T), np.concatenate([np.array(Ls), np.array(Qs)], axis=1),
             np.array(masks), index)
+
+
+@nb.njit(cache=True, fastmath=False)
+def _projection_set(A3T: np.ndarray, LQ: np.ndarray, masks: np.ndarray, p: np.ndarray,
+                    g: np.ndarray, hint: np.ndarray) -> int:
+    """Index of the face set (rows of ``masks``) active at the projection of ``p`` onto
+    ``{r : A3 r <= g}``, -1 if ``p`` is inside (or no set passes); compiled.
+
+    The KKT point of set ``i`` is ``lam = L_i v``, ``r = p - Q_i v`` with ``v = A3 p - g``
+    (:func:`_projection_tables`); it is the projection iff ``lam >= 0`` and ``A3 r <= g``
+    (to ``1e-9 (1 + max |g|)``). The set equal to ``hint`` is tested first, then every set
+    in the table's order."""
+    m = g.size
+    tol = 1e-9 * (1.0 + np.abs(g).max())
+    v = np.empty(m)
+    for j in range(m):
+        v[j] = p[0] * A3T[0, j] + p[1] * A3T[1, j] + p[2] * A3T[2, j] - g[j]
+    if v.max() <= tol:
+        return -1
+    n_sets = LQ.shape[0]
+    first = -1
+    for i in range(n_sets):  # the hint's set, if it is in the table
+        same = True
+        for j in range(m):
+            if masks[i, j] != hint[j]:
+                same = False
+                break
+        if same:
+            first = i
+            break
+    out = np.empty(m + 3)
+    for t in range(-1, n_sets):
+        i = first if t < 0 else t
+        if i < 0 or (t >= 0 and i == first):
+            continue
+        for a in range(m + 3):
+            acc = 0.0
+            for j in range(m):
+                acc += LQ[i, a, j] * v[j]
+            out[a] = acc
+        ok = True
+        for j in range(m):
+            if out[j] < -tol:
+                ok = False
+                break
+        if ok:
+            r0, r1, r2 = p[0] - out[m], p[1] - out[m + 1], p[2] - out[m + 2]
+            for j in range(m):
+                if r0 * A3T[0, j] + r1 * A3T[1, j] + r2 * A3T[2, j] - g[j] > tol:
+                    ok = False
+                    break
+        if ok:
+            return i
+    return -1
+
+
+@nb.njit(cache=True, fastmath=False)
+def _step_vectors(F: np.ndarray, Gdx: np.ndarray, x: np.ndarray, mean: np.ndarray,
+                  A: np.ndarray, b: np.ndarray, bt: np.ndarray, term_idx: np.ndarray,
+                  comp: np.ndarray, w2: np.ndarray, x_f: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The state-dependent data of one step in one compiled pass (no temporaries).
+
+    ``c_s = F_s x + Gdx_s m`` (the free response of (4.38), per sample ``s``); the LOS rows'
+    bounds ``up = b + b_dx - A c_s`` (``bt`` the tightening ``b_dx``, empty for none); the
+    terminal residuals ``r = w^2 (c_s - x_f)`` of the weighted components ``comp`` at the
+    samples ``term_idx`` (the gradient ``2 G^T Q (c - x_f)`` of (3.47)-(3.50) is ``term_G^T
+    r``)."""
+    n_s = F.shape[0]
+    nr, nx = A.shape
+    c = np.empty((n_s, nx))
+    up = np.empty(n_s * nr)
+    for s in range(n_s):
+        for a in range(nx):
+            acc = 0.0
+            for j in range(nx):
+                acc += F[s, a, j] * x[j] + Gdx[s, a, j] * mean[j]
+            c[s, a] = acc
+        for r in range(nr):
+            acc = 0.0
+            for a in range(nx):
+                acc += A[r, a] * c[s, a]
+            t = s * nr + r
+            up[t] = (b[t] + bt[t] if bt.size else b[t]) - acc
+    nc = comp.size
+    res = np.empty(term_idx.size * nc)
+    for i in range(term_idx.size):
+        for j in range(nc):
+            res[i * nc + j] = w2[j] * (c[term_idx[i], comp[j]] - x_f[comp[j]])
+    return c, up, res
+
+
+@nb.njit(cache=True, fastmath=False)
+def _control_response(G: np.ndarray, ncol: np.ndarray, dv: np.ndarray, A: np.ndarray,
+                      up: np.ndarray) -> tuple[np.ndarray, float]:
+    """``G_dV dV`` per sample, ``(n_samples, 6)`` [m] (4.38), reading only the columns of
+    each sample's rows that can be nonzero (``ncol[s]``: the impulses before the sample, the
+    lower block triangle of ``G``), and the largest violation of the LOS rows ``A G_dV dV <=
+    up`` (the post-solve check; ``up = b + b_dx - A c``, so this is ``A x_S <= b + b_dx``)."""
+    n_s = ncol.size
+    nr, nx = A.shape
+    gz = np.empty((n_s, nx))
+    viol = -np.inf
+    for s in range(n_s):
+        for a in range(nx):
+            acc = 0.0
+            row = s * nx + a
+            for j in range(ncol[s]):
+                acc += G[row, j] * dv[j]
+            gz[s, a] = acc
+        for r in range(nr):
+            acc = 0.0
+            for a in range(nx):
+                acc += A[r, a] * gz[s, a]
+            v = acc - up[s * nr + r]
+            if v > viol:
+                viol = v
+    return gz, viol
 
 
 @dataclass(frozen=True)
@@ -182,6 +302,7 @@ class _StepData:
     backends: dict
     compact: CompactRows | None = None  # the active rows of the tightening
     term_G: np.ndarray | None = None    # G rows of the weighted terminal components
+    ncol: np.ndarray | None = None      # per sample: columns of G that can be nonzero
 
 
 class ImpulsiveChanceMpc:
@@ -215,6 +336,8 @@ class ImpulsiveChanceMpc:
         self._b_tiled = np.tile(self.b, self.n_samples)
         self._x_f = s.x_f
         self._tw = self._terminal_weights()
+        self._lower = np.full(self._b_tiled.size, -np.inf)  # the LOS rows' lower bounds
+        self._lower.setflags(write=False)
 
     # --- offline data ---------------------------------------------------------------------------
     @property
@@ -242,9 +365,12 @@ class ImpulsiveChanceMpc:
         rows = np.einsum("ra,siab->sirb", self.A, Phi)
         node = np.arange(1, N + 1) * nl - 1
         term_idx = node[k + np.arange(1, N + 1) >= N] if k > 0 else np.array([nS - 1])
-        data = _StepData(P[1:], G, Gdx, rows, mask, term_idx, {}, CompactRows(rows, mask))
+        data = _StepData(P[1:], G, Gdx, rows, mask, term_idx, {},
+                         CompactRows(rows, mask, compiled=True))
         comp, _w = self._terminal_weights()
         data.term_G = G[(6 * term_idx[:, None] + comp[None, :]).ravel()]
+        nz = (G.reshape(nS, 6, -1) != 0).any(axis=1)  # (nS, columns): a nonzero in the block
+        data.ncol = np.where(nz.any(axis=1), G.shape[1] - np.argmax(nz[:, ::-1], axis=1), 0)
         self._steps[k] = data
         return data
 
@@ -362,29 +488,31 @@ class ImpulsiveChanceMpc:
             H += (w[:, None] * Gs).T @ (w[:, None] * Gs)
         return 2.0 * H
 
-    def _vectors(self, k, x, mean, cov, kind, scale, extra, c=None):
+    def _vectors(self, k, x, mean, cov, kind, scale, extra, with_c=False):
+        """``(f, lower, upper)`` of step ``k`` (solver units); with ``with_c`` also ``c``, the
+        free response at the samples (4.38), ``(n_samples, 6)``."""
         s = self.settings
         N = s.n_intervals
         d = self.step_data(k)
-        if c is None:
-            mean = np.zeros(6) if mean is None else np.asarray(mean, float)
-            c = (d.F @ x + d.Gdx @ mean)  # (nS, 6) state-dependent part
-        b = self._b_tiled
-        if cov is not None and np.any(cov):
-            b = b + d.compact.tightening(np.asarray(cov, float), self.alpha, s.tightening,
-                                         s.p).ravel()
-        upper = b - (c @ self.A.T).ravel()
-        x_f = self._x_f
+        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
+        bt = _EMPTY
+        if cov is not None:
+            cov = np.asarray(cov, float)
+            if cov.any():
+                bt = d.compact.tightening(cov, self.alpha, s.tightening, s.p).ravel()
+        comp, w = self._tw
+        c, upper, r = _step_vectors(d.F, d.Gdx, np.asarray(x, float), mean, self.A,
+                                    self._b_tiled, bt, d.term_idx, comp, w**2, self._x_f)
         f = np.zeros(3 * (N + 1) + extra)
         if kind == "hard":
-            eq = (x_f - c[-1]) / scale
-            return (f, np.concatenate([np.full(upper.size, -np.inf), eq]),
-                    np.concatenate([upper, eq]))
-        # gradient of the gated terminal penalty: 2 sum_s G_s^T Q (c_s - x_f), one product
-        comp, w = self._tw
-        r = (w**2 * (c[d.term_idx][:, comp] - x_f[comp])).ravel()
-        f[:3 * (N + 1)] += 2.0 * _SV * (d.term_G.T @ r)
-        return f, np.full(upper.size, -np.inf), upper
+            eq = (self._x_f - c[-1]) / scale
+            out = (f, np.concatenate([np.full(upper.size, -np.inf), eq]),
+                   np.concatenate([upper, eq]))
+        else:
+            # gradient of the gated terminal penalty: 2 sum_s G_s^T Q (c_s - x_f), one product
+            f[:3 * (N + 1)] += 2.0 * _SV * (d.term_G.T @ r)
+            out = (f, self._lower, upper)
+        return (*out, c) if with_c else out
 
     def _warm_working_set(self, k: int) -> np.ndarray | None:
         """The working set step ``k`` starts from (``None``: the workspace's own; see
@@ -408,24 +536,13 @@ class ImpulsiveChanceMpc:
         """The faces active at the projection of ``rho_f`` onto ``{rho : A rho <= g}`` (the
         final sample's tightened cone), a boolean mask; none if ``rho_f`` is inside. The
         face set ``hint`` is checked first (one KKT test; the projection is unique, so a set
-        whose KKT point is primal and dual feasible is an answer), then every set."""
-        A3T, LQ, masks, index = self._proj
-        p = self._x_f[:3]
-        v = p @ A3T - g
+        whose KKT point is primal and dual feasible is an answer), then every set
+        (:func:`_projection_set`, compiled)."""
+        A3T, LQ, masks, _index = self._proj
         m = g.size
-        tol = 1e-9 * (1.0 + float(np.abs(g).max()))
-        if v.max() <= tol:
-            return np.zeros(m, bool)
-        sets = range(LQ.shape[0])
-        if hint is not None:
-            i = index.get(tuple(np.flatnonzero(hint)))
-            if i is not None:
-                sets = [i, *sets]
-        for i in sets:
-            out = LQ[i] @ v                # lam (m, zero off the set), then Q v
-            if out[:m].min() >= -tol and ((p - out[m:]) @ A3T - g).max() <= tol:
-                return masks[i]            # the KKT point of set i is the projection
-        return np.zeros(m, bool)
+        h = np.zeros(m, bool) if hint is None else np.asarray(hint, bool)
+        i = _projection_set(A3T, LQ, masks, self._x_f[:3], np.asarray(g, float), h)
+        return masks[i] if i >= 0 else np.zeros(m, bool)
 
     def _mirrored(self, warm: np.ndarray, b_final: np.ndarray) -> np.ndarray:
         """``warm`` or its ``y <-> z`` mirror image, whichever has more of the predicted final
@@ -459,11 +576,11 @@ class ImpulsiveChanceMpc:
         self._ws = None
         attempts: list[str] = []
         nvf = 3 * (N + 1)
-        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
-        c = d.F @ x + d.Gdx @ mean  # predicted mean at the samples without control
+        c = None  # predicted mean at the samples without control (4.38), from _vectors
+        gz = None
         for kind in kinds:
             be, scale, extra = self._backend(k, kind)
-            f, lower, up = self._vectors(k, x, mean, cov, kind, scale, extra, c)
+            f, lower, up, c = self._vectors(k, x, mean, cov, kind, scale, extra, with_c=True)
             keep = getattr(be, "keep", None)
             if keep is not None:
                 f = f[keep]
@@ -478,13 +595,23 @@ class ImpulsiveChanceMpc:
             else:
                 res = be.solve(f, lower, up)
             if res.ok:
-                # the soft program's Hessian is ill conditioned (gamma_rho = 1e6):
-                # verify the returned point against the rows and reject it if it violates
-                viol = float(np.max(be_rows(be) @ res.z - up)) if kind == "soft" else 0.0
+                if keep is not None:  # the eliminated variables are zero (_free_variables)
+                    z = np.zeros(nvf)
+                    z[keep] = res.z
+                else:
+                    z = res.z
+                # the control's part of the predicted mean, G_dV dV_S [m, m/s] (4.38), and
+                # (the soft program's Hessian is ill conditioned, gamma_rho = 1e6) the check
+                # of the returned point against the rows, A G z <= b_t - A c: a violating
+                # point is rejected (A G z from the prediction: the same rows as C z)
+                gz, viol = _control_response(d.G, d.ncol, z[:nvf] * _SV, self.A,
+                                             up if kind == "soft" else self._b_tiled)
+                viol = viol if kind == "soft" else 0.0
                 if viol > 1e-6 * (1.0 + float(np.max(np.abs(up)))):
                     attempts.append(f"rejected_{res.status}")
                     res = type(res)(None, False, f"inaccurate (rows violated by {viol:.3g} m)",
                                     res.iterations, res.solve_time)
+                    gz = None
                     continue
                 attempts.append(res.status)
                 last = getattr(be, "last_sense", None)
@@ -496,14 +623,12 @@ class ImpulsiveChanceMpc:
                     else:
                         full[keep] = last[:keep.size]
                     self._ws = (k, full)
-                if keep is not None:  # the eliminated variables are zero (_free_variables)
-                    z = np.zeros(3 * (N + 1))
-                    z[keep] = res.z
+                if keep is not None:
                     res = type(res)(z, res.ok, res.status, res.iterations, res.solve_time)
                 break
             attempts.append(res.status)
         dv = None if not res.ok else res.z[:3 * (N + 1)].reshape(N + 1, 3) * _SV
-        pred = None if dv is None else c + (d.G @ dv.ravel()).reshape(-1, 6)
+        pred = None if dv is None else c + gz
         return ChancePlan(k, dv, res.ok, res.status, res.solve_time,
                        time.perf_counter() - w0 - res.solve_time, kind, pred, res.iterations,
                        tuple(attempts))

@@ -19,6 +19,9 @@ No inverse of ``Sigma`` is needed (a rank-deficient estimate is fine).
 
 from __future__ import annotations
 
+import math
+
+import numba as nb
 import numpy as np
 from scipy.stats import chi2
 
@@ -82,6 +85,53 @@ def los_tightening(rows: np.ndarray, mask: np.ndarray, sigma: np.ndarray, alpha:
     return -w.sum(axis=1)
 
 
+@nb.njit(cache=True, fastmath=False)
+def _tighten_compiled(flat: np.ndarray, starts: np.ndarray, n_rows: int, sigma: np.ndarray,
+                      scale: float, gaussian: bool) -> np.ndarray:
+    """``b_dx`` of :meth:`CompactRows.tightening` in one pass over the rows (compiled, 6
+    state components).
+
+    Per flat row ``f`` (pair ``(s, i)``, face ``r``): ``q = f Sigma f^T`` (4.25) as
+    ``sum_a f_a (S_aa f_a + sum_{b>a} (S_ab + S_ba) f_b)`` (21 products; the same quadratic
+    form for any ``Sigma``); ``"thesis"`` (4.26 corrected, notes 4.2 (a)): ``b_dx = -sum_i
+    sqrt(scale q)`` with ``scale = alpha``; ``gaussian``: ``b_dx = -scale sqrt(sum_i q)`` with
+    ``scale = Phi_N^-1(p)``. Negative ``q`` (rounding of a PSD ``Sigma``) count as 0.
+    """
+    n_s = starts.size
+    out = np.zeros((n_s, n_rows))
+    n_pairs = flat.shape[0] // n_rows
+    w = np.empty(21)  # upper triangle, row by row: S_aa, then S_ab + S_ba for b > a
+    t = 0
+    for a in range(6):
+        w[t] = sigma[a, a]
+        t += 1
+        for b in range(a + 1, 6):
+            w[t] = sigma[a, b] + sigma[b, a]
+            t += 1
+    s00, s01, s02, s03, s04, s05 = w[0], w[1], w[2], w[3], w[4], w[5]
+    s11, s12, s13, s14, s15 = w[6], w[7], w[8], w[9], w[10]
+    s22, s23, s24, s25 = w[11], w[12], w[13], w[14]
+    s33, s34, s35, s44, s45, s55 = w[15], w[16], w[17], w[18], w[19], w[20]
+    for s in range(n_s):
+        p_end = starts[s + 1] if s + 1 < n_s else n_pairs
+        for pr in range(starts[s], p_end):
+            for r in range(n_rows):
+                j = pr * n_rows + r
+                f0, f1, f2 = flat[j, 0], flat[j, 1], flat[j, 2]
+                f3, f4, f5 = flat[j, 3], flat[j, 4], flat[j, 5]
+                q = (f0 * (s00 * f0 + s01 * f1 + s02 * f2 + s03 * f3 + s04 * f4 + s05 * f5)
+                     + f1 * (s11 * f1 + s12 * f2 + s13 * f3 + s14 * f4 + s15 * f5)
+                     + f2 * (s22 * f2 + s23 * f3 + s24 * f4 + s25 * f5)
+                     + f3 * (s33 * f3 + s34 * f4 + s35 * f5)
+                     + f4 * (s44 * f4 + s45 * f5) + f5 * s55 * f5)
+                if q > 0.0:
+                    out[s, r] += q if gaussian else math.sqrt(scale * q)
+    for s in range(n_s):
+        for r in range(n_rows):
+            out[s, r] = -scale * math.sqrt(out[s, r]) if gaussian else -out[s, r]
+    return out
+
+
 class CompactRows:
     """The active ``(sample, disturbance)`` pairs of a step's LOS rows, precomputed once per
     MPC step so that the per-step tightening touches only the pairs of the index set
@@ -93,9 +143,14 @@ class CompactRows:
         ``a_s Phi(t_sample, t_i)``, as for :func:`los_tightening`.
     mask : (n_samples, n_dist) bool
         The index set ``I(t)``; every sample must see at least one disturbance.
+    compiled : bool
+        Compute :meth:`tightening` with the compiled one-pass kernel (:func:`_tighten_compiled`,
+        no temporaries; ~2.5x less CPU, docs/BENCHMARKS.md) instead of numpy's matrix
+        product, einsum and ``reduceat`` (rows of 6 state components only; other widths
+        use numpy). The two agree to rounding (~1e-15 relative), not bit for bit.
     """
 
-    def __init__(self, rows: np.ndarray, mask: np.ndarray) -> None:
+    def __init__(self, rows: np.ndarray, mask: np.ndarray, compiled: bool = False) -> None:
         n_s, _n_d, n_r, nx = rows.shape
         s_idx, i_idx = np.nonzero(mask)  # row-major: grouped by sample
         if np.unique(s_idx).size != n_s:
@@ -104,12 +159,25 @@ class CompactRows:
         self.flat = np.ascontiguousarray(rows[s_idx, i_idx].reshape(-1, nx))
         self.starts = np.searchsorted(s_idx, np.arange(n_s))
         self.n_rows = n_r
+        self.compiled = bool(compiled)
 
     def tightening(self, sigma: np.ndarray, alpha: float, form: str = "thesis",
                    p: float = 0.95) -> np.ndarray:
         """The same ``b_dx`` as :func:`los_tightening` (same forms and arguments), shape
         ``(n_samples, n_rows)`` [m]."""
         f = self.flat
+        if self.compiled and f.shape[1] == 6:
+            if form not in ("thesis", "gaussian"):
+                raise InputError("form", form, "must be thesis or gaussian")
+            if form == "gaussian":
+                from scipy.stats import norm
+
+                return _tighten_compiled(f, self.starts, self.n_rows,
+                                         np.ascontiguousarray(sigma, dtype=float),
+                                         float(norm.ppf(p)), True)
+            return _tighten_compiled(f, self.starts, self.n_rows,
+                                     np.ascontiguousarray(sigma, dtype=float), float(alpha),
+                                     False)
         # (4.25) per pair and row: q = a_s Phi_i Sigma Phi_i^T a_s^T
         q = np.einsum("ij,ij->i", f @ sigma, f).reshape(-1, self.n_rows)
         if form == "gaussian":
