@@ -150,8 +150,9 @@ def profile(preset: str = "impulsive", seeds: tuple[int, ...] = (1, 1000, 1001),
 
 
 def replay(variants: dict[str, dict], repeats: int = 5, seeds: tuple[int, ...] = (1, 1000, 1001),
-           controller: str = "robust") -> dict[str, dict[str, np.ndarray]]:
-    """The impulsive programs of the preset's closed loops of ``seeds`` (recorded once),
+           controller: str = "robust",
+           preset: str = "impulsive") -> dict[str, dict[str, np.ndarray]]:
+    """The programs of the preset's closed loops of ``seeds`` (recorded once),
     re-planned in order (each seed's steps ``k = 0..N-1``, the warm-start chain as in the
     loop) under each variant of the controller's settings (``{name: {field: value}}``),
     ``repeats`` times in alternation; per plan the minimum over the repeats of each part's
@@ -162,7 +163,7 @@ def replay(variants: dict[str, dict], repeats: int = 5, seeds: tuple[int, ...] =
 
     from proxops.scenarios.nrho import load_scenario, model, simulate
 
-    sc = load_scenario(None, "impulsive")
+    sc = load_scenario(None, preset)
     mp = model(sc).mpc
     calls: list = []
     orig = mp.plan
@@ -241,7 +242,7 @@ def main(argv: list[str] | None = None) -> None:
                     help="a [controller] override, e.g. screen_redundant_rows=false; "
                          "repeatable")
     ap.add_argument("--replay", action="store_true",
-                    help="impulsive: re-plan the recorded programs under the preset and "
+                    help="re-plan the recorded programs under the preset and "
                          "under the --set overrides in alternation, minimum CPU per plan")
     ap.add_argument("--save", metavar="NPZ", help="--replay: also write the per-plan "
                     "minima and every repeat's totals to this file")
@@ -253,7 +254,7 @@ def main(argv: list[str] | None = None) -> None:
     if a.replay:
         variants = {"preset": {}, **({", ".join(f"{k}={v}" for k, v in ov.items()): ov}
                                      if ov else {})}
-        res = replay(variants, a.repeats, controller=a.controller)
+        res = replay(variants, a.repeats, controller=a.controller, preset=a.preset)
         if a.save:
             np.savez(a.save, **{f"{n}:{k}": v for n, r in res.items() for k, v in r.items()})
         for name, r in res.items():

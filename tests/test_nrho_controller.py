@@ -433,10 +433,11 @@ def test_compiled_tightening_equals_numpy_for_any_covariance(mpc):
         cr.tightening(low_rank, mpc.alpha, "worst")
 
 
-def test_compiled_step_vectors_and_check_equal_the_matrix_forms(mpc):
-    # plan's compiled data (free response c, LOS bounds, terminal residuals) and its
-    # post-solve check (G dV and the rows' largest violation) against numpy matrix products
-    from proxops.control.chance.impulsive import _SV, _control_response, _step_vectors
+def test_compiled_step_vectors_equal_the_matrix_forms(mpc):
+    # plan's compiled data (free response c, LOS bounds, terminal residuals) against numpy
+    # matrix products, and its post-solve check (A G dV - up, from the prediction) against
+    # the solver's own rows C z
+    from proxops.control.chance.impulsive import _SV, _step_vectors
 
     rng = np.random.default_rng(6)
     for k in (0, 3, N - 1):
@@ -456,10 +457,12 @@ def test_compiled_step_vectors_and_check_equal_the_matrix_forms(mpc):
         _c2, up0, _r2 = _step_vectors(d.F, d.Gdx, x, mean, mpc.A, mpc._b_tiled, np.zeros(0),
                                       d.term_idx, comp, w**2, mpc.settings.x_f)
         assert np.allclose(up0, up_ref - bt, rtol=1e-12, atol=1e-9)  # empty: no tightening
-        be = mpc._backend(k, "soft")[0]
+        # the plan's vectors are these (and the solver's rows C z are A G dV)
+        f, _lo, up_plan, c_plan = mpc._vectors(k, x, mean, None, "soft", None, 0, True)
+        assert np.allclose(c_plan, c_ref, rtol=1e-13, atol=1e-12)
+        assert np.allclose(up_plan, up_ref - bt, rtol=1e-12, atol=1e-9)  # no covariance
+        assert np.allclose(f, 2.0 * _SV * (d.term_G.T @ r_ref), rtol=1e-12, atol=1e-12)
         dv = rng.uniform(-0.1, 0.1, 3 * (N + 1))
-        gz, viol = _control_response(d.G, d.ncol, dv, mpc.A, up)
-        assert np.allclose(gz, (d.G @ dv).reshape(-1, 6), rtol=1e-12, atol=1e-9)
-        # the same check through the solver's rows C z (z in mm/s)
-        C = be.rows_full
-        assert viol == pytest.approx(float(np.max(C @ (dv / _SV) - up)), rel=1e-9, abs=1e-7)
+        gz = (d.G @ dv).reshape(-1, 6)
+        C = mpc._backend(k, "soft")[0].rows_full
+        assert np.allclose((gz @ mpc.A.T).ravel(), C @ (dv / _SV), rtol=1e-9, atol=1e-9)

@@ -185,34 +185,6 @@ def _step_vectors(F: np.ndarray, Gdx: np.ndarray, x: np.ndarray, mean: np.ndarra
     return c, up, res
 
 
-@nb.njit(cache=True, fastmath=False)
-def _control_response(G: np.ndarray, ncol: np.ndarray, dv: np.ndarray, A: np.ndarray,
-                      up: np.ndarray) -> tuple[np.ndarray, float]:
-    """``G_dV dV`` per sample, ``(n_samples, 6)`` [m] (4.38), reading only the columns of
-    each sample's rows that can be nonzero (``ncol[s]``: the impulses before the sample, the
-    lower block triangle of ``G``), and the largest violation of the LOS rows ``A G_dV dV <=
-    up`` (the post-solve check; ``up = b + b_dx - A c``, so this is ``A x_S <= b + b_dx``)."""
-    n_s = ncol.size
-    nr, nx = A.shape
-    gz = np.empty((n_s, nx))
-    viol = -np.inf
-    for s in range(n_s):
-        for a in range(nx):
-            acc = 0.0
-            row = s * nx + a
-            for j in range(ncol[s]):
-                acc += G[row, j] * dv[j]
-            gz[s, a] = acc
-        for r in range(nr):
-            acc = 0.0
-            for a in range(nx):
-                acc += A[r, a] * gz[s, a]
-            v = acc - up[s * nr + r]
-            if v > viol:
-                viol = v
-    return gz, viol
-
-
 @dataclass(frozen=True)
 class ImpulsiveMpcSettings(ChanceTarget):
     """Tuning of the impulsive program (thesis Sec. 4.5, notes 9.5 / 9.7).
@@ -302,7 +274,6 @@ class _StepData:
     backends: dict
     compact: CompactRows | None = None  # the active rows of the tightening
     term_G: np.ndarray | None = None    # G rows of the weighted terminal components
-    ncol: np.ndarray | None = None      # per sample: columns of G that can be nonzero
 
 
 class ImpulsiveChanceMpc:
@@ -369,8 +340,6 @@ class ImpulsiveChanceMpc:
                          CompactRows(rows, mask, compiled=True))
         comp, _w = self._terminal_weights()
         data.term_G = G[(6 * term_idx[:, None] + comp[None, :]).ravel()]
-        nz = (G.reshape(nS, 6, -1) != 0).any(axis=1)  # (nS, columns): a nonzero in the block
-        data.ncol = np.where(nz.any(axis=1), G.shape[1] - np.argmax(nz[:, ::-1], axis=1), 0)
         self._steps[k] = data
         return data
 
@@ -604,9 +573,9 @@ class ImpulsiveChanceMpc:
                 # (the soft program's Hessian is ill conditioned, gamma_rho = 1e6) the check
                 # of the returned point against the rows, A G z <= b_t - A c: a violating
                 # point is rejected (A G z from the prediction: the same rows as C z)
-                gz, viol = _control_response(d.G, d.ncol, z[:nvf] * _SV, self.A,
-                                             up if kind == "soft" else self._b_tiled)
-                viol = viol if kind == "soft" else 0.0
+                gz = (d.G @ (z[:nvf] * _SV)).reshape(-1, 6)
+                viol = (float(np.max((gz @ self.A.T).ravel() - up)) if kind == "soft"
+                        else 0.0)
                 if viol > 1e-6 * (1.0 + float(np.max(np.abs(up)))):
                     attempts.append(f"rejected_{res.status}")
                     res = type(res)(None, False, f"inaccurate (rows violated by {viol:.3g} m)",
