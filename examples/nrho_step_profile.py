@@ -1,17 +1,29 @@
 """Where the CPU time of one NRHO MPC step goes, per step, inside the closed loop.
 
     python examples/nrho_step_profile.py [--preset impulsive|continuous] [--repeats 3]
+    python examples/nrho_step_profile.py --replay [--preset ...] [--repeats 5] \
+        [--set KEY=VALUE ...] [--save file.npz]
 
 For every ``plan`` call of the preset's closed loops (seeds 1, 1000, 1001 in one process, the
 robust controller, as :func:`proxops.bench.nrho.in_loop_steps`), the thread CPU time
 (``time.thread_time_ns``) of the whole call split into: DAQP's ``solve`` (the C active-set
-iterations), DAQP's ``update`` (new vectors and starting working set into the workspace: the
-LDP refresh), the tightening (:meth:`~proxops.control.chance.tightening.CompactRows.
-tightening`), the mirrored start's prediction (impulsive), and the rest (the Python around:
-the vectors, the post-solve row check, the working-set bookkeeping, the plan object). Each
-timer is a wrapper around the named call; the timers' own cost (~1 us per call) is in "rest".
-Prints, per repeat, the p50 / mean / p90 of every part over all plans and the same parts
-averaged over the plans at or above the p90 of the total (the tail), plus the iterations.
+iterations, and the factorization of the starting working set), DAQP's ``update`` (new
+vectors and starting working set into the workspace: the LDP refresh ``d = b + M v``), the
+tightening (:meth:`~proxops.control.chance.tightening.CompactRows.tightening`), the mirrored
+start's prediction (impulsive), and the rest (the Python around: the vectors, the post-solve
+row check, the working-set bookkeeping, the plan object). Each timer is a wrapper around the
+named call; the timers' own cost (``thread_time_ns`` is a system call here, ~3 us; ~10 per
+plan) falls partly in "rest". Prints the p50 / mean / p90 of every part over all plans and
+the same parts averaged over the plans at or above the p90 of the total (the tail), the
+iterations and the starting working set's size (``start``).
+
+``--replay`` records the programs of those closed loops once, then re-plans them in order
+(the warm-start chain as in the loop) ``repeats`` times, under the preset and under the
+``--set`` overrides in alternation, and reports per plan the minimum over the repeats (the
+least-loaded repeat; load only adds), the largest impulse difference from the preset's plans
+and a least-squares fit of the solve CPU to the iterations and the start's size. ``--save``
+writes the per-plan minima and every repeat's totals (to combine runs of two code versions
+started alternately: the minimum over all of them).
 """
 
 from __future__ import annotations
