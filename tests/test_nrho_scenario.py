@@ -649,3 +649,24 @@ def test_infeasible_action_example_archive_subsets():
         assert lo < r < hi
         if "effort_ratio_ci95_bootstrap" in summ:  # campaigns run since the interval exists
             assert [lo, hi] == pytest.approx(summ["effort_ratio_ci95_bootstrap"], rel=1e-12)
+
+
+def test_step_profile_example_times_the_solver_and_keeps_the_plans():
+    """``examples/nrho_step_profile.py --replay``: every warm-started plan's DAQP solve is
+    timed through the workspace wrapper (nonzero CPU whenever DAQP iterated), the parts do
+    not exceed the plan's total, the iterations are the plans' own (the preset's start: 26.0
+    per plan over the three seeds, docs/BENCHMARKS.md), and re-planning with the mirror off
+    gives the same plans with more iterations (the warm start moves the path only)."""
+    root = Path(__file__).resolve().parents[1]
+    ns = runpy.run_path(str(root / "examples" / "nrho_step_profile.py"), run_name="x")
+    res = ns["replay"]({"preset": {}, "no mirror": {"warm_start_mirror": False}},
+                       repeats=1, seeds=(1,))
+    pre, off = res["preset"], res["no mirror"]
+    assert pre["total"].size == off["total"].size == 40
+    it = pre["iterations"]
+    assert np.all(pre["solve"][it > 0] > 0.0)
+    parts = pre["solve"] + pre["update"] + pre["tightening"] + pre["mirror"]
+    assert np.all(parts <= pre["total"] + 1e-9) and np.all(pre["rest"] >= 0.0)
+    assert np.all(pre["tightening"][2:] > 0.0)  # robust: k >= 2 (the estimate has a covariance)
+    assert np.all(pre["start"][1:] > 0)  # warm-started from step k - 1's working set
+    assert off["dv_diff_m_s"][0] < 1e-9 and off["iterations"].sum() > it.sum()
