@@ -409,13 +409,21 @@ class ImpulsiveChanceMpc:
         return np.flatnonzero(~fixed)
 
     def prepare(self, steps: range | None = None) -> float:
-        """Build the data and solver workspaces of the given steps (all by default); returns
-        the time it took [s]."""
+        """Build the data and solver workspaces of the given steps (all by default), and load
+        the compiled kernels of :meth:`plan` (numba's cache load, ~5 ms each, would otherwise
+        fall in the first plans: measured, docs/BENCHMARKS.md run 9); returns the time it
+        took [s]."""
         w0 = time.perf_counter()
-        for k in steps if steps is not None else range(self.settings.n_intervals):
+        ks = list(steps if steps is not None else range(self.settings.n_intervals))
+        for k in ks:
             self._backend(k, "soft")
             if k == 0 and self.settings.hard_terminal_k0:
                 self._backend(0, "hard")
+        if ks:
+            s = self.settings
+            self._vectors(ks[0], np.zeros(6), None, None, "soft", None, 0)
+            self.step_data(ks[0]).compact.tightening(np.eye(6), self.alpha, s.tightening, s.p)
+            self._final_faces(self.b)
         return time.perf_counter() - w0
 
     # --- online ---------------------------------------------------------------------------------
