@@ -471,14 +471,15 @@ class ImpulsiveChanceMpc:
         s = self.settings
         N = s.n_intervals
         d = self.step_data(k)
-        mean = np.zeros(6) if mean is None else np.asarray(mean, float)
+        # contiguous float arrays: the kernels' one compiled signature
+        mean = np.zeros(6) if mean is None else np.ascontiguousarray(mean, dtype=float)
         bt = _EMPTY
         if cov is not None:
             cov = np.asarray(cov, float)
             if cov.any():
                 bt = d.compact.tightening(cov, self.alpha, s.tightening, s.p).ravel()
         comp, w = self._tw
-        c, upper, r = _step_vectors(d.F, d.Gdx, np.asarray(x, float), mean, self.A,
+        c, upper, r = _step_vectors(d.F, d.Gdx, np.ascontiguousarray(x, dtype=float), mean, self.A,
                                     self._b_tiled, bt, d.term_idx, comp, w**2, self._x_f)
         f = np.zeros(3 * (N + 1) + extra)
         if kind == "hard":
