@@ -6,6 +6,9 @@ Times, as median / max over ``repeats`` calls after a warm-up:
   one attitude-UKF step (14 states), both the compiled fused steps used by the scenario;
 * in the same run, the generic :class:`~proxops.estimation.ukf.UnscentedKalmanFilter`
   (numpy linear algebra in Python, same compiled process/measurement batches) as baseline;
+* the same fused orbit step with the estimated degree 4, 5, 6 (27, 38, 51 states) and the
+  forward-Euler or RK4 process (``orbit_ukf_step_by_degree``: the cost of
+  ``NavigationConfig.n_orbit_filter`` and ``FilterTuning.orbit_process``);
 * one truth step of 3.6 s (15x15 gravity, Sun, SRP, five-mass torque, DOP853 rtol 1e-10);
 * the degree-15 SH acceleration, compiled, and the same code interpreted by numpy
   (``py_func``) as the plain-numpy baseline.
@@ -46,7 +49,13 @@ def run(repeats: int = 200) -> dict[str, Any]:
     from proxops.astro.mee import rtn_dcm, rv_from_mee
     from proxops.astro.mrp import mrp_from_dcm
     from proxops.astro.smallbody import ErosModel, PointMassSpacecraft, asteroid_dcm
-    from proxops.estimation.eros_filters import AttitudeFilter, OrbitFilter, g_orb_batch
+    from proxops.estimation.eros_filters import (
+        ORBIT_PROCESS_MODES,
+        AttitudeFilter,
+        FilterTuning,
+        OrbitFilter,
+        g_orb_batch,
+    )
     from proxops.sim.truth.eros import ErosTruth
 
     eros = ErosModel()
@@ -86,6 +95,25 @@ def run(repeats: int = 200) -> dict[str, Any]:
         fg.update(36.0, zo, lmk, s_bi)
 
     res["orbit_ukf_step_generic_numpy"] = _time(orb_generic, max(repeats // 4, 10))
+
+    # the fused orbit step by estimated degree n (states (n + 1)^2 + 2, 2 x states + 1 sigma
+    # points) and process integration (FilterTuning.orbit_process; RK4: four field
+    # evaluations per sigma point instead of one)
+    by_degree: dict[str, Any] = {}
+    for deg in (4, 5, 6):
+        for proc in ORBIT_PROCESS_MODES:
+            fd = OrbitFilter(mee, mu, Re, wA, 0.0, FilterTuning(orbit_process=proc),
+                             n_max=deg)
+            Pd = fd.ukf.P.copy()
+
+            def orb_deg(fd=fd, Pd=Pd):
+                fd.ukf.x[:6] = mee
+                fd.ukf.P = Pd.copy()
+                fd.step(0.0, 36.0, u, zo, lmk, s_bi)
+
+            by_degree[f"n{deg}_{proc}"] = {"states": fd.n,
+                                           **_time(orb_deg, max(repeats // 2, 10))}
+    res["orbit_ukf_step_by_degree"] = by_degree
 
     w0 = np.array([0.0, 0.0, 1.06e-4])
     args = (sc.inertia, sc.offsets_B, sc.masses, mu, Re, wA, 0.0)

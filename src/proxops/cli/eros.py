@@ -42,10 +42,11 @@ def register(verbs) -> None:
                    help="degree-2 exchange: orb_to_att_cov (default: the orbit filter's means "
                    "and covariance to the attitude filter, see docs/RESULTS.md), att_to_orb "
                    "(thesis Algorithm 5 step 10, means), orb_to_att (means), none")
-    p.add_argument("--attitude-torque-degree", type=count("--attitude-torque-degree", 2, 4),
+    p.add_argument("--attitude-torque-degree", type=count("--attitude-torque-degree", 2, 15),
                    default=None,
                    help="attitude filter's gravity-gradient torque degree: 2 (thesis (6.26)) "
-                   "or 3-4 (default 4), adding the orbit filter's degree 3..d means as known")
+                   "or 3-15 (default 4), adding the orbit filter's degree "
+                   "3..min(d, --orbit-filter-degree) means as known")
     p.add_argument("--truth-degree", type=count("--truth-degree", 0, 15), default=None,
                    help="degree of the truth's NEAR15A field (default 15; e.g. 4 = no "
                    "unmodelled degree 5-15 for the filters)")
@@ -68,6 +69,11 @@ def register(verbs) -> None:
                                                        unit="1/s"), default=None,
                    help="rate [1/s] of the thrust transient (2.63) the orbit filter models "
                    "(default 0: the command itself; the truth's is 0.1); docs/RESULTS.md, S22")
+    p.add_argument("--orbit-filter-degree", type=count("--orbit-filter-degree", 2, 15),
+                   default=None,
+                   help="degree n of the orbit filter's estimated field (default 4, the "
+                   "thesis's 27 states; 5: 38, 6: 51 states): the aliasing of the truth's "
+                   "degrees 5-15 into degree 2 at i0 = 90 deg; docs/RESULTS.md")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 
@@ -87,7 +93,7 @@ def _run(args: argparse.Namespace) -> int:
         args.config, inclination_deg=args.inclination, days=args.days, radius_m=args.radius,
         seed=args.seed, sync=args.sync, attitude_torque_degree=args.attitude_torque_degree,
         truth_degree=args.truth_degree, orbit_control=args.orbit_control,
-        orbit_actuator_lag=args.orbit_actuator_lag,
+        orbit_actuator_lag=args.orbit_actuator_lag, n_orbit_filter=args.orbit_filter_degree,
         filters={"adapt_orbit": args.adapt_orbit, "star_noise": args.star_noise,
                  "orbit_process": args.orbit_process})
     out = check_output_dir(args.out or (f"results/eros-navigation-{name}" if name else

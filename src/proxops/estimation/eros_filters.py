@@ -435,7 +435,16 @@ def _process_noise(var: np.ndarray, n_dynamic: int, mode: str, tu: FilterTuning
 
 
 class OrbitFilter:
-    """27-state orbit UKF (see the module docstring).
+    """Orbit UKF of ``(n_max + 1)^2 + 2`` states (27 for the thesis's ``n_max = 4``; see the
+    module docstring).
+
+    A degree ``n_max > 4`` (``NavigationConfig.n_orbit_filter``) extends the thesis's filter
+    consistently: the state takes the extra ``C_nm``, ``S_nm`` (n = 5..n_max, 38 states at 5,
+    51 at 6) in the same lexicographic layout, each with the prior ``N(0,
+    sigma_coefficient^2)`` of the degree 2-4 ones (0.05: the unknown field), the initial
+    process noise ``q0_scale`` times that prior, and Algorithm 4's adaptation of the process
+    noise on the same entries as the other coefficients (``adapt_orbit``); the process and
+    measurement models are the same functions with the field to degree ``n_max``.
 
     Parameters
     ----------
@@ -446,7 +455,7 @@ class OrbitFilter:
     omega, phase : float
         Known asteroid rotation (6.1).
     n_max : int
-        Estimated degree (thesis 4).
+        Estimated degree (thesis 4; 2..15).
     coefficients0 : ndarray or None
         Initial coefficient means (default 0: unknown gravity).
     """

@@ -41,6 +41,10 @@ class NavigationConfig:
     dt_attitude: float = 3.6
     attitude_steps_per_orbit_step: int = 10
     n_orbit_filter: int = 4
+    """Degree of the orbit filter's estimated field (2..15): 4 is the thesis's 27-state
+    filter; 5 / 6 (38 / 51 states, :class:`proxops.estimation.eros_filters.OrbitFilter`) take
+    the truth's degrees 5 / 5-6 out of what aliases into degree 2 (docs/RESULTS.md, S22 at
+    i0 = 90 deg)."""
     truth_degree: int = 15
     landmarks: int = 500
     max_landmarks: int = 3
