@@ -145,6 +145,10 @@ def _sweep(args: argparse.Namespace) -> int:
     out, resume = campaign_folder(args, f"results/rendezvous-mc-{scenario.name}")
     plan = plan_from_file(scenario, args.plan) if args.plan else None
     try:
+        # the campaign keeps the plan it started with (DIR/plan/); a resume reuses it, so
+        # that the NLP is not solved again (another BLAS could give another plan, and the
+        # cases, which carry it, would then be refused)
+        plan = _campaign_plan(scenario, out, resume, plan, quiet=args.quiet)
         records, study = run_monte_carlo(scenario, out, runs=args.runs, workers=args.workers,
                                          scheduler=args.scheduler, progress=not args.quiet,
                                          plan=plan, resume=resume)
@@ -159,6 +163,75 @@ def _sweep(args: argparse.Namespace) -> int:
 
     print_study_report('rendezvous-mc', out)
     return 0 if failed == 0 else 1
+
+
+PLAN_DIR = "plan"
+"""The folder of a ``rendezvous-mc`` campaign that holds the plan it started with:
+``plan_nlp.npz`` (the NLP plan, the format of a run folder's, so ``--plan DIR/plan/plan_nlp.npz``
+reads it too) and ``summary.json`` (the plan's summary: NLP status, iterations, time)."""
+
+
+def _campaign_plan(scenario, out, resume: bool, given, quiet: bool):
+    """The plan of a ``rendezvous-mc`` campaign in ``out``.
+
+    ``given`` (``--plan``) is used as it is; otherwise a resume reads the plan the campaign
+    stored in ``out/plan/`` when it started (a folder of an earlier version, without it, has
+    the NLP solved again, as before); otherwise the NLP is solved. A new campaign stores its
+    plan there before any case runs, so a campaign killed midway keeps it.
+    """
+    import dataclasses
+    import io
+    import json
+
+    import numpy as np
+
+    import proxops.scenarios.rendezvous.run as rdv
+    from proxops.sim.results import atomic_write_bytes, atomic_write_text, to_jsonable
+    from proxops.validation import InputError
+
+    folder = out / PLAN_DIR
+    stored = folder / "plan_nlp.npz"
+    if given is None and resume and stored.exists():
+        try:
+            plan = rdv.plan_from_file(scenario, stored)
+            info = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+        except (InputError, OSError, ValueError) as exc:
+            rule = exc.rule if isinstance(exc, InputError) else str(exc)
+            raise InputError("--resume", str(out), f"its stored plan {stored} does not fit "
+                             f"this command ({rule}): resume with the options the campaign "
+                             f"was started with ({_started(out)})") from None
+        # the NLP's own status, as the campaign recorded it (not "loaded from ...")
+        plan = dataclasses.replace(plan, nlp=dataclasses.replace(
+            plan.nlp, status=str(info.get("nlp_status", plan.nlp.status))))
+        if not quiet:
+            print(f"rendezvous-mc: the plan this campaign started with, from {stored} (the "
+                  f"NLP is not solved again)", flush=True)
+        return plan
+    if resume and given is None and not quiet:
+        print(f"rendezvous-mc: {out} keeps no plan (a campaign of an earlier version): the "
+              f"NLP is solved again and must give the same plan", flush=True)
+    plan = given if given is not None else rdv.plan_mission(scenario, quiet=quiet)
+    if not (resume and stored.exists()):  # kept before the cases run
+        folder.mkdir(parents=True, exist_ok=True)
+        buf = io.BytesIO()  # the format of run_rendezvous's plan_nlp.npz
+        np.savez(buf, dv=plan.nlp.plan.dv, c=plan.nlp.plan.c)
+        atomic_write_text(folder / "summary.json", json.dumps(
+            to_jsonable(plan.summary(scenario.problem)), indent=1) + "\n")
+        atomic_write_bytes(stored, buf.getvalue())  # last: its presence means both are there
+    return plan
+
+
+def _started(out) -> str:
+    """The command a campaign in ``out`` was started with (its checkpoints' manifest)."""
+    import json
+
+    from proxops.campaign.runner import CHECKPOINTS, MANIFEST
+
+    try:
+        doc = json.loads((out / CHECKPOINTS / MANIFEST).read_text(encoding="utf-8"))
+        return str(doc.get("command") or "not recorded")
+    except (OSError, ValueError):
+        return "not recorded"
 
 
 def _bench(args: argparse.Namespace) -> int:
