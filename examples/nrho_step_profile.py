@@ -4,18 +4,18 @@
     python examples/nrho_step_profile.py --replay [--preset ...] [--repeats 5] \
         [--set KEY=VALUE ...] [--save file.npz]
 
-For every ``plan`` call of the preset's closed loops (seeds 1, 1000, 1001 in one process, the
-robust controller, as :func:`proxops.bench.nrho.in_loop_steps`), the thread CPU time
-(``time.thread_time_ns``) of the whole call split into: DAQP's ``solve`` (the C active-set
-iterations, and the factorization of the starting working set), DAQP's ``update`` (new
-vectors and starting working set into the workspace: the LDP refresh ``d = b + M v``), the
-tightening (:meth:`~proxops.control.chance.tightening.CompactRows.tightening`), the mirrored
-start's prediction (impulsive), and the rest (the Python around: the vectors, the post-solve
-row check, the working-set bookkeeping, the plan object). Each timer is a wrapper around the
-named call; the timers' own cost (``thread_time_ns`` is a system call here, ~3 us; ~10 per
-plan) falls partly in "rest". Prints the p50 / mean / p90 of every part over all plans and
-the same parts averaged over the plans at or above the p90 of the total (the tail), the
-iterations and the starting working set's size (``start``).
+What it shows: for every ``plan`` call of the preset's closed loops (seeds 1, 1000, 1001 in one
+process, the robust controller, as :func:`proxops.bench.nrho.in_loop_steps`), the thread CPU
+time (``time.thread_time_ns``) of the whole call split into: DAQP's ``solve`` (the C active-set
+iterations, and the factorization of the starting working set), DAQP's ``update`` (new vectors
+and starting working set into the workspace: the LDP refresh ``d = b + M v``), the tightening
+(:meth:`~proxops.control.chance.tightening.CompactRows.tightening`), the mirrored start's
+prediction (impulsive), and the rest (the Python around: the vectors, the post-solve row check,
+the working-set bookkeeping, the plan object). Each timer is a wrapper around the named call;
+the timers' own cost (``thread_time_ns`` is a system call here, ~3 us; ~10 per plan) falls
+partly in "rest". Prints the p50 / mean / p90 of every part over all plans and the same parts
+averaged over the plans at or above the p90 of the total (the tail), the iterations and the
+starting working set's size (``start``).
 
 ``--replay`` records the programs of those closed loops once, then re-plans them in order
 (the warm-start chain as in the loop) ``repeats`` times, under the preset and under the
