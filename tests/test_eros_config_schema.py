@@ -118,7 +118,11 @@ BOUNDARIES = [
     ("navigation", "orbit_hold_damping", 0.0, -1e-12),
     ("tuning", "eta", 1.0, 1.0 + 1e-12),
     ("tuning", "q0_scale", 0.0, -1e-300),
-    ("eros", "inclination_deg", 179.0, 179.0 + 1e-9),
+    ("eros", "inclination_deg", 179.9, 180.0),  # the same rule as navigation's (QA round 8)
+    ("eros", "a_ref_km", 200.0, 200.0 + 1e-9),
+    ("navigation", "orbit_actuator_lag", 10.0, 10.0 + 1e-9),  # [0, 10] 1/s as run eros's
+    ("navigation", "actuator_lag", 10.0, 10.0 + 1e-9),
+    ("navigation", "actuator_lag", 0.0, -1e-12),
     ("eros", "a0_km", 20.0, 20.0 - 1e-9),
     ("eros", "days", 60.0, 60.0 + 1e-9),
     ("eros", "satellites", 1, 2),

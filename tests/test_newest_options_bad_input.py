@@ -75,7 +75,7 @@ CASES = [
      "mpc.los_backoff_sigmas = '3': must be a number, not a string"),
     # Eros: the orbit filter's thrust transient and process integration
     (NAV, "[navigation]\norbit_actuator_lag = -0.1\n", [],
-     "navigation.orbit_actuator_lag = -0.1: must be >= 0"),
+     "navigation.orbit_actuator_lag = -0.1: must lie in [0, 10] 1/s"),
     (NAV, '[navigation]\norbit_actuator_lag = "0.1"\n', [],
      "navigation.orbit_actuator_lag = '0.1': must be a number, not a string"),
     (NAV, "[navigation]\norbit_actuator_lag = nan\n", [],
@@ -85,7 +85,7 @@ CASES = [
     (NAV, "[filters]\norbit_process = 4\n", [],
      "filters.orbit_process = 4: must be a string"),
     (EROS, "[run]\norbit_actuator_lag = -1.0\n", [],
-     "run.orbit_actuator_lag = -1.0: must lie in [0.0, 10.0] 1/s"),
+     "run.orbit_actuator_lag = -1.0: must lie in [0, 10] 1/s"),
     (EROS, '[run]\norbit_actuator_lag = 0.1\nnavigation = "perfect"\n', [],
      "run.orbit_actuator_lag = 0.1: needs navigation = 'ukf'"),
     (EROS, '[run]\nnavigation = "perfect"\n[filters]\norbit_process = "rk4"\n', [],
@@ -119,7 +119,6 @@ def test_a_bad_newest_option_is_one_error_line_before_any_work(
 
 FLAGS = [
     (NAV, ["--orbit-actuator-lag", "abc"], "--orbit-actuator-lag = 'abc': must be a number"),
-    (NAV, ["--orbit-actuator-lag", "-1"], "--orbit-actuator-lag = -1: must be >= 0 1/s"),
     (NAV, ["--orbit-actuator-lag", "nan"],
      "--orbit-actuator-lag = nan: must be finite (no NaN or inf)"),
     (NAV, ["--orbit-process", "rk45"], "invalid choice: 'rk45' (choose from 'euler', 'rk4')"),
@@ -145,7 +144,8 @@ FLAG_FIELDS = [
     (["run", "eros", "--days", "1e5"], None,
      "--days = 100000.0: must lie in [0.001, 60.0] days (checked as run.days = 100000.0)"),
     (["run", "eros", "--a0-km", "1"], None,
-     "--a0-km = 1.0: must lie in [20.0, 200.0] km (checked as run.a0_km = 1.0)"),
+     "--a0-km = 1.0: must lie in [20, 200] km (outside the Brillouin sphere of NEAR15A and "
+     "the body, whose longest semi-axis is ~17.7 km) (checked as run.a0_km = 1.0)"),
     (["run", "eros-navigation", "--days", "1e5"], None,
      "--days = 100000.0: days * 86400 / dt_orbit"),
     (["sweep", "eros-inclination", "--inclinations", "30,200"], None,
@@ -157,7 +157,7 @@ FLAG_FIELDS = [
     (["run", "eros"], "[run]\ndays = 1e5\n", "run.days = 100000.0: must lie in [0.001, 60.0]"),
     # a flag typed, but the error is about another value: the field stays
     (["run", "eros", "--days", "2"], "[run]\na0_km = 1.0\n",
-     "run.a0_km = 1.0: must lie in [20.0, 200.0] km"),
+     "run.a0_km = 1.0: must lie in [20, 200] km"),
 ]
 
 

@@ -328,10 +328,8 @@ def test_a_bound_in_metres_says_so(capsys) -> None:
     typed in km is refused with the unit of the bound, before any work."""
     from proxops.cli import main
 
-    with pytest.raises(SystemExit) as exc:
-        main(["run", "eros-navigation", "--radius", "34"])
-    assert exc.value.code == 2
-    assert "--radius = 34: must be >= 20000 m" in capsys.readouterr().err
+    assert main(["run", "eros-navigation", "--radius", "34"]) == 2
+    assert "--radius = 34.0: must lie in [20000, 200000] m" in capsys.readouterr().err
 
 
 def test_eros_innovation_histograms_label_both_axes(monkeypatch, tmp_path) -> None:

@@ -76,8 +76,21 @@ def require_in_range(
     return arr
 
 
-def require_choice(field: str, value: Any, choices: tuple[str, ...] | list[str]) -> str:
-    """Return ``value`` if it is one of ``choices``."""
+def require_choice(field: str, value: Any, choices: tuple[str, ...] | list[str], *,
+                   separators_alike: bool = False) -> str:
+    """Return ``value`` if it is one of ``choices``.
+
+    With ``separators_alike``, ``-`` and ``_`` are the same letter (``per-run`` is
+    ``per_run``) and the choice is returned as ``choices`` spells it: for a field that two
+    scenario files share (``[mishaps] misalignment_draw`` of NRHO and rendezvous), so that
+    either file takes the other's spelling.
+    """
+    if separators_alike and isinstance(value, str):
+        found = [c for c in choices if c.replace("-", "_") == value.replace("-", "_")]
+        if found:
+            return found[0]
+        raise InputError(field, value, f"must be one of {', '.join(map(str, choices))} "
+                         "(- and _ alike)")
     if value not in choices:
         raise InputError(field, value, f"must be one of {', '.join(map(str, choices))}")
     return str(value)

@@ -28,11 +28,14 @@ def register(verbs) -> None:
     p.add_argument("--config", default=None,
                    help="scenario TOML: [navigation], [filters] tables (see "
                    "proxops.scenarios.eros.scenario_file); flags given override it")
-    p.add_argument("--inclination", type=number("--inclination", ge=0.0, lt=180.0), default=None,
-                   help="initial inclination i0 [deg] (default 90; thesis: 30, 60, 90, 120, 150)")
-    p.add_argument("--days", type=number("--days", gt=0.0), default=None,
+    # a flag of a NavigationConfig field is only parsed as a number here: its bounds are the
+    # field's one rule (proxops.scenarios.eros.config), reported under the flag by cli.main
+    p.add_argument("--inclination", type=number("--inclination"), default=None,
+                   help="initial inclination i0 [deg] in [0, 180) (default 90; thesis: 30, 60, "
+                   "90, 120, 150)")
+    p.add_argument("--days", type=number("--days"), default=None,
                    help="simulated days (thesis 14)")
-    p.add_argument("--radius", type=number("--radius", ge=20e3, le=200e3, unit="m"), default=None,
+    p.add_argument("--radius", type=number("--radius"), default=None,
                    help="orbit radius [m] (thesis 34 km; 20 to 200 km, outside the body)")
     p.add_argument("--seed", type=count("--seed", 0), default=None,
                    help="random seed (sensors, landmarks, initial errors; default 1)")
@@ -64,10 +67,10 @@ def register(verbs) -> None:
                    help="orbit filter's process integration over its 36-s step: euler "
                    "(default, the thesis's (6.13): the field at the step's start) or rk4 (the "
                    "field rotating within the step); docs/RESULTS.md, S22")
-    p.add_argument("--orbit-actuator-lag", type=number("--orbit-actuator-lag", ge=0.0,
-                                                       unit="1/s"), default=None,
-                   help="rate [1/s] of the thrust transient (2.63) the orbit filter models "
-                   "(default 0: the command itself; the truth's is 0.1); docs/RESULTS.md, S22")
+    p.add_argument("--orbit-actuator-lag", type=number("--orbit-actuator-lag"), default=None,
+                   help="rate [1/s] in [0, 10] of the thrust transient (2.63) the orbit filter "
+                   "models (default 0: the command itself; the truth's is 0.1); "
+                   "docs/RESULTS.md, S22")
     p.add_argument("--orbit-filter-degree", type=count("--orbit-filter-degree", 2, 15),
                    default=None,
                    help="degree n of the orbit filter's estimated field (default 4, the "

@@ -29,21 +29,23 @@ def register(verbs) -> None:
     p.add_argument("--config", default=None,
                    help="scenario TOML: [run], [mpc], [filters] tables (see "
                    "proxops.scenarios.eros.scenario_file); flags given override it")
-    p.add_argument("--inclination", type=number("--inclination", ge=0.0, lt=180.0),
-                   default=None, help="i0 [deg] (default 90)")
-    p.add_argument("--a0-km", type=number("--a0-km", gt=0.0), default=None,
-                   help="initial radius [km] (34)")
+    # a flag of an ErosRunConfig field is only parsed as a number here: its bounds are the
+    # field's one rule (proxops.scenarios.eros.config), reported under the flag by cli.main
+    p.add_argument("--inclination", type=number("--inclination"),
+                   default=None, help="i0 [deg] in [0, 180) (default 90)")
+    p.add_argument("--a0-km", type=number("--a0-km"), default=None,
+                   help="initial radius [km] in [20, 200] (34)")
     p.add_argument("--controller", default=None, choices=("learning", "keplerian"),
                    help="learning (default) | keplerian")
     p.add_argument("--out-of-plane", default=None, choices=("nullified", "free"),
                    help="nullified (default) | free")
-    p.add_argument("--days", type=number("--days", gt=0.0), default=None,
-                   help="simulated days (14)")
+    p.add_argument("--days", type=number("--days"), default=None,
+                   help="simulated days in [0.001, 60] (14)")
     p.add_argument("--satellites", type=int, default=None, choices=(1, 3, 6, 9),
                    help="1 | 3 | 6 | 9 (constellations of notes 4.9; need --navigation ukf)")
     p.add_argument("--navigation", default=None, choices=("perfect", "ukf"),
                    help="perfect (default) | ukf (the thesis's two UKFs)")
-    p.add_argument("--torque-unit", type=number("--torque-unit", gt=0.0), default=None,
+    p.add_argument("--torque-unit", type=number("--torque-unit"), default=None,
                    help="attitude QP torque unit [N m] (notes P21; default 1 = SI)")
     p.add_argument("--solver", default=None, choices=("daqp", "osqp"),
                    help="daqp (default) | osqp")

@@ -69,8 +69,8 @@ def register(verbs) -> None:
     p.set_defaults(func=_design)
 
     p = verbs.add("bench", "beam", "beam force/torque kernels against a numpy baseline")
-    p.add_argument("--repeats", type=count("--repeats", 0), default=0,
-                   help="timing repeats (0: default)")
+    p.add_argument("--repeats", type=count("--repeats"), default=None,
+                   help="timed repetitions (default: the benchmark's, 300)")
     _bench_common(p)
     p.set_defaults(func=_bench_beam)
     p = verbs.add("bench", "qp", "the robust MPC's QP on DAQP, OSQP and Clarabel")
@@ -172,7 +172,7 @@ def _bench_beam(args: argparse.Namespace) -> int:
     check_output_file(args.output)
     note = status_line("bench beam")
     note("timing the kernels and the numpy baseline (~10-30 s)")
-    kw = {"repeats": args.repeats} if args.repeats else {}
+    kw = {"repeats": args.repeats} if args.repeats is not None else {}
     return print_bench(run(**kw, note=None if args.quiet else note), args.output)
 
 

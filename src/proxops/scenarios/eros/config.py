@@ -15,7 +15,45 @@ _PLATES = 1708
 _MAX_ORBIT_STEPS = 1e7
 """Orbit-filter steps of one run at most (14 days at 36 s are 33600)."""
 
-__all__ = ["NavigationConfig"]
+__all__ = ["NavigationConfig", "require_inclination", "require_orbit_radius",
+           "require_transient_rate"]
+
+# The rules of the fields that ``run eros`` ([run], ErosRunConfig), ``run eros-navigation``
+# ([navigation], NavigationConfig) and their flags share: stated once here, so that one
+# quantity takes the same values (and gives the same message) in every command.
+ORBIT_RADIUS_KM = (20.0, 200.0)
+"""Initial / reference orbit radius [km]: outside the Brillouin sphere of NEAR15A and the body
+(longest semi-axis ~17.7 km), at most 200 km."""
+TRANSIENT_RATE_MAX = 10.0
+"""Largest rate tau [1/s] of a first-order actuator transient (thesis (2.63)) a filter may
+model: 10 1/s is a 0.1-s lag, nothing within a 3.6-s or 36-s step (the truth's is 0.1)."""
+
+
+def require_inclination(field: str, value: float) -> float:
+    """An Eros orbit's initial inclination [deg]: in [0, 180) (MEE are singular at 180)."""
+    if not 0.0 <= value < 180.0:
+        raise InputError(field, value, "must lie in [0, 180) deg (MEE are singular at 180)")
+    return value
+
+
+def require_orbit_radius(field: str, value: float, unit: str = "km") -> float:
+    """An Eros orbit radius in ``unit`` (``"km"`` or ``"m"``): in :data:`ORBIT_RADIUS_KM`."""
+    scale = {"km": 1.0, "m": 1e3}[unit]
+    lo, hi = (scale * b for b in ORBIT_RADIUS_KM)
+    if not lo <= value <= hi:
+        raise InputError(field, value, f"must lie in [{lo:g}, {hi:g}] {unit} (outside the "
+                         "Brillouin sphere of NEAR15A and the body, whose longest semi-axis "
+                         "is ~17.7 km)")
+    return value
+
+
+def require_transient_rate(field: str, value: float) -> float:
+    """The rate tau [1/s] of an actuator transient (2.63) a filter models: in [0, 10] 1/s
+    (0: the command itself)."""
+    if not 0.0 <= value <= TRANSIENT_RATE_MAX:
+        raise InputError(field, value, f"must lie in [0, {TRANSIENT_RATE_MAX:g}] 1/s (0: the "
+                         "command itself; the truth's rate is 0.1)")
+    return value
 
 
 @dataclass(frozen=True)
@@ -108,15 +146,8 @@ class NavigationConfig:
                 continue
             object.__setattr__(self, f.name,
                                check_field_type(f.name, getattr(self, f.name), f.default))
-        if not 0.0 <= self.inclination_deg < 180.0:
-            raise InputError("inclination_deg", self.inclination_deg,
-                             "must be in [0, 180) (MEE are singular at 180)")
-        require_positive("radius_m", self.radius_m)
-        if not 20e3 <= self.radius_m <= 200e3:
-            raise InputError("radius_m", self.radius_m,
-                             "must lie in [20, 200] km (outside the Brillouin sphere of NEAR15A "
-                             "and the body, whose longest semi-axis is ~17.7 km; 200 km as "
-                             "run eros)")
+        require_inclination("inclination_deg", self.inclination_deg)
+        require_orbit_radius("radius_m", self.radius_m, "m")
         require_positive("days", self.days)
         require_positive("dt_attitude", self.dt_attitude)
         if self.attitude_steps_per_orbit_step < 1:
@@ -155,10 +186,11 @@ class NavigationConfig:
                              "orbit-filter step and held: 2 pi dt / period <= 0.31 keeps the "
                              "sampled loop near its design)")
         for name in ("pd_damping", "orbit_hold_damping", "initial_position_error_m",
-                     "initial_attitude_error_deg", "actuator_lag",
-                     "orbit_actuator_lag"):
+                     "initial_attitude_error_deg"):
             if getattr(self, name) < 0.0:
                 raise InputError(name, getattr(self, name), "must be >= 0")
+        for name in ("actuator_lag", "orbit_actuator_lag"):
+            require_transient_rate(name, getattr(self, name))
         if not 0.0 < self.truth_rtol <= 1e-6:
             raise InputError("truth_rtol", self.truth_rtol, "must lie in (0, 1e-6]")
         if self.seed < 0:

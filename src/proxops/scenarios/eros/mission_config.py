@@ -6,6 +6,11 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from proxops.scenarios.eros.config import (
+    require_inclination,
+    require_orbit_radius,
+    require_transient_rate,
+)
 from proxops.scenarios.scenario_file import check_field_type
 from proxops.validation import InputError, require_choice, require_in_range, require_positive
 
@@ -77,9 +82,9 @@ class ErosRunConfig:
                 continue
             object.__setattr__(self, f.name,
                                check_field_type(f.name, getattr(self, f.name), f.default))
-        require_in_range("inclination_deg", self.inclination_deg, 0.0, 179.0, units="deg")
-        require_in_range("a0_km", self.a0_km, 20.0, 200.0, units="km")
-        require_in_range("a_ref_km", self.a_ref_km, 20.0, 200.0, units="km")
+        require_inclination("inclination_deg", self.inclination_deg)
+        require_orbit_radius("a0_km", self.a0_km)
+        require_orbit_radius("a_ref_km", self.a_ref_km)
         require_choice("controller", self.controller, ("learning", "keplerian"))
         require_choice("out_of_plane", self.out_of_plane, ("nullified", "free"))
         require_in_range("days", self.days, 1e-3, 60.0, units="days")
@@ -94,7 +99,7 @@ class ErosRunConfig:
         require_choice("attitude_frame", self.attitude_frame, ("estimate", "reference"))
         if self.seed < 0:
             raise InputError("seed", self.seed, "must be an integer >= 0")
-        require_in_range("orbit_actuator_lag", self.orbit_actuator_lag, 0.0, 10.0, units="1/s")
+        require_transient_rate("orbit_actuator_lag", self.orbit_actuator_lag)
         if self.orbit_actuator_lag and self.navigation != "ukf":
             raise InputError("orbit_actuator_lag", self.orbit_actuator_lag,
                              "needs navigation = 'ukf' (a setting of the orbit filter)")

@@ -26,8 +26,9 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from proxops.astro.atmosphere.registry import ATMOSPHERE_NAMES
 from proxops.scenarios.scenario_file import build_table, layered_config, merge_tables
-from proxops.validation import InputError
+from proxops.validation import InputError, require_choice
 
 __all__ = [
     "CONTROLLERS",
@@ -45,7 +46,8 @@ PRESETS = tuple(sorted(p.stem for p in PRESET_DIR.glob("*.toml")))
 CONTROLLERS = ("event", "event-reactive", "global", "global-30")
 """Hovering controllers of thesis Sec. 5.6.2: event-based nominal and highly reactive, the
 periodic global stable controller with ``tau_I`` = ``controller.tau_i_deg`` (5 deg) or 30 deg."""
-ATMOSPHERES = ("us76", "exponential", "nrlmsis")
+ATMOSPHERES = ATMOSPHERE_NAMES
+"""The atmosphere models (the registry's names, as IBS takes them)."""
 ANOMALIES = ("auto", "osculating", "latitude")
 APPROACH_PLANS = ("limits", "thesis")
 
@@ -122,8 +124,7 @@ class HoverParameters:
         for name in ("use_j2", "use_drag"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "must be true or false")
-        if self.atmosphere not in ATMOSPHERES:
-            raise InputError("atmosphere", self.atmosphere, f"must be one of {ATMOSPHERES}")
+        require_choice("atmosphere", self.atmosphere, ATMOSPHERES)
         e0 = _num("e0", self.e0)
         if not 0.0 <= e0 <= 0.9:
             raise InputError("e0", self.e0, "must lie in [0, 0.9]")

@@ -20,7 +20,7 @@ from proxops.control.chance.continuous import ContinuousMpcSettings
 from proxops.control.chance.impulsive import ImpulsiveMpcSettings
 from proxops.scenarios.scenario_file import build_table, layered_config
 from proxops.sets.los_cone import LosCone
-from proxops.validation import InputError
+from proxops.validation import InputError, require_choice
 
 __all__ = ["PRESETS", "NrhoScenario", "load_scenario", "scenario_from_dict"]
 
@@ -189,6 +189,10 @@ class ControllerSection:
         return self._settings(ContinuousMpcSettings)
 
 
+MISALIGNMENT_DRAWS = ("same", "per-run", "per-impulse")
+"""``[mishaps] misalignment_draw`` (``-`` and ``_`` alike, as the rendezvous file's)."""
+
+
 @dataclass(frozen=True)
 class MishapSection:
     """Mishaps (thesis Tables 4.2 / 4.3). The additive terms are in m/s for impulses and in
@@ -208,9 +212,9 @@ class MishapSection:
     enabled: bool = True
 
     def __post_init__(self) -> None:
-        if self.misalignment_draw not in ("same", "per-run", "per-impulse"):
-            raise InputError("misalignment_draw", self.misalignment_draw,
-                             "must be same, per-run or per-impulse")
+        object.__setattr__(self, "misalignment_draw", require_choice(  # as rendezvous takes it
+            "misalignment_draw", self.misalignment_draw, MISALIGNMENT_DRAWS,
+            separators_alike=True))
         _len("misalignment_bias_deg", self.misalignment_bias_deg)
         _nonneg(self, ("misalignment_sigma_deg", "scale_error_sigma",
                        "additive_bias_halfwidth_m_s", "additive_sigma_m_s"))

@@ -26,7 +26,7 @@ from proxops.control.flatness.mpc import FlatnessMpc
 from proxops.control.flatness.problem import RendezvousProblem
 from proxops.control.flatness.warm_start import Plan
 from proxops.sim.truth.rendezvous import RendezvousTruth
-from proxops.validation import InputError
+from proxops.validation import InputError, require_choice
 
 __all__ = ["Mishaps", "attitude_error", "run_closed_loop"]
 
@@ -48,9 +48,9 @@ class Mishaps:
         if self.level_spread_is not in ("variance", "std"):
             raise InputError("mishaps.level_spread_is", self.level_spread_is,
                              "must be 'variance' or 'std'")
-        if self.misalignment_draw not in ("per_impulse", "per_run"):
-            raise InputError("mishaps.misalignment_draw", self.misalignment_draw,
-                             "must be 'per_impulse' or 'per_run'")
+        object.__setattr__(self, "misalignment_draw", require_choice(  # as NRHO takes it
+            "mishaps.misalignment_draw", self.misalignment_draw, ("per_impulse", "per_run"),
+            separators_alike=True))
         if self.level_spread < 0 or min(self.misalignment_std_deg) < 0:
             raise InputError("mishaps", self, "spreads must be >= 0")
 
