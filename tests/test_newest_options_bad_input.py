@@ -94,6 +94,68 @@ CASES = [
      "filters.orbit_process = 'RK4': must be one of euler, rk4"),
     (["sweep", "eros-insertion"], '[filters]\norbit_process = "rk2"\n', [],
      "filters.orbit_process = 'rk2': must be one of euler, rk4"),
+    # QA round 8: the options of sessions 9-10, as a newcomer mistypes them
+    # rendezvous [mpc] terminal_attitude (cost | pinned | at_rest)
+    (RDV, '[mpc]\nterminal_attitude = "Pinned"\n', [],
+     "mpc.terminal_attitude = 'Pinned': must be 'cost', 'pinned' or 'at_rest'"),
+    (RDV, "[mpc]\nterminal_attitude = 1\n", [],
+     "mpc.terminal_attitude = 1: must be a string, not an integer"),
+    (RDV, "[mpc]\nterminal_attitude = true\n", [],
+     "mpc.terminal_attitude = True: must be a string, not a boolean"),
+    (RDV, '[mpc]\nterminal_atitude = "pinned"\n', [],
+     "mpc.terminal_atitude = 'pinned': is not a known mpc option (known: "),
+    (RDV, None, ["--set", "mpc.terminal_attitude=at-rest"],
+     "mpc.terminal_attitude = 'at-rest': must be 'cost', 'pinned' or 'at_rest'"),
+    (RDV, None, ["--set", "mpc.terminal_attitude=[1]"],
+     "mpc.terminal_attitude = [1]: must be a string, not a list"),
+    (["sweep", "rendezvous-mc", "--vehicle", "cargo", "--runs", "2"],
+     '[mpc]\nterminal_attitude = "held"\n', [],
+     "mpc.terminal_attitude = 'held': must be 'cost', 'pinned' or 'at_rest'"),
+    # Eros: the orbit filter's degree and the attitude filter's torque degree in a file
+    (NAV, "[navigation]\nn_orbit_filter = 16\n", [],
+     "navigation.n_orbit_filter = 16: must be an integer in [2, 15]"),
+    (NAV, "[navigation]\nn_orbit_filter = 5.0\n", [],
+     "navigation.n_orbit_filter = 5.0: must be an integer"),
+    (NAV, '[navigation]\nn_orbit_filter = "5"\n', [],
+     "navigation.n_orbit_filter = '5': must be an integer"),
+    (NAV, "[navigation]\norbit_filter_degree = 5\n", [],  # the flag's name as a file key
+     "navigation.orbit_filter_degree = 5: is not a navigation setting (known: "),
+    (NAV, "[navigation]\nattitude_torque_degree = 1\n", [],
+     "navigation.attitude_torque_degree = 1: must be an integer in [2, 15] (used up to "
+     "n_orbit_filter)"),
+    (NAV, "[navigation]\nattitude_torque_degree = false\n", [],
+     "navigation.attitude_torque_degree = False: must be an integer"),
+    (EROS, "[run]\nn_orbit_filter = 5\n", [],  # a setting of run eros-navigation only
+     "run.n_orbit_filter = 5: is not a run setting (known: "),
+    # IBS target_attitude_source, spelled otherwise or in the wrong table
+    (IBS, '[parameters]\ntarget_attitude_source = "Estimated"\n', [],
+     "parameters.target_attitude_source = 'Estimated': must be one of truth, estimated"),
+    (IBS, '[parameters]\ntarget_attitude_source = ""\n', [],
+     "parameters.target_attitude_source = '': must be one of truth, estimated"),
+    (IBS, '[parameters]\ntarget_attitude_source = ["truth"]\n', [],
+     "parameters.target_attitude_source = ['truth']: must be a string, not a list"),
+    (IBS, '[parameters]\ntarget_attitude_sources = "truth"\n', [],
+     "parameters.target_attitude_sources = 'truth': is not a parameters setting (known: "),
+    (IBS, '[simulation]\ntarget_attitude_source = "estimated"\n', [],
+     "simulation.target_attitude_source = 'estimated': is not a simulation setting (known: "),
+    (["sweep", "ibs-roa", "--points", "1", "--orbits", "0.1"],
+     '[parameters]\ntarget_attitude_source = "EKF"\n', [],
+     "parameters.target_attitude_source = 'EKF': must be one of truth, estimated"),
+    # NRHO infeasible_action, spelled otherwise or mistyped
+    (NRHO, '[controller]\ninfeasible_action = "Zero"\n', [],
+     "controller.infeasible_action = 'Zero': must be one of previous-plan, zero, "
+     "least-violation"),
+    (NRHO, '[controller]\ninfeasible_action = "least_violation"\n', [],
+     "controller.infeasible_action = 'least_violation': must be one of previous-plan, zero, "
+     "least-violation"),
+    (NRHO, '[controller]\ninfeasible_action = ["zero"]\n', [],
+     "controller.infeasible_action = ['zero']: must be a string, not a list"),
+    (NRHO, '[controller]\ninfeasible_actions = "zero"\n', [],
+     "controller.infeasible_actions = 'zero': is not a controller setting (known: "),
+    (["sweep", "nrho-mc", "--actuation", "continuous", "--runs", "2"],
+     '[controller]\ninfeasible_action = "retry"\n', [],
+     "controller.infeasible_action = 'retry': must be one of previous-plan, zero, "
+     "least-violation"),
 ]
 
 
@@ -122,6 +184,19 @@ FLAGS = [
     (NAV, ["--orbit-actuator-lag", "nan"],
      "--orbit-actuator-lag = nan: must be finite (no NaN or inf)"),
     (NAV, ["--orbit-process", "rk45"], "invalid choice: 'rk45' (choose from 'euler', 'rk4')"),
+    # QA round 8: the degrees of sessions 9-10
+    (NAV, ["--orbit-filter-degree", "abc"], "--orbit-filter-degree = 'abc': must be an integer"),
+    (NAV, ["--orbit-filter-degree", "4.5"], "--orbit-filter-degree = '4.5': must be an integer"),
+    (NAV, ["--orbit-filter-degree", "1"], "--orbit-filter-degree = 1: must be an integer >= 2"),
+    (NAV, ["--orbit-filter-degree", "16"],
+     "--orbit-filter-degree = 16: must be an integer <= 15"),
+    (NAV, ["--attitude-torque-degree", "x"],
+     "--attitude-torque-degree = 'x': must be an integer"),
+    (NAV, ["--attitude-torque-degree", "1"],
+     "--attitude-torque-degree = 1: must be an integer >= 2"),
+    (NAV, ["--attitude-torque-degree", "16"],
+     "--attitude-torque-degree = 16: must be an integer <= 15"),
+    (NAV, ["--orbit-filter-degree"], "expected one argument"),
 ]
 
 

@@ -116,8 +116,9 @@ def check_field_type(field: str, value: Any, default: Any) -> Any:
 
 
 def _type_name(v: Any) -> str:
-    return {bool: "a boolean", str: "a string", list: "a list", dict: "a table",
-            tuple: "a list"}.get(type(v), f"a {type(v).__name__}")
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "a list", dict: "a table", tuple: "a list"}.get(type(v),
+                                                                  f"a {type(v).__name__}")
 
 
 def build_table(cls: type[T], data: Mapping[str, Any], prefix: str) -> T:
