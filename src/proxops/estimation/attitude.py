@@ -191,6 +191,27 @@ def _deriv_into(qd: np.ndarray, wd: np.ndarray, q: np.ndarray, w: np.ndarray, d:
 
 
 @nb.njit(cache=True)
+def _inputs_into(f_out: np.ndarray, m_out: np.ndarray, f_i0: np.ndarray, m_i0: np.ndarray,
+                 axis: np.ndarray, rate: float, t: float) -> None:
+    """The force and torque at time ``t`` (turned with the frame by ``rate t`` about
+    ``axis``, :func:`_turn_into`) into ``f_out`` / ``m_out``: one sine and cosine for both."""
+    a = rate * t
+    c, s = math.cos(a), math.sin(a)
+    _turn_into(f_out, f_i0, axis, rate, c, s)
+    _turn_into(m_out, m_i0, axis, rate, c, s)
+
+
+@nb.njit(cache=True)
+def _stage_into(qs: np.ndarray, ws: np.ndarray, q: np.ndarray, w: np.ndarray, hk: float,
+                kq: np.ndarray, kw: np.ndarray) -> None:
+    """An RK4 stage's state ``(q + hk kq, w + hk kw)`` into ``qs`` (4) / ``ws`` (3)."""
+    for i in range(4):
+        qs[i] = q[i] + hk * kq[i]
+    for i in range(3):
+        ws[i] = w[i] + hk * kw[i]
+
+
+@nb.njit(cache=True)
 def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, omega_f,
              cov_step):
     """Propagate the estimate and covariance over ``dt`` (module docstring): RK4 sub-steps
@@ -229,34 +250,16 @@ def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, ome
         m = min(per_cov, n_sub - j)
         hc = m * h
         for _ in range(m):  # RK4 on (q, omega), eqs. of the module docstring
-            t0 = j * h
-            a = rate * t0  # the inputs at the sub-step's start, middle and end
-            c, s = math.cos(a), math.sin(a)
-            _turn_into(f_s, f_i0, axis, rate, c, s)
-            _turn_into(m_s, m_i0, axis, rate, c, s)
-            a = rate * (t0 + 0.5 * h)
-            c, s = math.cos(a), math.sin(a)
-            _turn_into(f_m, f_i0, axis, rate, c, s)
-            _turn_into(m_m, m_i0, axis, rate, c, s)
-            a = rate * (t0 + h)
-            c, s = math.cos(a), math.sin(a)
-            _turn_into(f_e, f_i0, axis, rate, c, s)
-            _turn_into(m_e, m_i0, axis, rate, c, s)
+            t0 = j * h  # the inputs at the sub-step's start, middle and end
+            _inputs_into(f_s, m_s, f_i0, m_i0, axis, rate, t0)
+            _inputs_into(f_m, m_m, f_i0, m_i0, axis, rate, t0 + 0.5 * h)
+            _inputs_into(f_e, m_e, f_i0, m_i0, axis, rate, t0 + h)
             _deriv_into(k1q, k1w, q, w, d, inertia, f_s, m_s)
-            for i in range(4):
-                qs[i] = q[i] + h2 * k1q[i]
-            for i in range(3):
-                ws[i] = w[i] + h2 * k1w[i]
+            _stage_into(qs, ws, q, w, h2, k1q, k1w)
             _deriv_into(k2q, k2w, qs, ws, d, inertia, f_m, m_m)
-            for i in range(4):
-                qs[i] = q[i] + h2 * k2q[i]
-            for i in range(3):
-                ws[i] = w[i] + h2 * k2w[i]
+            _stage_into(qs, ws, q, w, h2, k2q, k2w)
             _deriv_into(k3q, k3w, qs, ws, d, inertia, f_m, m_m)
-            for i in range(4):
-                qs[i] = q[i] + h * k3q[i]
-            for i in range(3):
-                ws[i] = w[i] + h * k3w[i]
+            _stage_into(qs, ws, q, w, h, k3q, k3w)
             _deriv_into(k4q, k4w, qs, ws, d, inertia, f_e, m_e)
             for i in range(4):
                 q[i] = q[i] + h6 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
@@ -268,10 +271,7 @@ def _predict(q, w, d, P, inertia, f_i0, m_i0, dt, max_step, q_torque, q_com, ome
             j += 1
         # covariance: Phi = I + A + A^2 / 2 + A^3 / 6 with A = (F_0 + F_1) hc / 2, the mean
         # of the Jacobians at the step's ends (the body turns under the force meanwhile)
-        a = rate * (j * h)
-        c, s = math.cos(a), math.sin(a)
-        _turn_into(f_e, f_i0, axis, rate, c, s)
-        _turn_into(m_e, m_i0, axis, rate, c, s)
+        _inputs_into(f_e, m_e, f_i0, m_i0, axis, rate, j * h)
         F1 = _jacobian(q, w, d, inertia, f_e, m_e)
         Fh = (0.5 * hc) * (F0 + F1)
         F2 = Fh @ Fh
