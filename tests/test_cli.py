@@ -64,6 +64,7 @@ BAD = [
     (["bench", "mission", "--days", "-1"], "--days = -1"),
     (["bench", "qp", "--n-states", "0"], "--n-states = 0"),
     (["bench", "beam", "--repeats", "-1"], "--repeats = -1"),
+    (["bench", "beam", "--repeats", "0"], "--repeats = 0: must be an integer >= 1"),
     (["beam", "--position", "0", "nan", "0", "--dcm", *"100010001"], "--position = nan"),
     (["beam", "--position", "1e200", "-12", "0", "--dcm", *"100010001"],
      "--position = 1e200: must be <= 1e+06"),

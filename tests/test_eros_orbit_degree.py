@@ -195,23 +195,15 @@ def test_degree_option_validation_and_cli_flag(tmp_path, capsys, monkeypatch):
             NavigationConfig(n_orbit_filter=bad)
     with pytest.raises(InputError, match="n_orbit_filter"):
         NavigationConfig(n_orbit_filter=5.0)
+    from eros_cli_capture import navigation_config_of
     from proxops.cli import main
-    from proxops.scenarios import eros as eros_pkg
 
-    seen = {}
-
-    def fake_run(cfg, out, quiet=False):
-        seen["cfg"] = cfg
-        raise SystemExit(0)
-
-    monkeypatch.setattr(eros_pkg, "run_eros_navigation", fake_run)
-    with pytest.raises(SystemExit):
-        main(["run", "eros-navigation", "--orbit-filter-degree", "6", "--attitude-torque-degree",
-              "5", "--quiet", "--out", str(tmp_path / "a")])
-    assert (seen["cfg"].n_orbit_filter, seen["cfg"].attitude_torque_degree) == (6, 5)
-    with pytest.raises(SystemExit):
-        main(["run", "eros-navigation", "--quiet", "--out", str(tmp_path / "b")])
-    assert (seen["cfg"].n_orbit_filter, seen["cfg"].attitude_torque_degree) == (4, 4)
+    config_of = navigation_config_of(monkeypatch)
+    cfg = config_of(["run", "eros-navigation", "--orbit-filter-degree", "6",
+                     "--attitude-torque-degree", "5", "--quiet", "--out", str(tmp_path / "a")])
+    assert (cfg.n_orbit_filter, cfg.attitude_torque_degree) == (6, 5)
+    cfg = config_of(["run", "eros-navigation", "--quiet", "--out", str(tmp_path / "b")])
+    assert (cfg.n_orbit_filter, cfg.attitude_torque_degree) == (4, 4)
     with pytest.raises(SystemExit) as exc:
         main(["run", "eros-navigation", "--orbit-filter-degree", "16", "--quiet",
               "--out", str(tmp_path / "c")])

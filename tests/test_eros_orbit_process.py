@@ -115,25 +115,16 @@ def test_cli_orbit_options_reach_the_config(tmp_path, capsys, monkeypatch):
     """``--orbit-process`` / ``--orbit-actuator-lag`` of ``run eros-navigation`` set the
     config the run receives (defaults unchanged without them); a wrong value stops before any
     work with the option named."""
+    from eros_cli_capture import navigation_config_of
     from proxops.cli import main
-    from proxops.scenarios import eros as eros_pkg
 
-    seen = {}
-
-    def fake_run(cfg, out, quiet=False):
-        seen["cfg"] = cfg
-        raise SystemExit(0)
-
-    monkeypatch.setattr(eros_pkg, "run_eros_navigation", fake_run)
-    with pytest.raises(SystemExit):
-        main(["run", "eros-navigation", "--orbit-process", "rk4", "--orbit-actuator-lag", "0.1",
-              "--quiet", "--out", str(tmp_path / "a")])
-    assert seen["cfg"].tuning.orbit_process == "rk4" and seen["cfg"].orbit_actuator_lag == 0.1
-    with pytest.raises(SystemExit):
-        main(["run", "eros-navigation", "--quiet", "--out", str(tmp_path / "b")])
-    assert seen["cfg"].tuning.orbit_process == "euler" and seen["cfg"].orbit_actuator_lag == 0.0
-    with pytest.raises(SystemExit) as exc:
-        main(["run", "eros-navigation", "--orbit-actuator-lag", "-1", "--quiet",
-              "--out", str(tmp_path / "c")])
-    assert exc.value.code == 2 and "--orbit-actuator-lag = -1: must be >= 0" in \
-        capsys.readouterr().err
+    config_of = navigation_config_of(monkeypatch)
+    cfg = config_of(["run", "eros-navigation", "--orbit-process", "rk4", "--orbit-actuator-lag",
+                     "0.1", "--quiet", "--out", str(tmp_path / "a")])
+    assert cfg.tuning.orbit_process == "rk4" and cfg.orbit_actuator_lag == 0.1
+    cfg = config_of(["run", "eros-navigation", "--quiet", "--out", str(tmp_path / "b")])
+    assert cfg.tuning.orbit_process == "euler" and cfg.orbit_actuator_lag == 0.0
+    # the field's one rule ([0, 10] 1/s, as run eros's), reported under the flag
+    assert main(["run", "eros-navigation", "--orbit-actuator-lag", "-1", "--quiet",
+                 "--out", str(tmp_path / "c")]) == 2
+    assert "--orbit-actuator-lag = -1.0: must lie in [0, 10] 1/s" in capsys.readouterr().err

@@ -36,11 +36,11 @@ def test_run_eros_navigation_cli(tmp_path, capsys):
     assert ts["rate_err"].shape == (n, 3) and ts["repairs"].shape == (n, 2)
     assert np.all(np.abs(ts["rate_err"]) < 1e-5)             # rad/s: the filter tracks the rate
     assert ts["est_att_C20"].shape == (n,)
-    with pytest.raises(SystemExit) as exc:  # argparse, before any work
-        main(["run", "eros-navigation", "--inclination", "180", "--quiet",
-              "--out", str(tmp_path / "bad")])
-    assert exc.value.code == 2
-    assert "--inclination = 180: must be < 180" in capsys.readouterr().err
+    # the field's rule, before any work, reported under the flag
+    assert main(["run", "eros-navigation", "--inclination", "180", "--quiet",
+                 "--out", str(tmp_path / "bad")]) == 2
+    assert "--inclination = 180.0: must lie in [0, 180) deg" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()
     # the run-folder rule: the finished run's folder is refused before any work
     assert main(["run", "eros-navigation", "--days", "0.01", "--quiet", "--out", str(out)]) == 2
     assert "--overwrite" in capsys.readouterr().err

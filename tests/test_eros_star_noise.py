@@ -113,23 +113,15 @@ def test_star_noise_option_is_checked():
 def test_cli_filter_options_reach_the_tuning(tmp_path, capsys, monkeypatch):
     """``--adapt-orbit`` / ``--star-noise`` of ``run eros-navigation`` set the FilterTuning
     (checked on the config the run receives); a wrong choice stops before any work."""
+    from eros_cli_capture import navigation_config_of
     from proxops.cli import main
-    from proxops.scenarios import eros as eros_pkg
 
-    seen = {}
-
-    def fake_run(cfg, out, quiet=False):
-        seen["tuning"] = cfg.tuning
-        raise SystemExit(0)
-
-    monkeypatch.setattr(eros_pkg, "run_eros_navigation", fake_run)
-    with pytest.raises(SystemExit):
-        main(["run", "eros-navigation", "--adapt-orbit", "dynamics", "--star-noise", "fixed",
-              "--quiet", "--out", str(tmp_path / "a")])
-    assert seen["tuning"].adapt_orbit == "dynamics" and seen["tuning"].star_noise == "fixed"
-    with pytest.raises(SystemExit):
-        main(["run", "eros-navigation", "--quiet", "--out", str(tmp_path / "b")])
-    assert seen["tuning"] == FilterTuning()
+    config_of = navigation_config_of(monkeypatch)
+    tuning = config_of(["run", "eros-navigation", "--adapt-orbit", "dynamics", "--star-noise",
+                        "fixed", "--quiet", "--out", str(tmp_path / "a")]).tuning
+    assert tuning.adapt_orbit == "dynamics" and tuning.star_noise == "fixed"
+    assert config_of(["run", "eros-navigation", "--quiet", "--out",
+                      str(tmp_path / "b")]).tuning == FilterTuning()
     with pytest.raises(SystemExit) as exc:
         main(["run", "eros-navigation", "--star-noise", "exact", "--quiet",
               "--out", str(tmp_path / "c")])

@@ -134,3 +134,32 @@ def test_a_stored_plan_that_does_not_fit_the_command_is_refused_naming_resume(
     assert "does not match the scenario's vehicle and grid" in err[0]
     assert "(proxops sweep rendezvous-mc --vehicle lightweight --runs 2)" in err[0]
     assert called == []
+
+
+def test_a_resume_with_another_vehicle_is_refused_naming_the_vehicle(
+        tmp_path: Path, monkeypatch, capsys) -> None:
+    """A real lightweight campaign (short grid), resumed with ``--vehicle cargo``: the stored
+    plan (2 thrusters) does not fit the cargo's 10; refused before any NLP or case, one line
+    naming ``--vehicle`` (as every resume refusal names the option that differs) and the
+    plan's reason (QA round 8; before, it named only ``--resume``)."""
+    import proxops.scenarios.rendezvous.run as rdv
+    from proxops.cli import main
+
+    cfg = tmp_path / "short.toml"
+    cfg.write_text(SHORT)
+    d = tmp_path / "mc"
+    common = ["--config", str(cfg), "--runs", "1", "--workers", "1", "--quiet"]
+    assert main(["sweep", "rendezvous-mc", "--vehicle", "lightweight", *common,
+                 "--out", str(d)]) == 0
+    _kill_after_first_case(d)  # one case: its record stays, the campaign files go
+    capsys.readouterr()
+    called: list[int] = []
+    monkeypatch.setattr(rdv, "plan_mission", lambda *a, **k: called.append(1))
+    assert main(["sweep", "rendezvous-mc", "--vehicle", "cargo", *common,
+                 "--resume", str(d)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith(f"proxops: error: --vehicle = 'cargo': differs from the campaign "
+                             f"in {d}, started with --vehicle lightweight (--resume = "), err
+    assert "its stored plan" in err[0] and "does not match the scenario's vehicle" in err[0]
+    assert called == [] and not (d / "campaign.json").exists()  # no NLP, no case

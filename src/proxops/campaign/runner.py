@@ -78,7 +78,7 @@ if TYPE_CHECKING:
     import pyarrow as pa
 
 __all__ = ["CHECKPOINTS", "MANIFEST", "campaign_table", "check_resumable", "default_workers",
-           "run_campaign", "set_command", "write_campaign"]
+           "resume_refusal", "run_campaign", "set_command", "write_campaign"]
 
 CHECKPOINTS = "checkpoints"
 """Sub-folder of ``checkpoint_dir`` holding the finished cases' records."""
@@ -420,7 +420,7 @@ def _flag_difference(started: str) -> tuple[str, str | None, str | None] | None:
     return None
 
 
-def _refusal(field: str, value: Any, rule: str, campaign: Path, started: str) -> InputError:
+def resume_refusal(field: str, value: Any, rule: str, campaign: Path, started: str) -> InputError:
     """A resume's refusal: from the command line, naming the first option that differs from
     the command that started the campaign (``--cases = '4': ...``) with the runner's own
     difference in brackets; else (or when the options are the same, e.g. a scenario file
@@ -492,13 +492,13 @@ class _CaseStore:
                              f"is {doc['description']!r}: resume with the options the "
                              f"campaign was started with ({started})")
         if doc["n_cases"] != len(self.inputs):
-            raise _refusal("cases", len(self.inputs), f"the campaign in {self.campaign} has "
+            raise resume_refusal("cases", len(self.inputs), f"the campaign in {self.campaign} has "
                            f"{doc['n_cases']} cases", self.campaign, started)
         for i, (new, old) in enumerate(zip(self.hashes, doc["case_hashes"], strict=True)):
             if new != old:
                 diff = _first_difference(self.inputs[i], doc["cases"][i], f"cases[{i}]")
                 where, a, b = diff if diff is not None else (f"cases[{i}]", "?", "?")
-                raise _refusal(where, a, f"differs from the campaign in {self.campaign} "
+                raise resume_refusal(where, a, f"differs from the campaign in {self.campaign} "
                                f"({_short(b)})", self.campaign, started)
 
     def finished(self) -> dict[int, _Outcome]:

@@ -186,6 +186,7 @@ def _campaign_plan(scenario, out, resume: bool, given, quiet: bool):
     import numpy as np
 
     import proxops.scenarios.rendezvous.run as rdv
+    from proxops.campaign.runner import resume_refusal
     from proxops.sim.results import atomic_write_bytes, atomic_write_text, to_jsonable
     from proxops.validation import InputError
 
@@ -197,9 +198,10 @@ def _campaign_plan(scenario, out, resume: bool, given, quiet: bool):
             info = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
         except (InputError, OSError, ValueError) as exc:
             rule = exc.rule if isinstance(exc, InputError) else str(exc)
-            raise InputError("--resume", str(out), f"its stored plan {stored} does not fit "
-                             f"this command ({rule}): resume with the options the campaign "
-                             f"was started with ({_started(out)})") from None
+            # as every resume refusal: the option that differs from the starting command
+            # (another --vehicle), else --resume itself
+            raise resume_refusal("--resume", str(out), f"its stored plan {stored} does not "
+                                 f"fit this command ({rule})", out, _started(out)) from None
         # the NLP's own status, as the campaign recorded it (not "loaded from ...")
         plan = dataclasses.replace(plan, nlp=dataclasses.replace(
             plan.nlp, status=str(info.get("nlp_status", plan.nlp.status))))
