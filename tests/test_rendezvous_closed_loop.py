@@ -1227,3 +1227,36 @@ def test_closed_loop_with_the_final_attitude_at_rest_ends_at_sigma_f_on_the_trut
     assert r["terminal_position_error_m"] < 0.5
     assert out["cost"]["terminal_attitude_error_deg"] > 1.0
     assert out["cost"]["terminal_rate_error_deg_s"] > 0.05
+
+
+def test_clamped_refit_keeps_the_nlp_plans_rest_at_t_N_where_the_thesis_refit_gives_a_slope(small):
+    """``refit_end_slope``: shifting the NLP plan (at rest at t_N, its clamped end) onto the
+    window of step k, the thesis's refit (3.39) interpolates the node attitudes and gives t_N a
+    slope; ``clamped`` keeps ``sigma_dot(t_N) = 0``, read off the fitted spline independently
+    of the refit's rows, and still passes through every node attitude but the one after t_N,
+    with the measured start rates and rest at the window's end; the QP then solves on it."""
+    sc, plan = small
+    p = sc.problem
+    x1, att = _first_sample(p, plan)
+    assert np.abs(p.spline.evaluate(plan.c, p.N * p.dt, 1)[0]).max() < 1e-12  # NLP: at rest
+    node_sig = p.spline.evaluate(plan.c, np.arange(p.N + 1) * p.dt)  # the plan's node attitudes
+    for k in (1, 2, p.N - 1):
+        t_n = (p.N - k) * p.dt  # window time of t_N
+        free = FlatnessMpc(p, sc.mpc).shift(plan, att[1:], att[0], k=k)
+        cl_mpc = FlatnessMpc(p, replace(sc.mpc, refit_end_slope="clamped"))
+        clamped = cl_mpc.shift(plan, att[1:], att[0], k=k)
+        assert np.abs(p.spline.evaluate(free.c, t_n, 1)[0]).max() > 1e-5, k
+        assert np.abs(p.spline.evaluate(clamped.c, t_n, 1)[0]).max() < 1e-12, k
+        want = np.vstack([att[0], node_sig[2:], np.tile(p.sigmaf, (1, 1))])  # shifted nodes
+        got = p.spline.evaluate(clamped.c, np.arange(p.N + 1) * p.dt)
+        keep = np.arange(p.N + 1) != p.N - k + 1
+        assert np.abs(got[keep] - want[keep]).max() < 1e-10, k
+        for order, v in ((1, att[1]), (2, att[2])):
+            assert np.abs(p.spline.evaluate(clamped.c, 0.0, order)[0] - v).max() < 1e-10
+            assert np.abs(p.spline.evaluate(clamped.c, p.N * p.dt, order)[0]).max() < 1e-12
+    st = cl_mpc.step(1, x1, att, cl_mpc.shift(plan, att[1:], att[0], k=1))
+    assert st.ok and st.status == "optimal"
+    with pytest.raises(InputError, match="refit_end_slope"):
+        replace(sc.mpc, refit_end_slope="hermite")
+    with pytest.raises(InputError, match="'k'|k = "):
+        cl_mpc.shift(plan, att[1:], att[0])

@@ -217,6 +217,16 @@ class MpcSettings:
     soften them). Measured (docs/RESULTS.md, ninth session): the cargo's terminal attitude
     error follows the impulse fired at t_N (the QP turns the body by ~90 deg per m/s of it)."""
 
+    refit_end_slope: str = "free"
+    """The shifted reference's slope at t_N (Algorithm 1 step 10): ``free`` (default, the
+    thesis's (3.39): the refit interpolates the node attitudes, so once t_N is an interior
+    node of the window the interpolant gives it a slope, 0.37 / 0.56 deg/s on the cargo /
+    lightweight NLP plans, docs/RESULTS.md ninth session); ``clamped`` (not in the thesis):
+    the refit also keeps ``sigma_dot(t_N) = 0``, the NLP's clamped end (3.9), in place of the
+    interpolation row of the node after t_N (:meth:`RendezvousProblem.fit_control_points`,
+    ``rest_node``). The QP still decides the increments; :meth:`FlatnessMpc.shift` then needs
+    the step ``k``."""
+
     los_samples_qp: int = 0
     """LOS samples per interval in the QP's cone rows only (0, default: the planner's
     ``n_los``, the thesis's (3.18)). The cone is imposed at ``t_{j-1} + l dt / n`` (l = 1..n);
@@ -264,6 +274,9 @@ class MpcSettings:
         for name in ("gamma_rho", "gamma_rho_dot", "gamma_sigma", "gamma_sigma_dot",
                      "xi_max_fraction", "dc_max", "los_slack_weight"):
             require_positive(name, getattr(self, name))
+        if self.refit_end_slope not in ("free", "clamped"):
+            raise InputError("refit_end_slope", self.refit_end_slope,
+                             "must be 'free' or 'clamped'")
         if self.terminal_attitude not in ("cost", "pinned", "at_rest"):
             raise InputError("terminal_attitude", self.terminal_attitude,
                              "must be 'cost', 'pinned' or 'at_rest'")
@@ -331,12 +344,20 @@ class FlatnessMpc:
 
     # --- plan shifting ------------------------------------------------------------------------
     def shift(self, plan: Plan, sigma_rates: tuple[np.ndarray, np.ndarray],
-              sigma: np.ndarray | None = None) -> Plan:
+              sigma: np.ndarray | None = None, k: int | None = None) -> Plan:
         """Reference plan on the next window (Algorithm 1 steps 9-10) from the plan of the
         current window; the refit's start rows take the measured ``(sigma_dot, sigma_ddot)``
         and, with ``reference_start = "measured"`` and ``sigma`` given, the measured
-        ``sigma`` as the start node."""
+        ``sigma`` as the start node. ``k``: the step of the new window (needed with
+        ``refit_end_slope = "clamped"``, which rests the refit at its node t_N when that is
+        interior, 1 <= k <= N - 1)."""
         p = self.problem
+        rest = None
+        if self.settings.refit_end_slope == "clamped":
+            if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
+                raise InputError("k", k, "must be the new window's step (an integer >= 1) "
+                                 "with refit_end_slope = 'clamped'")
+            rest = int(p.N - k) if k < p.N else None  # t_N is the window's node N - k
         dv = np.zeros_like(plan.dv)
         dv[:, :-1] = plan.dv[:, 1:]
         sig = np.empty((p.N + 1, 3))
@@ -344,7 +365,7 @@ class FlatnessMpc:
         sig[-1] = p.sigmaf
         if sigma is not None and self.settings.reference_start == "measured":
             sig[0] = sigma
-        return Plan(dv, p.fit_control_points(sig, sigma_rates))
+        return Plan(dv, p.fit_control_points(sig, sigma_rates, rest_node=rest))
 
     # --- one QP ----------------------------------------------------------------------------------
     def step(self, k: int, x_k: np.ndarray, attitude: tuple[np.ndarray, np.ndarray, np.ndarray],

@@ -259,11 +259,17 @@ class RendezvousProblem:
         self._cache[key] = out
         return out
 
-    def fit_control_points(self, node_sigmas: ArrayLike, start_rates: ArrayLike | None = None
-                           ) -> np.ndarray:
+    def fit_control_points(self, node_sigmas: ArrayLike, start_rates: ArrayLike | None = None,
+                           rest_node: int | None = None) -> np.ndarray:
         """Control points (n_c, 3) through the node attitudes (N+1, 3) with zero first and
         second derivatives at both ends (thesis (3.39), corrected rows), or with the given
-        ``start_rates = (sigma_dot, sigma_ddot)`` at the window start."""
+        ``start_rates = (sigma_dot, sigma_ddot)`` at the window start.
+
+        ``rest_node = j`` (``0 < j < N``): the spline is also at rest, ``sigma_dot(t_j) = 0``,
+        on the interior node j, in place of the interpolation row of node j + 1 (the square
+        system keeps both end conditions; not in the thesis). For the window's node at t_N
+        this keeps the NLP's clamped end (3.9) in the shifted reference, which (3.39) alone
+        gives a slope (``[mpc] refit_end_slope``)."""
         S = require_shape("node_sigmas", node_sigmas, (self.N + 1, 3))
         rhs = np.zeros((self.n_coeffs, 3))
         rhs[: self.N + 1] = S
@@ -271,7 +277,15 @@ class RendezvousProblem:
             sd, sdd = start_rates
             rhs[self.N + 1] = sd
             rhs[self.N + 3] = sdd
-        return np.linalg.solve(self.basis["refit"], rhs)
+        A = self.basis["refit"]
+        if rest_node is not None:
+            j = rest_node
+            if isinstance(j, bool) or not isinstance(j, int | np.integer) or not 0 < j < self.N:
+                raise InputError("rest_node", j, f"must be an interior node in [1, {self.N - 1}]")
+            A = A.copy()
+            A[j + 1] = self.basis["node_d"][j]  # sigma_dot(t_j) = 0 replaces sigma(t_{j+1})
+            rhs[j + 1] = 0.0
+        return np.linalg.solve(A, rhs)
 
     # --- derived quantities of a plan ---------------------------------------------------------
     def lvlh_impulses(self, dv: ArrayLike, node_sigmas: ArrayLike) -> np.ndarray:

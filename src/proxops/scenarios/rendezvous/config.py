@@ -35,7 +35,9 @@ Tables (see ``presets/*.toml``)::
                  ("los_samples" | "nodes": where the terminal state cost is summed),
                  terminal_attitude ("cost" | "pinned" | "at_rest": the final attitude by
                  the thesis's terminal cost only, or also held at sigma_f (and at rest) at
-                 t_N in every QP; not in the thesis)
+                 t_N in every QP; not in the thesis), refit_end_slope ("free" | "clamped":
+                 the shifted reference's slope at t_N as the thesis's refit gives it, or
+                 kept at rest as the NLP's end; not in the thesis)
     [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
                  level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
                  "per_run")
@@ -86,7 +88,8 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
             "los_slack_weight": 1e3, "free_per_round": 15, "ldp_update": True,
             "los_backoff_sigmas": 0.0, "los_backoff_scope": "all_intervals",
             "heaviside_zero": 1.0, "jit_wheels": False, "los_intersample_margin": False,
-            "terminal_cost_at": "los_samples", "terminal_attitude": "cost"},
+            "terminal_cost_at": "los_samples", "terminal_attitude": "cost",
+            "refit_end_slope": "free"},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
                 "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
                 "misalignment_draw": "per_impulse"},
@@ -111,6 +114,7 @@ _INTS = {"planner.n_intervals", "planner.n_los", "planner.n_rw", "planner.nlp_ma
 _STRINGS = {"planner.nlp_mu_strategy", "mpc.backend", "mpc.reference_start",
             "mpc.terminal_state", "mpc.daqp_form", "mpc.infeasible_recovery",
             "mpc.los_backoff_scope", "mpc.terminal_cost_at", "mpc.terminal_attitude",
+            "mpc.refit_end_slope",
             "mishaps.level_spread_is", "mishaps.misalignment_draw"}
 _BOOLS = {"mpc.warm_start", "mpc.fix_idle_thrusters", "mpc.ldp_update", "mpc.jit_wheels",
           "mpc.los_intersample_margin", "planner.nlp_intersample_margin"}

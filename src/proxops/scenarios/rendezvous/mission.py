@@ -118,7 +118,7 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
         x_k = truth.relative_state(y)
         if k >= 1:
             att = truth.attitude(t_k, y, cmd)
-            ref = mpc.shift(plan, (att[1], att[2]), att[0])
+            ref = mpc.shift(plan, (att[1], att[2]), att[0], k=k)
             st = mpc.step(k, x_k, att, ref)
             plan = st.plan
             qp["ok"].append(st.ok)
@@ -164,7 +164,7 @@ def run_closed_loop(problem: RendezvousProblem, plan0: Plan, mpc: FlatnessMpc,
     # t_N from the measured attitude, as the controller would fly with a zero increment; that
     # window ends at sigma_f at rest one node later), no impulse
     att_N = truth.attitude(t_N, y, cmd)
-    tail = mpc.shift(plan, (att_N[1], att_N[2]), att_N[0])
+    tail = mpc.shift(plan, (att_N[1], att_N[2]), att_N[0], k=n_steps)
     y_tail = truth.propagate(t_N, y, t_N + p.dt, truth.command(t_N, T @ tail.c))
     ang_tail, vec_tail = attitude_error(y_tail[12:15], p.sigmaf)
     ang_tail_plan, _ = attitude_error(y_tail[12:15], (p.basis["node"] @ tail.c)[1])
