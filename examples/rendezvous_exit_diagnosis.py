@@ -14,7 +14,8 @@ misalignment angles are also counted against the bounds.
 
     python examples/rendezvous_exit_diagnosis.py --vehicle cargo \
         --config examples/rendezvous_cargo_var_cone_safe.toml \
-        --plan results/rendezvous-mc-cargo-var-cone-safe20/plan/plan_nlp.npz --seeds 3 17
+        --plan results/rendezvous-mc-cargo-var-cone-safe20/plan/plan_nlp.npz --seeds 80 \
+        [--set 'mpc.refit_end_slope="clamped"']
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import tomllib
 
 import numpy as np
 
@@ -58,8 +60,9 @@ def backoff_bound(g: np.ndarray, U: np.ndarray, dv: np.ndarray, eps_max: float,
     return float(np.sum((eps_max * gu + (1.0 + eps_max) * d) * dv))
 
 
-def diagnose(vehicle: str, config: str | None, plan_path: str, seeds: list[int]) -> list[dict]:
-    sc = load_scenario(config, vehicle)
+def diagnose(vehicle: str, config: str | None, plan_path: str, seeds: list[int],
+             overrides: dict | None = None) -> list[dict]:
+    sc = load_scenario(config, vehicle, overrides)
     p = sc.problem
     plan = plan_from_file(sc, plan_path).nlp.plan
     mpc = FlatnessMpc(p, sc.mpc)
@@ -117,8 +120,15 @@ def main() -> None:
     ap.add_argument("--config", default=None)
     ap.add_argument("--plan", required=True)
     ap.add_argument("--seeds", type=int, nargs="+", required=True)
+    ap.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                    help="override on top of the config (VALUE in TOML), as proxops sweep")
     a = ap.parse_args()
-    diagnose(a.vehicle, a.config, a.plan, a.seeds)
+    over: dict = {}
+    for item in a.set:
+        key, _, value = item.partition("=")
+        table, _, name = key.partition(".")
+        over.setdefault(table, {})[name] = tomllib.loads(f"v = {value}")["v"]
+    diagnose(a.vehicle, a.config, a.plan, a.seeds, over)
 
 
 if __name__ == "__main__":
