@@ -1258,5 +1258,5 @@ def test_clamped_refit_keeps_the_nlp_plans_rest_at_t_N_where_the_thesis_refit_gi
     assert st.ok and st.status == "optimal"
     with pytest.raises(InputError, match="refit_end_slope"):
         replace(sc.mpc, refit_end_slope="hermite")
-    with pytest.raises(InputError, match="'k'|k = "):
+    with pytest.raises(InputError, match="the new window's step"):
         cl_mpc.shift(plan, att[1:], att[0])
