@@ -57,6 +57,11 @@ def register(verbs) -> None:
     p.add_argument("--attitude-filter-lag", default=None, choices=("on", "off"),
                    help="give the attitude UKF the commanded torque through the same "
                    "transient (default: ErosRunConfig's)")
+    p.add_argument("--orbit-filter-degree", type=count("--orbit-filter-degree", 2, 15),
+                   default=None,
+                   help="degree n of the orbit UKF's estimated field with --navigation ukf "
+                   "(default 4, the thesis's 27 states; 6: 51 states), which the learning "
+                   "guidance and orbit MPC then use; docs/RESULTS.md, issue 13")
     add_output_options(p, default_out="results/eros-<controller>-i<deg>-a<km>-<out-of-plane>")
     p.set_defaults(func=_run)
 
@@ -108,7 +113,8 @@ def _run(args: argparse.Namespace) -> int:
                               out_of_plane=args.out_of_plane, days=args.days,
                               satellites=args.satellites, navigation=args.navigation,
                               torque_unit=args.torque_unit, solver=args.solver,
-                              seed=args.seed, **_attitude_options(args))
+                              seed=args.seed, orbit_filter_degree=args.orbit_filter_degree,
+                              **_attitude_options(args))
     # the lock and the run-folder rule, before any work (one writer per folder)
     out = claim_folder(args.out or (f"results/eros-{name}" if name else
                                         f"results/eros-{cfg.controller}-i"

@@ -67,7 +67,8 @@ def build_loop(cfg: ErosRunConfig):
 
         nav = UkfNavigation(eros, PointMassSpacecraft(), y0, NavigationConfig(
             seed=cfg.seed, actuator_lag=truth.tau if cfg.attitude_filter_lag else 0.0,
-            orbit_actuator_lag=cfg.orbit_actuator_lag, tuning=cfg.filter_tuning()))
+            orbit_actuator_lag=cfg.orbit_actuator_lag, n_orbit_filter=cfg.orbit_filter_degree,
+            tuning=cfg.filter_tuning()))
     tun = cfg.mpc_tuning(actuator_lag=truth.tau if cfg.attitude_mpc_lag else None)
     a_ref = cfg.a_ref_km * 1e3
     og = OrbitGuidance(ast, a_ref, F4.C, F4.S, no)

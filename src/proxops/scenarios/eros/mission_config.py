@@ -41,6 +41,10 @@ class ErosRunConfig:
         the orbit UKF's process model puts between the commanded and the applied thrust
         (``NavigationConfig.orbit_actuator_lag``; default 0 = the command, the thesis; 0.1 =
         the truth's); navigation "ukf" only
+    orbit_filter_degree : degree of the orbit UKF's estimated field
+        (``NavigationConfig.n_orbit_filter``, 2..15; default 4 = the thesis's 27 states, 6 =
+        51 states); the orbit guidance and MPC of the learning controller then use the
+        estimate to that degree. Navigation "ukf" only (perfect navigation knows degree 4)
     mpc : overrides of :class:`proxops.scenarios.eros.control.MpcTuning` (a scenario file's
         ``[mpc]`` table: horizons, steps, weights, bounds, units, substeps; the fields this
         config sets itself, out_of_plane / torque_unit / solver / actuator_lag, are refused)
@@ -63,6 +67,7 @@ class ErosRunConfig:
     attitude_mpc_lag: bool = True
     attitude_filter_lag: bool = False
     orbit_actuator_lag: float = 0.0
+    orbit_filter_degree: int = 4
     mpc: dict[str, Any] = field(default_factory=dict)
     filters: dict[str, Any] = field(default_factory=dict)
 
@@ -98,6 +103,13 @@ class ErosRunConfig:
         if self.orbit_actuator_lag and self.navigation != "ukf":
             raise InputError("orbit_actuator_lag", self.orbit_actuator_lag,
                              "needs navigation = 'ukf' (a setting of the orbit filter)")
+        if not 2 <= self.orbit_filter_degree <= 15:
+            raise InputError("orbit_filter_degree", self.orbit_filter_degree,
+                             "must be an integer in [2, 15] (NEAR15A is 15x15)")
+        if self.orbit_filter_degree != 4 and self.navigation != "ukf":
+            raise InputError("orbit_filter_degree", self.orbit_filter_degree,
+                             "needs navigation = 'ukf' (a setting of the orbit filter; perfect "
+                             "navigation knows the degree-4 field)")
         self.mpc_tuning()  # the [mpc] and [filters] tables checked up front, fields named
         self.filter_tuning()
         if self.filters and self.navigation != "ukf":

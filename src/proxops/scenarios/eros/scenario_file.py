@@ -8,7 +8,7 @@ Layout (every table optional; command-line flags given explicitly override the f
     [run]                       # ErosRunConfig (run eros): inclination_deg, a0_km, a_ref_km,
     inclination_deg = 60.0      # controller, out_of_plane, days, navigation, satellites,
     days = 1.0                  # torque_unit, solver, seed, attitude_frame, attitude_*_lag,
-    navigation = "ukf"          # orbit_actuator_lag
+    navigation = "ukf"          # orbit_actuator_lag, orbit_filter_degree
 
     [mpc]                       # MpcTuning (thesis Table 6.3): orbit_horizon, orbit_dt,
     orbit_horizon = 30          # orbit_gamma, u_max, attitude_horizon, attitude_dt, ...

@@ -127,6 +127,16 @@ def shared_settings(base: ErosRunConfig | None, navigation: str) -> dict[str, An
                                       if k not in STUDY_FIELDS}
     if shared.get("filters") and navigation != "ukf":
         raise InputError("filters", shared["filters"], "filter settings need navigation = 'ukf'")
+    # the orbit filter's settings, refused here (before any folder is claimed) as ErosRunConfig
+    # would refuse them in every case
+    for key, default in (("orbit_actuator_lag", 0.0), ("orbit_filter_degree", 4)):
+        if shared.get(key, default) != default and navigation != "ukf":
+            raise InputError(f"run.{key}", shared[key], "needs navigation = 'ukf' (a setting "
+                             "of the orbit filter)")
+    # left out at its default: the cases of a campaign started before the field existed
+    # stay the same, so that its resume is accepted
+    if shared.get("orbit_filter_degree") == 4:
+        del shared["orbit_filter_degree"]
     return shared
 
 
