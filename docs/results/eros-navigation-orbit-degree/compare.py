@@ -7,9 +7,12 @@ summary.json: C20 / C22 / S22 signed error (estimate - NEAR15A) / |NEAR15A| [%] 
 row, its mean over the 2-day windows 1-2, 2-4, ..., 12-14 and over days 13-14, the orbit
 filter's 1-sigma at the end [%]; position / radial error mean (all rows and days 13-14); the
 gyro-bias error (summary), the orbit / attitude UKF step medians (summary) and the
-covariance repairs.
+covariance repairs; the pixel / range innovation sd, all days and days 13-14 (summary), and
+the user CPU of DIR/time.txt if there (the last line added in session 11: compare.txt was
+printed before it).
 """
 import json
+import os
 import sys
 
 import numpy as np
@@ -45,3 +48,11 @@ for arg in sys.argv[1:]:
     print(f"  orbit / attitude UKF step median {s['orbit_ukf_ms']['median']:.3f} / "
           f"{s['attitude_ukf_ms']['median']:.3f} ms; repairs {s['covariance_repairs']}; "
           f"wall {s['wall_s']:.0f} s")
+    r = s["residuals"]
+    cpu = ""
+    if os.path.exists(f"{d}/time.txt"):
+        cpu = [ln.split(":")[1].strip() for ln in open(f"{d}/time.txt") if "User time" in ln]
+        cpu = f"; user CPU {cpu[0]} s" if cpu else ""
+    print(f"  innovation sd pixel row / col / range {r['pixel_row'][1]:.3f} / "
+          f"{r['pixel_col'][1]:.3f} px / {r['range'][1]:.2f} m (days 13-14 "
+          f"{r['pixel_row'][3]:.3f} / {r['pixel_col'][3]:.3f} / {r['range'][3]:.2f}){cpu}")

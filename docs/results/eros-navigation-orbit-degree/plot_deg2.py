@@ -1,7 +1,8 @@
 """Signed error of the orbit filter's C20 / C22 / S22 [% of |NEAR15A|] against time for
 `proxops run eros-navigation` folders (hourly means of the 36-s rows; dashed: +-1-sigma).
 
-Usage: python plot_deg2.py OUT.png LABEL=DIR [LABEL=DIR ...]
+Usage: python plot_deg2.py OUT.png [title=TEXT] LABEL=DIR [LABEL=DIR ...]
+(title: the figure's title after "Orbit filter degree-2 error, "; default the session-10 runs')
 """
 import sys
 
@@ -17,8 +18,12 @@ from proxops.sim.recorder import read_parquet  # noqa: E402
 F = load_near15a()
 TRUE = {"C20": F.C[2, 0], "C22": F.C[2, 2], "S22": F.S[2, 2]}
 out = sys.argv[1]
+runs = sys.argv[2:]
+title = "i0 = 90 deg, seed 1, lag + RK4"
+if runs and runs[0].startswith("title="):
+    title = runs.pop(0).split("=", 1)[1]
 fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
-for q, arg in enumerate(sys.argv[2:]):
+for arg in runs:
     label, d = arg.rsplit("=", 1)
     ts = read_parquet(f"{d}/timeseries.parquet")
     t = np.asarray(ts["t"]) / 86400
@@ -43,8 +48,7 @@ for ax, k in zip(axes, TRUE):
     ax.set_ylabel(f"{k} error [%]")
     ax.grid(alpha=0.3)
 axes[0].legend(loc="upper right", fontsize=8)
-axes[0].set_title("Orbit filter degree-2 error, i0 = 90 deg, seed 1, lag + RK4 "
-                  "(red dotted: +-0.5 %)")
+axes[0].set_title(f"Orbit filter degree-2 error, {title} (red dotted: +-0.5 %)")
 axes[-1].set_xlabel("time [days]")
 axes[-1].set_xlim(0, 14)
 fig.tight_layout()
