@@ -70,6 +70,7 @@ from proxops.scenarios.ibs_deorbit.step_kernels import (
     estimated_momentum_clvlh,
     mismatch,
     navigate,
+    radial_disturbance,
     sense,
 )
 from proxops.sim.recorder import Recorder
@@ -158,6 +159,7 @@ class IbsMission:
         self._next_retune = 0
         self._x_prior: np.ndarray | None = None  # navigation filter's prediction
         self._d_hat = 0.0  # along-track disturbance estimate [m/min^2] (drag feed-forward)
+        self._d_hat_x = 0.0  # radial disturbance estimate [m/min^2] (radial feed-forward)
         self._sd_acc = [0.0, 0.0]  # sigma-delta: undelivered impulse, radial / z [m/s]
         self._detumble_hist: deque[tuple[float, float]] = deque()  # detumble_filter_steps
         # target attitude knowledge (target_attitude_source = "estimated"): its own stream
@@ -253,6 +255,9 @@ class IbsMission:
         drag = self.tuning.disturbances.source("drag").details
         a_y = np.asarray(drag.get("da_lvlh_bound", [0.0, float(np.linalg.norm(drag["da"])), 0.0]))
         self._drag_lim = float(a_y[1]) * _TU**2  # W's along-track drag bound [m/min^2]
+        # the radial feed-forward's bound: the acceleration that fills the process part of
+        # W's radial velocity half-width in one step (B_v's radial diagonal) [m/min^2]
+        self._radial_lim = float(self._w_proc[3] / abs(self.tuning.design.model.B[3, 0]))
         p = self.params
         self._mdot_cg = p.f_cg / (G0 * p.isp_cg)  # one firing cold-gas thruster [kg/s]
         self._r_ref = np.ascontiguousarray(p.r_ref, dtype=float)
@@ -412,6 +417,8 @@ class IbsMission:
         u = (u_model / _TU**2).tolist()  # m/min^2 -> m/s^2 (Python floats: the same values)
         if p.drag_feedforward_gain > 0.0:  # cancel the estimated along-track disturbance
             u[1] -= self._d_hat / _TU**2
+        if p.radial_feedforward_gain > 0.0:  # and the radial one (an option)
+            u[0] -= self._d_hat_x / _TU**2
         m_minus = float(self.y[19])
 
         # ICT, paper eq. (14), within its range [0, F_ICT,max]
@@ -491,6 +498,8 @@ class IbsMission:
             u_filter = u_applied * _TU**2  # m/min^2
             if p.drag_feedforward_gain > 0.0 and p.drag_feedforward_in_navigation:
                 u_filter[1] += self._d_hat  # + the disturbance the feed-forward cancels
+            if p.radial_feedforward_gain > 0.0 and p.drag_feedforward_in_navigation:
+                u_filter[0] += self._d_hat_x
             self._x_prior = self._A @ x_ctrl + self._B @ u_filter  # model.A, model.B
         self._prev = (x_ctrl, x_true, u_model, self._A, self._B, self._w_radius, self._w_proc)
         self.t += t_c
@@ -511,6 +520,10 @@ class IbsMission:
         self._d_hat = mismatch(x_ctrl, x_true, xc0, xt0, u0, A, B, W, W_proc, c.w_usage_max,
                                c.w_truth_usage_max, self.params.drag_feedforward_gain,
                                self._d_hat, self._drag_lim)
+        g_x = self.params.radial_feedforward_gain
+        if g_x > 0.0:
+            self._d_hat_x = radial_disturbance(x_ctrl, xc0, u0, A, B, g_x, self._d_hat_x,
+                                               self._radial_lim)
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, Any]:
@@ -523,7 +536,7 @@ class IbsMission:
             "mean_altitude_km": self.mean_altitude_km, "deorbit_days": self.deorbit_days,
             "status": self.status, "next_retune": self._next_retune,
             "x_prior": self._x_prior, "prev": self._prev, "certificates": self.certificates,
-            "d_hat": self._d_hat, "sd_acc": list(self._sd_acc),
+            "d_hat": self._d_hat, "d_hat_x": self._d_hat_x, "sd_acc": list(self._sd_acc),
             "detumble_hist": list(self._detumble_hist),
             "attitude": {"rng": self._att_rng.bit_generator.state, "first": self._att_first,
                          "bad": self._att_bad,
@@ -589,6 +602,7 @@ class IbsMission:
         self._next_retune = st["next_retune"]
         self._x_prior, self._prev = st["x_prior"], st["prev"]
         self._d_hat = st.get("d_hat", 0.0)
+        self._d_hat_x = st.get("d_hat_x", 0.0)
         self._sd_acc = list(st.get("sd_acc", [0.0, 0.0]))
         self._detumble_hist = deque(st.get("detumble_hist", []))
         self._att_rng = np.random.default_rng([sim.seed, 10])
@@ -663,6 +677,8 @@ class IbsMission:
             "nav_error_max_m_m_per_min": c.nav_error_max.tolist(),
             "nav_error_usage_max": c.nav_error_usage_max.tolist(),
             **self._attitude_summary(),
+            **({"radial_feedforward_m_per_s2": self._d_hat_x / _TU**2}
+               if self.params.radial_feedforward_gain > 0.0 else {}),
         }
 
     def _attitude_summary(self) -> dict[str, Any]:

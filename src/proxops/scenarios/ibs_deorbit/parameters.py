@@ -91,6 +91,16 @@ Choices made where the paper is ambiguous (see ``notes/paper.md``):
   400 km against 0.2 / 0.08 cm with it (``tests/test_ibs_mission.py``); -16 cm along-track
   at the end of the deorbit, the same with a 4 x faster feed-forward (docs/RESULTS.md).
   Only with ``navigation = "kalman"``.
+* ``radial_feedforward_gain`` [-] (issue 10 session 10; 0 = off, the default): offset-free
+  radial control, the along-track feed-forward's construction on the radial axis. The
+  constant part of the radial disturbance is estimated by integrating the controller-visible
+  one-step mismatch, ``d_x <- d_x + g (B_v^-1 w_hat_v)_x`` every step, clipped to
+  ``|d_x| <= w_proc,vx / B_vx`` (the radial acceleration that fills the process part of W's
+  radial velocity half-width in one step), and ``-d_x`` is added to the radial cold-gas
+  command before the pulse modulation (eq. 29); with ``drag_feedforward_in_navigation`` the
+  navigation filter's time update adds ``B e_x d_x`` too. The tracking MPC alone answers a
+  persistent radial disturbance with a station offset (issue 10 session 9: -2 cm in the
+  exponential atmosphere, whose beam torque spins the target up).
 * ``navigation``: what the MPC is fed. ``"kalman"`` (default: what a real chaser flies) -- a
   steady-state Kalman filter on the controller's model with the applied commands as inputs
   and the simulated sensors as measurements (:mod:`proxops.estimation`); its process noise
@@ -323,6 +333,7 @@ class IBSDeorbitParameters:
     target_attitude_rate_sigma0_deg_s: float = 0.01
     drag_feedforward_gain: float = 0.0
     drag_feedforward_in_navigation: bool = True
+    radial_feedforward_gain: float = 0.0
     # --- beam discretization, Sec. 3.5
     n_alpha: int = 100
     n_beta: int = 20
@@ -389,6 +400,10 @@ class IBSDeorbitParameters:
         if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g <= 1.0:
             raise InputError("drag_feedforward_gain", g, "must be a number in [0, 1]")
         object.__setattr__(self, "drag_feedforward_gain", float(g))
+        g = self.radial_feedforward_gain
+        if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g <= 1.0:
+            raise InputError("radial_feedforward_gain", g, "must be a number in [0, 1]")
+        object.__setattr__(self, "radial_feedforward_gain", float(g))
         if self.beam_noise_fraction >= 1.0:
             raise InputError("beam_noise_fraction", self.beam_noise_fraction, "must be < 1")
         if not isinstance(self.atmosphere, str):

@@ -17,7 +17,8 @@ routines as numpy, so the mission's trajectory is unchanged to the last bit (che
 * :func:`beam_force_norm` -- ``|F|`` of the truth's nominal beam force, for the record (as
   :meth:`IbsTruth.beam_force_torque`, without the torque it discards);
 * :func:`mismatch` -- the one-step mismatch ``w = x+ - (A x + B u)`` against W (the
-  controller's and the truth's) and the drag feed-forward's integral update.
+  controller's and the truth's) and the drag feed-forward's integral update;
+  :func:`radial_disturbance` -- the radial feed-forward's integral update (an option).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from proxops.ibs.kernels import force_torque_exact_hull
 from proxops.sim.truth.ibs import beam_geometry, relative_state_clvlh
 
 __all__ = ["attitude_step_inputs", "beam_force_norm", "estimated_momentum_clvlh", "mismatch",
-           "navigate", "sense"]
+           "navigate", "radial_disturbance", "sense"]
 
 
 @nb.njit(cache=True)
@@ -152,3 +153,15 @@ def mismatch(x_ctrl: np.ndarray, x_true: np.ndarray, xc0: np.ndarray, xt0: np.nd
         d_res = np.linalg.solve(B[3:6], w_hat[3:6])
         d_hat = min(max(d_hat + gain * d_res[1], -d_lim), d_lim)
     return d_hat
+
+
+@nb.njit(cache=True)
+def radial_disturbance(x_ctrl: np.ndarray, xc0: np.ndarray, u0: np.ndarray, A: np.ndarray,
+                       B: np.ndarray, gain: float, d_x: float, d_lim: float) -> float:
+    """The radial feed-forward's estimate after one step (``radial_feedforward_gain``):
+    ``d_x <- clip(d_x + gain (B_v^-1 w_hat_v)_x, -d_lim, d_lim)`` with ``w_hat = x_ctrl -
+    (A xc0 + B u0)``, the controller-visible mismatch of :func:`mismatch` (the velocity part
+    of a constant acceleration ``d`` held over the step is ``B_v d``)."""
+    w_hat = x_ctrl - (A @ xc0 + B @ u0)
+    d_res = np.linalg.solve(B[3:6], w_hat[3:6])
+    return min(max(d_x + gain * d_res[0], -d_lim), d_lim)
