@@ -90,7 +90,7 @@ class DaqpBackend:
         self._bl[nb:] = -_INF
         self._settings = {"primal_tol": primal_tol, "iter_limit": iter_limit}
         self._daqp = daqp
-        self.last_sense: np.ndarray | None = None
+        self._lam: np.ndarray | None = None  # the last successful solve's multipliers
         self.last_violation = 0.0
         self._setup(np.zeros(self._H.shape[0]))
 
@@ -102,6 +102,19 @@ class DaqpBackend:
             raise InputError("H", self._H, f"DAQP setup failed (exit flag {flag})")
 
     ACTIVE, LOWER = 1, 2  # DAQP's constraint-state bits (daqp/include/constants.h)
+
+    @property
+    def last_sense(self) -> np.ndarray | None:
+        """The optimal working set of the last solve, from its multipliers' signs (one int
+        per bound then row, as ``sense`` of :meth:`solve`); ``None`` after a failed solve.
+        Formed when read (a closed loop that does not warm-start from it pays nothing)."""
+        lam = self._lam
+        if lam is None:
+            return None
+        st = np.zeros(lam.size, dtype=np.intc)
+        st[lam > 0] = self.ACTIVE
+        st[lam < 0] = self.ACTIVE | self.LOWER
+        return st
 
     def solve(self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray,
               sense: np.ndarray | None = None) -> BackendResult:
@@ -123,7 +136,7 @@ class DaqpBackend:
         z, _, flag, info = self._model.solve()
         dt = time.perf_counter() - t0
         ok = flag > 0
-        self.last_sense = None
+        self._lam = None
         self.last_violation = 0.0
         if flag == 4:  # optimal_inexact: measure how far the point is outside the constraints
             zz = np.asarray(z, dtype=float)
@@ -136,11 +149,7 @@ class DaqpBackend:
         if not ok:  # start the next solve from a clean working set
             self._setup(f)
         elif "lam" in info:
-            lam = np.asarray(info["lam"])
-            st = np.zeros(lam.size, dtype=np.intc)
-            st[lam > 0] = self.ACTIVE
-            st[lam < 0] = self.ACTIVE | self.LOWER
-            self.last_sense = st
+            self._lam = np.array(info["lam"])  # a copy: last_sense reads it later
         return BackendResult(np.array(z) if ok else None, ok, self._FLAGS.get(flag, str(flag)),
                              int(info.get("iterations", -1)), dt)
 
