@@ -1,0 +1,34 @@
+"""examples/ibs_step_profile.py and examples/ibs_step_ab.py: the step's CPU split adds up,
+and the in-process A/B finds two copies of the same code identical and a changed bit."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from example_module import load_example
+
+
+def test_step_profile_parts_add_up():
+    out = load_example("ibs_step_profile").profile(steps=6, warmup=3)
+    parts = out["parts_cpu_us"]
+    assert set(parts) >= {"truth", "mpc", "attitude_update", "attitude_predict", "recorder",
+                          "rest"}
+    assert all(parts[k] > 0.0 for k in ("truth", "mpc", "attitude_predict", "recorder"))
+    assert sum(parts.values()) == pytest.approx(out["step_cpu_us"], rel=1e-9)
+    assert out["truth_rhs_per_step"] > 10
+
+
+def test_step_ab_same_code_is_identical(capsys):
+    ab = load_example("ibs_step_ab")
+    src = str(Path(__file__).resolve().parents[1] / "src")
+    out = ab.main([src, "4", "2"])  # this checkout against itself
+    assert out["identical"] and out["differences"] == [] and out["recorded_rows"] == 24
+    assert '"ratio_B_over_A"' in capsys.readouterr().out
+    mods = ab._load(None)  # the comparison sees one changed bit of the state
+    a, b = ab._build(mods, 3), ab._build(mods, 3)
+    assert ab._differences(a, b) == []
+    b.y = b.y.copy()
+    b.y[0] = float(b.y[0]) * (1.0 + 2.0**-52)
+    assert ab._differences(a, b) == ["y"]
