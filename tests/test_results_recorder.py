@@ -100,3 +100,21 @@ def test_many_appends_keep_every_row() -> None:
     np.testing.assert_array_equal(rec["t"], np.arange(n, dtype=float))
     np.testing.assert_array_equal(rec["x"][:, 3], np.arange(n, dtype=float))
     np.testing.assert_array_equal(rec["step"], np.arange(n))
+
+
+def test_append_unchecked_writes_what_append_writes() -> None:
+    rows = [{"t": 120.0 * k, "step": k, "ok": k % 2 == 0, "x": np.arange(6.0) + k,
+             "R": np.eye(3) * k, "qp_time": 1e-4 * k} for k in range(37)]
+    checked, fast = Recorder(capacity=4), Recorder(capacity=4)
+    with pytest.raises(InputError, match="schema is not fixed"):
+        fast.append_unchecked(rows[0])
+    for r in rows:
+        checked.append(r)
+    fast.append(rows[0])
+    for r in rows[1:]:
+        fast.append_unchecked(r)  # grows past the capacity too
+    assert len(fast) == 37 and fast.capacity == 64
+    for name in checked.fields:
+        np.testing.assert_array_equal(fast[name], checked[name])
+    with pytest.raises(KeyError):
+        fast.append_unchecked({"t": 0.0})

@@ -59,6 +59,7 @@ from scipy.linalg import null_space
 from proxops.control.lmi_gain import lmi_tightening_gain
 from proxops.control.lqr import check_psd, dlqr, system_matrices
 from proxops.control.qp_backends import BACKENDS, BackendResult, make_backend
+from proxops.numerics.finite import all_finite
 from proxops.sets import (
     EmptySetError,
     LinearMap,
@@ -564,6 +565,11 @@ class RobustMpcTracking:
         # linear term (-2 M_x' T) x_r is the same to the last bit as forming it per call
         self._ref_gain = -2.0 * design.M_x.T @ design.T
         self.x_ref = np.zeros(design.n)
+        # per-step constants of step() / set_reference() (the design's properties, read once)
+        self._n, self._nz, self._nt = design.n, q.n_z, design.n_theta
+        self._nm = design.N * design.m
+        self._plan_shape = (design.N, design.m)
+        self._M_x, self._M_u = design.M_x, design.M_u
         self._nu = q.C.shape[0]
         self.backend_name = backend
         self.backend = make_backend(backend, q.H, q.C, q.lb, q.ub, **(backend_options or {}))
@@ -594,28 +600,30 @@ class RobustMpcTracking:
         constraints, hence the recursive feasibility, do not depend on the reference
         (Limon et al. 2008), so it may change at any step.
         """
-        d = self.design
-        nz = self.qp.n_z
+        nz, n = self._nz, self._n
         self._c[:nz] = 0.0
         self._ref_const = 0.0
         if x_ref is None:
-            self.x_ref = np.zeros(d.n)
+            self.x_ref = np.zeros(n)
             return
-        xr = require_shape("x_ref", x_ref, (d.n,))
+        xr = x_ref
+        if not (type(xr) is np.ndarray and xr.dtype == np.float64 and xr.shape == (n,)
+                and all_finite(xr)):  # the fast path's test; otherwise check and convert
+            xr = require_shape("x_ref", x_ref, (n,))
         self.x_ref = xr.copy()
-        self._c[nz - d.n_theta : nz] = self._ref_gain @ xr  # -2 M_x' T x_r
-        self._ref_const = float(xr @ d.T @ xr)
+        self._c[nz - self._nt : nz] = self._ref_gain @ xr  # -2 M_x' T x_r
+        self._ref_const = float(xr @ self.design.T @ xr)
 
     def qp_vectors(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(f, lower, upper) of the backend QP at state x."""
         v = self._Mx @ x + self._c
-        nz, nu = self.qp.n_z, self._nu
+        nz, nu = self._nz, self._nu
         return v[:nz], v[nz + nu :], v[nz : nz + nu]
 
     def cost(self, z: np.ndarray, x: np.ndarray) -> float:
         """V_N(x; z) of eq. (63) (including the constant x'Y x and the reference terms)."""
         q = self.qp
-        nz = q.n_z
+        nz = self._nz
         return float(0.5 * z @ q.H @ z + (q.F @ x + self._c[:nz]) @ z + x @ q.Y @ x
                      + self._ref_const)
 
@@ -629,8 +637,8 @@ class RobustMpcTracking:
 
     def _check_x(self, x: ArrayLike) -> np.ndarray:
         x = np.asarray(x, dtype=float)
-        if x.shape != (self.design.n,) or not np.all(np.isfinite(x)):
-            raise InputError("x", x, f"must be a finite vector of shape ({self.design.n},)")
+        if x.shape != (self._n,) or not all_finite(x):
+            raise InputError("x", x, f"must be a finite vector of shape ({self._n},)")
         return x
 
     def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -680,13 +688,14 @@ class RobustMpcTracking:
             res = BackendResult(None, False, f"error: {type(exc).__name__}: {exc}", 0, 0.0)
         k = self.n_steps
         self.n_steps += 1
-        if res.ok and res.z is not None and np.all(np.isfinite(res.z)):
-            z = res.z
+        z = res.z
+        if res.ok and z is not None and all_finite(z):
             self._plan, self._plan_x = z, x
-            u_plan, theta = self.split(z)
+            nm = self._nm  # split(z), with the design's sizes read once
+            u_plan, theta = z[:nm].reshape(self._plan_shape), z[nm:]
             return u_plan[0].copy(), StepInfo(
-                res.solve_time, res.status, self.cost(z, x), theta.copy(), d.M_x @ theta,
-                d.M_u @ theta, False, "", res.iterations, u_plan.copy(),
+                res.solve_time, res.status, self.cost(z, x), theta.copy(), self._M_x @ theta,
+                self._M_u @ theta, False, "", res.iterations, u_plan.copy(),
             )
         reason = f"solver status {res.status}"
         self.fallback_count += 1

@@ -171,6 +171,21 @@ class Recorder:
             col[n] = row[name]
         self._n = n + 1
 
+    def append_unchecked(self, row: Mapping[str, Any]) -> None:
+        """Record one row without :meth:`append`'s checks of its fields, shapes and dtypes,
+        for a caller that writes the same fields every step (a closed loop's record): the
+        schema must already be fixed (a first row given to :meth:`append`, or ``schema=``).
+        A missing field raises ``KeyError``; a value numpy cannot cast raises its error."""
+        if not self._cols:
+            raise InputError("row", sorted(row), "the schema is not fixed yet: give the first "
+                                                 "row to append()")
+        n = self._n
+        if n == self._capacity:
+            self._grow(2 * self._capacity)
+        for name, col in self._cols.items():
+            col[n] = row[name]
+        self._n = n + 1
+
     def _grow(self, capacity: int) -> None:
         for name, col in self._cols.items():
             new = np.empty((capacity, *col.shape[1:]), dtype=col.dtype)

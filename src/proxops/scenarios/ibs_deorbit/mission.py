@@ -70,6 +70,7 @@ from proxops.scenarios.ibs_deorbit.step_kernels import (
     estimated_momentum_clvlh,
     mismatch,
     navigate,
+    navigation_prior,
     radial_disturbance,
     sense,
 )
@@ -353,7 +354,8 @@ class IbsMission:
             except np.linalg.LinAlgError:
                 ok = False
             self._att_bad = 0 if ok else self._att_bad + 1
-            if self._att_bad >= 3 or not flt.covariance_finite():
+            # (a healthy filter has a finite covariance: the second test only when not ok)
+            if self._att_bad >= 3 or (not ok and not flt.covariance_finite()):
                 # lost: start again from this sample and the next (re-acquisition); the
                 # loop holds a zero reference over that interval
                 self._att_filter, self._att_first, self._att_bad = None, None, 0
@@ -383,9 +385,11 @@ class IbsMission:
         """Advance one control interval T_c."""
         p, c, tun = self.params, self.counters, self.tuning
         t_c = p.t_c
-        # the six sensor draws, as measured_state's two uniform(-s, s, 3) calls take them
+        # the six sensor draws, as measured_state's two uniform(-s, s, 3) calls take them, and
+        # the beam noise's (uniform(-b, b) below, from the seventh): one call, the same stream
+        draws = self.rng.random(7)
         x_true, x_meas, in_x = sense(self.y, self._r_ref, self.sensor_r, self.sensor_v,
-                                     self.rng.random(6), _TU, self._x_rows, self._x_rhs)
+                                     draws[:6], _TU, self._x_rows, self._x_rhs)
         c.outside_x += not in_x
         w0 = time.perf_counter()
         nav = tun.disturbances.navigation
@@ -426,13 +430,15 @@ class IbsMission:
         if not 0.0 <= f_ict <= p.f_ict_max:
             c.ict_saturations += 1
             f_ict = min(max(f_ict, 0.0), p.f_ict_max)
-        noise = self.rng.uniform(-p.beam_noise_fraction, p.beam_noise_fraction)
+        b = p.beam_noise_fraction  # Generator.uniform(-b, b): low + (high - low) U
+        noise = -b + (b - -b) * float(draws[6])
         beam_scale = 1.0 + noise if p.beam_noise_on in ("target", "both") else 1.0
         f_ict_actual = f_ict + (noise * p.f_itt if p.beam_noise_on in ("chaser", "both") else 0.0)
 
         # cold gas, centred equal-area pulses of eq. (29) with the no-fire threshold
         u_max = p.f_cg / m_minus
         pulses = []
+        on_time = [0.0, 0.0]  # of the radial / out-of-plane pulse (the record)
         u_applied = np.zeros(3)  # mean acceleration delivered over the interval [m/s^2]
         u_applied[1] = (p.f_itt * (1.0 + m_minus / p.m_t) - f_ict) / m_minus  # eq. (14) inverted
         thresholds = self._thresholds  # no-fire threshold or dead band (_set_fast_paths)
@@ -450,6 +456,7 @@ class IbsMission:
                 t_on, t_off = 0.5 * (t_c - width), 0.5 * (t_c + width)
                 if t_on < _MIN_PIECE_S:  # a saturated pulse: no sub-microsecond piece, which
                     t_on, t_off = 0.0, t_c  # the truth integrator cannot step (MC case 2)
+                on_time[k] = t_off - t_on
                 sign = math.copysign(1.0, u_k)  # np.sign(u_k): u_k != 0 when it fires
                 pulses.append((axis, t_on, t_off, sign * p.f_cg))
                 c.firings[k] += 1
@@ -475,32 +482,34 @@ class IbsMission:
             beam_force = beam_force_norm(self.y, p.d_v, p.r_c, p.h_c, self.grid.dirs,
                                          self.grid.weights, self.truth._hull,
                                          self.truth._f_full)  # |beam_force_torque(y)[0]|
-            self.recorder.append(
-                t_days=self.t / DAY, mean_altitude_km=self.mean_altitude_km,
-                altitude_km=(_norm(self.y[6:9]) - R_EARTH) / 1e3,
-                x=x_true, x_meas=x_meas, x_ctrl=x_ctrl, u=u_model, u_applied=u_applied.copy(),
-                f_ict=f_ict_actual,
-                on_time_x=next((pl[2] - pl[1] for pl in pulses if pl[0] == 0), 0.0),
-                on_time_z=next((pl[2] - pl[1] for pl in pulses if pl[0] == 2), 0.0),
-                in_x=in_x, qp_s=info.solve_time, fallback=bool(info.fallback),
-                cost=info.cost, beam_force=beam_force, target_rate_deg_s=rate,
-                chaser_mass=float(self.y[19]), tuning=tun.index, beam_scale=beam_scale,
-                fuel_ion_kg=c.fuel_ion_kg, fuel_cg_radial_kg=float(c.fuel_cg_kg[0]),
-                fuel_cg_out_of_plane_kg=float(c.fuel_cg_kg[1]),
-            )
+            row = {  # the recorder copies the arrays into its columns
+                "t_days": self.t / DAY, "mean_altitude_km": self.mean_altitude_km,
+                "altitude_km": (_norm(self.y[6:9]) - R_EARTH) / 1e3,
+                "x": x_true, "x_meas": x_meas, "x_ctrl": x_ctrl, "u": u_model,
+                "u_applied": u_applied, "f_ict": f_ict_actual,
+                "on_time_x": on_time[0], "on_time_z": on_time[1],
+                "in_x": in_x, "qp_s": info.solve_time, "fallback": bool(info.fallback),
+                "cost": info.cost, "beam_force": beam_force, "target_rate_deg_s": rate,
+                "chaser_mass": float(self.y[19]), "tuning": tun.index, "beam_scale": beam_scale,
+                "fuel_ion_kg": c.fuel_ion_kg, "fuel_cg_radial_kg": float(c.fuel_cg_kg[0]),
+                "fuel_cg_out_of_plane_kg": float(c.fuel_cg_kg[1]),
+            }
+            if len(self.recorder):  # the first row fixes (and checks) the schema
+                self.recorder.append_unchecked(row)
+            else:
+                self.recorder.append(row)
         if att_inputs is not None and self._att_filter is not None:
             w0 = time.perf_counter()  # attitude EKF time update with the beam's force, torque
             self._att_filter.advance(t_c, *att_inputs)  # predict(), inputs known good
             dw = time.perf_counter() - w0
             c.wall_navigation_s += dw
             c.wall_attitude_s += dw
-        if nav is not None:  # Kalman time update with the applied commands
-            u_filter = u_applied * _TU**2  # m/min^2
-            if p.drag_feedforward_gain > 0.0 and p.drag_feedforward_in_navigation:
-                u_filter[1] += self._d_hat  # + the disturbance the feed-forward cancels
-            if p.radial_feedforward_gain > 0.0 and p.drag_feedforward_in_navigation:
-                u_filter[0] += self._d_hat_x
-            self._x_prior = self._A @ x_ctrl + self._B @ u_filter  # model.A, model.B
+        if nav is not None:  # Kalman time update with the applied commands [m/min^2], plus
+            ff = p.drag_feedforward_in_navigation  # the disturbances the feed-forwards cancel
+            self._x_prior = navigation_prior(
+                self._A, x_ctrl, self._B, u_applied, _TU**2,
+                self._d_hat if ff and p.drag_feedforward_gain > 0.0 else 0.0,
+                self._d_hat_x if ff and p.radial_feedforward_gain > 0.0 else 0.0)
         self._prev = (x_ctrl, x_true, u_model, self._A, self._B, self._w_radius, self._w_proc)
         self.t += t_c
         c.steps += 1

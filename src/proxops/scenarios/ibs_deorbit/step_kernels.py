@@ -9,7 +9,8 @@ routines as numpy, so the mission's trajectory is unchanged to the last bit (che
 * :func:`sense` -- the virtual state and its measurement (paper Sec. 4.2, bounded uniform
   sensor noise of Sec. 2.4), and the membership of the true state in X;
 * :func:`navigate` -- the Kalman measurement update ``x_hat = x_prior + L (y - x_prior)``
-  (C = I) and the running maxima of the estimation error;
+  (C = I) and the running maxima of the estimation error; :func:`navigation_prior` -- its
+  time update with the applied commands and the feed-forwards' disturbances;
 * :func:`attitude_step_inputs` (``target_attitude_source = "estimated"``) -- the chaser's
   beam model at its estimates: force and torque about the target's centre in inertial axes,
   and the LVLH frame's rate; :func:`estimated_momentum_clvlh` -- the target's momentum from
@@ -34,7 +35,7 @@ from proxops.ibs.kernels import force_torque_exact_hull
 from proxops.sim.truth.ibs import beam_geometry, relative_state_clvlh
 
 __all__ = ["attitude_step_inputs", "beam_force_norm", "estimated_momentum_clvlh", "mismatch",
-           "navigate", "radial_disturbance", "sense"]
+           "navigate", "navigation_prior", "radial_disturbance", "sense"]
 
 
 @nb.njit(cache=True)
@@ -129,6 +130,19 @@ def navigate(x_meas: np.ndarray, x_true: np.ndarray, x_prior: np.ndarray, L: np.
         err_max[i] = max(err_max[i], e)
         usage_max[i] = max(usage_max[i], e / e_sup[i])
     return x_hat
+
+
+@nb.njit(cache=True)
+def navigation_prior(A: np.ndarray, x_hat: np.ndarray, B: np.ndarray, u_applied: np.ndarray,
+                     tu2: float, d_y: float, d_x: float) -> np.ndarray:
+    """Kalman time update ``x_prior = A x_hat + B u`` (HCW model, eqs. 32-38) with ``u`` the
+    applied mean acceleration in m/min^2 (``u_applied * tu2``) plus the disturbances the
+    feed-forwards cancel (``d_y`` along-track, ``d_x`` radial; 0 when not fed): the numpy
+    expression of the step, the same BLAS calls (contiguous ``A``, ``B``)."""
+    u = u_applied * tu2
+    u[1] += d_y
+    u[0] += d_x
+    return A @ x_hat + B @ u
 
 
 @nb.njit(cache=True)
