@@ -62,7 +62,8 @@ def profile(steps: int = 1440, warmup: int = 20) -> dict[str, Any]:
     RigidBodyAttitudeFilter.advance = _timed(advance, "attitude_predict", acc)
     m.detumble_reference = _timed(m.detumble_reference, "reference", acc)
     m.tuning.mpc.set_reference = _timed(m.tuning.mpc.set_reference, "reference", acc)
-    m.recorder.append = _timed(m.recorder.append, "recorder", acc)
+    m.recorder.append = _timed(m.recorder.append, "recorder", acc)  # the first row
+    m.recorder.append_unchecked = _timed(m.recorder.append_unchecked, "recorder", acc)
     total = 0.0
     index0, rhs0 = m.tuning.index, m.truth.n_rhs
     try:
