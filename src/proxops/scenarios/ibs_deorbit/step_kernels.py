@@ -9,7 +9,8 @@ routines as numpy, so the mission's trajectory is unchanged to the last bit (che
 * :func:`sense` -- the virtual state and its measurement (paper Sec. 4.2, bounded uniform
   sensor noise of Sec. 2.4), and the membership of the true state in X;
 * :func:`navigate` -- the Kalman measurement update ``x_hat = x_prior + L (y - x_prior)``
-  (C = I) and the running maxima of the estimation error;
+  (C = I) and the running maxima of the estimation error; :func:`navigation_prior` -- its
+  time update with the applied commands and the feed-forwards' disturbances;
 * :func:`attitude_step_inputs` (``target_attitude_source = "estimated"``) -- the chaser's
   beam model at its estimates: force and torque about the target's centre in inertial axes,
   and the LVLH frame's rate; :func:`estimated_momentum_clvlh` -- the target's momentum from
@@ -17,7 +18,8 @@ routines as numpy, so the mission's trajectory is unchanged to the last bit (che
 * :func:`beam_force_norm` -- ``|F|`` of the truth's nominal beam force, for the record (as
   :meth:`IbsTruth.beam_force_torque`, without the torque it discards);
 * :func:`mismatch` -- the one-step mismatch ``w = x+ - (A x + B u)`` against W (the
-  controller's and the truth's) and the drag feed-forward's integral update.
+  controller's and the truth's) and the drag feed-forward's integral update;
+  :func:`radial_disturbance` -- the radial feed-forward's integral update (an option).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from proxops.ibs.kernels import force_torque_exact_hull
 from proxops.sim.truth.ibs import beam_geometry, relative_state_clvlh
 
 __all__ = ["attitude_step_inputs", "beam_force_norm", "estimated_momentum_clvlh", "mismatch",
-           "navigate", "sense"]
+           "navigate", "navigation_prior", "radial_disturbance", "sense"]
 
 
 @nb.njit(cache=True)
@@ -131,6 +133,19 @@ def navigate(x_meas: np.ndarray, x_true: np.ndarray, x_prior: np.ndarray, L: np.
 
 
 @nb.njit(cache=True)
+def navigation_prior(A: np.ndarray, x_hat: np.ndarray, B: np.ndarray, u_applied: np.ndarray,
+                     tu2: float, d_y: float, d_x: float) -> np.ndarray:
+    """Kalman time update ``x_prior = A x_hat + B u`` (HCW model, eqs. 32-38) with ``u`` the
+    applied mean acceleration in m/min^2 (``u_applied * tu2``) plus the disturbances the
+    feed-forwards cancel (``d_y`` along-track, ``d_x`` radial; 0 when not fed): the numpy
+    expression of the step, the same BLAS calls (contiguous ``A``, ``B``)."""
+    u = u_applied * tu2
+    u[1] += d_y
+    u[0] += d_x
+    return A @ x_hat + B @ u
+
+
+@nb.njit(cache=True)
 def mismatch(x_ctrl: np.ndarray, x_true: np.ndarray, xc0: np.ndarray, xt0: np.ndarray,
              u0: np.ndarray, A: np.ndarray, B: np.ndarray, W: np.ndarray, W_proc: np.ndarray,
              w_usage_max: np.ndarray, w_truth_usage_max: np.ndarray, gain: float,
@@ -152,3 +167,15 @@ def mismatch(x_ctrl: np.ndarray, x_true: np.ndarray, xc0: np.ndarray, xt0: np.nd
         d_res = np.linalg.solve(B[3:6], w_hat[3:6])
         d_hat = min(max(d_hat + gain * d_res[1], -d_lim), d_lim)
     return d_hat
+
+
+@nb.njit(cache=True)
+def radial_disturbance(x_ctrl: np.ndarray, xc0: np.ndarray, u0: np.ndarray, A: np.ndarray,
+                       B: np.ndarray, gain: float, d_x: float, d_lim: float) -> float:
+    """The radial feed-forward's estimate after one step (``radial_feedforward_gain``):
+    ``d_x <- clip(d_x + gain (B_v^-1 w_hat_v)_x, -d_lim, d_lim)`` with ``w_hat = x_ctrl -
+    (A xc0 + B u0)``, the controller-visible mismatch of :func:`mismatch` (the velocity part
+    of a constant acceleration ``d`` held over the step is ``B_v d``)."""
+    w_hat = x_ctrl - (A @ xc0 + B @ u0)
+    d_res = np.linalg.solve(B[3:6], w_hat[3:6])
+    return min(max(d_x + gain * d_res[0], -d_lim), d_lim)
