@@ -101,7 +101,7 @@ def test_mpc_loop_orbit_lag_is_validated():
     from proxops.scenarios.eros.mission_config import ErosRunConfig
 
     with pytest.raises(InputError,
-                       match=r"orbit_actuator_lag = -0.1: must lie in \[0.0, 10.0\] 1/s"):
+                       match=r"orbit_actuator_lag = -0.1: must lie in \[0, 10\] 1/s"):
         ErosRunConfig(navigation="ukf", orbit_actuator_lag=-0.1)
     with pytest.raises(InputError, match=r"orbit_actuator_lag = 0.1: needs navigation = 'ukf'"):
         ErosRunConfig(orbit_actuator_lag=0.1)
