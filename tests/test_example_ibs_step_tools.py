@@ -3,6 +3,7 @@ and the in-process A/B finds two copies of the same code identical and a changed
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
@@ -20,7 +21,22 @@ def test_step_profile_parts_add_up():
     assert out["truth_rhs_per_step"] > 10
 
 
-def test_step_ab_same_code_is_identical(capsys):
+@pytest.fixture
+def proxops_modules_restored():
+    """The A/B example swaps the ``proxops`` modules in ``sys.modules``; put the test
+    process's own back afterwards, or later tests on this worker would meet classes of
+    another module object (``isinstance`` false for a ``Polytope``)."""
+    def own():
+        return {k: v for k, v in sys.modules.items() if k == "proxops" or k.startswith("proxops.")}
+
+    saved = own()
+    yield
+    for name in own():
+        del sys.modules[name]
+    sys.modules.update(saved)
+
+
+def test_step_ab_same_code_is_identical(capsys, proxops_modules_restored):
     ab = load_example("ibs_step_ab")
     src = str(Path(__file__).resolve().parents[1] / "src")
     out = ab.main([src, "4", "2"])  # this checkout against itself
