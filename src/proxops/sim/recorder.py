@@ -164,12 +164,7 @@ class Recorder:
                 dtype = self._cols[name].dtype
                 raise InputError(name, v, f"is a float but the field is {dtype} (fixed by the "
                                           f"first row or the schema); record floats from the start")
-        n = self._n
-        if n == self._capacity:
-            self._grow(2 * self._capacity)
-        for name, col in self._cols.items():
-            col[n] = row[name]
-        self._n = n + 1
+        self._store(row)
 
     def append_unchecked(self, row: Mapping[str, Any]) -> None:
         """Record one row without :meth:`append`'s checks of its fields, shapes and dtypes,
@@ -179,6 +174,10 @@ class Recorder:
         if not self._cols:
             raise InputError("row", sorted(row), "the schema is not fixed yet: give the first "
                                                  "row to append()")
+        self._store(row)
+
+    def _store(self, row: Mapping[str, Any]) -> None:
+        """Write one row at the end, doubling the columns' capacity when they are full."""
         n = self._n
         if n == self._capacity:
             self._grow(2 * self._capacity)
