@@ -180,14 +180,11 @@ def _campaign_plan(scenario, out, resume: bool, given, quiet: bool):
     plan there before any case runs, so a campaign killed midway keeps it.
     """
     import dataclasses
-    import io
     import json
-
-    import numpy as np
 
     import proxops.scenarios.rendezvous.run as rdv
     from proxops.campaign.runner import resume_refusal
-    from proxops.sim.results import atomic_write_bytes, atomic_write_text, to_jsonable
+    from proxops.sim.results import atomic_write_text, to_jsonable
     from proxops.validation import InputError
 
     folder = out / PLAN_DIR
@@ -215,11 +212,9 @@ def _campaign_plan(scenario, out, resume: bool, given, quiet: bool):
     plan = given if given is not None else rdv.plan_mission(scenario, quiet=quiet)
     if not (resume and stored.exists()):  # kept before the cases run
         folder.mkdir(parents=True, exist_ok=True)
-        buf = io.BytesIO()  # the format of run_rendezvous's plan_nlp.npz
-        np.savez(buf, dv=plan.nlp.plan.dv, c=plan.nlp.plan.c)
         atomic_write_text(folder / "summary.json", json.dumps(
             to_jsonable(plan.summary(scenario.problem)), indent=1) + "\n")
-        atomic_write_bytes(stored, buf.getvalue())  # last: its presence means both are there
+        rdv.write_plan(plan, stored)  # last: its presence means both are there
     return plan
 
 

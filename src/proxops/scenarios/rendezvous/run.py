@@ -37,7 +37,7 @@ from proxops.sim.recorder import Recorder
 from proxops.sim.results import RunFolder, atomic_write_bytes
 
 __all__ = ["REQUIRED_SUMMARY_KEYS", "MissionPlan", "plan_from_file", "plan_mission",
-           "run_rendezvous", "wheel_profile"]
+           "run_rendezvous", "wheel_profile", "write_plan"]
 
 REQUIRED_SUMMARY_KEYS = (
     "dv_lp_m_s", "dv_nlp_m_s", "dv_mpc_m_s", "terminal_position_error_m",
@@ -110,6 +110,14 @@ def plan_mission(scenario: RendezvousScenario, quiet: bool = True) -> MissionPla
     return MissionPlan(lp, guess, nlp)
 
 
+def write_plan(plan: MissionPlan, path: str | Path) -> None:
+    """Write the NLP plan as ``plan_nlp.npz`` (``dv``, ``c``) at ``path``, atomically: the
+    file :func:`plan_from_file` reads."""
+    buf = io.BytesIO()  # np.savez on a path would append ".npz" to the temporary name
+    np.savez(buf, dv=plan.nlp.plan.dv, c=plan.nlp.plan.c)
+    atomic_write_bytes(Path(path), buf.getvalue())
+
+
 def plan_from_file(scenario: RendezvousScenario, path: str | Path) -> MissionPlan:
     """The LP and conversion (recomputed, fast) with the NLP plan of a run folder's
     ``plan_nlp.npz``; the NLP time is read from the folder's ``summary.json`` when present."""
@@ -176,9 +184,7 @@ def run_rendezvous(scenario: RendezvousScenario, out_dir: str | Path, quiet: boo
     summary["wall_s"] = time.perf_counter() - w0
 
     def plan_file() -> None:
-        buf = io.BytesIO()  # np.savez on a path would append ".npz" to the temporary name
-        np.savez(buf, dv=plan.nlp.plan.dv, c=plan.nlp.plan.c)
-        atomic_write_bytes(folder.path / "plan_nlp.npz", buf.getvalue())
+        write_plan(plan, folder.path / "plan_nlp.npz")
 
     def series() -> None:
         rec = Recorder(512, units={"t": "s", "x": "m, m/s", "sigma": "MRP",
