@@ -244,13 +244,13 @@ def test_navigate_and_mismatch_against_their_formulas():
     u0 = rng.normal(size=3)
     W, Wp = rng.uniform(1, 2, 6), rng.uniform(0.5, 1, 6)
     wu, wt = np.zeros(6), np.zeros(6)
-    d = mismatch(x_hat, xt, xc0, xt0, u0, A, B, W, Wp, wu, wt, 0.25, 0.01, 10.0)
+    d, _ = mismatch(x_hat, xt, xc0, xt0, u0, A, B, W, Wp, wu, wt, 0.25, 0.01, 10.0)
     w_hat = x_hat - A @ xc0 - B @ u0
     np.testing.assert_allclose(wu, np.abs(w_hat) / W, rtol=1e-12)
     np.testing.assert_allclose(wt, np.abs(xt - A @ xt0 - B @ u0) / Wp, rtol=1e-12)
     # B_v d = w_hat_v: the along-track component of the least-squares (here exact) solution
     d_res = np.linalg.lstsq(B[3:6], w_hat[3:6], rcond=None)[0]
     assert d == pytest.approx(0.01 + 0.25 * d_res[1], rel=1e-10)
-    assert mismatch(x_hat, xt, xc0, xt0, u0, A, B, W, Wp, wu, wt, 0.25, 0.01, 1e-3) in (
+    assert mismatch(x_hat, xt, xc0, xt0, u0, A, B, W, Wp, wu, wt, 0.25, 0.01, 1e-3)[0] in (
         1e-3, -1e-3)  # clipped to the drag bound
-    assert mismatch(x_hat, xt, xc0, xt0, u0, A, B, W, Wp, wu, wt, 0.0, 0.01, 10.0) == 0.01
+    assert mismatch(x_hat, xt, xc0, xt0, u0, A, B, W, Wp, wu, wt, 0.0, 0.01, 10.0)[0] == 0.01

@@ -71,7 +71,6 @@ from proxops.scenarios.ibs_deorbit.step_kernels import (
     mismatch,
     navigate,
     navigation_prior,
-    radial_disturbance,
     sense,
 )
 from proxops.sim.recorder import Recorder
@@ -526,13 +525,11 @@ class IbsMission:
         xc0, xt0, u0, A, B, W, W_proc = self._prev
         c = self.counters
         A, B = np.ascontiguousarray(A), np.ascontiguousarray(B)  # no copy of this run's own
-        self._d_hat = mismatch(x_ctrl, x_true, xc0, xt0, u0, A, B, W, W_proc, c.w_usage_max,
-                               c.w_truth_usage_max, self.params.drag_feedforward_gain,
-                               self._d_hat, self._drag_lim)
-        g_x = self.params.radial_feedforward_gain
-        if g_x > 0.0:
-            self._d_hat_x = radial_disturbance(x_ctrl, xc0, u0, A, B, g_x, self._d_hat_x,
-                                               self._radial_lim)
+        p = self.params
+        self._d_hat, self._d_hat_x = mismatch(
+            x_ctrl, x_true, xc0, xt0, u0, A, B, W, W_proc, c.w_usage_max, c.w_truth_usage_max,
+            p.drag_feedforward_gain, self._d_hat, self._drag_lim,
+            p.radial_feedforward_gain, self._d_hat_x, self._radial_lim)
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, Any]:

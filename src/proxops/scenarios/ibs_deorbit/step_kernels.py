@@ -18,8 +18,8 @@ routines as numpy, so the mission's trajectory is unchanged to the last bit (che
 * :func:`beam_force_norm` -- ``|F|`` of the truth's nominal beam force, for the record (as
   :meth:`IbsTruth.beam_force_torque`, without the torque it discards);
 * :func:`mismatch` -- the one-step mismatch ``w = x+ - (A x + B u)`` against W (the
-  controller's and the truth's) and the drag feed-forward's integral update;
-  :func:`radial_disturbance` -- the radial feed-forward's integral update (an option).
+  controller's and the truth's) and the integral updates of the drag and (an option) radial
+  feed-forwards.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from proxops.ibs.kernels import force_torque_exact_hull
 from proxops.sim.truth.ibs import beam_geometry, relative_state_clvlh
 
 __all__ = ["attitude_step_inputs", "beam_force_norm", "estimated_momentum_clvlh", "mismatch",
-           "navigate", "navigation_prior", "radial_disturbance", "sense"]
+           "navigate", "navigation_prior", "sense"]
 
 
 @nb.njit(cache=True)
@@ -149,33 +149,28 @@ def navigation_prior(A: np.ndarray, x_hat: np.ndarray, B: np.ndarray, u_applied:
 def mismatch(x_ctrl: np.ndarray, x_true: np.ndarray, xc0: np.ndarray, xt0: np.ndarray,
              u0: np.ndarray, A: np.ndarray, B: np.ndarray, W: np.ndarray, W_proc: np.ndarray,
              w_usage_max: np.ndarray, w_truth_usage_max: np.ndarray, gain: float,
-             d_hat: float, d_lim: float) -> float:
-    """One-step mismatch of the last interval against W; returns the new drag estimate.
+             d_hat: float, d_lim: float, gain_x: float = 0.0, d_x: float = 0.0,
+             d_lim_x: float = 0.0) -> tuple[float, float]:
+    """One-step mismatch of the last interval against W; returns the new along-track (drag)
+    and radial disturbance estimates.
 
     ``w_hat = x_ctrl - (A xc0 + B u0)`` (what the controller sees) over W's half-widths and
     ``w = x_true - (A xt0 + B u0)`` (the truth's) over the process part of W update
-    ``w_usage_max`` and ``w_truth_usage_max`` in place. With ``gain > 0`` the velocity part
-    of ``w_hat`` is ``B_v d`` for a constant along-track disturbance ``d``:
-    ``d_hat <- clip(d_hat + gain (B_v^-1 w_hat_v)_y, -d_lim, d_lim)``.
+    ``w_usage_max`` and ``w_truth_usage_max`` in place. The velocity part of ``w_hat`` is
+    ``B_v d`` for a constant disturbance ``d`` held over the step; with ``gain > 0``
+    (``drag_feedforward_gain``) ``d_hat <- clip(d_hat + gain (B_v^-1 w_hat_v)_y, -d_lim,
+    d_lim)``, and with ``gain_x > 0`` (``radial_feedforward_gain``, an option) ``d_x <-
+    clip(d_x + gain_x (B_v^-1 w_hat_v)_x, -d_lim_x, d_lim_x)``, from the one solve.
     """
     w_hat = x_ctrl - (A @ xc0 + B @ u0)  # A, B contiguous: BLAS, as numpy (a copy for a view)
     w_true = x_true - (A @ xt0 + B @ u0)
     for i in range(6):
         w_usage_max[i] = max(w_usage_max[i], abs(w_hat[i]) / W[i])
         w_truth_usage_max[i] = max(w_truth_usage_max[i], abs(w_true[i]) / W_proc[i])
-    if gain > 0.0:
+    if gain > 0.0 or gain_x > 0.0:
         d_res = np.linalg.solve(B[3:6], w_hat[3:6])
-        d_hat = min(max(d_hat + gain * d_res[1], -d_lim), d_lim)
-    return d_hat
-
-
-@nb.njit(cache=True)
-def radial_disturbance(x_ctrl: np.ndarray, xc0: np.ndarray, u0: np.ndarray, A: np.ndarray,
-                       B: np.ndarray, gain: float, d_x: float, d_lim: float) -> float:
-    """The radial feed-forward's estimate after one step (``radial_feedforward_gain``):
-    ``d_x <- clip(d_x + gain (B_v^-1 w_hat_v)_x, -d_lim, d_lim)`` with ``w_hat = x_ctrl -
-    (A xc0 + B u0)``, the controller-visible mismatch of :func:`mismatch` (the velocity part
-    of a constant acceleration ``d`` held over the step is ``B_v d``)."""
-    w_hat = x_ctrl - (A @ xc0 + B @ u0)
-    d_res = np.linalg.solve(B[3:6], w_hat[3:6])
-    return min(max(d_x + gain * d_res[0], -d_lim), d_lim)
+        if gain > 0.0:
+            d_hat = min(max(d_hat + gain * d_res[1], -d_lim), d_lim)
+        if gain_x > 0.0:
+            d_x = min(max(d_x + gain_x * d_res[0], -d_lim_x), d_lim_x)
+    return d_hat, d_x
