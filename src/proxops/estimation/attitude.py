@@ -52,13 +52,13 @@ from numpy.typing import ArrayLike
 
 from proxops.astro.mrp import skew
 from proxops.astro.rotations import mat3t_vec, quat_mul
+from proxops.numerics.finite import all_finite
 from proxops.validation import InputError, require_finite, require_positive
 
 __all__ = ["RigidBodyAttitudeFilter", "attitude_error", "attitude_error_angle", "quat_exp",
            "rotate_body"]
 
 _N = 9  # error state: dtheta (3), domega (3), dd (3)
-_NO_VECTOR = np.empty(0)
 
 
 # ---------------------------------------------------------------------------- small kernels
@@ -306,19 +306,6 @@ def _update(q, w, d, P, q_meas, sigma):
 
 
 @nb.njit(cache=True)
-def _finite(P: np.ndarray, w: np.ndarray) -> bool:
-    """Every entry of ``P`` and ``w`` finite (``np.all(np.isfinite(.))`` of both)."""
-    for i in range(P.shape[0]):
-        for j in range(P.shape[1]):
-            if not math.isfinite(P[i, j]):
-                return False
-    for i in range(w.shape[0]):
-        if not math.isfinite(w[i]):
-            return False
-    return True
-
-
-@nb.njit(cache=True)
 def _quat_exp(v: np.ndarray) -> np.ndarray:
     a = math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
     out = np.empty(4)
@@ -528,11 +515,11 @@ class RigidBodyAttitudeFilter:
 
     def healthy(self, nis_gate: float = 50.0) -> bool:
         """Finite state and covariance, and the last innovation within ``nis_gate``."""
-        return bool(_finite(self.P, self.omega) and self.last_nis <= nis_gate)
+        return bool(all_finite(self.P) and all_finite(self.omega) and self.last_nis <= nis_gate)
 
     def covariance_finite(self) -> bool:
         """Every entry of the covariance finite (``np.all(np.isfinite(P))``, compiled)."""
-        return bool(_finite(self.P, _NO_VECTOR))
+        return bool(all_finite(self.P))
 
     def advance(self, dt: float, force_inertial: np.ndarray, torque_inertial: np.ndarray,
                 frame_rate: np.ndarray) -> None:

@@ -1,4 +1,4 @@
-"""Compiled finiteness test of a float vector (the per-step input checks of the closed loops).
+"""Compiled finiteness test of a float array (the per-step input checks of the closed loops).
 
 ``np.all(np.isfinite(v))`` costs ~3 us of numpy dispatch for a 6- or 33-vector; a control
 step that checks its state and its QP solution pays that twice per step. :func:`all_finite`
@@ -17,19 +17,19 @@ __all__ = ["all_finite"]
 
 @nb.njit(cache=True)
 def all_finite(v: np.ndarray) -> bool:
-    """``True`` iff every entry of the 1-D float array ``v`` is finite (``np.all(np.isfinite(v))``).
+    """``True`` iff every entry of the float array ``v`` is finite (``np.all(np.isfinite(v))``).
 
     Parameters
     ----------
     v : numpy.ndarray
-        One-dimensional float array (any stride).
+        Float array of any dimension and strides (a state vector, a covariance matrix).
 
     Returns
     -------
     bool
         Whether no entry is NaN or infinite (``True`` for an empty array).
     """
-    for i in range(v.shape[0]):
-        if not math.isfinite(v[i]):
+    for x in v.flat:
+        if not math.isfinite(x):
             return False
     return True
