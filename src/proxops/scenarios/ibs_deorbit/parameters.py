@@ -396,14 +396,11 @@ class IBSDeorbitParameters:
         object.__setattr__(self, "detumble_filter_steps", _count(
             "detumble_filter_steps", self.detumble_filter_steps, 1, 10000,
             "control steps averaged; one orbit is ~50"))
-        g = self.drag_feedforward_gain
-        if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g <= 1.0:
-            raise InputError("drag_feedforward_gain", g, "must be a number in [0, 1]")
-        object.__setattr__(self, "drag_feedforward_gain", float(g))
-        g = self.radial_feedforward_gain
-        if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g <= 1.0:
-            raise InputError("radial_feedforward_gain", g, "must be a number in [0, 1]")
-        object.__setattr__(self, "radial_feedforward_gain", float(g))
+        for name in ("drag_feedforward_gain", "radial_feedforward_gain"):
+            g = getattr(self, name)
+            if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g <= 1.0:
+                raise InputError(name, g, "must be a number in [0, 1]")
+            object.__setattr__(self, name, float(g))
         if self.beam_noise_fraction >= 1.0:
             raise InputError("beam_noise_fraction", self.beam_noise_fraction, "must be < 1")
         if not isinstance(self.atmosphere, str):
