@@ -15,8 +15,8 @@ _PLATES = 1708
 _MAX_ORBIT_STEPS = 1e7
 """Orbit-filter steps of one run at most (14 days at 36 s are 33600)."""
 
-__all__ = ["NavigationConfig", "require_inclination", "require_orbit_radius",
-           "require_transient_rate"]
+__all__ = ["NavigationConfig", "require_inclination", "require_orbit_filter_degree",
+           "require_orbit_radius", "require_transient_rate"]
 
 # The rules of the fields that ``run eros`` ([run], ErosRunConfig), ``run eros-navigation``
 # ([navigation], NavigationConfig) and their flags share: stated once here, so that one
@@ -44,6 +44,14 @@ def require_orbit_radius(field: str, value: float, unit: str = "km") -> float:
         raise InputError(field, value, f"must lie in [{lo:g}, {hi:g}] {unit} (outside the "
                          "Brillouin sphere of NEAR15A and the body, whose longest semi-axis "
                          "is ~17.7 km)")
+    return value
+
+
+def require_orbit_filter_degree(field: str, value: int) -> int:
+    """The degree of the orbit filter's estimated field: an integer in [2, 15] (NEAR15A is
+    15x15)."""
+    if not 2 <= value <= 15:
+        raise InputError(field, value, "must be an integer in [2, 15] (NEAR15A is 15x15)")
     return value
 
 
@@ -159,8 +167,7 @@ class NavigationConfig:
                              f"days * 86400 / dt_orbit (dt_attitude * "
                              f"attitude_steps_per_orbit_step = {self.dt_orbit:g} s) must give "
                              f"1 to {_MAX_ORBIT_STEPS:g} orbit steps, not {steps:g}")
-        if not 2 <= self.n_orbit_filter <= 15:
-            raise InputError("n_orbit_filter", self.n_orbit_filter, "must be an integer in [2, 15]")
+        require_orbit_filter_degree("n_orbit_filter", self.n_orbit_filter)
         if not 0 <= self.truth_degree <= 15:
             raise InputError("truth_degree", self.truth_degree,
                              "must be an integer in [0, 15] (NEAR15A is 15x15)")

@@ -8,6 +8,7 @@ from typing import Any
 
 from proxops.scenarios.eros.config import (
     require_inclination,
+    require_orbit_filter_degree,
     require_orbit_radius,
     require_transient_rate,
 )
@@ -108,9 +109,7 @@ class ErosRunConfig:
         if self.orbit_actuator_lag and self.navigation != "ukf":
             raise InputError("orbit_actuator_lag", self.orbit_actuator_lag,
                              "needs navigation = 'ukf' (a setting of the orbit filter)")
-        if not 2 <= self.orbit_filter_degree <= 15:
-            raise InputError("orbit_filter_degree", self.orbit_filter_degree,
-                             "must be an integer in [2, 15] (NEAR15A is 15x15)")
+        require_orbit_filter_degree("orbit_filter_degree", self.orbit_filter_degree)
         if self.orbit_filter_degree != 4 and self.navigation != "ukf":
             raise InputError("orbit_filter_degree", self.orbit_filter_degree,
                              "needs navigation = 'ukf' (a setting of the orbit filter; perfect "
