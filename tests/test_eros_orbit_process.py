@@ -87,7 +87,8 @@ def test_rk4_step_sees_the_asteroid_turn_within_the_step():
 
 def test_orbit_process_option_reaches_the_compiled_and_generic_steps():
     """``orbit_process = "rk4"``: the compiled step (prediction only) equals the generic
-    predict with :func:`f_orb_batch_rk4`, and differs from the Euler default's."""
+    predict with :func:`f_orb_batch_rk4` (to 1e-6 sigma), and differs from the Euler
+    default's."""
     mee = np.array([34e3, 1e-3, -2e-3, 0.6, 0.01, 0.3])
     c0 = _state(mee)[0, 6:]
     u = np.array([1e-6, -2e-6, 0.0])
@@ -97,7 +98,10 @@ def test_orbit_process_option_reaches_the_compiled_and_generic_steps():
     fa.step(0.0, 36.0, u)
     fb.predict(0.0, 36.0, u)
     fe.step(0.0, 36.0, u)
-    np.testing.assert_allclose(fa.x, fb.x, rtol=1e-12, atol=1e-15)
+    # the compiled step's fused RK4 kernel equals f_orb_batch_rk4 to round-off, which the
+    # theta = 1e-3 transform amplifies by ~1/theta^2 (tests/test_eros_orbit_process_fused.py)
+    sd = np.sqrt(np.diag(fb.P))
+    assert np.all(np.abs(fa.x - fb.x) <= 1e-6 * sd)
     np.testing.assert_allclose(fa.P, fb.P, rtol=1e-8, atol=1e-14 * np.abs(fb.P).max())
     r_a = rv_from_mee(fa.x[:6], MU)[0]
     r_e = rv_from_mee(fe.x[:6], MU)[0]

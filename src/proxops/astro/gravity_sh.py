@@ -47,9 +47,12 @@ __all__ = [
     "load_sh_coefficients",
     "normalization_factors",
     "sh_acceleration",
+    "sh_acceleration_into",
+    "sh_acceleration_partials",
     "sh_jacobian",
     "sh_potential",
     "solid_harmonics",
+    "solid_harmonics_into",
 ]
 
 MAX_DEGREE = 60
@@ -73,13 +76,23 @@ _NORM = normalization_factors(MAX_DEGREE + 2)
 @nb.njit(cache=True)
 def solid_harmonics(r: np.ndarray, radius: float, n_top: int) -> tuple[np.ndarray, np.ndarray]:
     """Cunningham's ``V_nm, W_nm`` (unnormalized) for ``n, m <= n_top`` at ``r`` (frame A)."""
-    x, y, z = r[0], r[1], r[2]
+    V = np.zeros((n_top + 1, n_top + 1))
+    W = np.zeros((n_top + 1, n_top + 1))
+    solid_harmonics_into(r[0], r[1], r[2], radius, n_top, V, W)
+    return V, W
+
+
+@nb.njit(cache=True)
+def solid_harmonics_into(x: float, y: float, z: float, radius: float, n_top: int,
+                         V: np.ndarray, W: np.ndarray) -> None:
+    """:func:`solid_harmonics` at ``r = (x, y, z)`` written into ``V, W`` (at least
+    ``(n_top + 1, n_top + 1)``): the entries ``m <= n <= n_top`` are set, the others left as
+    they are; no allocation, for repeated evaluations with the same work arrays."""
     r2 = x * x + y * y + z * z
     rho = radius * radius / r2
     x0, y0, z0 = x * radius / r2, y * radius / r2, z * radius / r2
-    V = np.zeros((n_top + 1, n_top + 1))
-    W = np.zeros((n_top + 1, n_top + 1))
     V[0, 0] = radius / np.sqrt(r2)
+    W[0, 0] = 0.0
     for m in range(n_top + 1):
         if m > 0:
             V[m, m] = (2 * m - 1) * (x0 * V[m - 1, m - 1] - y0 * W[m - 1, m - 1])
@@ -90,7 +103,6 @@ def solid_harmonics(r: np.ndarray, radius: float, n_top: int) -> tuple[np.ndarra
         for n in range(m + 2, n_top + 1):
             V[n, m] = ((2 * n - 1) * z0 * V[n - 1, m] - (n + m - 1) * rho * V[n - 2, m]) / (n - m)
             W[n, m] = ((2 * n - 1) * z0 * W[n - 1, m] - (n + m - 1) * rho * W[n - 2, m]) / (n - m)
-    return V, W
 
 
 @nb.njit(cache=True)
@@ -166,7 +178,22 @@ def sh_potential(r: np.ndarray, mu: float, radius: float, C: np.ndarray, S: np.n
 def sh_acceleration(r: np.ndarray, mu: float, radius: float, C: np.ndarray, S: np.ndarray,
                     n_min: int, n_max: int) -> np.ndarray:
     """Acceleration ``grad U`` [m/s^2] (frame A) of degrees ``n_min..n_max`` (M&G eq. 3.33)."""
-    V, W = solid_harmonics(r, radius, n_max + 1)
+    V = np.zeros((n_max + 2, n_max + 2))
+    W = np.zeros((n_max + 2, n_max + 2))
+    out = np.empty(3)
+    out[0], out[1], out[2] = sh_acceleration_into(r[0], r[1], r[2], mu, radius, C, S, n_min,
+                                                  n_max, V, W)
+    return out
+
+
+@nb.njit(cache=True)
+def sh_acceleration_into(x: float, y: float, z: float, mu: float, radius: float,
+                         C: np.ndarray, S: np.ndarray, n_min: int, n_max: int,
+                         V: np.ndarray, W: np.ndarray) -> tuple[float, float, float]:
+    """:func:`sh_acceleration` at ``r = (x, y, z)`` (frame A) as three floats, with the
+    solid harmonics in the caller's work arrays ``V, W`` (at least ``(n_max + 2, n_max +
+    2)``, overwritten): no allocation, for many evaluations per step."""
+    solid_harmonics_into(x, y, z, radius, n_max + 1, V, W)
     ax = 0.0
     ay = 0.0
     az = 0.0
@@ -186,9 +213,48 @@ def sh_acceleration(r: np.ndarray, mu: float, radius: float, C: np.ndarray, S: n
                              + f * (-c * W[n + 1, m - 1] + s * V[n + 1, m - 1]))
                 az += (n - m + 1) * (-c * V[n + 1, m] - s * W[n + 1, m])
     k = mu / (radius * radius)
-    out = np.empty(3)
-    out[0], out[1], out[2] = k * ax, k * ay, k * az
-    return out
+    return k * ax, k * ay, k * az
+
+
+@nb.njit(cache=True)
+def sh_acceleration_partials(r: np.ndarray, mu: float, radius: float, cidx: np.ndarray,
+                             sidx: np.ndarray) -> np.ndarray:
+    """``d a / d (C_nm, S_nm)`` [m/s^2] (frame A, 3 x (len(cidx) + len(sidx))) at ``r``: the
+    acceleration is linear in the normalized coefficients, ``a = G [C_cidx; S_sidx]``.
+
+    Column ``j`` is the term ``(n, m) = cidx[j]`` (then ``sidx``) of M&G eq. 3.33 with a unit
+    normalized coefficient: for ``C_nm``, ``m = 0``: ``-(V_{n+1,1}, W_{n+1,1}, (n+1)
+    V_{n+1,0})``; ``m > 0``: ``((f V_{n+1,m-1} - V_{n+1,m+1}) / 2, -(W_{n+1,m+1} + f
+    W_{n+1,m-1}) / 2, -(n-m+1) V_{n+1,m})``, ``f = (n-m+2)(n-m+1)``; for ``S_nm`` the same
+    with ``V -> W``, ``W -> -V``; each times ``N_nm mu / R^2``."""
+    n_top = 0
+    for i in range(cidx.shape[0]):
+        n_top = max(n_top, cidx[i, 0])
+    for i in range(sidx.shape[0]):
+        n_top = max(n_top, sidx[i, 0])
+    V = np.zeros((n_top + 2, n_top + 2))
+    W = np.zeros((n_top + 2, n_top + 2))
+    solid_harmonics_into(r[0], r[1], r[2], radius, n_top + 1, V, W)
+    nc = cidx.shape[0]
+    G = np.zeros((3, nc + sidx.shape[0]))
+    k = mu / (radius * radius)
+    for j in range(nc + sidx.shape[0]):
+        is_c = j < nc
+        n, m = (cidx[j, 0], cidx[j, 1]) if is_c else (sidx[j - nc, 0], sidx[j - nc, 1])
+        q = k * _NORM[n, m]
+        # the unit coefficient's own harmonics: C multiplies (V, W), S multiplies (W, -V)
+        P, Qm = (V, W) if is_c else (W, V)
+        sg = 1.0 if is_c else -1.0
+        if m == 0:
+            G[0, j] = -q * P[n + 1, 1]
+            G[1, j] = -q * sg * Qm[n + 1, 1]
+            G[2, j] = -q * (n + 1) * P[n + 1, 0]
+        else:
+            f = (n - m + 2) * (n - m + 1)
+            G[0, j] = 0.5 * q * (f * P[n + 1, m - 1] - P[n + 1, m + 1])
+            G[1, j] = -0.5 * q * sg * (Qm[n + 1, m + 1] + f * Qm[n + 1, m - 1])
+            G[2, j] = -q * (n - m + 1) * P[n + 1, m]
+    return G
 
 
 @nb.njit(cache=True)

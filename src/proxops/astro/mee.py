@@ -26,9 +26,11 @@ __all__ = [
     "gve_matrix",
     "mee_from_rv",
     "mee_rate",
+    "mee_rate_terms",
     "orbital_frame_rate",
     "rtn_dcm",
     "rv_from_mee",
+    "rv_from_mee_terms",
 ]
 
 
@@ -36,22 +38,33 @@ __all__ = [
 def rv_from_mee(mee: np.ndarray, mu: float) -> tuple[np.ndarray, np.ndarray]:
     """Inertial position [m] and velocity [m/s] of the MEE ``[p, f, g, h, k, L]`` (thesis
     (2.11)-(2.12) with ``alpha^2 = h^2 - k^2``)."""
-    p, f, g, h, k, L = mee[0], mee[1], mee[2], mee[3], mee[4], mee[5]
-    cL, sL = np.cos(L), np.sin(L)
+    L = mee[5]
+    x, y, z, vx, vy, vz = rv_from_mee_terms(mee[0], mee[1], mee[2], mee[3], mee[4],
+                                            np.cos(L), np.sin(L), mu)
+    rv = np.empty(3)
+    rv[0], rv[1], rv[2] = x, y, z
+    vv = np.empty(3)
+    vv[0], vv[1], vv[2] = vx, vy, vz
+    return rv, vv
+
+
+@nb.njit(cache=True)
+def rv_from_mee_terms(p: float, f: float, g: float, h: float, k: float, cL: float, sL: float,
+                      mu: float) -> tuple[float, float, float, float, float, float]:
+    """:func:`rv_from_mee` as six floats ``(x, y, z, vx, vy, vz)``, from ``p, f, g, h, k`` and
+    ``cos L, sin L`` (no allocation; the caller may reuse the two cosines)."""
     w = 1.0 + f * cL + g * sL
     s2 = 1.0 + h * h + k * k
     a2 = h * h - k * k  # thesis (2.12) [FIX]: alpha^2, may be negative
     r = p / w
-    rv = np.empty(3)
-    rv[0] = r / s2 * ((1.0 + a2) * cL + 2.0 * h * k * sL)
-    rv[1] = r / s2 * ((1.0 - a2) * sL + 2.0 * h * k * cL)
-    rv[2] = r / s2 * 2.0 * (h * sL - k * cL)
+    x = r / s2 * ((1.0 + a2) * cL + 2.0 * h * k * sL)
+    y = r / s2 * ((1.0 - a2) * sL + 2.0 * h * k * cL)
+    z = r / s2 * 2.0 * (h * sL - k * cL)
     c = np.sqrt(mu / p) / s2
-    vv = np.empty(3)
-    vv[0] = -c * ((g + sL) * (1.0 + a2) - 2.0 * h * k * (f + cL))
-    vv[1] = -c * (-(f + cL) * (1.0 - a2) + 2.0 * h * k * (g + sL))
-    vv[2] = c * 2.0 * (h * cL + k * sL + f * h + g * k)
-    return rv, vv
+    vx = -c * ((g + sL) * (1.0 + a2) - 2.0 * h * k * (f + cL))
+    vy = -c * (-(f + cL) * (1.0 - a2) + 2.0 * h * k * (g + sL))
+    vz = c * 2.0 * (h * cL + k * sL + f * h + g * k)
+    return x, y, z, vx, vy, vz
 
 
 @nb.njit(cache=True)
@@ -87,24 +100,42 @@ def mee_from_rv(r: np.ndarray, v: np.ndarray, mu: float) -> np.ndarray:
 def gve_matrix(mee: np.ndarray, mu: float) -> np.ndarray:
     """``A(mee)`` (6x3) of the MEE Gauss variational equations (thesis (2.8), Walker's form,
     notes P3 [FIX]: ``2p/w`` in the tangential column); it multiplies ``[a_r, a_t, a_n]``."""
-    p, f, g, h, k, L = mee[0], mee[1], mee[2], mee[3], mee[4], mee[5]
-    cL, sL = np.cos(L), np.sin(L)
+    L = mee[5]
+    c, a01, a10, a11, a12, a20, a21, a22, a32, a42, a52 = _gve_entries(
+        mee[0], mee[1], mee[2], mee[3], mee[4], np.cos(L), np.sin(L), mu)
+    A = np.zeros((6, 3))
+    A[0, 1] = a01
+    A[1, 0], A[1, 1], A[1, 2] = a10, a11, a12
+    A[2, 0], A[2, 1], A[2, 2] = a20, a21, a22
+    A[3, 2], A[4, 2], A[5, 2] = a32, a42, a52
+    return c * A
+
+
+@nb.njit(cache=True)
+def _gve_entries(p, f, g, h, k, cL, sL, mu):
+    """``sqrt(p/mu)`` and the ten nonzero entries of (2.8)'s matrix before that factor."""
     w = 1.0 + f * cL + g * sL
     s2 = 1.0 + h * h + k * k
     q = h * sL - k * cL
-    c = np.sqrt(p / mu)
-    A = np.zeros((6, 3))
-    A[0, 1] = 2.0 * p / w
-    A[1, 0] = sL
-    A[1, 1] = ((1.0 + w) * cL + f) / w
-    A[1, 2] = -g * q / w
-    A[2, 0] = -cL
-    A[2, 1] = ((1.0 + w) * sL + g) / w
-    A[2, 2] = f * q / w
-    A[3, 2] = s2 * cL / (2.0 * w)
-    A[4, 2] = s2 * sL / (2.0 * w)
-    A[5, 2] = q / w
-    return c * A
+    return (np.sqrt(p / mu), 2.0 * p / w, sL, ((1.0 + w) * cL + f) / w, -g * q / w, -cL,
+            ((1.0 + w) * sL + g) / w, f * q / w, s2 * cL / (2.0 * w), s2 * sL / (2.0 * w),
+            q / w)
+
+
+@nb.njit(cache=True)
+def mee_rate_terms(p: float, f: float, g: float, h: float, k: float, cL: float, sL: float,
+                   mu: float, a_r: float, a_t: float, a_n: float, out: np.ndarray) -> None:
+    """:func:`mee_rate` from ``p, f, g, h, k, cos L, sin L`` and the RTN acceleration
+    components, written into ``out`` (6,): ``c(mee) + A(mee) a`` of (2.8), no allocation."""
+    c, a01, a10, a11, a12, a20, a21, a22, a32, a42, a52 = _gve_entries(p, f, g, h, k, cL, sL,
+                                                                       mu)
+    w = 1.0 + f * cL + g * sL
+    out[0] = c * a01 * a_t
+    out[1] = c * (a10 * a_r + a11 * a_t + a12 * a_n)
+    out[2] = c * (a20 * a_r + a21 * a_t + a22 * a_n)
+    out[3] = c * a32 * a_n
+    out[4] = c * a42 * a_n
+    out[5] = np.sqrt(mu * p) * (w / p) ** 2 + c * a52 * a_n
 
 
 @nb.njit(cache=True)

@@ -39,6 +39,7 @@ from proxops.astro.mee import mee_rate, rtn_dcm, rv_from_mee
 from proxops.astro.mrp import dcm_from_mrp, mrp_kinematics_matrix
 from proxops.astro.smallbody.environment import asteroid_dcm
 from proxops.astro.smallbody.spacecraft import gravity_gradient_torque
+from proxops.estimation.eros_orbit_process import f_orb_batch_rk4_fused, fill_cs_into, same_mee
 from proxops.estimation.sensors import R_B_TO_C
 from proxops.estimation.ukf import UnscentedKalmanFilter
 from proxops.validation import InputError, require_choice
@@ -79,11 +80,7 @@ ORBIT_PROCESS_MODES = ("euler", "rk4")
 def _fill_cs(row, off, cidx, sidx, n_max):
     C = np.zeros((n_max + 1, n_max + 1))
     S = np.zeros((n_max + 1, n_max + 1))
-    for i in range(cidx.shape[0]):
-        C[cidx[i, 0], cidx[i, 1]] = row[off + i]
-    o = off + cidx.shape[0]
-    for i in range(sidx.shape[0]):
-        S[sidx[i, 0], sidx[i, 1]] = row[o + i]
+    fill_cs_into(row, off, cidx, sidx, C, S)
     return C, S
 
 
@@ -141,6 +138,9 @@ def g_orb_batch(X, t, lmk_A, sigma_BI, focal, pixel_width, mu, omega, phase, pix
     R_IA = asteroid_dcm(t, omega, phase)
     R_IC = R_B_TO_C_NB @ dcm_from_mrp(sigma_BI)
     for k in range(X.shape[0]):
+        if k > 0 and same_mee(X, k, 0):  # the same position: the same measurements
+            Z[k] = Z[0]
+            continue
         r, _ = rv_from_mee(X[k, 0:6], mu)
         for q in range(nl):
             rho = r - R_IA.T @ lmk_A[q]
@@ -264,12 +264,13 @@ def orbit_ukf_step(x, P, Q, spread, wi, tail, eta, t0, dt, u_O, mu, radius, omeg
     """One compiled orbit-UKF step (Algorithm 4): status 0 ok, 1/2 = covariance not PD before
     the prediction / the update (the caller repairs and retries). ``adapt`` (bool, n): the
     states whose process noise step 9 adapts; ``rk4``: the process by
-    :func:`f_orb_batch_rk4` instead of the forward Euler :func:`f_orb_batch`."""
+    :func:`~proxops.estimation.eros_orbit_process.f_orb_batch_rk4_fused` (equal to
+    :func:`f_orb_batch_rk4` to round-off) instead of the forward Euler :func:`f_orb_batch`."""
     X, ok = _points(x, P, spread)
     if not ok:
         return x, P, Q, np.zeros(z.shape[0]), 1
     if rk4:
-        Y = f_orb_batch_rk4(X, t0, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max)
+        Y = f_orb_batch_rk4_fused(X, t0, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max)
     else:
         Y = f_orb_batch(X, t0, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max)
     x1, P1, _, _ = _moments(Y, wi, tail)
