@@ -6,7 +6,9 @@
   (degrees 2..n_orb, rotating with the asteroid, evaluated at the step's start) and the known
   command ``u`` (RTN); the coefficients are constant; no Sun, no SRP (the thesis's GNC model).
   Option ``FilterTuning.orbit_process = "rk4"``: one Runge-Kutta 4 step instead, the field
-  rotating within the step (:func:`f_orb_batch_rk4`).
+  rotating within the step (:func:`f_orb_batch_rk4`; the compiled step runs the same step
+  through the allocation-free kernel of :mod:`proxops.estimation.eros_orbit_process`, equal
+  to round-off).
   Measurements (6.15)-(6.22): pixels and ranges of up to 3 landmarks known in A, with the
   attitude taken from the attitude filter (``rho^C = R_B^C R(sigma_BI) rho^I``).
   The filter predicts the pixel *without* the floor of (6.21) and subtracts its mean 0.5 px:
