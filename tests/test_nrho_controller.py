@@ -26,23 +26,60 @@ def _random_cov(rng):
     return L @ L.T
 
 
+def _chain_deviations(tab, A, n_int, n_los, dx):
+    """LOS-row deviations ``A dx_sum(t_s)`` of the model (4.11), propagated step by step on the
+    table's grid (independent of the controller's stacked rows and index set): ``dx_i`` is added
+    at the node ``t_i`` before the interval it starts, the final sample also gets ``dx_N``."""
+    n_mc, n_s = dx.shape[0], n_int * n_los
+    x = np.zeros((n_mc, 6))
+    out = np.empty((n_mc, n_s, A.shape[0]))
+    for j in range(1, n_int + 1):
+        x = x + dx[:, j - 1]
+        for ll in range(n_los):
+            m = (j - 1) * n_los + ll
+            x = x @ tab.step_stm[m].T
+            out[:, m] = (x + dx[:, n_int] if m == n_s - 1 else x) @ A.T
+    return out
+
+
+def _reference_tightening(tab, A, n_int, n_los, sigma, alpha, form, p=0.95):
+    """(4.26) corrected (notes 4.2 (a)) from the STM table directly: sample ``s`` (grid index
+    ``s + 1``) sees the disturbances with ``t_i < t_s``, the final sample also ``i = N``."""
+    from scipy.stats import norm
+
+    n_s = n_int * n_los
+    b = np.zeros((n_s, A.shape[0]))
+    for s in range(n_s):
+        dists = [i for i in range(n_int + 1) if i * n_los < s + 1] + ([n_int] if s == n_s - 1
+                                                                      else [])
+        q = np.array([[a @ tab.phi(s + 1, i * n_los) @ sigma @ tab.phi(s + 1, i * n_los).T @ a
+                       for a in A] for i in dists])
+        b[s] = (-np.sqrt(alpha * q).sum(axis=0) if form == "thesis"
+                else -norm.ppf(p) * np.sqrt(q.sum(axis=0)))
+    return b
+
+
 @pytest.mark.parametrize("form", ["thesis", "gaussian"])
 def test_tightening_against_monte_carlo(mpc, form):
-    # empirical satisfaction of every row >= p when each dx_i ~ N(0, Sigma) independently
+    # empirical satisfaction of every row >= p when each dx_i ~ N(0, Sigma) independently,
+    # the deviations propagated through the STM chain (not through the controller's rows)
     rng = np.random.default_rng(0)
     d = mpc.step_data(0)
     sigma = _random_cov(rng)
     b = los_tightening(d.rows, d.mask, sigma, mpc.alpha, form, 0.95)  # (nS, 5)
+    # the value itself: the per-disturbance sum from the table's STMs (alpha, rows, index set)
+    ref = _reference_tightening(mpc.table, mpc.cone.A, N, mpc.settings.n_los, sigma,
+                                mpc.alpha, form)
+    assert np.allclose(b, ref, rtol=1e-9, atol=0.0)
     # the controllers' compact form (active pairs only) is the same tightening
     for k in (0, 3):
         dk = mpc.step_data(k)
-        ref = los_tightening(dk.rows, dk.mask, sigma, mpc.alpha, form, 0.95)
-        assert np.allclose(dk.compact.tightening(sigma, mpc.alpha, form, 0.95), ref,
+        ref_k = los_tightening(dk.rows, dk.mask, sigma, mpc.alpha, form, 0.95)
+        assert np.allclose(dk.compact.tightening(sigma, mpc.alpha, form, 0.95), ref_k,
                            rtol=1e-12, atol=0.0)
     n_mc = 4000
     dx = rng.multivariate_normal(np.zeros(6), sigma, size=(n_mc, N + 1))  # (mc, i, 6)
-    # deviation of row r at sample s: sum_i a_r Phi(s, i) dx_i (an independent evaluation)
-    dev = np.einsum("sirj,mij->msr", d.rows * d.mask[:, :, None, None], dx)
+    dev = _chain_deviations(mpc.table, mpc.cone.A, N, mpc.settings.n_los, dx)
     sat = np.mean(dev <= -b[None], axis=0)
     assert np.all(sat >= 0.95 - 3 * np.sqrt(0.05 * 0.95 / n_mc))
     if form == "gaussian":  # exact: not far above p
