@@ -129,6 +129,21 @@ def test_estimator_recursion_equals_batch():
     assert not np.allclose(c_t, c_b, atol=1e-3)
     assert np.allclose(thesis.mean, m_b)  # the prior is forgotten at k = 1
 
+    # a kept prior (S_0 = w > 0, notes 7.3): a sample of weight w e^-lambda k at k = 0 whose
+    # scatter about m_k is w e^-lambda k (Sigma_0 + (m_0 - m_k)(.)^T), in the batch form
+    m0, c0, w0 = np.full(6, 0.5), 0.3 * np.eye(6), 2.0
+    kept = ExpWeightedDisturbanceEstimator(0.25, covariance="exact", prior_mean=m0,
+                                           prior_cov=c0, prior_weight=w0)
+    for k in range(1, 16):
+        m_k, c_k = kept.update(xs[k - 1])
+        wp = w0 * np.exp(-0.25 * k)
+        wi = np.exp(-0.25 * (k - np.arange(1, k + 1)))
+        m_ref = (wp * m0 + wi @ xs[:k]) / (wp + wi.sum())
+        e = xs[:k] - m_ref
+        c_ref = (wp * (c0 + np.outer(m0 - m_ref, m0 - m_ref)) + (wi[:, None] * e).T @ e) / (
+            wp + wi.sum())
+        assert np.allclose(m_k, m_ref, atol=1e-12) and np.allclose(c_k, c_ref, atol=1e-12)
+
 
 def test_open_loop_qp_meets_terminal_and_matches_cvxpy(mpc):
     import cvxpy as cp
