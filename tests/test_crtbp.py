@@ -97,7 +97,8 @@ def test_bad_periods_and_corrector():
         halo_by_period(12.0)
     with pytest.raises(InputError, match="resonance"):
         resonant_period_days("four")
-    with pytest.raises(CorrectorError, match=r"after \d+ iterations \(residual"):
+    with pytest.raises(CorrectorError, match=r"period = 1\.7: \(non-dimensional, 7\.382 d\) "
+                       r"halo corrector did not converge after 3 iterations \(residual"):
         correct_halo((0.9, -0.05, 0.5), 1.7, max_iter=3)
     assert resonant_period_days("4:1") == 7.375
 

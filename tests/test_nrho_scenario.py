@@ -46,6 +46,16 @@ def test_cli_run_orbit_and_errors(tmp_path, capsys):
         assert k in d
     assert main(["orbit", "nrho", "--period-days", "12"]) == 2
     assert "period_days = 12.0" in capsys.readouterr().err
+    # a resonance outside the family names itself and the period it gives
+    assert main(["orbit", "nrho", "--resonance", "1:1"]) == 2
+    assert "--resonance = '1:1': gives the period 29.5 d: no orbit" in capsys.readouterr().err
+    # a scenario file's period outside the family: refused at load, no folder written
+    bad = tmp_path / "bad_period.toml"
+    bad.write_text("[orbit]\nperiod_days = 12.0\n")
+    assert main(["run", "nrho", "--config", str(bad), "--out", str(tmp_path / "nofolder"),
+                 "--quiet"]) == 2
+    assert "orbit.period_days = 12.0" in capsys.readouterr().err
+    assert not (tmp_path / "nofolder").exists()
     cfg = tmp_path / "short.toml"
     cfg.write_text("[controller]\nn_intervals = 6\n")
     out = tmp_path / "run"
@@ -151,7 +161,18 @@ def test_example_runs_short(monkeypatch):
                                         "infeasible_action"),
                                        ({"controller": {"infeasible_action":
                                                         "least-violation"}},
-                                        r"controller\.infeasible_action.*continuous only")])
+                                        r"controller\.infeasible_action.*continuous only"),
+                                       ({"orbit": {"period_days": 12.0}},
+                                        r"orbit\.period_days = 12\.0: no orbit of the southern"),
+                                       ({"orbit": {"resonance": "1:1"}},
+                                        r"orbit\.resonance = '1:1': gives the period 29\.5 d: "
+                                        r"no orbit"),
+                                       ({"controller": {"prior_mean": [0.0] * 5}},
+                                        r"controller\.prior_mean = .*list of 6 numbers"),
+                                       ({"controller": {"prior_sigma": [0.1] * 5 + [-1e-4]}},
+                                        r"controller\.prior_sigma = .*>= 0"),
+                                       ({"controller": {"prior_weight": -1.0}},
+                                        r"controller\.prior_weight = -1\.0")])
 def test_bad_scenarios(bad, field):
     from proxops.validation import InputError
 
@@ -670,3 +691,33 @@ def test_step_profile_example_times_the_solver_and_keeps_the_plans():
     assert np.all(pre["tightening"][2:] > 0.0)  # robust: k >= 2 (the estimate has a covariance)
     assert np.all(pre["start"][1:] > 0)  # warm-started from step k - 1's working set
     assert off["dv_diff_m_s"][0] < 1e-9 and off["iterations"].sum() > it.sum()
+
+
+def test_estimator_prior_reaches_the_first_program_and_is_forgotten_or_kept():
+    # notes 7.3 / 9.7 [AMB]: the prior (dx_0, Sigma_0) is the robust k = 0 program's estimate;
+    # with S_0 = 0 (the thesis's, default) it is forgotten at k = 1, with S_0 = w it is kept
+    from proxops.scenarios.nrho import mission
+
+    m0 = [0.0, 0.0, 0.0, 1e-4, -1e-4, 0.0]
+    sig = [0.05, 0.05, 0.05, 2e-4, 2e-4, 2e-4]
+    sc = load_scenario(overrides={"controller": {"n_intervals": 8, "prior_mean": m0,
+                                                 "prior_sigma": sig}})
+    r = simulate(sc, "robust", 5)
+    assert np.array_equal(r.est_mean[0], m0) and np.allclose(r.est_std[0], sig, rtol=1e-15)
+    # the first impulse is the program (4.44) solved with that estimate, called directly
+    mpc = mission.model(sc).mpc
+    direct = mpc.plan(0, sc.x0, np.array(m0), np.diag(np.square(sig)))
+    assert np.allclose(r.dv_cmd[0], direct.control[0], rtol=0, atol=1e-9)
+    base = simulate(load_scenario(overrides=SHORT), "robust", 5)
+    assert np.max(np.abs(r.dv_cmd[0] - base.dv_cmd[0])) > 1e-5  # the prior changes it
+    assert not np.allclose(r.est_mean[1], m0, atol=1e-6)  # S_0 = 0: forgotten at k = 1
+    kept = simulate(load_scenario(overrides={"controller": {
+        "n_intervals": 8, "prior_mean": m0, "prior_sigma": sig, "prior_weight": 1e9}}),
+        "robust", 5)
+    # weight 1e9: kept (dx_1, metres, enters with 1 / (1 + 1e9 e^-lambda))
+    assert np.allclose(kept.est_mean[1], m0, rtol=0, atol=1e-7)
+    # the baseline does not estimate: the prior does not reach it
+    nom = simulate(sc, "nominal", 5)
+    assert np.array_equal(nom.dv_cmd, simulate(load_scenario(overrides=SHORT), "nominal",
+                                               5).dv_cmd)
+    assert np.all(nom.est_mean == 0.0)

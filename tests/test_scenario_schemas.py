@@ -218,7 +218,8 @@ BOUNDARIES = [
     ("nrho", "controller", "dv_cost_unit_m_s", 1e-9, 0.0),
     ("nrho", "truth", "eccentricity", 0.0, -1e-12),
     ("nrho", "truth", "eccentricity", 0.999, 1.0),
-    ("nrho", "orbit", "period_days", 1e-9, 0.0),
+    ("nrho", "orbit", "period_days", 6.0, 6.0 - 1e-6),  # the family span, thesis App. B
+    ("nrho", "orbit", "period_days", 11.0, 11.0 + 1e-6),
     ("nrho", "orbit", "start", "0.999", "1.0"),
     ("nrho", "mishaps", "misalignment_sigma_deg", 0.0, -1e-12),
     ("nrho", "simulation", "los_check_step_s", 1e-9, 0.0),

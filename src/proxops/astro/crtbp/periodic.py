@@ -36,6 +36,7 @@ __all__ = [
     "correct_halo",
     "halo_by_period",
     "nrho",
+    "require_family_period",
     "resonant_period_days",
 ]
 
@@ -169,7 +170,8 @@ def correct_halo(guess: tuple[float, float, float] | np.ndarray, period: float,
         p = p - scale * step
     raise CorrectorError(
         "period", float(period),
-        f"halo corrector did not converge after {it} iterations (residual "
+        f"(non-dimensional, {system.days(float(period)):.4g} d) halo corrector did not "
+        f"converge after {it} iterations (residual "
         f"{res_norm:.3e} > tol {tol:g}): no periodic orbit near x0, z0, vy0 = "
         f"{np.array2string(p, precision=6, separator=', ')}")
 
@@ -185,6 +187,24 @@ def resonant_period_days(resonance: str, month_days: float = SYNODIC_MONTH_DAYS)
     return n * month_days / m
 
 
+def require_family_period(period_days: float, field: str = "period_days",
+                          value: object = None) -> float:
+    """``period_days`` [d] as a float if it lies in :data:`FAMILY_PERIOD_DAYS`, else an
+    :class:`InputError` naming ``field = value`` (``value`` defaults to the period; a
+    resonance names itself and the period it gives)."""
+    try:
+        target = float(period_days)
+    except (TypeError, ValueError) as exc:
+        raise InputError(field, period_days, "must be a number") from exc
+    lo, hi = FAMILY_PERIOD_DAYS
+    if not (np.isfinite(target) and lo <= target <= hi):
+        given = "" if value is None else f"gives the period {target:g} d: "
+        raise InputError(field, period_days if value is None else value,
+                         f"{given}no orbit of the southern L2 NRHO family: the period must lie "
+                         f"in [{lo}, {hi}] days (thesis App. B)")
+    return target
+
+
 @lru_cache(maxsize=16)
 def halo_by_period(period_days: float, system: CrtbpSystem = EARTH_MOON, *,
                    step_days: float = 0.1, tol: float = 1e-11) -> PeriodicOrbit:
@@ -196,15 +216,7 @@ def halo_by_period(period_days: float, system: CrtbpSystem = EARTH_MOON, *,
     :class:`InputError`. A failed corrector raises :class:`CorrectorError`. Results are
     cached per (period, system).
     """
-    try:
-        target = float(period_days)
-    except (TypeError, ValueError) as exc:
-        raise InputError("period_days", period_days, "must be a number") from exc
-    lo, hi = FAMILY_PERIOD_DAYS
-    if not (np.isfinite(target) and lo <= target <= hi):
-        raise InputError("period_days", period_days,
-                         f"no orbit of the southern L2 NRHO family: the period must lie in "
-                         f"[{lo}, {hi}] days (thesis App. B)")
+    target = require_family_period(period_days)
     day = 86400.0 / system.time_s
     orbit = correct_halo(SEED_9_2, SEED_PERIOD_DAYS * day, system, tol=tol)
     n_steps = max(1, int(np.ceil(abs(target - SEED_PERIOD_DAYS) / step_days)))
@@ -233,4 +245,6 @@ def nrho(resonance: str | None = "4:1", period_days: float | None = None,
     or by period [d] (one of the two)."""
     if period_days is not None:
         return halo_by_period(period_days, system)
-    return halo_by_period(resonant_period_days(resonance or "4:1"), system)
+    res = resonance or "4:1"
+    return halo_by_period(require_family_period(resonant_period_days(res), "resonance", res),
+                          system)

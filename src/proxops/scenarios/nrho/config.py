@@ -87,15 +87,19 @@ class OrbitSection:
         from proxops.astro.crtbp.lvlh import J_AXES
 
         _choice("orbit.lvlh_j_axis", self.lvlh_j_axis, J_AXES)
-        if self.period_days is not None:
-            _num("period_days", self.period_days, 0.0, open_lo=True)
         self.start_fraction()
-        from proxops.astro.crtbp.periodic import resonant_period_days
+        from proxops.astro.crtbp.periodic import require_family_period, resonant_period_days
 
         try:  # the resonance names the family even when period_days overrides the period
-            resonant_period_days(self.resonance)
+            period = resonant_period_days(self.resonance)
         except InputError as exc:
             raise InputError("orbit.resonance", exc.value, exc.rule) from None
+        # the family's period span (thesis App. B), at load: before any folder or orbit work
+        if self.period_days is not None:
+            _num("period_days", self.period_days, 0.0, open_lo=True)
+            require_family_period(self.period_days)
+        else:
+            require_family_period(period, "resonance", self.resonance)
 
     def start_fraction(self) -> float:
         if self.start == "perilune":
@@ -145,6 +149,15 @@ class ControllerSection:
     alpha_thesis_rounding: bool = _I.alpha_thesis_rounding
     forgetting: float = 0.25          # lambda of (4.49), thesis Sec. 4.5
     covariance_form: str = "thesis"   # (4.51) as printed; "exact" adds the mean-shift term
+    prior_mean: tuple[float, ...] = (0.0,) * 6
+    """[AMB] notes 7.3 / 9.7: the estimator's prior mean ``dx_0`` [m, m/s] (LVLH), given to
+    the robust controller's k = 0 program (Algorithm 2: zero when unknown, the default)."""
+    prior_sigma: tuple[float, ...] = (0.0,) * 6
+    """[AMB] the prior's 1 sigma per component, ``Sigma_0 = diag(prior_sigma^2)`` [m, m/s]
+    (zero: no tightening at k = 0, the default)."""
+    prior_weight: float = 0.0
+    """[AMB] ``S_0`` of the recursion (4.50)-(4.51): 0 (the thesis's) forgets the prior at
+    k = 1; ``w > 0`` keeps it as a sample of weight ``w`` at k = 0 (notes 7.3)."""
     rho_f_m: tuple[float, float, float] = _I.rho_f_m
     backend: str = _I.backend
     infeasible_action: str = "previous-plan"
@@ -171,6 +184,14 @@ class ControllerSection:
         _choice("infeasible_action", self.infeasible_action,
                 ("previous-plan", "zero", "least-violation"))
         _num("forgetting", self.forgetting, 0.0)
+        _len("prior_mean", self.prior_mean, 6)
+        _len("prior_sigma", self.prior_sigma, 6)
+        for name in ("prior_mean", "prior_sigma"):
+            for v in getattr(self, name):
+                _num(name, v)
+        if min(self.prior_sigma) < 0.0:
+            raise InputError("prior_sigma", list(self.prior_sigma), "must be >= 0 (a 1 sigma)")
+        _num("prior_weight", self.prior_weight, 0.0)
         _num("dv_cost_unit_m_s", self.dv_cost_unit_m_s, 0.0, open_lo=True)
         _nonneg(self, ("gamma_rho", "gamma_rhodot"))  # named one by one (the settings pair them)
         _len("rho_f_m", self.rho_f_m)

@@ -140,14 +140,19 @@ class _Loop:
         self.theta, self.eps, self.add, self.bias = _mishap_draws(sc, rng, n_draws)
         self.controller = controller
         self.robust = controller == "robust"
-        self.est = ExpWeightedDisturbanceEstimator(c.forgetting, 6,
-                                                   covariance=c.covariance_form)
+        # the prior (dx_0, Sigma_0) with its weight S_0 (notes 7.3; zero by default [AMB])
+        m0, cov0 = np.array(c.prior_mean, float), np.diag(np.square(c.prior_sigma))
+        self.est = ExpWeightedDisturbanceEstimator(c.forgetting, 6, prior_mean=m0,
+                                                   prior_cov=cov0,
+                                                   covariance=c.covariance_form,
+                                                   prior_weight=c.prior_weight)
         self.truth = NrhoTruth(NrhoTruthParameters(
             elliptic=sc.truth.elliptic, eccentricity=sc.truth.eccentricity,
             moon_true_anomaly_deg=sc.truth.moon_true_anomaly_deg,
             j_axis=sc.orbit.lvlh_j_axis))
         N = self.N
-        self.mean, self.cov = np.zeros(6), np.zeros((6, 6))
+        # the estimate the k = 0 program is given: the prior (robust); none for the baseline
+        self.mean, self.cov = (m0, cov0) if self.robust else (np.zeros(6), np.zeros((6, 6)))
         self.x_nodes = np.zeros((N + 1, 6))
         self.est_mean = np.zeros((N, 6))
         self.est_std = np.zeros((N, 6))

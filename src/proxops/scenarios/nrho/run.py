@@ -68,14 +68,17 @@ def run_nrho(scenario: NrhoScenario, out_dir: str | Path, controller: str = "rob
             (trajectory_figure([run], cone, folder.figure_path("fig4_05_06_trajectory"),
                                f"{controller} MPC, seed {seed}"),
              "Trajectory in the LVLH frame, x-z and x-y projections, with the LOS cone "
-             "(thesis Figs. 4.5-4.6 robust, 4.9 non-robust)"),
+             + ("(thesis Figs. 4.5-4.6 robust, 4.9 non-robust)"
+                if scenario.actuation == "impulsive" else
+                "(thesis Figs. 4.11-4.12 robust, 4.15 non-robust)")),
             ((impulses_figure(run, folder.figure_path("fig4_07_impulses")),
               "Commanded (bars) and applied (dots, with mishaps) impulses (thesis Fig. 4.7)")
              if scenario.actuation == "impulsive" else
              (accel_figure(run, folder.figure_path("fig4_13_acceleration")),
               "Commanded B-spline acceleration (thesis Fig. 4.13)")),
             (disturbance_figure(run, folder.figure_path("fig4_08_disturbance")),
-             "Estimated velocity disturbance, mean and 1 sigma (thesis Fig. 4.8; zero for the "
+             "Estimated velocity disturbance, mean and 1 sigma (thesis Fig. "
+             f"{'4.8' if scenario.actuation == 'impulsive' else '4.14'}; zero for the "
              "non-robust controller, which does not estimate)"),
             (los_margin_figure([run], folder.figure_path("los_margin")),
              "Smallest margin to the five LOS planes on the 10 s truth grid"),
