@@ -18,9 +18,13 @@ from proxops.control.qp_backends import BackendResult
 from proxops.scenarios.rendezvous import Mishaps, load_scenario, run_closed_loop
 from proxops.validation import InputError
 
+# the thesis's QP and the notes' literal mishap reading (level std 10%), on which these tests
+# were built: the lightweight preset holds sigma_f at t_N and reads the spread as a std (1%)
+# since session 11
 SMALL = {"boundary": {"duration_s": 300.0, "position0_m": [120.0, 40.0, 40.0],
                       "velocity0_m_s": [-0.2, 0.0, 0.0]},
-         "planner": {"n_intervals": 6, "n_rw": 4}}
+         "planner": {"n_intervals": 6, "n_rw": 4},
+         "mpc": {"terminal_attitude": "cost"}, "mishaps": {"level_spread_is": "variance"}}
 
 
 @pytest.fixture(scope="module")

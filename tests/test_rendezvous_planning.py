@@ -20,6 +20,7 @@ from proxops.scenarios.rendezvous import load_scenario
 from proxops.scenarios.rendezvous.run import wheel_profile
 from proxops.validation import InputError
 
+EXAMPLES = Path(__file__).parents[1] / "examples"
 SMALL = {"boundary": {"duration_s": 300.0, "position0_m": [120.0, 40.0, 40.0],
                       "velocity0_m_s": [-0.2, 0.0, 0.0]},
          "planner": {"n_intervals": 6, "n_rw": 4}}
@@ -142,7 +143,10 @@ def test_small_nlp_satisfies_its_constraints():
     ({"mpc": {"los_backoff_sigmas": "3"}}, "mpc.los_backoff_sigmas"),
     ({"mpc": {"los_backoff_sigmas": True}}, "mpc.los_backoff_sigmas"),
     # the variance reading of a 0.25 "covariance": level std 0.5, 3 sigma = 1.5 > 1
-    ({"mishaps": {"level_variance": 0.25}, "mpc": {"los_backoff_sigmas": 3.0}},
+    ({"mishaps": {"level_variance": 0.25, "level_spread_is": "variance"},
+      "mpc": {"los_backoff_sigmas": 3.0}}, "mpc.los_backoff_sigmas"),
+    # the std reading (the presets'): a level std of 0.4, 3 sigma = 1.2 > 1
+    ({"mishaps": {"level_variance": 0.4}, "mpc": {"los_backoff_sigmas": 3.0}},
      "mpc.los_backoff_sigmas"),
     ({"mpc": {"los_backoff_scope": "first"}}, "mpc.los_backoff_scope"),
     ({"mpc": {"los_intersample_margin": 1}}, "mpc.los_intersample_margin"),
@@ -167,6 +171,66 @@ def test_rendezvous_example_scenarios_load(path):
     for preset in ("cargo", "lightweight"):
         sc = load_scenario(preset=preset, config=path)
         assert sc.name
+
+
+# what the thesis-literal files change against the presets (session 11: the presets read the
+# mishap column as a std; the cargo preset flies the cone-safe configuration)
+_CONE_SAFE_KEYS = {("mpc", "los_backoff_sigmas"), ("mpc", "los_intersample_margin"),
+                   ("mpc", "terminal_attitude"), ("mpc", "refit_end_slope")}
+
+
+@pytest.mark.parametrize("vehicle, column, bias, differs", [
+    ("cargo", 0.05, 0.02, _CONE_SAFE_KEYS),
+    ("lightweight", 0.01, 0.0, {("mpc", "terminal_attitude")}),
+])
+def test_presets_read_the_mishap_column_as_a_std_and_the_thesis_files_as_a_variance(
+        vehicle, column, bias, differs):
+    """Tables 3.3 / 3.9's "covariance" value is the level error's standard deviation in the
+    presets and its variance in ``examples/rendezvous_<vehicle>_thesis_qp_variance.toml``
+    (sample moments of 4e5 draws, not the reading's own formula); the file differs from the
+    preset in the reading, the thesis's QP keys and its name only."""
+    preset = load_scenario(preset=vehicle)
+    literal = load_scenario(preset=vehicle,
+                            config=EXAMPLES / f"rendezvous_{vehicle}_thesis_qp_variance.toml")
+    for sc, std in ((preset, column), (literal, np.sqrt(column))):
+        eps = sc.mishaps.draw_levels(np.random.default_rng(0), 400_000)
+        assert np.std(eps) == pytest.approx(std, rel=0.01)
+        assert np.mean(eps) == pytest.approx(bias, abs=3e-3 * std)
+    a, b = preset.to_dict(), literal.to_dict()
+    changed = {(t, k) for t, tab in a.items() if isinstance(tab, dict) for k in tab
+               if tab[k] != b[t][k]}
+    assert changed == {("mishaps", "level_spread_is")} | differs
+    assert (a["name"], b["name"]) == (vehicle, f"{vehicle}-thesis-qp-variance")
+    assert literal.mpc.terminal_attitude == "cost" and literal.mpc.los_backoff_level == 0.0
+
+
+def test_thesis_qp_example_files_keep_their_meaning_under_the_new_presets():
+    """The std-reading files named after one change to the thesis's QP (``_std``, ``_los10``,
+    ``_pre_impulse``, ...) still fly the thesis's QP with that one change on the cargo preset
+    (which now holds the cone options) and the lightweight preset (``pinned``), and the
+    cone-safe file is the cargo preset but for the refit."""
+    preset = load_scenario(preset="cargo").to_dict()["mpc"]
+    for stem, own in (("std", {}), ("std_los10", {"los_samples_qp": 10}),
+                      ("std_los_mid", {"los_samples_qp": 4}),
+                      ("std_los_margin", {"los_margin_m": 1.5}),
+                      ("std_pre_impulse", {"terminal_state": "pre_impulse"}),
+                      ("std_rate_weight", {"gamma_sigma_dot": 1e4})):
+        sc = load_scenario(preset="cargo", config=EXAMPLES / f"rendezvous_cargo_{stem}.toml")
+        m = sc.mpc
+        assert (m.los_backoff_level, m.los_intersample_margin, m.terminal_attitude,
+                m.refit_end_slope) == (0.0, False, "cost", "free"), stem
+        assert sc.mishaps.level_spread_is == "std"
+        for k, v in own.items():
+            assert getattr(m, k) == v != preset[k], (stem, k)
+    safe = load_scenario(preset="cargo",
+                         config=EXAMPLES / "rendezvous_cargo_std_cone_safe.toml").to_dict()["mpc"]
+    assert {k for k in preset if preset[k] != safe[k]} == {"refit_end_slope"}
+    # the lightweight preset holds sigma_f at t_N; its thesis-QP files do not
+    assert load_scenario(preset="lightweight").mpc.terminal_attitude == "pinned"
+    for stem, state in (("std", "post_impulse"), ("std_pre_impulse", "pre_impulse")):
+        m = load_scenario(preset="lightweight",
+                          config=EXAMPLES / f"rendezvous_lightweight_{stem}.toml").mpc
+        assert (m.terminal_attitude, m.terminal_state) == ("cost", state), stem
 
 
 def test_warm_start_is_a_scenario_key():
@@ -266,17 +330,21 @@ def test_execution_error_bounds_are_the_k_sigma_regions_of_the_mishap_model():
     exp(-r^2 / 2)``."""
     from math import erf, exp, pi, sqrt
 
-    sc = load_scenario(preset="cargo", overrides={"mishaps": {"level_spread_is": "std"},
-                                                  "mpc": {"los_backoff_sigmas": 3.0}})
+    sc = load_scenario(preset="cargo")  # the preset: std reading, k = 3 (the cone-safe file)
+    assert sc.to_dict()["mpc"]["los_backoff_sigmas"] == 3.0 and sc.mishaps.level_spread_is == "std"
     assert sc.mpc.los_backoff_level == pytest.approx(0.02 + 3.0 * 0.05, rel=1e-12)
     r = (sc.mpc.los_backoff_misalignment_deg - sqrt(3.0)) / 1.0  # bias [1, 1, 1] deg, std 1
     cdf = erf(r / sqrt(2.0)) - sqrt(2.0 / pi) * r * exp(-r * r / 2.0)
     assert cdf == pytest.approx(erf(3.0 / sqrt(2.0)), abs=1e-9)
     assert 3.7 < r < 3.8
-    # the variance reading (level std sqrt(0.05)); off by default
-    sc = load_scenario(preset="cargo", overrides={"mpc": {"los_backoff_sigmas": 2.0}})
+    # the variance reading (level std sqrt(0.05)); off in the thesis's QP
+    sc = load_scenario(preset="cargo", overrides={
+        "mishaps": {"level_spread_is": "variance"}, "mpc": {"los_backoff_sigmas": 2.0}})
     assert sc.mpc.los_backoff_level == pytest.approx(0.02 + 2.0 * sqrt(0.05), rel=1e-12)
-    off = load_scenario(preset="cargo").mpc
+    off = load_scenario(preset="cargo",
+                        config=EXAMPLES / "rendezvous_cargo_thesis_qp_variance.toml").mpc
+    assert off.los_backoff_level == 0.0 and off.los_backoff_misalignment_deg == 0.0
+    off = load_scenario(preset="lightweight").mpc
     assert off.los_backoff_level == 0.0 and off.los_backoff_misalignment_deg == 0.0
 
 

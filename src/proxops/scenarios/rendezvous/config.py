@@ -38,9 +38,11 @@ Tables (see ``presets/*.toml``)::
                  t_N in every QP; not in the thesis), refit_end_slope ("free" | "clamped":
                  the shifted reference's slope at t_N as the thesis's refit gives it, or
                  kept at rest as the NLP's end; not in the thesis)
-    [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance,
-                 level_spread_is ("variance" | "std"), misalignment_draw ("per_impulse" |
-                 "per_run")
+    [mishaps]    misalignment_bias_deg, misalignment_std_deg, level_bias, level_variance
+                 (the value of Tables 3.3 / 3.9's "covariance" column), level_spread_is
+                 ("std" | "variance": how that value is read, notes 11.3 [AMBIG]; "std", the
+                 default and both presets', by measurement: :mod:`.mission`),
+                 misalignment_draw ("per_impulse" | "per_run")
     [simulation] seed, truth_rtol
 
 Every value is checked before any work; a bad one raises
@@ -91,7 +93,7 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
             "terminal_cost_at": "los_samples", "terminal_attitude": "cost",
             "refit_end_slope": "free"},
     "mishaps": {"misalignment_bias_deg": [0, 0, 0], "misalignment_std_deg": [0, 0, 0],
-                "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "variance",
+                "level_bias": 0.0, "level_variance": 0.0, "level_spread_is": "std",
                 "misalignment_draw": "per_impulse"},
     "simulation": {"seed": 1, "truth_rtol": 1e-10},
 }

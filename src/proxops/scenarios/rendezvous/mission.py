@@ -8,8 +8,13 @@ torque commanded until the next node. At t_N the last plan's braking impulse is 
 terminal errors are measured. A failed QP keeps the shifted plan (recorded).
 
 Mishaps (notes 11.3): the misalignment ``dtheta ~ N(bias, std^2)`` [deg] is drawn per impulse
-(default) or once per run; the level error ``eps_p ~ N(bias, var)`` per thruster and impulse
-with the table's "covariance" read as a variance (default) or as a standard deviation.
+(default) or once per run; the level error ``eps_p ~ N(bias, s^2)`` per thruster and impulse,
+``s`` the table's "covariance" value read as a standard deviation (default, the presets') or
+literally as a variance (``s = sqrt(value)``, the notes' default). The std reading is the
+project's by measurement (docs/RESULTS.md, rendezvous session 11): on the thesis's QP it gives
+the thesis's 100-run spreads (cargo dV 1-sigma 0.081 vs 0.075 m/s, position 0.67 vs 0.61 m;
+lightweight dV mean 3.144 vs 3.148 m/s), the variance reading ~4x the 1-sigma (cargo dV 0.314,
+position 2.34 m).
 """
 
 from __future__ import annotations
@@ -39,8 +44,9 @@ class Mishaps:
     misalignment_std_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
     level_bias: float = 0.0
     level_spread: float = 0.0
-    level_spread_is: str = "variance"
-    """``variance`` (the column header, default) or ``std``."""
+    level_spread_is: str = "std"
+    """``std`` (default: the tables' spreads reproduced, module docstring) or ``variance``
+    (the column header read literally)."""
     misalignment_draw: str = "per_impulse"
     """``per_impulse`` (default) or ``per_run``."""
 
