@@ -176,7 +176,7 @@ def test_rendezvous_example_scenarios_load(path):
 # what the thesis-literal files change against the presets (session 11: the presets read the
 # mishap column as a std; the cargo preset flies the cone-safe configuration)
 _CONE_SAFE_KEYS = {("mpc", "los_backoff_sigmas"), ("mpc", "los_intersample_margin"),
-                   ("mpc", "terminal_attitude"), ("mpc", "refit_end_slope")}
+                   ("mpc", "terminal_attitude"), ("planner", "nlp_tol")}
 
 
 @pytest.mark.parametrize("vehicle, column, bias, differs", [
@@ -208,7 +208,8 @@ def test_thesis_qp_example_files_keep_their_meaning_under_the_new_presets():
     """The std-reading files named after one change to the thesis's QP (``_std``, ``_los10``,
     ``_pre_impulse``, ...) still fly the thesis's QP with that one change on the cargo preset
     (which now holds the cone options) and the lightweight preset (``pinned``), and the
-    cone-safe file is the cargo preset but for the refit."""
+    cone-safe file is the cargo preset's QP (planned at the scenario default 1e-8, the preset
+    at 1e-6)."""
     preset = load_scenario(preset="cargo").to_dict()["mpc"]
     for stem, own in (("std", {}), ("std_los10", {"los_samples_qp": 10}),
                       ("std_los_mid", {"los_samples_qp": 4}),
@@ -224,7 +225,13 @@ def test_thesis_qp_example_files_keep_their_meaning_under_the_new_presets():
             assert getattr(m, k) == v != preset[k], (stem, k)
     safe = load_scenario(preset="cargo",
                          config=EXAMPLES / "rendezvous_cargo_std_cone_safe.toml").to_dict()["mpc"]
-    assert {k for k in preset if preset[k] != safe[k]} == {"refit_end_slope"}
+    assert {k for k in preset if preset[k] != safe[k]} == set()
+    # ... planned at IPOPT's 1e-6 (the preset) against the archived file's 1e-8
+    for stem in ("std", "std_cone_safe", "thesis_qp_variance", "var_cone_safe"):
+        sc = load_scenario(preset="cargo", config=EXAMPLES / f"rendezvous_cargo_{stem}.toml")
+        assert sc.nlp_tol == 1e-8, stem
+    assert load_scenario(preset="cargo").nlp_tol == 1e-6
+    assert load_scenario(preset="lightweight").nlp_tol == 1e-8
     # the lightweight preset holds sigma_f at t_N; its thesis-QP files do not
     assert load_scenario(preset="lightweight").mpc.terminal_attitude == "pinned"
     for stem, state in (("std", "post_impulse"), ("std_pre_impulse", "pre_impulse")):
