@@ -199,7 +199,8 @@ def test_a_name_two_scenario_tables_share_has_one_rule_or_a_stated_reason() -> N
 FIELD_FLAGS = ["run eros --inclination", "run eros --a0-km", "run eros --days",
                "run eros --torque-unit", "run eros-navigation --inclination",
                "run eros-navigation --radius", "run eros-navigation --days",
-               "run eros-navigation --orbit-actuator-lag"]
+               "run eros-navigation --orbit-actuator-lag", "sweep eros-inclination --days",
+               "sweep eros-insertion --days", "sweep eros-constellation --days"]
 
 
 @pytest.mark.parametrize("flag", FIELD_FLAGS)

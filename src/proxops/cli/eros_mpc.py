@@ -77,8 +77,8 @@ def register(verbs) -> None:
         p.add_argument("--config", default=None,
                        help="scenario TOML whose [mpc], [filters] and non-study [run] settings "
                        "(seed, torque_unit, solver, attitude_*) every run uses")
-        p.add_argument("--days", type=number("--days", gt=0.0), default=14.0,
-                       help="simulated days per run")
+        p.add_argument("--days", type=number("--days"), default=14.0,
+                       help="simulated days per run in [0.001, 60] (14)")
         p.add_argument("--inclinations", default=None,
                        help="comma-separated subset of 30,60,90,120,150 [deg]")
         p.add_argument("--navigation", default="ukf" if study == "eros-constellation"
@@ -177,11 +177,14 @@ def _sweep(args: argparse.Namespace) -> int:
         if not radii or any(a not in allowed for a in radii):  # before the folder is claimed
             raise InputError("--a0-km", args.a0_km, "must be a comma-separated subset of "
                              + ",".join(f"{a:g}" for a in allowed))
+    from proxops.scenarios.eros.mission_config import require_run_days
     from proxops.scenarios.eros.scenario_file import load_eros_sweep_base
     from proxops.scenarios.eros.sweep import shared_settings
 
     base = load_eros_sweep_base(args.config)
-    shared_settings(base, args.navigation)  # its rules before the output folder is claimed
+    # the runs' rules before the output folder is claimed
+    require_run_days("days", args.days)
+    shared_settings(base, args.navigation)
     check_scheduler(args.scheduler)  # before the folder is claimed (or emptied)
     out, resume = campaign_folder(args, f"results/{args.study}")
     # the cases name their run folders runs/<case>: absolute, so that Dask workers (in their

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from typing import Any
 
 from proxops.scenarios.eros.config import (
@@ -15,7 +15,10 @@ from proxops.scenarios.eros.config import (
 from proxops.scenarios.scenario_file import check_field_type
 from proxops.validation import InputError, require_choice, require_in_range, require_positive
 
-__all__ = ["ErosRunConfig"]
+__all__ = ["RUN_DAYS", "ErosRunConfig", "require_run_days", "require_ukf_navigation"]
+
+RUN_DAYS = (1e-3, 60.0)
+"""Simulated days of one closed-loop run (``run eros`` and every case of ``sweep eros-*``)."""
 
 
 @dataclass(frozen=True)
@@ -93,7 +96,7 @@ class ErosRunConfig:
         require_orbit_radius("a_ref_km", self.a_ref_km)
         require_choice("controller", self.controller, ("learning", "keplerian"))
         require_choice("out_of_plane", self.out_of_plane, ("nullified", "free"))
-        require_in_range("days", self.days, 1e-3, 60.0, units="days")
+        require_run_days("days", self.days)
         require_choice("navigation", self.navigation, ("perfect", "ukf"))
         require_choice("satellites", self.satellites, (1, 3, 6, 9))
         if self.satellites != 1 and self.navigation != "ukf":
@@ -106,19 +109,10 @@ class ErosRunConfig:
         if self.seed < 0:
             raise InputError("seed", self.seed, "must be an integer >= 0")
         require_transient_rate("orbit_actuator_lag", self.orbit_actuator_lag)
-        if self.orbit_actuator_lag and self.navigation != "ukf":
-            raise InputError("orbit_actuator_lag", self.orbit_actuator_lag,
-                             "needs navigation = 'ukf' (a setting of the orbit filter)")
         require_orbit_filter_degree("orbit_filter_degree", self.orbit_filter_degree)
-        if self.orbit_filter_degree != 4 and self.navigation != "ukf":
-            raise InputError("orbit_filter_degree", self.orbit_filter_degree,
-                             "needs navigation = 'ukf' (a setting of the orbit filter; perfect "
-                             "navigation knows the degree-4 field)")
         self.mpc_tuning()  # the [mpc] and [filters] tables checked up front, fields named
         self.filter_tuning()
-        if self.filters and self.navigation != "ukf":
-            raise InputError("filters", dict(self.filters),
-                             "filter settings need navigation = 'ukf'")
+        require_ukf_navigation(self.to_dict(), self.navigation)
 
     def mpc_tuning(self, actuator_lag: float | None = None) -> Any:
         """The :class:`MpcTuning` of this run (``mpc`` on top of the thesis's Table 6.3)."""
@@ -144,3 +138,49 @@ class ErosRunConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+# The settings of the two UKFs that perfect navigation has no use for: (field, the rule broken
+# when it leaves its default); stated once for ErosRunConfig and the sweeps' shared settings
+_UKF_ONLY = (
+    ("orbit_actuator_lag", "needs navigation = 'ukf' (a setting of the orbit filter)"),
+    ("orbit_filter_degree", "needs navigation = 'ukf' (a setting of the orbit filter; perfect "
+                            "navigation knows the degree-4 field)"),
+    ("filters", "filter settings need navigation = 'ukf'"),
+)
+
+
+def require_ukf_navigation(settings: Mapping[str, Any], navigation: str,
+                           table: str | None = None) -> None:
+    """Refuse a UKF setting away from its ErosRunConfig default unless ``navigation`` is "ukf".
+
+    Parameters
+    ----------
+    settings : mapping
+        ErosRunConfig fields (all or some; a field left out is at its default).
+    navigation : str
+        The navigation the settings are used with ("perfect" or "ukf").
+    table : str, optional
+        Scenario-file table of the [run] fields, prefixed to the field named in the error
+        (``run.orbit_actuator_lag``); ``filters`` is its own table and keeps its name.
+
+    Raises
+    ------
+    InputError
+        Naming the first such field, its value and the rule.
+    """
+    if navigation == "ukf":
+        return
+    defaults = {f.name: f.default if f.default is not MISSING else f.default_factory()
+                for f in fields(ErosRunConfig)}
+    for key, rule in _UKF_ONLY:
+        value = settings.get(key, defaults[key])
+        if value != defaults[key]:
+            named = key if key == "filters" or table is None else f"{table}.{key}"
+            raise InputError(named, dict(value) if key == "filters" else value, rule)
+
+
+def require_run_days(field: str, value: float) -> float:
+    """The simulated days of one closed-loop run: in :data:`RUN_DAYS` ([0.001, 60] days)."""
+    require_in_range(field, value, *RUN_DAYS, units="days")
+    return value

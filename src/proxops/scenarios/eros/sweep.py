@@ -14,15 +14,17 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from proxops.campaign.runner import run_campaign
+from proxops.scenarios.eros.mission_config import (
+    ErosRunConfig,
+    require_run_days,
+    require_ukf_navigation,
+)
 from proxops.validation import InputError
-
-if TYPE_CHECKING:
-    from proxops.scenarios.eros.mission_config import ErosRunConfig
 
 __all__ = ["STUDIES", "THESIS_TABLES", "eros_case", "run_eros_sweep"]
 
@@ -97,11 +99,12 @@ STUDY_FIELDS = ("inclination_deg", "a0_km", "a_ref_km", "controller", "out_of_pl
                 "navigation", "satellites")
 """ErosRunConfig fields every study sets per run (the rest may come from a scenario file)."""
 
+_DEFAULT_DEGREE = ErosRunConfig.__dataclass_fields__["orbit_filter_degree"].default
+
 
 def eros_case(case: dict[str, Any]) -> dict[str, Any]:
     """Campaign task: one closed-loop run; returns its metrics (module level, picklable)."""
     from proxops.scenarios.eros.mission import run_eros
-    from proxops.scenarios.eros.mission_config import ErosRunConfig
 
     controller, oop = _VARIANTS[case["variant"]]
     cfg = ErosRunConfig(**{"seed": case.get("seed", 0), **case.get("base", {})},
@@ -125,17 +128,12 @@ def shared_settings(base: ErosRunConfig | None, navigation: str) -> dict[str, An
     :data:`STUDY_FIELDS`); a [filters] table needs the study's navigation to be "ukf"."""
     shared = {} if base is None else {k: v for k, v in base.to_dict().items()
                                       if k not in STUDY_FIELDS}
-    if shared.get("filters") and navigation != "ukf":
-        raise InputError("filters", shared["filters"], "filter settings need navigation = 'ukf'")
-    # the orbit filter's settings, refused here (before any folder is claimed) as ErosRunConfig
-    # would refuse them in every case
-    for key, default in (("orbit_actuator_lag", 0.0), ("orbit_filter_degree", 4)):
-        if shared.get(key, default) != default and navigation != "ukf":
-            raise InputError(f"run.{key}", shared[key], "needs navigation = 'ukf' (a setting "
-                             "of the orbit filter)")
+    # the UKFs' settings refused here (before any folder is claimed) by the rule ErosRunConfig
+    # applies in every case
+    require_ukf_navigation(shared, navigation, table="run")
     # left out at its default: the cases of a campaign started before the field existed
     # stay the same, so that its resume is accepted
-    if shared.get("orbit_filter_degree") == 4:
+    if shared.get("orbit_filter_degree") == _DEFAULT_DEGREE:
         del shared["orbit_filter_degree"]
     return shared
 
@@ -164,8 +162,7 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
     ``out_dir`` (:func:`proxops.campaign.run_campaign`)."""
     if study not in STUDIES:
         raise InputError("study", study, f"must be one of {', '.join(STUDIES)}")
-    if not 0 < days <= 60:
-        raise InputError("days", days, "must lie in (0, 60]")
+    require_run_days("days", days)  # every case's ErosRunConfig rule
     if navigation not in ("perfect", "ukf"):
         raise InputError("navigation", navigation, "must be one of perfect, ukf")
     if study == "eros-constellation" and navigation != "ukf":

@@ -1,0 +1,93 @@
+"""A sweep's runs and a single run obey one rule (review leftover, issue 14 session 11).
+
+``proxops sweep eros-*`` checks its shared settings and its days before the output folder is
+claimed; a case then builds its own :class:`ErosRunConfig`. Before, the sweep wrote both rules
+again: the UKF-only settings (``shared_settings``) and the days, which it took in (0, 60]
+where every case refused days < 0.001 (a sweep of 0.0005 d claimed its folder and failed
+every case). Each case below is written out by hand, not read from the code under test.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from proxops.scenarios.eros import sweep
+from proxops.scenarios.eros.mission_config import ErosRunConfig
+from proxops.scenarios.eros.scenario_file import load_eros_sweep_base
+from proxops.validation import InputError
+
+# the settings of the two UKFs away from their defaults, the field each place names, the rule
+UKF_ONLY = [
+    ("orbit_actuator_lag", 0.1, "run.orbit_actuator_lag",
+     "needs navigation = 'ukf' (a setting of the orbit filter)"),
+    ("orbit_filter_degree", 6, "run.orbit_filter_degree",
+     "needs navigation = 'ukf' (a setting of the orbit filter; perfect navigation knows the "
+     "degree-4 field)"),
+    ("filters", {"orbit_process": "rk4"}, "filters",
+     "filter settings need navigation = 'ukf'"),
+]
+
+
+@pytest.mark.parametrize(("key", "value", "sweep_field", "rule"), UKF_ONLY)
+def test_a_ukf_setting_is_refused_alike_by_a_run_and_by_a_sweep(key, value, sweep_field, rule):
+    with pytest.raises(InputError) as run:
+        ErosRunConfig(navigation="perfect", **{key: value})
+    assert (run.value.field, run.value.value, run.value.rule) == (key, value, rule)
+    base = ErosRunConfig(navigation="ukf", **{key: value})  # the UKFs take it
+    with pytest.raises(InputError) as swept:
+        sweep.shared_settings(base, "perfect")
+    assert (swept.value.field, swept.value.value, swept.value.rule) == (sweep_field, value, rule)
+    assert sweep.shared_settings(base, "ukf")[key] == value
+
+
+def test_the_ukf_settings_at_their_defaults_pass_with_perfect_navigation():
+    # written at the defaults (0 1/s, degree 4, no [filters]): nothing to refuse
+    cfg = ErosRunConfig(navigation="perfect", orbit_actuator_lag=0.0, orbit_filter_degree=4,
+                        filters={})
+    assert sweep.shared_settings(cfg, "perfect") == {
+        k: v for k, v in cfg.to_dict().items()
+        if k not in sweep.STUDY_FIELDS and k != "orbit_filter_degree"}
+
+
+def test_a_sweep_file_with_a_filter_setting_and_perfect_navigation_is_refused(tmp_path):
+    f = tmp_path / "rk4.toml"
+    f.write_text('[run]\norbit_actuator_lag = 0.1\n[filters]\norbit_process = "rk4"\n')
+    with pytest.raises(InputError, match=r"^run.orbit_actuator_lag = 0.1: needs navigation"):
+        sweep.run_eros_sweep("eros-inclination", tmp_path / "s", base=load_eros_sweep_base(f))
+    assert not (tmp_path / "s").exists()
+
+
+class _Started(Exception):
+    pass
+
+
+@pytest.mark.parametrize(("days", "taken"), [(0.0005, False), (0.001, True), (1.0, True),
+                                             (60.0, True), (60.5, False), (0.0, False)])
+def test_a_sweep_takes_the_days_a_run_takes(monkeypatch, tmp_path, days, taken):
+    # a run takes [0.001, 60] days (thesis: 14); the sweep must take the same, and refuse the
+    # rest before its campaign starts
+    def started(*args, **kwargs):
+        raise _Started
+
+    monkeypatch.setattr(sweep, "run_campaign", started)
+    if taken:
+        ErosRunConfig(days=days)
+        with pytest.raises(_Started):
+            sweep.run_eros_sweep("eros-inclination", tmp_path / "s", days=days)
+        return
+    with pytest.raises(InputError) as run:
+        ErosRunConfig(days=days)
+    with pytest.raises(InputError) as swept:
+        sweep.run_eros_sweep("eros-inclination", tmp_path / "s", days=days)
+    assert swept.value.rule == run.value.rule == "must lie in [0.001, 60.0] days"
+
+
+def test_the_sweep_command_refuses_too_few_days_before_claiming_its_folder(tmp_path, capsys):
+    from proxops.cli import main
+
+    out = tmp_path / "sweep"
+    assert main(["sweep", "eros-inclination", "--days", "0.0005", "--inclinations", "30",
+                 "--variants", "learning", "--quiet", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--days = 0.0005: must lie in [0.001, 60.0] days" in err, err
+    assert not out.exists()
