@@ -61,25 +61,33 @@ class _Started(Exception):
     pass
 
 
-@pytest.mark.parametrize(("days", "taken"), [(0.0005, False), (0.001, True), (1.0, True),
-                                             (60.0, True), (60.5, False), (0.0, False)])
-def test_a_sweep_takes_the_days_a_run_takes(monkeypatch, tmp_path, days, taken):
-    # a run takes [0.001, 60] days (thesis: 14); the sweep must take the same, and refuse the
-    # rest before its campaign starts
+def _run_and_sweep(monkeypatch, tmp_path, taken: bool, **setting) -> tuple[str, str] | None:
+    """A run's config and a sweep with ``setting``: both taken (the sweep reaches its
+    campaign, stopped there), or the two errors' texts."""
     def started(*args, **kwargs):
         raise _Started
 
     monkeypatch.setattr(sweep, "run_campaign", started)
     if taken:
-        ErosRunConfig(days=days)
+        ErosRunConfig(**setting)
         with pytest.raises(_Started):
-            sweep.run_eros_sweep("eros-inclination", tmp_path / "s", days=days)
-        return
+            sweep.run_eros_sweep("eros-inclination", tmp_path / "s", **setting)
+        return None
     with pytest.raises(InputError) as run:
-        ErosRunConfig(days=days)
+        ErosRunConfig(**setting)
     with pytest.raises(InputError) as swept:
-        sweep.run_eros_sweep("eros-inclination", tmp_path / "s", days=days)
-    assert swept.value.rule == run.value.rule == "must lie in [0.001, 60.0] days"
+        sweep.run_eros_sweep("eros-inclination", tmp_path / "s", **setting)
+    return str(run.value), str(swept.value)
+
+
+@pytest.mark.parametrize(("days", "taken"), [(0.0005, False), (0.001, True), (1.0, True),
+                                             (60.0, True), (60.5, False), (0.0, False)])
+def test_a_sweep_takes_the_days_a_run_takes(monkeypatch, tmp_path, days, taken):
+    # a run takes [0.001, 60] days (thesis: 14); the sweep must take the same, and refuse the
+    # rest before its campaign starts
+    errors = _run_and_sweep(monkeypatch, tmp_path, taken, days=days)
+    if errors:
+        assert errors == (f"days = {days}: must lie in [0.001, 60.0] days",) * 2
 
 
 def test_the_sweep_command_refuses_too_few_days_before_claiming_its_folder(tmp_path, capsys):
@@ -91,3 +99,61 @@ def test_the_sweep_command_refuses_too_few_days_before_claiming_its_folder(tmp_p
     err = capsys.readouterr().err
     assert "--days = 0.0005: must lie in [0.001, 60.0] days" in err, err
     assert not out.exists()
+
+
+def _accepts(build, value) -> bool:
+    try:
+        build(value)
+    except InputError:
+        return False
+    return True
+
+
+# (field, probes, the values the thesis's setup takes, written out): a run's field and the
+# component it feeds take the same values
+CHOICES = [
+    ("solver", ("daqp", "osqp", "piqp", "DAQP", ""), ["daqp", "osqp"]),
+    ("out_of_plane", ("nullified", "free", "Free", "off"), ["nullified", "free"]),
+]
+
+
+@pytest.mark.parametrize(("name", "probes", "expected"), CHOICES)
+def test_a_run_and_its_mpc_tuning_take_the_same_choices(name, probes, expected):
+    from proxops.scenarios.eros.control import MpcTuning
+
+    run = [p for p in probes if _accepts(lambda v: ErosRunConfig(**{name: v}), p)]
+    mpc = [p for p in probes if _accepts(lambda v: MpcTuning(**{name: v}), p)]
+    assert run == mpc == expected
+
+
+def test_the_loop_and_the_run_refuse_an_attitude_frame_alike():
+    from proxops.scenarios.eros.scheduler import GncLoop
+
+    assert [p for p in ("estimate", "reference", "Estimate", "orbit")
+            if _accepts(lambda v: ErosRunConfig(attitude_frame=v), p)] == ["estimate", "reference"]
+    for bad in ("Estimate", "orbit"):
+        with pytest.raises(InputError) as run:
+            ErosRunConfig(attitude_frame=bad)
+        with pytest.raises(InputError) as loop:  # the first check of GncLoop
+            GncLoop(None, None, None, None, None, None, True, attitude_frame=bad)
+        assert str(run.value) == str(loop.value)
+
+
+def test_a_seed_has_one_rule_in_a_run_and_in_a_navigation_run():
+    from proxops.scenarios.eros.config import NavigationConfig
+
+    errors = []
+    for build in (ErosRunConfig, NavigationConfig):
+        build(seed=0)
+        with pytest.raises(InputError) as exc:
+            build(seed=-1)
+        errors.append(str(exc.value))
+    assert errors == ["seed = -1: must be an integer >= 0"] * 2
+
+
+@pytest.mark.parametrize("navigation", ["perfect", "ukf", "kalman", "UKF"])
+def test_a_sweep_takes_the_navigations_a_run_takes(monkeypatch, tmp_path, navigation):
+    errors = _run_and_sweep(monkeypatch, tmp_path, navigation in ("perfect", "ukf"),
+                            navigation=navigation)
+    if errors:
+        assert errors == (f"navigation = '{navigation}': must be one of perfect, ukf",) * 2

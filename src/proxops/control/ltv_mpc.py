@@ -61,7 +61,7 @@ Dynamics = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 """``f(t, x, u) -> xdot`` vectorized over a batch: t (K,), x (K, n), u (K, m) -> (K, n)."""
 
 _JACOBIANS = ("complex", "central")
-_SOLVERS = ("daqp", "osqp")
+SOLVERS = ("daqp", "osqp")
 
 
 @dataclass(frozen=True)
@@ -339,7 +339,7 @@ class LtvMpc:
                              f"must be distinct indices in 0..{m - 1}, leaving one free")
         if not callable(jacobian):
             require_choice("jacobian", jacobian, _JACOBIANS)
-        require_choice("solver", solver, _SOLVERS)
+        require_choice("solver", solver, SOLVERS)
         self.dynamics = dynamics
         self.n, self.m, self.N, self.M = n, m, N, int(substeps)
         self.jacobian = jacobian

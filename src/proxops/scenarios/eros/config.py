@@ -16,7 +16,7 @@ _MAX_ORBIT_STEPS = 1e7
 """Orbit-filter steps of one run at most (14 days at 36 s are 33600)."""
 
 __all__ = ["NavigationConfig", "require_inclination", "require_orbit_filter_degree",
-           "require_orbit_radius", "require_transient_rate"]
+           "require_orbit_radius", "require_seed", "require_transient_rate"]
 
 # The rules of the fields that ``run eros`` ([run], ErosRunConfig), ``run eros-navigation``
 # ([navigation], NavigationConfig) and their flags share: stated once here, so that one
@@ -52,6 +52,13 @@ def require_orbit_filter_degree(field: str, value: int) -> int:
     15x15)."""
     if not 2 <= value <= 15:
         raise InputError(field, value, "must be an integer in [2, 15] (NEAR15A is 15x15)")
+    return value
+
+
+def require_seed(field: str, value: int) -> int:
+    """A random seed: an integer >= 0 (numpy's generators refuse a negative one)."""
+    if value < 0:
+        raise InputError(field, value, "must be an integer >= 0")
     return value
 
 
@@ -200,8 +207,7 @@ class NavigationConfig:
             require_transient_rate(name, getattr(self, name))
         if not 0.0 < self.truth_rtol <= 1e-6:
             raise InputError("truth_rtol", self.truth_rtol, "must lie in (0, 1e-6]")
-        if self.seed < 0:
-            raise InputError("seed", self.seed, "must be an integer >= 0")
+        require_seed("seed", self.seed)
 
     @property
     def dt_orbit(self) -> float:

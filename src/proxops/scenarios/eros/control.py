@@ -30,7 +30,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from proxops.control.ltv_mpc import HorizonModel, LtvMpc, MpcStep, ReferenceSamples
+from proxops.control.ltv_mpc import SOLVERS, HorizonModel, LtvMpc, MpcStep, ReferenceSamples
 from proxops.scenarios.eros.gnc_models import (
     TABLE_6_1_MASSES,
     Asteroid,
@@ -43,7 +43,10 @@ from proxops.scenarios.eros.gnc_models import (
 from proxops.scenarios.scenario_file import check_field_type
 from proxops.validation import InputError, require_choice, require_positive
 
-__all__ = ["AttitudeMpc", "MpcTuning", "OrbitMpc"]
+__all__ = ["OUT_OF_PLANE", "AttitudeMpc", "MpcTuning", "OrbitMpc"]
+
+OUT_OF_PLANE = ("nullified", "free")
+"""The orbit QP's out-of-plane increment: nullified (6.53, the thesis's) or free."""
 
 
 @dataclass(frozen=True)
@@ -92,8 +95,8 @@ class MpcTuning:
         for name in ("length_unit", "actuator_lag"):
             if getattr(self, name) is not None:
                 require_positive(name, getattr(self, name))
-        require_choice("out_of_plane", self.out_of_plane, ("nullified", "free"))
-        require_choice("solver", self.solver, ("daqp", "osqp"))
+        require_choice("out_of_plane", self.out_of_plane, OUT_OF_PLANE)
+        require_choice("solver", self.solver, SOLVERS)
 
 
 class OrbitMpc:

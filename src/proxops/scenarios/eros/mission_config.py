@@ -6,16 +6,27 @@ from collections.abc import Mapping
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from typing import Any
 
+from proxops.control.ltv_mpc import SOLVERS
 from proxops.scenarios.eros.config import (
     require_inclination,
     require_orbit_filter_degree,
     require_orbit_radius,
+    require_seed,
     require_transient_rate,
 )
+from proxops.scenarios.eros.control import OUT_OF_PLANE
+from proxops.scenarios.eros.scheduler import ATTITUDE_FRAMES
 from proxops.scenarios.scenario_file import check_field_type
 from proxops.validation import InputError, require_choice, require_in_range, require_positive
 
-__all__ = ["RUN_DAYS", "ErosRunConfig", "require_run_days", "require_ukf_navigation"]
+__all__ = ["CONTROLLERS", "NAVIGATIONS", "RUN_DAYS", "ErosRunConfig", "require_run_days",
+           "require_ukf_navigation"]
+
+CONTROLLERS = ("learning", "keplerian")
+"""The learning controller (gravity estimate in guidance and models) and the thesis's
+non-learning baseline (Keplerian models, notes 3.7)."""
+NAVIGATIONS = ("perfect", "ukf")
+"""Navigation of a run: the truth state, or the thesis's two adaptive UKFs."""
 
 RUN_DAYS = (1e-3, 60.0)
 """Simulated days of one closed-loop run (``run eros`` and every case of ``sweep eros-*``)."""
@@ -94,20 +105,19 @@ class ErosRunConfig:
         require_inclination("inclination_deg", self.inclination_deg)
         require_orbit_radius("a0_km", self.a0_km)
         require_orbit_radius("a_ref_km", self.a_ref_km)
-        require_choice("controller", self.controller, ("learning", "keplerian"))
-        require_choice("out_of_plane", self.out_of_plane, ("nullified", "free"))
+        require_choice("controller", self.controller, CONTROLLERS)
+        require_choice("out_of_plane", self.out_of_plane, OUT_OF_PLANE)
         require_run_days("days", self.days)
-        require_choice("navigation", self.navigation, ("perfect", "ukf"))
+        require_choice("navigation", self.navigation, NAVIGATIONS)
         require_choice("satellites", self.satellites, (1, 3, 6, 9))
         if self.satellites != 1 and self.navigation != "ukf":
             raise InputError("satellites", self.satellites,
                              "3, 6 and 9 need navigation = 'ukf' (the fusion (6.56)-(6.57) "
                              "weights the orbit filters' estimates by their covariances)")
         require_positive("torque_unit", self.torque_unit)
-        require_choice("solver", self.solver, ("daqp", "osqp"))
-        require_choice("attitude_frame", self.attitude_frame, ("estimate", "reference"))
-        if self.seed < 0:
-            raise InputError("seed", self.seed, "must be an integer >= 0")
+        require_choice("solver", self.solver, SOLVERS)  # the orbit and attitude QPs' solvers
+        require_choice("attitude_frame", self.attitude_frame, ATTITUDE_FRAMES)  # GncLoop's
+        require_seed("seed", self.seed)
         require_transient_rate("orbit_actuator_lag", self.orbit_actuator_lag)
         require_orbit_filter_degree("orbit_filter_degree", self.orbit_filter_degree)
         self.mpc_tuning()  # the [mpc] and [filters] tables checked up front, fields named

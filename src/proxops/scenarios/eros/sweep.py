@@ -20,11 +20,12 @@ import numpy as np
 
 from proxops.campaign.runner import run_campaign
 from proxops.scenarios.eros.mission_config import (
+    NAVIGATIONS,
     ErosRunConfig,
     require_run_days,
     require_ukf_navigation,
 )
-from proxops.validation import InputError
+from proxops.validation import InputError, require_choice
 
 __all__ = ["STUDIES", "THESIS_TABLES", "eros_case", "run_eros_sweep"]
 
@@ -163,8 +164,7 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
     if study not in STUDIES:
         raise InputError("study", study, f"must be one of {', '.join(STUDIES)}")
     require_run_days("days", days)  # every case's ErosRunConfig rule
-    if navigation not in ("perfect", "ukf"):
-        raise InputError("navigation", navigation, "must be one of perfect, ukf")
+    require_choice("navigation", navigation, NAVIGATIONS)  # every case's ErosRunConfig rule
     if study == "eros-constellation" and navigation != "ukf":
         raise InputError("navigation", navigation,
                          "eros-constellation fuses the UKFs' estimates: must be ukf")
