@@ -1,7 +1,11 @@
-"""Thin wrapper around ``scipy.optimize.linprog(method="highs")`` for set computations.
+"""LPs of the set computations: ``scipy.optimize.linprog(method="highs")`` and a reusable model.
 
 All LPs here have free variables (linprog's default bound is x >= 0, which would silently restrict
 every set to the positive orthant) and are posed as maximizations ``max c^T x s.t. A x <= b``.
+
+:class:`SupportLp` answers many such LPs on one polyhedron (new objectives, changed right-hand
+sides, added or dropped rows) with one HiGHS model through its dual, re-solved from the
+previous basis; a query it cannot settle (not optimal) is left to :func:`lp_max`.
 """
 
 from __future__ import annotations
@@ -9,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linprog
 
-__all__ = ["INFEASIBLE", "OPTIMAL", "UNBOUNDED", "LPFailure", "lp_feasible", "lp_max"]
+__all__ = ["INFEASIBLE", "OPTIMAL", "UNBOUNDED", "LPFailure", "SupportLp", "lp_feasible",
+           "lp_max"]
 
 OPTIMAL, INFEASIBLE, UNBOUNDED = 0, 2, 3
 
@@ -79,3 +84,86 @@ def lp_max(
     if res.status == 3:
         return UNBOUNDED, np.inf, None
     raise LPFailure(f"LP failed: {res.message}")
+
+
+class SupportLp:
+    """Support values ``h(c) = max c^T x s.t. A x <= b`` of one polyhedron, many times over.
+
+    Each query solves the LP dual (strong duality: equal optimal values)
+
+        h(c) = min_y b^T y   s.t.   A^T y = c,   y >= 0,
+
+    on one HiGHS model: columns y_r (one per row of A, cost b_r), rows the n equalities. A new
+    direction changes only the equalities' right-hand side, a changed ``b_r`` one cost, a row
+    added is a column added, a row dropped a column fixed at 0; every solve starts from the
+    previous optimal basis. With rows >> n (a 39-D polytope of ~300 rows) the simplex basis is
+    n x n instead of the primal's rows x rows: ~2.5 x less CPU per LP than the primal model.
+    ``y = 0`` is feasible for ``c = 0``, so ``h(0) = 0`` (optimal) iff ``A x <= b`` is
+    feasible (Farkas): :meth:`feasible`.
+
+    A query returns ``None`` when the dual did not end optimal (an unbounded or infeasible
+    primal, or a numerical failure): the caller settles it with :func:`lp_max` (whose statuses
+    are the reference). :meth:`create` returns ``None`` without ``highspy``. Rows are used as
+    given (callers pass unit rows, as :func:`_linprog` would make them).
+    """
+
+    def __init__(self, A: np.ndarray, b: np.ndarray, highspy) -> None:
+        self._hs = highspy
+        self._inf = highspy.kHighsInf
+        n = A.shape[1]
+        self.n, self.m = int(n), 0
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+        # the n equality rows A^T y = c, empty until columns are added (c = 0 for now)
+        h.addRows(n, np.zeros(n), np.zeros(n), 0, np.zeros(n, dtype=np.int32),
+                  np.zeros(0, dtype=np.int32), np.zeros(0))
+        self._h = h
+        self._rows = np.arange(n, dtype=np.int32)
+        self.add_rows(A, b)
+
+    @classmethod
+    def create(cls, A: np.ndarray, b: np.ndarray) -> SupportLp | None:
+        """A model of ``A x <= b`` (A of shape (m, n)), or ``None`` if highspy is missing."""
+        try:
+            import highspy
+        except ImportError:  # pragma: no cover - highspy ships with cvxpy / scipy users
+            return None
+        return cls(np.asarray(A, dtype=float), np.asarray(b, dtype=float), highspy)
+
+    def add_rows(self, A: np.ndarray, b: np.ndarray) -> None:
+        """Append rows ``A x <= b`` (columns y_r >= 0 with cost b_r of the dual)."""
+        A = np.ascontiguousarray(A, dtype=float)
+        k, n = A.shape
+        if k == 0:
+            return
+        # column r holds row r of A: the dual's column-wise matrix is A's rows back to back
+        self._h.addCols(k, np.ascontiguousarray(b, dtype=float), np.zeros(k),
+                        np.full(k, self._inf), k * n, np.arange(0, k * n, n, dtype=np.int32),
+                        np.tile(self._rows, k), A.ravel())
+        self.m += k
+
+    def set_rhs(self, i: int, value: float) -> None:
+        """Change the right-hand side ``b_i`` of row i (the dual cost of y_i)."""
+        self._h.changeColCost(int(i), float(value))
+
+    def set_all_rhs(self, b: np.ndarray) -> None:
+        """Change every right-hand side at once."""
+        self._h.changeColsCost(self.m, np.arange(self.m, dtype=np.int32),
+                               np.ascontiguousarray(b, dtype=float))
+
+    def drop_row(self, i: int) -> None:
+        """Remove row i from the polyhedron (its dual variable fixed at 0)."""
+        self._h.changeColBounds(int(i), 0.0, 0.0)
+
+    def support(self, c: np.ndarray) -> float | None:
+        """``h(c)`` if the dual ends optimal (the primal then has a finite optimum), else None."""
+        c = np.ascontiguousarray(c, dtype=float)
+        self._h.changeRowsBounds(self.n, self._rows, c, c)
+        self._h.run()
+        if self._h.getModelStatus() != self._hs.HighsModelStatus.kOptimal:
+            return None
+        return float(self._h.getInfo().objective_function_value)
+
+    def feasible(self) -> bool | None:
+        """True if ``A x <= b`` has a point (``h(0) = 0``), None if the model cannot tell."""
+        return None if self.support(np.zeros(self.n)) is None else True

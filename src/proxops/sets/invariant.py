@@ -19,7 +19,9 @@ The maximal robust positive invariant set of x+ = A x + w, w in W, inside a poly
 It is computed by the Gilbert-Tan iteration (Gilbert & Tan 1991, Alg. 3.2; robust version
 Kolmanovsky & Gilbert 1998, Alg. 6.1 / Thm 4.1): O_k adds the rows F A^k x <= g - h_{H_A(k)}(F^T);
 if every row of step k+1 is redundant for O_k then O_{k+1} = O_k and O_k = O_inf (finite
-determination). Redundancy is decided by one LP per row; no vertex is ever enumerated.
+determination). Redundancy is decided by one LP per row (all of them on one warm-started
+model of the current set, :class:`~proxops.sets._lp.SupportLp`); no vertex is ever
+enumerated.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from proxops.sets._lp import INFEASIBLE, lp_feasible, lp_max
+from proxops.sets._lp import INFEASIBLE, SupportLp, lp_feasible, lp_max
 from proxops.sets.box import Box
 from proxops.sets.errors import EmptySetError, NotFinitelyDeterminedError, UnboundedSetError
 from proxops.sets.polytope import Polytope
@@ -184,6 +186,23 @@ def is_invariant(
     return bool(np.all(h <= P.b + tol * np.linalg.norm(P.A, axis=1)))
 
 
+def _bounding_box(P: Polytope, lp: SupportLp | None) -> Box | None:
+    """Bounding box of the non-empty ``P`` from its support LPs along ±e_i (the model's,
+    else :meth:`Polytope.bounding_box`); ``None`` if P is unbounded."""
+    n = P.dim
+    eye = np.eye(n)
+    if lp is not None:
+        hi = [lp.support(eye[i]) for i in range(n)]
+        lo = [lp.support(-eye[i]) for i in range(n)]
+        if all(v is not None for v in hi + lo):
+            hi_a, lo_a = np.array(hi), -np.array(lo)
+            return Box(lo_a, np.maximum(hi_a, lo_a))
+    try:
+        return P.bounding_box()
+    except UnboundedSetError:
+        return None
+
+
 def max_positive_invariant(
     A_cl: ArrayLike,
     constraints: Polytope,
@@ -243,10 +262,9 @@ def max_positive_invariant(
     P = Polytope(F, g).remove_redundant(tol=tol)
     if not lp_feasible(P.A, P.b)[0]:
         raise EmptySetError(name, 0, "the constraint set itself is empty")
-    try:
-        box: Box | None = P.bounding_box()
-    except UnboundedSetError:
-        box = None
+    # every support LP of the iteration on one warm-started model of the current set
+    lp = SupportLp.create(P.A, P.b)
+    box = _bounding_box(P, lp)
 
     An, bn = P.A, P.b  # current set, unit rows
     Fk = np.array(F, dtype=float)  # rows of F A_cl^k
@@ -282,9 +300,11 @@ def max_positive_invariant(
             redundant |= box.support_many(Fn) <= rn + tol
         new_rows: list[int] = []
         for j in np.flatnonzero(~redundant):
-            status, value, _ = lp_max(Fn[j], An, bn)
-            if status == INFEASIBLE:
-                raise EmptySetError(name, k)
+            value = None if lp is None else lp.support(Fn[j])
+            if value is None:  # not settled by the model (unbounded, infeasible): one LP
+                status, value, _ = lp_max(Fn[j], An, bn)
+                if status == INFEASIBLE:
+                    raise EmptySetError(name, k)
             if value > rn[j] + tol:  # includes +inf (current set unbounded along the row)
                 new_rows.append(j)
         if not new_rows:
@@ -294,7 +314,11 @@ def max_positive_invariant(
             return (out, k - 1) if return_steps else out
         An = np.vstack([An, Fn[new_rows]])
         bn = np.concatenate([bn, rn[new_rows]])
-        if not lp_feasible(An, bn)[0]:
+        feasible = None
+        if lp is not None:
+            lp.add_rows(Fn[new_rows], rn[new_rows])
+            feasible = lp.feasible()
+        if not (feasible or lp_feasible(An, bn)[0]):
             raise EmptySetError(name, k)
     raise NotFinitelyDeterminedError(
         name,
