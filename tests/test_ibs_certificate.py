@@ -75,3 +75,39 @@ def test_check_bad_file(tmp_path):
     bad.write_text(json.dumps({"nothing": 1}))
     with pytest.raises(InputError, match="not a certificate"):
         check_certificate(bad)
+
+
+def test_warm_lps_give_the_fresh_lps_figures():
+    """The certificate's warm-started models (one per family of LPs) against one fresh SciPy
+    LP per question, written out here: every Chebyshev radius of X ⊖ H(i), U ⊖ K_c H(i) and
+    the invariance violation of Omega_a agree to LP round-off."""
+    from scipy.optimize import linprog
+
+    tuning = tune(IBSDeorbitParameters(), 740.0, 480.0)
+    c = build_certificate(tuning)
+    d = tuning.mpc.design
+
+    def radius(P):
+        A = P.A
+        res = linprog(np.r_[np.zeros(A.shape[1]), -1.0],
+                      A_ub=np.hstack([A, np.linalg.norm(A, axis=1)[:, None]]), b_ub=P.b,
+                      bounds=(None, None), method="highs")
+        assert res.status == 0
+        return -res.fun
+
+    ts = c["tightened_sets"]
+    np.testing.assert_allclose(ts["chebyshev_radius_states"], [radius(P) for P in d.state_sets],
+                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ts["chebyshev_radius_inputs"], [radius(P) for P in d.input_sets],
+                               rtol=1e-9, atol=1e-12)
+    Om, A_a, n = d.omega_a, d.A_lifted, d.n
+    G = np.linalg.matrix_power(d.A_Kc, d.N - 1)
+    la = np.abs(Om.A[:, :n] @ G) @ np.asarray(d.W.radius)  # h_{L_a}(a_j), W a box
+    viol = -np.inf
+    for j in range(Om.n_constraints):
+        res = linprog(-(A_a.T @ Om.A[j]), A_ub=Om.A, b_ub=Om.b, bounds=(None, None),
+                      method="highs")
+        assert res.status == 0
+        viol = max(viol, -res.fun + la[j] - Om.b[j])
+    assert abs(c["omega_a"]["invariance_violation"] - viol) <= 1e-9
+    assert c["omega_a"]["lp_status"] == ["optimal"]

@@ -14,9 +14,11 @@ A certificate holds, for every synthesis of a run (initial tuning and re-tunes):
 * the solver status of every LP;
 * the matrices needed to re-verify all of it.
 
-:func:`check_certificate` re-verifies a saved file from its matrices alone, with SciPy's
-HiGHS LPs and plain numpy (none of the project's set code): ``proxops design ibs-deorbit
---check FILE``.
+The certificate's LPs share warm-started HiGHS models (:class:`~proxops.sets._lp.SupportLp`:
+one for the Chebyshev radii of X ⊖ H(i), one for U ⊖ K_c H(i), one for Omega_a's rows).
+:func:`check_certificate` re-verifies a saved file from its matrices alone, with one fresh
+SciPy HiGHS LP per question and plain numpy (none of the project's set code): ``proxops design
+ibs-deorbit --check FILE``.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from scipy.optimize import linprog
 
 from proxops.control.lmi_gain import tightening_score
 from proxops.scenarios.ibs_deorbit.controller import Tuning
+from proxops.sets._lp import SupportLp
 from proxops.sim.results import atomic_write_text
 from proxops.validation import InputError
 
@@ -69,13 +72,43 @@ def _reach_support(rows: np.ndarray, A_K: np.ndarray, w: np.ndarray, i: int) -> 
 
 
 def _invariance_violation(omega_A: np.ndarray, omega_b: np.ndarray, A_a: np.ndarray,
-                          La_rows_support: np.ndarray) -> tuple[float, list[str]]:
+                          La_rows_support: np.ndarray, *, warm: bool = False
+                          ) -> tuple[float, list[str]]:
+    """``max_j h_Omega(A_a^T a_j) + h_{L_a}(a_j) - b_j`` and the LP statuses: one fresh SciPy
+    LP per row, or (``warm``) one warm-started model of Omega_a for all of them
+    (:class:`~proxops.sets._lp.SupportLp`; a row it cannot settle gets the fresh LP)."""
+    lp = SupportLp.create(omega_A, omega_b) if warm else None
     worst, statuses = -np.inf, []
     for j in range(omega_A.shape[0]):
-        h, st = _support_lp(omega_A, omega_b, A_a.T @ omega_A[j])
+        d = A_a.T @ omega_A[j]
+        h = None if lp is None else lp.support(d)
+        if h is None:
+            h, st = _support_lp(omega_A, omega_b, d)
+        else:
+            st = "optimal"
         statuses.append(st)
         worst = max(worst, h + La_rows_support[j] - omega_b[j])
     return float(worst), sorted(set(statuses))
+
+
+def _chebyshev_radii(sets: list[Any]) -> list[tuple[float, str]]:
+    """:func:`_chebyshev` of every polytope of ``sets``; those with the first one's rows
+    (X ⊖ H(i) share X's rows, U ⊖ K_c H(i) U's) on one warm-started model of
+    ``[A, ||a||] (x, r) <= b`` whose right-hand sides change, the others (and any set the
+    model cannot settle: empty, or not optimal) by the fresh LP."""
+    A = sets[0].A
+    Aa = np.hstack([A, np.linalg.norm(A, axis=1)[:, None]])
+    lp = SupportLp.create(Aa, sets[0].b)
+    e_r = np.zeros(Aa.shape[1])
+    e_r[-1] = 1.0
+    out = []
+    for P in sets:
+        r = None
+        if lp is not None and np.array_equal(P.A, A):
+            lp.set_all_rhs(P.b)
+            r = lp.support(e_r)
+        out.append(_chebyshev(P.A, P.b) if r is None else (r, "optimal"))
+    return out
 
 
 def _La_support(omega_A: np.ndarray, n: int, A_Kc: np.ndarray, N: int, w: np.ndarray
@@ -101,15 +134,14 @@ def build_certificate(tuning: Tuning) -> dict[str, Any]:
     margins = {"states": [], "inputs": []}
     statuses: set[str] = set()
     for key, sets in (("states", d.state_sets), ("inputs", d.input_sets)):
-        for P in sets:
-            r, st = _chebyshev(P.A, P.b)
+        for r, st in _chebyshev_radii(sets):
             margins[key].append(r)
             statuses.add(st)
     r_term, st = _chebyshev(d.terminal.A, d.terminal.b)
     statuses.add(st)
     A_a = d.A_lifted
     la = _La_support(d.omega_a.A, n, d.A_Kc, d.N, w)
-    viol, st_inv = _invariance_violation(d.omega_a.A, d.omega_a.b, A_a, la)
+    viol, st_inv = _invariance_violation(d.omega_a.A, d.omega_a.b, A_a, la, warm=True)
     score, mean = tightening_score(d.K_c, d.A, d.B, d.X, d.U, d.W, d.N)
     nav = ds.navigation
     return {
