@@ -112,3 +112,18 @@ def test_max_positive_invariant_equals_the_linprog_path(monkeypatch):
     assert k_warm == k_cold
     np.testing.assert_array_equal(_rows(raw), _rows(raw_cold))  # the same rows added
     np.testing.assert_array_equal(_rows(warm), _rows(cold))
+
+
+def test_tightening_names_the_first_empty_set():
+    """X ⊖ H(i) empties at the step where the reach set's support exceeds the box: the warm
+    emptiness tests name the step the plain LP of each set names."""
+    from proxops.sets import EmptySetError, tightened_sets
+
+    A = np.array([[1.0, 0.1], [0.0, 1.0]])
+    X = Polytope.from_box(-np.ones(2), np.ones(2))
+    W = Box(-0.3 * np.ones(2), 0.3 * np.ones(2))
+    first = next(i for i, P in enumerate(tightened_sets(X, A, W, 8, check_empty=False).states)
+                 if P.is_empty())
+    with pytest.raises(EmptySetError) as exc:
+        tightened_sets(X, A, W, 8)
+    assert exc.value.step == first == 4  # 0.3 i (1 + ...) passes 1 at i = 4 along x

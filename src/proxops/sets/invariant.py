@@ -154,13 +154,28 @@ def tightened_sets(
         margins_u = tightening_margins(U.A @ K, A_K, W, N)
         inputs = [Polytope(U.A, U.b - m) for m in margins_u]
     if check_empty:
-        for i, P in enumerate(states):
-            if P.is_empty():
-                raise EmptySetError("tightened state set X ⊖ H(i)", i)
-        for i, P in enumerate(inputs or []):
-            if P.is_empty():
-                raise EmptySetError("tightened input set U ⊖ K H(i)", i)
+        i = _first_empty(states)
+        if i is not None:
+            raise EmptySetError("tightened state set X ⊖ H(i)", i)
+        i = _first_empty(inputs or [])
+        if i is not None:
+            raise EmptySetError("tightened input set U ⊖ K H(i)", i)
     return TightenedSets(states, inputs)
+
+
+def _first_empty(sets: list[Polytope]) -> int | None:
+    """Index of the first empty polytope of ``sets`` (all with the rows of the first: only the
+    right-hand sides differ), by one warm-started model (:class:`SupportLp`) whose right-hand
+    sides change; a set the model cannot settle (an empty one among them) by its own LP."""
+    lp = SupportLp.create(sets[0].A, sets[0].b) if sets else None
+    for i, P in enumerate(sets):
+        feasible = None
+        if lp is not None and np.array_equal(P.A, sets[0].A):
+            lp.set_all_rhs(P.b)
+            feasible = lp.feasible()
+        if not feasible and P.is_empty():
+            return i
+    return None
 
 
 def is_invariant(
