@@ -17,6 +17,7 @@ src | tar -x -C results/main-src``: ``python examples/ibs_synthesis_ab.py result
 
 from __future__ import annotations
 
+import importlib
 import json
 import sys
 import time
@@ -73,6 +74,19 @@ def _cert_differences(a: dict, b: dict) -> dict[str, float | str]:
     return out
 
 
+def _load_all(src: str | None) -> dict[str, Any]:
+    """:func:`ibs_step_ab._load` plus the certificate module (the mission imports it lazily)."""
+    if src is not None:
+        sys.path.insert(0, src)
+    try:
+        _load(None)  # the mission modules, from ``src`` (first on the path) or the checkout
+        importlib.import_module("proxops.scenarios.ibs_deorbit.certificate")
+    finally:
+        if src is not None:
+            sys.path.remove(src)
+    return {k: v for k, v in sys.modules.items() if k == "proxops" or k.startswith("proxops.")}
+
+
 def _run(mods: dict[str, Any], tunings: tuple, acc: dict[str, float]) -> list[tuple]:
     _activate(mods)
     ctl = mods["proxops.scenarios.ibs_deorbit.controller"]
@@ -96,7 +110,7 @@ def main(argv: list[str]) -> dict[str, Any]:
     if not argv:
         raise SystemExit("usage: python examples/ibs_synthesis_ab.py BASE_SRC [ROUNDS]")
     rounds = int(argv[1]) if len(argv) > 1 else 2
-    mods = {"A": _load(argv[0]), "B": _load(None)}
+    mods = {"A": _load_all(argv[0]), "B": _load_all(None)}
     files = {k: v["proxops"].__file__ for k, v in mods.items()}
     for k in ("A", "B"):  # warm-up: imports inside the solvers, first-use compilation
         _run(mods[k], SEED1_TUNINGS[:1], {"synthesis": 0.0, "certificate": 0.0})
