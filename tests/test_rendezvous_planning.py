@@ -164,6 +164,19 @@ def test_bad_scenario_input_names_the_field(over, field):
     assert field in str(exc.value)
 
 
+@pytest.mark.parametrize("mishap, value", [
+    ("level_bias", 1.0), ("level_variance", 0.4), ("misalignment_bias_deg", [60, 60, 60]),
+    ("misalignment_std_deg", [40, 40, 40]),
+])
+def test_a_mishap_value_the_cargo_back_off_cannot_bound_is_named(mishap, value):
+    """The cargo preset backs its cone off by 3 sigmas of the mishap model, so a mishap value
+    can be refused by the back-off's rule: the message names the mishap field too (the
+    schema property test draws these fields and requires it)."""
+    with pytest.raises(InputError) as exc:
+        load_scenario(preset="cargo", overrides={"mishaps": {mishap: value}})
+    assert exc.value.field == "mpc.los_backoff_sigmas" and f"mishaps.{mishap}" in str(exc.value)
+
+
 @pytest.mark.parametrize("path", sorted(
     (Path(__file__).parents[1] / "examples").glob("rendezvous_*.toml")), ids=lambda p: p.stem)
 def test_rendezvous_example_scenarios_load(path):

@@ -365,8 +365,10 @@ def scenario_from_dict(data: dict[str, Any]) -> RendezvousScenario:
     eps_max, th_max = execution_error_bounds(mish, k_sig)
     if eps_max >= 1.0 or th_max >= 90.0:
         raise InputError("mpc.los_backoff_sigmas", k_sig,
-                         f"gives a level-error bound {eps_max:g} (must be < 1) or a "
-                         f"misalignment bound {th_max:g} deg (must be < 90) from [mishaps]")
+                         f"gives a level-error bound {eps_max:g} (mishaps.level_bias + k "
+                         f"times the spread of mishaps.level_variance; must be < 1) or a "
+                         f"misalignment bound {th_max:g} deg (from mishaps.misalignment_bias_deg"
+                         f" and mishaps.misalignment_std_deg; must be < 90)")
     m.update(los_backoff_level=eps_max, los_backoff_misalignment_deg=th_max)
     try:
         mpc = MpcSettings(**{k: (str(val) if f"mpc.{k}" in _STRINGS
