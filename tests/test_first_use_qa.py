@@ -46,17 +46,20 @@ def test_a_second_process_loads_the_cache_and_prints_nothing(tmp_path: Path) -> 
         "import numba as nb\n\n@nb.njit(cache=True)\ndef f(x):\n    return 2.0 * x\n")
     code = ("from proxops.numerics.compile_notice import CompileNotice; CompileNotice().install(); "
             "import proxops_probe; assert proxops_probe.f(2.0) == 4.0")
-    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    env = {**os.environ, "PYTHONPATH": str(tmp_path), "PROXOPS_CACHE_DIR": str(tmp_path / "c")}
     env.pop("NUMBA_CACHE_DIR", None)
+    env.pop("PROXOPS_NUMBA_CACHE_DIR", None)
     first = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                            text=True, check=True)
     second = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                             text=True, check=True)
-    # the first process compiles and says where the kernels go (beside the module); the
-    # second loads them from there and stays silent
+    # the first process compiles and says where the kernels go (the folder of this version of
+    # proxops's source, proxops.numerics.kernel_cache); the second loads them and stays silent
+    (version,) = (tmp_path / "c").iterdir()
+    assert version.name.startswith("src-")
     assert "compiling numerical kernels" in first.stderr
-    assert str((tmp_path / "__pycache__").resolve()) in first.stderr
-    assert list((tmp_path / "__pycache__").glob("proxops_probe.f-*.nbi"))
+    assert f"cached in {version.resolve()} for the next runs" in first.stderr
+    assert list(version.rglob("proxops_probe.f-*.nbi"))
     assert second.stderr == ""
 
 

@@ -1,9 +1,10 @@
 """Say on the terminal when numba starts compiling proxops kernels (first use).
 
-The compiled kernels (``numba.njit(cache=True)``) are cached on disk: in the ``__pycache__``
-folders beside the modules when the package folder is writable (an editable or a
-virtual-environment install), else in numba's user-wide cache (``~/.cache/numba``), or in
-``$NUMBA_CACHE_DIR`` when that is set. The first run after an install or an update compiles them
+The compiled kernels (``numba.njit(cache=True)``) are cached on disk, in the folder of this
+version of the package's source that ``import proxops`` gives numba as ``$NUMBA_CACHE_DIR``
+(:mod:`proxops.numerics.kernel_cache`), or in the user's own ``$NUMBA_CACHE_DIR``; without
+either, numba's own places (the ``__pycache__`` folders beside the modules when writable,
+else ``~/.cache/numba``). The first run after an install or an update compiles them
 (``proxops run eros``: about a minute), which would otherwise look like a stall.
 
 :class:`CompileNotice` prints one line per process when numba emits its first ``numba:compile``
