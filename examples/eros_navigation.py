@@ -1,8 +1,10 @@
 """Eros navigation in a few lines of the Python API (thesis ch. 6, navigation half).
 
 What it shows: how the pieces are wired: the 15x15 NEAR15A truth with Sun and SRP, the camera +
-LIDAR landmark sensors on the 1708-plate shape model, the star tracker and gyro, the 27-state
-orbit UKF and the 14-state attitude UKF (thesis Algorithm 4 with adaptive process noise), run
+LIDAR landmark sensors on the 1708-plate shape model, the star tracker and gyro, the orbit UKF
+(the default's 51 states: degree 6 + thrust lag + RK4; ``NavigationConfig(n_orbit_filter=4,
+orbit_actuator_lag=0.0, tuning=FilterTuning(orbit_process="euler"))`` is the thesis's 27) and
+the 14-state attitude UKF (thesis Algorithm 4 with adaptive process noise), run
 for a few hours at i0 = 90 deg; prints the navigation errors and the degree-2 gravity
 estimates. The full 14-day study is ``proxops run eros-navigation`` (see docs/RESULTS.md).
 

@@ -77,8 +77,13 @@ def test_mpc_loop_orbit_lag_reaches_the_orbit_filter(tmp_path):
     f.write_text('[run]\nnavigation = "ukf"\ndays = 0.01\norbit_actuator_lag = 0.1\n\n'
                  '[filters]\norbit_process = "rk4"\n')
     _, cfg = load_eros_run(f)
+    # without the options: the thesis's filter, written out (the default since session 13 is
+    # the lag + RK4 of the file)
+    off = ErosRunConfig(days=0.01, navigation="ukf", orbit_actuator_lag=0.0,
+                        filters={"orbit_process": "euler"})
+    assert ErosRunConfig(days=0.01, navigation="ukf").filter_tuning().orbit_process == "rk4"
     got = {}
-    for name, c in (("lag", cfg), ("off", ErosRunConfig(days=0.01, navigation="ukf"))):
+    for name, c in (("lag", cfg), ("off", off)):
         loop, y0 = build_loop(c)
         nav = loop.nav
         seen: list[np.ndarray] = []
@@ -103,5 +108,5 @@ def test_mpc_loop_orbit_lag_is_validated():
     with pytest.raises(InputError,
                        match=r"orbit_actuator_lag = -0.1: must lie in \[0, 10\] 1/s"):
         ErosRunConfig(navigation="ukf", orbit_actuator_lag=-0.1)
-    with pytest.raises(InputError, match=r"orbit_actuator_lag = 0.1: needs navigation = 'ukf'"):
-        ErosRunConfig(orbit_actuator_lag=0.1)
+    with pytest.raises(InputError, match=r"orbit_actuator_lag = 0.2: needs navigation = 'ukf'"):
+        ErosRunConfig(orbit_actuator_lag=0.2)

@@ -74,7 +74,7 @@ def test_every_constellation_member_carries_the_orbit_filter_options(tmp_path, m
     members = [m for c in cfgs for m in satellite_configs(c)]
     assert len(members) == 1 + 3 + 6 + 9
     for m in members:
-        assert m.orbit_actuator_lag == 0.1 and m.filters == {"orbit_process": "rk4"}
+        assert m.orbit_actuator_lag == 0.1 and m.filters["orbit_process"] == "rk4"
     # the filters the three members of the 3-satellite constellation run: lag and RK4
     lag_mean = 1 - (1 - np.exp(-3.6)) / 3.6  # (2.63) averaged over the 36-s step
     three = satellite_configs(cfgs[1])
@@ -85,13 +85,27 @@ def test_every_constellation_member_carries_the_orbit_filter_options(tmp_path, m
         assert process == "rk4" and nav.cfg.orbit_actuator_lag == 0.1
 
 
-def test_without_the_file_the_members_keep_the_thesis_filter(tmp_path, monkeypatch):
+def test_without_a_file_the_members_fly_the_navigation_default(tmp_path, monkeypatch):
+    # since session 13 of issue 13: degree 6 + lag + RK4 in every member
     cfgs = _sweep_configs(tmp_path, monkeypatch, None, "3")
     assert [c.satellites for c in cfgs] == [1, 3]
+    lag_mean = 1 - (1 - np.exp(-3.6)) / 3.6  # (2.63) averaged over the 36-s step
+    for m in [cfgs[0], *satellite_configs(cfgs[1])]:
+        ratio, process, nav = _filter_thrust(m)
+        np.testing.assert_allclose(ratio, lag_mean, rtol=1e-12)
+        assert process == "rk4" and nav.orb.n == 51  # 6 MEE + (7^2 - 4) coefficients
+
+
+def test_the_thesis_file_keeps_the_members_on_the_thesis_filter(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "examples"
+            / "eros_thesis_navigation_mpc.toml").read_text()
+    cfgs = _sweep_configs(tmp_path, monkeypatch, text, "3")
     m = satellite_configs(cfgs[1])[0]
-    ratio, process, _ = _filter_thrust(m)
+    ratio, process, nav = _filter_thrust(m)
     np.testing.assert_array_equal(ratio, np.ones(3))  # the command itself, forward Euler
-    assert process == "euler"
+    assert process == "euler" and nav.orb.n == 27
 
 
 def test_a_bad_option_in_the_file_fails_before_any_run(tmp_path, monkeypatch, capsys):

@@ -28,7 +28,10 @@ MEE0 = np.array([34e3, 1e-3, -2e-3, 1.0, 0.01, 0.3])
 
 
 def _orbit_filter():
-    f = OrbitFilter(MEE0, MU, RE, WA, 0.0)
+    # the thesis's 27-state filter with its forward-Euler process (the default until session
+    # 13): the compiled and the generic step run the same arithmetic, so they agree to 1e-10
+    # (the RK4 default's fused kernel to 1e-6 sigma: tests/test_eros_orbit_process.py)
+    f = OrbitFilter(MEE0, MU, RE, WA, 0.0, FilterTuning(orbit_process="euler"))
     f.ukf.x[6:] = np.random.default_rng(0).normal(scale=0.02, size=21)
     return f
 

@@ -44,8 +44,10 @@ def test_degree_reaches_the_loop_filter_guidance_and_mpc(tmp_path):
         np.testing.assert_array_equal(model.C[5:7, :7], field.C[5:7, :7])
         np.testing.assert_array_equal(model.S[5:7, :7], field.S[5:7, :7])
     assert loop.log.orbit_qp_fail == 0
-    # the default stays the thesis's 27-state filter
-    loop4, _ = build_loop(ErosRunConfig(days=0.01, navigation="ukf"))
+    # the default since session 13 is this filter; the thesis's 27-state one is a setting
+    loop6, _ = build_loop(ErosRunConfig(days=0.01, navigation="ukf"))
+    assert loop6.nav.orb.n_max == 6 and loop6.nav.orb.n == 51
+    loop4, _ = build_loop(ErosRunConfig(days=0.01, navigation="ukf", orbit_filter_degree=4))
     assert loop4.nav.orb.n_max == 4 and loop4.nav.orb.n == _states(4) == 27
 
 
@@ -75,8 +77,8 @@ def test_bad_degree_is_refused_before_any_work(tmp_path, capsys):
     with pytest.raises(InputError, match=r"orbit_filter_degree = 16: must be an integer in "
                        r"\[2, 15\]"):
         ErosRunConfig(navigation="ukf", orbit_filter_degree=16)
-    with pytest.raises(InputError, match=r"orbit_filter_degree = 6: needs navigation = 'ukf'"):
-        ErosRunConfig(orbit_filter_degree=6)
+    with pytest.raises(InputError, match=r"orbit_filter_degree = 5: needs navigation = 'ukf'"):
+        ErosRunConfig(orbit_filter_degree=5)
     with pytest.raises(InputError, match="orbit_filter_degree"):
         ErosRunConfig(navigation="ukf", orbit_filter_degree=6.0)
     for value, text in (("16", "--orbit-filter-degree = 16: must be an integer <= 15"),
@@ -88,9 +90,9 @@ def test_bad_degree_is_refused_before_any_work(tmp_path, capsys):
         assert exc.value.code == 2
         assert text in capsys.readouterr().err
     # perfect navigation with a degree: the config's error, exit 2, no folder
-    assert main(["run", "eros", "--orbit-filter-degree", "6", "--quiet", "--out",
+    assert main(["run", "eros", "--orbit-filter-degree", "5", "--quiet", "--out",
                  str(tmp_path / "bad")]) == 2
-    assert "--orbit-filter-degree = 6: needs navigation = 'ukf'" in capsys.readouterr().err
+    assert "--orbit-filter-degree = 5: needs navigation = 'ukf'" in capsys.readouterr().err
     assert not (tmp_path / "bad").exists()
 
 
@@ -99,13 +101,14 @@ def test_sweep_takes_the_degree_from_a_file_and_checks_it_first(tmp_path):
     from proxops.scenarios.eros.sweep import run_eros_sweep, shared_settings
 
     f = tmp_path / "deg6.toml"
-    f.write_text("[run]\norbit_filter_degree = 6\n")
+    f.write_text("[run]\norbit_filter_degree = 5\n")
     base = load_eros_sweep_base(f)
-    assert shared_settings(base, "ukf")["orbit_filter_degree"] == 6
-    with pytest.raises(InputError, match=r"run.orbit_filter_degree = 6: needs navigation"):
+    assert shared_settings(base, "ukf")["orbit_filter_degree"] == 5
+    with pytest.raises(InputError, match=r"run.orbit_filter_degree = 5: needs navigation"):
         run_eros_sweep("eros-inclination", tmp_path / "sweep", base=base, navigation="perfect")
     assert not (tmp_path / "sweep").exists()
-    # at its default the field is left out of the cases (an earlier campaign's resume)
+    # at its default the field is written into the cases (since session 13: a case states its
+    # orbit filter; one that leaves it out is of before the flip and means degree 4)
     f.write_text("[run]\nseed = 3\n")
     shared = shared_settings(load_eros_sweep_base(f), "ukf")
-    assert shared["seed"] == 3 and "orbit_filter_degree" not in shared
+    assert shared["seed"] == 3 and shared["orbit_filter_degree"] == 6

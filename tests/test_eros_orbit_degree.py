@@ -187,8 +187,8 @@ def test_degree_2_exchange_and_field_read_by_name(n_max):
 
 def test_degree_option_validation_and_cli_flag(tmp_path, capsys, monkeypatch):
     """``n_orbit_filter`` is refused outside [2, 15] with the field named; the CLI's
-    ``--orbit-filter-degree`` reaches the run's config (default 4 without it) and a wrong value
-    stops before any work."""
+    ``--orbit-filter-degree`` reaches the run's config (default 6 without it since session 13,
+    4 with the thesis's file) and a wrong value stops before any work."""
     assert NavigationConfig(n_orbit_filter=6).n_orbit_filter == 6
     for bad in (1, 16):
         with pytest.raises(InputError, match=r"n_orbit_filter = .*must be an integer in \[2, 15\]"):
@@ -203,7 +203,13 @@ def test_degree_option_validation_and_cli_flag(tmp_path, capsys, monkeypatch):
                      "--attitude-torque-degree", "5", "--quiet", "--out", str(tmp_path / "a")])
     assert (cfg.n_orbit_filter, cfg.attitude_torque_degree) == (6, 5)
     cfg = config_of(["run", "eros-navigation", "--quiet", "--out", str(tmp_path / "b")])
+    assert (cfg.n_orbit_filter, cfg.attitude_torque_degree) == (6, 4)
+    cfg = config_of(["run", "eros-navigation", "--config", "examples/eros_thesis_navigation.toml",
+                     "--quiet", "--out", str(tmp_path / "b4")])
     assert (cfg.n_orbit_filter, cfg.attitude_torque_degree) == (4, 4)
+    cfg = config_of(["run", "eros-navigation", "--config", "examples/eros_thesis_navigation.toml",
+                     "--orbit-filter-degree", "5", "--quiet", "--out", str(tmp_path / "b5")])
+    assert cfg.n_orbit_filter == 5  # the flag overrides the file
     with pytest.raises(SystemExit) as exc:
         main(["run", "eros-navigation", "--orbit-filter-degree", "16", "--quiet",
               "--out", str(tmp_path / "c")])

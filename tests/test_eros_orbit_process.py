@@ -87,14 +87,15 @@ def test_rk4_step_sees_the_asteroid_turn_within_the_step():
 
 def test_orbit_process_option_reaches_the_compiled_and_generic_steps():
     """``orbit_process = "rk4"``: the compiled step (prediction only) equals the generic
-    predict with :func:`f_orb_batch_rk4` (to 1e-6 sigma), and differs from the Euler
-    default's."""
+    predict with :func:`f_orb_batch_rk4` (to 1e-6 sigma), and differs from the thesis's Euler
+    step (the default until session 13)."""
     mee = np.array([34e3, 1e-3, -2e-3, 0.6, 0.01, 0.3])
     c0 = _state(mee)[0, 6:]
     u = np.array([1e-6, -2e-6, 0.0])
     fa = OrbitFilter(mee, MU, RE, WA, 0.0, FilterTuning(orbit_process="rk4"), coefficients0=c0)
     fb = OrbitFilter(mee, MU, RE, WA, 0.0, FilterTuning(orbit_process="rk4"), coefficients0=c0)
-    fe = OrbitFilter(mee, MU, RE, WA, 0.0, coefficients0=c0)
+    fe = OrbitFilter(mee, MU, RE, WA, 0.0, FilterTuning(orbit_process="euler"),
+                     coefficients0=c0)
     fa.step(0.0, 36.0, u)
     fb.predict(0.0, 36.0, u)
     fe.step(0.0, 36.0, u)
@@ -106,7 +107,11 @@ def test_orbit_process_option_reaches_the_compiled_and_generic_steps():
     r_a = rv_from_mee(fa.x[:6], MU)[0]
     r_e = rv_from_mee(fe.x[:6], MU)[0]
     assert np.linalg.norm(r_a - r_e) > 1e-4  # the two schemes really differ (~cm)
-    assert FilterTuning().orbit_process == "euler"  # the default is the thesis's (6.13)
+    assert FilterTuning().orbit_process == "rk4"  # the default since session 13 of issue 13
+    # the default filter is the RK4 one, step for step
+    fd = OrbitFilter(mee, MU, RE, WA, 0.0, coefficients0=c0)
+    fd.step(0.0, 36.0, u)
+    np.testing.assert_array_equal(fd.x, fa.x)
 
 
 def test_orbit_process_is_validated():
@@ -126,7 +131,14 @@ def test_cli_orbit_options_reach_the_config(tmp_path, capsys, monkeypatch):
     cfg = config_of(["run", "eros-navigation", "--orbit-process", "rk4", "--orbit-actuator-lag",
                      "0.1", "--quiet", "--out", str(tmp_path / "a")])
     assert cfg.tuning.orbit_process == "rk4" and cfg.orbit_actuator_lag == 0.1
+    # the defaults since session 13: RK4 and the truth's lag; the thesis's file: Euler, none
     cfg = config_of(["run", "eros-navigation", "--quiet", "--out", str(tmp_path / "b")])
+    assert cfg.tuning.orbit_process == "rk4" and cfg.orbit_actuator_lag == 0.1
+    cfg = config_of(["run", "eros-navigation", "--config", "examples/eros_thesis_navigation.toml",
+                     "--quiet", "--out", str(tmp_path / "b2")])
+    assert cfg.tuning.orbit_process == "euler" and cfg.orbit_actuator_lag == 0.0
+    cfg = config_of(["run", "eros-navigation", "--orbit-process", "euler", "--orbit-actuator-lag",
+                     "0", "--quiet", "--out", str(tmp_path / "b3")])
     assert cfg.tuning.orbit_process == "euler" and cfg.orbit_actuator_lag == 0.0
     # the field's one rule ([0, 10] 1/s, as run eros's), reported under the flag
     assert main(["run", "eros-navigation", "--orbit-actuator-lag", "-1", "--quiet",

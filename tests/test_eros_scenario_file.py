@@ -4,6 +4,8 @@ config.toml repeats the run, flags override the file, and bad files fail before 
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from proxops.cli import main
@@ -68,7 +70,10 @@ def test_run_folder_config_repeats_the_run(tmp_path):
     _, cfg = load_eros_run(_write(tmp_path, _FILE))
     RunFolder(tmp_path / "a").write_config(run_tables(cfg))
     _, again = load_eros_run(tmp_path / "a" / "config.toml")
-    assert again == cfg
+    # the same run; the UKF run's folder writes its orbit process out (session 13)
+    assert cfg.navigation == "ukf"
+    assert again == replace(cfg, filters={**cfg.filters, "orbit_process": "rk4"})
+    assert again.filter_tuning() == cfg.filter_tuning()
     nav = NavigationConfig(days=2.0, sync="orb_to_att", seed=7)
     RunFolder(tmp_path / "b").write_config(navigation_tables(nav))
     _, nav2 = load_eros_navigation(tmp_path / "b" / "config.toml")

@@ -16,13 +16,15 @@ from proxops.scenarios.eros.mission_config import ErosRunConfig
 from proxops.scenarios.eros.scenario_file import load_eros_sweep_base
 from proxops.validation import InputError
 
-# the settings of the two UKFs away from their defaults, the field each place names, the rule
+# the settings of the two UKFs away from their defaults (0.1 1/s, degree 6 since session 13)
+# and the thesis's values (0, 4), the field each place names, the rule
 UKF_ONLY = [
-    ("orbit_actuator_lag", 0.1, "run.orbit_actuator_lag",
-     "needs navigation = 'ukf' (a setting of the orbit filter)"),
-    ("orbit_filter_degree", 6, "run.orbit_filter_degree",
+    ("orbit_actuator_lag", 0.2, "run.orbit_actuator_lag",
+     "needs navigation = 'ukf' (a setting of the orbit filter; with perfect navigation only "
+     "its default 0.1 or the thesis's 0.0)"),
+    ("orbit_filter_degree", 5, "run.orbit_filter_degree",
      "needs navigation = 'ukf' (a setting of the orbit filter; perfect navigation knows the "
-     "degree-4 field)"),
+     "degree-4 field: only the default 6 or the thesis's 4)"),
     ("filters", {"orbit_process": "rk4"}, "filters",
      "filter settings need navigation = 'ukf'"),
 ]
@@ -37,22 +39,28 @@ def test_a_ukf_setting_is_refused_alike_by_a_run_and_by_a_sweep(key, value, swee
     with pytest.raises(InputError) as swept:
         sweep.shared_settings(base, "perfect")
     assert (swept.value.field, swept.value.value, swept.value.rule) == (sweep_field, value, rule)
-    assert sweep.shared_settings(base, "ukf")[key] == value
+    shared = sweep.shared_settings(base, "ukf")
+    assert (shared[key] == value if key != "filters"
+            else shared[key] == {**value, "orbit_process": "rk4"})
 
 
-def test_the_ukf_settings_at_their_defaults_pass_with_perfect_navigation():
-    # written at the defaults (0 1/s, degree 4, no [filters]): nothing to refuse
-    cfg = ErosRunConfig(navigation="perfect", orbit_actuator_lag=0.0, orbit_filter_degree=4,
-                        filters={})
+@pytest.mark.parametrize(("lag", "degree"), [(0.1, 6), (0.0, 4)])
+def test_the_ukf_settings_at_the_default_or_thesis_value_pass_with_perfect_navigation(lag,
+                                                                                    degree):
+    # written at the defaults (0.1 1/s, degree 6) or at the thesis's (0, 4: every config
+    # before session 13), no [filters]: nothing to refuse, and unused: left out of the cases
+    cfg = ErosRunConfig(navigation="perfect", orbit_actuator_lag=lag,
+                        orbit_filter_degree=degree, filters={})
     assert sweep.shared_settings(cfg, "perfect") == {
         k: v for k, v in cfg.to_dict().items()
-        if k not in sweep.STUDY_FIELDS and k != "orbit_filter_degree"}
+        if k not in sweep.STUDY_FIELDS and k not in ("orbit_filter_degree",
+                                                     "orbit_actuator_lag")}
 
 
 def test_a_sweep_file_with_a_filter_setting_and_perfect_navigation_is_refused(tmp_path):
     f = tmp_path / "rk4.toml"
-    f.write_text('[run]\norbit_actuator_lag = 0.1\n[filters]\norbit_process = "rk4"\n')
-    with pytest.raises(InputError, match=r"^run.orbit_actuator_lag = 0.1: needs navigation"):
+    f.write_text('[run]\norbit_actuator_lag = 0.2\n[filters]\norbit_process = "rk4"\n')
+    with pytest.raises(InputError, match=r"^run.orbit_actuator_lag = 0.2: needs navigation"):
         sweep.run_eros_sweep("eros-inclination", tmp_path / "s", base=load_eros_sweep_base(f))
     assert not (tmp_path / "s").exists()
 

@@ -113,7 +113,10 @@ def test_fusion_overwrites_every_filter_mean_and_leaves_the_covariances():
         np.testing.assert_array_equal(n.orb.x[6:], fused)
         np.testing.assert_array_equal(n.orb.P, p)
         C, _S, deg = n.orbit_gravity()  # what the learning guidance then uses
-        assert deg == 4 and C[2, 0] == fused[n.coefficient_names.index("C20")]
+        # the navigation default's degree 6 (session 13): the fusion takes all 45 coefficients
+        assert deg == 6 and means.shape[1] == 45
+        assert C[2, 0] == fused[n.coefficient_names.index("C20")]
+        assert C[6, 3] == fused[n.coefficient_names.index("C63")]
 
 
 def test_short_closed_loop_with_both_ukfs_writes_the_gravity_indexes(tmp_path):

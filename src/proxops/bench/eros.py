@@ -2,8 +2,10 @@
 
 Times, as median / max over ``repeats`` calls after a warm-up:
 
-* one orbit-UKF step (27 states, 55 sigma points, prediction + update with 3 landmarks) and
-  one attitude-UKF step (14 states), both the compiled fused steps used by the scenario;
+* one orbit-UKF step of the navigation default (``NavigationConfig``: degree 6, 51 states,
+  103 sigma points, the RK4 process; prediction + update with 3 landmarks; the thesis's
+  27-state Euler step is ``orbit_ukf_step_by_degree["n4_euler"]``) and one attitude-UKF step
+  (14 states), both the compiled fused steps used by the scenario;
 * in the same run, the generic :class:`~proxops.estimation.ukf.UnscentedKalmanFilter`
   (numpy linear algebra in Python, same compiled process/measurement batches) as baseline;
 * the same fused orbit step with the estimated degree 4, 5, 6 (27, 38, 51 states) and the
@@ -56,6 +58,7 @@ def run(repeats: int = 200) -> dict[str, Any]:
         OrbitFilter,
         g_orb_batch,
     )
+    from proxops.scenarios.eros.config import NavigationConfig
     from proxops.sim.truth.eros import ErosTruth
 
     eros = ErosModel()
@@ -68,8 +71,10 @@ def run(repeats: int = 200) -> dict[str, Any]:
     lmk = R_IA @ (0.4 * r) + np.array([[0, 0, 0], [400.0, 0, 0], [0, -500.0, 300.0]])
     lmk = np.ascontiguousarray(lmk)
 
+    nav = NavigationConfig()  # the navigation default's orbit filter (degree, process)
+
     def orbit_filter():
-        f = OrbitFilter(mee, mu, Re, wA, 0.0)
+        f = OrbitFilter(mee, mu, Re, wA, 0.0, nav.tuning, n_max=nav.n_orbit_filter)
         z = g_orb_batch(f.x[None, :], 36.0, lmk, s_bi, 0.3, 75.8e-6, mu, wA, 0.0, 0.5)[0]
         return f, z + 0.3
 
@@ -85,7 +90,8 @@ def run(repeats: int = 200) -> dict[str, Any]:
         fo.step(0.0, 36.0, u, zo, lmk, s_bi)
 
     P0o = fo.ukf.P.copy()
-    res["orbit_ukf_step"] = _time(orb_fast, repeats)
+    res["orbit_ukf_step"] = {"states": fo.n, "degree": nav.n_orbit_filter,
+                             "process": nav.tuning.orbit_process, **_time(orb_fast, repeats)}
     fg, _ = orbit_filter()
 
     def orb_generic():

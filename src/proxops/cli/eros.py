@@ -23,11 +23,14 @@ __all__ = ["register"]
 
 def register(verbs) -> None:
     p = verbs.add("run", "eros-navigation",
-                  "Eros truth + sensors + orbit/attitude UKFs (thesis ch. 6, Tables 6.9-6.12)")
+                  "Eros truth + sensors + orbit/attitude UKFs (thesis ch. 6, Tables 6.9-6.12); "
+                  "the orbit UKF's default is degree 6 + thrust lag 0.1 + RK4, the thesis's "
+                  "(degree 4, no lag, Euler) is --config examples/eros_thesis_navigation.toml")
     # flags default to None ("not given") so that they override a --config file
     p.add_argument("--config", default=None,
                    help="scenario TOML: [navigation], [filters] tables (see "
-                   "proxops.scenarios.eros.scenario_file); flags given override it")
+                   "proxops.scenarios.eros.scenario_file); flags given override it; "
+                   "examples/eros_thesis_navigation.toml is the thesis's orbit filter")
     # a flag of a NavigationConfig field is only parsed as a number here: its bounds are the
     # field's one rule (proxops.scenarios.eros.config), reported under the flag by cli.main
     p.add_argument("--inclination", type=number("--inclination"), default=None,
@@ -64,18 +67,19 @@ def register(verbs) -> None:
                    "the estimated field plus a PD hold of the radius and angular momentum), "
                    "feedforward ((6.29) alone, the earlier default), none; docs/RESULTS.md")
     p.add_argument("--orbit-process", default=None, choices=("euler", "rk4"),
-                   help="orbit filter's process integration over its 36-s step: euler "
-                   "(default, the thesis's (6.13): the field at the step's start) or rk4 (the "
-                   "field rotating within the step); docs/RESULTS.md, S22")
+                   help="orbit filter's process integration over its 36-s step: rk4 "
+                   "(default: the field rotating within the step) or euler (the thesis's "
+                   "(6.13): the field at the step's start, the default before session 13); "
+                   "docs/RESULTS.md, S22")
     p.add_argument("--orbit-actuator-lag", type=number("--orbit-actuator-lag"), default=None,
                    help="rate [1/s] in [0, 10] of the thrust transient (2.63) the orbit filter "
-                   "models (default 0: the command itself; the truth's is 0.1); "
+                   "models (default 0.1, the truth's; 0: the command itself, the thesis's); "
                    "docs/RESULTS.md, S22")
     p.add_argument("--orbit-filter-degree", type=count("--orbit-filter-degree", 2, 15),
                    default=None,
-                   help="degree n of the orbit filter's estimated field (default 4, the "
-                   "thesis's 27 states; 5: 38, 6: 51 states): the aliasing of the truth's "
-                   "degrees 5-15 into degree 2 at i0 = 90 deg; docs/RESULTS.md")
+                   help="degree n of the orbit filter's estimated field (default 6: 51 "
+                   "states, against the aliasing of the truth's degrees 5-15 into degree 2; "
+                   "4: the thesis's 27 states); docs/RESULTS.md")
     add_output_options(p, default_out="results/eros-navigation-i<inclination>")
     p.set_defaults(func=_run)
 

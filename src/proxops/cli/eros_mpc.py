@@ -28,7 +28,9 @@ def register(verbs) -> None:
     # flags default to None ("not given") so that they override a --config file's [run]
     p.add_argument("--config", default=None,
                    help="scenario TOML: [run], [mpc], [filters] tables (see "
-                   "proxops.scenarios.eros.scenario_file); flags given override it")
+                   "proxops.scenarios.eros.scenario_file); flags given override it; "
+                   "examples/eros_thesis_navigation_mpc.toml is the thesis's orbit UKF "
+                   "(with --navigation ukf)")
     # a flag of an ErosRunConfig field is only parsed as a number here: its bounds are the
     # field's one rule (proxops.scenarios.eros.config), reported under the flag by cli.main
     p.add_argument("--inclination", type=number("--inclination"),
@@ -44,7 +46,10 @@ def register(verbs) -> None:
     p.add_argument("--satellites", type=int, default=None, choices=(1, 3, 6, 9),
                    help="1 | 3 | 6 | 9 (constellations of notes 4.9; need --navigation ukf)")
     p.add_argument("--navigation", default=None, choices=("perfect", "ukf"),
-                   help="perfect (default) | ukf (the thesis's two UKFs)")
+                   help="perfect (default) | ukf (the thesis's two UKFs; the orbit UKF of "
+                   "degree 6 with the 0.1 1/s thrust lag and RK4 by default, the thesis's "
+                   "degree 4 / no lag / Euler with --config "
+                   "examples/eros_thesis_navigation_mpc.toml)")
     p.add_argument("--torque-unit", type=number("--torque-unit"), default=None,
                    help="attitude QP torque unit [N m] (notes P21; default 1 = SI)")
     p.add_argument("--solver", default=None, choices=("daqp", "osqp"),
@@ -62,7 +67,7 @@ def register(verbs) -> None:
     p.add_argument("--orbit-filter-degree", type=count("--orbit-filter-degree", 2, 15),
                    default=None,
                    help="degree n of the orbit UKF's estimated field with --navigation ukf "
-                   "(default 4, the thesis's 27 states; 6: 51 states), which the learning "
+                   "(default 6: 51 states; 4: the thesis's 27 states), which the learning "
                    "guidance and orbit MPC then use; docs/RESULTS.md, issue 13")
     add_output_options(p, default_out="results/eros-<controller>-i<deg>-a<km>-<out-of-plane>")
     p.set_defaults(func=_run)
@@ -76,7 +81,10 @@ def register(verbs) -> None:
         p = verbs.add("sweep", study, text)
         p.add_argument("--config", default=None,
                        help="scenario TOML whose [mpc], [filters] and non-study [run] settings "
-                       "(seed, torque_unit, solver, attitude_*) every run uses")
+                       "(seed, torque_unit, solver, attitude_*, orbit_*) every run uses; with "
+                       "--navigation ukf the orbit UKF is degree 6 + lag 0.1 + RK4 unless it "
+                       "says otherwise (examples/eros_thesis_navigation_mpc.toml: the "
+                       "thesis's)")
         p.add_argument("--days", type=number("--days"), default=14.0,
                        help="simulated days per run in [0.001, 60] (14)")
         p.add_argument("--inclinations", default=None,

@@ -5,10 +5,11 @@
   Process (6.13)-(6.14): one forward-Euler step of the MEE GVE with the estimated field
   (degrees 2..n_orb, rotating with the asteroid, evaluated at the step's start) and the known
   command ``u`` (RTN); the coefficients are constant; no Sun, no SRP (the thesis's GNC model).
-  Option ``FilterTuning.orbit_process = "rk4"``: one Runge-Kutta 4 step instead, the field
-  rotating within the step (:func:`f_orb_batch_rk4`; the compiled step runs the same step
-  through the allocation-free kernel of :mod:`proxops.estimation.eros_orbit_process`, equal
-  to round-off).
+  ``FilterTuning.orbit_process = "rk4"`` (the default since session 13; ``"euler"`` is the
+  thesis's): one Runge-Kutta 4 step instead, the field rotating within the step
+  (:func:`f_orb_batch_rk4`; the compiled step runs the same step through the
+  allocation-free kernel of :mod:`proxops.estimation.eros_orbit_process`, equal to
+  round-off).
   Measurements (6.15)-(6.22): pixels and ranges of up to 3 landmarks known in A, with the
   attitude taken from the attitude filter (``rho^C = R_B^C R(sigma_BI) rho^I``).
   The filter predicts the pixel *without* the floor of (6.21) and subtracts its mean 0.5 px:
@@ -116,7 +117,7 @@ def _orb_rate(mee, t, u_O, mu, radius, omega, phase, C, S, n_max):
 def f_orb_batch_rk4(X, t, dt, u_O, mu, radius, omega, phase, cidx, sidx, n_max):
     """Orbit-filter process by one classical Runge-Kutta 4 step of the same GVE (the field
     and the asteroid's rotation evaluated at each stage's time, the command held over the
-    step): ``FilterTuning.orbit_process = "rk4"``, an option beside the thesis's forward
+    step): ``FilterTuning.orbit_process = "rk4"`` (the default), beside the thesis's forward
     Euler (6.13), whose field is the one at the step's start."""
     Y = X.copy()
     h = 0.5 * dt
@@ -393,11 +394,13 @@ class FilterTuning:
     q0_constant_scale: float = 0.0
     """Fixed process noise of the constant states of a ``dynamics``-adapted filter, as a
     fraction of their prior variance (0: constants, as in (6.14) and (6.26))."""
-    orbit_process: str = "euler"
-    """Integration of the orbit filter's process model over its 36-s step: ``euler``
-    (default: one forward-Euler step, the thesis's (6.13), the field and the asteroid's
-    rotation taken at the step's start) or ``rk4`` (one Runge-Kutta 4 step, the field
-    rotating within the step; :func:`f_orb_batch_rk4`; docs/RESULTS.md, S22)."""
+    orbit_process: str = "rk4"
+    """Integration of the orbit filter's process model over its 36-s step: ``rk4`` (default
+    since session 13 of issue 13: one Runge-Kutta 4 step, the field rotating within the step;
+    :func:`f_orb_batch_rk4`) or ``euler`` (one forward-Euler step, the thesis's (6.13), the
+    field and the asteroid's rotation taken at the step's start; the default until then:
+    its field at the step's start biases S22 by 2.5-4.5 pp, docs/RESULTS.md, S22;
+    ``examples/eros_thesis_navigation.toml`` runs it)."""
 
     def __post_init__(self) -> None:
         for name in ("adapt_orbit", "adapt_attitude"):
@@ -458,7 +461,8 @@ class OrbitFilter:
     omega, phase : float
         Known asteroid rotation (6.1).
     n_max : int
-        Estimated degree (thesis 4; 2..15).
+        Estimated degree (thesis 4; 2..15). The scenarios pass
+        ``NavigationConfig.n_orbit_filter`` (default 6 since session 13 of issue 13).
     coefficients0 : ndarray or None
         Initial coefficient means (default 0: unknown gravity).
     """

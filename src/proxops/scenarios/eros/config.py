@@ -15,8 +15,25 @@ _PLATES = 1708
 _MAX_ORBIT_STEPS = 1e7
 """Orbit-filter steps of one run at most (14 days at 36 s are 33600)."""
 
-__all__ = ["NavigationConfig", "require_inclination", "require_orbit_filter_degree",
-           "require_orbit_radius", "require_seed", "require_transient_rate"]
+__all__ = ["LEGACY_NAVIGATION", "ORBIT_ACTUATOR_LAG", "ORBIT_FILTER_DEGREE", "NavigationConfig",
+           "require_inclination", "require_orbit_filter_degree", "require_orbit_radius",
+           "require_seed", "require_transient_rate"]
+
+# The orbit UKF's navigation default (issue 13, session 13; docs/RESULTS.md "Thesis ch. 6:
+# Eros navigation"), the one statement of it for run eros-navigation (NavigationConfig), run
+# eros and the sweeps (ErosRunConfig); the process integration is FilterTuning.orbit_process
+# ("rk4"). Degree 6 + lag + RK4 met "degree-2 within ~0.5 %" at 30, 60, 90 and 120 deg.
+ORBIT_FILTER_DEGREE = 6
+"""Default degree of the orbit filter's estimated field (51 states; the thesis's is 4)."""
+ORBIT_ACTUATOR_LAG = 0.1
+"""Default rate [1/s] of the thrust transient (2.63) the orbit filter models: the truth's
+(the thesis's filter takes the command itself, 0)."""
+LEGACY_NAVIGATION = {"orbit_filter_degree": 4, "orbit_actuator_lag": 0.0,
+                     "orbit_process": "euler"}
+"""The orbit filter the thesis flies, and the default of every run and campaign made before
+session 13: what a setting left out of an archived config or campaign case meant
+(``examples/eros_thesis_navigation.toml`` / ``eros_thesis_navigation_mpc.toml`` write it
+out)."""
 
 # The rules of the fields that ``run eros`` ([run], ErosRunConfig), ``run eros-navigation``
 # ([navigation], NavigationConfig) and their flags share: stated once here, so that one
@@ -76,12 +93,16 @@ class NavigationConfig:
     """Everything one ``proxops run eros-navigation`` needs (SI units, degrees where named).
 
     Defaults are the thesis's i0 = 90 deg case (Sec. 6.5.1-6.5.3): circular 34 km orbit,
-    Omega = omega = nu = 0, 14 days, orbit UKF every 36 s (4x4 field), attitude UKF every 3.6 s
-    (2x2 field), 15x15 truth with Sun and SRP. The thesis's MPC is not part of this scenario
-    (issue #14); the attitude is held on the orbital frame by a simple PD law on the filter
-    estimates (``attitude_control = "pd"``) and the orbit by the thesis's feed-forward
-    guidance (6.29) on the estimated field plus a PD hold of the radius and angular momentum
-    on the orbit filter's estimate (``orbit_control = "hold"``, default;
+    Omega = omega = nu = 0, 14 days, orbit UKF every 36 s, attitude UKF every 3.6 s (2x2
+    field), 15x15 truth with Sun and SRP. The orbit UKF's default since session 13 is not the
+    thesis's 4x4 field with forward Euler and the command itself: it estimates the field to
+    degree 6 (51 states), integrates by RK4 (``tuning.orbit_process``) and models the
+    truth's 0.1 1/s thrust lag (``examples/eros_thesis_navigation.toml`` is the thesis's).
+    The thesis's MPC is not part of this scenario (issue #14); the attitude is held on the
+    orbital frame by a simple PD law on the filter estimates (``attitude_control = "pd"``)
+    and the orbit by the thesis's feed-forward guidance (6.29) on the estimated field plus a
+    PD hold of the radius and angular momentum on the orbit filter's estimate
+    (``orbit_control = "hold"``, default;
     :func:`proxops.scenarios.eros.navigation.orbit_hold_feedback`; truth-free).
     ``"feedforward"`` is the feed-forward alone (the default until 2026-12-21: the orbit then
     sinks through the unmodelled degrees 5-15, docs/RESULTS.md), ``"none"`` flies open loop.
@@ -93,11 +114,11 @@ class NavigationConfig:
     seed: int = 1
     dt_attitude: float = 3.6
     attitude_steps_per_orbit_step: int = 10
-    n_orbit_filter: int = 4
-    """Degree of the orbit filter's estimated field (2..15): 4 is the thesis's 27-state
-    filter; 5 / 6 (38 / 51 states, :class:`proxops.estimation.eros_filters.OrbitFilter`) take
-    the truth's degrees 5 / 5-6 out of what aliases into degree 2 (docs/RESULTS.md, S22 at
-    i0 = 90 deg)."""
+    n_orbit_filter: int = ORBIT_FILTER_DEGREE
+    """Degree of the orbit filter's estimated field (2..15): 6 (default since session 13, 51
+    states, :class:`proxops.estimation.eros_filters.OrbitFilter`) takes the truth's degrees
+    5-6 out of what aliases into degree 2 (docs/RESULTS.md, S22 at i0 = 90 deg); 4 is the
+    thesis's 27-state filter (``examples/eros_thesis_navigation.toml``)."""
     truth_degree: int = 15
     landmarks: int = 500
     max_landmarks: int = 3
@@ -135,12 +156,13 @@ class NavigationConfig:
     process model takes the commanded torque (its mean over each 3.6-s step, from the
     filter's own record of the commands); 0 (default): the command itself, as the thesis's
     (6.26). The truth's rate is 0.1 1/s (docs/RESULTS.md, attitude torque effort)."""
-    orbit_actuator_lag: float = 0.0
+    orbit_actuator_lag: float = ORBIT_ACTUATOR_LAG
     """Rate tau [1/s] of the thrust transient (2.63) through which the orbit filter's process
     model takes the commanded thrust: its mean over each 36-s step, from the filter's own
     record of the commands (:func:`proxops.scenarios.eros.navigation.transient_mean`);
-    0 (default): the command itself, as the thesis's GVE model. The truth's rate is 0.1 1/s:
-    a ~10-s lag of the thrust that cancels the sectoral gravity (docs/RESULTS.md, S22)."""
+    0.1 (default since session 13): the truth's rate, a ~10-s lag of the thrust that cancels
+    the sectoral gravity (docs/RESULTS.md, S22); 0: the command itself, the thesis's GVE
+    model."""
     tuning: FilterTuning = field(default_factory=FilterTuning)
 
     # sync default "orb_to_att_cov": the orbit filter's degree-2 means and covariance block

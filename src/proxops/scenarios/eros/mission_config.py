@@ -8,6 +8,9 @@ from typing import Any
 
 from proxops.control.ltv_mpc import SOLVERS
 from proxops.scenarios.eros.config import (
+    LEGACY_NAVIGATION,
+    ORBIT_ACTUATOR_LAG,
+    ORBIT_FILTER_DEGREE,
     require_inclination,
     require_orbit_filter_degree,
     require_orbit_radius,
@@ -59,12 +62,15 @@ class ErosRunConfig:
         the same transient (``NavigationConfig.actuator_lag``; False: the command, the thesis)
     orbit_actuator_lag : rate [1/s] of the first-order thrust transient (thesis (2.63)) that
         the orbit UKF's process model puts between the commanded and the applied thrust
-        (``NavigationConfig.orbit_actuator_lag``; default 0 = the command, the thesis; 0.1 =
-        the truth's); navigation "ukf" only
+        (``NavigationConfig.orbit_actuator_lag``; default 0.1 = the truth's since session 13;
+        0 = the command, the thesis); navigation "ukf" only
     orbit_filter_degree : degree of the orbit UKF's estimated field
-        (``NavigationConfig.n_orbit_filter``, 2..15; default 4 = the thesis's 27 states, 6 =
-        51 states); the orbit guidance and MPC of the learning controller then use the
-        estimate to that degree. Navigation "ukf" only (perfect navigation knows degree 4)
+        (``NavigationConfig.n_orbit_filter``, 2..15; default 6 = 51 states since session 13,
+        4 = the thesis's 27 states); the orbit guidance and MPC of the learning controller
+        then use the estimate to that degree. Navigation "ukf" only (perfect navigation knows
+        degree 4). With ``filters.orbit_process`` (default "rk4") the UKF default is degree 6
+        + lag + RK4; ``examples/eros_thesis_navigation_mpc.toml`` is the thesis's degree 4, no lag,
+        Euler
     mpc : overrides of :class:`proxops.scenarios.eros.control.MpcTuning` (a scenario file's
         ``[mpc]`` table: horizons, steps, weights, bounds, units, substeps; the fields this
         config sets itself, out_of_plane / torque_unit / solver / actuator_lag, are refused)
@@ -86,8 +92,8 @@ class ErosRunConfig:
     attitude_frame: str = "reference"
     attitude_mpc_lag: bool = True
     attitude_filter_lag: bool = False
-    orbit_actuator_lag: float = 0.0
-    orbit_filter_degree: int = 4
+    orbit_actuator_lag: float = ORBIT_ACTUATOR_LAG
+    orbit_filter_degree: int = ORBIT_FILTER_DEGREE
     mpc: dict[str, Any] = field(default_factory=dict)
     filters: dict[str, Any] = field(default_factory=dict)
 
@@ -151,18 +157,26 @@ class ErosRunConfig:
 
 
 # The settings of the two UKFs that perfect navigation has no use for: (field, the rule broken
-# when it leaves its default); stated once for ErosRunConfig and the sweeps' shared settings
+# when it leaves its default); stated once for ErosRunConfig and the sweeps' shared settings.
+# The orbit filter's two [run] settings also pass at the value every config written before
+# session 13 records (LEGACY_NAVIGATION: the thesis's, then the default), so that those
+# configs still load with navigation = "perfect".
 _UKF_ONLY = (
-    ("orbit_actuator_lag", "needs navigation = 'ukf' (a setting of the orbit filter)"),
+    ("orbit_actuator_lag", "needs navigation = 'ukf' (a setting of the orbit filter; with "
+                           "perfect navigation only its default {default!r} or the thesis's "
+                           "{legacy!r})"),
     ("orbit_filter_degree", "needs navigation = 'ukf' (a setting of the orbit filter; perfect "
-                            "navigation knows the degree-4 field)"),
+                            "navigation knows the degree-4 field: only the default "
+                            "{default!r} or the thesis's {legacy!r})"),
     ("filters", "filter settings need navigation = 'ukf'"),
 )
 
 
 def require_ukf_navigation(settings: Mapping[str, Any], navigation: str,
                            table: str | None = None) -> None:
-    """Refuse a UKF setting away from its ErosRunConfig default unless ``navigation`` is "ukf".
+    """Refuse a UKF setting away from its ErosRunConfig default unless ``navigation`` is "ukf"
+    (``orbit_actuator_lag`` / ``orbit_filter_degree`` also at their thesis value,
+    :data:`proxops.scenarios.eros.config.LEGACY_NAVIGATION`).
 
     Parameters
     ----------
@@ -185,9 +199,11 @@ def require_ukf_navigation(settings: Mapping[str, Any], navigation: str,
                 for f in fields(ErosRunConfig)}
     for key, rule in _UKF_ONLY:
         value = settings.get(key, defaults[key])
-        if value != defaults[key]:
+        legacy = LEGACY_NAVIGATION.get(key, defaults[key])
+        if value not in (defaults[key], legacy):
             named = key if key == "filters" or table is None else f"{table}.{key}"
-            raise InputError(named, dict(value) if key == "filters" else value, rule)
+            raise InputError(named, dict(value) if key == "filters" else value,
+                             rule.format(default=defaults[key], legacy=legacy))
 
 
 def require_run_days(field: str, value: float) -> float:

@@ -297,7 +297,9 @@ def write_navigation_results(cfg: NavigationConfig, run: NavigationRun, out_dir:
              "Innovation histograms (thesis Figs. 6.15, 6.17)"),
         ]
         text = ("Truth: NEAR15A 15x15 gravity, Sun, SRP, five-mass gravity-gradient torque, "
-                "first-order actuator transient. Orbit UKF (27 states, 4x4 field) every "
+                f"first-order actuator transient. Orbit UKF ({(cfg.n_orbit_filter + 1) ** 2 + 2} "
+                f"states, degree {cfg.n_orbit_filter} field, {cfg.tuning.orbit_process} process, "
+                f"thrust lag {cfg.orbit_actuator_lag:g} 1/s; the thesis's: 27, 4, euler, 0) every "
                 f"{cfg.dt_orbit:g} s with up to {cfg.max_landmarks} landmarks (camera + LIDAR) of "
                 f"{cfg.landmarks} on the 1708-plate model; attitude UKF (14 states) every "
                 f"{cfg.dt_attitude:g} s. Control: {cfg.attitude_control} attitude hold and "

@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from proxops.campaign.runner import run_campaign
+from proxops.campaign.runner import check_resumable, run_campaign
+from proxops.scenarios.eros.config import LEGACY_NAVIGATION
 from proxops.scenarios.eros.mission_config import (
     NAVIGATIONS,
     ErosRunConfig,
@@ -100,21 +101,44 @@ STUDY_FIELDS = ("inclination_deg", "a0_km", "a_ref_km", "controller", "out_of_pl
                 "navigation", "satellites")
 """ErosRunConfig fields every study sets per run (the rest may come from a scenario file)."""
 
-_DEFAULT_DEGREE = ErosRunConfig.__dataclass_fields__["orbit_filter_degree"].default
+_ORBIT_FILTER_RUN_KEYS = ("orbit_actuator_lag", "orbit_filter_degree")
+"""The orbit filter's [run] settings a case's ``base`` carries explicitly with UKF navigation
+(with ``filters.orbit_process``); a case without them was made before session 13 and means
+:data:`~proxops.scenarios.eros.config.LEGACY_NAVIGATION`."""
+
+
+def case_config(case: dict[str, Any]) -> ErosRunConfig:
+    """The :class:`ErosRunConfig` one campaign case runs (what :func:`eros_case` flies).
+
+    With UKF navigation an orbit-filter setting the case's ``base`` leaves out
+    (``orbit_actuator_lag``, ``orbit_filter_degree``, ``filters.orbit_process``) takes the
+    value it had when such cases were written, the thesis's
+    (:data:`~proxops.scenarios.eros.config.LEGACY_NAVIGATION`): campaigns before session 13
+    left them out at their then default. With perfect navigation they are unused and dropped.
+    """
+    base = dict(case.get("base", {}))
+    navigation = case.get("navigation", "perfect")
+    if navigation == "ukf":
+        for key in _ORBIT_FILTER_RUN_KEYS:
+            base.setdefault(key, LEGACY_NAVIGATION[key])
+        base["filters"] = {"orbit_process": LEGACY_NAVIGATION["orbit_process"],
+                           **base.get("filters", {})}
+    else:
+        for key in _ORBIT_FILTER_RUN_KEYS:
+            base.pop(key, None)
+    controller, oop = _VARIANTS[case["variant"]]
+    return ErosRunConfig(**{"seed": case.get("seed", 0), **base},
+                         inclination_deg=case["inclination_deg"], a0_km=case["a0_km"],
+                         a_ref_km=case["a0_km"] if case.get("satellites", 1) > 1 else 34.0,
+                         controller=controller, out_of_plane=oop, days=case["days"],
+                         navigation=navigation, satellites=case.get("satellites", 1))
 
 
 def eros_case(case: dict[str, Any]) -> dict[str, Any]:
     """Campaign task: one closed-loop run; returns its metrics (module level, picklable)."""
     from proxops.scenarios.eros.mission import run_eros
 
-    controller, oop = _VARIANTS[case["variant"]]
-    cfg = ErosRunConfig(**{"seed": case.get("seed", 0), **case.get("base", {})},
-                        inclination_deg=case["inclination_deg"], a0_km=case["a0_km"],
-                        a_ref_km=case["a0_km"] if case.get("satellites", 1) > 1 else 34.0,
-                        controller=controller, out_of_plane=oop, days=case["days"],
-                        navigation=case.get("navigation", "perfect"),
-                        satellites=case.get("satellites", 1))
-    _, s = run_eros(cfg, case["out"], quiet=True)
+    _, s = run_eros(case_config(case), case["out"], quiet=True)
     if s.get("error"):
         raise RuntimeError(s["error"])
     out = {k: s[k] for k in METRICS}
@@ -132,11 +156,65 @@ def shared_settings(base: ErosRunConfig | None, navigation: str) -> dict[str, An
     # the UKFs' settings refused here (before any folder is claimed) by the rule ErosRunConfig
     # applies in every case
     require_ukf_navigation(shared, navigation, table="run")
-    # left out at its default: the cases of a campaign started before the field existed
-    # stay the same, so that its resume is accepted
-    if shared.get("orbit_filter_degree") == _DEFAULT_DEGREE:
-        del shared["orbit_filter_degree"]
+    if navigation == "ukf":  # the orbit filter written out: a case means what it says
+        run = base if base is not None else ErosRunConfig(navigation="ukf")
+        shared.update({k: getattr(run, k) for k in _ORBIT_FILTER_RUN_KEYS})
+        shared["filters"] = {**run.filters,
+                             "orbit_process": run.filter_tuning().orbit_process}
+    else:  # unused by perfect navigation
+        for key in _ORBIT_FILTER_RUN_KEYS:
+            shared.pop(key, None)
     return shared
+
+
+def _effective(case: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """What a case runs: its other keys, its ErosRunConfig and the UKFs' full tuning."""
+    from dataclasses import asdict
+
+    cfg = case_config(case)
+    return ({k: v for k, v in case.items() if k != "base"}, cfg.to_dict() | {"filters": {}},
+            asdict(cfg.filter_tuning()))
+
+
+def _as_started(cases: list[dict[str, Any]], out: Path) -> list[dict[str, Any]]:
+    """A resume's cases: each case the campaign in ``out`` was started with where it runs the
+    same configuration as the new one (:func:`case_config`; e.g. a campaign of before session
+    13 whose cases leave the orbit filter's settings out), so that its resume is accepted and
+    keeps the meaning it had; the new case elsewhere (the runner then names the difference)."""
+    import json
+
+    try:
+        started = json.loads(check_resumable(out).read_text(encoding="utf-8")).get("cases")
+    except (InputError, OSError, ValueError):
+        return cases  # the runner's own check says what is wrong
+    if not isinstance(started, list) or len(started) != len(cases):
+        return cases
+    out_cases = []
+    for new, old in zip(cases, started):
+        try:
+            same = isinstance(old, dict) and _effective(new) == _effective(old)
+            legacy = (not same and new.get("navigation") == "ukf"
+                      and _effective(_with_legacy_navigation(new)) == _effective(old))
+        except (InputError, KeyError, TypeError):
+            same = legacy = False
+        if legacy:
+            raise InputError("--resume", str(out), "holds a campaign started before session 13 "
+                             "at the then default orbit UKF (degree 4, no thrust lag, Euler), "
+                             "which this command's settings no longer mean: resume it with "
+                             "those settings written out, --config "
+                             "examples/eros_thesis_navigation_mpc.toml (or add its three "
+                             "settings to the campaign's own --config file)")
+        out_cases.append(old if same else new)
+    return out_cases
+
+
+def _with_legacy_navigation(case: dict[str, Any]) -> dict[str, Any]:
+    """``case`` with the orbit filter's settings at :data:`LEGACY_NAVIGATION`."""
+    base = dict(case.get("base", {}))
+    base.update({k: LEGACY_NAVIGATION[k] for k in _ORBIT_FILTER_RUN_KEYS})
+    base["filters"] = {**base.get("filters", {}),
+                       "orbit_process": LEGACY_NAVIGATION["orbit_process"]}
+    return {**case, "base": base}
 
 
 def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
@@ -199,6 +277,8 @@ def run_eros_sweep(study: str, out_dir: str | Path, days: float = 14.0,
     if shared:
         for c in cases:
             c["base"] = shared
+    if resume:
+        cases = _as_started(cases, out)
     records = run_campaign(eros_case, cases, workers=workers, scheduler=scheduler,
                            out_dir=out, progress=progress, description=study,
                            checkpoint_dir=out, resume=resume)

@@ -1,9 +1,11 @@
 """The thesis's navigation behind the :class:`.scheduler.Navigation` interface.
 
 An adapter over issue 13's estimators and sensors (it adds no filtering of its own): the
-orbit UKF (27 states, camera + LIDAR landmarks, every 36 s) and the attitude UKF (14 states,
-star tracker + gyro, every 3.6 s) of :mod:`proxops.estimation.eros_filters`, the sensors of
-:mod:`proxops.estimation.sensors` and the gravity exchange of Algorithm 5 step 10
+orbit UKF (51 states by default, degree 6 + lag + RK4; the thesis's 27 with
+``examples/eros_thesis_navigation_mpc.toml``; camera + LIDAR landmarks, every 36 s) and the
+attitude UKF (14 states, star tracker + gyro, every 3.6 s) of
+:mod:`proxops.estimation.eros_filters`, the sensors of :mod:`proxops.estimation.sensors` and
+the gravity exchange of Algorithm 5 step 10
 (:func:`sync_gravity`, mode as in :class:`NavigationConfig`), the position carried to each
 attitude step and the orbit filter's degree 3-4 torque field (:func:`share_torque_field`), as
 issue 13 measured them. Set up exactly like
