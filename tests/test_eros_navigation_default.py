@@ -102,6 +102,9 @@ def test_a_run_folder_config_states_the_orbit_filter(tmp_path):
     assert tables["run"]["orbit_actuator_lag"] == 0.1
     assert tables["filters"] == {"orbit_process": "rk4"}
     assert "filters" not in run_tables(ErosRunConfig())  # perfect: no filters
+    # the run's summary.json records the same (its "config")
+    assert cfg.to_record()["filters"] == {"orbit_process": "rk4"}
+    assert cfg.to_record() == {**tables["run"], "mpc": {}, "filters": tables["filters"]}
 
 
 def _archived_configs() -> list[Path]:

@@ -13,7 +13,7 @@ Times, as median / max over ``repeats`` calls after a warm-up:
   ``NavigationConfig.n_orbit_filter`` and ``FilterTuning.orbit_process``);
 * one truth step of 3.6 s (15x15 gravity, Sun, SRP, five-mass torque, DOP853 rtol 1e-10);
 * the degree-15 SH acceleration, compiled, and the same code interpreted by numpy
-  (``py_func``) as the plain-numpy baseline.
+  (``py_func``, with the kernels it calls interpreted too) as the plain-numpy baseline.
 
 Thesis (hardware and language unstated): orbit UKF 0.0698 s, attitude UKF 0.0482 s (mean).
 Targets: <= 0.7 ms and <= 0.5 ms (100x faster).
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import time
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -45,8 +46,25 @@ def _time(fn, repeats: int) -> dict[str, float]:
             "mean_s": float(a.mean()), "n": int(a.size)}
 
 
+@contextmanager
+def _interpreted(module: Any, names: tuple[str, ...]):
+    """The kernels ``names`` of ``module`` interpreted (their ``py_func``) while inside: the
+    plain-numpy baseline of a compiled function whose ``py_func`` calls them (session 12 made
+    ``sh_acceleration`` a wrapper of ``sh_acceleration_into``, whose compiled code its
+    ``py_func`` alone would still run). Compiled callers keep their compiled code."""
+    saved = {n: getattr(module, n) for n in names}
+    try:
+        for n, fn in saved.items():
+            setattr(module, n, fn.py_func)
+        yield
+    finally:
+        for n, fn in saved.items():
+            setattr(module, n, fn)
+
+
 def run(repeats: int = 200) -> dict[str, Any]:
     """Time the pieces; returns the JSON-ready result."""
+    from proxops.astro import gravity_sh
     from proxops.astro.gravity_sh import sh_acceleration
     from proxops.astro.mee import rtn_dcm, rv_from_mee
     from proxops.astro.mrp import mrp_from_dcm
@@ -155,8 +173,9 @@ def run(repeats: int = 200) -> dict[str, Any]:
     rA = R_IA @ r
     res["sh_acceleration_deg15"] = _time(lambda: sh_acceleration(rA, mu, Re, C, S, 0, 15),
                                          repeats * 10)
-    res["sh_acceleration_deg15_numpy"] = _time(
-        lambda: sh_acceleration.py_func(rA, mu, Re, C, S, 0, 15), max(repeats // 4, 10))
+    with _interpreted(gravity_sh, ("sh_acceleration_into", "solid_harmonics_into")):
+        res["sh_acceleration_deg15_numpy"] = _time(
+            lambda: sh_acceleration.py_func(rA, mu, Re, C, S, 0, 15), max(repeats // 4, 10))
     ratio = {
         # thesis mean over our median: on a loaded machine our mean is dominated by
         # preemption of the process (see load_average), the median by the work itself

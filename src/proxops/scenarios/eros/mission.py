@@ -314,7 +314,7 @@ def _collect(cfg, cfgs, loops, navs, fused_t, fused_c, error, w0, c0, fusion_in=
     summary["gravity"] = grav
     if fusion_in:
         summary["fusion_inputs"] = _fusion_summary(navs, fusion_in)
-    summary.update({"config": cfg.to_dict(), "error": error,
+    summary.update({"config": cfg.to_record(), "error": error,
                     "wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
                     "load_average": list(os.getloadavg())})
     if ok:  # CPU seconds per simulated day (wall time is meaningless on a loaded machine)

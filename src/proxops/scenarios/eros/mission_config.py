@@ -155,6 +155,16 @@ class ErosRunConfig:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    def to_record(self) -> dict:
+        """:meth:`to_dict` with, for UKF navigation, the orbit filter's process integration
+        written into ``filters`` (``orbit_process``, beside the lag and the degree): what a run
+        folder records (``config.toml``, ``summary.json``), so that it does not depend on the
+        defaults (the navigation default changed in session 13)."""
+        d = self.to_dict()
+        if self.navigation == "ukf":
+            d["filters"] = {**d["filters"], "orbit_process": self.filter_tuning().orbit_process}
+        return d
+
 
 # The settings of the two UKFs that perfect navigation has no use for: (field, the rule broken
 # when it leaves its default); stated once for ErosRunConfig and the sweeps' shared settings.

@@ -127,10 +127,9 @@ def run_tables(cfg: ErosRunConfig) -> dict[str, Any]:
     """``cfg`` in the scenario-file layout (what a run folder's ``config.toml`` holds, so
     ``--config results/.../config.toml`` repeats the run). With UKF navigation the orbit
     filter's process integration is written out (``[filters] orbit_process``, beside the
-    [run] table's lag and degree), so that the file does not depend on the defaults."""
-    d = cfg.to_dict()
-    if cfg.navigation == "ukf":
-        d["filters"] = {**d["filters"], "orbit_process": cfg.filter_tuning().orbit_process}
+    [run] table's lag and degree: :meth:`ErosRunConfig.to_record`), so that the file does not
+    depend on the defaults."""
+    d = cfg.to_record()
     out: dict[str, Any] = {"run": {k: v for k, v in d.items() if k not in ("mpc", "filters")}}
     for key in ("mpc", "filters"):
         if d[key]:
