@@ -221,7 +221,8 @@ def test_an_old_ukf_campaign_resumes_at_its_own_filter_or_is_refused(tmp_path, m
     kwargs = dict(days=0.01, workers=1, inclinations=(90.0,), progress=False,
                   navigation="ukf", resume=True)
     # the same command now means the new default: refused, naming the way to resume
-    with pytest.raises(InputError, match=r"--resume.*before session 13.*"
+    with pytest.raises(InputError, match=r"--resume.*before session 13.*orbit_actuator_lag = "
+                       r"0.0, orbit_filter_degree = 4, orbit_process = 'euler'.*"
                        r"eros_thesis_navigation_mpc.toml"):
         run_eros_sweep("eros-inclination", out, **kwargs)
     assert seen == []
@@ -232,6 +233,37 @@ def test_an_old_ukf_campaign_resumes_at_its_own_filter_or_is_refused(tmp_path, m
     assert len(seen) == 2 and all(_orbit_filter(c) == (4, 0.0, "euler") for c in seen)
     campaign = json.loads((out / "campaign.json").read_text(encoding="utf-8"))
     assert campaign["resumed_cases"] == 1
+
+
+def test_an_old_lag_rk4_campaign_at_degree_4_is_refused_naming_the_degree(tmp_path,
+                                                                          monkeypatch):
+    # before session 13 with a --config of lag + RK4 (issue 14's campaigns): degree 4 left out
+    import proxops.scenarios.eros.mission as mission
+    from proxops.scenarios.eros.sweep import run_eros_sweep
+
+    seen: list = []
+    monkeypatch.setattr(mission, "run_eros", _fake_run(seen))
+    out = (tmp_path / "lagrk4").absolute()
+    f = tmp_path / "lagrk4.toml"
+    f.write_text('[run]\norbit_actuator_lag = 0.1\n[filters]\norbit_process = "rk4"\n')
+    old_base = {k: v for k, v in load_eros_sweep_base(f).to_dict().items()
+                if k not in ("inclination_deg", "a0_km", "a_ref_km", "controller",
+                             "out_of_plane", "days", "navigation", "satellites",
+                             "orbit_filter_degree")}  # as the code before the flip wrote it
+    cases = [{"variant": "learning", "inclination_deg": 60.0, "a0_km": 34.0, "days": 0.01,
+              "navigation": "ukf", "out": str(out / "runs" / "learning-i60-a34"),
+              "base": old_base}]
+    _old_campaign(out, cases)
+    assert _orbit_filter(seen[0]) == (4, 0.1, "rk4")
+    kwargs = dict(days=0.01, workers=1, inclinations=(60.0,), progress=False,
+                  navigation="ukf", variants=("learning",), resume=True)
+    with pytest.raises(InputError, match=r"leave out the orbit UKF's orbit_filter_degree = 4 "
+                       r"\(the then default\)"):
+        run_eros_sweep("eros-inclination", out, base=load_eros_sweep_base(f), **kwargs)
+    f.write_text('[run]\norbit_actuator_lag = 0.1\norbit_filter_degree = 4\n'
+                 '[filters]\norbit_process = "rk4"\n')
+    records, _ = run_eros_sweep("eros-inclination", out, base=load_eros_sweep_base(f), **kwargs)
+    assert [r["error"] for r in records] == [None] and len(seen) == 1  # read back, not run
 
 
 def test_an_old_perfect_campaign_resumes_and_a_new_ukf_one_too(tmp_path, monkeypatch):

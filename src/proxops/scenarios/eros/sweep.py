@@ -193,27 +193,40 @@ def _as_started(cases: list[dict[str, Any]], out: Path) -> list[dict[str, Any]]:
     for new, old in zip(cases, started):
         try:
             same = isinstance(old, dict) and _effective(new) == _effective(old)
-            legacy = (not same and new.get("navigation") == "ukf"
-                      and _effective(_with_legacy_navigation(new)) == _effective(old))
+            left_out = _left_out(old) if not same and new.get("navigation") == "ukf" else {}
+            legacy = bool(left_out) and (_effective(_with_settings(new, left_out))
+                                         == _effective(old))
         except (InputError, KeyError, TypeError):
             same = legacy = False
         if legacy:
+            then = ", ".join(f"{k} = {v!r}" for k, v in left_out.items())
             raise InputError("--resume", str(out), "holds a campaign started before session 13 "
-                             "at the then default orbit UKF (degree 4, no thrust lag, Euler), "
+                             f"whose cases leave out the orbit UKF's {then} (the then default), "
                              "which this command's settings no longer mean: resume it with "
-                             "those settings written out, --config "
-                             "examples/eros_thesis_navigation_mpc.toml (or add its three "
-                             "settings to the campaign's own --config file)")
+                             "them written out, e.g. --config "
+                             "examples/eros_thesis_navigation_mpc.toml, or in the campaign's "
+                             "own --config file ([run] / [filters])")
         out_cases.append(old if same else new)
     return out_cases
 
 
-def _with_legacy_navigation(case: dict[str, Any]) -> dict[str, Any]:
-    """``case`` with the orbit filter's settings at :data:`LEGACY_NAVIGATION`."""
+def _left_out(case: dict[str, Any]) -> dict[str, Any]:
+    """The orbit filter's settings a UKF case of before session 13 leaves out, at the value
+    they then had (:data:`LEGACY_NAVIGATION`)."""
+    base = case.get("base", {})
+    out = {k: LEGACY_NAVIGATION[k] for k in _ORBIT_FILTER_RUN_KEYS if k not in base}
+    if "orbit_process" not in base.get("filters", {}):
+        out["orbit_process"] = LEGACY_NAVIGATION["orbit_process"]
+    return out
+
+
+def _with_settings(case: dict[str, Any], settings: dict[str, Any]) -> dict[str, Any]:
+    """``case`` with the orbit filter's ``settings`` (run keys and ``orbit_process``)."""
     base = dict(case.get("base", {}))
-    base.update({k: LEGACY_NAVIGATION[k] for k in _ORBIT_FILTER_RUN_KEYS})
-    base["filters"] = {**base.get("filters", {}),
-                       "orbit_process": LEGACY_NAVIGATION["orbit_process"]}
+    base.update({k: v for k, v in settings.items() if k != "orbit_process"})
+    if "orbit_process" in settings:
+        base["filters"] = {**base.get("filters", {}),
+                           "orbit_process": settings["orbit_process"]}
     return {**case, "base": base}
 
 
