@@ -2,8 +2,10 @@
 
 Times, as median / max over ``repeats`` calls after a warm-up:
 
-* one orbit-UKF step (27 states, 55 sigma points, prediction + update with 3 landmarks) and
-  one attitude-UKF step (14 states), both the compiled fused steps used by the scenario;
+* one orbit-UKF step of the navigation default (``NavigationConfig``: degree 6, 51 states,
+  103 sigma points, the RK4 process; prediction + update with 3 landmarks; the thesis's
+  27-state Euler step is ``orbit_ukf_step_by_degree["n4_euler"]``) and one attitude-UKF step
+  (14 states), both the compiled fused steps used by the scenario;
 * in the same run, the generic :class:`~proxops.estimation.ukf.UnscentedKalmanFilter`
   (numpy linear algebra in Python, same compiled process/measurement batches) as baseline;
 * the same fused orbit step with the estimated degree 4, 5, 6 (27, 38, 51 states) and the
@@ -11,7 +13,7 @@ Times, as median / max over ``repeats`` calls after a warm-up:
   ``NavigationConfig.n_orbit_filter`` and ``FilterTuning.orbit_process``);
 * one truth step of 3.6 s (15x15 gravity, Sun, SRP, five-mass torque, DOP853 rtol 1e-10);
 * the degree-15 SH acceleration, compiled, and the same code interpreted by numpy
-  (``py_func``) as the plain-numpy baseline.
+  (``py_func``, with the kernels it calls interpreted too) as the plain-numpy baseline.
 
 Thesis (hardware and language unstated): orbit UKF 0.0698 s, attitude UKF 0.0482 s (mean).
 Targets: <= 0.7 ms and <= 0.5 ms (100x faster).
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import os
 import time
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -43,8 +46,25 @@ def _time(fn, repeats: int) -> dict[str, float]:
             "mean_s": float(a.mean()), "n": int(a.size)}
 
 
+@contextmanager
+def _interpreted(module: Any, names: tuple[str, ...]):
+    """The kernels ``names`` of ``module`` interpreted (their ``py_func``) while inside: the
+    plain-numpy baseline of a compiled function whose ``py_func`` calls them (session 12 made
+    ``sh_acceleration`` a wrapper of ``sh_acceleration_into``, whose compiled code its
+    ``py_func`` alone would still run). Compiled callers keep their compiled code."""
+    saved = {n: getattr(module, n) for n in names}
+    try:
+        for n, fn in saved.items():
+            setattr(module, n, fn.py_func)
+        yield
+    finally:
+        for n, fn in saved.items():
+            setattr(module, n, fn)
+
+
 def run(repeats: int = 200) -> dict[str, Any]:
     """Time the pieces; returns the JSON-ready result."""
+    from proxops.astro import gravity_sh
     from proxops.astro.gravity_sh import sh_acceleration
     from proxops.astro.mee import rtn_dcm, rv_from_mee
     from proxops.astro.mrp import mrp_from_dcm
@@ -56,6 +76,7 @@ def run(repeats: int = 200) -> dict[str, Any]:
         OrbitFilter,
         g_orb_batch,
     )
+    from proxops.scenarios.eros.config import NavigationConfig
     from proxops.sim.truth.eros import ErosTruth
 
     eros = ErosModel()
@@ -68,8 +89,10 @@ def run(repeats: int = 200) -> dict[str, Any]:
     lmk = R_IA @ (0.4 * r) + np.array([[0, 0, 0], [400.0, 0, 0], [0, -500.0, 300.0]])
     lmk = np.ascontiguousarray(lmk)
 
+    nav = NavigationConfig()  # the navigation default's orbit filter (degree, process)
+
     def orbit_filter():
-        f = OrbitFilter(mee, mu, Re, wA, 0.0)
+        f = OrbitFilter(mee, mu, Re, wA, 0.0, nav.tuning, n_max=nav.n_orbit_filter)
         z = g_orb_batch(f.x[None, :], 36.0, lmk, s_bi, 0.3, 75.8e-6, mu, wA, 0.0, 0.5)[0]
         return f, z + 0.3
 
@@ -85,7 +108,8 @@ def run(repeats: int = 200) -> dict[str, Any]:
         fo.step(0.0, 36.0, u, zo, lmk, s_bi)
 
     P0o = fo.ukf.P.copy()
-    res["orbit_ukf_step"] = _time(orb_fast, repeats)
+    res["orbit_ukf_step"] = {"states": fo.n, "degree": nav.n_orbit_filter,
+                             "process": nav.tuning.orbit_process, **_time(orb_fast, repeats)}
     fg, _ = orbit_filter()
 
     def orb_generic():
@@ -149,8 +173,9 @@ def run(repeats: int = 200) -> dict[str, Any]:
     rA = R_IA @ r
     res["sh_acceleration_deg15"] = _time(lambda: sh_acceleration(rA, mu, Re, C, S, 0, 15),
                                          repeats * 10)
-    res["sh_acceleration_deg15_numpy"] = _time(
-        lambda: sh_acceleration.py_func(rA, mu, Re, C, S, 0, 15), max(repeats // 4, 10))
+    with _interpreted(gravity_sh, ("sh_acceleration_into", "solid_harmonics_into")):
+        res["sh_acceleration_deg15_numpy"] = _time(
+            lambda: sh_acceleration.py_func(rA, mu, Re, C, S, 0, 15), max(repeats // 4, 10))
     ratio = {
         # thesis mean over our median: on a loaded machine our mean is dominated by
         # preemption of the process (see load_average), the median by the work itself
