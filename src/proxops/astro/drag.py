@@ -7,7 +7,8 @@ import numpy as np
 
 from proxops.astro.constants import OMEGA_EARTH
 
-__all__ = ["accel_drag", "air_relative_velocity", "cylinder_frontal_area"]
+__all__ = ["accel_drag", "air_relative_velocity", "cylinder_frontal_area",
+           "cylinder_frontal_area_xyz", "drag_factor"]
 
 
 @nb.njit(cache=True)
@@ -23,8 +24,16 @@ def air_relative_velocity(r: np.ndarray, v: np.ndarray, omega_e: float = OMEGA_E
 @nb.njit(cache=True)
 def accel_drag(rho: float, v_rel: np.ndarray, area: float, mass: float, c_d: float) -> np.ndarray:
     """Drag acceleration ``-1/2 rho |v_r| v_r A c_D / m`` [m/s^2] (paper eq. 5)."""
-    vn = np.sqrt(v_rel[0] * v_rel[0] + v_rel[1] * v_rel[1] + v_rel[2] * v_rel[2])
-    return (-0.5 * rho * vn * area * c_d / mass) * v_rel
+    return drag_factor(rho, v_rel[0], v_rel[1], v_rel[2], area, mass, c_d) * v_rel
+
+
+@nb.njit(cache=True)
+def drag_factor(rho: float, vx: float, vy: float, vz: float, area: float, mass: float,
+                c_d: float) -> float:
+    """``k`` of the drag acceleration ``k v_r``, ``k = -1/2 rho |v_r| A c_D / m`` [1/s]
+    (paper eq. 5), from the components of ``v_r``."""
+    vn = np.sqrt(vx * vx + vy * vy + vz * vz)
+    return -0.5 * rho * vn * area * c_d / mass
 
 
 @nb.njit(cache=True)
@@ -35,10 +44,18 @@ def cylinder_frontal_area(v_rel_body: np.ndarray, radius: float, height: float) 
     flow, ``A = 2 R H sin(delta) + pi R^2 cos(delta)``. The angle does not depend on the frame,
     so it is evaluated with the flow already in body axes.
     """
-    vn = np.sqrt(v_rel_body[0] ** 2 + v_rel_body[1] ** 2 + v_rel_body[2] ** 2)
+    return cylinder_frontal_area_xyz(v_rel_body[0], v_rel_body[1], v_rel_body[2], radius,
+                                     height)
+
+
+@nb.njit(cache=True)
+def cylinder_frontal_area_xyz(bx: float, by: float, bz: float, radius: float,
+                              height: float) -> float:
+    """:func:`cylinder_frontal_area` from the body-axes flow's components (eqs. 6-7)."""
+    vn = np.sqrt(bx ** 2 + by ** 2 + bz ** 2)
     if vn == 0.0:
         return 0.0
-    cos_d = abs(v_rel_body[2]) / vn
+    cos_d = abs(bz) / vn
     cos_d = min(cos_d, 1.0)
     sin_d = np.sqrt(1.0 - cos_d * cos_d)
     return 2.0 * radius * height * sin_d + np.pi * radius * radius * cos_d

@@ -11,7 +11,7 @@ import numpy as np
 
 from proxops.astro.constants import J2_EARTH, MU_EARTH, R_EARTH
 
-__all__ = ["accel_j2", "accel_two_body", "j2_nodal_rate", "j2_potential"]
+__all__ = ["accel_j2", "accel_j2_xyz", "accel_two_body", "j2_nodal_rate", "j2_potential"]
 
 
 @nb.njit(cache=True)
@@ -31,15 +31,21 @@ def accel_j2(
     The converted text lost the last vector; the standard result, obtained as the gradient of
     the J2 potential (checked in the tests), has ``[1, 1, 3]``.
     """
-    rn2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+    out = np.empty(3)
+    out[0], out[1], out[2] = accel_j2_xyz(r[0], r[1], r[2], mu, j2, r_e)
+    return out
+
+
+@nb.njit(cache=True)
+def accel_j2_xyz(x: float, y: float, z: float, mu: float, j2: float,
+                 r_e: float) -> tuple[float, float, float]:
+    """:func:`accel_j2` at ``r = (x, y, z)`` as three floats (paper eq. 8; no array, for the
+    right-hand sides of compiled truths)."""
+    rn2 = x * x + y * y + z * z
     rn = np.sqrt(rn2)
     k = 1.5 * mu * j2 * r_e * r_e / (rn2 * rn2 * rn)
-    s = 5.0 * r[2] * r[2] / rn2
-    out = np.empty(3)
-    out[0] = -k * r[0] * (1.0 - s)
-    out[1] = -k * r[1] * (1.0 - s)
-    out[2] = -k * r[2] * (3.0 - s)
-    return out
+    s = 5.0 * z * z / rn2
+    return -k * x * (1.0 - s), -k * y * (1.0 - s), -k * z * (3.0 - s)
 
 
 @nb.njit(cache=True)

@@ -32,7 +32,9 @@ __all__ = [
     "euler_from_dcm",
     "mat3_mat3t",
     "mat3_vec",
+    "mat3_vec_xyz",
     "mat3t_vec",
+    "mat3t_vec_xyz",
     "quat_conj",
     "quat_from_dcm",
     "quat_mul",
@@ -74,8 +76,7 @@ def quat_normalize(q: np.ndarray) -> np.ndarray:
 def mat3_vec(R: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``R @ v`` for a 3x3 matrix, unrolled (no BLAS call inside right-hand sides)."""
     out = np.empty(3)
-    for i in range(3):
-        out[i] = R[i, 0] * v[0] + R[i, 1] * v[1] + R[i, 2] * v[2]
+    out[0], out[1], out[2] = mat3_vec_xyz(R, v[0], v[1], v[2])
     return out
 
 
@@ -83,9 +84,24 @@ def mat3_vec(R: np.ndarray, v: np.ndarray) -> np.ndarray:
 def mat3t_vec(R: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``R.T @ v`` for a 3x3 matrix, unrolled."""
     out = np.empty(3)
-    for i in range(3):
-        out[i] = R[0, i] * v[0] + R[1, i] * v[1] + R[2, i] * v[2]
+    out[0], out[1], out[2] = mat3t_vec_xyz(R, v[0], v[1], v[2])
     return out
+
+
+@nb.njit(cache=True, inline="always")
+def mat3_vec_xyz(R: np.ndarray, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """:func:`mat3_vec` of the vector ``(x, y, z)`` as three floats (no array)."""
+    return (R[0, 0] * x + R[0, 1] * y + R[0, 2] * z,
+            R[1, 0] * x + R[1, 1] * y + R[1, 2] * z,
+            R[2, 0] * x + R[2, 1] * y + R[2, 2] * z)
+
+
+@nb.njit(cache=True, inline="always")
+def mat3t_vec_xyz(R: np.ndarray, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """:func:`mat3t_vec` of the vector ``(x, y, z)`` as three floats (no array)."""
+    return (R[0, 0] * x + R[1, 0] * y + R[2, 0] * z,
+            R[0, 1] * x + R[1, 1] * y + R[2, 1] * z,
+            R[0, 2] * x + R[1, 2] * y + R[2, 2] * z)
 
 
 @nb.njit(cache=True, inline="always")

@@ -50,12 +50,18 @@ import numba as nb
 import numpy as np
 
 from proxops.astro.atmosphere import AtmosphereModel, density_table, get_atmosphere
-from proxops.astro.attitude import cylinder_inertia, euler_rate, quat_rate
+from proxops.astro.attitude import cylinder_inertia, euler_rate_into, quat_rate_into
 from proxops.astro.constants import J2_EARTH, MU_EARTH, OMEGA_EARTH, R_EARTH
-from proxops.astro.drag import accel_drag, air_relative_velocity, cylinder_frontal_area
+from proxops.astro.drag import cylinder_frontal_area_xyz, drag_factor
 from proxops.astro.frames import lvlh_dcm_nb
-from proxops.astro.gravity import accel_j2
-from proxops.astro.rotations import dcm_from_quat, mat3_mat3t, mat3_vec, mat3t_vec
+from proxops.astro.gravity import accel_j2_xyz
+from proxops.astro.rotations import (
+    dcm_from_quat,
+    mat3_mat3t,
+    mat3_vec,
+    mat3_vec_xyz,
+    mat3t_vec_xyz,
+)
 from proxops.ibs.kernels import force_torque_exact_hull
 from proxops.numerics.integrators import TABLEAU, specialize
 from proxops.sim.truth.base import TruthPlant, TruthPropagationError
@@ -132,72 +138,89 @@ def com_torque(m_centre: np.ndarray, f_body: np.ndarray, d: np.ndarray) -> np.nd
     ``M_P = sum (r_i - C - d) x f_i = M_C - d x F = M_C + F x d``.
     """
     out = np.empty(3)
-    out[0] = m_centre[0] + f_body[1] * d[2] - f_body[2] * d[1]
-    out[1] = m_centre[1] + f_body[2] * d[0] - f_body[0] * d[2]
-    out[2] = m_centre[2] + f_body[0] * d[1] - f_body[1] * d[0]
+    out[0], out[1], out[2] = com_torque_xyz(m_centre[0], m_centre[1], m_centre[2],
+                                            f_body[0], f_body[1], f_body[2], d)
     return out
 
 
 @nb.njit(cache=True)
+def com_torque_xyz(mx: float, my: float, mz: float, fx: float, fy: float, fz: float,
+                   d: np.ndarray) -> tuple[float, float, float]:
+    """:func:`com_torque` of ``M_C = (mx, my, mz)`` and ``F = (fx, fy, fz)`` as three floats."""
+    return mx + fy * d[2] - fz * d[1], my + fz * d[0] - fx * d[2], mz + fx * d[1] - fy * d[0]
+
+
+@nb.njit(cache=True)
 def ibs_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
-    """Right-hand side of the IBS truth model (paper eqs. 1-3, 5-10, 15)."""
+    """Right-hand side of the IBS truth model (paper eqs. 1-3, 5-10, 15).
+
+    The accelerations are summed in scalars (the components' helpers ``*_xyz`` and
+    ``*_into``), so that an evaluation allocates only its result, the frames and the beam
+    kernel's force and torque: the arithmetic of the array form (kept in
+    ``tests/test_ibs_truth_rhs.py``) in the same order, bit for bit, at about half its cost.
+    """
     phys, inp, dirs, weights, hull, f_full, h_nodes, log_rho = args
     mu = phys[_MU]
-    dy = np.empty(20)
-    r_c = y[0:3]
-    v_c = y[3:6]
-    r_t = y[6:9]
-    v_t = y[9:12]
-    q = y[12:16]
-    w = y[16:19]
     m_c = y[19]
     m_t = phys[_MT]
 
-    rc_n = np.sqrt(r_c[0] ** 2 + r_c[1] ** 2 + r_c[2] ** 2)
-    rt_n = np.sqrt(r_t[0] ** 2 + r_t[1] ** 2 + r_t[2] ** 2)
-    a_c = -mu / (rc_n**3) * r_c
-    a_t = -mu / (rt_n**3) * r_t
-    if phys[_J2ON] != 0.0:
-        a_c += accel_j2(r_c, mu, phys[_J2], phys[_RE])
-        a_t += accel_j2(r_t, mu, phys[_J2], phys[_RE])
+    # two-body gravity (eq. 1): -mu / |r|^3 r
+    rc_n = np.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2)
+    rt_n = np.sqrt(y[6] ** 2 + y[7] ** 2 + y[8] ** 2)
+    k_c = -mu / (rc_n**3)
+    k_t = -mu / (rt_n**3)
+    acx, acy, acz = k_c * y[0], k_c * y[1], k_c * y[2]
+    atx, aty, atz = k_t * y[6], k_t * y[7], k_t * y[8]
+    if phys[_J2ON] != 0.0:  # eq. (8)
+        jx, jy, jz = accel_j2_xyz(y[0], y[1], y[2], mu, phys[_J2], phys[_RE])
+        acx, acy, acz = acx + jx, acy + jy, acz + jz
+        jx, jy, jz = accel_j2_xyz(y[6], y[7], y[8], mu, phys[_J2], phys[_RE])
+        atx, aty, atz = atx + jx, aty + jy, atz + jz
 
     R_ic, r_ocyl, R_ib, R_cb = _frames(y)
-    if phys[_DRAGON] != 0.0:
-        vr_c = air_relative_velocity(r_c, v_c, phys[_WE])
+    if phys[_DRAGON] != 0.0:  # eqs. (5)-(7), the air co-rotating: v_r = v - omega_E z x r
+        w_e = phys[_WE]
+        vx, vy, vz = y[3] + w_e * y[1], y[4] - w_e * y[0], y[5]
         rho_c = density_table(rc_n - phys[_RE], h_nodes, log_rho)
-        a_c += accel_drag(rho_c, vr_c, phys[_AC], m_c, phys[_CDC])
-        vr_t = air_relative_velocity(r_t, v_t, phys[_WE])
+        k = drag_factor(rho_c, vx, vy, vz, phys[_AC], m_c, phys[_CDC])
+        acx, acy, acz = acx + k * vx, acy + k * vy, acz + k * vz
+        vx, vy, vz = y[9] + w_e * y[7], y[10] - w_e * y[6], y[11]
         rho_t = density_table(rt_n - phys[_RE], h_nodes, log_rho)
-        area_t = cylinder_frontal_area(mat3t_vec(R_ib, vr_t), phys[_RC], phys[_HC])
-        a_t += accel_drag(rho_t, vr_t, area_t, m_t, phys[_CDT])
+        bx, by, bz = mat3t_vec_xyz(R_ib, vx, vy, vz)  # the flow in body axes
+        area_t = cylinder_frontal_area_xyz(bx, by, bz, phys[_RC], phys[_HC])
+        k = drag_factor(rho_t, vx, vy, vz, area_t, m_t, phys[_CDT])
+        atx, aty, atz = atx + k * vx, aty + k * vy, atz + k * vz
 
     # chaser thrust, given in CLVLH, over the current mass
-    f_c = np.empty(3)
-    f_c[0], f_c[1], f_c[2] = inp[_FX], inp[_FY], inp[_FZ]
-    a_c += mat3t_vec(R_ic, f_c) / m_c
+    fx, fy, fz = mat3t_vec_xyz(R_ic, inp[_FX], inp[_FY], inp[_FZ])
+    acx, acy, acz = acx + fx / m_c, acy + fy / m_c, acz + fz / m_c
 
-    torque = np.zeros(3)
+    mx = my = mz = 0.0  # beam torque on the target (body)
     mode = inp[_BMODE]
     if mode != 0.0:
         if mode == 1.0:
             f_b, m_b = force_torque_exact_hull(r_ocyl, R_cb, phys[_DV], phys[_RC],
                                                phys[_HC], dirs, weights, hull, f_full)
         else:
-            f_b = inp[_FB:_FB + 3].copy()
-            m_b = inp[_MB:_MB + 3].copy()
+            f_b = inp[_FB:_FB + 3]
+            m_b = inp[_MB:_MB + 3]
         s = inp[_BSCALE]
-        a_t += mat3t_vec(R_ic, f_b) * (s / m_t)  # paper eq. (3)
+        g = s / m_t
+        fx, fy, fz = mat3t_vec_xyz(R_ic, f_b[0], f_b[1], f_b[2])
+        atx, aty, atz = atx + fx * g, aty + fy * g, atz + fz * g  # paper eq. (3)
+        mx, my, mz = m_b[0], m_b[1], m_b[2]
         if mode == 1.0:  # kernel torque is about the centre: M_COM = M_C + F x d (body)
-            m_b = com_torque(m_b, mat3_vec(R_cb, f_b), phys[_COMX:_COMZ + 1])
-        torque = s * m_b
+            px, py, pz = mat3_vec_xyz(R_cb, f_b[0], f_b[1], f_b[2])
+            mx, my, mz = com_torque_xyz(mx, my, mz, px, py, pz, phys[_COMX:_COMZ + 1])
+        mx, my, mz = s * mx, s * my, s * mz
 
-    dy[0:3] = v_c
-    dy[3:6] = a_c
-    dy[6:9] = v_t
-    dy[9:12] = a_t
-    dy[12:16] = quat_rate(q, w)
-    inertia = phys[_IXX:_IZZ + 1]
-    dy[16:19] = euler_rate(w, inertia, torque)
+    dy = np.empty(20)
+    dy[0], dy[1], dy[2] = y[3], y[4], y[5]
+    dy[3], dy[4], dy[5] = acx, acy, acz
+    dy[6], dy[7], dy[8] = y[9], y[10], y[11]
+    dy[9], dy[10], dy[11] = atx, aty, atz
+    quat_rate_into(dy[12:16], y[12:16], y[16:19])  # eq. (9)
+    euler_rate_into(dy[16:19], y[16:19], phys[_IXX:_IZZ + 1], mx, my, mz)  # eq. (10)
     dy[19] = -inp[_MDOT]
     return dy
 
