@@ -391,3 +391,44 @@ def test_closed_loop_with_scenario_disturbance_set():
             assert case.U.contains(u, tol=1e-7)
             x = case.A @ x + case.B @ u + _draw_w(rng, case.W)
             assert case.X.contains(x, tol=1e-7)
+
+
+def test_compiled_cost_is_the_numpy_expression_bit_for_bit(ctl, states):
+    """V_N of the compiled kernel (issue 10 session 12) equals the numpy expression it
+    replaced, to the last bit, with and without a reference (the c and x_r' T x_r terms)."""
+    q = ctl.qp
+    assert ctl._cost_compiled
+    rng = np.random.default_rng(5)
+    try:
+        for k, x in enumerate(states):
+            ctl.set_reference(None if k % 2 else 0.1 * rng.normal(size=x.size))
+            for scale in (1e-3, 1.0, 30.0):
+                z = scale * rng.normal(size=q.n_z)
+                nz = q.n_z
+                ref = float(0.5 * z @ q.H @ z + (q.F @ x + ctl._c[:nz]) @ z + x @ q.Y @ x
+                            + ctl._ref_const)
+                assert ctl.cost(z, x) == ref
+    finally:
+        ctl.set_reference(None)
+
+
+def test_compiled_reference_terms_are_the_numpy_ones_bit_for_bit(ctl, states):
+    """set_reference's compiled terms (issue 10 session 12) equal the numpy products it
+    replaced: the linear term -2 M_x' T x_r on theta and the constant x_r' T x_r."""
+    assert ctl._ref_compiled
+    d, nz, nt = ctl.design, ctl.qp.n_z, ctl.design.n_theta
+    gain = -2.0 * d.M_x.T @ d.T
+    rng = np.random.default_rng(9)
+    try:
+        for scale in (1e-3, 0.1, 1.0, 40.0):
+            for _ in range(50):
+                xr = scale * rng.normal(size=d.n)
+                ctl.set_reference(xr)
+                c_ref = np.zeros(nz)
+                c_ref[nz - nt:] = gain @ xr
+                assert np.array_equal(ctl._c[:nz], c_ref)
+                assert ctl._ref_const == float(xr @ d.T @ xr)
+        ctl.set_reference(np.asfortranarray(np.ones((d.n, 2)))[:, 0])  # a strided vector
+        assert ctl._ref_const == float(np.ones(d.n) @ d.T @ np.ones(d.n))
+    finally:
+        ctl.set_reference(None)

@@ -16,7 +16,12 @@ import pytest
 from proxops.astro.constants import DAY, G0, R_EARTH
 from proxops.scenarios.ibs_deorbit.config import load_scenario
 from proxops.scenarios.ibs_deorbit.mission import IbsMission
-from proxops.scenarios.ibs_deorbit.step_kernels import mismatch, navigate, sense
+from proxops.scenarios.ibs_deorbit.step_kernels import (
+    mismatch,
+    navigate,
+    sense,
+    target_squared_norms,
+)
 from proxops.sim.truth.ibs import input_vector, interval_pieces, propagate_interval_reference
 
 _TU = 60.0
@@ -254,3 +259,13 @@ def test_navigate_and_mismatch_against_their_formulas():
     assert mismatch(x_hat, xt, xc0, xt0, u0, A, B, W, Wp, wu, wt, 0.25, 0.01, 1e-3)[0] in (
         1e-3, -1e-3)  # clipped to the drag bound
     assert mismatch(x_hat, xt, xc0, xt0, u0, A, B, W, Wp, wu, wt, 0.0, 0.01, 10.0)[0] == 0.01
+
+
+def test_target_squared_norms_are_numpys_dot_products():
+    """The three squared norms of the step (session 12) equal numpy's ``v @ v`` of the
+    target's position, velocity and rate, bit for bit, over magnitudes 1e-4 to 1e7."""
+    rng = np.random.default_rng(11)
+    for _ in range(20000):
+        y = rng.normal(size=20) * 10.0 ** rng.uniform(-4.0, 7.0, 20)
+        r, v, w = y[6:9], y[9:12], y[16:19]
+        assert target_squared_norms(y) == (float(r @ r), float(v @ v), float(w @ w))

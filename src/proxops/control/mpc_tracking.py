@@ -52,6 +52,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg import null_space
@@ -501,6 +502,29 @@ class StepInfo:
     plan: np.ndarray | None = None
 
 
+@nb.njit(cache=True)
+def _tracking_cost(z: np.ndarray, H: np.ndarray, F: np.ndarray, x: np.ndarray, c: np.ndarray,
+                   Y: np.ndarray, ref_const: float) -> float:
+    """V_N(x; z) of eq. (63) as :meth:`RobustMpcTracking.cost` forms it in numpy,
+    ``0.5 z'H z + (F x + c_f)'z + x'Y x + ref_const`` with ``c_f = c[:n_z]``: the same
+    products in the same order (each numpy's BLAS call: ``np.dot`` of C-ordered float
+    arrays), without six numpy dispatches (~10 -> ~1 us per step)."""
+    t_h = np.dot(np.dot(0.5 * z, H), z)
+    t_f = np.dot(np.dot(F, x) + c[: z.shape[0]], z)
+    t_y = np.dot(np.dot(x, Y), x)
+    return t_h + t_f + t_y + ref_const
+
+
+@nb.njit(cache=True)
+def _reference_terms(c: np.ndarray, nz: int, nt: int, ref_gain: np.ndarray, xr: np.ndarray,
+                     T: np.ndarray) -> float:
+    """The reference's terms of eq. (63) as :meth:`RobustMpcTracking.set_reference` forms
+    them in numpy: ``c[nz - nt : nz] = (-2 M_x' T) x_r`` (the linear term on theta) and the
+    returned constant ``x_r' T x_r``, with numpy's BLAS calls (``np.dot``, C-ordered)."""
+    c[nz - nt : nz] = np.dot(ref_gain, xr)
+    return np.dot(np.dot(xr, T), xr)
+
+
 class RobustMpcTracking:
     """Robust MPC for tracking (module doc). Build from the problem data or a design.
 
@@ -578,6 +602,12 @@ class RobustMpcTracking:
         self._Ubox = _box_of(d.U)
         self.synthesis_s = d.synthesis_s + (time.perf_counter() - t0 if qp is None else 0.0)
         self._cvx = None
+        # the compiled V_N needs C-ordered matrices (its products are then numpy's BLAS calls)
+        self._cost_compiled = all(a.flags.c_contiguous and a.dtype == np.float64
+                                  for a in (q.H, q.F, q.Y, self._c))
+        self._T = np.asarray(design.T)
+        self._ref_compiled = all(a.flags.c_contiguous and a.dtype == np.float64
+                                 for a in (self._ref_gain, self._T, self._c))
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -608,11 +638,15 @@ class RobustMpcTracking:
             return
         xr = x_ref
         if not (type(xr) is np.ndarray and xr.dtype == np.float64 and xr.shape == (n,)
-                and all_finite(xr)):  # the fast path's test; otherwise check and convert
-            xr = require_shape("x_ref", x_ref, (n,))
+                and xr.flags.c_contiguous and all_finite(xr)):  # the fast path's test;
+            xr = np.ascontiguousarray(require_shape("x_ref", x_ref, (n,)))  # else convert
         self.x_ref = xr.copy()
+        if self._ref_compiled:  # the two lines below in one compiled call, bit for bit
+            self._ref_const = _reference_terms(self._c, nz, self._nt, self._ref_gain, xr,
+                                               self._T)
+            return
         self._c[nz - self._nt : nz] = self._ref_gain @ xr  # -2 M_x' T x_r
-        self._ref_const = float(xr @ self.design.T @ xr)
+        self._ref_const = float(xr @ self._T @ xr)
 
     def qp_vectors(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(f, lower, upper) of the backend QP at state x."""
@@ -623,6 +657,8 @@ class RobustMpcTracking:
     def cost(self, z: np.ndarray, x: np.ndarray) -> float:
         """V_N(x; z) of eq. (63) (including the constant x'Y x and the reference terms)."""
         q = self.qp
+        if self._cost_compiled and z.dtype == np.float64 and x.dtype == np.float64:
+            return _tracking_cost(z, q.H, q.F, x, self._c, q.Y, self._ref_const)
         nz = self._nz
         return float(0.5 * z @ q.H @ z + (q.F @ x + self._c[:nz]) @ z + x @ q.Y @ x
                      + self._ref_const)

@@ -72,6 +72,7 @@ from proxops.scenarios.ibs_deorbit.step_kernels import (
     navigate,
     navigation_prior,
     sense,
+    target_squared_norms,
 )
 from proxops.sim.recorder import Recorder
 from proxops.sim.truth.ibs import (
@@ -195,9 +196,12 @@ class IbsMission:
         self.sensor_r, sensor_v = p.sensor_bounds
         self.sensor_v = sensor_v / _TU  # m/min -> m/s
 
-    def _update_mean_altitude(self) -> float:
-        r, v = self.y[6:9], self.y[9:12]
-        energy = 0.5 * float(v @ v) - MU_EARTH / math.sqrt(float(r @ r))
+    def _update_mean_altitude(self, norms: tuple[float, float, float] | None = None) -> float:
+        """Append the osculating semi-major axis to the window (vis-viva, eq. 1's two-body
+        energy) and return the window's mean altitude [km]; ``norms``: the target's
+        :func:`target_squared_norms` when the step has them."""
+        r2, v2, _ = target_squared_norms(self.y) if norms is None else norms
+        energy = 0.5 * v2 - MU_EARTH / math.sqrt(r2)
         a = -MU_EARTH / (2.0 * energy)
         period = 2.0 * math.pi * math.sqrt(a**3 / MU_EARTH)
         self._orbit_samples = max(1, round(period / self.params.t_c))
@@ -474,8 +478,8 @@ class IbsMission:
         c.wall_propagation_s += time.perf_counter() - w0
 
         # bookkeeping at the sampling instant that started this interval
-        w = self.y[16:19]
-        rate = math.degrees(math.sqrt(float(w @ w)))
+        norms = target_squared_norms(self.y)  # (r_T.r_T, v_T.v_T, omega.omega): np.dot each
+        rate = math.degrees(math.sqrt(norms[2]))
         c.max_rate_deg_s = max(c.max_rate_deg_s, rate)
         if c.steps % self.scenario.simulation.record_every == 0:
             beam_force = beam_force_norm(self.y, p.d_v, p.r_c, p.h_c, self.grid.dirs,
@@ -483,7 +487,7 @@ class IbsMission:
                                          self.truth._f_full)  # |beam_force_torque(y)[0]|
             row = {  # the recorder copies the arrays into its columns
                 "t_days": self.t / DAY, "mean_altitude_km": self.mean_altitude_km,
-                "altitude_km": (_norm(self.y[6:9]) - R_EARTH) / 1e3,
+                "altitude_km": (math.sqrt(norms[0]) - R_EARTH) / 1e3,  # _norm(r_T)
                 "x": x_true, "x_meas": x_meas, "x_ctrl": x_ctrl, "u": u_model,
                 "u_applied": u_applied, "f_ict": f_ict_actual,
                 "on_time_x": on_time[0], "on_time_z": on_time[1],
@@ -512,7 +516,7 @@ class IbsMission:
         self._prev = (x_ctrl, x_true, u_model, self._A, self._B, self._w_radius, self._w_proc)
         self.t += t_c
         c.steps += 1
-        self.mean_altitude_km = self._update_mean_altitude()
+        self.mean_altitude_km = self._update_mean_altitude(norms)
         if self.mean_altitude_km <= p.mission_end_altitude_km:
             self.deorbit_days = self.t / DAY
             self.status = "deorbited"

@@ -17,6 +17,8 @@ routines as numpy, so the mission's trajectory is unchanged to the last bit (che
   an attitude / rate estimate (no bit-for-bit requirement: the option is new);
 * :func:`beam_force_norm` -- ``|F|`` of the truth's nominal beam force, for the record (as
   :meth:`IbsTruth.beam_force_torque`, without the torque it discards);
+* :func:`target_squared_norms` -- ``|r_T|^2``, ``|v_T|^2`` and ``|omega_T|^2`` of the truth
+  state after an interval (the mean altitude, the recorded altitude and rate);
 * :func:`mismatch` -- the one-step mismatch ``w = x+ - (A x + B u)`` against W (the
   controller's and the truth's) and the integral updates of the drag and (an option) radial
   feed-forwards.
@@ -35,7 +37,7 @@ from proxops.ibs.kernels import force_torque_exact_hull
 from proxops.sim.truth.ibs import beam_geometry, relative_state_clvlh
 
 __all__ = ["attitude_step_inputs", "beam_force_norm", "estimated_momentum_clvlh", "mismatch",
-           "navigate", "navigation_prior", "sense"]
+           "navigate", "navigation_prior", "sense", "target_squared_norms"]
 
 
 @nb.njit(cache=True)
@@ -174,3 +176,12 @@ def mismatch(x_ctrl: np.ndarray, x_true: np.ndarray, xc0: np.ndarray, xt0: np.nd
         if gain_x > 0.0:
             d_x = min(max(d_x + gain_x * d_res[0], -d_lim_x), d_lim_x)
     return d_hat, d_x
+
+
+@nb.njit(cache=True)
+def target_squared_norms(y: np.ndarray) -> tuple[float, float, float]:
+    """``(r_T . r_T, v_T . v_T, omega_T . omega_T)`` of the truth state ``y``: each the
+    ``np.dot`` of a contiguous 3-vector (numpy's ``v @ v``: the same BLAS sum), in one call
+    instead of four numpy dispatches per step."""
+    r, v, w = y[6:9], y[9:12], y[16:19]
+    return np.dot(r, r), np.dot(v, v), np.dot(w, w)
