@@ -41,6 +41,13 @@ R_LVLH_TO_THESIS = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]
 def lvlh_dcm_nb(r: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``R_eci_to_lvlh`` (rows are the LVLH unit vectors in ECI); compiled kernel."""
     R = np.empty((3, 3))
+    lvlh_dcm_into(R, r, v)
+    return R
+
+
+@nb.njit(cache=True)
+def lvlh_dcm_into(R: np.ndarray, r: np.ndarray, v: np.ndarray) -> None:
+    """:func:`lvlh_dcm_nb` written into the 3x3 array ``R`` (e.g. a view of a scratch buffer)."""
     rn = np.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
     h0 = r[1] * v[2] - r[2] * v[1]
     h1 = r[2] * v[0] - r[0] * v[2]
@@ -53,7 +60,6 @@ def lvlh_dcm_nb(r: np.ndarray, v: np.ndarray) -> np.ndarray:
     R[1, 0] = R[2, 1] * R[0, 2] - R[2, 2] * R[0, 1]
     R[1, 1] = R[2, 2] * R[0, 0] - R[2, 0] * R[0, 2]
     R[1, 2] = R[2, 0] * R[0, 1] - R[2, 1] * R[0, 0]
-    return R
 
 
 def _check_orbit(r: np.ndarray, v: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:

@@ -29,8 +29,10 @@ from proxops.validation import InputError, require_rotation, require_shape
 __all__ = [
     "dcm_from_euler",
     "dcm_from_quat",
+    "dcm_from_quat_into",
     "euler_from_dcm",
     "mat3_mat3t",
+    "mat3_mat3t_into",
     "mat3_vec",
     "mat3_vec_xyz",
     "mat3t_vec",
@@ -108,19 +110,32 @@ def mat3t_vec_xyz(R: np.ndarray, x: float, y: float, z: float) -> tuple[float, f
 def mat3_mat3t(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``A @ B.T`` for 3x3 matrices, unrolled."""
     out = np.empty((3, 3))
+    mat3_mat3t_into(out, A, B)
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def mat3_mat3t_into(out: np.ndarray, A: np.ndarray, B: np.ndarray) -> None:
+    """:func:`mat3_mat3t` written into the 3x3 array ``out``."""
     for i in range(3):
         for j in range(3):
             out[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
-    return out
 
 
 @nb.njit(cache=True)
 def dcm_from_quat(q: np.ndarray) -> np.ndarray:
     """``R_B^A`` (B to A coordinates) from the quaternion ``q_A^B`` (need not be unit)."""
+    R = np.empty((3, 3))
+    dcm_from_quat_into(R, q)
+    return R
+
+
+@nb.njit(cache=True)
+def dcm_from_quat_into(R: np.ndarray, q: np.ndarray) -> None:
+    """:func:`dcm_from_quat` written into the 3x3 array ``R``."""
     n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
     w, x, y, z = q[0], q[1], q[2], q[3]
     s = 2.0 / n2
-    R = np.empty((3, 3))
     R[0, 0] = 1.0 - s * (y * y + z * z)
     R[0, 1] = s * (x * y - w * z)
     R[0, 2] = s * (x * z + w * y)
@@ -130,7 +145,6 @@ def dcm_from_quat(q: np.ndarray) -> np.ndarray:
     R[2, 0] = s * (x * z - w * y)
     R[2, 1] = s * (y * z + w * x)
     R[2, 2] = 1.0 - s * (x * x + y * y)
-    return R
 
 
 def quat_from_dcm(R_b_to_a: np.ndarray) -> np.ndarray:

@@ -53,11 +53,13 @@ from proxops.astro.atmosphere import AtmosphereModel, density_table, get_atmosph
 from proxops.astro.attitude import cylinder_inertia, euler_rate_into, quat_rate_into
 from proxops.astro.constants import J2_EARTH, MU_EARTH, OMEGA_EARTH, R_EARTH
 from proxops.astro.drag import cylinder_frontal_area_xyz, drag_factor
-from proxops.astro.frames import lvlh_dcm_nb
+from proxops.astro.frames import lvlh_dcm_into, lvlh_dcm_nb
 from proxops.astro.gravity import accel_j2_xyz
 from proxops.astro.rotations import (
     dcm_from_quat,
+    dcm_from_quat_into,
     mat3_mat3t,
+    mat3_mat3t_into,
     mat3_vec,
     mat3_vec_xyz,
     mat3t_vec_xyz,
@@ -99,6 +101,20 @@ def _frames(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
     R_ib = dcm_from_quat(y[12:16])  # body -> ECI
     R_cb = mat3_mat3t(R_ib.T, R_ic)  # CLVLH -> ECI -> body: R_ib^T R_ic^T
     return R_ic, r_ocyl, R_ib, R_cb
+
+
+@nb.njit(cache=True)
+def _frames_buffer(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_frames` as views of one (10, 3) buffer (rows 0:3 ``R_eci_to_clvlh``, 3:6
+    ``R_body_to_eci``, 6:9 ``R_clvlh_to_body``, 9 ``r_ocyl``): the same products through the
+    core's ``*_into`` forms, one allocation instead of five per right-hand side."""
+    buf = np.empty((10, 3))
+    R_ic, R_ib, R_cb = buf[0:3], buf[3:6], buf[6:9]
+    lvlh_dcm_into(R_ic, y[0:3], y[3:6])
+    buf[9, 0], buf[9, 1], buf[9, 2] = mat3_vec_xyz(R_ic, y[6] - y[0], y[7] - y[1], y[8] - y[2])
+    dcm_from_quat_into(R_ib, y[12:16])  # body -> ECI
+    mat3_mat3t_into(R_cb, R_ib.T, R_ic)  # CLVLH -> ECI -> body: R_ib^T R_ic^T
+    return R_ic, buf[9], R_ib, R_cb
 
 
 @nb.njit(cache=True)
@@ -177,7 +193,7 @@ def ibs_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
         jx, jy, jz = accel_j2_xyz(y[6], y[7], y[8], mu, phys[_J2], phys[_RE])
         atx, aty, atz = atx + jx, aty + jy, atz + jz
 
-    R_ic, r_ocyl, R_ib, R_cb = _frames(y)
+    R_ic, r_ocyl, R_ib, R_cb = _frames_buffer(y)  # paper eq. (23)
     if phys[_DRAGON] != 0.0:  # eqs. (5)-(7), the air co-rotating: v_r = v - omega_E z x r
         w_e = phys[_WE]
         vx, vy, vz = y[3] + w_e * y[1], y[4] - w_e * y[0], y[5]
