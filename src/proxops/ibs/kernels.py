@@ -71,6 +71,7 @@ __all__ = [
     "force_torque_accurate",
     "force_torque_exact",
     "force_torque_exact_hull",
+    "force_torque_exact_hull_xyz",
     "force_torque_raymarch",
     "force_torque_raymarch_scene",
     "hit_flags_exact",
@@ -99,12 +100,23 @@ def _force_torque(R_c2b, fx, fy, fz, mx, my, mz):
 
 @nb.njit(cache=True, fastmath=False)
 def _vertex_force_torque(r_ocyl_c, R_c2b, d_v, fx, fy, fz):
+    f_c = np.empty(3)
+    m_b = np.empty(3)
+    (f_c[0], f_c[1], f_c[2], m_b[0], m_b[1],
+     m_b[2]) = _vertex_force_torque_xyz(r_ocyl_c, R_c2b, d_v, fx, fy, fz)
+    return f_c, m_b
+
+
+@nb.njit(cache=True, fastmath=False)
+def _vertex_force_torque_xyz(r_ocyl_c, R_c2b, d_v, fx, fy, fz):
     # M_B = R_C^B ((d_V - r_OCyl) x F): every dF acts along a ray through the vertex, eq. (27)
     lx = -r_ocyl_c[0]
     ly = -d_v - r_ocyl_c[1]
     lz = -r_ocyl_c[2]
-    return _force_torque(R_c2b, fx, fy, fz, ly * fz - lz * fy, lz * fx - lx * fz,
-                         lx * fy - ly * fx)
+    mx, my, mz = ly * fz - lz * fy, lz * fx - lx * fz, lx * fy - ly * fx
+    return (fx, fy, fz, R_c2b[0, 0] * mx + R_c2b[0, 1] * my + R_c2b[0, 2] * mz,
+            R_c2b[1, 0] * mx + R_c2b[1, 1] * my + R_c2b[1, 2] * mz,
+            R_c2b[2, 0] * mx + R_c2b[2, 1] * my + R_c2b[2, 2] * mz)
 
 
 @nb.njit(cache=True, fastmath=False, inline="always")
@@ -199,14 +211,27 @@ def force_torque_exact_hull(r_ocyl_c, R_c2b, d_v, radius, height, dirs, weights,
     """:func:`force_torque_exact` that tests the ``hull`` rays first and returns the
     full-impact force ``f_full`` when they all hit (rays in their convex cone hit a convex
     target whenever they do)."""
+    f_c = np.empty(3)
+    m_b = np.empty(3)
+    (f_c[0], f_c[1], f_c[2], m_b[0], m_b[1], m_b[2]) = force_torque_exact_hull_xyz(
+        r_ocyl_c, R_c2b, d_v, radius, height, dirs, weights, hull, f_full)
+    return f_c, m_b
+
+
+@nb.njit(cache=True, fastmath=False)
+def force_torque_exact_hull_xyz(r_ocyl_c, R_c2b, d_v, radius, height, dirs, weights, hull,
+                                f_full):
+    """:func:`force_torque_exact_hull` as six floats ``(F_c, M_b)`` (no arrays on the
+    full-impact path: the truth's right-hand side)."""
     rx, ry, rz, ax, ay, az, qz, cq = _vertex_in_cylinder_frame(r_ocyl_c, R_c2b, d_v, radius)
     half_h = 0.5 * height
     for j in range(hull.shape[0]):
         k = hull[j]
         if not _ray_meets(dirs[k, 0], dirs[k, 1], dirs[k, 2], rx, ry, rz, ax, ay, az, qz, cq,
                           half_h):
-            return force_torque_exact(r_ocyl_c, R_c2b, d_v, radius, height, dirs, weights)
-    return _vertex_force_torque(r_ocyl_c, R_c2b, d_v, f_full[0], f_full[1], f_full[2])
+            f, m = force_torque_exact(r_ocyl_c, R_c2b, d_v, radius, height, dirs, weights)
+            return f[0], f[1], f[2], m[0], m[1], m[2]
+    return _vertex_force_torque_xyz(r_ocyl_c, R_c2b, d_v, f_full[0], f_full[1], f_full[2])
 
 
 @nb.njit(cache=True, fastmath=False)

@@ -64,7 +64,7 @@ from proxops.astro.rotations import (
     mat3_vec_xyz,
     mat3t_vec_xyz,
 )
-from proxops.ibs.kernels import force_torque_exact_hull
+from proxops.ibs.kernels import force_torque_exact_hull, force_torque_exact_hull_xyz
 from proxops.numerics.integrators import TABLEAU, specialize
 from proxops.sim.truth.base import TruthPlant, TruthPropagationError
 from proxops.validation import InputError, require_choice, require_positive, require_shape
@@ -215,18 +215,17 @@ def ibs_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
     mode = inp[_BMODE]
     if mode != 0.0:
         if mode == 1.0:
-            f_b, m_b = force_torque_exact_hull(r_ocyl, R_cb, phys[_DV], phys[_RC],
-                                               phys[_HC], dirs, weights, hull, f_full)
+            bx, by, bz, mx, my, mz = force_torque_exact_hull_xyz(
+                r_ocyl, R_cb, phys[_DV], phys[_RC], phys[_HC], dirs, weights, hull, f_full)
         else:
-            f_b = inp[_FB:_FB + 3]
-            m_b = inp[_MB:_MB + 3]
+            bx, by, bz = inp[_FB], inp[_FB + 1], inp[_FB + 2]
+            mx, my, mz = inp[_MB], inp[_MB + 1], inp[_MB + 2]
         s = inp[_BSCALE]
         g = s / m_t
-        fx, fy, fz = mat3t_vec_xyz(R_ic, f_b[0], f_b[1], f_b[2])
+        fx, fy, fz = mat3t_vec_xyz(R_ic, bx, by, bz)
         atx, aty, atz = atx + fx * g, aty + fy * g, atz + fz * g  # paper eq. (3)
-        mx, my, mz = m_b[0], m_b[1], m_b[2]
         if mode == 1.0:  # kernel torque is about the centre: M_COM = M_C + F x d (body)
-            px, py, pz = mat3_vec_xyz(R_cb, f_b[0], f_b[1], f_b[2])
+            px, py, pz = mat3_vec_xyz(R_cb, bx, by, bz)
             mx, my, mz = com_torque_xyz(mx, my, mz, px, py, pz, phys[_COMX:_COMZ + 1])
         mx, my, mz = s * mx, s * my, s * mz
 
