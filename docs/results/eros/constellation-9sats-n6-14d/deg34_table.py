@@ -5,6 +5,8 @@
 import argparse
 import json
 
+import numpy as np
+
 ap = argparse.ArgumentParser()
 ap.add_argument("json")
 ap.add_argument("--coefs", default="C31,S31,C40")
@@ -48,3 +50,19 @@ for n, v in d["aliasing"].items():
             f"{x['observability'][c]['max_abs_correlation']:.2f} "
             f"{x['observability'][c]['most_correlated_with']}"
             for c in x["observability"]))
+
+# across the coefficients: does the weighted member aliasing predict the fused error?
+for run, v in d["fusion"].items():
+    al = d["aliasing"][str(len(next(iter(v.values()))["members"]))]
+    for deg in al:
+        pred, meas = [], []
+        for c in cs:
+            x = v[c]
+            pred.append(sum(m["weight_mean_at_to_end"] * q[c] for m, q in
+                            zip(x["members"], al[deg]["per_member_pct"])))
+            meas.append(x["fused_mean_at_to_end_pct"])
+        p, m = np.array(pred), np.array(meas)
+        print(f"{run}, {deg}: window-mean fused error vs weighted aliasing over {len(cs)} "
+              f"coefficients: same sign {int((np.sign(p) == np.sign(m)).sum())}, "
+              f"corr {np.corrcoef(p, m)[0, 1]:+.2f}, slope (LSQ through 0) "
+              f"{float(p @ m / (p @ p)):.2f}")
