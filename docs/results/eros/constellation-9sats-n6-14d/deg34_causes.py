@@ -22,7 +22,7 @@
    another coefficient; beside, the run's own fused 1-sigma (the filters' view).
 
     python deg34_causes.py RUN [RUN ...] [--coefs C31,S31,C40] [--at-days 4]
-        [--degrees 4,6] [--days 14] [--dt 120] [--json out.json]
+        [--degrees 4,6] [--days 14] [--dt 120] --json out.json
 """
 from __future__ import annotations
 
@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--degrees", default="4,6")
     p.add_argument("--days", type=float, default=14.0)
     p.add_argument("--dt", type=float, default=120.0)
-    p.add_argument("--json", type=Path, default=None)
+    p.add_argument("--json", type=Path, required=True, help="where the results are written")
     a = p.parse_args(argv)
     coefs = a.coefs.split(",")
     degrees = [int(x) for x in a.degrees.split(",")]
@@ -170,12 +170,10 @@ def main(argv: list[str] | None = None) -> dict:
         sizes.add(len(json.loads((run / "summary.json").read_text())["satellites"]))
     for n in sorted(sizes | {3, 6, 9}):
         res["aliasing"][str(n)] = aliasing_part(n, coefs, degrees, a.days, a.dt)
-    text = json.dumps(res, indent=1)
-    if a.json:
-        a.json.write_text(text + "\n")
-    print(text)
+    a.json.write_text(json.dumps(res, indent=1) + "\n")
+    print(f"{a.json}: {len(a.runs)} runs, constellations {sorted(res['aliasing'])}")
     return res
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()
