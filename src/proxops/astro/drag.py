@@ -7,18 +7,24 @@ import numpy as np
 
 from proxops.astro.constants import OMEGA_EARTH
 
-__all__ = ["accel_drag", "air_relative_velocity", "cylinder_frontal_area",
-           "cylinder_frontal_area_xyz", "drag_factor"]
+__all__ = ["accel_drag", "air_relative_velocity", "air_relative_velocity_xyz",
+           "cylinder_frontal_area", "cylinder_frontal_area_xyz", "drag_factor"]
 
 
 @nb.njit(cache=True)
 def air_relative_velocity(r: np.ndarray, v: np.ndarray, omega_e: float = OMEGA_EARTH) -> np.ndarray:
     """Velocity relative to the co-rotating air, ``v - omega_E z x r`` [m/s] (paper Sec. 2.1.3)."""
     out = np.empty(3)
-    out[0] = v[0] + omega_e * r[1]
-    out[1] = v[1] - omega_e * r[0]
-    out[2] = v[2]
+    out[0], out[1], out[2] = air_relative_velocity_xyz(r[0], r[1], v[0], v[1], v[2], omega_e)
     return out
+
+
+@nb.njit(cache=True)
+def air_relative_velocity_xyz(x: float, y: float, vx: float, vy: float, vz: float,
+                              omega_e: float) -> tuple[float, float, float]:
+    """:func:`air_relative_velocity` at ``r = (x, y, .)``, ``v = (vx, vy, vz)`` as three
+    floats (``omega_E z x r`` has no z part and does not depend on ``r_z``)."""
+    return vx + omega_e * y, vy - omega_e * x, vz
 
 
 @nb.njit(cache=True)

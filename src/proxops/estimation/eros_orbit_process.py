@@ -25,6 +25,7 @@ import numpy as np
 
 from proxops.astro.gravity_sh import sh_acceleration_into, sh_acceleration_partials
 from proxops.astro.mee import mee_rate_terms, rv_from_mee_terms
+from proxops.astro.rotations import mat3_vec_xyz, mat3t_vec_xyz
 from proxops.astro.smallbody.environment import asteroid_dcm
 
 __all__ = ["f_orb_batch_rk4_fused", "fill_cs_into", "same_mee"]
@@ -53,9 +54,7 @@ def same_mee(X, k, j):
 def _rate_from_field(m, cL, sL, mu, r, v, R_IA, a_A, u_O, out):
     """GVE rate (2.8) at the MEE ``m`` (position ``r``, velocity ``v`` in I) under the field
     acceleration ``a_A`` (frame A, rotated back by ``R_IA^T``) plus the command ``u_O``."""
-    ax = R_IA[0, 0] * a_A[0] + R_IA[1, 0] * a_A[1] + R_IA[2, 0] * a_A[2]
-    ay = R_IA[0, 1] * a_A[0] + R_IA[1, 1] * a_A[1] + R_IA[2, 1] * a_A[2]
-    az = R_IA[0, 2] * a_A[0] + R_IA[1, 2] * a_A[1] + R_IA[2, 2] * a_A[2]
+    ax, ay, az = mat3t_vec_xyz(R_IA, a_A[0], a_A[1], a_A[2])
     # RTN axes (6.2)-(6.3): i = r/|r|, k = r x v/|r x v|, j = k x i
     rn = np.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
     ix, iy, iz = r[0] / rn, r[1] / rn, r[2] / rn
@@ -85,11 +84,8 @@ def _rate(m, R_IA, u_O, mu, radius, C, S, n_max, V, W, r, v, a_A, out):
     """The MEE rate of ``_orb_rate`` (the degree 2..n_max field at the DCM ``R_IA``) into
     ``out``, with every intermediate in the caller's work arrays."""
     cL, sL = _state(m, mu, r, v)
-    a_A[0], a_A[1], a_A[2] = sh_acceleration_into(
-        R_IA[0, 0] * r[0] + R_IA[0, 1] * r[1] + R_IA[0, 2] * r[2],
-        R_IA[1, 0] * r[0] + R_IA[1, 1] * r[1] + R_IA[1, 2] * r[2],
-        R_IA[2, 0] * r[0] + R_IA[2, 1] * r[1] + R_IA[2, 2] * r[2],
-        mu, radius, C, S, 2, n_max, V, W)
+    xa, ya, za = mat3_vec_xyz(R_IA, r[0], r[1], r[2])  # the position in A
+    a_A[0], a_A[1], a_A[2] = sh_acceleration_into(xa, ya, za, mu, radius, C, S, 2, n_max, V, W)
     _rate_from_field(m, cL, sL, mu, r, v, R_IA, a_A, u_O, out)
 
 

@@ -59,6 +59,7 @@ import math
 import numba as nb
 import numpy as np
 
+from proxops.astro.rotations import mat3_vec_xyz
 from proxops.ibs.geometry import scene_sdf, sdf_cylinder_exterior
 from proxops.ibs.plume import axial_cum_t, radial_cum_t
 
@@ -93,8 +94,7 @@ def _force_torque(R_c2b, fx, fy, fz, mx, my, mz):
     f_c[1] = fy
     f_c[2] = fz
     m_b = np.empty(3)
-    for i in range(3):
-        m_b[i] = R_c2b[i, 0] * mx + R_c2b[i, 1] * my + R_c2b[i, 2] * mz
+    m_b[0], m_b[1], m_b[2] = mat3_vec_xyz(R_c2b, mx, my, mz)
     return f_c, m_b
 
 
@@ -113,10 +113,9 @@ def _vertex_force_torque_xyz(r_ocyl_c, R_c2b, d_v, fx, fy, fz):
     lx = -r_ocyl_c[0]
     ly = -d_v - r_ocyl_c[1]
     lz = -r_ocyl_c[2]
-    mx, my, mz = ly * fz - lz * fy, lz * fx - lx * fz, lx * fy - ly * fx
-    return (fx, fy, fz, R_c2b[0, 0] * mx + R_c2b[0, 1] * my + R_c2b[0, 2] * mz,
-            R_c2b[1, 0] * mx + R_c2b[1, 1] * my + R_c2b[1, 2] * mz,
-            R_c2b[2, 0] * mx + R_c2b[2, 1] * my + R_c2b[2, 2] * mz)
+    mbx, mby, mbz = mat3_vec_xyz(R_c2b, ly * fz - lz * fy, lz * fx - lx * fz,
+                                 lx * fy - ly * fx)
+    return fx, fy, fz, mbx, mby, mbz
 
 
 @nb.njit(cache=True, fastmath=False, inline="always")

@@ -52,7 +52,7 @@ import numpy as np
 from proxops.astro.atmosphere import AtmosphereModel, density_table, get_atmosphere
 from proxops.astro.attitude import cylinder_inertia, euler_rate_into, quat_rate_into
 from proxops.astro.constants import J2_EARTH, MU_EARTH, OMEGA_EARTH, R_EARTH
-from proxops.astro.drag import cylinder_frontal_area_xyz, drag_factor
+from proxops.astro.drag import air_relative_velocity_xyz, cylinder_frontal_area_xyz, drag_factor
 from proxops.astro.frames import lvlh_dcm_into, lvlh_dcm_nb
 from proxops.astro.gravity import accel_j2_xyz
 from proxops.astro.rotations import (
@@ -196,11 +196,11 @@ def ibs_rhs(t: float, y: np.ndarray, args) -> np.ndarray:
     R_ic, r_ocyl, R_ib, R_cb = _frames_buffer(y)  # paper eq. (23)
     if phys[_DRAGON] != 0.0:  # eqs. (5)-(7), the air co-rotating: v_r = v - omega_E z x r
         w_e = phys[_WE]
-        vx, vy, vz = y[3] + w_e * y[1], y[4] - w_e * y[0], y[5]
+        vx, vy, vz = air_relative_velocity_xyz(y[0], y[1], y[3], y[4], y[5], w_e)
         rho_c = density_table(rc_n - phys[_RE], h_nodes, log_rho)
         k = drag_factor(rho_c, vx, vy, vz, phys[_AC], m_c, phys[_CDC])
         acx, acy, acz = acx + k * vx, acy + k * vy, acz + k * vz
-        vx, vy, vz = y[9] + w_e * y[7], y[10] - w_e * y[6], y[11]
+        vx, vy, vz = air_relative_velocity_xyz(y[6], y[7], y[9], y[10], y[11], w_e)
         rho_t = density_table(rt_n - phys[_RE], h_nodes, log_rho)
         bx, by, bz = mat3t_vec_xyz(R_ib, vx, vy, vz)  # the flow in body axes
         area_t = cylinder_frontal_area_xyz(bx, by, bz, phys[_RC], phys[_HC])
